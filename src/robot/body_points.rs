@@ -1,0 +1,313 @@
+//! Body points (paper eq. 8-9): points fixed on the links, each with a radius.
+//!
+//! A point is stored in the canonical moving frame that carries it, so its base-frame
+//! position is one pose-times-point after `Chain::forward_moving`.
+
+use nalgebra::{Point3, Vector3};
+
+use super::kinematics::ChainData;
+use super::model::Chain;
+use crate::error::{Error, Result};
+
+/// Where the points go.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PointRule {
+    /// The paper's rule: a point at every joint origin on the chain (every chain link
+    /// frame) and one in the middle of every segment between consecutive origins, plus
+    /// points on attached links with collision geometry (the fingers): their origin and
+    /// the centre of each primitive.
+    Paper,
+    /// `n` evenly spaced points along each segment between consecutive chain-link
+    /// origins (`n = 2` is the paper's rule), the tip origin, and the attached links as in `Paper`.
+    PerSegment(usize),
+    /// Points along the main axis of every collision primitive, about one
+    /// cross-section radius apart: tight spheres for collision checking.
+    Collision,
+    /// An explicit list.
+    Explicit(Vec<ExplicitPoint>),
+}
+
+/// One point of an explicit list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExplicitPoint {
+    /// Link name (on the chain or attached to it).
+    pub link: String,
+    /// Offset in the link frame (m).
+    pub offset: [f64; 3],
+    /// Radius (m); `None` takes the [`RadiusRule`].
+    pub radius: Option<f64>,
+}
+
+/// What radius each point gets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RadiusRule {
+    /// 0: the paper exactly.
+    Zero,
+    /// The same radius (m) for every point.
+    Fixed(f64),
+    /// Derived from the URDF collision geometry: the surface of every primitive is
+    /// sampled; each sample is given to the nearest point on the same rigid body; each
+    /// point's radius is the distance to its farthest sample plus the sample spacing,
+    /// so the spheres enclose the link geometry.
+    FromCollision,
+}
+
+/// Body-point tunables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyPointParams {
+    /// Placement rule. Default: `Paper`.
+    pub rule: PointRule,
+    /// Radius rule. Default: `Zero`.
+    pub radius: RadiusRule,
+    /// Surface sample spacing for `FromCollision` (m). Default 0.005.
+    pub sample_spacing: f64,
+}
+
+impl Default for BodyPointParams {
+    fn default() -> Self {
+        Self {
+            rule: PointRule::Paper,
+            radius: RadiusRule::Zero,
+            sample_spacing: 0.005,
+        }
+    }
+}
+
+/// A body point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyPoint {
+    /// Link it is fixed to.
+    pub link: String,
+    /// Offset in that link's frame (m).
+    pub offset: [f64; 3],
+    /// Radius (m), >= 0.
+    pub radius: f64,
+    /// The carrying moving frame (dof index), `None` on the base.
+    pub moving: Option<usize>,
+    /// The point in its moving frame (m).
+    pub(crate) in_moving: Point3<f64>,
+}
+
+/// The body points of a chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyPointSet {
+    /// The points, in a stable order (chain base to tip, then attached links).
+    pub points: Vec<BodyPoint>,
+    /// Links whose collision geometry no point covers (only with `FromCollision`).
+    pub uncovered_links: Vec<String>,
+}
+
+impl BodyPointSet {
+    /// Build the body points of `chain`.
+    pub fn new(chain: &Chain, params: &BodyPointParams) -> Result<Self> {
+        let mut raw: Vec<(usize, Point3<f64>, Option<f64>)> = Vec::new(); // (link, offset in link, radius)
+        let q0: Vec<f64> = chain
+            .dofs
+            .iter()
+            .map(|d| 0.0f64.clamp(d.lower, d.upper))
+            .collect();
+        let mut data = chain.data();
+        chain.forward(&q0, &mut data);
+        let attached = |raw: &mut Vec<(usize, Point3<f64>, Option<f64>)>| {
+            for (li, l) in chain.links.iter().enumerate().skip(chain.n_chain_links) {
+                if l.shapes.is_empty() {
+                    continue;
+                }
+                raw.push((li, Point3::origin(), None));
+                for s in &l.shapes {
+                    raw.push((li, Point3::from(s.link_from_shape.translation.vector), None));
+                }
+            }
+        };
+        match &params.rule {
+            PointRule::Paper => Self::segments(chain, &data, 2, &mut raw),
+            PointRule::PerSegment(n) => {
+                if *n == 0 {
+                    return Err(Error::BodyPoints(
+                        "points per segment must be at least 1".into(),
+                    ));
+                }
+                Self::segments(chain, &data, *n, &mut raw)
+            }
+            PointRule::Collision => {
+                for (li, l) in chain.links.iter().enumerate() {
+                    for s in &l.shapes {
+                        raw.extend(s.axis_centres().into_iter().map(|c| (li, c, None)));
+                    }
+                }
+            }
+            PointRule::Explicit(list) => {
+                for (k, e) in list.iter().enumerate() {
+                    let li = chain.link_index(&e.link).ok_or_else(|| {
+                        Error::BodyPoints(format!(
+                            "point {}: no link '{}' on or attached to the chain {} -> {}",
+                            k + 1,
+                            e.link,
+                            chain.base,
+                            chain.tip
+                        ))
+                    })?;
+                    if !e.offset.iter().all(|v| v.is_finite()) {
+                        return Err(Error::BodyPoints(format!(
+                            "point {}: offset {:?} is not finite",
+                            k + 1,
+                            e.offset
+                        )));
+                    }
+                    if let Some(r) = e.radius
+                        && !(r.is_finite() && r >= 0.0)
+                    {
+                        return Err(Error::BodyPoints(format!(
+                            "point {}: radius {r} must be finite and >= 0",
+                            k + 1
+                        )));
+                    }
+                    raw.push((li, Point3::from(e.offset), e.radius));
+                }
+            }
+        }
+        if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_)) {
+            attached(&mut raw);
+        }
+        // drop exact duplicates on the same rigid body (coincident joint origins)
+        let mut points: Vec<BodyPoint> = Vec::with_capacity(raw.len());
+        for (li, off, r) in raw {
+            let l = &chain.links[li];
+            let in_moving = l.moving_from_link * off;
+            if points
+                .iter()
+                .any(|p| p.moving == l.moving && (p.in_moving - in_moving).norm() < 1e-9)
+            {
+                continue;
+            }
+            points.push(BodyPoint {
+                link: l.name.clone(),
+                offset: [off.x, off.y, off.z],
+                radius: r.unwrap_or(0.0),
+                moving: l.moving,
+                in_moving,
+            });
+        }
+        let mut set = BodyPointSet {
+            points,
+            uncovered_links: Vec::new(),
+        };
+        let explicit_r: Vec<bool> = match &params.rule {
+            PointRule::Explicit(list) => {
+                // after de-duplication indices may shift; recompute by matching
+                set.points
+                    .iter()
+                    .map(|p| {
+                        list.iter()
+                            .any(|e| e.link == p.link && e.offset == p.offset && e.radius.is_some())
+                    })
+                    .collect()
+            }
+            _ => vec![false; set.points.len()],
+        };
+        match params.radius {
+            RadiusRule::Zero => {}
+            RadiusRule::Fixed(r) => {
+                if !(r.is_finite() && r >= 0.0) {
+                    return Err(Error::BodyPoints(format!(
+                        "radius {r} must be finite and >= 0"
+                    )));
+                }
+                for (p, keep) in set.points.iter_mut().zip(&explicit_r) {
+                    if !keep {
+                        p.radius = r;
+                    }
+                }
+            }
+            RadiusRule::FromCollision => {
+                let s = params.sample_spacing;
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(Error::BodyPoints(format!(
+                        "sample spacing {s} must be finite and > 0"
+                    )));
+                }
+                set.derive_radii(chain, s, &explicit_r);
+            }
+        }
+        Ok(set)
+    }
+
+    fn segments(
+        chain: &Chain,
+        data: &ChainData,
+        n: usize,
+        raw: &mut Vec<(usize, Point3<f64>, Option<f64>)>,
+    ) {
+        let nl = chain.n_chain_links;
+        for i in 0..nl {
+            raw.push((i, Point3::origin(), None));
+            if i + 1 < nl {
+                let link_from_next = data.links[i].inverse() * data.links[i + 1];
+                let end = Point3::from(link_from_next.translation.vector);
+                if end.coords.norm() < 1e-9 {
+                    continue;
+                }
+                for k in 1..n {
+                    raw.push((i, Point3::from(end.coords * (k as f64 / n as f64)), None));
+                }
+            }
+        }
+    }
+
+    fn derive_radii(&mut self, chain: &Chain, spacing: f64, keep: &[bool]) {
+        let mut r = vec![0.0f64; self.points.len()];
+        for l in &chain.links {
+            if l.shapes.is_empty() {
+                continue;
+            }
+            let group: Vec<usize> = (0..self.points.len())
+                .filter(|&i| self.points[i].moving == l.moving)
+                .collect();
+            if group.is_empty() {
+                self.uncovered_links.push(l.name.clone());
+                continue;
+            }
+            for s in &l.shapes {
+                for p in s.surface_samples(spacing) {
+                    let pm = l.moving_from_link * p;
+                    let (best, d) = group
+                        .iter()
+                        .map(|&i| (i, (self.points[i].in_moving - pm).norm()))
+                        .fold(
+                            (usize::MAX, f64::INFINITY),
+                            |b, x| if x.1 < b.1 { x } else { b },
+                        );
+                    if d > r[best] {
+                        r[best] = d;
+                    }
+                }
+            }
+        }
+        for ((p, ri), k) in self.points.iter_mut().zip(r).zip(keep) {
+            if !k {
+                p.radius = if ri > 0.0 { ri + spacing } else { 0.0 };
+            }
+        }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True when there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Base-frame positions of all points after `Chain::forward_moving`, into `out`
+    /// (length = `len()`).
+    pub fn positions(&self, data: &ChainData, out: &mut [Vector3<f64>]) {
+        for (p, o) in self.points.iter().zip(out.iter_mut()) {
+            *o = match p.moving {
+                Some(i) => (data.moving[i] * p.in_moving).coords,
+                None => p.in_moving.coords,
+            };
+        }
+    }
+}

@@ -1,0 +1,441 @@
+//! The robot model: the serial chain between two links of a URDF, in the crate's own types.
+//!
+//! URDF is read with `urdf-rs` and converted here, at the edge. Every moving joint is
+//! re-expressed so that it moves about (or along) its own local z axis: the fixed
+//! transforms before it absorb the axis alignment. That makes FK a product of
+//! constant poses and `Rz(q)` / `Tz(q)`, with no per-call trigonometry beyond one
+//! `sin_cos` per joint.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Rotation3, Unit, Vector3};
+
+use super::geometry::{Shape, ShapeKind};
+use super::pose::{Pose, pose_xyz_rpy};
+use crate::error::{Error, Result};
+
+/// How a degree of freedom moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DofKind {
+    /// Rotation about the joint axis (rad). URDF `revolute` and `continuous`.
+    Revolute,
+    /// Translation along the joint axis (m). URDF `prismatic`.
+    Prismatic,
+}
+
+/// One actuated joint of the chain.
+#[derive(Debug, Clone)]
+pub struct Dof {
+    /// URDF joint name.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: DofKind,
+    /// Lower limit (rad or m); `-inf` for continuous joints.
+    pub lower: f64,
+    /// Upper limit (rad or m); `+inf` for continuous joints.
+    pub upper: f64,
+    /// Unit axis in the joint's URDF frame (as written, normalised).
+    pub axis: Unit<Vector3<f64>>,
+    /// `prev_moving_from_this_moving` at q = 0: previous moving frame (or the base
+    /// link) to this joint's canonical frame, whose z axis is the joint axis.
+    pub(crate) pre: Pose,
+}
+
+/// A link frame that moves with the chain: one on the base-to-tip path, or one
+/// rigidly attached to it (a finger, a sensor) at its zero joint position.
+#[derive(Debug, Clone)]
+pub struct LinkFrame {
+    /// URDF link name.
+    pub name: String,
+    /// Index of the dof whose canonical moving frame carries this link; `None` for
+    /// links fixed to the base.
+    pub moving: Option<usize>,
+    /// `moving_from_link`: the link frame in its carrying moving frame.
+    pub(crate) moving_from_link: Pose,
+    /// True for links on the base-to-tip path.
+    pub on_chain: bool,
+    /// Collision primitives of this link (meshes are skipped).
+    pub shapes: Vec<Shape>,
+}
+
+/// An immutable serial chain from `base` to `tip`. `Sync`; share it between threads.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Where the model came from (file path or a label), for messages.
+    pub origin: String,
+    /// Base link name; all poses are in this link's frame.
+    pub base: String,
+    /// Tip link name.
+    pub tip: String,
+    /// Actuated joints, base to tip.
+    pub dofs: Vec<Dof>,
+    /// Link frames: first the chain links base..=tip in order, then attached links.
+    pub links: Vec<LinkFrame>,
+    /// Number of chain links at the front of `links`.
+    pub n_chain_links: usize,
+    /// Collision meshes that were skipped (link, file).
+    pub skipped_meshes: Vec<(String, String)>,
+}
+
+fn fin3(v: [f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// The rotation whose z axis is `axis` (exact for the coordinate axes).
+fn align_z_to(axis: &Vector3<f64>) -> Rotation3<f64> {
+    let z = Vector3::z();
+    if (axis - z).norm() < 1e-15 {
+        Rotation3::identity()
+    } else if (axis + z).norm() < 1e-15 {
+        Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_diagonal(&Vector3::new(
+            1.0, -1.0, -1.0,
+        )))
+    } else {
+        Rotation3::rotation_between(&z, axis).unwrap_or_else(Rotation3::identity)
+    }
+}
+
+impl Chain {
+    /// Load the chain `base` -> `tip` from a URDF file. Mesh files need not exist.
+    pub fn from_urdf_file(path: &Path, base: &str, tip: &str) -> Result<Chain> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_urdf_str(&text, &path.display().to_string(), base, tip)
+    }
+
+    /// Load the chain `base` -> `tip` from URDF text; `origin` names it in errors.
+    pub fn from_urdf_str(text: &str, origin: &str, base: &str, tip: &str) -> Result<Chain> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| Error::MalformedUrdf {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_robot(&robot, origin, base, tip)
+    }
+
+    /// Convert a parsed `urdf_rs::Robot`.
+    pub fn from_urdf_robot(
+        robot: &urdf_rs::Robot,
+        origin: &str,
+        base: &str,
+        tip: &str,
+    ) -> Result<Chain> {
+        let o = || origin.to_string();
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        for (i, l) in robot.links.iter().enumerate() {
+            if link_index.insert(l.name.as_str(), i).is_some() {
+                return Err(Error::NotATree {
+                    origin: o(),
+                    message: format!("two links are named '{}'", l.name),
+                });
+            }
+        }
+        let names = || {
+            let mut v: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+            v.truncate(12);
+            v.join(", ")
+        };
+        // parent joint of each link; children of each link
+        let mut parent_joint: HashMap<&str, usize> = HashMap::new();
+        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+        for (ji, j) in robot.joints.iter().enumerate() {
+            for (role, l) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+                if !link_index.contains_key(l.as_str()) {
+                    return Err(Error::NoSuchLink {
+                        origin: o(),
+                        link: l.clone(),
+                        context: format!("{role} of joint '{}'", j.name),
+                    });
+                }
+            }
+            if let Some(prev) = parent_joint.insert(j.child.link.as_str(), ji) {
+                return Err(Error::NotATree {
+                    origin: o(),
+                    message: format!(
+                        "link '{}' is the child of two joints, '{}' and '{}'",
+                        j.child.link, robot.joints[prev].name, j.name
+                    ),
+                });
+            }
+            children.entry(j.parent.link.as_str()).or_default().push(ji);
+        }
+        for (which, l) in [("base", base), ("tip", tip)] {
+            if !link_index.contains_key(l) {
+                return Err(Error::NoSuchLink {
+                    origin: o(),
+                    link: l.to_string(),
+                    context: format!("requested {which}; links are: {}", names()),
+                });
+            }
+        }
+        // walk up from the tip to the base
+        let mut path: Vec<usize> = Vec::new();
+        let mut cur = tip;
+        while cur != base {
+            match parent_joint.get(cur) {
+                Some(&ji) => {
+                    path.push(ji);
+                    if path.len() > robot.joints.len() {
+                        return Err(Error::NotATree {
+                            origin: o(),
+                            message: format!("cycle through link '{cur}'"),
+                        });
+                    }
+                    cur = robot.joints[ji].parent.link.as_str();
+                }
+                None => {
+                    return Err(Error::NoPath {
+                        origin: o(),
+                        base: base.to_string(),
+                        tip: tip.to_string(),
+                    });
+                }
+            }
+        }
+        path.reverse();
+
+        let shapes_of = |link: &str, skipped: &mut Vec<(String, String)>| -> Result<Vec<Shape>> {
+            let l = &robot.links[link_index[link]];
+            let mut out = Vec::new();
+            for c in &l.collision {
+                let (xyz, rpy) = (c.origin.xyz.0, c.origin.rpy.0);
+                if !fin3(xyz) || !fin3(rpy) {
+                    return Err(Error::MalformedUrdf {
+                        origin: o(),
+                        message: format!("link '{link}': collision origin is not finite"),
+                    });
+                }
+                let kind = match &c.geometry {
+                    urdf_rs::Geometry::Box { size } => ShapeKind::Box { size: size.0 },
+                    urdf_rs::Geometry::Cylinder { radius, length } => ShapeKind::Cylinder {
+                        radius: *radius,
+                        length: *length,
+                    },
+                    urdf_rs::Geometry::Capsule { radius, length } => ShapeKind::Capsule {
+                        radius: *radius,
+                        length: *length,
+                    },
+                    urdf_rs::Geometry::Sphere { radius } => ShapeKind::Sphere { radius: *radius },
+                    urdf_rs::Geometry::Mesh { filename, .. } => {
+                        skipped.push((link.to_string(), filename.clone()));
+                        continue;
+                    }
+                };
+                kind.validate().map_err(|m| Error::MalformedUrdf {
+                    origin: o(),
+                    message: format!("link '{link}': collision {m}"),
+                })?;
+                out.push(Shape {
+                    link_from_shape: pose_xyz_rpy(xyz, rpy),
+                    kind,
+                });
+            }
+            Ok(out)
+        };
+
+        let mut skipped = Vec::new();
+        let mut dofs: Vec<Dof> = Vec::new();
+        let mut links: Vec<LinkFrame> = vec![LinkFrame {
+            name: base.to_string(),
+            moving: None,
+            moving_from_link: Pose::identity(),
+            on_chain: true,
+            shapes: shapes_of(base, &mut skipped)?,
+        }];
+        let mut moving: Option<usize> = None;
+        let mut acc = Pose::identity(); // moving_from_current_link
+        for &ji in &path {
+            let j = &robot.joints[ji];
+            let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
+            if !fin3(xyz) || !fin3(rpy) {
+                return Err(Error::MalformedUrdf {
+                    origin: o(),
+                    message: format!("joint '{}': origin is not finite", j.name),
+                });
+            }
+            let parent_from_joint = pose_xyz_rpy(xyz, rpy);
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Fixed => None,
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    Some(DofKind::Revolute)
+                }
+                urdf_rs::JointType::Prismatic => Some(DofKind::Prismatic),
+                ref other => {
+                    return Err(Error::UnsupportedJoint {
+                        origin: o(),
+                        joint: j.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                        base: base.to_string(),
+                        tip: tip.to_string(),
+                    });
+                }
+            };
+            match kind {
+                None => acc *= parent_from_joint,
+                Some(kind) => {
+                    let a = j.axis.xyz.0;
+                    let v = Vector3::new(a[0], a[1], a[2]);
+                    let n = v.norm();
+                    if !(n.is_finite() && n > 1e-12) {
+                        return Err(Error::ZeroAxis {
+                            origin: o(),
+                            joint: j.name.clone(),
+                            axis: a,
+                        });
+                    }
+                    let axis = Unit::new_unchecked(v / n);
+                    let (lower, upper) = if j.joint_type == urdf_rs::JointType::Continuous {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else {
+                        (j.limit.lower, j.limit.upper)
+                    };
+                    if lower.is_nan() || upper.is_nan() || lower > upper {
+                        return Err(Error::BadLimits {
+                            origin: o(),
+                            joint: j.name.clone(),
+                            lower,
+                            upper,
+                        });
+                    }
+                    let align = align_z_to(&axis);
+                    let pre = acc * parent_from_joint * Pose::from_parts(Default::default(), align);
+                    dofs.push(Dof {
+                        name: j.name.clone(),
+                        kind,
+                        lower,
+                        upper,
+                        axis,
+                        pre,
+                    });
+                    moving = Some(dofs.len() - 1);
+                    acc = Pose::from_parts(Default::default(), align.inverse());
+                }
+            }
+            links.push(LinkFrame {
+                name: j.child.link.clone(),
+                moving,
+                moving_from_link: acc,
+                on_chain: true,
+                shapes: shapes_of(&j.child.link, &mut skipped)?,
+            });
+        }
+        let n_chain_links = links.len();
+
+        // links hanging off the chain, rigidly at their zero (clamped) joint position
+        let on_chain: std::collections::HashSet<String> =
+            links.iter().map(|l| l.name.clone()).collect();
+        let mut stack: Vec<usize> = (0..n_chain_links).collect();
+        while let Some(li) = stack.pop() {
+            let (pname, pmoving, pacc) = {
+                let l = &links[li];
+                (l.name.clone(), l.moving, l.moving_from_link)
+            };
+            for &ji in children
+                .get(pname.as_str())
+                .map(|v| v.as_slice())
+                .unwrap_or(&[])
+            {
+                let j = &robot.joints[ji];
+                if on_chain.contains(&j.child.link) {
+                    continue;
+                }
+                let mut p = pacc * pose_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0);
+                let a = j.axis.xyz.0;
+                let v = Vector3::new(a[0], a[1], a[2]);
+                let q0 = 0.0f64.clamp(
+                    j.limit.lower.min(j.limit.upper),
+                    j.limit.upper.max(j.limit.lower),
+                );
+                if v.norm() > 1e-12 && q0 != 0.0 {
+                    let axis = Unit::new_normalize(v);
+                    match j.joint_type {
+                        urdf_rs::JointType::Revolute => {
+                            p *= Pose::from_parts(
+                                Default::default(),
+                                Rotation3::from_axis_angle(&axis, q0),
+                            );
+                        }
+                        urdf_rs::JointType::Prismatic => {
+                            p *= Pose::from_parts(
+                                (axis.into_inner() * q0).into(),
+                                Rotation3::identity(),
+                            );
+                        }
+                        _ => {}
+                    }
+                }
+                links.push(LinkFrame {
+                    name: j.child.link.clone(),
+                    moving: pmoving,
+                    moving_from_link: p,
+                    on_chain: false,
+                    shapes: shapes_of(&j.child.link, &mut skipped)?,
+                });
+                stack.push(links.len() - 1);
+            }
+        }
+
+        Ok(Chain {
+            origin: origin.to_string(),
+            base: base.to_string(),
+            tip: tip.to_string(),
+            dofs,
+            links,
+            n_chain_links,
+            skipped_meshes: skipped,
+        })
+    }
+
+    /// Number of actuated joints.
+    pub fn dof(&self) -> usize {
+        self.dofs.len()
+    }
+
+    /// Index in `links` of a link by name (chain or attached).
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Index of the tip in `links`.
+    pub fn tip_index(&self) -> usize {
+        self.n_chain_links - 1
+    }
+
+    /// The chain's link frames, base..=tip.
+    pub fn chain_links(&self) -> &[LinkFrame] {
+        &self.links[..self.n_chain_links]
+    }
+
+    /// Lower limits (rad or m).
+    pub fn lower(&self) -> Vec<f64> {
+        self.dofs.iter().map(|d| d.lower).collect()
+    }
+
+    /// Upper limits (rad or m).
+    pub fn upper(&self) -> Vec<f64> {
+        self.dofs.iter().map(|d| d.upper).collect()
+    }
+
+    /// Check a joint vector once at the boundary: its length and that it is finite.
+    pub fn check_q(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.dof() {
+            return Err(Error::JointCount {
+                expected: self.dof(),
+                got: q.len(),
+                base: self.base.clone(),
+                tip: self.tip.clone(),
+            });
+        }
+        for (i, (v, d)) in q.iter().zip(&self.dofs).enumerate() {
+            if !v.is_finite() {
+                return Err(Error::NonFinite {
+                    what: format!("joint {} ('{}')", i + 1, d.name),
+                    value: *v,
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,40 @@
+//! Rigid transforms. A `Pose` named `a_from_b` maps coordinates in frame `b` to frame `a`.
+
+use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Vector3};
+
+/// A rigid transform (rotation matrix + translation, metres), f64.
+pub type Pose = IsometryMatrix3<f64>;
+
+/// The pose from URDF-style `xyz` (m) and `rpy` (rad, fixed axes: `R = Rz(y) Ry(p) Rx(r)`).
+pub fn pose_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+    Pose::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}
+
+/// Row-major 4x4 homogeneous matrix of a pose.
+pub fn pose_to_matrix(p: &Pose) -> [[f64; 4]; 4] {
+    let r = p.rotation.matrix();
+    let t = &p.translation.vector;
+    let mut m = [[0.0; 4]; 4];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = r[(i, j)];
+        }
+        m[i][3] = t[i];
+    }
+    m[3][3] = 1.0;
+    m
+}
+
+/// The pose of a row-major 4x4 matrix (the rotation block is taken as given).
+pub fn pose_from_matrix(m: &[[f64; 4]; 4]) -> Pose {
+    let r = Matrix3::new(
+        m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+    );
+    Pose::from_parts(
+        Translation3::from(Vector3::new(m[0][3], m[1][3], m[2][3])),
+        Rotation3::from_matrix_unchecked(r),
+    )
+}

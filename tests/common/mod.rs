@@ -1,0 +1,67 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use postgrasp::robot::Chain;
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn reference(name: &str) -> serde_json::Value {
+    let p = root().join("tests/reference").join(name);
+    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&text).expect("reference JSON parses")
+}
+
+pub fn panda() -> Chain {
+    Chain::from_urdf_file(
+        &root().join("assets/robots/panda/panda.urdf"),
+        "panda_link0",
+        "panda_hand_tcp",
+    )
+    .expect("panda.urdf loads")
+}
+
+pub fn planar3() -> Chain {
+    Chain::from_urdf_file(
+        &root().join("assets/robots/planar3/planar3.urdf"),
+        "base",
+        "tool",
+    )
+    .expect("planar3.urdf loads")
+}
+
+pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+pub fn mat4(v: &serde_json::Value) -> [[f64; 4]; 4] {
+    let mut m = [[0.0; 4]; 4];
+    for (i, row) in v.as_array().expect("rows").iter().enumerate() {
+        for (j, x) in f64s(row).into_iter().enumerate() {
+            m[i][j] = x;
+        }
+    }
+    m
+}
+
+/// A small deterministic generator (SplitMix64) for seeded tests.
+pub struct Rng(pub u64);
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
