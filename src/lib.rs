@@ -6,3 +6,6 @@ pub mod error;
 pub mod robot;
 
 pub use error::{Error, Result};
+pub mod bench;
+pub mod ik;
+pub mod rng;

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
+use postgrasp::ik::{self, IkMode, IkParams};
 use postgrasp::robot::{Chain, Pose, pose_to_matrix};
 
 #[derive(Parser)]
@@ -41,6 +42,71 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Inverse kinematics of one tip pose (exits 0 whether or not it converged).
+    Ik {
+        /// URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// Base link.
+        #[arg(long)]
+        base: String,
+        /// Tip link.
+        #[arg(long)]
+        tip: String,
+        /// Target tip pose in the base frame: x,y,z,qx,qy,qz,qw (m; quaternion normalised).
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
+        /// Start configuration (default: the middle of the limits).
+        #[arg(long, allow_hyphen_values = true)]
+        seed: Option<String>,
+        /// Task: full (6-DoF), position, planar (x, y, yaw).
+        #[arg(long, default_value = "full")]
+        mode: String,
+        /// Tolerance for position (m) and rotation (rad).
+        #[arg(long, default_value_t = 1e-6)]
+        tolerance: f64,
+        /// Random restarts allowed.
+        #[arg(long, default_value_t = 200)]
+        restarts: usize,
+        /// Seed of the restart generator.
+        #[arg(long, default_value_t = 1)]
+        rng_seed: u64,
+        /// Print JSON: {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks: `bench ik` (TRAC-IK's method on the Panda).
+    Bench {
+        /// What to measure: ik.
+        what: BenchWhat,
+        /// URDF file (default: the shipped Panda).
+        #[arg(long, default_value = "assets/robots/panda/panda.urdf")]
+        urdf: PathBuf,
+        /// Base link.
+        #[arg(long, default_value = "panda_link0")]
+        base: String,
+        /// Tip link.
+        #[arg(long, default_value = "panda_hand_tcp")]
+        tip: String,
+        /// Random configurations (ik).
+        #[arg(long, default_value_t = 10_000)]
+        samples: usize,
+        /// 100-sample trajectories (ik).
+        #[arg(long, default_value_t = 500)]
+        trajectories: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchWhat {
+    /// Single-pose cold and warm IK, and 100-sample trajectories.
+    Ik,
 }
 
 /// Parse a comma-separated list of numbers, naming the bad element.
@@ -109,6 +175,102 @@ fn fk(urdf: &std::path::Path, base: &str, tip: &str, q: &str, all: bool, json: b
     Ok(())
 }
 
+fn ik_cmd(a: IkArgs) -> Result<()> {
+    let chain = Chain::from_urdf_file(&a.urdf, &a.base, &a.tip)?;
+    let v = parse_list("--pose", &a.pose)?;
+    if v.len() != 7 {
+        bail!(
+            "--pose: expected 7 numbers x,y,z,qx,qy,qz,qw, got {}",
+            v.len()
+        );
+    }
+    let quat = nalgebra::Quaternion::new(v[6], v[3], v[4], v[5]);
+    if quat.norm() < 1e-12 {
+        bail!(
+            "--pose: the quaternion ({}, {}, {}, {}) has zero length",
+            v[3],
+            v[4],
+            v[5],
+            v[6]
+        );
+    }
+    let rot = nalgebra::UnitQuaternion::from_quaternion(quat).to_rotation_matrix();
+    let target = Pose::from_parts(nalgebra::Translation3::new(v[0], v[1], v[2]), rot);
+    let seed = match &a.seed {
+        Some(s) => parse_list("--seed", s)?,
+        None => chain
+            .dofs
+            .iter()
+            .map(|d| {
+                let (lo, hi) = (
+                    d.lower.max(-std::f64::consts::PI),
+                    d.upper.min(std::f64::consts::PI),
+                );
+                0.5 * (lo + hi)
+            })
+            .collect(),
+    };
+    chain.check_q(&seed).context("--seed")?;
+    let mode = match a.mode.as_str() {
+        "full" => IkMode::Full,
+        "position" => IkMode::Position,
+        "planar" => IkMode::Planar,
+        m => bail!("--mode: '{m}' is not one of full, position, planar"),
+    };
+    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
+        bail!("--tolerance: {} must be a positive number", a.tolerance);
+    }
+    let p = IkParams {
+        mode,
+        tol_position: a.tolerance,
+        tol_rotation: a.tolerance,
+        max_restarts: a.restarts,
+        seed: a.rng_seed,
+        ..IkParams::default()
+    };
+    let r = ik::solve_pose(&chain, &p, &target, &seed);
+    if a.json {
+        let out = serde_json::json!({
+            "converged": r.converged,
+            "q": r.q,
+            "position_error": r.position_error,
+            "rotation_error": r.rotation_error,
+            "iterations": r.iterations,
+            "restarts": r.restarts,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("converged       {}", r.converged);
+        let q: Vec<String> = r.q.iter().map(|v| format!("{v:.9}")).collect();
+        println!("q               {}", q.join(","));
+        println!("position error  {:.3e} m", r.position_error);
+        println!("rotation error  {:.3e} rad", r.rotation_error);
+        println!("iterations      {}", r.iterations);
+        println!("restarts        {}", r.restarts);
+    }
+    Ok(())
+}
+
+struct IkArgs {
+    urdf: PathBuf,
+    base: String,
+    tip: String,
+    pose: String,
+    seed: Option<String>,
+    mode: String,
+    tolerance: f64,
+    restarts: usize,
+    rng_seed: u64,
+    json: bool,
+}
+
+fn print_timing(name: &str, t: &postgrasp::bench::Timing) {
+    println!(
+        "  {name:<24} mean {:>9.2} µs   median {:>9.2} µs   p95 {:>9.2} µs   (n = {})",
+        t.mean_us, t.median_us, t.p95_us, t.count
+    );
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fk {
@@ -119,6 +281,75 @@ fn run(cli: Cli) -> Result<()> {
             all,
             json,
         } => fk(&urdf, &base, &tip, &q, all, json),
+        Command::Ik {
+            urdf,
+            base,
+            tip,
+            pose,
+            seed,
+            mode,
+            tolerance,
+            restarts,
+            rng_seed,
+            json,
+        } => ik_cmd(IkArgs {
+            urdf,
+            base,
+            tip,
+            pose,
+            seed,
+            mode,
+            tolerance,
+            restarts,
+            rng_seed,
+            json,
+        }),
+        Command::Bench {
+            what: BenchWhat::Ik,
+            urdf,
+            base,
+            tip,
+            samples,
+            trajectories,
+            seed,
+            json,
+        } => {
+            let chain = Chain::from_urdf_file(&urdf, &base, &tip)?;
+            let opts = postgrasp::bench::IkBenchOptions {
+                samples,
+                trajectories,
+                seed,
+            };
+            let r = postgrasp::bench::ik_bench(&chain, &opts);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "bench ik: {} on {} thread(s), seed {seed}",
+                    r.chain, r.threads
+                );
+                println!(
+                    "  cold (from mid-limits, 5 ms budget, tol 1e-5): success {:.2} %, mean restarts {:.2}",
+                    r.cold_success_percent, r.cold_mean_restarts
+                );
+                print_timing("cold", &r.cold);
+                println!(
+                    "  warm (seed ± 0.05 rad, tol 1e-6): success {:.2} %",
+                    r.warm_success_percent
+                );
+                print_timing("warm", &r.warm);
+                println!(
+                    "  trajectories ({} samples, tol 1e-6): success {:.2} %",
+                    r.trajectory_samples, r.trajectory_success_percent
+                );
+                print_timing("trajectory, one core", &r.trajectory_one_core);
+                println!(
+                    "  IK samples/s: one core {:.0}, all cores {:.0}",
+                    r.ik_samples_per_s_one_core, r.ik_samples_per_s_all_cores
+                );
+            }
+            Ok(())
+        }
     }
 }
 

@@ -27,7 +27,7 @@ pub struct ChainData {
 fn apply_dof(m: &mut Pose, kind: DofKind, q: f64) {
     match kind {
         DofKind::Revolute => {
-            let (s, c) = q.sin_cos();
+            let (s, c) = super::trig::sin_cos(q);
             let r = m.rotation.matrix_mut_unchecked();
             for row in 0..3 {
                 let a = r[(row, 0)];

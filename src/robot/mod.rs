@@ -8,6 +8,7 @@ mod geometry;
 mod kinematics;
 mod model;
 mod pose;
+pub mod trig;
 
 pub use body_points::{
     BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, PointRule, RadiusRule,

@@ -1,0 +1,83 @@
+//! Criterion benches for IK on the Panda: `ik/cold`, `ik/warm`, `ik/trajectory100`.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{Translation3, Vector3};
+use postgrasp::ik::{self, IkData, IkParams};
+use postgrasp::robot::{Chain, Pose};
+
+fn benches(c: &mut Criterion) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+    let chain = Chain::from_urdf_file(&p, "panda_link0", "panda_hand_tcp").expect("panda loads");
+    let truth = [0.3, -0.4, 0.2, -2.0, 0.1, 1.9, 0.4];
+    let target = chain.tip_pose(&truth);
+    let mid: Vec<f64> = chain
+        .dofs
+        .iter()
+        .map(|d| 0.5 * (d.lower + d.upper))
+        .collect();
+    let warm_seed: Vec<f64> = truth
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + if i % 2 == 0 { 0.05 } else { -0.05 })
+        .collect();
+    let mut data = IkData::new(&chain);
+    let cold = IkParams {
+        tol_position: 1e-5,
+        tol_rotation: 1e-5,
+        ..IkParams::default()
+    };
+    c.bench_function("ik/cold", |b| {
+        b.iter(|| {
+            black_box(ik::solve(
+                &chain,
+                &cold,
+                black_box(&target),
+                &mid,
+                &mut data,
+            ))
+        })
+    });
+    let warm = IkParams {
+        max_restarts: 0,
+        ..IkParams::default()
+    };
+    c.bench_function("ik/warm", |b| {
+        b.iter(|| {
+            black_box(ik::solve(
+                &chain,
+                &warm,
+                black_box(&target),
+                &warm_seed,
+                &mut data,
+            ))
+        })
+    });
+    let start = chain.tip_pose(&truth);
+    let poses: Vec<Pose> = (0..100)
+        .map(|k| {
+            let t = k as f64 / 99.0;
+            Pose::from_parts(
+                Translation3::from(start.translation.vector + Vector3::new(0.1, -0.15, 0.1) * t),
+                start.rotation,
+            )
+        })
+        .collect();
+    let tp = IkParams::default();
+    c.bench_function("ik/trajectory100", |b| {
+        b.iter(|| {
+            black_box(ik::follow(
+                &chain,
+                &tp,
+                black_box(&poses),
+                &truth,
+                &mut data,
+            ))
+        })
+    });
+}
+
+criterion_group!(ik_benches, benches);
+criterion_main!(ik_benches);

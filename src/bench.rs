@@ -1,0 +1,196 @@
+//! Benchmarks behind `postgrasp bench`: seeded, reproducible workloads, timed here.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::ik::{self, IkData, IkParams};
+use crate::rng::Rng;
+use crate::robot::Chain;
+
+/// Summary of a set of timings (µs).
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    pub count: usize,
+    pub mean_us: f64,
+    pub median_us: f64,
+    pub p95_us: f64,
+}
+
+fn summarize(mut t: Vec<f64>) -> Timing {
+    t.sort_by(|a, b| a.total_cmp(b));
+    let n = t.len().max(1);
+    Timing {
+        count: t.len(),
+        mean_us: t.iter().sum::<f64>() / n as f64,
+        median_us: t.get(t.len() / 2).copied().unwrap_or(0.0),
+        p95_us: t.get((t.len() * 95) / 100).copied().unwrap_or(0.0),
+    }
+}
+
+/// `bench ik` sizes.
+#[derive(Debug, Clone, Serialize)]
+pub struct IkBenchOptions {
+    /// Random configurations (TRAC-IK's method uses 10,000).
+    pub samples: usize,
+    /// Trajectories of 100 samples for the one-core figure.
+    pub trajectories: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for IkBenchOptions {
+    fn default() -> Self {
+        Self {
+            samples: 10_000,
+            trajectories: 500,
+            seed: 7,
+        }
+    }
+}
+
+/// `bench ik` results.
+#[derive(Debug, Clone, Serialize)]
+pub struct IkBenchReport {
+    pub chain: String,
+    pub cold_success_percent: f64,
+    pub cold: Timing,
+    pub cold_mean_restarts: f64,
+    pub warm_success_percent: f64,
+    pub warm: Timing,
+    pub trajectory_samples: usize,
+    pub trajectory_success_percent: f64,
+    pub trajectory_one_core: Timing,
+    pub ik_samples_per_s_one_core: f64,
+    pub ik_samples_per_s_all_cores: f64,
+    pub threads: usize,
+}
+
+fn random_q(chain: &Chain, rng: &mut Rng, shrink: f64) -> Vec<f64> {
+    chain
+        .dofs
+        .iter()
+        .map(|d| {
+            let (lo, hi) = (
+                d.lower.max(-std::f64::consts::PI),
+                d.upper.min(std::f64::consts::PI),
+            );
+            let m = shrink * (hi - lo);
+            rng.uniform(lo + m, hi - m)
+        })
+        .collect()
+}
+
+/// Seeded TRAC-IK-style benchmark: cold solves from the middle of the limits (5 ms
+/// budget, 1e-5 tolerance), warm solves (seed perturbed by 0.05 rad), and
+/// 100-sample trajectories on one core and on all cores.
+pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
+    let mut rng = Rng::new(opts.seed);
+    let truth: Vec<Vec<f64>> = (0..opts.samples)
+        .map(|_| random_q(chain, &mut rng, 0.0))
+        .collect();
+    let targets: Vec<_> = truth.iter().map(|q| chain.tip_pose(q)).collect();
+    let mid: Vec<f64> = chain
+        .dofs
+        .iter()
+        .map(|d| {
+            let (lo, hi) = (
+                d.lower.max(-std::f64::consts::PI),
+                d.upper.min(std::f64::consts::PI),
+            );
+            0.5 * (lo + hi)
+        })
+        .collect();
+    let mut data = IkData::new(chain);
+
+    let cold_p = IkParams {
+        tol_position: 1e-5,
+        tol_rotation: 1e-5,
+        time_budget: Some(0.005),
+        max_restarts: usize::MAX,
+        ..IkParams::default()
+    };
+    let mut times = Vec::with_capacity(opts.samples);
+    let (mut ok, mut restarts) = (0usize, 0usize);
+    for (i, t) in targets.iter().enumerate() {
+        let p = IkParams {
+            seed: i as u64 + 1,
+            ..cold_p.clone()
+        };
+        let s = Instant::now();
+        let r = ik::solve(chain, &p, t, &mid, &mut data);
+        times.push(s.elapsed().as_secs_f64() * 1e6);
+        ok += r.converged as usize;
+        restarts += r.restarts;
+    }
+    let cold = summarize(times);
+
+    let warm_p = IkParams {
+        max_restarts: 0,
+        ..IkParams::default()
+    };
+    let mut times = Vec::with_capacity(opts.samples);
+    let mut wok = 0usize;
+    for (q, t) in truth.iter().zip(&targets) {
+        let seed: Vec<f64> = q.iter().map(|v| v + rng.uniform(-0.05, 0.05)).collect();
+        let s = Instant::now();
+        let r = ik::solve(chain, &warm_p, t, &seed, &mut data);
+        times.push(s.elapsed().as_secs_f64() * 1e6);
+        wok += r.converged as usize;
+    }
+    let warm = summarize(times);
+
+    // 100-sample trajectories: FK of a joint-space segment of up to 0.3 rad per joint
+    let k = 100;
+    let make = |rng: &mut Rng| {
+        let a = random_q(chain, rng, 0.1);
+        let b: Vec<f64> = a.iter().map(|v| v + rng.uniform(-0.3, 0.3)).collect();
+        let poses: Vec<_> = (0..k)
+            .map(|s| {
+                let t = s as f64 / (k - 1) as f64;
+                let q: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + t * (y - x)).collect();
+                chain.tip_pose(&q)
+            })
+            .collect();
+        (a, poses)
+    };
+    let trajs: Vec<_> = (0..opts.trajectories).map(|_| make(&mut rng)).collect();
+    let tp = IkParams::default();
+    let mut times = Vec::with_capacity(trajs.len());
+    let mut tok = 0usize;
+    for (a, poses) in &trajs {
+        let s = Instant::now();
+        let r = ik::follow(chain, &tp, poses, a, &mut data);
+        times.push(s.elapsed().as_secs_f64() * 1e6);
+        tok += r.is_ok() as usize;
+    }
+    let one = summarize(times);
+    let threads = rayon::current_num_threads();
+    let reps = 4;
+    let s = Instant::now();
+    let solved: usize = (0..reps)
+        .into_par_iter()
+        .flat_map_iter(|_| trajs.iter())
+        .map_init(
+            || IkData::new(chain),
+            |d, (a, poses)| ik::follow(chain, &tp, poses, a, d).is_ok() as usize,
+        )
+        .sum();
+    let all_s = s.elapsed().as_secs_f64();
+    let _ = solved;
+    IkBenchReport {
+        chain: format!("{} -> {} ({} dof)", chain.base, chain.tip, chain.dof()),
+        cold_success_percent: 100.0 * ok as f64 / opts.samples.max(1) as f64,
+        cold,
+        cold_mean_restarts: restarts as f64 / opts.samples.max(1) as f64,
+        warm_success_percent: 100.0 * wok as f64 / opts.samples.max(1) as f64,
+        warm,
+        trajectory_samples: k,
+        trajectory_success_percent: 100.0 * tok as f64 / trajs.len().max(1) as f64,
+        ik_samples_per_s_one_core: k as f64 / (one.mean_us * 1e-6),
+        trajectory_one_core: one,
+        ik_samples_per_s_all_cores: (reps * trajs.len() * k) as f64 / all_s,
+        threads,
+    }
+}

@@ -1,0 +1,92 @@
+//! Inverse kinematics: single poses and whole trajectories, on any chain.
+//!
+//! The solver is Levenberg–Marquardt with error-dependent damping (Sugihara 2011):
+//! `dq = Jw^T (Jw Jw^T + (E + lambda) I)^-1 ew`, with `E = |ew|^2 / 2`. Far from the
+//! goal the damping is large and the step is a cautious gradient step; near it the
+//! damping falls to `lambda` and the step becomes Gauss–Newton, so convergence is fast
+//! without a tuned schedule. It is chosen over plain DLS for that reason. Joint limits
+//! are kept by projecting every iterate into the box. Errors are in the base frame:
+//! position (m) and the log of the rotation error (rad), each axis weighted.
+
+mod solve;
+mod trajectory;
+
+pub use solve::{IkData, IkResult, solve, solve_pose};
+pub use trajectory::{
+    Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, solve_branches,
+    solve_trajectory,
+};
+
+/// Which pose components the task constrains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IkMode {
+    /// Position and orientation (6-DoF).
+    Full,
+    /// Position only.
+    Position,
+    /// Planar: x, y and yaw (rotation about base z).
+    Planar,
+    /// Custom weights on `[x, y, z, rx, ry, rz]` (>= 0; 0 frees the axis).
+    Weighted([f64; 6]),
+}
+
+impl IkMode {
+    /// The per-axis weights.
+    pub fn weights(&self) -> [f64; 6] {
+        match *self {
+            IkMode::Full => [1.0; 6],
+            IkMode::Position => [1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
+            IkMode::Planar => [1.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            IkMode::Weighted(w) => w,
+        }
+    }
+}
+
+/// IK tunables, with defaults and units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkParams {
+    /// Task components. Default `Full`.
+    pub mode: IkMode,
+    /// Position tolerance (m). Default 1e-6.
+    pub tol_position: f64,
+    /// Rotation tolerance (rad). Default 1e-6.
+    pub tol_rotation: f64,
+    /// Iterations per attempt before restarting. Default 40.
+    pub max_iterations: usize,
+    /// Random restarts after the first attempt. Default 200.
+    pub max_restarts: usize,
+    /// Wall-clock budget for one solve (s); `None` = restarts only (deterministic). Default `None`.
+    pub time_budget: Option<f64>,
+    /// Floor of the LM damping (dimensionless, on squared error units). Default 1e-7.
+    pub damping: f64,
+    /// Largest joint change per iteration (rad or m). Default 0.6.
+    pub max_iteration_step: f64,
+    /// Seed of the restart generator. Default 1.
+    pub seed: u64,
+    /// Trajectories: largest joint change between consecutive samples (rad or m). Default 0.3.
+    pub max_joint_step: f64,
+    /// Trajectories: null-space gain pushing away from joint limits (per step, as a
+    /// fraction of the half range, at the limit). Default 0.05.
+    pub nullspace_limit_gain: f64,
+    /// Trajectories: sub-steps tried between two samples when the direct step fails. Default 4.
+    pub max_substeps: usize,
+}
+
+impl Default for IkParams {
+    fn default() -> Self {
+        Self {
+            mode: IkMode::Full,
+            tol_position: 1e-6,
+            tol_rotation: 1e-6,
+            max_iterations: 40,
+            max_restarts: 200,
+            time_budget: None,
+            damping: 1e-7,
+            max_iteration_step: 0.6,
+            seed: 1,
+            max_joint_step: 0.3,
+            nullspace_limit_gain: 0.05,
+            max_substeps: 4,
+        }
+    }
+}

@@ -1,0 +1,284 @@
+//! Trajectory IK (paper eq. 7): each sample warm-started from the previous one, with a
+//! continuity bound and null-space redundancy resolution; and IK branches.
+//!
+//! Redundancy: each sample starts from a first-order prediction of the last two
+//! samples and takes minimum-norm LM steps from it, so the arm stays near its previous
+//! motion (smooth, no wandering along the self-motion manifold). In the first step a
+//! secondary motion `z` away from joint limits, active only in the outer tenth of a
+//! joint's range, is projected into the task's (damped) null space, `dq += z - J# J z`.
+
+use nalgebra::Translation3;
+
+use super::IkParams;
+use super::solve::{IkData, Nullspace, attempt, solve, sqrt_weights};
+use crate::rng::Rng;
+use crate::robot::{Chain, Pose};
+
+/// Why a trajectory sample failed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StepFailure {
+    /// No solution within tolerance near the previous sample.
+    Unreachable {
+        position_error: f64,
+        rotation_error: f64,
+    },
+    /// The closest configuration found presses on a joint limit.
+    JointLimit { joint: String },
+    /// A solution exists only beyond the continuity bound (a branch would flip).
+    Jump {
+        joint: String,
+        step: f64,
+        bound: f64,
+    },
+}
+
+/// The first failing sample of a trajectory and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrajectoryFailure {
+    /// Sample index (0-based).
+    pub step: usize,
+    /// The reason.
+    pub reason: StepFailure,
+}
+
+impl std::fmt::Display for TrajectoryFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.reason {
+            StepFailure::Unreachable {
+                position_error,
+                rotation_error,
+            } => write!(
+                f,
+                "sample {}: unreachable (position error {position_error:.3e} m, rotation error {rotation_error:.3e} rad)",
+                self.step
+            ),
+            StepFailure::JointLimit { joint } => {
+                write!(f, "sample {}: joint limit of '{joint}'", self.step)
+            }
+            StepFailure::Jump { joint, step, bound } => write!(
+                f,
+                "sample {}: joint '{joint}' would jump {step:.3} (bound {bound:.3})",
+                self.step
+            ),
+        }
+    }
+}
+
+/// A solved joint trajectory: `q` is sample-major, `[sample][joint]`, flattened.
+pub type TrajectoryResult = Result<Vec<f64>, TrajectoryFailure>;
+
+/// One IK branch of a grasp: a distinct first-pose solution followed along the trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branch {
+    /// The first-pose solution this branch starts from.
+    pub q0: Vec<f64>,
+    /// The joint trajectory or the first failure.
+    pub trajectory: TrajectoryResult,
+}
+
+fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
+    let tr = a.translation.vector.lerp(&b.translation.vector, t);
+    Pose::from_parts(Translation3::from(tr), a.rotation.slerp(&b.rotation, t))
+}
+
+fn at_limit_joint(chain: &Chain, q: &[f64]) -> Option<String> {
+    q.iter()
+        .zip(&chain.dofs)
+        .find(|(v, d)| (**v - d.lower).abs() < 1e-9 || (**v - d.upper).abs() < 1e-9)
+        .map(|(_, d)| d.name.clone())
+}
+
+/// Track one sample from `q_prev` (in `q`), first from the prediction `q_pred`
+/// (a first-order extrapolation of the last two samples), then in sub-steps from
+/// `q_prev`. Returns the failure reason, if any.
+#[allow(clippy::too_many_arguments)]
+fn track(
+    chain: &Chain,
+    p: &IkParams,
+    sw: &[f64; 6],
+    from: &Pose,
+    to: &Pose,
+    q_prev: &[f64],
+    q_pred: &[f64],
+    q: &mut [f64],
+    data: &mut IkData,
+) -> Option<StepFailure> {
+    let mut first = None;
+    for sub in std::iter::once(1).chain(2..=p.max_substeps.max(1)) {
+        q.copy_from_slice(if sub == 1 { q_pred } else { q_prev });
+        let mut ok = true;
+        let mut errs = (0.0, 0.0);
+        for s in 1..=sub {
+            let target = if sub == 1 {
+                *to
+            } else {
+                interpolate(from, to, s as f64 / sub as f64)
+            };
+            let ns = Nullspace {
+                limit_gain: p.nullspace_limit_gain,
+            };
+            let (conv, pe, re, _) = attempt(chain, p, sw, &target, q, Some(ns), data);
+            if !conv {
+                ok = false;
+                errs = (pe, re);
+                break;
+            }
+        }
+        let reason = if ok {
+            let (j, step) = q
+                .iter()
+                .zip(q_prev)
+                .enumerate()
+                .map(|(i, (a, b))| (i, (a - b).abs()))
+                .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
+            if step <= p.max_joint_step {
+                return None;
+            }
+            StepFailure::Jump {
+                joint: chain.dofs[j].name.clone(),
+                step,
+                bound: p.max_joint_step,
+            }
+        } else if let Some(joint) = at_limit_joint(chain, q) {
+            StepFailure::JointLimit { joint }
+        } else {
+            StepFailure::Unreachable {
+                position_error: errs.0,
+                rotation_error: errs.1,
+            }
+        };
+        first.get_or_insert(reason);
+    }
+    first
+}
+
+/// Solve a whole trajectory. Sample 0 is solved from `seed` (with restarts); each later
+/// sample is warm-started from the one before, within `max_joint_step`.
+pub fn solve_trajectory(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    seed: &[f64],
+    data: &mut IkData,
+) -> TrajectoryResult {
+    let Some(first) = targets.first() else {
+        return Ok(Vec::new());
+    };
+    let r = solve(chain, p, first, seed, data);
+    if !r.converged {
+        let reason = match at_limit_joint(chain, &r.q) {
+            Some(joint) => StepFailure::JointLimit { joint },
+            None => StepFailure::Unreachable {
+                position_error: r.position_error,
+                rotation_error: r.rotation_error,
+            },
+        };
+        return Err(TrajectoryFailure { step: 0, reason });
+    }
+    follow(chain, p, targets, &r.q, data)
+}
+
+/// Follow a trajectory from a known solution `q0` of `targets[0]`.
+pub fn follow(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    q0: &[f64],
+    data: &mut IkData,
+) -> TrajectoryResult {
+    let n = chain.dof();
+    let sw = sqrt_weights(p);
+    let mut out = Vec::with_capacity(targets.len() * n);
+    out.extend_from_slice(q0);
+    let mut q = q0.to_vec();
+    let mut q_prev = q0.to_vec();
+    let mut q_pred = q0.to_vec();
+    for k in 1..targets.len() {
+        q_prev.copy_from_slice(&out[(k - 1) * n..k * n]);
+        if k >= 2 {
+            let before = &out[(k - 2) * n..(k - 1) * n];
+            for (i, d) in chain.dofs.iter().enumerate() {
+                q_pred[i] = (2.0 * q_prev[i] - before[i]).clamp(d.lower, d.upper);
+            }
+        } else {
+            q_pred.copy_from_slice(&q_prev);
+        }
+        if let Some(reason) = track(
+            chain,
+            p,
+            &sw,
+            &targets[k - 1],
+            &targets[k],
+            &q_prev,
+            &q_pred,
+            &mut q,
+            data,
+        ) {
+            return Err(TrajectoryFailure { step: k, reason });
+        }
+        out.extend_from_slice(&q);
+    }
+    Ok(out)
+}
+
+/// Up to `n` distinct IK branches for `targets[0]` (different elbow / redundancy
+/// choices), each followed along the trajectory. Branch 0 starts from `seed`; the
+/// others from seeded random restarts. Solutions count as distinct when some joint
+/// differs by more than 0.5 rad. Deterministic for a given `p.seed`.
+pub fn solve_branches(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    seed: &[f64],
+    n: usize,
+    data: &mut IkData,
+) -> Vec<Branch> {
+    let Some(first) = targets.first() else {
+        return Vec::new();
+    };
+    let mut starts: Vec<Vec<f64>> = Vec::new();
+    let mut rng = Rng::new(p.seed ^ 0x5EED_B4A4_C4E5);
+    let tries = 8 * n.max(1);
+    let mut cold = p.clone();
+    for t in 0..tries {
+        if starts.len() >= n {
+            break;
+        }
+        let s: Vec<f64> = if t == 0 {
+            seed.to_vec()
+        } else {
+            chain
+                .dofs
+                .iter()
+                .map(|d| {
+                    let (lo, hi) = super::solve::sample_range(d.lower, d.upper);
+                    rng.uniform(lo, hi)
+                })
+                .collect()
+        };
+        cold.seed = rng.next_u64();
+        let r = solve(chain, &cold, first, &s, data);
+        if r.converged
+            && !starts
+                .iter()
+                .any(|o| o.iter().zip(&r.q).all(|(a, b)| (a - b).abs() <= 0.5))
+        {
+            starts.push(r.q);
+        }
+    }
+    if starts.is_empty() {
+        // report the failure of the first pose through the normal path
+        return vec![Branch {
+            q0: seed.to_vec(),
+            trajectory: solve_trajectory(chain, p, targets, seed, data),
+        }];
+    }
+    starts
+        .into_iter()
+        .map(|q0| {
+            let trajectory = follow(chain, p, targets, &q0, data);
+            Branch { q0, trajectory }
+        })
+        .collect()
+}

@@ -1,0 +1,136 @@
+//! `postgrasp ik` and `postgrasp bench ik` as a script would use them.
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_postgrasp"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const PANDA: [&str; 6] = [
+    "--urdf",
+    "assets/robots/panda/panda.urdf",
+    "--base",
+    "panda_link0",
+    "--tip",
+    "panda_hand_tcp",
+];
+
+#[test]
+fn json_solution_round_trips_through_fk() {
+    let mut a = vec!["ik"];
+    a.extend(PANDA);
+    a.extend(["--pose", "0.45,-0.1,0.4,1,0,0,0", "--json"]);
+    let (rc, out, err) = run(&a);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "converged",
+        "q",
+        "position_error",
+        "rotation_error",
+        "iterations",
+        "restarts",
+    ] {
+        assert!(v.get(k).is_some(), "{k}");
+    }
+    assert_eq!(v["converged"], true);
+    let q: Vec<String> = v["q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+    let qs = q.join(",");
+    let mut f = vec!["fk"];
+    f.extend(PANDA);
+    f.extend(["--q", qs.as_str(), "--json"]);
+    let (rc, out, _) = run(&f);
+    assert_eq!(rc, 0);
+    let m: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let x = m["matrix"][0][3].as_f64().unwrap();
+    let z = m["matrix"][2][3].as_f64().unwrap();
+    assert!((x - 0.45).abs() < 1e-6 && (z - 0.4).abs() < 1e-6);
+}
+
+#[test]
+fn unreachable_exits_zero_with_converged_false() {
+    let mut a = vec!["ik"];
+    a.extend(PANDA);
+    a.extend(["--pose", "3,0,0.4,0,0,0,1", "--restarts", "3", "--json"]);
+    let (rc, out, _) = run(&a);
+    assert_eq!(rc, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["converged"], false);
+}
+
+#[test]
+fn bad_input_is_named() {
+    let cases: [(&[&str], &str); 5] = [
+        (&["--pose", "0.4,0,0.4,1,0,0"], "expected 7 numbers"),
+        (&["--pose", "0.4,0,0.4,0,0,0,0"], "zero length"),
+        (&["--pose", "0.4,0,q,1,0,0,0"], "'q'"),
+        (&["--pose", "0.4,0,0.4,1,0,0,0", "--seed", "0,0"], "--seed"),
+        (
+            &["--pose", "0.4,0,0.4,1,0,0,0", "--mode", "sideways"],
+            "sideways",
+        ),
+    ];
+    for (extra, needle) in cases {
+        let mut a = vec!["ik"];
+        a.extend(PANDA);
+        a.extend_from_slice(extra);
+        let (rc, out, err) = run(&a);
+        assert_ne!(rc, 0, "{a:?}");
+        assert!(out.is_empty());
+        assert!(err.contains(needle), "{a:?}: {err}");
+    }
+}
+
+#[test]
+fn planar_ik_with_negative_seed() {
+    let (rc, out, err) = run(&[
+        "ik",
+        "--urdf",
+        "assets/robots/planar3/planar3.urdf",
+        "--base",
+        "base",
+        "--tip",
+        "tool",
+        "--pose",
+        "-0.5,0.6,0,0,0,0.3826834,0.9238795",
+        "--mode",
+        "planar",
+        "--seed",
+        "-0.1,0.2,0.1",
+        "--json",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["converged"], true);
+}
+
+#[test]
+fn bench_ik_json_small() {
+    let (rc, out, err) = run(&[
+        "bench",
+        "ik",
+        "--samples",
+        "50",
+        "--trajectories",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["cold_success_percent"].as_f64().unwrap() > 90.0);
+    assert!(v["ik_samples_per_s_all_cores"].as_f64().unwrap() > 0.0);
+}
