@@ -79,6 +79,16 @@ pub enum Error {
     /// A body-point specification cannot be used.
     #[error("body points: {0}")]
     BodyPoints(String),
+    /// A scene file (or a file it names) is invalid: which file, which key, what was expected.
+    #[error("{}: {key}: {message}", file.display())]
+    Scene {
+        file: PathBuf,
+        key: String,
+        message: String,
+    },
+    /// A cost batch or backend cannot run.
+    #[error("cost backend: {0}")]
+    Backend(String),
     /// A request or argument is invalid.
     #[error("{0}")]
     Invalid(String),

@@ -6,6 +6,11 @@ pub mod error;
 pub mod robot;
 
 pub use error::{Error, Result};
+pub mod batch;
 pub mod bench;
+pub mod cost;
 pub mod ik;
+pub mod report;
 pub mod rng;
+pub mod scene;
+pub mod sweep;

@@ -5,8 +5,13 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
+use postgrasp::cost::CostBackend;
+use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::ik::{self, IkMode, IkParams};
+use postgrasp::report;
 use postgrasp::robot::{Chain, Pose, pose_to_matrix};
+use postgrasp::scene::Scene;
+use postgrasp::sweep::{self, SweepOptions};
 
 #[derive(Parser)]
 #[command(
@@ -72,6 +77,40 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         rng_seed: u64,
         /// Print JSON: {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Score every grasp of a scene and rank them (the main job).
+    Sweep {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Cost backend: cpu.
+        #[arg(long, default_value = "cpu")]
+        backend: String,
+        /// Write the JSON report to FILE, or to stdout with `-` (then no table).
+        #[arg(long)]
+        json: Option<String>,
+        /// Write one CSV row per grasp to FILE.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Show only the best N grasps in the table.
+        #[arg(long)]
+        top: Option<usize>,
+        /// Include each grasp's joint trajectory in the JSON (chain order, base to tip).
+        #[arg(long)]
+        emit_joints: bool,
+        /// Include each grasp's per-step cost profile in the JSON.
+        #[arg(long)]
+        profile: bool,
+        /// No progress bar, no table (errors and warnings still go to stderr).
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scene without running it.
+    Check {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Print a JSON summary.
         #[arg(long)]
         json: bool,
     },
@@ -271,6 +310,111 @@ fn print_timing(name: &str, t: &postgrasp::bench::Timing) {
     );
 }
 
+struct SweepArgs {
+    scene: PathBuf,
+    backend: String,
+    json: Option<String>,
+    csv: Option<PathBuf>,
+    top: Option<usize>,
+    emit_joints: bool,
+    profile: bool,
+    quiet: bool,
+}
+
+fn make_backend(name: &str) -> Result<Box<dyn CostBackend>> {
+    match name {
+        "cpu" => Ok(Box::new(CpuBackend::new())),
+        other => bail!("--backend: '{other}' is not one of cpu"),
+    }
+}
+
+fn sweep_cmd(a: SweepArgs) -> Result<()> {
+    let mut backend = make_backend(&a.backend)?;
+    let t = std::time::Instant::now();
+    let scene = Scene::load(&a.scene)?;
+    let parse_s = t.elapsed().as_secs_f64();
+    let opts = SweepOptions {
+        profile: a.profile,
+        emit_joints: a.emit_joints,
+        progress: !a.quiet,
+    };
+    let mut report = sweep::run(&scene, backend.as_mut(), &opts)?;
+    report.timing.shift_insert(0, "parse".into(), parse_s);
+    if let Some(t) = report.timing.get_mut("total") {
+        *t += parse_s;
+    }
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    // render everything before writing anything, so a failure leaves nothing half-done
+    let json = serde_json::to_string_pretty(&report)?;
+    if let Some(path) = &a.csv {
+        report::write_atomic(path, report::csv(&report).as_bytes())?;
+    }
+    match a.json.as_deref() {
+        Some("-") => println!("{json}"),
+        Some(path) => {
+            report::write_atomic(std::path::Path::new(path), json.as_bytes())?;
+            if !a.quiet {
+                print!("{}", report::table(&report, a.top));
+            }
+        }
+        None => {
+            if !a.quiet {
+                println!(
+                    "{}: {} grasps, {} samples, {} body points, {} obstacles; cost by {}",
+                    a.scene.display(),
+                    report.grasps.len(),
+                    report.samples,
+                    report.body_points,
+                    report.obstacles.len(),
+                    report.backend
+                );
+                print!("{}", report::table(&report, a.top));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_cmd(path: &std::path::Path, json: bool) -> Result<()> {
+    let s = Scene::load(path)?;
+    let smallest = s
+        .obstacles
+        .iter()
+        .map(|o| o.min_dimension)
+        .fold(f64::INFINITY, f64::min);
+    if json {
+        let out = serde_json::json!({
+            "ok": true,
+            "scene": path.display().to_string(),
+            "urdf": s.urdf.display().to_string(),
+            "dof": s.chain.dof(),
+            "body_points": s.body_points.len(),
+            "samples": s.trajectory.len(),
+            "grasps": s.grasps.len(),
+            "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "planes": o.planes.len()})).collect::<Vec<_>>(),
+            "smallest_obstacle_dimension": smallest.is_finite().then_some(smallest),
+            "delta": s.delta,
+            "ik_branches": s.branches,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{}: ok: {} ({} dof), {} body points, {} samples, {} grasps, {} obstacles, delta {}",
+            path.display(),
+            s.urdf.display(),
+            s.chain.dof(),
+            s.body_points.len(),
+            s.trajectory.len(),
+            s.grasps.len(),
+            s.obstacles.len(),
+            s.delta
+        );
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fk {
@@ -304,6 +448,26 @@ fn run(cli: Cli) -> Result<()> {
             rng_seed,
             json,
         }),
+        Command::Sweep {
+            scene,
+            backend,
+            json,
+            csv,
+            top,
+            emit_joints,
+            profile,
+            quiet,
+        } => sweep_cmd(SweepArgs {
+            scene,
+            backend,
+            json,
+            csv,
+            top,
+            emit_joints,
+            profile,
+            quiet,
+        }),
+        Command::Check { scene, json } => check_cmd(&scene, json),
         Command::Bench {
             what: BenchWhat::Ik,
             urdf,

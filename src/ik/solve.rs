@@ -16,6 +16,7 @@ pub struct IkData {
     pub(crate) dq: Vec<f64>,
     pub(crate) z: Vec<f64>,
     pub(crate) best: Vec<f64>,
+    pub(crate) accepted: Vec<f64>,
     /// LM iterations (FK evaluations) run with this scratch so far; a statistic.
     pub iterations: u64,
 }
@@ -29,6 +30,7 @@ impl IkData {
             dq: vec![0.0; n],
             z: vec![0.0; n],
             best: vec![0.0; n],
+            accepted: vec![0.0; n],
             iterations: 0,
         }
     }
@@ -137,28 +139,54 @@ pub(crate) fn attempt(
     ns: Option<Nullspace>,
     data: &mut IkData,
 ) -> (bool, f64, f64, usize) {
-    let mut last = (f64::INFINITY, f64::INFINITY);
-    let mut prev_e = f64::INFINITY;
+    // Tracking (with a null-space objective) uses strict Levenberg–Marquardt
+    // acceptance: a step that raises the error is taken back and the damping
+    // multiplier `mu` grows tenfold; accepted steps shrink it again. That keeps a
+    // trajectory on its branch near singularities. Single-pose solves take every step
+    // (mu = 1) and stop when the error stalls: a restart explores better than a
+    // cautious descent into a local minimum.
+    let strict = ns.is_some();
+    let mut mu = 1.0f64;
     let mut stalls = 0;
+    let mut accepted_e = f64::INFINITY;
+    data.accepted.copy_from_slice(q);
     for it in 0..p.max_iterations {
         data.iterations += 1;
         chain.forward_moving(q, &mut data.chain);
-        let tip = chain.tip_from_data(&data.chain);
-        let (e, pe, re) = task_error(target, &tip, sw);
-        last = (pe, re);
+        let mut tip = chain.tip_from_data(&data.chain);
+        let (mut e, mut pe, mut re) = task_error(target, &tip, sw);
         if pe <= p.tol_position && re <= p.tol_rotation {
             return (true, pe, re, it);
         }
-        let big_e = 0.5 * e.norm_squared();
-        if big_e > 0.999 * prev_e {
-            stalls += 1;
-            if stalls >= 3 {
+        let mut big_e = 0.5 * e.norm_squared();
+        if !strict {
+            if big_e > 0.999 * accepted_e {
+                stalls += 1;
+                if stalls >= 3 {
+                    return (false, pe, re, it + 1);
+                }
+            } else {
+                stalls = 0;
+            }
+            accepted_e = big_e;
+        } else if big_e > accepted_e {
+            mu *= 10.0;
+            if mu > 1e6 {
+                q.copy_from_slice(&data.accepted);
+                chain.forward_moving(q, &mut data.chain);
+                let (_, pe, re) = task_error(target, &chain.tip_from_data(&data.chain), sw);
                 return (false, pe, re, it + 1);
             }
+            q.copy_from_slice(&data.accepted);
+            chain.forward_moving(q, &mut data.chain);
+            tip = chain.tip_from_data(&data.chain);
+            (e, pe, re) = task_error(target, &tip, sw);
+            big_e = 0.5 * e.norm_squared();
         } else {
-            stalls = 0;
+            accepted_e = big_e;
+            data.accepted.copy_from_slice(q);
+            mu = (mu * 0.1).max(1.0);
         }
-        prev_e = big_e;
         // geometric Jacobian of the tip, rows scaled by the weights, column-major 6 x n
         let tip_moving = chain.links[chain.tip_index()].moving;
         let jac = data.chain.jacobian.as_mut_slice();
@@ -196,7 +224,7 @@ pub(crate) fn attempt(
                 a[(r, c)] = a[(c, r)];
             }
         }
-        let lambda = big_e + p.damping;
+        let lambda = mu * (big_e + p.damping);
         for d in 0..6 {
             a[(d, d)] += lambda;
         }
@@ -254,7 +282,6 @@ pub(crate) fn attempt(
     if pe <= p.tol_position && re <= p.tol_rotation {
         return (true, pe, re, p.max_iterations);
     }
-    let _ = last;
     (false, pe, re, p.max_iterations)
 }
 

@@ -1,0 +1,77 @@
+//! The paper's cost (eq. 11-13) over a packed batch, behind one backend interface.
+//!
+//! For body point `b` with radius `r` and obstacle `i` with planes `(n_h, o_h)`:
+//! `dhat_h = n_h . b - o_h - r`, `d_i = sum_h (dhat_h + |dhat_h|) = 2 sum_h max(dhat_h, 0)`,
+//! and a row's cost is `J = sum_k sum_j sum_i 1 / (d_i + delta)`. A sample (one step,
+//! body point and obstacle) collides exactly when `d_i = 0`. A backend changes who
+//! computes, never what is computed.
+
+pub mod cpu;
+
+use std::sync::Arc;
+
+use crate::batch::{Batch, PackedObstacles};
+use crate::error::Result;
+
+/// Cost tunables.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostParams {
+    /// `1/delta` is the largest cost one sample adds (1/m). Default 0.01 m.
+    pub delta: f64,
+    /// Also return the per-step cost profile of each row.
+    pub profile: bool,
+}
+
+impl Default for CostParams {
+    fn default() -> Self {
+        Self {
+            delta: 0.01,
+            profile: false,
+        }
+    }
+}
+
+/// The first collision of a row: smallest step, then body point, then obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct CollisionIndex {
+    pub step: u32,
+    pub point: u32,
+    pub obstacle: u32,
+}
+
+/// The cost of one row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RowCost {
+    /// `J` (1/m).
+    pub cost: f64,
+    /// Samples (step, point, obstacle) with `d = 0`.
+    pub colliding_samples: u64,
+    /// Smallest `d / 2` over all samples (m): 0 inside an obstacle, +inf with none.
+    pub min_half_d: f64,
+    /// First collision, if any.
+    pub first_collision: Option<CollisionIndex>,
+    /// Per-step cost, when asked for.
+    pub profile: Option<Vec<f64>>,
+}
+
+/// A cost backend: load a batch once (it stays resident), then score it against any
+/// number of obstacle sets. Joint trajectories do not depend on obstacles, so live
+/// re-scoring only sends planes again.
+pub trait CostBackend {
+    /// Who computes: "cpu (rayon, N threads)", or the adapter's name.
+    fn name(&self) -> String;
+    /// Make `batch` the resident batch.
+    fn load(&mut self, batch: Arc<Batch>) -> Result<()>;
+    /// Score the resident batch against `obstacles`.
+    fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>>;
+    /// `load` then `score`.
+    fn evaluate(
+        &mut self,
+        batch: Arc<Batch>,
+        obstacles: &PackedObstacles,
+        params: &CostParams,
+    ) -> Result<Vec<RowCost>> {
+        self.load(batch)?;
+        self.score(obstacles, params)
+    }
+}

@@ -1,0 +1,784 @@
+//! Scenes: the TOML file format, validated into poses, trajectories, grasps and obstacles.
+//!
+//! Every error names the file, the key (a path such as `obstacles[2].box.size`, with the
+//! line where the TOML parser gives one) and what was expected.
+
+mod obstacles;
+pub mod spec;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+pub use obstacles::{Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes};
+use spec::{PoseSpec, SceneSpec};
+
+use crate::error::{Error, Result};
+use crate::ik::{IkMode, IkParams};
+use crate::robot::{
+    BodyPointParams, BodyPointSet, Chain, ExplicitPoint, PointRule, Pose, RadiusRule,
+};
+
+/// A grasp candidate: the TCP pose in the object frame (the paper's `c x_g`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grasp {
+    pub name: String,
+    pub object_from_grasp: Pose,
+}
+
+/// A validated scene. Built by [`Scene::load`]; everything in it has been checked.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The scene file.
+    pub path: PathBuf,
+    /// The URDF, resolved relative to the scene file.
+    pub urdf: PathBuf,
+    pub chain: Chain,
+    pub world_from_base: Pose,
+    pub body_points: BodyPointSet,
+    /// `world_from_object(k)`, k = 0..K.
+    pub trajectory: Vec<Pose>,
+    pub grasps: Vec<Grasp>,
+    pub obstacles: Vec<Obstacle>,
+    /// `1/delta` is the largest cost one sample adds.
+    pub delta: f64,
+    pub ik: IkParams,
+    /// IK branches per grasp.
+    pub branches: usize,
+    /// Seed for the first sample's IK.
+    pub ik_seed: Vec<f64>,
+    /// Warn on the paper's sampling rule.
+    pub sampling_check: bool,
+    /// Resample automatically when the rule fails.
+    pub resample: bool,
+}
+
+/// Context for error messages: the file being read.
+pub(crate) struct Ctx<'a> {
+    pub file: &'a Path,
+}
+
+impl Ctx<'_> {
+    pub fn err(&self, key: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::Scene {
+            file: self.file.to_path_buf(),
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    pub fn finite(&self, key: &str, v: &[f64]) -> Result<()> {
+        match v.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(self.err(
+                key,
+                format!("element {} is {}, expected a finite number", i + 1, v[i]),
+            )),
+        }
+    }
+
+    pub fn pose(&self, key: &str, p: &PoseSpec) -> Result<Pose> {
+        self.finite(&format!("{key}.xyz"), &p.xyz)?;
+        let rot = match (p.rpy, p.quat) {
+            (Some(_), Some(_)) => return Err(self.err(key, "give rpy or quat, not both")),
+            (Some(rpy), None) => {
+                self.finite(&format!("{key}.rpy"), &rpy)?;
+                Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2])
+            }
+            (None, Some(q)) => {
+                self.finite(&format!("{key}.quat"), &q)?;
+                quat_rotation(q)
+                    .ok_or_else(|| self.err(format!("{key}.quat"), "zero-length quaternion"))?
+            }
+            (None, None) => Rotation3::identity(),
+        };
+        Ok(Pose::from_parts(
+            Translation3::from(Vector3::from(p.xyz)),
+            rot,
+        ))
+    }
+}
+
+/// Rotation of a ROS-order quaternion `[x, y, z, w]`, normalised; `None` if zero.
+pub fn quat_rotation(q: [f64; 4]) -> Option<Rotation3<f64>> {
+    let v = nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
+    if v.norm() < 1e-12 || !v.norm().is_finite() {
+        return None;
+    }
+    Some(UnitQuaternion::from_quaternion(v).to_rotation_matrix())
+}
+
+/// Parse `x,y,z,qx,qy,qz,qw` rows (CSV; an optional leading name column; a header row
+/// is allowed). Returns (name, pose) per row.
+pub(crate) fn pose_rows(
+    ctx: &Ctx,
+    text: &str,
+    key: &str,
+    names: bool,
+) -> Result<Vec<(Option<String>, Pose)>> {
+    let mut out = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
+        let (name, nums) = if names && cells.len() == 8 {
+            (Some(cells[0].to_string()), &cells[1..])
+        } else {
+            (None, &cells[..])
+        };
+        let parsed: std::result::Result<Vec<f64>, _> =
+            nums.iter().map(|c| c.parse::<f64>()).collect();
+        let Ok(v) = parsed else {
+            if out.is_empty() && ln == 0 {
+                continue; // a header row
+            }
+            let bad = nums
+                .iter()
+                .position(|c| c.parse::<f64>().is_err())
+                .unwrap_or(0);
+            return Err(ctx.err(
+                format!("{key} row {}", ln + 1),
+                format!(
+                    "column {} ('{}') is not a number",
+                    bad + 1 + name.is_some() as usize,
+                    nums[bad]
+                ),
+            ));
+        };
+        if v.len() != 7 {
+            return Err(ctx.err(
+                format!("{key} row {}", ln + 1),
+                format!(
+                    "expected 7 numbers x,y,z,qx,qy,qz,qw{}, got {}",
+                    if names {
+                        " (after an optional name)"
+                    } else {
+                        ""
+                    },
+                    v.len()
+                ),
+            ));
+        }
+        ctx.finite(&format!("{key} row {}", ln + 1), &v)?;
+        let rot = quat_rotation([v[3], v[4], v[5], v[6]])
+            .ok_or_else(|| ctx.err(format!("{key} row {}", ln + 1), "zero-length quaternion"))?;
+        out.push((
+            name,
+            Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
+        ));
+    }
+    Ok(out)
+}
+
+/// Samples spaced evenly along waypoints: length `|dp| + w * angle`, translation
+/// linear, rotation by slerp.
+pub fn resample_waypoints(way: &[Pose], samples: usize, rotation_weight: f64) -> Vec<Pose> {
+    let seg: Vec<f64> = way
+        .windows(2)
+        .map(|w| {
+            (w[1].translation.vector - w[0].translation.vector).norm()
+                + rotation_weight * (w[0].rotation.inverse() * w[1].rotation).angle()
+        })
+        .collect();
+    let total: f64 = seg.iter().sum();
+    let uniform = total.is_nan() || total <= 0.0;
+    let n_seg = seg.len();
+    (0..samples)
+        .map(|k| {
+            let f = k as f64 / (samples - 1) as f64;
+            let (i, t) = if uniform {
+                let x = f * n_seg as f64;
+                let i = (x.floor() as usize).min(n_seg - 1);
+                (i, x - i as f64)
+            } else {
+                let target = f * total;
+                let mut acc = 0.0;
+                let mut pick = (n_seg - 1, 1.0);
+                for (i, l) in seg.iter().enumerate() {
+                    if target <= acc + l || i == n_seg - 1 {
+                        pick = (
+                            i,
+                            if *l > 0.0 {
+                                ((target - acc) / l).clamp(0.0, 1.0)
+                            } else {
+                                0.0
+                            },
+                        );
+                        break;
+                    }
+                    acc += l;
+                }
+                pick
+            };
+            interpolate(&way[i], &way[i + 1], t)
+        })
+        .collect()
+}
+
+/// Linear translation and slerp rotation between two poses.
+pub fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
+    let tr = a.translation.vector.lerp(&b.translation.vector, t);
+    Pose::from_parts(Translation3::from(tr), a.rotation.slerp(&b.rotation, t))
+}
+
+/// Insert `factor - 1` interpolated poses between consecutive samples.
+pub fn refine(traj: &[Pose], factor: usize) -> Vec<Pose> {
+    let mut out = Vec::with_capacity((traj.len() - 1) * factor + 1);
+    for w in traj.windows(2) {
+        for s in 0..factor {
+            out.push(interpolate(&w[0], &w[1], s as f64 / factor as f64));
+        }
+    }
+    if let Some(last) = traj.last() {
+        out.push(*last);
+    }
+    out
+}
+
+fn frame_from_z_x(z: Vector3<f64>, x: Vector3<f64>) -> Rotation3<f64> {
+    let z = z.normalize();
+    let x = (x - z * z.dot(&x)).normalize();
+    let y = z.cross(&x);
+    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]))
+}
+
+fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![0.5 * (a + b)];
+    }
+    (0..n)
+        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+impl Scene {
+    /// Read and validate a scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Validate scene text; `path` names it in errors and anchors relative paths.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Scene> {
+        let ctx = Ctx { file: path };
+        let spec: SceneSpec = toml::from_str(text).map_err(|e| {
+            let msg = e.message().to_string();
+            let line = e
+                .span()
+                .map(|s| {
+                    format!(
+                        "line {}",
+                        text[..s.start.min(text.len())].lines().count().max(1)
+                    )
+                })
+                .unwrap_or_default();
+            ctx.err(line, msg)
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let resolve = |p: &str| -> PathBuf {
+            let p = Path::new(p);
+            if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                dir.join(p)
+            }
+        };
+
+        // robot
+        let urdf = resolve(&spec.robot.urdf);
+        if !urdf.exists() {
+            return Err(ctx.err("robot.urdf", format!("no such file '{}'", urdf.display())));
+        }
+        let chain = Chain::from_urdf_file(&urdf, &spec.robot.base, &spec.robot.tip)?;
+        let world_from_base = ctx.pose("robot.base_pose", &spec.robot.base_pose)?;
+
+        // body points
+        let bp = &spec.body_points;
+        let radius = match &bp.radius {
+            None => RadiusRule::Zero,
+            Some(toml::Value::Float(r)) => RadiusRule::Fixed(*r),
+            Some(toml::Value::Integer(r)) => RadiusRule::Fixed(*r as f64),
+            Some(toml::Value::String(s)) if s == "collision" => RadiusRule::FromCollision,
+            Some(v) => {
+                return Err(ctx.err(
+                    "body_points.radius",
+                    format!("expected a number (m) or \"collision\", got {v}"),
+                ));
+            }
+        };
+        if let RadiusRule::Fixed(r) = radius
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return Err(ctx.err("body_points.radius", format!("{r} must be finite and >= 0")));
+        }
+        let rule = match bp.rule.as_str() {
+            "paper" => PointRule::Paper,
+            "collision" => PointRule::Collision,
+            "per_segment" => PointRule::PerSegment(bp.per_segment.ok_or_else(|| {
+                ctx.err(
+                    "body_points.per_segment",
+                    "rule \"per_segment\" needs per_segment = N",
+                )
+            })?),
+            "explicit" => {
+                if bp.points.is_empty() {
+                    return Err(ctx.err(
+                        "body_points.points",
+                        "rule \"explicit\" needs at least one point",
+                    ));
+                }
+                let mut list = Vec::new();
+                for (i, p) in bp.points.iter().enumerate() {
+                    ctx.finite(&format!("body_points.points[{i}].offset"), &p.offset)?;
+                    list.push(ExplicitPoint {
+                        link: p.link.clone(),
+                        offset: p.offset,
+                        radius: p.radius,
+                    });
+                }
+                PointRule::Explicit(list)
+            }
+            other => {
+                return Err(ctx.err(
+                    "body_points.rule",
+                    format!("'{other}' is not one of paper, per_segment, collision, explicit"),
+                ));
+            }
+        };
+        let params = BodyPointParams {
+            rule,
+            radius,
+            sample_spacing: bp.sample_spacing.unwrap_or(0.005),
+        };
+        let body_points = BodyPointSet::new(&chain, &params)
+            .map_err(|e| ctx.err("body_points", e.to_string()))?;
+        if body_points.is_empty() {
+            return Err(ctx.err("body_points", "no body points"));
+        }
+
+        // trajectory
+        let t = &spec.trajectory;
+        let given = [
+            !t.waypoints.is_empty(),
+            !t.poses.is_empty(),
+            t.csv.is_some(),
+        ];
+        if given.iter().filter(|g| **g).count() != 1 {
+            return Err(ctx.err(
+                "trajectory",
+                "give exactly one of waypoints (with samples), poses, csv",
+            ));
+        }
+        let trajectory = if !t.waypoints.is_empty() {
+            let way: Vec<Pose> = t
+                .waypoints
+                .iter()
+                .enumerate()
+                .map(|(i, w)| ctx.pose(&format!("trajectory.waypoints[{i}]"), w))
+                .collect::<Result<_>>()?;
+            if way.len() < 2 {
+                return Err(ctx.err("trajectory.waypoints", "need at least 2 waypoints"));
+            }
+            let samples = t
+                .samples
+                .ok_or_else(|| ctx.err("trajectory.samples", "waypoints need a sample count"))?;
+            if samples < 2 {
+                return Err(ctx.err(
+                    "trajectory.samples",
+                    format!("need at least 2 samples, got {samples}"),
+                ));
+            }
+            let w = t.rotation_weight.unwrap_or(0.1);
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ctx.err(
+                    "trajectory.rotation_weight",
+                    "must be finite and >= 0 (m/rad)",
+                ));
+            }
+            resample_waypoints(&way, samples, w)
+        } else if !t.poses.is_empty() {
+            if t.samples.is_some() {
+                return Err(ctx.err("trajectory.samples", "samples applies to waypoints only"));
+            }
+            t.poses
+                .iter()
+                .enumerate()
+                .map(|(i, w)| ctx.pose(&format!("trajectory.poses[{i}]"), w))
+                .collect::<Result<_>>()?
+        } else {
+            let file = resolve(t.csv.as_deref().unwrap_or_default());
+            let text = std::fs::read_to_string(&file).map_err(|e| {
+                ctx.err(
+                    "trajectory.csv",
+                    format!("cannot read '{}': {e}", file.display()),
+                )
+            })?;
+            let fctx = Ctx { file: &file };
+            pose_rows(&fctx, &text, "trajectory", false)?
+                .into_iter()
+                .map(|(_, p)| p)
+                .collect()
+        };
+        if trajectory.len() < 2 {
+            return Err(ctx.err(
+                "trajectory",
+                format!("need at least 2 samples, got {}", trajectory.len()),
+            ));
+        }
+
+        // grasps
+        let mut grasps = Vec::new();
+        for (i, g) in spec.grasps.iter().enumerate() {
+            grasps.push(Grasp {
+                name: g
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("g{}", grasps.len() + 1)),
+                object_from_grasp: ctx.pose(&format!("grasps[{i}].pose"), &g.pose)?,
+            });
+        }
+        for (i, s) in spec.grasp_sweeps.iter().enumerate() {
+            let key = format!("grasp_sweeps[{i}]");
+            grasps.extend(sweep_grasps(&ctx, &key, s)?);
+        }
+        for (i, f) in spec.grasp_files.iter().enumerate() {
+            let file = resolve(f);
+            let text = std::fs::read_to_string(&file).map_err(|e| {
+                ctx.err(
+                    format!("grasp_files[{i}]"),
+                    format!("cannot read '{}': {e}", file.display()),
+                )
+            })?;
+            let fctx = Ctx { file: &file };
+            let rows = if file.extension().is_some_and(|e| e == "json") {
+                json_grasps(&fctx, &text)?
+            } else {
+                pose_rows(&fctx, &text, "grasps", true)?
+            };
+            if rows.is_empty() {
+                return Err(fctx.err("grasps", "the file holds no grasps"));
+            }
+            let stem = file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            for (k, (name, pose)) in rows.into_iter().enumerate() {
+                grasps.push(Grasp {
+                    name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
+                    object_from_grasp: pose,
+                });
+            }
+        }
+        if grasps.is_empty() {
+            return Err(ctx.err(
+                "grasps",
+                "no grasps: give grasps, grasp_sweeps or grasp_files",
+            ));
+        }
+
+        // obstacles
+        let mut obstacles = Vec::new();
+        for (i, o) in spec.obstacles.iter().enumerate() {
+            let key = format!("obstacles[{i}] ('{}')", o.name);
+            let kinds = [o.box_.is_some(), o.planes.is_some(), o.hull.is_some()];
+            if kinds.iter().filter(|k| **k).count() != 1 {
+                return Err(ctx.err(&key, "give exactly one of box, planes, hull"));
+            }
+            let (planes, min_dimension) = if let Some(b) = &o.box_ {
+                ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
+                ctx.finite(&format!("{key}.box.size"), &b.size)?;
+                ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
+                if b.size.iter().any(|s| *s <= 0.0) {
+                    return Err(ctx.err(
+                        format!("{key}.box.size"),
+                        format!("{:?}: every edge must be > 0", b.size),
+                    ));
+                }
+                let rot = Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]);
+                (
+                    box_planes(b.centre, b.size, &rot),
+                    b.size.iter().cloned().fold(f64::INFINITY, f64::min),
+                )
+            } else if let Some(rows) = &o.planes {
+                if rows.is_empty() {
+                    return Err(ctx.err(format!("{key}.planes"), "need at least one plane"));
+                }
+                let planes =
+                    normalise_planes(rows).map_err(|m| ctx.err(format!("{key}.planes"), m))?;
+                let w = min_width_of_planes(&planes)
+                    .map_err(|m| ctx.err(format!("{key}.planes"), m))?;
+                (planes, w)
+            } else {
+                let pts = o.hull.as_deref().unwrap_or_default();
+                for (k, p) in pts.iter().enumerate() {
+                    ctx.finite(&format!("{key}.hull[{k}]"), p)?;
+                }
+                hull_planes(pts).map_err(|m| ctx.err(format!("{key}.hull"), m))?
+            };
+            if obstacles.iter().any(|x: &Obstacle| x.name == o.name) {
+                return Err(ctx.err(&key, format!("two obstacles are named '{}'", o.name)));
+            }
+            obstacles.push(Obstacle {
+                name: o.name.clone(),
+                planes,
+                min_dimension,
+            });
+        }
+
+        // cost and IK
+        let delta = spec.cost.delta.unwrap_or(0.01);
+        if !(delta.is_finite() && delta > 0.0) {
+            return Err(ctx.err("cost.delta", format!("{delta} must be finite and > 0")));
+        }
+        let ik = &spec.ik;
+        let mode = match ik.mode.as_deref().unwrap_or("full") {
+            "full" => IkMode::Full,
+            "position" => IkMode::Position,
+            "planar" => IkMode::Planar,
+            m => {
+                return Err(ctx.err(
+                    "ik.mode",
+                    format!("'{m}' is not one of full, position, planar"),
+                ));
+            }
+        };
+        let tol = ik.tolerance.unwrap_or(1e-6);
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(ctx.err("ik.tolerance", format!("{tol} must be finite and > 0")));
+        }
+        let step = ik.max_joint_step.unwrap_or(0.3);
+        if !(step.is_finite() && step > 0.0) {
+            return Err(ctx.err(
+                "ik.max_joint_step",
+                format!("{step} must be finite and > 0"),
+            ));
+        }
+        let branches = ik.branches.unwrap_or(1);
+        if branches == 0 {
+            return Err(ctx.err("ik.branches", "must be at least 1"));
+        }
+        let ik_params = IkParams {
+            mode,
+            tol_position: tol,
+            tol_rotation: tol,
+            max_joint_step: step,
+            max_restarts: ik.restarts.unwrap_or(200),
+            seed: ik.rng_seed.unwrap_or(1),
+            ..IkParams::default()
+        };
+        let ik_seed = match &ik.seed {
+            Some(s) => {
+                chain
+                    .check_q(s)
+                    .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
+                s.clone()
+            }
+            None => chain
+                .dofs
+                .iter()
+                .map(|d| {
+                    let (lo, hi) = (
+                        d.lower.max(-std::f64::consts::PI),
+                        d.upper.min(std::f64::consts::PI),
+                    );
+                    0.5 * (lo + hi)
+                })
+                .collect(),
+        };
+
+        Ok(Scene {
+            path: path.to_path_buf(),
+            urdf,
+            chain,
+            world_from_base,
+            body_points,
+            trajectory,
+            grasps,
+            obstacles,
+            delta,
+            ik: ik_params,
+            branches,
+            ik_seed,
+            sampling_check: spec.sampling.check.unwrap_or(true),
+            resample: spec.sampling.resample.unwrap_or(false),
+        })
+    }
+}
+
+fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<(Option<String>, Pose)>> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Row {
+        name: Option<String>,
+        #[serde(default)]
+        xyz: [f64; 3],
+        rpy: Option<[f64; 3]>,
+        quat: Option<[f64; 4]>,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(untagged)]
+    enum File {
+        List(Vec<Row>),
+        Wrapped { grasps: Vec<Row> },
+    }
+    let f: File = serde_json::from_str(text)
+        .map_err(|e| ctx.err(format!("line {}", e.line()), e.to_string()))?;
+    let rows = match f {
+        File::List(r) | File::Wrapped { grasps: r } => r,
+    };
+    rows.into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let p = ctx.pose(
+                &format!("grasps[{i}]"),
+                &PoseSpec {
+                    xyz: r.xyz,
+                    rpy: r.rpy,
+                    quat: r.quat,
+                },
+            )?;
+            Ok((r.name, p))
+        })
+        .collect()
+}
+
+fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Result<Vec<Grasp>> {
+    let kinds = [s.line.is_some(), s.ring.is_some(), s.grid.is_some()];
+    if kinds.iter().filter(|k| **k).count() != 1 {
+        return Err(ctx.err(key, "give exactly one of line, ring, grid"));
+    }
+    let mut out = Vec::new();
+    if let Some(l) = &s.line {
+        let prefix = s.name.clone().unwrap_or_else(|| "line".into());
+        ctx.finite(&format!("{key}.line.from"), &l.from)?;
+        ctx.finite(&format!("{key}.line.to"), &l.to)?;
+        if l.count == 0 {
+            return Err(ctx.err(format!("{key}.line.count"), "must be at least 1"));
+        }
+        if l.orientation.xyz != [0.0; 3] {
+            return Err(ctx.err(
+                format!("{key}.line.orientation.xyz"),
+                "orientation takes rpy or quat only",
+            ));
+        }
+        let rot = ctx
+            .pose(&format!("{key}.line.orientation"), &l.orientation)?
+            .rotation;
+        let (a, b) = (Vector3::from(l.from), Vector3::from(l.to));
+        for (k, t) in linspace(0.0, 1.0, l.count).into_iter().enumerate() {
+            let t = if l.count == 1 { 0.0 } else { t };
+            out.push(Grasp {
+                name: format!("{prefix}-{}", k + 1),
+                object_from_grasp: Pose::from_parts(Translation3::from(a.lerp(&b, t)), rot),
+            });
+        }
+    } else if let Some(r) = &s.ring {
+        let prefix = s.name.clone().unwrap_or_else(|| "ring".into());
+        ctx.finite(&format!("{key}.ring.centre"), &r.centre)?;
+        let axis = Vector3::from(r.axis.unwrap_or([0.0, 0.0, 1.0]));
+        ctx.finite(&format!("{key}.ring.axis"), axis.as_slice())?;
+        if axis.norm() < 1e-12 {
+            return Err(ctx.err(format!("{key}.ring.axis"), "zero axis"));
+        }
+        if !(r.radius.is_finite() && r.radius >= 0.0) || r.count == 0 {
+            return Err(ctx.err(
+                format!("{key}.ring"),
+                "radius must be finite and >= 0, count >= 1",
+            ));
+        }
+        if let Some(a) = &r.approach
+            && a != "inward"
+        {
+            return Err(ctx.err(
+                format!("{key}.ring.approach"),
+                format!("'{a}': only \"inward\" is supported"),
+            ));
+        }
+        let a = axis.normalize();
+        let e1 = if a.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let e1 = (e1 - a * a.dot(&e1)).normalize();
+        let e2 = a.cross(&e1);
+        let span = r.span.unwrap_or(std::f64::consts::TAU);
+        let full = (span - std::f64::consts::TAU).abs() < 1e-9;
+        for k in 0..r.count {
+            let f = if full {
+                k as f64 / r.count as f64
+            } else if r.count == 1 {
+                0.0
+            } else {
+                k as f64 / (r.count - 1) as f64
+            };
+            let th = r.start_angle + span * f;
+            let radial = e1 * th.cos() + e2 * th.sin();
+            let pos = Vector3::from(r.centre) + radial * r.radius;
+            out.push(Grasp {
+                name: format!("{prefix}-{}", k + 1),
+                object_from_grasp: Pose::from_parts(
+                    Translation3::from(pos),
+                    frame_from_z_x(-radial, a),
+                ),
+            });
+        }
+    } else if let Some(g) = &s.grid {
+        let prefix = s.name.clone().unwrap_or_else(|| "grid".into());
+        ctx.finite(&format!("{key}.grid.size"), &g.size)?;
+        if g.size.iter().any(|v| *v <= 0.0) || g.counts.contains(&0) {
+            return Err(ctx.err(
+                format!("{key}.grid"),
+                "size edges must be > 0 and counts >= 1",
+            ));
+        }
+        let (sign, ax) = match g.face.as_str() {
+            "+x" => (1.0, 0),
+            "-x" => (-1.0, 0),
+            "+y" => (1.0, 1),
+            "-y" => (-1.0, 1),
+            "+z" => (1.0, 2),
+            "-z" => (-1.0, 2),
+            f => {
+                return Err(ctx.err(
+                    format!("{key}.grid.face"),
+                    format!("'{f}' is not one of +x -x +y -y +z -z"),
+                ));
+            }
+        };
+        let (u, v) = ((ax + 1) % 3, (ax + 2) % 3);
+        let mut n = Vector3::zeros();
+        n[ax] = sign;
+        let (mut eu, mut ev) = (Vector3::zeros(), Vector3::zeros());
+        eu[u] = 1.0;
+        ev[v] = 1.0;
+        let hu = 0.5 * g.size[u] - g.margin;
+        let hv = 0.5 * g.size[v] - g.margin;
+        if hu < 0.0 || hv < 0.0 {
+            return Err(ctx.err(
+                format!("{key}.grid.margin"),
+                "the margin leaves no room on the face",
+            ));
+        }
+        let mut k = 0;
+        for a in linspace(-hu, hu, g.counts[0]) {
+            for b in linspace(-hv, hv, g.counts[1]) {
+                k += 1;
+                let pos = n * (0.5 * g.size[ax] + g.standoff) + eu * a + ev * b;
+                out.push(Grasp {
+                    name: format!("{prefix}-{k}"),
+                    object_from_grasp: Pose::from_parts(
+                        Translation3::from(pos),
+                        frame_from_z_x(-n, eu),
+                    ),
+                });
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,236 @@
+//! The scene file as written (TOML), before validation. Unknown keys are rejected.
+
+use serde::{Deserialize, Serialize};
+
+/// A pose: `{ xyz = [x, y, z], rpy = [r, p, y] }` or `{ xyz = [..], quat = [x, y, z, w] }`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Translation (m). Default 0.
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw (rad), fixed axes: `R = Rz(y) Ry(p) Rx(r)`.
+    pub rpy: Option<[f64; 3]>,
+    /// Quaternion in ROS order (x, y, z, w); normalised on load.
+    pub quat: Option<[f64; 4]>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    pub robot: RobotSpec,
+    #[serde(default)]
+    pub body_points: BodyPointsSpec,
+    pub trajectory: TrajectorySpec,
+    #[serde(default)]
+    pub grasps: Vec<GraspSpec>,
+    #[serde(default)]
+    pub grasp_sweeps: Vec<GraspSweepSpec>,
+    #[serde(default)]
+    pub grasp_files: Vec<String>,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    #[serde(default)]
+    pub cost: CostSpec,
+    #[serde(default)]
+    pub ik: IkSpec,
+    #[serde(default)]
+    pub sampling: SamplingSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// URDF path, relative to the scene file.
+    pub urdf: String,
+    pub base: String,
+    pub tip: String,
+    /// `world_from_base`. Default identity.
+    #[serde(default)]
+    pub base_pose: PoseSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyPointsSpec {
+    /// "paper" (default), "per_segment", "collision" or "explicit".
+    #[serde(default = "default_rule")]
+    pub rule: String,
+    /// Points per segment for "per_segment".
+    pub per_segment: Option<usize>,
+    /// A number (m) or "collision" (derived from the URDF collision geometry). Default 0.
+    pub radius: Option<toml::Value>,
+    /// Surface sample spacing for derived radii (m). Default 0.005.
+    pub sample_spacing: Option<f64>,
+    /// The explicit list for "explicit".
+    #[serde(default)]
+    pub points: Vec<PointSpec>,
+}
+
+fn default_rule() -> String {
+    "paper".into()
+}
+
+impl Default for BodyPointsSpec {
+    fn default() -> Self {
+        Self {
+            rule: default_rule(),
+            per_segment: None,
+            radius: None,
+            sample_spacing: None,
+            points: Vec::new(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSpec {
+    pub link: String,
+    #[serde(default)]
+    pub offset: [f64; 3],
+    pub radius: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySpec {
+    /// Waypoints of `world_from_object`, resampled to `samples` poses spaced along the path.
+    #[serde(default)]
+    pub waypoints: Vec<PoseSpec>,
+    /// Number of samples for `waypoints`.
+    pub samples: Option<usize>,
+    /// Metres counted per radian of rotation when spacing samples. Default 0.1 m/rad.
+    pub rotation_weight: Option<f64>,
+    /// An explicit list of `world_from_object` poses.
+    #[serde(default)]
+    pub poses: Vec<PoseSpec>,
+    /// A CSV file of poses, `x,y,z,qx,qy,qz,qw` per row (a header row is allowed).
+    pub csv: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSpec {
+    pub name: Option<String>,
+    /// `object_from_grasp`: the TCP pose in the object frame.
+    pub pose: PoseSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSweepSpec {
+    /// Name prefix; grasps are named `prefix-1`, `prefix-2`, ...
+    pub name: Option<String>,
+    /// Grasps on a segment with one orientation.
+    pub line: Option<LineSweep>,
+    /// Grasps on a ring around an axis (cylinders), approaching the axis.
+    pub ring: Option<RingSweep>,
+    /// Grasps on a grid over one face of a box centred on the object origin.
+    pub grid: Option<GridSweep>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineSweep {
+    pub from: [f64; 3],
+    pub to: [f64; 3],
+    pub count: usize,
+    /// The TCP orientation in the object frame (rpy or quat; xyz must be absent or 0).
+    #[serde(default)]
+    pub orientation: PoseSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RingSweep {
+    /// Ring centre in the object frame (m).
+    #[serde(default)]
+    pub centre: [f64; 3],
+    /// Cylinder axis in the object frame. Default +z.
+    pub axis: Option<[f64; 3]>,
+    /// Ring radius (m): the TCP sits this far from the axis.
+    pub radius: f64,
+    pub count: usize,
+    /// Start angle (rad) of the first grasp around the axis. Default 0.
+    #[serde(default)]
+    pub start_angle: f64,
+    /// Angle spanned (rad). Default 2 pi (the last grasp does not repeat the first).
+    pub span: Option<f64>,
+    /// "inward" (the TCP z axis points at the axis; default).
+    pub approach: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSweep {
+    /// Box size (m), centred on the object origin, axis-aligned in the object frame.
+    pub size: [f64; 3],
+    /// "+x", "-x", "+y", "-y", "+z" or "-z".
+    pub face: String,
+    /// Grasps along the face's two in-plane axes.
+    pub counts: [usize; 2],
+    /// Distance kept from the face edges (m). Default 0.
+    #[serde(default)]
+    pub margin: f64,
+    /// TCP offset outward from the face (m). Default 0.
+    #[serde(default)]
+    pub standoff: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    pub name: String,
+    #[serde(rename = "box")]
+    pub box_: Option<BoxSpec>,
+    /// `[nx, ny, nz, o]` rows: inside is `n . x <= o`, in the world frame.
+    pub planes: Option<Vec<[f64; 4]>>,
+    /// Points (world frame) whose convex hull is the obstacle.
+    pub hull: Option<Vec<[f64; 3]>>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    pub centre: [f64; 3],
+    pub size: [f64; 3],
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostSpec {
+    /// `1/delta` is the largest cost one sample adds. Default 0.01.
+    pub delta: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct IkSpec {
+    /// IK branches per grasp (scored by the best). Default 1.
+    pub branches: Option<usize>,
+    /// Position (m) and rotation (rad) tolerance. Default 1e-6.
+    pub tolerance: Option<f64>,
+    /// Largest joint step between samples (rad or m). Default 0.3.
+    pub max_joint_step: Option<f64>,
+    /// "full" (default), "position" or "planar".
+    pub mode: Option<String>,
+    /// Seed configuration for the first sample. Default: the middle of the limits.
+    pub seed: Option<Vec<f64>>,
+    /// Random restarts for the first sample. Default 200.
+    pub restarts: Option<usize>,
+    /// Seed of the restart generator. Default 1.
+    pub rng_seed: Option<u64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplingSpec {
+    /// Warn when a body point moves more than the smallest obstacle dimension between
+    /// consecutive samples. Default true.
+    pub check: Option<bool>,
+    /// Resample the trajectory until the rule holds (at most 16x). Default false.
+    pub resample: Option<bool>,
+}

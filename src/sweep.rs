@@ -1,0 +1,435 @@
+//! The pipeline: grasps -> IK (rayon) -> packed batch -> cost backend -> ranking.
+
+use std::io::IsTerminal;
+use std::sync::Arc;
+use std::time::Instant;
+
+use indexmap::IndexMap;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::batch::{Batch, PackedObstacles, PackedPoint};
+use crate::cost::{CostBackend, CostParams, RowCost};
+use crate::error::Result;
+use crate::ik::{self, IkData};
+use crate::robot::pose_to_matrix;
+use crate::scene::{Scene, refine};
+
+/// Sweep options.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Keep the per-step cost profile of each grasp.
+    pub profile: bool,
+    /// Keep each grasp's joint trajectory (chain order, base to tip).
+    pub emit_joints: bool,
+    /// Draw a progress bar on stderr (only when stderr is a terminal).
+    pub progress: bool,
+}
+
+/// The first collision of a grasp.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FirstCollision {
+    /// Sample index (0-based).
+    pub step: usize,
+    /// Body point index.
+    pub body_point: usize,
+    /// The link carrying that point.
+    pub link: String,
+    /// Obstacle name.
+    pub obstacle: String,
+}
+
+/// One grasp's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspResult {
+    pub index: usize,
+    pub name: String,
+    /// `J` of the best branch (1/m); null when infeasible.
+    pub cost: Option<f64>,
+    pub feasible: bool,
+    pub infeasible_reason: Option<String>,
+    pub collision_free: Option<bool>,
+    pub colliding_samples: Option<u64>,
+    /// Smallest `d / 2` over all samples (m); null when infeasible or without obstacles.
+    pub min_clearance: Option<f64>,
+    pub first_collision: Option<FirstCollision>,
+    /// The IK branch that scored best.
+    pub branch: Option<usize>,
+    /// Branches that were feasible.
+    pub feasible_branches: usize,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub profile: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub joints: Option<Vec<Vec<f64>>>,
+}
+
+/// The robot as used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotInfo {
+    pub urdf: String,
+    pub base: String,
+    pub tip: String,
+    pub world_from_base: [[f64; 4]; 4],
+}
+
+/// An obstacle as used (world frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleInfo {
+    pub name: String,
+    pub planes: Vec<[f64; 4]>,
+}
+
+/// The whole result of a sweep (the `--json` document).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepReport {
+    /// Index of the best grasp (lowest cost among feasible; ties by index).
+    pub best: Option<usize>,
+    /// Feasible grasp indices, best first.
+    pub ranking: Vec<usize>,
+    pub grasps: Vec<GraspResult>,
+    pub robot: RobotInfo,
+    pub obstacles: Vec<ObstacleInfo>,
+    /// Who computed the cost.
+    pub backend: String,
+    /// Trajectory samples used (after any resampling).
+    pub samples: usize,
+    pub body_points: usize,
+    pub delta: f64,
+    pub warnings: Vec<String>,
+    /// Seconds per phase: ik, pack, cost, rank, total.
+    pub timing: IndexMap<String, f64>,
+}
+
+/// Joint trajectories of every grasp: feasible branches, or the reason none is.
+struct IkOutcome {
+    branches: Vec<(usize, Vec<f64>)>,
+    failure: Option<String>,
+}
+
+fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> Vec<IkOutcome> {
+    let base_from_world = scene.world_from_base.inverse();
+    let bar = (opts.progress && std::io::stderr().is_terminal() && scene.grasps.len() >= 200).then(
+        || {
+            let b = indicatif::ProgressBar::new(scene.grasps.len() as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "IK {bar:40} {pos}/{len} grasps {elapsed}/{eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        },
+    );
+    let out = scene
+        .grasps
+        .par_iter()
+        .map_init(
+            || IkData::new(&scene.chain),
+            |data, g| {
+                let targets: Vec<_> = traj
+                    .iter()
+                    .map(|w| base_from_world * w * g.object_from_grasp)
+                    .collect();
+                let outcome = if scene.branches <= 1 {
+                    match ik::solve_trajectory(
+                        &scene.chain,
+                        &scene.ik,
+                        &targets,
+                        &scene.ik_seed,
+                        data,
+                    ) {
+                        Ok(q) => IkOutcome {
+                            branches: vec![(0, q)],
+                            failure: None,
+                        },
+                        Err(e) => IkOutcome {
+                            branches: vec![],
+                            failure: Some(e.to_string()),
+                        },
+                    }
+                } else {
+                    let bs = ik::solve_branches(
+                        &scene.chain,
+                        &scene.ik,
+                        &targets,
+                        &scene.ik_seed,
+                        scene.branches,
+                        data,
+                    );
+                    let mut ok = Vec::new();
+                    let mut first_err = None;
+                    for (i, b) in bs.into_iter().enumerate() {
+                        match b.trajectory {
+                            Ok(q) => ok.push((i, q)),
+                            Err(e) => {
+                                first_err.get_or_insert(format!("branch {i}: {e}"));
+                            }
+                        }
+                    }
+                    let failure = ok
+                        .is_empty()
+                        .then(|| first_err.unwrap_or_else(|| "no IK branch".into()));
+                    IkOutcome {
+                        branches: ok,
+                        failure,
+                    }
+                };
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+                outcome
+            },
+        )
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    out
+}
+
+/// Body points of every (grasp, branch) row, world frame, packed.
+fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
+    let p = scene.body_points.len();
+    let n = scene.chain.dof();
+    let mut batch = Batch::zeros(rows.len(), steps, p);
+    if p == 0 || steps == 0 {
+        return batch;
+    }
+    batch
+        .data
+        .par_chunks_mut(steps * p)
+        .zip(rows.par_iter())
+        .for_each_init(
+            || (scene.chain.data(), vec![Vector3::zeros(); p]),
+            |(data, pos), (chunk, (_, q))| {
+                for k in 0..steps {
+                    scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
+                    scene.body_points.positions(data, pos);
+                    for ((out, b), bp) in chunk[k * p..(k + 1) * p]
+                        .iter_mut()
+                        .zip(pos.iter())
+                        .zip(&scene.body_points.points)
+                    {
+                        let w = scene.world_from_base * nalgebra::Point3::from(*b);
+                        *out = PackedPoint {
+                            x: w.x as f32,
+                            y: w.y as f32,
+                            z: w.z as f32,
+                            r: bp.radius as f32,
+                        };
+                    }
+                }
+            },
+        );
+    batch
+}
+
+/// Largest body-point displacement between consecutive samples over all rows (m).
+pub fn max_step_displacement(batch: &Batch) -> f64 {
+    let p = batch.points;
+    (0..batch.rows)
+        .into_par_iter()
+        .map(|r| {
+            let row = batch.row(r);
+            let mut m = 0.0f64;
+            for k in 1..batch.steps {
+                for j in 0..p {
+                    let (a, b) = (row[(k - 1) * p + j], row[k * p + j]);
+                    let d =
+                        ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (a.z - b.z).powi(2)).sqrt();
+                    m = m.max(d as f64);
+                }
+            }
+            m
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Run the sweep on `scene` with `backend`.
+pub fn run(
+    scene: &Scene,
+    backend: &mut dyn CostBackend,
+    opts: &SweepOptions,
+) -> Result<SweepReport> {
+    let t_all = Instant::now();
+    let mut timing = IndexMap::new();
+    let mut warnings = Vec::new();
+    let mut traj = scene.trajectory.clone();
+    let smallest = scene
+        .obstacles
+        .iter()
+        .map(|o| o.min_dimension)
+        .fold(f64::INFINITY, f64::min);
+
+    let (outcomes, batch, rows_index) = loop {
+        let t = Instant::now();
+        let outcomes = solve_ik(scene, &traj, opts);
+        *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let rows: Vec<(usize, &[f64])> = outcomes
+            .iter()
+            .enumerate()
+            .flat_map(|(g, o)| o.branches.iter().map(move |(_, q)| (g, q.as_slice())))
+            .collect();
+        let batch = pack(scene, &rows, traj.len());
+        *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
+        let rows_index: Vec<(usize, usize)> = outcomes
+            .iter()
+            .enumerate()
+            .flat_map(|(g, o)| o.branches.iter().map(move |(b, _)| (g, *b)))
+            .collect();
+        if scene.sampling_check && smallest.is_finite() && batch.rows > 0 {
+            let m = max_step_displacement(&batch);
+            if m > smallest {
+                let factor = (m / smallest).floor() as usize + 1;
+                if scene.resample && factor <= 16 && traj.len() == scene.trajectory.len() {
+                    warnings.push(format!(
+                        "sampling: a body point moved {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m; resampled {} -> {} samples",
+                        traj.len(),
+                        (traj.len() - 1) * factor + 1
+                    ));
+                    traj = refine(&traj, factor);
+                    continue;
+                }
+                warnings.push(format!(
+                    "sampling: a body point moves {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m: a collision can fall between samples (use about {} samples, or [sampling] resample = true)",
+                    (traj.len() - 1) * factor + 1
+                ));
+            }
+        }
+        break (outcomes, batch, rows_index);
+    };
+
+    let t = Instant::now();
+    let obstacles = PackedObstacles::new(scene.obstacles.iter().map(|o| o.planes.as_slice()));
+    let params = CostParams {
+        delta: scene.delta,
+        profile: opts.profile,
+    };
+    let n_rows = batch.rows;
+    let steps = batch.steps;
+    let costs: Vec<RowCost> = if n_rows == 0 {
+        Vec::new()
+    } else {
+        backend.evaluate(Arc::new(batch), &obstacles, &params)?
+    };
+    if costs.len() != n_rows {
+        return Err(crate::Error::Backend(format!(
+            "{} returned {} rows for {n_rows}",
+            backend.name(),
+            costs.len()
+        )));
+    }
+    timing.insert("cost".into(), t.elapsed().as_secs_f64());
+
+    let t = Instant::now();
+    let n_dof = scene.chain.dof();
+    let mut best_row: Vec<Option<usize>> = vec![None; scene.grasps.len()];
+    for (r, (g, _)) in rows_index.iter().enumerate() {
+        let better = match best_row[*g] {
+            None => true,
+            Some(b) => costs[r].cost < costs[b].cost,
+        };
+        if better {
+            best_row[*g] = Some(r);
+        }
+    }
+    let grasps: Vec<GraspResult> = scene
+        .grasps
+        .iter()
+        .enumerate()
+        .map(|(g, grasp)| {
+            let o = &outcomes[g];
+            match best_row[g] {
+                None => GraspResult {
+                    index: g,
+                    name: grasp.name.clone(),
+                    cost: None,
+                    feasible: false,
+                    infeasible_reason: o.failure.clone(),
+                    collision_free: None,
+                    colliding_samples: None,
+                    min_clearance: None,
+                    first_collision: None,
+                    branch: None,
+                    feasible_branches: 0,
+                    profile: None,
+                    joints: None,
+                },
+                Some(r) => {
+                    let c = &costs[r];
+                    let branch = rows_index[r].1;
+                    GraspResult {
+                        index: g,
+                        name: grasp.name.clone(),
+                        cost: Some(c.cost),
+                        feasible: true,
+                        infeasible_reason: None,
+                        collision_free: Some(c.colliding_samples == 0),
+                        colliding_samples: Some(c.colliding_samples),
+                        min_clearance: c.min_half_d.is_finite().then_some(c.min_half_d),
+                        first_collision: c.first_collision.map(|f| FirstCollision {
+                            step: f.step as usize,
+                            body_point: f.point as usize,
+                            link: scene.body_points.points[f.point as usize].link.clone(),
+                            obstacle: scene.obstacles[f.obstacle as usize].name.clone(),
+                        }),
+                        branch: Some(branch),
+                        feasible_branches: o.branches.len(),
+                        profile: c.profile.clone(),
+                        joints: opts.emit_joints.then(|| {
+                            let q = &o
+                                .branches
+                                .iter()
+                                .find(|(b, _)| *b == branch)
+                                .map(|(_, q)| q.as_slice())
+                                .unwrap_or(&[]);
+                            q.chunks(n_dof).map(|s| s.to_vec()).collect()
+                        }),
+                    }
+                }
+            }
+        })
+        .collect();
+    let mut ranking: Vec<usize> = grasps
+        .iter()
+        .filter(|g| g.feasible)
+        .map(|g| g.index)
+        .collect();
+    ranking.sort_by(|a, b| {
+        let (ca, cb) = (
+            grasps[*a].cost.unwrap_or(f64::INFINITY),
+            grasps[*b].cost.unwrap_or(f64::INFINITY),
+        );
+        ca.total_cmp(&cb).then(a.cmp(b))
+    });
+    timing.insert("rank".into(), t.elapsed().as_secs_f64());
+    timing.insert("total".into(), t_all.elapsed().as_secs_f64());
+
+    Ok(SweepReport {
+        best: ranking.first().copied(),
+        ranking,
+        grasps,
+        robot: RobotInfo {
+            urdf: scene.urdf.display().to_string(),
+            base: scene.chain.base.clone(),
+            tip: scene.chain.tip.clone(),
+            world_from_base: pose_to_matrix(&scene.world_from_base),
+        },
+        obstacles: scene
+            .obstacles
+            .iter()
+            .map(|o| ObstacleInfo {
+                name: o.name.clone(),
+                planes: o.planes.clone(),
+            })
+            .collect(),
+        backend: backend.name(),
+        samples: steps,
+        body_points: scene.body_points.len(),
+        delta: scene.delta,
+        warnings,
+        timing,
+    })
+}
