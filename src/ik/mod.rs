@@ -63,7 +63,7 @@ pub struct IkParams {
     pub max_iteration_step: f64,
     /// Seed of the restart generator. Default 1.
     pub seed: u64,
-    /// Trajectories: largest joint change between consecutive samples (rad or m). Default 0.3.
+    /// Trajectories: largest joint change between consecutive samples (rad or m). Default 0.15.
     pub max_joint_step: f64,
     /// Trajectories: null-space gain pushing away from joint limits (per step, as a
     /// fraction of the half range, at the limit). Default 0.05.
@@ -84,7 +84,7 @@ impl Default for IkParams {
             damping: 1e-7,
             max_iteration_step: 0.6,
             seed: 1,
-            max_joint_step: 0.3,
+            max_joint_step: 0.15,
             nullspace_limit_gain: 0.05,
             max_substeps: 4,
         }

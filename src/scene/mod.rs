@@ -551,7 +551,7 @@ impl Scene {
         if !(tol.is_finite() && tol > 0.0) {
             return Err(ctx.err("ik.tolerance", format!("{tol} must be finite and > 0")));
         }
-        let step = ik.max_joint_step.unwrap_or(0.3);
+        let step = ik.max_joint_step.unwrap_or(0.15);
         if !(step.is_finite() && step > 0.0) {
             return Err(ctx.err(
                 "ik.max_joint_step",

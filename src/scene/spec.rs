@@ -213,7 +213,7 @@ pub struct IkSpec {
     pub branches: Option<usize>,
     /// Position (m) and rotation (rad) tolerance. Default 1e-6.
     pub tolerance: Option<f64>,
-    /// Largest joint step between samples (rad or m). Default 0.3.
+    /// Largest joint step between samples (rad or m). Default 0.15.
     pub max_joint_step: Option<f64>,
     /// "full" (default), "position" or "planar".
     pub mode: Option<String>,

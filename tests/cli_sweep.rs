@@ -1,0 +1,99 @@
+//! `postgrasp sweep` and `postgrasp check` as a script would use them.
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_postgrasp"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn sweep_prints_a_ranked_table_with_the_best_marked() {
+    let (rc, out, err) = run(&["sweep", "assets/scenes/planar_fig3.toml"]);
+    assert_eq!(rc, 0, "{err}");
+    assert!(out.contains("best: grasp 8 'edge-9'"), "{out}");
+    let star = out.lines().find(|l| l.starts_with('*')).unwrap();
+    assert!(star.contains("edge-9"));
+    let (_, top, _) = run(&["sweep", "assets/scenes/planar_fig3.toml", "--top", "3"]);
+    assert!(top.contains("6 more feasible grasps"), "{top}");
+}
+
+#[test]
+fn sweep_json_to_stdout_and_csv_to_a_file() {
+    let dir = std::env::temp_dir().join(format!("postgrasp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("out.csv");
+    let (rc, out, err) = run(&[
+        "sweep",
+        "assets/scenes/pick_place.toml",
+        "--json",
+        "-",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--emit-joints",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("stdout is only JSON");
+    assert!(v["best"].as_u64().unwrap() >= 4);
+    assert_eq!(v["grasps"].as_array().unwrap().len(), 6);
+    assert!(v["grasps"][0]["joints"].is_array());
+    for phase in ["parse", "ik", "pack", "cost", "rank", "total"] {
+        assert!(v["timing"][phase].as_f64().is_some(), "{phase}");
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 7);
+    assert!(text.starts_with("index,name,rank,cost"));
+    let (rc, out, _) = run(&["sweep", "assets/scenes/pick_place.toml", "--quiet"]);
+    assert_eq!(rc, 0);
+    assert!(out.is_empty());
+}
+
+#[test]
+fn check_validates_without_running() {
+    let (rc, out, _) = run(&["check", "assets/scenes/peg_push.toml", "--json"]);
+    assert_eq!(rc, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["grasps"], 2);
+    assert_eq!(v["samples"], 100);
+    let dir = std::env::temp_dir().join(format!("postgrasp-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[robot]\nurdf = \"nothing.urdf\"\nbase = \"a\"\ntip = \"b\"\n[trajectory]\nposes = []\n",
+    )
+    .unwrap();
+    let (rc, out, err) = run(&["check", bad.to_str().unwrap()]);
+    assert_ne!(rc, 0);
+    assert!(out.is_empty());
+    assert!(
+        err.contains("bad.toml") && err.contains("robot.urdf"),
+        "{err}"
+    );
+    // a failed sweep writes nothing
+    let json = dir.join("never.json");
+    let (rc, _, _) = run(&[
+        "sweep",
+        bad.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_ne!(rc, 0);
+    assert!(!json.exists());
+    let (rc, _, err) = run(&[
+        "sweep",
+        "assets/scenes/peg_push.toml",
+        "--backend",
+        "abacus",
+    ]);
+    assert_ne!(rc, 0);
+    assert!(err.contains("abacus"));
+}

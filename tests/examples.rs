@@ -1,0 +1,154 @@
+//! The example scenes reproduce the paper's outcomes, from the computation.
+
+use std::path::PathBuf;
+
+use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::scene::Scene;
+use postgrasp::sweep::{self, SweepOptions, SweepReport};
+
+fn run(name: &str) -> SweepReport {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/scenes")
+        .join(name);
+    let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap()
+}
+
+fn by_name<'a>(r: &'a SweepReport, name: &str) -> &'a postgrasp::sweep::GraspResult {
+    r.grasps
+        .iter()
+        .find(|g| g.name == name)
+        .unwrap_or_else(|| panic!("{name}"))
+}
+
+#[test]
+fn planar_fig3_leftmost_grasps_collide_and_the_far_right_one_is_best() {
+    let r = run("planar_fig3.toml");
+    assert_eq!(r.grasps.len(), 9);
+    assert!(r.grasps.iter().all(|g| g.feasible));
+    assert_eq!(r.best, Some(8), "the far right grasp");
+    for left in ["edge-1", "edge-2", "edge-3"] {
+        assert_eq!(by_name(&r, left).collision_free, Some(false), "{left}");
+    }
+    assert_eq!(by_name(&r, "edge-9").collision_free, Some(true));
+    // costs fall from left to right
+    let c: Vec<f64> = r.grasps.iter().map(|g| g.cost.unwrap()).collect();
+    assert!(c.windows(2).all(|w| w[0] > w[1]), "{c:?}");
+}
+
+#[test]
+fn peg_push_prefers_grasp_2_and_peg_rotate_prefers_grasp_1() {
+    let push = run("peg_push.toml");
+    assert_eq!(push.best, Some(1), "grasp 2 for pushing");
+    assert_eq!(by_name(&push, "grasp1-top").collision_free, Some(false));
+    assert_eq!(by_name(&push, "grasp2-axial").collision_free, Some(true));
+    let rot = run("peg_rotate.toml");
+    assert_eq!(rot.best, Some(0), "grasp 1 for rotating");
+    assert_eq!(by_name(&rot, "grasp1-top").collision_free, Some(true));
+    assert_eq!(by_name(&rot, "grasp2-axial").collision_free, Some(false));
+}
+
+#[test]
+fn pick_place_grasps_5_and_6_are_free_and_1_to_4_collide() {
+    let r = run("pick_place.toml");
+    assert_eq!(r.grasps.len(), 6);
+    for (i, g) in r.grasps.iter().enumerate() {
+        assert!(g.feasible, "{}: {:?}", g.name, g.infeasible_reason);
+        let free = g.collision_free.unwrap();
+        assert_eq!(free, i >= 4, "grasp {}: {}", i + 1, g.name);
+        if !free {
+            assert!(
+                g.first_collision
+                    .as_ref()
+                    .unwrap()
+                    .obstacle
+                    .starts_with("wall")
+            );
+        }
+    }
+    assert!(matches!(r.best, Some(4) | Some(5)));
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+}
+
+#[test]
+fn the_same_result_twice_bit_for_bit() {
+    let a = run("pick_place.toml");
+    let b = run("pick_place.toml");
+    for (x, y) in a.grasps.iter().zip(&b.grasps) {
+        assert_eq!(x.cost.map(f64::to_bits), y.cost.map(f64::to_bits));
+        assert_eq!(
+            x.min_clearance.map(f64::to_bits),
+            y.min_clearance.map(f64::to_bits)
+        );
+        assert_eq!(x.colliding_samples, y.colliding_samples);
+        assert_eq!(x.branch, y.branch);
+    }
+    assert_eq!(a.ranking, b.ranking);
+}
+
+#[test]
+fn json_round_trips_through_serde() {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/peg_rotate.toml");
+    let scene = Scene::load(&p).unwrap();
+    let opts = SweepOptions {
+        emit_joints: true,
+        profile: true,
+        progress: false,
+    };
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
+    let text = serde_json::to_string(&r).unwrap();
+    let back: SweepReport = serde_json::from_str(&text).unwrap();
+    assert!(back == r, "the report changed in a JSON round trip");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for k in ["best", "grasps", "robot", "obstacles", "timing"] {
+        assert!(v.get(k).is_some(), "{k}");
+    }
+    let g = &v["grasps"][0];
+    for k in [
+        "index",
+        "name",
+        "cost",
+        "feasible",
+        "infeasible_reason",
+        "collision_free",
+        "colliding_samples",
+        "min_clearance",
+        "first_collision",
+        "branch",
+        "joints",
+    ] {
+        assert!(g.get(k).is_some(), "grasp key {k}");
+    }
+    assert_eq!(g["joints"].as_array().unwrap().len(), 100);
+    assert_eq!(g["joints"][0].as_array().unwrap().len(), 7);
+    assert_eq!(v["obstacles"][0]["planes"].as_array().unwrap().len(), 6);
+}
+
+#[test]
+fn the_sampling_rule_warns_and_resamples() {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/planar_fig3.toml");
+    // a thin sheet far away makes the smallest obstacle dimension 1 cm
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("samples = 100", "samples = 40")
+        + "\n[[obstacles]]\nname = \"sheet\"\nbox = { centre = [-1.5, -1.5, 0.0], size = [0.01, 0.5, 0.5] }\n";
+    let scene = Scene::from_toml(&text, &p).unwrap();
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    assert_eq!(r.samples, 40);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("can fall between samples")),
+        "{:?}",
+        r.warnings
+    );
+    let text = format!("{text}\n[sampling]\nresample = true\n");
+    let scene = Scene::from_toml(&text, &p).unwrap();
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    assert!(r.samples > 40, "{}", r.samples);
+    assert!(
+        r.warnings[0].contains("resampled 40 ->"),
+        "{:?}",
+        r.warnings
+    );
+}
