@@ -54,13 +54,15 @@ pub struct Batch {
 }
 
 impl Batch {
-    /// An all-zero batch of the given shape.
+    /// An all-zero batch of the given shape. The memory comes zeroed from the
+    /// allocator (no pass over it), so a large batch costs one write, when packed.
     pub fn zeros(rows: usize, steps: usize, points: usize) -> Self {
+        let floats: Vec<f32> = vec![0.0; rows * steps * points * 4];
         Self {
             rows,
             steps,
             points,
-            data: vec![PackedPoint::zeroed(); rows * steps * points],
+            data: bytemuck::allocation::cast_vec(floats),
         }
     }
 

@@ -194,3 +194,139 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
         threads,
     }
 }
+
+/// Sizes of the synthetic scene for `bench` (the whole pipeline).
+#[derive(Debug, Clone, Serialize)]
+pub struct PipelineOptions {
+    pub grasps: usize,
+    pub samples: usize,
+    pub boxes: usize,
+    pub seed: u64,
+}
+
+impl Default for PipelineOptions {
+    fn default() -> Self {
+        Self {
+            grasps: 10_000,
+            samples: 100,
+            boxes: 10,
+            seed: 7,
+        }
+    }
+}
+
+/// Write a seeded synthetic Panda scene (scene.toml and grasps.csv) into `dir`: an
+/// object carried 0.3 m across the workspace while turning 0.5 rad, top grasps with
+/// random yaw and tilt, `boxes` boxes around the path, the paper's body points.
+/// Returns the scene file's path.
+pub fn write_synthetic_scene(
+    dir: &std::path::Path,
+    o: &PipelineOptions,
+) -> std::io::Result<std::path::PathBuf> {
+    let mut rng = Rng::new(o.seed);
+    let urdf =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+    let mut csv = String::with_capacity(o.grasps * 64);
+    csv.push_str("name,x,y,z,qx,qy,qz,qw\n");
+    for g in 0..o.grasps {
+        // TCP pointing down (rotation pi about x), then yaw and a small tilt
+        let yaw = rng.uniform(-1.2, 1.2);
+        let tilt = rng.uniform(-0.25, 0.25);
+        let r = nalgebra::Rotation3::from_euler_angles(0.0, 0.0, yaw)
+            * nalgebra::Rotation3::from_euler_angles(std::f64::consts::PI + tilt, 0.0, 0.0);
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
+        let (x, y, z) = (
+            rng.uniform(-0.04, 0.04),
+            rng.uniform(-0.04, 0.04),
+            rng.uniform(0.0, 0.04),
+        );
+        csv.push_str(&format!(
+            "g{g},{x:.6},{y:.6},{z:.6},{:.9},{:.9},{:.9},{:.9}\n",
+            q.i, q.j, q.k, q.w
+        ));
+    }
+    std::fs::write(dir.join("grasps.csv"), csv)?;
+    let mut toml = format!(
+        "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n\
+         [trajectory]\nwaypoints = [ {{ xyz = [0.45, -0.15, 0.25] }}, {{ xyz = [0.5, 0.15, 0.35], rpy = [0.0, 0.0, 0.5] }} ]\nsamples = {}\n\n\
+         grasp_files = [\"grasps.csv\"]\n\n[ik]\nseed = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785]\n\n[sampling]\ncheck = true\n",
+        urdf.display(),
+        o.samples
+    );
+    // grasp_files must precede the tables
+    toml = format!(
+        "grasp_files = [\"grasps.csv\"]\n{}",
+        toml.replace("grasp_files = [\"grasps.csv\"]\n\n", "")
+    );
+    for b in 0..o.boxes {
+        let a = std::f64::consts::TAU * b as f64 / o.boxes.max(1) as f64;
+        let (cx, cy) = (0.47 + 0.35 * a.cos(), 0.45 * a.sin());
+        toml.push_str(&format!(
+            "\n[[obstacles]]\nname = \"box{b}\"\nbox = {{ centre = [{cx:.4}, {cy:.4}, {:.4}], size = [0.12, 0.12, 0.3], rpy = [0.0, 0.0, {:.4}] }}\n",
+            rng.uniform(0.05, 0.6),
+            rng.uniform(0.0, 1.5)
+        ));
+    }
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, toml)?;
+    Ok(path)
+}
+
+/// `bench` (pipeline) results for one backend.
+#[derive(Debug, Clone, Serialize)]
+pub struct PipelineReport {
+    pub grasps: usize,
+    pub samples: usize,
+    pub body_points: usize,
+    pub boxes: usize,
+    pub backend: String,
+    pub feasible: usize,
+    /// Seconds per phase (parse, ik, pack, cost, rank, total).
+    pub timing: indexmap::IndexMap<String, f64>,
+    pub grasps_per_s: f64,
+    pub ik_samples_per_s: f64,
+    pub plane_evaluations_per_s: f64,
+}
+
+/// Run the whole pipeline on the synthetic scene with `backend`.
+pub fn pipeline_bench(
+    o: &PipelineOptions,
+    backend: &mut dyn crate::cost::CostBackend,
+) -> crate::Result<PipelineReport> {
+    let dir =
+        std::env::temp_dir().join(format!("postgrasp-bench-{}-{}", std::process::id(), o.seed));
+    std::fs::create_dir_all(&dir).map_err(|source| crate::Error::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let path = write_synthetic_scene(&dir, o).map_err(|source| crate::Error::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let t = Instant::now();
+    let scene = crate::scene::Scene::load(&path)?;
+    let parse = t.elapsed().as_secs_f64();
+    let report = crate::sweep::run(&scene, backend, &crate::sweep::SweepOptions::default())?;
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut timing = report.timing.clone();
+    timing.shift_insert(0, "parse".into(), parse);
+    if let Some(t) = timing.get_mut("total") {
+        *t += parse;
+    }
+    let feasible = report.grasps.iter().filter(|g| g.feasible).count();
+    let planes: usize = scene.obstacles.iter().map(|o| o.planes.len()).sum();
+    let rows: usize = report.grasps.iter().map(|g| g.feasible_branches).sum();
+    Ok(PipelineReport {
+        grasps: o.grasps,
+        samples: report.samples,
+        body_points: report.body_points,
+        boxes: o.boxes,
+        backend: report.backend.clone(),
+        feasible,
+        grasps_per_s: o.grasps as f64 / timing["total"],
+        ik_samples_per_s: (o.grasps * report.samples) as f64 / timing["ik"],
+        plane_evaluations_per_s: (rows * report.samples * report.body_points * planes) as f64
+            / timing["cost"].max(1e-12),
+        timing,
+    })
+}

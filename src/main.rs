@@ -114,10 +114,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Benchmarks: `bench ik` (TRAC-IK's method on the Panda).
+    /// Benchmarks: `bench` (the whole pipeline on a seeded synthetic scene) and
+    /// `bench ik` (TRAC-IK's method on the Panda).
     Bench {
-        /// What to measure: ik.
-        what: BenchWhat,
+        /// What to measure: pipeline (default) or ik.
+        what: Option<BenchWhat>,
+        /// Grasps in the synthetic scene (pipeline).
+        #[arg(long, default_value_t = 10_000)]
+        grasps: usize,
+        /// Trajectory samples (pipeline).
+        #[arg(long, default_value_t = 100)]
+        steps: usize,
+        /// Box obstacles (pipeline).
+        #[arg(long, default_value_t = 10)]
+        boxes: usize,
         /// URDF file (default: the shipped Panda).
         #[arg(long, default_value = "assets/robots/panda/panda.urdf")]
         urdf: PathBuf,
@@ -144,6 +154,8 @@ enum Command {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum BenchWhat {
+    /// Parse, IK, pack, cost and rank on a synthetic Panda scene.
+    Pipeline,
     /// Single-pose cold and warm IK, and 100-sample trajectories.
     Ik,
 }
@@ -469,7 +481,44 @@ fn run(cli: Cli) -> Result<()> {
         }),
         Command::Check { scene, json } => check_cmd(&scene, json),
         Command::Bench {
-            what: BenchWhat::Ik,
+            what: None | Some(BenchWhat::Pipeline),
+            grasps,
+            steps,
+            boxes,
+            seed,
+            json,
+            ..
+        } => {
+            let opts = postgrasp::bench::PipelineOptions {
+                grasps,
+                samples: steps,
+                boxes,
+                seed,
+            };
+            let mut backend = CpuBackend::new();
+            let r = postgrasp::bench::pipeline_bench(&opts, &mut backend)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "bench: {} grasps x {} samples x {} body points x {} boxes ({} feasible); cost by {}",
+                    r.grasps, r.samples, r.body_points, r.boxes, r.feasible, r.backend
+                );
+                let t: Vec<String> = r
+                    .timing
+                    .iter()
+                    .map(|(k, v)| format!("{k} {v:.3} s"))
+                    .collect();
+                println!("  {}", t.join(", "));
+                println!(
+                    "  {:.0} grasps/s, {:.0} IK samples/s, {:.3e} plane evaluations/s",
+                    r.grasps_per_s, r.ik_samples_per_s, r.plane_evaluations_per_s
+                );
+            }
+            Ok(())
+        }
+        Command::Bench {
+            what: Some(BenchWhat::Ik),
             urdf,
             base,
             tip,
@@ -477,6 +526,7 @@ fn run(cli: Cli) -> Result<()> {
             trajectories,
             seed,
             json,
+            ..
         } => {
             let chain = Chain::from_urdf_file(&urdf, &base, &tip)?;
             let opts = postgrasp::bench::IkBenchOptions {

@@ -97,7 +97,7 @@ pub struct SweepReport {
     pub body_points: usize,
     pub delta: f64,
     pub warnings: Vec<String>,
-    /// Seconds per phase: ik, pack, cost, rank, total.
+    /// Seconds per phase: ik, pack, sampling (the rule's check), cost, rank, total.
     pub timing: IndexMap<String, f64>,
 }
 
@@ -205,13 +205,15 @@ fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
             |(data, pos), (chunk, (_, q))| {
                 for k in 0..steps {
                     scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
-                    scene.body_points.positions(data, pos);
-                    for ((out, b), bp) in chunk[k * p..(k + 1) * p]
+                    // world_from_moving in place of base_from_moving (data is scratch)
+                    scene
+                        .body_points
+                        .positions_in(&scene.world_from_base, data, pos);
+                    for ((out, w), bp) in chunk[k * p..(k + 1) * p]
                         .iter_mut()
                         .zip(pos.iter())
                         .zip(&scene.body_points.points)
                     {
-                        let w = scene.world_from_base * nalgebra::Point3::from(*b);
                         *out = PackedPoint {
                             x: w.x as f32,
                             y: w.y as f32,
@@ -280,7 +282,9 @@ pub fn run(
             .flat_map(|(g, o)| o.branches.iter().map(move |(b, _)| (g, *b)))
             .collect();
         if scene.sampling_check && smallest.is_finite() && batch.rows > 0 {
+            let t = Instant::now();
             let m = max_step_displacement(&batch);
+            *timing.entry("sampling".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
             if m > smallest {
                 let factor = (m / smallest).floor() as usize + 1;
                 if scene.resample && factor <= 16 && traj.len() == scene.trajectory.len() {

@@ -134,3 +134,15 @@ fn bench_ik_json_small() {
     assert!(v["cold_success_percent"].as_f64().unwrap() > 90.0);
     assert!(v["ik_samples_per_s_all_cores"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn bench_pipeline_json_small() {
+    let (rc, out, err) = run(&["bench", "--grasps", "40", "--steps", "20", "--boxes", "3", "--json"]);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["grasps"], 40);
+    assert!(v["feasible"].as_u64().unwrap() >= 30);
+    for phase in ["parse", "ik", "pack", "cost", "rank", "total"] {
+        assert!(v["timing"][phase].as_f64().is_some(), "{phase}");
+    }
+}

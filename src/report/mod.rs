@@ -41,7 +41,7 @@ fn fmt_opt(v: Option<f64>, prec: usize) -> String {
 pub fn table(r: &SweepReport, top: Option<usize>) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "{:>4}  {:>5}  {:<16} {:>14}  {:>4}  {:>9}  {:>11}  {:<30}  {:>6}\n",
+        "{:>5}  {:>5}  {:<16} {:>14}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",
         "rank",
         "index",
         "name",
@@ -61,7 +61,7 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
             .map(|f| format!("{}, {}, {}", f.step, f.link, f.obstacle))
             .unwrap_or_else(|| "-".into());
         s.push_str(&format!(
-            "{}{:>3}  {:>5}  {:<16} {:>14.4}  {:>4}  {:>9}  {:>11}  {:<30}  {:>6}\n",
+            "{}{:>4}  {:>5}  {:<16} {:>14.4}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",
             if rank == 0 { "*" } else { " " },
             rank + 1,
             g.index,

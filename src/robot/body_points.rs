@@ -310,4 +310,23 @@ impl BodyPointSet {
             };
         }
     }
+
+    /// Positions in another frame: `frame_from_base * positions`, without transforming
+    /// each point twice (the moving frames are moved first).
+    pub fn positions_in(
+        &self,
+        frame_from_base: &super::Pose,
+        data: &mut ChainData,
+        out: &mut [Vector3<f64>],
+    ) {
+        for m in data.moving.iter_mut() {
+            *m = frame_from_base * *m;
+        }
+        for (p, o) in self.points.iter().zip(out.iter_mut()) {
+            *o = match p.moving {
+                Some(i) => (data.moving[i] * p.in_moving).coords,
+                None => (frame_from_base * p.in_moving).coords,
+            };
+        }
+    }
 }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 pub use reduce_rows::reduce_row;
-pub use sample_cost::{StepCost, sample_cost};
+pub use sample_cost::{Scratch, StepCost, sample_cost};
 
 use super::{CostBackend, CostParams, RowCost};
 use crate::batch::{Batch, PackedObstacles};
@@ -56,19 +56,18 @@ impl CostBackend for CpuBackend {
         let planes = sample_cost::widen(obstacles);
         Ok((0..batch.rows)
             .into_par_iter()
-            .map(|r| {
-                let row = batch.row(r);
-                let steps: Vec<StepCost> = (0..batch.steps)
-                    .map(|k| {
-                        sample_cost(
-                            &row[k * batch.points..(k + 1) * batch.points],
-                            &planes,
-                            params.delta,
-                        )
-                    })
-                    .collect();
-                reduce_row(&steps, planes.len() as u32, params.profile)
-            })
+            .map_init(
+                || (Scratch::default(), Vec::with_capacity(batch.steps)),
+                |(scratch, steps): &mut (Scratch, Vec<StepCost>), r| {
+                    let row = batch.row(r);
+                    steps.clear();
+                    for k in 0..batch.steps {
+                        let pts = &row[k * batch.points..(k + 1) * batch.points];
+                        steps.push(sample_cost(pts, &planes, params.delta, scratch));
+                    }
+                    reduce_row(steps, planes.len() as u32, params.profile)
+                },
+            )
             .collect())
     }
 }
