@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
 use postgrasp::ik::{self, IkMode, IkParams};
 use postgrasp::report;
 use postgrasp::robot::{Chain, Pose, pose_to_matrix};
@@ -84,9 +85,12 @@ enum Command {
     Sweep {
         /// Scene file (TOML).
         scene: PathBuf,
-        /// Cost backend: cpu.
-        #[arg(long, default_value = "cpu")]
+        /// Cost backend: auto (a GPU adapter if any, else the CPU, with a note), cpu, gpu.
+        #[arg(long, default_value = "auto")]
         backend: String,
+        /// Pick the GPU adapter whose name contains TEXT (see `postgrasp adapters`).
+        #[arg(long)]
+        adapter: Option<String>,
         /// Write the JSON report to FILE, or to stdout with `-` (then no table).
         #[arg(long)]
         json: Option<String>,
@@ -105,6 +109,12 @@ enum Command {
         /// No progress bar, no table (errors and warnings still go to stderr).
         #[arg(long)]
         quiet: bool,
+    },
+    /// List the GPU adapters wgpu finds, best first, with the limits that matter.
+    Adapters {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Validate a scene without running it.
     Check {
@@ -325,6 +335,7 @@ fn print_timing(name: &str, t: &postgrasp::bench::Timing) {
 struct SweepArgs {
     scene: PathBuf,
     backend: String,
+    adapter: Option<String>,
     json: Option<String>,
     csv: Option<PathBuf>,
     top: Option<usize>,
@@ -333,15 +344,55 @@ struct SweepArgs {
     quiet: bool,
 }
 
-fn make_backend(name: &str) -> Result<Box<dyn CostBackend>> {
+/// The backend named on the command line; `auto` falls back to the CPU with a note.
+fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend>> {
+    let gpu = || {
+        GpuBackend::new(&GpuOptions {
+            adapter: adapter.map(str::to_string),
+            ..Default::default()
+        })
+    };
     match name {
         "cpu" => Ok(Box::new(CpuBackend::new())),
-        other => bail!("--backend: '{other}' is not one of cpu"),
+        "gpu" => Ok(Box::new(gpu()?)),
+        "auto" => match gpu() {
+            Ok(g) => Ok(Box::new(g)),
+            Err(e) => {
+                eprintln!("note: {e}; using the CPU backend");
+                Ok(Box::new(CpuBackend::new()))
+            }
+        },
+        other => bail!("--backend: '{other}' is not one of auto, cpu, gpu"),
     }
 }
 
+fn adapters_cmd(json: bool) -> Result<()> {
+    let list = postgrasp::cost::gpu::list_adapters();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&list)?);
+        return Ok(());
+    }
+    if list.is_empty() {
+        println!("no GPU adapters (on Linux: apt-get install mesa-vulkan-drivers for lavapipe)");
+    }
+    for (i, a) in list.iter().enumerate() {
+        println!(
+            "{i}: {} [{} {}] driver {}",
+            a.name, a.backend, a.device_type, a.driver
+        );
+        println!(
+            "   max storage binding {} MiB, max buffer {} MiB, {} workgroups/dim, {} invocations/workgroup",
+            a.max_storage_buffer_binding_size >> 20,
+            a.max_buffer_size >> 20,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup
+        );
+    }
+    Ok(())
+}
+
 fn sweep_cmd(a: SweepArgs) -> Result<()> {
-    let mut backend = make_backend(&a.backend)?;
+    let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
     let t = std::time::Instant::now();
     let scene = Scene::load(&a.scene)?;
     let parse_s = t.elapsed().as_secs_f64();
@@ -349,6 +400,7 @@ fn sweep_cmd(a: SweepArgs) -> Result<()> {
         profile: a.profile,
         emit_joints: a.emit_joints,
         progress: !a.quiet,
+        cpu_fallback: a.backend == "auto",
     };
     let mut report = sweep::run(&scene, backend.as_mut(), &opts)?;
     report.timing.shift_insert(0, "parse".into(), parse_s);
@@ -463,6 +515,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Sweep {
             scene,
             backend,
+            adapter,
             json,
             csv,
             top,
@@ -472,6 +525,7 @@ fn run(cli: Cli) -> Result<()> {
         } => sweep_cmd(SweepArgs {
             scene,
             backend,
+            adapter,
             json,
             csv,
             top,
@@ -480,6 +534,7 @@ fn run(cli: Cli) -> Result<()> {
             quiet,
         }),
         Command::Check { scene, json } => check_cmd(&scene, json),
+        Command::Adapters { json } => adapters_cmd(json),
         Command::Bench {
             what: None | Some(BenchWhat::Pipeline),
             grasps,
@@ -568,6 +623,13 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn main() -> ExitCode {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("NODEVICE_SELECT").is_none()
+    {
+        // Mesa's device-select layer prints two harmless errors without XDG_RUNTIME_DIR.
+        // SAFETY: first thing in main, before any thread exists.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -25,6 +25,9 @@ pub struct SweepOptions {
     pub emit_joints: bool,
     /// Draw a progress bar on stderr (only when stderr is a terminal).
     pub progress: bool,
+    /// When the backend fails (device lost, out of memory), score on the CPU instead
+    /// and say so in the warnings (`--backend auto`).
+    pub cpu_fallback: bool,
 }
 
 /// The first collision of a grasp.
@@ -313,10 +316,21 @@ pub fn run(
     };
     let n_rows = batch.rows;
     let steps = batch.steps;
+    let mut backend_name = backend.name();
     let costs: Vec<RowCost> = if n_rows == 0 {
         Vec::new()
     } else {
-        backend.evaluate(Arc::new(batch), &obstacles, &params)?
+        let batch = Arc::new(batch);
+        match backend.evaluate(batch.clone(), &obstacles, &params) {
+            Ok(c) => c,
+            Err(e) if opts.cpu_fallback => {
+                let mut cpu = crate::cost::cpu::CpuBackend::new();
+                warnings.push(format!("{e}; scored on the CPU instead"));
+                backend_name = cpu.name();
+                cpu.evaluate(batch, &obstacles, &params)?
+            }
+            Err(e) => return Err(e),
+        }
     };
     if costs.len() != n_rows {
         return Err(crate::Error::Backend(format!(
@@ -429,7 +443,7 @@ pub fn run(
                 planes: o.planes.clone(),
             })
             .collect(),
-        backend: backend.name(),
+        backend: backend_name,
         samples: steps,
         body_points: scene.body_points.len(),
         delta: scene.delta,

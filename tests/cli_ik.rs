@@ -137,7 +137,9 @@ fn bench_ik_json_small() {
 
 #[test]
 fn bench_pipeline_json_small() {
-    let (rc, out, err) = run(&["bench", "--grasps", "40", "--steps", "20", "--boxes", "3", "--json"]);
+    let (rc, out, err) = run(&[
+        "bench", "--grasps", "40", "--steps", "20", "--boxes", "3", "--json",
+    ]);
     assert_eq!(rc, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["grasps"], 40);

@@ -93,7 +93,7 @@ fn json_round_trips_through_serde() {
     let opts = SweepOptions {
         emit_joints: true,
         profile: true,
-        progress: false,
+        ..Default::default()
     };
     let r = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
     let text = serde_json::to_string(&r).unwrap();

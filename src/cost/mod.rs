@@ -75,3 +75,4 @@ pub trait CostBackend {
         self.score(obstacles, params)
     }
 }
+pub mod gpu;

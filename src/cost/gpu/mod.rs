@@ -1,0 +1,688 @@
+//! The GPU cost backend (wgpu 30, WGSL in `shaders/`): the same cost as the CPU
+//! reference, in f32, for thousands of rows at once.
+//!
+//! Two stages per chunk: `sample_cost` (one invocation per (segment, step)) and
+//! `reduce_rows` (one workgroup per segment, a pairwise tree in workgroup memory).
+//! A batch is split into chunks that fit the adapter's storage-binding limit; a row
+//! too long for one binding is split into segments of steps, recombined here. The
+//! device, pipelines and buffers are made once and kept; the batch stays resident, so
+//! re-scoring against new obstacles uploads only the planes.
+
+pub mod layout;
+
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use serde::Serialize;
+use wgpu::util::DeviceExt;
+
+use self::layout::{NO_DISTANCE, NONE, Params, RowResult, StepCost};
+use super::{CollisionIndex, CostBackend, CostParams, RowCost};
+use crate::batch::{Batch, PackedObstacles};
+use crate::error::{Error, Result};
+
+/// GPU backend options.
+#[derive(Debug, Clone, Default)]
+pub struct GpuOptions {
+    /// Pick the first adapter whose name contains this text (case-insensitive).
+    pub adapter: Option<String>,
+    /// Cap on one storage binding (bytes), below the adapter's own limit (tests use it
+    /// to force chunking).
+    pub max_chunk_bytes: Option<u64>,
+}
+
+/// An adapter and the limits that matter here.
+#[derive(Debug, Clone, Serialize)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+    pub max_storage_buffer_binding_size: u64,
+    pub max_buffer_size: u64,
+    pub max_compute_workgroups_per_dimension: u32,
+    pub max_compute_invocations_per_workgroup: u32,
+}
+
+/// Seconds spent by the last `load` (upload) and `score` (kernel, readback).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct GpuTiming {
+    pub upload_s: f64,
+    pub kernel_s: f64,
+    pub readback_s: f64,
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env())
+}
+
+fn summary(a: &wgpu::Adapter) -> AdapterSummary {
+    let info = a.get_info();
+    let l = a.limits();
+    AdapterSummary {
+        name: info.name.clone(),
+        backend: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
+        max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
+        max_buffer_size: l.max_buffer_size,
+        max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
+        max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
+    }
+}
+
+/// Preference: discrete, integrated, virtual, then software; Vulkan/Metal/DX12 before GL.
+fn preference(a: &wgpu::Adapter) -> (u8, u8) {
+    let info = a.get_info();
+    let t = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    };
+    let b = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 0,
+        _ => 1,
+    };
+    (t, b)
+}
+
+fn adapters_sorted() -> Vec<wgpu::Adapter> {
+    let mut v = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
+    v.sort_by_key(preference);
+    v
+}
+
+/// Every adapter wgpu finds, in order of preference.
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    adapters_sorted().iter().map(summary).collect()
+}
+
+struct Segment {
+    row: usize,
+    steps: usize,
+}
+
+struct Chunk {
+    points: wgpu::Buffer,
+    step_costs: wgpu::Buffer,
+    params: wgpu::Buffer,
+    segments: u32,
+    steps: u32,
+    result_offset: u32,
+}
+
+struct Resident {
+    rows: usize,
+    steps: usize,
+    points: usize,
+    segments: Vec<Segment>,
+    chunks: Vec<Chunk>,
+}
+
+/// A storage buffer that grows (never shrinks) as needed.
+struct Grow {
+    label: &'static str,
+    usage: wgpu::BufferUsages,
+    buf: Option<wgpu::Buffer>,
+}
+
+impl Grow {
+    fn new(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        Self {
+            label,
+            usage,
+            buf: None,
+        }
+    }
+
+    fn get(&mut self, device: &wgpu::Device, size: u64) -> &wgpu::Buffer {
+        let size = size.max(16).next_multiple_of(16);
+        if self.buf.as_ref().is_none_or(|b| b.size() < size) {
+            self.buf = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: size.next_power_of_two(),
+                usage: self.usage,
+                mapped_at_creation: false,
+            }));
+        }
+        self.buf.as_ref().expect("just created")
+    }
+}
+
+/// The wgpu backend. Make it once; `load` a batch; `score` it as often as needed.
+pub struct GpuBackend {
+    summary: AdapterSummary,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    sample: wgpu::ComputePipeline,
+    reduce: wgpu::ComputePipeline,
+    sample_wg: u32,
+    reduce_wg: u32,
+    binding_limit: u64,
+    max_dim: u32,
+    resident: Option<Resident>,
+    planes: Grow,
+    ranges: Grow,
+    results: Grow,
+    staging: Grow,
+    profile_staging: Grow,
+    errors: Arc<Mutex<Vec<String>>>,
+    /// Timing of the last load and score.
+    pub timing: GpuTiming,
+}
+
+impl std::fmt::Debug for GpuBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuBackend")
+            .field("adapter", &self.summary.name)
+            .finish()
+    }
+}
+
+fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+const RO: wgpu::BufferBindingType = wgpu::BufferBindingType::Storage { read_only: true };
+const RW: wgpu::BufferBindingType = wgpu::BufferBindingType::Storage { read_only: false };
+const UNIFORM: wgpu::BufferBindingType = wgpu::BufferBindingType::Uniform;
+
+impl GpuBackend {
+    /// Open the preferred adapter (or the one named in `opts`) and build the pipelines.
+    /// Fails clearly when there is no adapter.
+    pub fn new(opts: &GpuOptions) -> Result<Self> {
+        let adapters = adapters_sorted();
+        let adapter = match &opts.adapter {
+            Some(text) => {
+                let t = text.to_lowercase();
+                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&t)).ok_or_else(|| {
+                    let names: Vec<String> = list_adapters().into_iter().map(|a| a.name).collect();
+                    Error::Backend(format!("no GPU adapter named like '{text}' (adapters: {})", if names.is_empty() { "none".into() } else { names.join(", ") }))
+                })?
+            }
+            None => adapters.into_iter().next().ok_or_else(|| {
+                Error::Backend(
+                    "no GPU adapter found (on Linux, Mesa's lavapipe gives one: apt-get install mesa-vulkan-drivers)".into(),
+                )
+            })?,
+        };
+        let summary = summary(&adapter);
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("postgrasp device"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Backend(format!("{}: cannot open a device: {e}", summary.name)))?;
+        let errors: Arc<Mutex<Vec<String>>> = Arc::default();
+        {
+            let errors = errors.clone();
+            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                if let Ok(mut v) = errors.lock() {
+                    v.push(e.to_string());
+                }
+            }));
+        }
+        {
+            let errors = errors.clone();
+            device.set_device_lost_callback(move |reason, msg| {
+                if let Ok(mut v) = errors.lock() {
+                    v.push(format!("device lost ({reason:?}): {msg}"));
+                }
+            });
+        }
+        let sample_wg = layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?;
+        let reduce_wg = layout::workgroup_size(layout::REDUCE_ROWS_WGSL).map_err(Error::Backend)?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let make = |label: &'static str, src: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            });
+            let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            });
+            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(&bgl)],
+                immediate_size: 0,
+            });
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pl),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let sample = make(
+            "sample_cost",
+            layout::SAMPLE_COST_WGSL,
+            &[
+                layout_entry(0, UNIFORM),
+                layout_entry(1, RO),
+                layout_entry(2, RO),
+                layout_entry(3, RO),
+                layout_entry(4, RW),
+            ],
+        );
+        let reduce = make(
+            "reduce_rows",
+            layout::REDUCE_ROWS_WGSL,
+            &[
+                layout_entry(0, UNIFORM),
+                layout_entry(1, RO),
+                layout_entry(2, RW),
+            ],
+        );
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Backend(format!(
+                "{}: shader pipelines do not build: {e}",
+                summary.name
+            )));
+        }
+        let mut binding_limit = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        if let Some(cap) = opts.max_chunk_bytes {
+            binding_limit = binding_limit.min(cap.max(16));
+        }
+        binding_limit -= binding_limit % 16;
+        let rw_src = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let ro_dst = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        let map = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+        Ok(Self {
+            summary,
+            device,
+            queue,
+            sample,
+            reduce,
+            sample_wg,
+            reduce_wg,
+            binding_limit,
+            max_dim: limits.max_compute_workgroups_per_dimension.max(1),
+            resident: None,
+            planes: Grow::new("planes", ro_dst),
+            ranges: Grow::new("obstacle ranges", ro_dst),
+            results: Grow::new("row results", rw_src),
+            staging: Grow::new("row results staging", map),
+            profile_staging: Grow::new("step costs staging", map),
+            errors,
+            timing: GpuTiming::default(),
+        })
+    }
+
+    /// The adapter in use.
+    pub fn adapter(&self) -> &AdapterSummary {
+        &self.summary
+    }
+
+    fn take_errors(&self) -> Result<()> {
+        let mut v = self
+            .errors
+            .lock()
+            .map_err(|_| Error::Backend("error log poisoned".into()))?;
+        if v.is_empty() {
+            return Ok(());
+        }
+        let msg = v.join("; ");
+        v.clear();
+        Err(Error::Backend(format!("{}: {msg}", self.summary.name)))
+    }
+
+    fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Backend(format!("{}: {e}", self.summary.name)))?;
+        self.take_errors()
+    }
+
+    fn dispatch_dims(&self, workgroups: u32) -> (u32, u32) {
+        if workgroups <= self.max_dim {
+            (workgroups.max(1), 1)
+        } else {
+            (self.max_dim, workgroups.div_ceil(self.max_dim))
+        }
+    }
+}
+
+impl CostBackend for GpuBackend {
+    fn name(&self) -> String {
+        format!(
+            "gpu ({}, {}, {})",
+            self.summary.name, self.summary.backend, self.summary.device_type
+        )
+    }
+
+    fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
+        let t = Instant::now();
+        self.resident = None;
+        let (rows, steps, points) = (batch.rows, batch.steps, batch.points);
+        if batch.data.len() != rows * steps * points {
+            return Err(Error::Backend(format!(
+                "batch holds {} entries, its shape {rows} x {steps} x {points} needs {}",
+                batch.data.len(),
+                rows * steps * points
+            )));
+        }
+        let mut resident = Resident {
+            rows,
+            steps,
+            points,
+            segments: Vec::new(),
+            chunks: Vec::new(),
+        };
+        if rows == 0 || steps == 0 || points == 0 {
+            self.resident = Some(resident);
+            return Ok(());
+        }
+        let step_bytes = (points * 16) as u64;
+        if step_bytes > self.binding_limit {
+            return Err(Error::Backend(format!(
+                "one step of {points} body points ({step_bytes} B) exceeds the adapter's storage binding limit of {} B",
+                self.binding_limit
+            )));
+        }
+        // segments: whole rows when a row fits one binding, else runs of steps
+        let seg_steps = steps.min((self.binding_limit / step_bytes) as usize);
+        let mut groups: Vec<(usize, usize, usize)> = Vec::new(); // (first entry, segments, steps per segment)
+        if seg_steps == steps {
+            let per_chunk = ((self.binding_limit / (steps as u64 * step_bytes)) as usize).max(1);
+            let mut r = 0;
+            while r < rows {
+                let n = per_chunk.min(rows - r);
+                groups.push((r * steps * points, n, steps));
+                for k in 0..n {
+                    resident.segments.push(Segment { row: r + k, steps });
+                }
+                r += n;
+            }
+        } else {
+            for r in 0..rows {
+                let mut s = 0;
+                while s < steps {
+                    let n = seg_steps.min(steps - s);
+                    groups.push(((r * steps + s) * points, 1, n));
+                    resident.segments.push(Segment { row: r, steps: n });
+                    s += n;
+                }
+            }
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let mut result_offset = 0u32;
+        for (first, segs, seg_len) in groups {
+            let n_entries = segs * seg_len * points;
+            let bytes: &[u8] = bytemuck::cast_slice(&batch.data[first..first + n_entries]);
+            let points_buf = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("body points"),
+                    contents: bytes,
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+            let step_costs = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("step costs"),
+                size: (segs * seg_len * std::mem::size_of::<StepCost>()) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let params = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("params"),
+                size: std::mem::size_of::<Params>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            resident.chunks.push(Chunk {
+                points: points_buf,
+                step_costs,
+                params,
+                segments: segs as u32,
+                steps: seg_len as u32,
+                result_offset,
+            });
+            result_offset += segs as u32;
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Backend(format!(
+                "{}: out of GPU memory for the batch: {e}",
+                self.summary.name
+            )));
+        }
+        self.wait()?;
+        self.resident = Some(resident);
+        self.timing.upload_s = t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>> {
+        super::cpu::check_obstacles(obstacles)?;
+        let res = self
+            .resident
+            .as_ref()
+            .ok_or_else(|| Error::Backend("score called before load".into()))?;
+        let n_obs = obstacles.len() as u32;
+        if res.chunks.is_empty() {
+            let empty = RowCost {
+                cost: 0.0,
+                colliding_samples: 0,
+                min_half_d: f64::INFINITY,
+                first_collision: None,
+                profile: params.profile.then(|| vec![0.0; res.steps]),
+            };
+            return Ok(vec![empty; res.rows]);
+        }
+        let t = Instant::now();
+        let n_seg = res.segments.len() as u64;
+        let res_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
+        let planes = self
+            .planes
+            .get(&self.device, (obstacles.planes.len() * 16) as u64)
+            .clone();
+        let ranges = self
+            .ranges
+            .get(&self.device, (obstacles.ranges.len() * 8) as u64)
+            .clone();
+        let results = self.results.get(&self.device, res_bytes).clone();
+        let staging = self.staging.get(&self.device, res_bytes).clone();
+        if !obstacles.planes.is_empty() {
+            self.queue
+                .write_buffer(&planes, 0, bytemuck::cast_slice(&obstacles.planes));
+            self.queue
+                .write_buffer(&ranges, 0, bytemuck::cast_slice(&obstacles.ranges));
+        }
+        let total_steps: u64 = res
+            .chunks
+            .iter()
+            .map(|c| c.segments as u64 * c.steps as u64)
+            .sum();
+        let profile_bytes = total_steps * std::mem::size_of::<StepCost>() as u64;
+        let profile_staging = params.profile.then(|| {
+            self.profile_staging
+                .get(&self.device, profile_bytes)
+                .clone()
+        });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("score"),
+            });
+        let mut profile_offset = 0u64;
+        for c in &res.chunks {
+            let p = Params {
+                segments: c.segments,
+                steps: c.steps,
+                points: res.points as u32,
+                n_obstacles: n_obs,
+                delta: params.delta as f32,
+                result_offset: c.result_offset,
+                _pad0: 0,
+                _pad1: 0,
+            };
+            self.queue
+                .write_buffer(&c.params, 0, bytemuck::bytes_of(&p));
+            let sample_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sample_cost"),
+                layout: &self.sample.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: c.params.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: c.points.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: planes.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: ranges.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: c.step_costs.as_entire_binding(),
+                    },
+                ],
+            });
+            let reduce_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("reduce_rows"),
+                layout: &self.reduce.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: c.params.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: c.step_costs.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: results.as_entire_binding(),
+                    },
+                ],
+            });
+            let invocations = c.segments as u64 * c.steps as u64;
+            let (sx, sy) = self.dispatch_dims(invocations.div_ceil(self.sample_wg as u64) as u32);
+            let (rx, ry) = self.dispatch_dims(c.segments);
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sample_cost"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.sample);
+                pass.set_bind_group(0, &sample_bg, &[]);
+                pass.dispatch_workgroups(sx, sy, 1);
+            }
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("reduce_rows"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.reduce);
+                pass.set_bind_group(0, &reduce_bg, &[]);
+                pass.dispatch_workgroups(rx, ry, 1);
+            }
+            if let Some(ps) = &profile_staging {
+                let size = invocations * std::mem::size_of::<StepCost>() as u64;
+                enc.copy_buffer_to_buffer(&c.step_costs, 0, ps, profile_offset, size);
+                profile_offset += size;
+            }
+        }
+        enc.copy_buffer_to_buffer(&results, 0, &staging, 0, res_bytes);
+        let _ = self.reduce_wg;
+        self.queue.submit([enc.finish()]);
+        self.wait()?;
+        self.timing.kernel_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let seg_results: Vec<RowResult> = read_back(&self.device, &staging, res_bytes)?;
+        let step_results: Option<Vec<StepCost>> = match &profile_staging {
+            Some(ps) => Some(read_back(&self.device, ps, profile_bytes)?),
+            None => None,
+        };
+        self.take_errors()?;
+        // segments back into rows, in step order
+        let mut out: Vec<RowCost> = (0..res.rows)
+            .map(|_| RowCost {
+                cost: 0.0,
+                colliding_samples: 0,
+                min_half_d: f64::INFINITY,
+                first_collision: None,
+                profile: params.profile.then(|| Vec::with_capacity(res.steps)),
+            })
+            .collect();
+        let mut step_done = vec![0usize; res.rows];
+        let mut cursor = 0usize;
+        for (seg, r) in res.segments.iter().zip(&seg_results) {
+            let o = &mut out[seg.row];
+            o.cost += r.cost as f64;
+            o.colliding_samples += r.colliding as u64;
+            if r.min_half_d < NO_DISTANCE {
+                o.min_half_d = o.min_half_d.min(r.min_half_d as f64);
+            }
+            if o.first_collision.is_none() && r.first_step != NONE {
+                let m = n_obs.max(1);
+                o.first_collision = Some(CollisionIndex {
+                    step: (step_done[seg.row] + r.first_step as usize) as u32,
+                    point: r.first_index / m,
+                    obstacle: r.first_index % m,
+                });
+            }
+            if let (Some(p), Some(steps)) = (o.profile.as_mut(), step_results.as_ref()) {
+                p.extend(
+                    steps[cursor..cursor + seg.steps]
+                        .iter()
+                        .map(|s| s.cost as f64),
+                );
+            }
+            cursor += seg.steps;
+            step_done[seg.row] += seg.steps;
+        }
+        self.timing.readback_s = t.elapsed().as_secs_f64();
+        Ok(out)
+    }
+}
+
+fn read_back<T: bytemuck::Pod>(
+    device: &wgpu::Device,
+    buf: &wgpu::Buffer,
+    bytes: u64,
+) -> Result<Vec<T>> {
+    let slice = buf.slice(..bytes);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Backend(format!("readback: {e}")))?;
+    rx.recv()
+        .map_err(|_| Error::Backend("readback: the map callback never ran".into()))?
+        .map_err(|e| Error::Backend(format!("readback: {e}")))?;
+    let out = {
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Backend(format!("readback: {e}")))?;
+        bytemuck::cast_slice::<u8, T>(&view).to_vec()
+    };
+    buf.unmap();
+    Ok(out)
+}

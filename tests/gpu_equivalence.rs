@@ -1,0 +1,377 @@
+//! The GPU backend against the CPU reference on seeded random batches.
+//!
+//! Without an adapter these tests skip with a loud message, unless
+//! POSTGRASP_REQUIRE_GPU=1 (CI sets it, with lavapipe installed), when they fail.
+
+use std::sync::Arc;
+
+use postgrasp::batch::{Batch, PackedObstacles, PackedPoint};
+use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::{CostBackend, CostParams, RowCost};
+use postgrasp::rng::Rng;
+use postgrasp::scene::box_planes;
+
+fn gpu(opts: &GpuOptions) -> Option<GpuBackend> {
+    match GpuBackend::new(opts) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
+            }
+            eprintln!(
+                "\n!!! SKIPPING GPU TEST: {e}\n!!! (set POSTGRASP_REQUIRE_GPU=1 to make this a failure)\n"
+            );
+            None
+        }
+    }
+}
+
+/// Random rows of points around a workspace, with radii, and random boxes and tables.
+fn random_case(
+    rng: &mut Rng,
+    rows: usize,
+    steps: usize,
+    points: usize,
+    boxes: usize,
+) -> (Batch, Vec<Vec<[f64; 4]>>) {
+    let mut data = Vec::with_capacity(rows * steps * points);
+    for _ in 0..rows * steps * points {
+        data.push(PackedPoint {
+            x: rng.uniform(-0.6, 0.6) as f32,
+            y: rng.uniform(-0.6, 0.6) as f32,
+            z: rng.uniform(0.0, 1.0) as f32,
+            r: rng.uniform(0.0, 0.08) as f32,
+        });
+    }
+    let mut obs = Vec::new();
+    for _ in 0..boxes {
+        let c = [
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(0.1, 0.9),
+        ];
+        let s = [
+            rng.uniform(0.05, 0.4),
+            rng.uniform(0.05, 0.4),
+            rng.uniform(0.05, 0.4),
+        ];
+        let rot = nalgebra::Rotation3::from_euler_angles(
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-3.0, 3.0),
+        );
+        obs.push(box_planes(c, s, &rot));
+    }
+    (
+        Batch {
+            rows,
+            steps,
+            points,
+            data,
+        },
+        obs,
+    )
+}
+
+/// The equivalence rule: costs within 1e-5 relative + 1e-6, the same colliding counts
+/// and first collisions (unless some sample is within `tol` of a plane), the same argmin
+/// when the costs differ by more than the tolerance. Returns the first violation.
+fn compare(cpu: &[RowCost], gpu: &[RowCost], near_plane: &[bool]) -> Result<(), String> {
+    if cpu.len() != gpu.len() {
+        return Err(format!("{} rows vs {}", cpu.len(), gpu.len()));
+    }
+    let tol = |c: f64| 1e-5 * c.abs() + 1e-6;
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        if (c.cost - g.cost).abs() > tol(c.cost) {
+            return Err(format!("row {i}: J cpu {} gpu {}", c.cost, g.cost));
+        }
+        if !near_plane[i] {
+            if c.colliding_samples != g.colliding_samples {
+                return Err(format!(
+                    "row {i}: colliding cpu {} gpu {}",
+                    c.colliding_samples, g.colliding_samples
+                ));
+            }
+            if c.first_collision != g.first_collision {
+                return Err(format!(
+                    "row {i}: first collision {:?} vs {:?}",
+                    c.first_collision, g.first_collision
+                ));
+            }
+        }
+        let (a, b) = (c.min_half_d, g.min_half_d);
+        if a.is_finite() != b.is_finite() || (a.is_finite() && (a - b).abs() > 1e-5) {
+            return Err(format!("row {i}: min d/2 cpu {a} gpu {b}"));
+        }
+        if let (Some(pc), Some(pg)) = (&c.profile, &g.profile) {
+            if pc.len() != pg.len() {
+                return Err(format!(
+                    "row {i}: profile lengths {} vs {}",
+                    pc.len(),
+                    pg.len()
+                ));
+            }
+            // one step can hang on a single near-collision term, whose f32 distance is
+            // good to ~1e-7 m against delta: per-step costs agree to 1e-4
+            for (k, (x, y)) in pc.iter().zip(pg).enumerate() {
+                if (x - y).abs() > 1e-4 * x.abs() + 1e-6 {
+                    return Err(format!("row {i} step {k}: profile {x} vs {y}"));
+                }
+            }
+        }
+    }
+    let argmin = |v: &[RowCost]| {
+        v.iter()
+            .enumerate()
+            .min_by(|a, b| a.1.cost.total_cmp(&b.1.cost))
+            .map(|x| x.0)
+    };
+    if let (Some(a), Some(b)) = (argmin(cpu), argmin(gpu))
+        && a != b
+        && (cpu[a].cost - cpu[b].cost).abs() > tol(cpu[a].cost)
+    {
+        return Err(format!("argmin cpu {a} gpu {b}"));
+    }
+    Ok(())
+}
+
+/// Rows with some sample within 1e-6 of a plane (where f32 and f64 may disagree on "inside").
+fn near_plane(batch: &Batch, obs: &[Vec<[f64; 4]>]) -> Vec<bool> {
+    (0..batch.rows)
+        .map(|r| {
+            batch.row(r).iter().any(|b| {
+                obs.iter().any(|planes| {
+                    planes.iter().any(|p| {
+                        let dh = p[0] * b.x as f64 + p[1] * b.y as f64 + p[2] * b.z as f64
+                            - p[3]
+                            - b.r as f64;
+                        dh.abs() < 1e-6
+                    })
+                })
+            })
+        })
+        .collect()
+}
+
+fn both(
+    g: &mut GpuBackend,
+    batch: Batch,
+    obs: &[Vec<[f64; 4]>],
+    params: CostParams,
+) -> (Vec<RowCost>, Vec<RowCost>, Vec<bool>) {
+    let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+    let near = near_plane(&batch, obs);
+    let batch = Arc::new(batch);
+    let c = CpuBackend::new()
+        .evaluate(batch.clone(), &packed, &params)
+        .unwrap();
+    let gg = g.evaluate(batch, &packed, &params).unwrap();
+    (c, gg, near)
+}
+
+#[test]
+fn seeded_random_batches_match_the_cpu() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng::new(2024);
+    let mut collided = 0;
+    for case in 0..12 {
+        let rows = 1 + (rng.next_u64() % 40) as usize;
+        let steps = 1 + (rng.next_u64() % 300) as usize;
+        let points = 1 + (rng.next_u64() % 24) as usize;
+        let boxes = (rng.next_u64() % 6) as usize;
+        let (batch, obs) = random_case(&mut rng, rows, steps, points, boxes);
+        let params = CostParams {
+            delta: rng.uniform(0.002, 0.05),
+            profile: case % 3 == 0,
+        };
+        let (c, gg, near) = both(&mut g, batch, &obs, params);
+        collided += c.iter().filter(|r| r.colliding_samples > 0).count();
+        compare(&c, &gg, &near).unwrap_or_else(|e| {
+            panic!("case {case} ({rows}x{steps}x{points}, {boxes} boxes): {e}")
+        });
+    }
+    assert!(collided > 0, "the cases include collisions");
+}
+
+#[test]
+fn a_deliberately_wrong_gpu_result_is_caught() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng::new(99);
+    let (batch, obs) = random_case(&mut rng, 20, 50, 10, 3);
+    let params = CostParams::default();
+    let near = near_plane(&batch, &obs);
+    let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+    let batch = Arc::new(batch);
+    let cpu = CpuBackend::new()
+        .evaluate(batch.clone(), &packed, &params)
+        .unwrap();
+    // the GPU scores obstacles shifted by 1 mm: the comparison must reject it
+    let shifted: Vec<Vec<[f64; 4]>> = obs
+        .iter()
+        .map(|o| o.iter().map(|p| [p[0], p[1], p[2], p[3] + 1e-3]).collect())
+        .collect();
+    let wrong = g
+        .evaluate(
+            batch.clone(),
+            &PackedObstacles::new(shifted.iter().map(|o| o.as_slice())),
+            &params,
+        )
+        .unwrap();
+    assert!(compare(&cpu, &wrong, &near).is_err());
+    // and a wrong delta
+    let wrong = g
+        .score(
+            &packed,
+            &CostParams {
+                delta: 0.0101,
+                ..params
+            },
+        )
+        .unwrap();
+    assert!(compare(&cpu, &wrong, &near).is_err());
+    // while the right one passes
+    let right = g.score(&packed, &params).unwrap();
+    compare(&cpu, &right, &near).unwrap();
+}
+
+#[test]
+fn edge_cases() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng::new(7);
+    let params = CostParams {
+        delta: 0.01,
+        profile: true,
+    };
+    // 0 grasps
+    let (c, gg, n) = both(&mut g, Batch::zeros(0, 10, 5), &[], params);
+    assert!(c.is_empty() && gg.is_empty());
+    compare(&c, &gg, &n).unwrap();
+    // 1 grasp, 1 sample; 0 obstacles
+    for boxes in [0, 2] {
+        let (batch, obs) = random_case(&mut rng, 1, 1, 7, boxes);
+        let (c, gg, n) = both(&mut g, batch, &obs, params);
+        compare(&c, &gg, &n).unwrap();
+    }
+    // an unbounded obstacle (a table) and a point exactly on a plane
+    let table = vec![vec![[0.0, 0.0, 1.0, 0.25]]];
+    let mut batch = random_case(&mut rng, 5, 40, 6, 0).0;
+    batch.data[3] = PackedPoint {
+        x: 0.1,
+        y: 0.2,
+        z: 0.25,
+        r: 0.0,
+    };
+    batch.data[9] = PackedPoint {
+        x: 0.1,
+        y: 0.2,
+        z: 0.5,
+        r: 0.25,
+    };
+    let (c, gg, n) = both(&mut g, batch, &table, params);
+    assert_eq!(
+        c[0].first_collision.map(|f| f.step),
+        gg[0].first_collision.map(|f| f.step)
+    );
+    compare(&c, &gg, &n).unwrap();
+    // one long row: many samples
+    let (batch, obs) = random_case(&mut rng, 1, 20_000, 4, 2);
+    let (c, gg, n) = both(&mut g, batch, &obs, params);
+    compare(&c, &gg, &n).unwrap();
+}
+
+#[test]
+fn batches_larger_than_one_binding_are_split() {
+    // 4 KiB bindings: 64 (step, point) entries each
+    let Some(mut g) = gpu(&GpuOptions {
+        max_chunk_bytes: Some(4096),
+        ..Default::default()
+    }) else {
+        return;
+    };
+    let mut rng = Rng::new(31);
+    let params = CostParams {
+        delta: 0.01,
+        profile: true,
+    };
+    // rows that fit (3 steps x 8 points = 384 B): many chunks of whole rows
+    let (batch, obs) = random_case(&mut rng, 100, 3, 8, 3);
+    let (c, gg, n) = both(&mut g, batch, &obs, params);
+    compare(&c, &gg, &n).unwrap();
+    // rows longer than one binding: split into segments of steps and recombined
+    let (batch, obs) = random_case(&mut rng, 3, 700, 8, 3);
+    let (c, gg, n) = both(&mut g, batch, &obs, params);
+    compare(&c, &gg, &n).unwrap();
+    // a first collision deep in the last segments of a split row
+    let far = PackedPoint {
+        x: 5.0,
+        y: 5.0,
+        z: 5.0,
+        r: 0.01,
+    };
+    let mut batch = Batch {
+        rows: 2,
+        steps: 700,
+        points: 8,
+        data: vec![far; 2 * 700 * 8],
+    };
+    batch.data[(700 + 523) * 8 + 3] = PackedPoint {
+        x: 0.0,
+        y: 0.0,
+        z: 0.5,
+        r: 0.01,
+    };
+    batch.data[(700 + 640) * 8 + 1] = PackedPoint {
+        x: 0.0,
+        y: 0.0,
+        z: 0.5,
+        r: 0.01,
+    };
+    let obs = vec![box_planes(
+        [0.0, 0.0, 0.5],
+        [0.1, 0.1, 0.1],
+        &nalgebra::Rotation3::identity(),
+    )];
+    let (c, gg, n) = both(&mut g, batch, &obs, params);
+    compare(&c, &gg, &n).unwrap();
+    let f = gg[1].first_collision.unwrap();
+    assert_eq!((f.step, f.point, f.obstacle), (523, 3, 0));
+    assert_eq!(gg[1].colliding_samples, 2);
+    assert!(gg[0].first_collision.is_none());
+    // a step wider than a binding is refused, clearly
+    let (batch, _) = random_case(&mut rng, 1, 1, 300, 0);
+    let e = g.load(Arc::new(batch)).unwrap_err();
+    assert!(e.to_string().contains("storage binding limit"), "{e}");
+}
+
+#[test]
+fn resident_batch_rescored_with_moving_obstacles() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng::new(5);
+    let (batch, _) = random_case(&mut rng, 30, 60, 12, 0);
+    let batch = Arc::new(batch);
+    let mut cpu = CpuBackend::new();
+    cpu.load(batch.clone()).unwrap();
+    g.load(batch.clone()).unwrap();
+    let params = CostParams::default();
+    for k in 0..5 {
+        let x = -0.4 + 0.2 * k as f64;
+        let obs = vec![box_planes(
+            [x, 0.0, 0.5],
+            [0.2, 0.2, 0.2],
+            &nalgebra::Rotation3::identity(),
+        )];
+        let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+        let c = cpu.score(&packed, &params).unwrap();
+        let gg = g.score(&packed, &params).unwrap();
+        compare(&c, &gg, &near_plane(&batch, &obs)).unwrap();
+    }
+}

@@ -1,0 +1,127 @@
+//! Every shader parses and validates with naga, and its structs have the layouts of
+//! their Rust mirrors (no GPU needed).
+
+use postgrasp::cost::gpu::layout;
+
+fn module(src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+    let m =
+        naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    (m, info)
+}
+
+/// (size, [(member name, offset)]) of a named struct.
+fn layout_of(m: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let (_, ty) = m
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("struct {name}"));
+    match &ty.inner {
+        naga::TypeInner::Struct { members, span } => (
+            *span,
+            members
+                .iter()
+                .map(|mm| (mm.name.clone().unwrap_or_default(), mm.offset))
+                .collect(),
+        ),
+        _ => panic!("{name} is not a struct"),
+    }
+}
+
+fn offsets<const N: usize>(names: [&str; N], sizes: [u32; N]) -> Vec<(String, u32)> {
+    let mut off = 0;
+    names
+        .iter()
+        .zip(sizes)
+        .map(|(n, s)| {
+            let o = off;
+            off += s;
+            (n.to_string(), o)
+        })
+        .collect()
+}
+
+#[test]
+fn shaders_parse_validate_and_match_the_rust_layouts() {
+    let params = offsets(
+        [
+            "segments",
+            "steps",
+            "points",
+            "n_obstacles",
+            "delta",
+            "result_offset",
+            "_pad0",
+            "_pad1",
+        ],
+        [4; 8],
+    );
+    let step = offsets(["cost", "colliding", "min_half_d", "first"], [4; 4]);
+    let row = offsets(
+        [
+            "cost",
+            "colliding",
+            "min_half_d",
+            "first_step",
+            "first_index",
+            "_pad0",
+            "_pad1",
+            "_pad2",
+        ],
+        [4; 8],
+    );
+    for (src, structs) in [
+        (
+            layout::SAMPLE_COST_WGSL,
+            vec![("Params", &params, 32usize), ("StepCost", &step, 16)],
+        ),
+        (
+            layout::REDUCE_ROWS_WGSL,
+            vec![
+                ("Params", &params, 32),
+                ("StepCost", &step, 16),
+                ("RowResult", &row, 32),
+            ],
+        ),
+    ] {
+        let (m, _) = module(src);
+        for (name, members, size) in structs {
+            let (span, got) = layout_of(&m, name);
+            assert_eq!(span as usize, size, "{name} size");
+            assert_eq!(&got, members, "{name} members");
+        }
+    }
+    assert_eq!(std::mem::size_of::<layout::Params>(), 32);
+    assert_eq!(std::mem::size_of::<layout::StepCost>(), 16);
+    assert_eq!(std::mem::size_of::<layout::RowResult>(), 32);
+    assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPoint>(), 16);
+    assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPlane>(), 16);
+    assert_eq!(std::mem::size_of::<postgrasp::batch::ObstacleRange>(), 8);
+}
+
+#[test]
+fn workgroup_sizes_are_read_from_the_shaders() {
+    assert_eq!(
+        layout::workgroup_size(layout::SAMPLE_COST_WGSL).unwrap(),
+        64
+    );
+    let r = layout::workgroup_size(layout::REDUCE_ROWS_WGSL).unwrap();
+    assert!(
+        r.is_power_of_two(),
+        "the tree reduction needs a power of two"
+    );
+    assert!(layout::workgroup_size("fn f() {}").is_err());
+    // the sentinels agree
+    for src in [layout::SAMPLE_COST_WGSL, layout::REDUCE_ROWS_WGSL] {
+        assert!(src.contains("const NONE: u32 = 0xffffffffu;"));
+        assert!(src.contains("const NO_DISTANCE: f32 = 3.4028235e38;"));
+    }
+    assert_eq!(layout::NONE, u32::MAX);
+    assert_eq!(layout::NO_DISTANCE, 3.4028235e38_f32);
+}
