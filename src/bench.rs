@@ -330,3 +330,115 @@ pub fn pipeline_bench(
         timing,
     })
 }
+
+/// One row of `bench cost`: one backend on one batch size.
+#[derive(Debug, Clone, Serialize)]
+pub struct CostBenchRow {
+    pub backend: String,
+    pub grasps: usize,
+    pub samples: usize,
+    pub points: usize,
+    pub planes: usize,
+    /// Seconds to make the batch resident (the GPU's upload; the CPU keeps a pointer).
+    pub upload_s: f64,
+    /// Seconds of the scoring itself (for the GPU: submit to finish).
+    pub kernel_s: f64,
+    /// Seconds to read the results back (GPU only).
+    pub readback_s: f64,
+    /// (grasp, step) samples per second over kernel + readback.
+    pub samples_per_s: f64,
+    /// Plane evaluations (point x plane) per second over the kernel.
+    pub plane_evaluations_per_s: f64,
+    /// Body-point bytes read per second over the kernel (GB/s).
+    pub gb_per_s: f64,
+}
+
+/// A seeded random batch: `grasps` rows of `samples` steps of `points` points, and
+/// `boxes` random boxes (6 planes each).
+pub fn random_cost_case(
+    grasps: usize,
+    samples: usize,
+    points: usize,
+    boxes: usize,
+    seed: u64,
+) -> (crate::batch::Batch, crate::batch::PackedObstacles) {
+    let mut rng = Rng::new(seed);
+    let mut batch = crate::batch::Batch::zeros(grasps, samples, points);
+    for p in batch.data.iter_mut() {
+        *p = crate::batch::PackedPoint {
+            x: rng.uniform(-0.6, 0.6) as f32,
+            y: rng.uniform(-0.6, 0.6) as f32,
+            z: rng.uniform(0.0, 1.0) as f32,
+            r: rng.uniform(0.0, 0.06) as f32,
+        };
+    }
+    let planes: Vec<Vec<[f64; 4]>> = (0..boxes)
+        .map(|_| {
+            let c = [
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(0.1, 0.9),
+            ];
+            let rot = nalgebra::Rotation3::from_euler_angles(0.0, 0.0, rng.uniform(-3.0, 3.0));
+            crate::scene::box_planes(c, [0.15, 0.15, 0.3], &rot)
+        })
+        .collect();
+    (
+        batch,
+        crate::batch::PackedObstacles::new(planes.iter().map(|p| p.as_slice())),
+    )
+}
+
+/// Score the same batch with `backend`: upload once, one warm-up score, then the
+/// fastest of three. `kernel_s` is the whole score call (a GPU caller splits it with
+/// the backend's own timing).
+pub fn time_backend(
+    backend: &mut dyn crate::cost::CostBackend,
+    batch: std::sync::Arc<crate::batch::Batch>,
+    obstacles: &crate::batch::PackedObstacles,
+) -> crate::Result<CostBenchRow> {
+    let params = crate::cost::CostParams::default();
+    let t = Instant::now();
+    backend.load(batch.clone())?;
+    let upload = t.elapsed().as_secs_f64();
+    backend.score(obstacles, &params)?;
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t = Instant::now();
+        backend.score(obstacles, &params)?;
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok(cost_row(
+        backend.name(),
+        &batch,
+        obstacles.planes.len(),
+        upload,
+        best,
+        0.0,
+    ))
+}
+
+/// A `bench cost` row from its timings.
+pub fn cost_row(
+    backend: String,
+    batch: &crate::batch::Batch,
+    planes: usize,
+    upload: f64,
+    kernel: f64,
+    readback: f64,
+) -> CostBenchRow {
+    let evals = (batch.rows * batch.steps * batch.points * planes) as f64;
+    CostBenchRow {
+        backend,
+        grasps: batch.rows,
+        samples: batch.steps,
+        points: batch.points,
+        planes,
+        upload_s: upload,
+        kernel_s: kernel,
+        readback_s: readback,
+        samples_per_s: (batch.rows * batch.steps) as f64 / (kernel + readback).max(1e-12),
+        plane_evaluations_per_s: evals / kernel.max(1e-12),
+        gb_per_s: (batch.data.len() * 16) as f64 / kernel.max(1e-12) / 1e9,
+    }
+}

@@ -135,9 +135,18 @@ enum Command {
         /// Trajectory samples (pipeline).
         #[arg(long, default_value_t = 100)]
         steps: usize,
-        /// Box obstacles (pipeline).
-        #[arg(long, default_value_t = 10)]
-        boxes: usize,
+        /// Box obstacles (pipeline: default 10; cost: default 1).
+        #[arg(long)]
+        boxes: Option<usize>,
+        /// Batch sizes in grasps (cost), comma separated.
+        #[arg(long, default_value = "1,100,10000,100000")]
+        sizes: String,
+        /// Body points per sample (cost).
+        #[arg(long, default_value_t = 20)]
+        points: usize,
+        /// GPU adapter name filter (cost).
+        #[arg(long)]
+        adapter: Option<String>,
         /// URDF file (default: the shipped Panda).
         #[arg(long, default_value = "assets/robots/panda/panda.urdf")]
         urdf: PathBuf,
@@ -164,6 +173,8 @@ enum Command {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum BenchWhat {
+    /// The cost alone, CPU and GPU side by side on the same random batches.
+    Cost,
     /// Parse, IK, pack, cost and rank on a synthetic Panda scene.
     Pipeline,
     /// Single-pose cold and warm IK, and 100-sample trajectories.
@@ -323,6 +334,101 @@ struct IkArgs {
     restarts: usize,
     rng_seed: u64,
     json: bool,
+}
+
+fn bench_cost(
+    steps: usize,
+    boxes: usize,
+    sizes: &str,
+    points: usize,
+    adapter: Option<String>,
+    seed: u64,
+    json: bool,
+) -> Result<()> {
+    use postgrasp::bench::{random_cost_case, time_backend};
+    let sizes: Vec<usize> = parse_list("--sizes", sizes)?
+        .into_iter()
+        .map(|v| {
+            if v >= 0.0 && v.fract() == 0.0 {
+                Ok(v as usize)
+            } else {
+                bail!("--sizes: {v} is not a whole number of grasps")
+            }
+        })
+        .collect::<Result<_>>()?;
+    let mut gpu = match GpuBackend::new(&GpuOptions {
+        adapter,
+        ..Default::default()
+    }) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            eprintln!("note: {e}; CPU only");
+            None
+        }
+    };
+    let mut cpu = CpuBackend::new();
+    let mut rows = Vec::new();
+    for &n in &sizes {
+        let (batch, obstacles) = random_cost_case(n, steps, points, boxes, seed);
+        let batch = std::sync::Arc::new(batch);
+        rows.push(time_backend(&mut cpu, batch.clone(), &obstacles)?);
+        if let Some(g) = gpu.as_mut() {
+            let r = time_backend(g, batch.clone(), &obstacles)?;
+            // the GPU's own split of its last score
+            let t = g.timing;
+            rows.push(postgrasp::bench::cost_row(
+                r.backend,
+                &batch,
+                r.planes,
+                t.upload_s,
+                t.kernel_s,
+                t.readback_s,
+            ));
+        }
+    }
+    let software = gpu
+        .as_ref()
+        .is_some_and(|g| g.adapter().device_type == "Cpu");
+    if json {
+        let out = serde_json::json!({
+            "cpu": format!("{} threads", rayon::current_num_threads()),
+            "adapter": gpu.as_ref().map(|g| g.adapter().clone()),
+            "software_adapter": software,
+            "rows": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "bench cost: {steps} samples x {points} points x {boxes} boxes per grasp; best of 3 after a warm-up"
+    );
+    if let Some(g) = &gpu {
+        let a = g.adapter();
+        println!("  adapter: {} ({}, {})", a.name, a.backend, a.device_type);
+        if software {
+            println!(
+                "  note: this adapter is software (Mesa on these CPU cores): it shows correctness, not GPU speed"
+            );
+        }
+    }
+    println!(
+        "  {:<44} {:>8} {:>10} {:>10} {:>10} {:>12} {:>12} {:>8}",
+        "backend", "grasps", "upload s", "kernel s", "readback s", "samples/s", "planes/s", "GB/s"
+    );
+    for r in &rows {
+        println!(
+            "  {:<44} {:>8} {:>10.4} {:>10.4} {:>10.4} {:>12.3e} {:>12.3e} {:>8.2}",
+            r.backend,
+            r.grasps,
+            r.upload_s,
+            r.kernel_s,
+            r.readback_s,
+            r.samples_per_s,
+            r.plane_evaluations_per_s,
+            r.gb_per_s
+        );
+    }
+    Ok(())
 }
 
 fn print_timing(name: &str, t: &postgrasp::bench::Timing) {
@@ -547,7 +653,7 @@ fn run(cli: Cli) -> Result<()> {
             let opts = postgrasp::bench::PipelineOptions {
                 grasps,
                 samples: steps,
-                boxes,
+                boxes: boxes.unwrap_or(10),
                 seed,
             };
             let mut backend = CpuBackend::new();
@@ -572,6 +678,25 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Bench {
+            what: Some(BenchWhat::Cost),
+            steps,
+            boxes,
+            sizes,
+            points,
+            adapter,
+            seed,
+            json,
+            ..
+        } => bench_cost(
+            steps,
+            boxes.unwrap_or(1),
+            &sizes,
+            points,
+            adapter,
+            seed,
+            json,
+        ),
         Command::Bench {
             what: Some(BenchWhat::Ik),
             urdf,

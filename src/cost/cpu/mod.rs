@@ -9,7 +9,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 pub use reduce_rows::reduce_row;
-pub use sample_cost::{Scratch, StepCost, sample_cost};
+pub use sample_cost::{Scratch, Soa, SoaSlice, StepCost, sample_cost, sample_cost_row};
 
 use super::{CostBackend, CostParams, RowCost};
 use crate::batch::{Batch, PackedObstacles};
@@ -19,6 +19,8 @@ use crate::error::{Error, Result};
 #[derive(Debug, Default)]
 pub struct CpuBackend {
     batch: Option<Arc<Batch>>,
+    /// The resident batch transposed once at load.
+    soa: Soa,
 }
 
 impl CpuBackend {
@@ -43,6 +45,7 @@ impl CostBackend for CpuBackend {
                 batch.rows * batch.steps * batch.points
             )));
         }
+        self.soa = transpose(&batch);
         self.batch = Some(batch);
         Ok(())
     }
@@ -59,17 +62,47 @@ impl CostBackend for CpuBackend {
             .map_init(
                 || (Scratch::default(), Vec::with_capacity(batch.steps)),
                 |(scratch, steps): &mut (Scratch, Vec<StepCost>), r| {
-                    let row = batch.row(r);
-                    steps.clear();
-                    for k in 0..batch.steps {
-                        let pts = &row[k * batch.points..(k + 1) * batch.points];
-                        steps.push(sample_cost(pts, &planes, params.delta, scratch));
-                    }
+                    let n = batch.row_len();
+                    sample_cost_row(
+                        self.soa.slice(r * n, (r + 1) * n),
+                        batch.points,
+                        &planes,
+                        params.delta,
+                        scratch,
+                        steps,
+                    );
                     reduce_row(steps, planes.len() as u32, params.profile)
                 },
             )
             .collect())
     }
+}
+
+/// The batch as SoA, in parallel over rows.
+fn transpose(batch: &Batch) -> Soa {
+    let n = batch.data.len();
+    let mut soa = Soa {
+        x: vec![0.0; n],
+        y: vec![0.0; n],
+        z: vec![0.0; n],
+        r: vec![0.0; n],
+    };
+    let chunk = batch.row_len().max(1);
+    soa.x
+        .par_chunks_mut(chunk)
+        .zip(soa.y.par_chunks_mut(chunk))
+        .zip(soa.z.par_chunks_mut(chunk))
+        .zip(soa.r.par_chunks_mut(chunk))
+        .zip(batch.data.par_chunks(chunk))
+        .for_each(|((((x, y), z), r), src)| {
+            for (j, p) in src.iter().enumerate() {
+                x[j] = p.x;
+                y[j] = p.y;
+                z[j] = p.z;
+                r[j] = p.r;
+            }
+        });
+    soa
 }
 
 /// Ranges must lie inside the plane list.

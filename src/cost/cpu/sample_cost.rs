@@ -1,8 +1,8 @@
 //! CPU twin of `shaders/sample_cost.wgsl`: the cost of one step of one row, over all
 //! body points and obstacles.
 //!
-//! The points of a step are widened to f64 once, structure-of-arrays, so the plane
-//! loop runs over points and vectorises; on x86-64 the same code is also compiled
+//! The points are kept structure-of-arrays (f32, widened to f64 in registers), so
+//! the plane loop runs over points and vectorises; on x86-64 the same code is also compiled
 //! for AVX2 and chosen at run time (plain IEEE arithmetic either way: no FMA
 //! contraction, so both give the same bits).
 
@@ -37,90 +37,224 @@ pub fn widen(o: &PackedObstacles) -> WidePlanes {
         .collect()
 }
 
-/// Per-thread scratch: one step's points (SoA, f64) and their `d / 2` for one obstacle.
+/// Body points as structure-of-arrays f32 (the packed values, unchanged), so the
+/// plane loop runs over points and vectorises. The CPU backend keeps one for the
+/// resident batch.
 #[derive(Debug, Default, Clone)]
-pub struct Scratch {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    z: Vec<f64>,
-    r: Vec<f64>,
-    h: Vec<f64>,
+pub struct Soa {
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub z: Vec<f32>,
+    pub r: Vec<f32>,
 }
 
-#[inline(always)]
-fn kernel(points: &[PackedPoint], obstacles: &WidePlanes, delta: f64, s: &mut Scratch) -> StepCost {
-    let n = points.len();
-    for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.r, &mut s.h] {
-        v.resize(n, 0.0);
-    }
-    for (j, b) in points.iter().enumerate() {
-        s.x[j] = b.x as f64;
-        s.y[j] = b.y as f64;
-        s.z[j] = b.z as f64;
-        s.r[j] = b.r as f64;
-    }
-    let n_obs = obstacles.len() as u32;
-    let mut out = StepCost {
-        cost: 0.0,
-        colliding: 0,
-        min_half_d: f64::INFINITY,
-        first: u32::MAX,
-    };
-    let mut first_pair = (u32::MAX, u32::MAX);
-    for (i, planes) in obstacles.iter().enumerate() {
-        s.h.iter_mut().for_each(|h| *h = 0.0);
-        for p in planes {
-            let (x, y, z, r, h) = (&s.x[..n], &s.y[..n], &s.z[..n], &s.r[..n], &mut s.h[..n]);
-            for j in 0..n {
-                // dhat = n . b - o - r, evaluated in this order on every path
-                let dh = p[0] * x[j] + p[1] * y[j] + p[2] * z[j] - p[3] - r[j];
-                h[j] += if dh > 0.0 { dh } else { 0.0 };
-            }
+impl Soa {
+    /// Transpose packed points.
+    pub fn from_points(points: &[PackedPoint]) -> Self {
+        Self {
+            x: points.iter().map(|p| p.x).collect(),
+            y: points.iter().map(|p| p.y).collect(),
+            z: points.iter().map(|p| p.z).collect(),
+            r: points.iter().map(|p| p.r).collect(),
         }
-        for (j, &h) in s.h[..n].iter().enumerate() {
-            out.cost += 1.0 / (2.0 * h + delta);
-            if h <= 0.0 {
-                out.colliding += 1;
-                if (j as u32, i as u32) < first_pair {
-                    first_pair = (j as u32, i as u32);
+    }
+
+    /// Entries `a..b`.
+    pub fn slice(&self, a: usize, b: usize) -> SoaSlice<'_> {
+        SoaSlice {
+            x: &self.x[a..b],
+            y: &self.y[a..b],
+            z: &self.z[a..b],
+            r: &self.r[a..b],
+        }
+    }
+}
+
+/// A run of [`Soa`] entries (one row).
+#[derive(Debug, Clone, Copy)]
+pub struct SoaSlice<'a> {
+    pub x: &'a [f32],
+    pub y: &'a [f32],
+    pub z: &'a [f32],
+    pub r: &'a [f32],
+}
+
+/// Per-thread scratch: `d / 2` and the terms for one obstacle over a row.
+#[derive(Debug, Default, Clone)]
+pub struct Scratch {
+    h: Vec<f64>,
+    t: Vec<f64>,
+    first: Vec<(u32, u32)>,
+}
+
+const EMPTY: StepCost = StepCost {
+    cost: 0.0,
+    colliding: 0,
+    min_half_d: f64::INFINITY,
+    first: u32::MAX,
+};
+
+#[inline(always)]
+fn kernel(
+    row: SoaSlice<'_>,
+    points: usize,
+    obstacles: &WidePlanes,
+    delta: f64,
+    s: &mut Scratch,
+    out: &mut Vec<StepCost>,
+) {
+    let n = row.x.len();
+    let steps = n.checked_div(points).unwrap_or(0);
+    out.clear();
+    out.resize(steps, EMPTY);
+    if n == 0 || obstacles.is_empty() {
+        return;
+    }
+    s.h.resize(n, 0.0);
+    s.t.resize(n, 0.0);
+    let (x, y, z, r) = (row.x, row.y, row.z, row.r);
+    let n_obs = obstacles.len() as u32;
+    s.first.clear();
+    s.first.resize(steps, (u32::MAX, u32::MAX));
+    let first = &mut s.first;
+    for (i, planes) in obstacles.iter().enumerate() {
+        let h = &mut s.h[..n];
+        // blocks of 8 points stay in registers (widened to f64) across the planes
+        const B: usize = 8;
+        let full = n / B * B;
+        for j0 in (0..full).step_by(B) {
+            let widen = |v: &[f32]| -> [f64; B] {
+                let mut o = [0.0f64; B];
+                for (o, v) in o.iter_mut().zip(&v[j0..j0 + B]) {
+                    *o = *v as f64;
+                }
+                o
+            };
+            let (xb, yb, zb, rb) = (widen(x), widen(y), widen(z), widen(r));
+            let mut acc = [0.0f64; B];
+            for p in planes {
+                for l in 0..B {
+                    // dhat = n . b - o - r, evaluated in this order on every path
+                    let dh = p[0] * xb[l] + p[1] * yb[l] + p[2] * zb[l] - p[3] - rb[l];
+                    acc[l] += if dh > 0.0 { dh } else { 0.0 };
                 }
             }
-            if h < out.min_half_d {
-                out.min_half_d = h;
+            h[j0..j0 + B].copy_from_slice(&acc);
+        }
+        for j in full..n {
+            let (xj, yj, zj, rj) = (x[j] as f64, y[j] as f64, z[j] as f64, r[j] as f64);
+            let mut a = 0.0;
+            for p in planes {
+                let dh = p[0] * xj + p[1] * yj + p[2] * zj - p[3] - rj;
+                a += if dh > 0.0 { dh } else { 0.0 };
             }
+            h[j] = a;
+        }
+        let t = &mut s.t[..n];
+        for j in 0..n {
+            t[j] = 1.0 / (2.0 * h[j] + delta);
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            let (hs, ts) = (
+                &h[k * points..(k + 1) * points],
+                &t[k * points..(k + 1) * points],
+            );
+            // four partial sums (fixed order), so the adds do not wait on each other
+            let mut acc = [0.0f64; 4];
+            for chunk in ts.chunks(4) {
+                for (a, v) in acc.iter_mut().zip(chunk) {
+                    *a += v;
+                }
+            }
+            o.cost += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            let mut m = o.min_half_d;
+            for (j, &hj) in hs.iter().enumerate() {
+                if hj <= 0.0 {
+                    o.colliding += 1;
+                    if (j as u32, i as u32) < first[k] {
+                        first[k] = (j as u32, i as u32);
+                    }
+                }
+                m = if hj < m { hj } else { m };
+            }
+            o.min_half_d = m;
         }
     }
-    if first_pair.0 != u32::MAX {
-        out.first = first_pair.0 * n_obs + first_pair.1;
+    for (o, f) in out.iter_mut().zip(first.iter()) {
+        if f.0 != u32::MAX {
+            o.first = f.0 * n_obs + f.1;
+        }
     }
-    out
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn kernel_avx2(
-    points: &[PackedPoint],
+    row: SoaSlice<'_>,
+    points: usize,
     obstacles: &WidePlanes,
     delta: f64,
     s: &mut Scratch,
-) -> StepCost {
-    kernel(points, obstacles, delta, s)
+    out: &mut Vec<StepCost>,
+) {
+    kernel(row, points, obstacles, delta, s, out)
 }
 
-/// The cost of one step (`points` = that step's body points), summed point by point,
-/// obstacle by obstacle within each point's order of obstacles.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn kernel_avx512(
+    row: SoaSlice<'_>,
+    points: usize,
+    obstacles: &WidePlanes,
+    delta: f64,
+    s: &mut Scratch,
+    out: &mut Vec<StepCost>,
+) {
+    kernel(row, points, obstacles, delta, s, out)
+}
+
+/// The cost of every step of one row (`row` = its `steps x points` body points, SoA), into
+/// `out`, one [`StepCost`] per step: what the shader writes per (row, step). Within a
+/// step the terms are summed obstacle by obstacle, each over the points in a fixed
+/// order of four partial sums, all in f64.
+pub fn sample_cost_row(
+    row: SoaSlice<'_>,
+    points: usize,
+    obstacles: &WidePlanes,
+    delta: f64,
+    s: &mut Scratch,
+    out: &mut Vec<StepCost>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { kernel_avx512(row, points, obstacles, delta, s, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { kernel_avx2(row, points, obstacles, delta, s, out) };
+        }
+    }
+    kernel(row, points, obstacles, delta, s, out)
+}
+
+/// The cost of one step (`points` = that step's body points).
 pub fn sample_cost(
     points: &[PackedPoint],
     obstacles: &WidePlanes,
     delta: f64,
     s: &mut Scratch,
 ) -> StepCost {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { kernel_avx2(points, obstacles, delta, s) };
-        }
-    }
-    kernel(points, obstacles, delta, s)
+    let mut out = Vec::with_capacity(1);
+    let soa = Soa::from_points(points);
+    sample_cost_row(
+        soa.slice(0, points.len()),
+        points.len().max(1),
+        obstacles,
+        delta,
+        s,
+        &mut out,
+    );
+    out.first().copied().unwrap_or(EMPTY)
 }
