@@ -10,6 +10,7 @@ pub mod batch;
 pub mod bench;
 pub mod cost;
 pub mod ik;
+pub mod live;
 pub mod report;
 pub mod rng;
 pub mod scene;

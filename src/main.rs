@@ -110,6 +110,33 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Re-score every grasp while obstacles move: IK once, then per frame only the
+    /// obstacles change (a track CSV, or JSON lines on stdin).
+    Live {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Track CSV: t,obstacle,x,y,z,qx,qy,qz,qw (or t,obstacle,planes,nx,ny,nz,o,...).
+        #[arg(long, conflicts_with = "stdin")]
+        track: Option<PathBuf>,
+        /// Read frames from stdin, one JSON object a line; answer each with one JSON line.
+        #[arg(long)]
+        stdin: bool,
+        /// Cost backend: auto, cpu, gpu.
+        #[arg(long, default_value = "auto")]
+        backend: String,
+        /// GPU adapter name filter.
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Write per-frame costs to a CSV: t,best,best_name,<one column per grasp>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON document (frames, rate, latency) instead of the text lines.
+        #[arg(long)]
+        json: bool,
+        /// Only the summary.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// List the GPU adapters wgpu finds, best first, with the limits that matter.
     Adapters {
         /// Print JSON.
@@ -472,6 +499,133 @@ fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend
     }
 }
 
+struct LiveArgs {
+    scene: PathBuf,
+    track: Option<PathBuf>,
+    stdin: bool,
+    backend: String,
+    adapter: Option<String>,
+    out: Option<PathBuf>,
+    json: bool,
+    quiet: bool,
+}
+
+fn live_cmd(a: LiveArgs) -> Result<()> {
+    use postgrasp::live::{Live, parse_json_frame, read_track};
+    use std::io::{BufRead, Write};
+    let scene = Scene::load(&a.scene)?;
+    let frames = match (&a.track, a.stdin) {
+        (Some(t), false) => Some(read_track(&scene, t)?),
+        (None, true) => None,
+        _ => bail!("give --track FILE or --stdin"),
+    };
+    let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
+    let t = std::time::Instant::now();
+    let mut live = Live::new(&scene, backend.as_mut(), &SweepOptions::default())?;
+    let setup_s = t.elapsed().as_secs_f64();
+    for w in &live.prepared().warnings {
+        eprintln!("warning: {w}");
+    }
+    let Some(frames) = frames else {
+        // JSON lines: answer every line, errors included, and go on
+        let stdin = std::io::stdin();
+        let mut out = std::io::stdout().lock();
+        for (n, line) in stdin.lock().lines().enumerate() {
+            let line = line?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let answer = match parse_json_frame(&scene, &line, n as f64) {
+                Ok(f) => match live.frame(backend.as_mut(), &f) {
+                    Ok(r) => serde_json::to_value(&r)?,
+                    Err(e) => serde_json::json!({ "line": n + 1, "error": e.to_string() }),
+                },
+                Err(e) => serde_json::json!({ "line": n + 1, "error": e }),
+            };
+            writeln!(out, "{answer}")?;
+            out.flush()?;
+        }
+        return Ok(());
+    };
+    let mut results = Vec::with_capacity(frames.len());
+    let t_all = std::time::Instant::now();
+    for f in &frames {
+        results.push(live.frame(backend.as_mut(), f)?);
+    }
+    let total = t_all.elapsed().as_secs_f64();
+    let mut lat: Vec<f64> = results.iter().map(|r| r.latency_s).collect();
+    lat.sort_by(|x, y| x.total_cmp(y));
+    let mean = lat.iter().sum::<f64>() / lat.len() as f64;
+    let p95 = lat[(lat.len() * 95 / 100).min(lat.len() - 1)];
+    let rate = results.len() as f64 / total;
+    if let Some(path) = &a.out {
+        let mut csv = String::from("t,best,best_name");
+        for g in &scene.grasps {
+            csv.push(',');
+            csv.push_str(&g.name);
+        }
+        csv.push('\n');
+        for r in &results {
+            csv.push_str(&format!(
+                "{},{},{}",
+                r.t,
+                r.best.map(|b| b.to_string()).unwrap_or_default(),
+                r.best_name.clone().unwrap_or_default()
+            ));
+            for c in &r.costs {
+                csv.push(',');
+                if let Some(c) = c {
+                    csv.push_str(&format!("{c:.9e}"));
+                }
+            }
+            csv.push('\n');
+        }
+        report::write_atomic(path, csv.as_bytes())?;
+    }
+    if a.json {
+        let out = serde_json::json!({
+            "scene": a.scene.display().to_string(),
+            "backend": backend.name(),
+            "grasps": scene.grasps.iter().map(|g| g.name.clone()).collect::<Vec<_>>(),
+            "frames": results,
+            "setup_s": setup_s,
+            "rate_hz": rate,
+            "latency_ms": {"mean": mean * 1e3, "p95": p95 * 1e3, "max": lat[lat.len() - 1] * 1e3},
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    if !a.quiet {
+        println!(
+            "{:>8}  {:>5}  {:<16} {:>14}  colliding grasps",
+            "t [s]", "best", "name", "J best [1/m]"
+        );
+        for r in &results {
+            let colliding = r
+                .collision_free
+                .iter()
+                .filter(|c| **c == Some(false))
+                .count();
+            println!(
+                "{:>8.3}  {:>5}  {:<16} {:>14.4}  {colliding}",
+                r.t,
+                r.best.map(|b| b.to_string()).unwrap_or_else(|| "-".into()),
+                r.best_name.clone().unwrap_or_else(|| "-".into()),
+                r.best.and_then(|b| r.costs[b]).unwrap_or(f64::NAN)
+            );
+        }
+    }
+    println!(
+        "{} frames of {} grasps on {}: {rate:.1} frames/s, latency mean {:.3} ms, p95 {:.3} ms (IK and upload once: {setup_s:.3} s)",
+        results.len(),
+        scene.grasps.len(),
+        backend.name(),
+        mean * 1e3,
+        p95 * 1e3
+    );
+    Ok(())
+}
+
 fn adapters_cmd(json: bool) -> Result<()> {
     let list = postgrasp::cost::gpu::list_adapters();
     if json {
@@ -641,6 +795,25 @@ fn run(cli: Cli) -> Result<()> {
         }),
         Command::Check { scene, json } => check_cmd(&scene, json),
         Command::Adapters { json } => adapters_cmd(json),
+        Command::Live {
+            scene,
+            track,
+            stdin,
+            backend,
+            adapter,
+            out,
+            json,
+            quiet,
+        } => live_cmd(LiveArgs {
+            scene,
+            track,
+            stdin,
+            backend,
+            adapter,
+            out,
+            json,
+            quiet,
+        }),
         Command::Bench {
             what: None | Some(BenchWhat::Pipeline),
             grasps,

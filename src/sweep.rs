@@ -105,7 +105,7 @@ pub struct SweepReport {
 }
 
 /// Joint trajectories of every grasp: feasible branches, or the reason none is.
-struct IkOutcome {
+pub(crate) struct IkOutcome {
     branches: Vec<(usize, Vec<f64>)>,
     failure: Option<String>,
 }
@@ -251,13 +251,23 @@ pub fn max_step_displacement(batch: &Batch) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
-/// Run the sweep on `scene` with `backend`.
-pub fn run(
-    scene: &Scene,
-    backend: &mut dyn CostBackend,
-    opts: &SweepOptions,
-) -> Result<SweepReport> {
-    let t_all = Instant::now();
+/// IK, packing and the sampling rule: everything that does not depend on obstacle
+/// positions. Live re-scoring keeps this and scores it again and again.
+pub struct Prepared {
+    pub(crate) outcomes: Vec<IkOutcome>,
+    /// The packed body points of every feasible (grasp, branch) row.
+    pub batch: Arc<Batch>,
+    /// `(grasp, branch)` of each batch row.
+    pub rows_index: Vec<(usize, usize)>,
+    /// Seconds per phase so far.
+    pub timing: IndexMap<String, f64>,
+    pub warnings: Vec<String>,
+    started: Instant,
+}
+
+/// Run IK and pack the batch (resampling when the scene asks and the rule fails).
+pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Prepared {
+    let started = Instant::now();
     let mut timing = IndexMap::new();
     let mut warnings = Vec::new();
     let mut traj = scene.trajectory.clone();
@@ -307,9 +317,75 @@ pub fn run(
         }
         break (outcomes, batch, rows_index);
     };
+    Prepared {
+        outcomes,
+        batch: Arc::new(batch),
+        rows_index,
+        timing,
+        warnings,
+        started,
+    }
+}
 
+/// For each grasp, the batch row of its best branch (lowest cost; ties: lower branch).
+pub fn best_rows(
+    n_grasps: usize,
+    rows_index: &[(usize, usize)],
+    costs: &[RowCost],
+) -> Vec<Option<usize>> {
+    let mut best: Vec<Option<usize>> = vec![None; n_grasps];
+    for (r, (g, _)) in rows_index.iter().enumerate() {
+        if best[*g].is_none_or(|b| costs[r].cost < costs[b].cost) {
+            best[*g] = Some(r);
+        }
+    }
+    best
+}
+
+/// Feasible grasps, best first (ties by index).
+pub fn ranking(best: &[Option<usize>], costs: &[RowCost]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..best.len()).filter(|g| best[*g].is_some()).collect();
+    let cost = |g: usize| best[g].map(|r| costs[r].cost).unwrap_or(f64::INFINITY);
+    order.sort_by(|a, b| cost(*a).total_cmp(&cost(*b)).then(a.cmp(b)));
+    order
+}
+
+/// Run the sweep on `scene` with `backend`.
+pub fn run(
+    scene: &Scene,
+    backend: &mut dyn CostBackend,
+    opts: &SweepOptions,
+) -> Result<SweepReport> {
+    let prepared = prepare(scene, opts);
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    score(scene, &prepared, backend, &planes, opts)
+}
+
+/// Score a prepared sweep against obstacle planes (world frame, one list per scene
+/// obstacle, in scene order) and report.
+pub fn score(
+    scene: &Scene,
+    prepared: &Prepared,
+    backend: &mut dyn CostBackend,
+    planes: &[Vec<[f64; 4]>],
+    opts: &SweepOptions,
+) -> Result<SweepReport> {
+    if planes.len() != scene.obstacles.len() {
+        return Err(crate::Error::Invalid(format!(
+            "{} plane lists for the scene's {} obstacles",
+            planes.len(),
+            scene.obstacles.len()
+        )));
+    }
+    let packed = PackedObstacles::new(planes.iter().map(|p| p.as_slice()));
+    let obstacles = &packed;
+    let mut timing = prepared.timing.clone();
+    let mut warnings = prepared.warnings.clone();
+    let outcomes = &prepared.outcomes;
+    let rows_index = &prepared.rows_index;
+    let batch = prepared.batch.clone();
     let t = Instant::now();
-    let obstacles = PackedObstacles::new(scene.obstacles.iter().map(|o| o.planes.as_slice()));
+
     let params = CostParams {
         delta: scene.delta,
         profile: opts.profile,
@@ -320,14 +396,13 @@ pub fn run(
     let costs: Vec<RowCost> = if n_rows == 0 {
         Vec::new()
     } else {
-        let batch = Arc::new(batch);
-        match backend.evaluate(batch.clone(), &obstacles, &params) {
+        match backend.evaluate(batch.clone(), obstacles, &params) {
             Ok(c) => c,
             Err(e) if opts.cpu_fallback => {
                 let mut cpu = crate::cost::cpu::CpuBackend::new();
                 warnings.push(format!("{e}; scored on the CPU instead"));
                 backend_name = cpu.name();
-                cpu.evaluate(batch, &obstacles, &params)?
+                cpu.evaluate(batch.clone(), obstacles, &params)?
             }
             Err(e) => return Err(e),
         }
@@ -343,16 +418,7 @@ pub fn run(
 
     let t = Instant::now();
     let n_dof = scene.chain.dof();
-    let mut best_row: Vec<Option<usize>> = vec![None; scene.grasps.len()];
-    for (r, (g, _)) in rows_index.iter().enumerate() {
-        let better = match best_row[*g] {
-            None => true,
-            Some(b) => costs[r].cost < costs[b].cost,
-        };
-        if better {
-            best_row[*g] = Some(r);
-        }
-    }
+    let best_row = best_rows(scene.grasps.len(), rows_index, &costs);
     let grasps: Vec<GraspResult> = scene
         .grasps
         .iter()
@@ -410,20 +476,9 @@ pub fn run(
             }
         })
         .collect();
-    let mut ranking: Vec<usize> = grasps
-        .iter()
-        .filter(|g| g.feasible)
-        .map(|g| g.index)
-        .collect();
-    ranking.sort_by(|a, b| {
-        let (ca, cb) = (
-            grasps[*a].cost.unwrap_or(f64::INFINITY),
-            grasps[*b].cost.unwrap_or(f64::INFINITY),
-        );
-        ca.total_cmp(&cb).then(a.cmp(b))
-    });
+    let ranking = ranking(&best_row, &costs);
     timing.insert("rank".into(), t.elapsed().as_secs_f64());
-    timing.insert("total".into(), t_all.elapsed().as_secs_f64());
+    timing.insert("total".into(), prepared.started.elapsed().as_secs_f64());
 
     Ok(SweepReport {
         best: ranking.first().copied(),
@@ -438,9 +493,10 @@ pub fn run(
         obstacles: scene
             .obstacles
             .iter()
-            .map(|o| ObstacleInfo {
+            .zip(planes)
+            .map(|(o, p)| ObstacleInfo {
                 name: o.name.clone(),
-                planes: o.planes.clone(),
+                planes: p.clone(),
             })
             .collect(),
         backend: backend_name,

@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-pub use obstacles::{Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes};
+pub use obstacles::{
+    Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes, transform_planes,
+};
 use spec::{PoseSpec, SceneSpec};
 
 use crate::error::{Error, Result};
@@ -489,7 +491,10 @@ impl Scene {
             if kinds.iter().filter(|k| **k).count() != 1 {
                 return Err(ctx.err(&key, "give exactly one of box, planes, hull"));
             }
-            let (planes, min_dimension) = if let Some(b) = &o.box_ {
+            // planes in the obstacle's own frame, and its pose in the world (a box's
+            // centre and rpy; identity for plane lists and hulls)
+            let mut world_from_obstacle = Pose::identity();
+            let (local_planes, min_dimension) = if let Some(b) = &o.box_ {
                 ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
                 ctx.finite(&format!("{key}.box.size"), &b.size)?;
                 ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
@@ -499,9 +504,12 @@ impl Scene {
                         format!("{:?}: every edge must be > 0", b.size),
                     ));
                 }
-                let rot = Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]);
+                world_from_obstacle = Pose::from_parts(
+                    Translation3::from(Vector3::from(b.centre)),
+                    Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
+                );
                 (
-                    box_planes(b.centre, b.size, &rot),
+                    box_planes([0.0; 3], b.size, &Rotation3::identity()),
                     b.size.iter().cloned().fold(f64::INFINITY, f64::min),
                 )
             } else if let Some(rows) = &o.planes {
@@ -525,7 +533,9 @@ impl Scene {
             }
             obstacles.push(Obstacle {
                 name: o.name.clone(),
-                planes,
+                planes: transform_planes(&local_planes, &world_from_obstacle),
+                local_planes,
+                world_from_obstacle,
                 min_dimension,
             });
         }

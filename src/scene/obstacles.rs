@@ -2,15 +2,38 @@
 
 use nalgebra::Vector3;
 
-/// A validated convex obstacle: unit normals, world frame.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+/// A validated convex obstacle: unit normals.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
     /// Name from the scene.
     pub name: String,
-    /// `[nx, ny, nz, o]`: inside is `n . x <= o`, `|n| = 1`.
+    /// `[nx, ny, nz, o]` in the world frame: inside is `n . x <= o`, `|n| = 1`.
     pub planes: Vec<[f64; 4]>,
+    /// The same planes in the obstacle's own frame (a box centred on its origin).
+    pub local_planes: Vec<[f64; 4]>,
+    /// The obstacle's pose as the scene gives it; a tracked pose replaces it.
+    pub world_from_obstacle: crate::robot::Pose,
     /// The smallest width (m) across opposite faces; infinite when unbounded.
     pub min_dimension: f64,
+}
+
+impl Obstacle {
+    /// World planes with the obstacle at `world_from_obstacle`.
+    pub fn planes_at(&self, world_from_obstacle: &crate::robot::Pose) -> Vec<[f64; 4]> {
+        transform_planes(&self.local_planes, world_from_obstacle)
+    }
+}
+
+/// Planes `n . x <= o` in frame `b`, moved to frame `a` by `a_from_b`: `n' = R n`,
+/// `o' = o + n' . t`.
+pub fn transform_planes(planes: &[[f64; 4]], a_from_b: &crate::robot::Pose) -> Vec<[f64; 4]> {
+    planes
+        .iter()
+        .map(|p| {
+            let n = a_from_b.rotation * Vector3::new(p[0], p[1], p[2]);
+            [n.x, n.y, n.z, p[3] + n.dot(&a_from_b.translation.vector)]
+        })
+        .collect()
 }
 
 /// Planes from rows `[nx, ny, nz, o]`: normals normalised; a zero normal is an error.

@@ -1,0 +1,302 @@
+//! Live re-scoring (the paper's Fig. 7): IK once, body points resident in the backend,
+//! then every frame only the obstacles change and every grasp is scored again.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::batch::PackedObstacles;
+use crate::cost::{CostBackend, CostParams};
+use crate::error::{Error, Result};
+use crate::robot::Pose;
+use crate::scene::{Scene, normalise_planes, quat_rotation};
+use crate::sweep::{self, Prepared, SweepOptions};
+
+/// A new state for one obstacle.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ObstacleUpdate {
+    /// `world_from_obstacle`: the obstacle's own planes moved there.
+    Pose(Pose),
+    /// New world planes `[nx, ny, nz, o]` (normalised).
+    Planes(Vec<[f64; 4]>),
+}
+
+/// One frame: a time (s) and updates of named obstacles (others keep their state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub t: f64,
+    pub updates: Vec<(usize, ObstacleUpdate)>,
+}
+
+/// The scores of one frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrameResult {
+    pub t: f64,
+    /// Best grasp (lowest cost among feasible; ties by index).
+    pub best: Option<usize>,
+    pub best_name: Option<String>,
+    /// Cost of every grasp (its best branch); null when infeasible.
+    pub costs: Vec<Option<f64>>,
+    pub collision_free: Vec<Option<bool>>,
+    /// Seconds from the update to the ranked scores.
+    pub latency_s: f64,
+}
+
+fn obstacle_index(scene: &Scene, name: &str) -> std::result::Result<usize, String> {
+    scene
+        .obstacles
+        .iter()
+        .position(|o| o.name == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = scene.obstacles.iter().map(|o| o.name.as_str()).collect();
+            format!(
+                "no obstacle named '{name}' (the scene has: {})",
+                names.join(", ")
+            )
+        })
+}
+
+fn parse_update(nums: &[f64], planes: bool) -> std::result::Result<ObstacleUpdate, String> {
+    if let Some(i) = nums.iter().position(|v| !v.is_finite()) {
+        return Err(format!("value {} is not finite", i + 1));
+    }
+    if planes {
+        if nums.is_empty() || nums.len() % 4 != 0 {
+            return Err(format!(
+                "planes need groups of 4 numbers nx,ny,nz,o, got {}",
+                nums.len()
+            ));
+        }
+        let rows: Vec<[f64; 4]> = nums.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        return normalise_planes(&rows).map(ObstacleUpdate::Planes);
+    }
+    if nums.len() != 7 {
+        return Err(format!(
+            "a pose needs 7 numbers x,y,z,qx,qy,qz,qw, got {}",
+            nums.len()
+        ));
+    }
+    let rot =
+        quat_rotation([nums[3], nums[4], nums[5], nums[6]]).ok_or("zero-length quaternion")?;
+    Ok(ObstacleUpdate::Pose(Pose::from_parts(
+        nalgebra::Translation3::new(nums[0], nums[1], nums[2]),
+        rot,
+    )))
+}
+
+/// Read a track CSV: rows `t,obstacle,x,y,z,qx,qy,qz,qw` or `t,obstacle,planes,nx,ny,nz,o,...`
+/// (a header row is allowed; rows with the same `t` form one frame; `t` must not
+/// decrease). Errors name the file and the row.
+pub fn read_track(scene: &Scene, path: &Path) -> Result<Vec<Frame>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let err = |row: usize, m: String| Error::Scene {
+        file: path.to_path_buf(),
+        key: format!("row {row}"),
+        message: m,
+    };
+    let mut frames: Vec<Frame> = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let row = ln + 1;
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let Ok(t) = cells[0].parse::<f64>() else {
+            if frames.is_empty() && ln == 0 {
+                continue; // header
+            }
+            return Err(err(row, format!("time '{}' is not a number", cells[0])));
+        };
+        if !t.is_finite() {
+            return Err(err(row, format!("time {t} is not finite")));
+        }
+        if cells.len() < 3 {
+            return Err(err(
+                row,
+                "expected t,obstacle,x,y,z,qx,qy,qz,qw or t,obstacle,planes,...".into(),
+            ));
+        }
+        let idx = obstacle_index(scene, cells[1]).map_err(|m| err(row, m))?;
+        let planes = cells[2] == "planes";
+        let rest = if planes { &cells[3..] } else { &cells[2..] };
+        let mut nums = Vec::with_capacity(rest.len());
+        for (c, v) in rest.iter().enumerate() {
+            nums.push(v.parse::<f64>().map_err(|_| {
+                err(
+                    row,
+                    format!("column {} ('{v}') is not a number", c + 3 + planes as usize),
+                )
+            })?);
+        }
+        let update = parse_update(&nums, planes).map_err(|m| err(row, m))?;
+        match frames.last_mut() {
+            Some(f) if f.t == t => f.updates.push((idx, update)),
+            Some(f) if f.t > t => {
+                return Err(err(
+                    row,
+                    format!("time {t} is before the previous row's {}", f.t),
+                ));
+            }
+            _ => frames.push(Frame {
+                t,
+                updates: vec![(idx, update)],
+            }),
+        }
+    }
+    if frames.is_empty() {
+        return Err(err(0, "the track holds no frames".into()));
+    }
+    Ok(frames)
+}
+
+/// Parse one JSON line: `{"t": 0.1, "obstacles": {"box": {"xyz": [..], "quat": [..]},
+/// "shelf": {"planes": [[nx, ny, nz, o], ...]}}}` (`rpy` may replace `quat`).
+pub fn parse_json_frame(
+    scene: &Scene,
+    line: &str,
+    default_t: f64,
+) -> std::result::Result<Frame, String> {
+    let v: serde_json::Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
+    let obj = v.as_object().ok_or("expected a JSON object")?;
+    for k in obj.keys() {
+        if k != "t" && k != "obstacles" {
+            return Err(format!("unknown key '{k}' (expected t, obstacles)"));
+        }
+    }
+    let t = match obj.get("t") {
+        None => default_t,
+        Some(t) => t
+            .as_f64()
+            .filter(|t| t.is_finite())
+            .ok_or("t must be a finite number")?,
+    };
+    let obs = obj
+        .get("obstacles")
+        .and_then(|o| o.as_object())
+        .ok_or("expected \"obstacles\": {name: pose or planes}")?;
+    let nums =
+        |v: &serde_json::Value, key: &str, n: usize| -> std::result::Result<Vec<f64>, String> {
+            let a = v.as_array().ok_or(format!("{key} must be an array"))?;
+            let out: Option<Vec<f64>> = a.iter().map(|x| x.as_f64()).collect();
+            let out = out.ok_or(format!("{key} must hold numbers"))?;
+            if n > 0 && out.len() != n {
+                return Err(format!("{key} needs {n} numbers, got {}", out.len()));
+            }
+            Ok(out)
+        };
+    let mut updates = Vec::new();
+    for (name, spec) in obs {
+        let idx = obstacle_index(scene, name)?;
+        let spec = spec
+            .as_object()
+            .ok_or(format!("obstacle '{name}': expected an object"))?;
+        let update = if let Some(p) = spec.get("planes") {
+            let rows = p.as_array().ok_or(format!(
+                "obstacle '{name}': planes must be an array of [nx, ny, nz, o]"
+            ))?;
+            let mut flat = Vec::new();
+            for r in rows {
+                flat.extend(nums(r, "a plane", 4)?);
+            }
+            parse_update(&flat, true)
+        } else {
+            let xyz = spec
+                .get("xyz")
+                .map(|x| nums(x, "xyz", 3))
+                .transpose()?
+                .unwrap_or(vec![0.0; 3]);
+            let q = match (spec.get("quat"), spec.get("rpy")) {
+                (Some(q), None) => nums(q, "quat", 4)?,
+                (None, Some(r)) => {
+                    let r = nums(r, "rpy", 3)?;
+                    let u = nalgebra::UnitQuaternion::from_euler_angles(r[0], r[1], r[2]);
+                    vec![u.i, u.j, u.k, u.w]
+                }
+                (None, None) => vec![0.0, 0.0, 0.0, 1.0],
+                (Some(_), Some(_)) => {
+                    return Err(format!("obstacle '{name}': give quat or rpy, not both"));
+                }
+            };
+            parse_update(&[xyz[0], xyz[1], xyz[2], q[0], q[1], q[2], q[3]], false)
+        }
+        .map_err(|m| format!("obstacle '{name}': {m}"))?;
+        updates.push((idx, update));
+    }
+    Ok(Frame { t, updates })
+}
+
+/// A live session: the prepared sweep, the backend holding its batch, the current planes.
+pub struct Live<'a> {
+    scene: &'a Scene,
+    prepared: Prepared,
+    planes: Vec<Vec<[f64; 4]>>,
+    params: CostParams,
+}
+
+impl<'a> Live<'a> {
+    /// Run IK once and make the batch resident in `backend`.
+    pub fn new(
+        scene: &'a Scene,
+        backend: &mut dyn CostBackend,
+        opts: &SweepOptions,
+    ) -> Result<Self> {
+        let prepared = sweep::prepare(scene, opts);
+        backend.load(prepared.batch.clone())?;
+        Ok(Self {
+            scene,
+            planes: scene.obstacles.iter().map(|o| o.planes.clone()).collect(),
+            prepared,
+            params: CostParams {
+                delta: scene.delta,
+                profile: false,
+            },
+        })
+    }
+
+    /// The prepared sweep (IK results, batch).
+    pub fn prepared(&self) -> &Prepared {
+        &self.prepared
+    }
+
+    /// Current world planes of every obstacle.
+    pub fn planes(&self) -> &[Vec<[f64; 4]>] {
+        &self.planes
+    }
+
+    /// Apply a frame's updates, score every grasp, rank.
+    pub fn frame(&mut self, backend: &mut dyn CostBackend, frame: &Frame) -> Result<FrameResult> {
+        let t0 = Instant::now();
+        for (i, u) in &frame.updates {
+            self.planes[*i] = match u {
+                ObstacleUpdate::Pose(p) => self.scene.obstacles[*i].planes_at(p),
+                ObstacleUpdate::Planes(p) => p.clone(),
+            };
+        }
+        let packed = PackedObstacles::new(self.planes.iter().map(|p| p.as_slice()));
+        let n = self.scene.grasps.len();
+        let costs = if self.prepared.batch.rows == 0 {
+            Vec::new()
+        } else {
+            backend.score(&packed, &self.params)?
+        };
+        let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
+        let ranking = sweep::ranking(&best_rows, &costs);
+        let best = ranking.first().copied();
+        Ok(FrameResult {
+            t: frame.t,
+            best,
+            best_name: best.map(|b| self.scene.grasps[b].name.clone()),
+            costs: best_rows.iter().map(|r| r.map(|r| costs[r].cost)).collect(),
+            collision_free: best_rows
+                .iter()
+                .map(|r| r.map(|r| costs[r].colliding_samples == 0))
+                .collect(),
+            latency_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+}

@@ -1,0 +1,232 @@
+//! Live re-scoring: frame by frame equal to a fresh sweep with the obstacle moved;
+//! bad track rows refused with their row; the JSON-lines loop answers every line.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use postgrasp::cost::CostBackend;
+use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::live::{Live, ObstacleUpdate, read_track};
+use postgrasp::scene::Scene;
+use postgrasp::sweep::{self, SweepOptions};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scene() -> Scene {
+    Scene::load(&root().join("assets/scenes/fig7_live.toml")).unwrap()
+}
+
+/// Costs of a fresh sweep with the obstacles at the frame's state.
+fn fresh(
+    scene: &Scene,
+    planes: &[Vec<[f64; 4]>],
+    backend: &mut dyn CostBackend,
+) -> Vec<Option<f64>> {
+    let mut s = scene.clone();
+    for (o, p) in s.obstacles.iter_mut().zip(planes) {
+        o.planes = p.clone();
+    }
+    let r = sweep::run(&s, backend, &SweepOptions::default()).unwrap();
+    r.grasps.iter().map(|g| g.cost).collect()
+}
+
+fn check(backend_live: &mut dyn CostBackend, backend_fresh: &mut dyn CostBackend, exact: bool) {
+    let scene = scene();
+    let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
+    assert_eq!(frames.len(), 91);
+    let mut live = Live::new(&scene, backend_live, &SweepOptions::default()).unwrap();
+    let mut bests = std::collections::BTreeSet::new();
+    let mut colliding_frames = 0;
+    for (k, f) in frames.iter().enumerate() {
+        let r = live.frame(backend_live, f).unwrap();
+        bests.insert(r.best);
+        colliding_frames += r.collision_free.iter().any(|c| *c == Some(false)) as usize;
+        if k % 9 != 0 {
+            continue;
+        }
+        let want = fresh(&scene, live.planes(), backend_fresh);
+        for (g, (a, b)) in r.costs.iter().zip(&want).enumerate() {
+            let (a, b) = (a.unwrap(), b.unwrap());
+            if exact {
+                assert_eq!(a.to_bits(), b.to_bits(), "frame {k} grasp {g}: {a} vs {b}");
+            } else {
+                assert!(
+                    (a - b).abs() <= 1e-5 * b.abs() + 1e-6,
+                    "frame {k} grasp {g}: {a} vs {b}"
+                );
+            }
+        }
+    }
+    // the box crosses, leaves and comes back: collisions come and go, the best changes
+    assert!(
+        colliding_frames > 10 && colliding_frames < 80,
+        "{colliding_frames}"
+    );
+    assert!(bests.len() >= 2, "{bests:?}");
+}
+
+#[test]
+fn live_cpu_equals_fresh_sweeps_frame_by_frame() {
+    check(&mut CpuBackend::new(), &mut CpuBackend::new(), true);
+}
+
+#[test]
+fn live_gpu_equals_fresh_sweeps_frame_by_frame() {
+    let g = |()| GpuBackend::new(&GpuOptions::default());
+    let (mut a, mut b) = match (g(()), g(())) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => {
+            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
+            }
+            eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
+            return;
+        }
+    };
+    // GPU live against fresh GPU sweeps (the same kernel: the same numbers) ...
+    check(&mut a, &mut b, true);
+    // ... and against fresh CPU sweeps, within the equivalence tolerance
+    check(&mut a, &mut CpuBackend::new(), false);
+}
+
+#[test]
+fn bad_track_rows_are_refused_with_the_row() {
+    let scene = scene();
+    let dir = std::env::temp_dir().join(format!("postgrasp-track-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        (
+            "t,obstacle,x,y,z,qx,qy,qz,qw\n0,box,0,0,0,0,0,0,1\n0.1,shelf,0,0,0,0,0,0,1\n",
+            "row 3",
+            "'shelf'",
+        ),
+        (
+            "0,box,0,0,0,0,0,0,1\n0.1,box,0,zero,0,0,0,0,1\n",
+            "row 2",
+            "column 4",
+        ),
+        (
+            "0,box,0,0,0,0,0,0,1\n0.2,box,0,0,0,0,0,0,1\n0.1,box,0,0,0,0,0,0,1\n",
+            "row 3",
+            "before",
+        ),
+        ("0,box,0,0,0,0,0,1\n", "row 1", "7 numbers"),
+        ("0,box,0,0,0,0,0,0,0\n", "row 1", "zero-length"),
+        ("0,box,planes,0,0,0,1\n", "row 1", "zero normal"),
+        ("0,box,planes,0,0,1\n", "row 1", "groups of 4"),
+        ("0,box,nan,0,0,0,0,0,1\n", "row 1", "not finite"),
+    ];
+    for (i, (text, row, needle)) in cases.iter().enumerate() {
+        let p = dir.join(format!("t{i}.csv"));
+        std::fs::write(&p, text).unwrap();
+        let e = read_track(&scene, &p).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("t{i}.csv")) && e.contains(row) && e.contains(needle),
+            "{i}: {e}"
+        );
+    }
+    let p = dir.join("ok.csv");
+    std::fs::write(
+        &p,
+        "0,box,0.5,0,0.6,0,0,0,1\n0,box,planes,0,0,1,0.2\n1,box,0.4,0,0.6,0,0,0,1\n",
+    )
+    .unwrap();
+    let f = read_track(&scene, &p).unwrap();
+    assert_eq!(f.len(), 2);
+    assert_eq!(f[0].updates.len(), 2);
+    assert!(matches!(f[0].updates[1].1, ObstacleUpdate::Planes(_)));
+}
+
+#[test]
+fn json_lines_mode_answers_every_line() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_postgrasp"))
+        .args([
+            "live",
+            "assets/scenes/fig7_live.toml",
+            "--stdin",
+            "--backend",
+            "cpu",
+        ])
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let input = concat!(
+        "{\"t\": 0.5, \"obstacles\": {\"box\": {\"xyz\": [0.45, 0.0, 0.62], \"rpy\": [0, 0, 0.3]}}}\n",
+        "this is not json\n",
+        "{\"obstacles\": {\"crate\": {\"xyz\": [0, 0, 0]}}}\n",
+        "{\"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0]}}, \"extra\": 1}\n",
+        "{\"t\": 2, \"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0], \"quat\": [0, 0, 0, 1]}}}\n",
+    );
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 5, "one answer per line");
+    assert_eq!(lines[0]["t"], 0.5);
+    assert_eq!(lines[0]["costs"].as_array().unwrap().len(), 6);
+    assert!(lines[1]["error"].as_str().unwrap().contains("not JSON"));
+    assert_eq!(lines[1]["line"], 2);
+    assert!(lines[2]["error"].as_str().unwrap().contains("'crate'"));
+    assert!(lines[3]["error"].as_str().unwrap().contains("'extra'"));
+    assert_eq!(lines[4]["t"], 2.0);
+    // the box far away: nothing collides, the costs drop
+    assert!(
+        lines[4]["collision_free"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|c| c == true)
+    );
+    assert!(lines[4]["costs"][0].as_f64().unwrap() < lines[0]["costs"][0].as_f64().unwrap());
+}
+
+#[test]
+fn live_cli_writes_the_costs_csv_and_reports_the_rate() {
+    let dir = std::env::temp_dir().join(format!("postgrasp-live-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("costs.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_postgrasp"))
+        .args([
+            "live",
+            "assets/scenes/fig7_live.toml",
+            "--track",
+            "assets/scenes/fig7_track.csv",
+            "--backend",
+            "cpu",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&csv)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("frames/s") && text.contains("91 frames"),
+        "{text}"
+    );
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(rows.lines().count(), 92);
+    assert!(rows.starts_with("t,best,best_name,1-side-x,"));
+}
