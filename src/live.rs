@@ -62,7 +62,7 @@ fn parse_update(nums: &[f64], planes: bool) -> std::result::Result<ObstacleUpdat
         return Err(format!("value {} is not finite", i + 1));
     }
     if planes {
-        if nums.is_empty() || nums.len() % 4 != 0 {
+        if nums.is_empty() || !nums.len().is_multiple_of(4) {
             return Err(format!(
                 "planes need groups of 4 numbers nx,ny,nz,o, got {}",
                 nums.len()
