@@ -44,7 +44,7 @@ fn check(backend_live: &mut dyn CostBackend, backend_fresh: &mut dyn CostBackend
     for (k, f) in frames.iter().enumerate() {
         let r = live.frame(backend_live, f).unwrap();
         bests.insert(r.best);
-        colliding_frames += r.collision_free.iter().any(|c| *c == Some(false)) as usize;
+        colliding_frames += r.collision_free.contains(&Some(false)) as usize;
         if k % 9 != 0 {
             continue;
         }
