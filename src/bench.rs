@@ -272,26 +272,64 @@ pub fn write_synthetic_scene(
     Ok(path)
 }
 
-/// `bench` (pipeline) results for one backend.
+/// One backend's share of `bench`: the same prepared batch scored end to end, then
+/// re-scored live against one moving box.
+#[derive(Debug, Clone, Serialize)]
+pub struct BackendRun {
+    pub backend: String,
+    pub upload_s: f64,
+    pub kernel_s: f64,
+    pub readback_s: f64,
+    pub rank_s: f64,
+    /// parse + IK + pack + sampling check + upload + kernel + readback + rank.
+    pub end_to_end_s: f64,
+    pub grasps_per_s: f64,
+    pub plane_evaluations_per_s: f64,
+    /// Live re-scoring against one box (frames/s) and the mean latency per frame (ms).
+    pub live_hz: f64,
+    pub live_latency_ms: f64,
+}
+
+/// `bench` results.
 #[derive(Debug, Clone, Serialize)]
 pub struct PipelineReport {
+    /// The CPU model and the threads rayon uses.
+    pub machine: String,
+    pub adapter: Option<crate::cost::gpu::AdapterSummary>,
+    /// True when the adapter is software (it then runs on the same CPU cores).
+    pub software_adapter: bool,
     pub grasps: usize,
     pub samples: usize,
     pub body_points: usize,
     pub boxes: usize,
-    pub backend: String,
     pub feasible: usize,
-    /// Seconds per phase (parse, ik, pack, cost, rank, total).
-    pub timing: indexmap::IndexMap<String, f64>,
-    pub grasps_per_s: f64,
+    /// Shared stages (seconds): parse, ik, pack, sampling.
+    pub shared: indexmap::IndexMap<String, f64>,
     pub ik_samples_per_s: f64,
-    pub plane_evaluations_per_s: f64,
+    pub backends: Vec<BackendRun>,
+    /// Cost-only scaling over grasps (1 box) and over obstacles (1,000 grasps).
+    pub scaling: Vec<CostBenchRow>,
 }
 
-/// Run the whole pipeline on the synthetic scene with `backend`.
+/// The CPU model (from /proc/cpuinfo) and rayon's threads.
+pub fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    format!("{model}, {} threads", rayon::current_num_threads())
+}
+
+/// The whole pipeline on the synthetic scene, shared stages once, then each backend
+/// side by side; live re-scoring against one box; and a cost scaling table.
 pub fn pipeline_bench(
     o: &PipelineOptions,
-    backend: &mut dyn crate::cost::CostBackend,
+    backends: &mut [&mut dyn crate::cost::CostBackend],
+    scaling: bool,
 ) -> crate::Result<PipelineReport> {
     let dir =
         std::env::temp_dir().join(format!("postgrasp-bench-{}-{}", std::process::id(), o.seed));
@@ -306,28 +344,105 @@ pub fn pipeline_bench(
     let t = Instant::now();
     let scene = crate::scene::Scene::load(&path)?;
     let parse = t.elapsed().as_secs_f64();
-    let report = crate::sweep::run(&scene, backend, &crate::sweep::SweepOptions::default())?;
     let _ = std::fs::remove_dir_all(&dir);
-    let mut timing = report.timing.clone();
-    timing.shift_insert(0, "parse".into(), parse);
-    if let Some(t) = timing.get_mut("total") {
-        *t += parse;
+    let prepared = crate::sweep::prepare(&scene, &crate::sweep::SweepOptions::default());
+    let mut shared = indexmap::IndexMap::new();
+    shared.insert("parse".to_string(), parse);
+    for k in ["ik", "pack", "sampling"] {
+        shared.insert(
+            k.to_string(),
+            prepared.timing.get(k).copied().unwrap_or(0.0),
+        );
     }
-    let feasible = report.grasps.iter().filter(|g| g.feasible).count();
-    let planes: usize = scene.obstacles.iter().map(|o| o.planes.len()).sum();
-    let rows: usize = report.grasps.iter().map(|g| g.feasible_branches).sum();
+    let shared_s: f64 = shared.values().sum();
+    let packed =
+        crate::batch::PackedObstacles::new(scene.obstacles.iter().map(|o| o.planes.as_slice()));
+    let planes: usize = packed.planes.len();
+    let params = crate::cost::CostParams {
+        delta: scene.delta,
+        profile: false,
+    };
+    let batch = prepared.batch.clone();
+    let evals = (batch.rows * batch.steps * batch.points * planes) as f64;
+    let mut runs = Vec::new();
+    for b in backends.iter_mut() {
+        b.load(batch.clone())?;
+        let upload = b.timing().upload_s;
+        b.score(&packed, &params)?; // warm-up (shader compilation, first touch)
+        let costs = b.score(&packed, &params)?;
+        let st = b.timing();
+        let t = Instant::now();
+        let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &costs);
+        let _ranking = crate::sweep::ranking(&best, &costs);
+        let rank = t.elapsed().as_secs_f64();
+        let end = shared_s + upload + st.kernel_s + st.readback_s + rank;
+        // live: one box crossing the workspace, 20 frames
+        let frames = 20;
+        let t = Instant::now();
+        for f in 0..frames {
+            let x = 0.2 + 0.5 * f as f64 / frames as f64;
+            let planes = crate::scene::box_planes(
+                [x, 0.0, 0.35],
+                [0.12, 0.12, 0.3],
+                &nalgebra::Rotation3::identity(),
+            );
+            let one = crate::batch::PackedObstacles::new([planes.as_slice()]);
+            let c = b.score(&one, &params)?;
+            let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &c);
+            std::hint::black_box(crate::sweep::ranking(&best, &c));
+        }
+        let live = t.elapsed().as_secs_f64() / frames as f64;
+        runs.push(BackendRun {
+            backend: b.name(),
+            upload_s: upload,
+            kernel_s: st.kernel_s,
+            readback_s: st.readback_s,
+            rank_s: rank,
+            end_to_end_s: end,
+            grasps_per_s: o.grasps as f64 / end,
+            plane_evaluations_per_s: evals / st.kernel_s.max(1e-12),
+            live_hz: 1.0 / live,
+            live_latency_ms: live * 1e3,
+        });
+    }
+    let mut rows = Vec::new();
+    if scaling {
+        let cases: Vec<(usize, usize)> = [1, 100, 10_000, 100_000]
+            .iter()
+            .map(|g| (*g, 1))
+            .chain([10, 100].iter().map(|b| (1_000, *b)))
+            .collect();
+        for (g, boxes) in cases {
+            let (batch, obstacles) =
+                random_cost_case(g, o.samples, scene.body_points.len(), boxes, o.seed);
+            let batch = std::sync::Arc::new(batch);
+            for b in backends.iter_mut() {
+                let r = time_backend(*b, batch.clone(), &obstacles)?;
+                let t = b.timing();
+                rows.push(cost_row(
+                    r.backend,
+                    &batch,
+                    r.planes,
+                    t.upload_s,
+                    t.kernel_s,
+                    t.readback_s,
+                ));
+            }
+        }
+    }
     Ok(PipelineReport {
+        machine: machine(),
+        adapter: None,
+        software_adapter: false,
         grasps: o.grasps,
-        samples: report.samples,
-        body_points: report.body_points,
+        samples: batch.steps,
+        body_points: batch.points,
         boxes: o.boxes,
-        backend: report.backend.clone(),
-        feasible,
-        grasps_per_s: o.grasps as f64 / timing["total"],
-        ik_samples_per_s: (o.grasps * report.samples) as f64 / timing["ik"],
-        plane_evaluations_per_s: (rows * report.samples * report.body_points * planes) as f64
-            / timing["cost"].max(1e-12),
-        timing,
+        feasible: prepared.rows_index.len(),
+        ik_samples_per_s: (o.grasps * batch.steps) as f64 / shared["ik"].max(1e-12),
+        shared,
+        backends: runs,
+        scaling: rows,
     })
 }
 

@@ -109,6 +109,10 @@ enum Command {
         /// No progress bar, no table (errors and warnings still go to stderr).
         #[arg(long)]
         quiet: bool,
+        /// Write pictures (PNG and SVG) into DIR: cost per grasp, per-sample profiles of
+        /// the best grasps, top and side views of the scene with the best and worst arm.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Re-score every grasp while obstacles move: IK once, then per frame only the
     /// obstacles change (a track CSV, or JSON lines on stdin).
@@ -136,6 +140,9 @@ enum Command {
         /// Only the summary.
         #[arg(long)]
         quiet: bool,
+        /// Write the cost of every grasp over time (PNG and SVG) into DIR.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// List the GPU adapters wgpu finds, best first, with the limits that matter.
     Adapters {
@@ -171,9 +178,12 @@ enum Command {
         /// Body points per sample (cost).
         #[arg(long, default_value_t = 20)]
         points: usize,
-        /// GPU adapter name filter (cost).
+        /// GPU adapter name filter.
         #[arg(long)]
         adapter: Option<String>,
+        /// Skip the scaling table (pipeline).
+        #[arg(long)]
+        no_scaling: bool,
         /// URDF file (default: the shipped Panda).
         #[arg(long, default_value = "assets/robots/panda/panda.urdf")]
         urdf: PathBuf,
@@ -363,6 +373,123 @@ struct IkArgs {
     json: bool,
 }
 
+fn bench_pipeline(
+    grasps: usize,
+    steps: usize,
+    boxes: usize,
+    seed: u64,
+    adapter: Option<String>,
+    scaling: bool,
+    json: bool,
+) -> Result<()> {
+    let opts = postgrasp::bench::PipelineOptions {
+        grasps,
+        samples: steps,
+        boxes,
+        seed,
+    };
+    let mut cpu = CpuBackend::new();
+    let mut gpu = match GpuBackend::new(&GpuOptions {
+        adapter,
+        ..Default::default()
+    }) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            eprintln!("note: {e}; CPU only");
+            None
+        }
+    };
+    let adapter = gpu.as_ref().map(|g| g.adapter().clone());
+    let mut list: Vec<&mut dyn CostBackend> = vec![&mut cpu];
+    if let Some(g) = gpu.as_mut() {
+        list.push(g);
+    }
+    let mut r = postgrasp::bench::pipeline_bench(&opts, &mut list, scaling)?;
+    r.software_adapter = adapter.as_ref().is_some_and(|a| a.device_type == "Cpu");
+    r.adapter = adapter;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    println!(
+        "bench: {} grasps x {} samples x {} body points x {} boxes ({} feasible rows)",
+        r.grasps, r.samples, r.body_points, r.boxes, r.feasible
+    );
+    println!("  machine: {}", r.machine);
+    if let Some(a) = &r.adapter {
+        println!(
+            "  adapter: {} ({}, {}){}",
+            a.name,
+            a.backend,
+            a.device_type,
+            if r.software_adapter {
+                ": software, on these same CPU cores; it shows correctness, not GPU speed"
+            } else {
+                ""
+            }
+        );
+    }
+    let t: Vec<String> = r
+        .shared
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.3} s"))
+        .collect();
+    println!(
+        "  shared stages: {} ({:.3e} IK samples/s)",
+        t.join(", "),
+        r.ik_samples_per_s
+    );
+    println!(
+        "  {:<44} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>11} {:>9}",
+        "backend",
+        "upload s",
+        "kernel s",
+        "readbk s",
+        "rank s",
+        "total s",
+        "grasps/s",
+        "planes/s",
+        "live Hz"
+    );
+    for b in &r.backends {
+        println!(
+            "  {:<44} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>9.3} {:>10.0} {:>11.3e} {:>9.1}",
+            b.backend,
+            b.upload_s,
+            b.kernel_s,
+            b.readback_s,
+            b.rank_s,
+            b.end_to_end_s,
+            b.grasps_per_s,
+            b.plane_evaluations_per_s,
+            b.live_hz
+        );
+    }
+    if !r.scaling.is_empty() {
+        println!(
+            "  scaling (cost only, {} samples x {} points per grasp):",
+            r.samples, r.body_points
+        );
+        println!(
+            "  {:<44} {:>8} {:>7} {:>10} {:>10} {:>12} {:>12}",
+            "backend", "grasps", "planes", "kernel s", "readbk s", "samples/s", "planes/s"
+        );
+        for s in &r.scaling {
+            println!(
+                "  {:<44} {:>8} {:>7} {:>10.4} {:>10.4} {:>12.3e} {:>12.3e}",
+                s.backend,
+                s.grasps,
+                s.planes,
+                s.kernel_s,
+                s.readback_s,
+                s.samples_per_s,
+                s.plane_evaluations_per_s
+            );
+        }
+    }
+    Ok(())
+}
+
 fn bench_cost(
     steps: usize,
     boxes: usize,
@@ -475,6 +602,7 @@ struct SweepArgs {
     emit_joints: bool,
     profile: bool,
     quiet: bool,
+    plot: Option<PathBuf>,
 }
 
 /// The backend named on the command line; `auto` falls back to the CPU with a note.
@@ -508,6 +636,7 @@ struct LiveArgs {
     out: Option<PathBuf>,
     json: bool,
     quiet: bool,
+    plot: Option<PathBuf>,
 }
 
 fn live_cmd(a: LiveArgs) -> Result<()> {
@@ -558,6 +687,12 @@ fn live_cmd(a: LiveArgs) -> Result<()> {
     let mean = lat.iter().sum::<f64>() / lat.len() as f64;
     let p95 = lat[(lat.len() * 95 / 100).min(lat.len() - 1)];
     let rate = results.len() as f64 / total;
+    if let Some(dir) = &a.plot {
+        let names: Vec<String> = scene.grasps.iter().map(|g| g.name.clone()).collect();
+        for f in report::plot::live_costs(&results, &names, dir)? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
     if let Some(path) = &a.out {
         let mut csv = String::from("t,best,best_name");
         for g in &scene.grasps {
@@ -657,12 +792,31 @@ fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let scene = Scene::load(&a.scene)?;
     let parse_s = t.elapsed().as_secs_f64();
     let opts = SweepOptions {
-        profile: a.profile,
-        emit_joints: a.emit_joints,
+        // the pictures need the profiles and the joints
+        profile: a.profile || a.plot.is_some(),
+        emit_joints: a.emit_joints || a.plot.is_some(),
         progress: !a.quiet,
         cpu_fallback: a.backend == "auto",
     };
     let mut report = sweep::run(&scene, backend.as_mut(), &opts)?;
+    if let Some(dir) = &a.plot {
+        let mut files = report::plot::cost_bars(&report, &scene, dir)?;
+        if !report.ranking.is_empty() {
+            files.extend(report::plot::profiles(&report, &scene, 3, dir)?);
+            files.extend(report::plot::scene_views(&report, &scene, dir)?);
+        }
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+        for g in report.grasps.iter_mut() {
+            if !a.profile {
+                g.profile = None;
+            }
+            if !a.emit_joints {
+                g.joints = None;
+            }
+        }
+    }
     report.timing.shift_insert(0, "parse".into(), parse_s);
     if let Some(t) = report.timing.get_mut("total") {
         *t += parse_s;
@@ -782,6 +936,7 @@ fn run(cli: Cli) -> Result<()> {
             emit_joints,
             profile,
             quiet,
+            plot,
         } => sweep_cmd(SweepArgs {
             scene,
             backend,
@@ -792,6 +947,7 @@ fn run(cli: Cli) -> Result<()> {
             emit_joints,
             profile,
             quiet,
+            plot,
         }),
         Command::Check { scene, json } => check_cmd(&scene, json),
         Command::Adapters { json } => adapters_cmd(json),
@@ -804,6 +960,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
             quiet,
+            plot,
         } => live_cmd(LiveArgs {
             scene,
             track,
@@ -813,6 +970,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
             quiet,
+            plot,
         }),
         Command::Bench {
             what: None | Some(BenchWhat::Pipeline),
@@ -820,37 +978,19 @@ fn run(cli: Cli) -> Result<()> {
             steps,
             boxes,
             seed,
+            adapter,
+            no_scaling,
             json,
             ..
-        } => {
-            let opts = postgrasp::bench::PipelineOptions {
-                grasps,
-                samples: steps,
-                boxes: boxes.unwrap_or(10),
-                seed,
-            };
-            let mut backend = CpuBackend::new();
-            let r = postgrasp::bench::pipeline_bench(&opts, &mut backend)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-            } else {
-                println!(
-                    "bench: {} grasps x {} samples x {} body points x {} boxes ({} feasible); cost by {}",
-                    r.grasps, r.samples, r.body_points, r.boxes, r.feasible, r.backend
-                );
-                let t: Vec<String> = r
-                    .timing
-                    .iter()
-                    .map(|(k, v)| format!("{k} {v:.3} s"))
-                    .collect();
-                println!("  {}", t.join(", "));
-                println!(
-                    "  {:.0} grasps/s, {:.0} IK samples/s, {:.3e} plane evaluations/s",
-                    r.grasps_per_s, r.ik_samples_per_s, r.plane_evaluations_per_s
-                );
-            }
-            Ok(())
-        }
+        } => bench_pipeline(
+            grasps,
+            steps,
+            boxes.unwrap_or(10),
+            seed,
+            adapter,
+            !no_scaling,
+            json,
+        ),
         Command::Bench {
             what: Some(BenchWhat::Cost),
             steps,

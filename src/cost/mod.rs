@@ -54,6 +54,14 @@ pub struct RowCost {
     pub profile: Option<Vec<f64>>,
 }
 
+/// Seconds spent by a backend's last `load` (upload) and `score` (kernel, readback).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StageTiming {
+    pub upload_s: f64,
+    pub kernel_s: f64,
+    pub readback_s: f64,
+}
+
 /// A cost backend: load a batch once (it stays resident), then score it against any
 /// number of obstacle sets. Joint trajectories do not depend on obstacles, so live
 /// re-scoring only sends planes again.
@@ -64,6 +72,10 @@ pub trait CostBackend {
     fn load(&mut self, batch: Arc<Batch>) -> Result<()>;
     /// Score the resident batch against `obstacles`.
     fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>>;
+    /// Seconds of the last `load` (upload) and `score` (kernel, readback).
+    fn timing(&self) -> StageTiming {
+        StageTiming::default()
+    }
     /// `load` then `score`.
     fn evaluate(
         &mut self,

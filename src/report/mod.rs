@@ -1,4 +1,6 @@
-//! Reports of a sweep: the ranked table, CSV, and whole-file writes.
+//! Reports of a sweep: the ranked table, CSV, pictures, and whole-file writes.
+
+pub mod plot;
 
 use std::io::Write;
 use std::path::Path;

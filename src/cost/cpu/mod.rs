@@ -11,7 +11,7 @@ use rayon::prelude::*;
 pub use reduce_rows::reduce_row;
 pub use sample_cost::{Scratch, Soa, SoaSlice, StepCost, sample_cost, sample_cost_row};
 
-use super::{CostBackend, CostParams, RowCost};
+use super::{CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{Batch, PackedObstacles};
 use crate::error::{Error, Result};
 
@@ -21,6 +21,7 @@ pub struct CpuBackend {
     batch: Option<Arc<Batch>>,
     /// The resident batch transposed once at load.
     soa: Soa,
+    timing: StageTiming,
 }
 
 impl CpuBackend {
@@ -34,7 +35,12 @@ impl CostBackend for CpuBackend {
         format!("cpu (rayon, {} threads)", rayon::current_num_threads())
     }
 
+    fn timing(&self) -> StageTiming {
+        self.timing
+    }
+
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
+        let t = std::time::Instant::now();
         if batch.data.len() != batch.rows * batch.steps * batch.points {
             return Err(Error::Backend(format!(
                 "batch holds {} entries, its shape {} x {} x {} needs {}",
@@ -47,6 +53,7 @@ impl CostBackend for CpuBackend {
         }
         self.soa = transpose(&batch);
         self.batch = Some(batch);
+        self.timing.upload_s = t.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -56,8 +63,9 @@ impl CostBackend for CpuBackend {
             .as_ref()
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
         check_obstacles(obstacles)?;
+        let t = std::time::Instant::now();
         let planes = sample_cost::widen(obstacles);
-        Ok((0..batch.rows)
+        let out: Vec<RowCost> = (0..batch.rows)
             .into_par_iter()
             .map_init(
                 || (Scratch::default(), Vec::with_capacity(batch.steps)),
@@ -74,7 +82,10 @@ impl CostBackend for CpuBackend {
                     reduce_row(steps, planes.len() as u32, params.profile)
                 },
             )
-            .collect())
+            .collect();
+        self.timing.kernel_s = t.elapsed().as_secs_f64();
+        self.timing.readback_s = 0.0;
+        Ok(out)
     }
 }
 

@@ -17,7 +17,7 @@ use serde::Serialize;
 use wgpu::util::DeviceExt;
 
 use self::layout::{NO_DISTANCE, NONE, Params, RowResult, StepCost};
-use super::{CollisionIndex, CostBackend, CostParams, RowCost};
+use super::{CollisionIndex, CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{Batch, PackedObstacles};
 use crate::error::{Error, Result};
 
@@ -45,12 +45,7 @@ pub struct AdapterSummary {
 }
 
 /// Seconds spent by the last `load` (upload) and `score` (kernel, readback).
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct GpuTiming {
-    pub upload_s: f64,
-    pub kernel_s: f64,
-    pub readback_s: f64,
-}
+pub type GpuTiming = StageTiming;
 
 fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env())
@@ -368,6 +363,10 @@ impl CostBackend for GpuBackend {
             "gpu ({}, {}, {})",
             self.summary.name, self.summary.backend, self.summary.device_type
         )
+    }
+
+    fn timing(&self) -> StageTiming {
+        self.timing
     }
 
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
