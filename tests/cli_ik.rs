@@ -138,13 +138,37 @@ fn bench_ik_json_small() {
 #[test]
 fn bench_pipeline_json_small() {
     let (rc, out, err) = run(&[
-        "bench", "--grasps", "40", "--steps", "20", "--boxes", "3", "--json",
+        "bench",
+        "--grasps",
+        "40",
+        "--steps",
+        "20",
+        "--boxes",
+        "3",
+        "--json",
+        "--no-scaling",
     ]);
     assert_eq!(rc, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["grasps"], 40);
     assert!(v["feasible"].as_u64().unwrap() >= 30);
-    for phase in ["parse", "ik", "pack", "cost", "rank", "total"] {
-        assert!(v["timing"][phase].as_f64().is_some(), "{phase}");
+    for phase in ["parse", "ik", "pack", "sampling"] {
+        assert!(v["shared"][phase].as_f64().is_some(), "{phase}");
     }
+    let backends = v["backends"].as_array().unwrap();
+    assert!(!backends.is_empty());
+    assert!(backends[0]["backend"].as_str().unwrap().starts_with("cpu"));
+    for k in [
+        "upload_s",
+        "kernel_s",
+        "readback_s",
+        "rank_s",
+        "end_to_end_s",
+        "grasps_per_s",
+        "plane_evaluations_per_s",
+        "live_hz",
+    ] {
+        assert!(backends[0][k].as_f64().is_some(), "{k}");
+    }
+    assert!(v["machine"].as_str().unwrap().contains("threads"));
 }

@@ -21,9 +21,8 @@ fn check_pair(dir: &Path, name: &str) {
     );
     assert!(svg.len() > 5_000, "{name}.svg is only {} bytes", svg.len());
     assert!(
-        svg.contains("<text") && svg.contains("[m]")
-            || svg.contains("[1/m]")
-            || svg.contains("[s]"),
+        svg.contains("<text")
+            && (svg.contains("[m]") || svg.contains("[1/m]") || svg.contains("[s]")),
         "{name}.svg has axis units"
     );
 }
