@@ -72,10 +72,7 @@ fn random_q(chain: &Chain, rng: &mut Rng, shrink: f64) -> Vec<f64> {
         .dofs
         .iter()
         .map(|d| {
-            let (lo, hi) = (
-                d.lower.max(-std::f64::consts::PI),
-                d.upper.min(std::f64::consts::PI),
-            );
+            let (lo, hi) = d.range();
             let m = shrink * (hi - lo);
             rng.uniform(lo + m, hi - m)
         })
@@ -91,17 +88,7 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
         .map(|_| random_q(chain, &mut rng, 0.0))
         .collect();
     let targets: Vec<_> = truth.iter().map(|q| chain.tip_pose(q)).collect();
-    let mid: Vec<f64> = chain
-        .dofs
-        .iter()
-        .map(|d| {
-            let (lo, hi) = (
-                d.lower.max(-std::f64::consts::PI),
-                d.upper.min(std::f64::consts::PI),
-            );
-            0.5 * (lo + hi)
-        })
-        .collect();
+    let mid: Vec<f64> = chain.mid_configuration();
     let mut data = IkData::new(chain);
 
     let cold_p = IkParams {

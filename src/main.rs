@@ -307,17 +307,7 @@ fn ik_cmd(a: IkArgs) -> Result<()> {
     let target = Pose::from_parts(nalgebra::Translation3::new(v[0], v[1], v[2]), rot);
     let seed = match &a.seed {
         Some(s) => parse_list("--seed", s)?,
-        None => chain
-            .dofs
-            .iter()
-            .map(|d| {
-                let (lo, hi) = (
-                    d.lower.max(-std::f64::consts::PI),
-                    d.upper.min(std::f64::consts::PI),
-                );
-                0.5 * (lo + hi)
-            })
-            .collect(),
+        None => chain.mid_configuration(),
     };
     chain.check_q(&seed).context("--seed")?;
     let mode = match a.mode.as_str() {

@@ -105,21 +105,6 @@ fn clamp_into(chain: &Chain, q: &mut [f64]) {
     }
 }
 
-pub(crate) fn sample_range(lo: f64, hi: f64) -> (f64, f64) {
-    (
-        if lo.is_finite() {
-            lo
-        } else {
-            -std::f64::consts::PI
-        },
-        if hi.is_finite() {
-            hi
-        } else {
-            std::f64::consts::PI
-        },
-    )
-}
-
 /// Null-space objective for trajectories: keep off the joint limits. It acts only in
 /// the outer tenth of each joint's range (`|u| > 0.8`, `u` = -1..1 across the range),
 /// so elsewhere the step stays the minimum-norm LM step from the seed (and the damped
@@ -323,7 +308,7 @@ pub fn solve(
         }
         restarts += 1;
         for (v, d) in q.iter_mut().zip(&chain.dofs) {
-            let (lo, hi) = sample_range(d.lower, d.upper);
+            let (lo, hi) = d.range();
             *v = rng.uniform(lo, hi);
         }
     }

@@ -252,7 +252,7 @@ pub fn solve_branches(
                 .dofs
                 .iter()
                 .map(|d| {
-                    let (lo, hi) = super::solve::sample_range(d.lower, d.upper);
+                    let (lo, hi) = d.range();
                     rng.uniform(lo, hi)
                 })
                 .collect()

@@ -42,6 +42,26 @@ pub struct Dof {
     pub(crate) pre: Pose,
 }
 
+impl Dof {
+    /// The range to sample or centre on: the limits, with +-pi standing in for an
+    /// unlimited (continuous) side.
+    pub fn range(&self) -> (f64, f64) {
+        let pi = std::f64::consts::PI;
+        (
+            if self.lower.is_finite() {
+                self.lower
+            } else {
+                -pi
+            },
+            if self.upper.is_finite() {
+                self.upper
+            } else {
+                pi
+            },
+        )
+    }
+}
+
 /// A link frame that moves with the chain: one on the base-to-tip path, or one
 /// rigidly attached to it (a finger, a sensor) at its zero joint position.
 #[derive(Debug, Clone)]
@@ -406,6 +426,17 @@ impl Chain {
     /// The chain's link frames, base..=tip.
     pub fn chain_links(&self) -> &[LinkFrame] {
         &self.links[..self.n_chain_links]
+    }
+
+    /// The middle of every joint's [`Dof::range`]: the default IK seed.
+    pub fn mid_configuration(&self) -> Vec<f64> {
+        self.dofs
+            .iter()
+            .map(|d| {
+                let (lo, hi) = d.range();
+                0.5 * (lo + hi)
+            })
+            .collect()
     }
 
     /// Lower limits (rad or m).

@@ -588,17 +588,7 @@ impl Scene {
                     .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
                 s.clone()
             }
-            None => chain
-                .dofs
-                .iter()
-                .map(|d| {
-                    let (lo, hi) = (
-                        d.lower.max(-std::f64::consts::PI),
-                        d.upper.min(std::f64::consts::PI),
-                    );
-                    0.5 * (lo + hi)
-                })
-                .collect(),
+            None => chain.mid_configuration(),
         };
 
         Ok(Scene {
