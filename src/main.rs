@@ -25,19 +25,32 @@ struct Cli {
     command: Command,
 }
 
+/// The chain of a URDF: file, base link, tip link.
+#[derive(clap::Args)]
+struct ChainArgs {
+    /// URDF file.
+    #[arg(long)]
+    urdf: PathBuf,
+    /// Base link (poses are in its frame).
+    #[arg(long)]
+    base: String,
+    /// Tip link.
+    #[arg(long)]
+    tip: String,
+}
+
+impl ChainArgs {
+    fn load(&self) -> Result<Chain> {
+        Ok(Chain::from_urdf_file(&self.urdf, &self.base, &self.tip)?)
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Forward kinematics: the tip pose (or every chain frame) in the base frame.
     Fk {
-        /// URDF file.
-        #[arg(long)]
-        urdf: PathBuf,
-        /// Base link (poses are in its frame).
-        #[arg(long)]
-        base: String,
-        /// Tip link.
-        #[arg(long)]
-        tip: String,
+        #[command(flatten)]
+        chain: ChainArgs,
         /// Joint values, comma separated, base to tip (rad or m): `--q -0.5,1.2`.
         #[arg(long, allow_hyphen_values = true)]
         q: String,
@@ -50,15 +63,8 @@ enum Command {
     },
     /// Inverse kinematics of one tip pose (exits 0 whether or not it converged).
     Ik {
-        /// URDF file.
-        #[arg(long)]
-        urdf: PathBuf,
-        /// Base link.
-        #[arg(long)]
-        base: String,
-        /// Tip link.
-        #[arg(long)]
-        tip: String,
+        #[command(flatten)]
+        chain: ChainArgs,
         /// Target tip pose in the base frame: x,y,z,qx,qy,qz,qw (m; quaternion normalised).
         #[arg(long, allow_hyphen_values = true)]
         pose: String,
@@ -254,8 +260,8 @@ fn print_pose(name: &str, p: &Pose) {
     }
 }
 
-fn fk(urdf: &std::path::Path, base: &str, tip: &str, q: &str, all: bool, json: bool) -> Result<()> {
-    let chain = Chain::from_urdf_file(urdf, base, tip)?;
+fn fk(chain: &ChainArgs, q: &str, all: bool, json: bool) -> Result<()> {
+    let chain = chain.load()?;
     let q = parse_list("--q", q)?;
     chain.check_q(&q)?;
     let mut data = chain.data();
@@ -285,7 +291,7 @@ fn fk(urdf: &std::path::Path, base: &str, tip: &str, q: &str, all: bool, json: b
 }
 
 fn ik_cmd(a: IkArgs) -> Result<()> {
-    let chain = Chain::from_urdf_file(&a.urdf, &a.base, &a.tip)?;
+    let chain = a.chain.load()?;
     let v = parse_list("--pose", &a.pose)?;
     if v.len() != 7 {
         bail!(
@@ -351,9 +357,7 @@ fn ik_cmd(a: IkArgs) -> Result<()> {
 }
 
 struct IkArgs {
-    urdf: PathBuf,
-    base: String,
-    tip: String,
+    chain: ChainArgs,
     pose: String,
     seed: Option<String>,
     mode: String,
@@ -886,17 +890,13 @@ fn check_cmd(path: &std::path::Path, json: bool) -> Result<()> {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fk {
-            urdf,
-            base,
-            tip,
+            chain,
             q,
             all,
             json,
-        } => fk(&urdf, &base, &tip, &q, all, json),
+        } => fk(&chain, &q, all, json),
         Command::Ik {
-            urdf,
-            base,
-            tip,
+            chain,
             pose,
             seed,
             mode,
@@ -905,9 +905,7 @@ fn run(cli: Cli) -> Result<()> {
             rng_seed,
             json,
         } => ik_cmd(IkArgs {
-            urdf,
-            base,
-            tip,
+            chain,
             pose,
             seed,
             mode,
