@@ -165,7 +165,7 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
         )
         .sum();
     let all_s = s.elapsed().as_secs_f64();
-    let _ = solved;
+    std::hint::black_box(solved);
     IkBenchReport {
         chain: format!("{} -> {} ({} dof)", chain.base, chain.tip, chain.dof()),
         cold_success_percent: 100.0 * ok as f64 / opts.samples.max(1) as f64,
@@ -360,7 +360,7 @@ pub fn pipeline_bench(
         let st = b.timing();
         let t = Instant::now();
         let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &costs);
-        let _ranking = crate::sweep::ranking(&best, &costs);
+        std::hint::black_box(crate::sweep::ranking(&best, &costs));
         let rank = t.elapsed().as_secs_f64();
         let end = shared_s + upload + st.kernel_s + st.readback_s + rank;
         // live: one box crossing the workspace, 20 frames

@@ -156,7 +156,6 @@ pub struct GpuBackend {
     sample: wgpu::ComputePipeline,
     reduce: wgpu::ComputePipeline,
     sample_wg: u32,
-    reduce_wg: u32,
     binding_limit: u64,
     max_dim: u32,
     resident: Option<Resident>,
@@ -241,7 +240,6 @@ impl GpuBackend {
             });
         }
         let sample_wg = layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?;
-        let reduce_wg = layout::workgroup_size(layout::REDUCE_ROWS_WGSL).map_err(Error::Backend)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let make = |label: &'static str, src: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -309,7 +307,6 @@ impl GpuBackend {
             sample,
             reduce,
             sample_wg,
-            reduce_wg,
             binding_limit,
             max_dim: limits.max_compute_workgroups_per_dimension.max(1),
             resident: None,
@@ -607,7 +604,6 @@ impl CostBackend for GpuBackend {
             }
         }
         enc.copy_buffer_to_buffer(&results, 0, &staging, 0, res_bytes);
-        let _ = self.reduce_wg;
         self.queue.submit([enc.finish()]);
         self.wait()?;
         self.timing.kernel_s = t.elapsed().as_secs_f64();
