@@ -62,94 +62,12 @@ enum Command {
         json: bool,
     },
     /// Inverse kinematics of one tip pose (exits 0 whether or not it converged).
-    Ik {
-        #[command(flatten)]
-        chain: ChainArgs,
-        /// Target tip pose in the base frame: x,y,z,qx,qy,qz,qw (m; quaternion normalised).
-        #[arg(long, allow_hyphen_values = true)]
-        pose: String,
-        /// Start configuration (default: the middle of the limits).
-        #[arg(long, allow_hyphen_values = true)]
-        seed: Option<String>,
-        /// Task: full (6-DoF), position, planar (x, y, yaw).
-        #[arg(long, default_value = "full")]
-        mode: String,
-        /// Tolerance for position (m) and rotation (rad).
-        #[arg(long, default_value_t = 1e-6)]
-        tolerance: f64,
-        /// Random restarts allowed.
-        #[arg(long, default_value_t = 200)]
-        restarts: usize,
-        /// Seed of the restart generator.
-        #[arg(long, default_value_t = 1)]
-        rng_seed: u64,
-        /// Print JSON: {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"}.
-        #[arg(long)]
-        json: bool,
-    },
+    Ik(IkArgs),
     /// Score every grasp of a scene and rank them (the main job).
-    Sweep {
-        /// Scene file (TOML).
-        scene: PathBuf,
-        /// Cost backend: auto (a GPU adapter if any, else the CPU, with a note), cpu, gpu.
-        #[arg(long, default_value = "auto")]
-        backend: String,
-        /// Pick the GPU adapter whose name contains TEXT (see `postgrasp adapters`).
-        #[arg(long)]
-        adapter: Option<String>,
-        /// Write the JSON report to FILE, or to stdout with `-` (then no table).
-        #[arg(long)]
-        json: Option<String>,
-        /// Write one CSV row per grasp to FILE.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Show only the best N grasps in the table.
-        #[arg(long)]
-        top: Option<usize>,
-        /// Include each grasp's joint trajectory in the JSON (chain order, base to tip).
-        #[arg(long)]
-        emit_joints: bool,
-        /// Include each grasp's per-step cost profile in the JSON.
-        #[arg(long)]
-        profile: bool,
-        /// No progress bar, no table (errors and warnings still go to stderr).
-        #[arg(long)]
-        quiet: bool,
-        /// Write pictures (PNG and SVG) into DIR: cost per grasp, per-sample profiles of
-        /// the best grasps, top and side views of the scene with the best and worst arm.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-    },
+    Sweep(SweepArgs),
     /// Re-score every grasp while obstacles move: IK once, then per frame only the
     /// obstacles change (a track CSV, or JSON lines on stdin).
-    Live {
-        /// Scene file (TOML).
-        scene: PathBuf,
-        /// Track CSV: t,obstacle,x,y,z,qx,qy,qz,qw (or t,obstacle,planes,nx,ny,nz,o,...).
-        #[arg(long, conflicts_with = "stdin")]
-        track: Option<PathBuf>,
-        /// Read frames from stdin, one JSON object a line; answer each with one JSON line.
-        #[arg(long)]
-        stdin: bool,
-        /// Cost backend: auto, cpu, gpu.
-        #[arg(long, default_value = "auto")]
-        backend: String,
-        /// GPU adapter name filter.
-        #[arg(long)]
-        adapter: Option<String>,
-        /// Write per-frame costs to a CSV: t,best,best_name,<one column per grasp>.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print one JSON document (frames, rate, latency) instead of the text lines.
-        #[arg(long)]
-        json: bool,
-        /// Only the summary.
-        #[arg(long)]
-        quiet: bool,
-        /// Write the cost of every grasp over time (PNG and SVG) into DIR.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-    },
+    Live(LiveArgs),
     /// List the GPU adapters wgpu finds, best first, with the limits that matter.
     Adapters {
         /// Print JSON.
@@ -356,14 +274,30 @@ fn ik_cmd(a: IkArgs) -> Result<()> {
     Ok(())
 }
 
+#[derive(clap::Args)]
 struct IkArgs {
+    #[command(flatten)]
     chain: ChainArgs,
+    /// Target tip pose in the base frame: x,y,z,qx,qy,qz,qw (m; quaternion normalised).
+    #[arg(long, allow_hyphen_values = true)]
     pose: String,
+    /// Start configuration (default: the middle of the limits).
+    #[arg(long, allow_hyphen_values = true)]
     seed: Option<String>,
+    /// Task: full (6-DoF), position, planar (x, y, yaw).
+    #[arg(long, default_value = "full")]
     mode: String,
+    /// Tolerance for position (m) and rotation (rad).
+    #[arg(long, default_value_t = 1e-6)]
     tolerance: f64,
+    /// Random restarts allowed.
+    #[arg(long, default_value_t = 200)]
     restarts: usize,
+    /// Seed of the restart generator.
+    #[arg(long, default_value_t = 1)]
     rng_seed: u64,
+    /// Print JSON: {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"}.
+    #[arg(long)]
     json: bool,
 }
 
@@ -521,17 +455,7 @@ fn bench_cost(
         let batch = std::sync::Arc::new(batch);
         rows.push(time_backend(&mut cpu, batch.clone(), &obstacles)?);
         if let Some(g) = gpu.as_mut() {
-            let r = time_backend(g, batch.clone(), &obstacles)?;
-            // the GPU's own split of its last score
-            let t = g.timing;
-            rows.push(postgrasp::bench::cost_row(
-                r.backend,
-                &batch,
-                r.planes,
-                t.upload_s,
-                t.kernel_s,
-                t.readback_s,
-            ));
+            rows.push(time_backend(g, batch.clone(), &obstacles)?);
         }
     }
     let software = gpu
@@ -586,16 +510,37 @@ fn print_timing(name: &str, t: &postgrasp::bench::Timing) {
     );
 }
 
+#[derive(clap::Args)]
 struct SweepArgs {
+    /// Scene file (TOML).
     scene: PathBuf,
+    /// Cost backend: auto (a GPU adapter if any, else the CPU, with a note), cpu, gpu.
+    #[arg(long, default_value = "auto")]
     backend: String,
+    /// Pick the GPU adapter whose name contains TEXT (see `postgrasp adapters`).
+    #[arg(long)]
     adapter: Option<String>,
+    /// Write the JSON report to FILE, or to stdout with `-` (then no table).
+    #[arg(long)]
     json: Option<String>,
+    /// Write one CSV row per grasp to FILE.
+    #[arg(long)]
     csv: Option<PathBuf>,
+    /// Show only the best N grasps in the table.
+    #[arg(long)]
     top: Option<usize>,
+    /// Include each grasp's joint trajectory in the JSON (chain order, base to tip).
+    #[arg(long)]
     emit_joints: bool,
+    /// Include each grasp's per-step cost profile in the JSON.
+    #[arg(long)]
     profile: bool,
+    /// No progress bar, no table (errors and warnings still go to stderr).
+    #[arg(long)]
     quiet: bool,
+    /// Write pictures (PNG and SVG) into DIR: cost per grasp, per-sample profiles of
+    /// the best grasps, top and side views of the scene with the best and worst arm.
+    #[arg(long)]
     plot: Option<PathBuf>,
 }
 
@@ -621,15 +566,33 @@ fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend
     }
 }
 
+#[derive(clap::Args)]
 struct LiveArgs {
+    /// Scene file (TOML).
     scene: PathBuf,
+    /// Track CSV: t,obstacle,x,y,z,qx,qy,qz,qw (or t,obstacle,planes,nx,ny,nz,o,...).
+    #[arg(long, conflicts_with = "stdin")]
     track: Option<PathBuf>,
+    /// Read frames from stdin, one JSON object a line; answer each with one JSON line.
+    #[arg(long)]
     stdin: bool,
+    /// Cost backend: auto, cpu, gpu.
+    #[arg(long, default_value = "auto")]
     backend: String,
+    /// GPU adapter name filter.
+    #[arg(long)]
     adapter: Option<String>,
+    /// Write per-frame costs to a CSV: t,best,best_name,<one column per grasp>.
+    #[arg(long)]
     out: Option<PathBuf>,
+    /// Print one JSON document (frames, rate, latency) instead of the text lines.
+    #[arg(long)]
     json: bool,
+    /// Only the summary.
+    #[arg(long)]
     quiet: bool,
+    /// Write the cost of every grasp over time (PNG and SVG) into DIR.
+    #[arg(long)]
     plot: Option<PathBuf>,
 }
 
@@ -895,71 +858,11 @@ fn run(cli: Cli) -> Result<()> {
             all,
             json,
         } => fk(&chain, &q, all, json),
-        Command::Ik {
-            chain,
-            pose,
-            seed,
-            mode,
-            tolerance,
-            restarts,
-            rng_seed,
-            json,
-        } => ik_cmd(IkArgs {
-            chain,
-            pose,
-            seed,
-            mode,
-            tolerance,
-            restarts,
-            rng_seed,
-            json,
-        }),
-        Command::Sweep {
-            scene,
-            backend,
-            adapter,
-            json,
-            csv,
-            top,
-            emit_joints,
-            profile,
-            quiet,
-            plot,
-        } => sweep_cmd(SweepArgs {
-            scene,
-            backend,
-            adapter,
-            json,
-            csv,
-            top,
-            emit_joints,
-            profile,
-            quiet,
-            plot,
-        }),
+        Command::Ik(a) => ik_cmd(a),
+        Command::Sweep(a) => sweep_cmd(a),
         Command::Check { scene, json } => check_cmd(&scene, json),
         Command::Adapters { json } => adapters_cmd(json),
-        Command::Live {
-            scene,
-            track,
-            stdin,
-            backend,
-            adapter,
-            out,
-            json,
-            quiet,
-            plot,
-        } => live_cmd(LiveArgs {
-            scene,
-            track,
-            stdin,
-            backend,
-            adapter,
-            out,
-            json,
-            quiet,
-            plot,
-        }),
+        Command::Live(a) => live_cmd(a),
         Command::Bench {
             what: None | Some(BenchWhat::Pipeline),
             grasps,
