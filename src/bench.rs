@@ -404,16 +404,7 @@ pub fn pipeline_bench(
                 random_cost_case(g, o.samples, scene.body_points.len(), boxes, o.seed);
             let batch = std::sync::Arc::new(batch);
             for b in backends.iter_mut() {
-                let r = time_backend(*b, batch.clone(), &obstacles)?;
-                let t = b.timing();
-                rows.push(cost_row(
-                    r.backend,
-                    &batch,
-                    r.planes,
-                    t.upload_s,
-                    t.kernel_s,
-                    t.readback_s,
-                ));
+                rows.push(time_backend(*b, batch.clone(), &obstacles)?);
             }
         }
     }
@@ -492,31 +483,31 @@ pub fn random_cost_case(
 }
 
 /// Score the same batch with `backend`: upload once, one warm-up score, then the
-/// fastest of three. `kernel_s` is the whole score call (a GPU caller splits it with
-/// the backend's own timing).
+/// fastest of three, split as the backend times itself (upload, kernel, readback).
 pub fn time_backend(
     backend: &mut dyn crate::cost::CostBackend,
     batch: std::sync::Arc<crate::batch::Batch>,
     obstacles: &crate::batch::PackedObstacles,
 ) -> crate::Result<CostBenchRow> {
     let params = crate::cost::CostParams::default();
-    let t = Instant::now();
     backend.load(batch.clone())?;
-    let upload = t.elapsed().as_secs_f64();
+    let upload = backend.timing().upload_s;
     backend.score(obstacles, &params)?;
-    let mut best = f64::INFINITY;
+    let mut best = (f64::INFINITY, 0.0);
     for _ in 0..3 {
-        let t = Instant::now();
         backend.score(obstacles, &params)?;
-        best = best.min(t.elapsed().as_secs_f64());
+        let t = backend.timing();
+        if t.kernel_s + t.readback_s < best.0 + best.1 {
+            best = (t.kernel_s, t.readback_s);
+        }
     }
     Ok(cost_row(
         backend.name(),
         &batch,
         obstacles.planes.len(),
         upload,
-        best,
-        0.0,
+        best.0,
+        best.1,
     ))
 }
 

@@ -44,9 +44,6 @@ pub struct AdapterSummary {
     pub max_compute_invocations_per_workgroup: u32,
 }
 
-/// Seconds spent by the last `load` (upload) and `score` (kernel, readback).
-pub type GpuTiming = StageTiming;
-
 fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env())
 }
@@ -165,8 +162,8 @@ pub struct GpuBackend {
     staging: Grow,
     profile_staging: Grow,
     errors: Arc<Mutex<Vec<String>>>,
-    /// Timing of the last load and score.
-    pub timing: GpuTiming,
+    /// Timing of the last load and score (see `CostBackend::timing`).
+    timing: StageTiming,
 }
 
 impl std::fmt::Debug for GpuBackend {
@@ -316,7 +313,7 @@ impl GpuBackend {
             staging: Grow::new("row results staging", map),
             profile_staging: Grow::new("step costs staging", map),
             errors,
-            timing: GpuTiming::default(),
+            timing: StageTiming::default(),
         })
     }
 
