@@ -3,8 +3,9 @@
 
 mod common;
 
-use common::{Rng, mat4, panda, planar3, reference};
+use common::{mat4, panda, planar3, reference};
 use nalgebra::{Point3, Vector3};
+use postgrasp::rng::Rng;
 use postgrasp::robot::{Pose, pose_from_matrix};
 
 fn pose_errors(a: &Pose, b: &Pose) -> (f64, f64) {
@@ -110,7 +111,7 @@ fn fd_jacobian(
 #[test]
 fn tip_and_point_jacobians_match_central_differences() {
     let chain = panda();
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     let mut data = chain.data();
     for _ in 0..50 {
         let q: Vec<f64> = chain

@@ -2,9 +2,10 @@
 
 mod common;
 
-use common::{Rng, panda, planar3};
+use common::{panda, planar3};
 use nalgebra::{Rotation3, Translation3, Vector3};
 use postgrasp::ik::{self, IkData, IkMode, IkParams, StepFailure};
+use postgrasp::rng::Rng;
 use postgrasp::robot::{Chain, Pose};
 
 fn random_q(chain: &Chain, rng: &mut Rng) -> Vec<f64> {
@@ -32,7 +33,7 @@ fn pose_err(a: &Pose, b: &Pose) -> (f64, f64) {
 #[test]
 fn cold_round_trips_on_random_reachable_poses() {
     let chain = panda();
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let mid: Vec<f64> = chain
         .dofs
         .iter()
@@ -141,7 +142,7 @@ fn leaving_the_workspace_names_the_first_failing_sample() {
 #[test]
 fn planar_and_position_ik_on_planar3() {
     let chain = planar3();
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let mut data = IkData::new(&chain);
     for mode in [IkMode::Planar, IkMode::Position] {
         let p = IkParams {
