@@ -16,14 +16,14 @@ struct Params {
 struct StepCost {
     cost: f32,
     colliding: u32,
-    min_half_d: f32,
+    min_clearance: f32,
     first: u32,
 }
 
 struct RowResult {
     cost: f32,
     colliding: u32,
-    min_half_d: f32,
+    min_clearance: f32,
     first_step: u32,    // first step with a collision, or NONE
     first_index: u32,   // that step's first (point * n_obstacles + obstacle)
     _pad0: u32,
@@ -67,7 +67,7 @@ fn main(
             let s = step_costs[seg * params.steps + k];
             c += s.cost;
             n += s.colliding;
-            m = min(m, s.min_half_d);
+            m = min(m, s.min_clearance);
             if (fs == NONE && s.first != NONE) {
                 fs = k;
                 fi = s.first;

@@ -16,7 +16,7 @@ struct Params {
 struct StepCost {
     cost: f32,          // sum_j sum_i 1 / (d_i + delta), Kahan-compensated
     colliding: u32,     // samples with d = 0
-    min_half_d: f32,    // smallest d / 2; NO_DISTANCE with no obstacles
+    min_clearance: f32, // smallest max(0, max_h dhat_h); NO_DISTANCE with no obstacles
     first: u32,         // first colliding point * n_obstacles + obstacle, or NONE
 }
 
@@ -27,8 +27,9 @@ const NO_DISTANCE: f32 = 3.4028235e38;
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> points: array<vec4<f32>>;   // [x, y, z, r]
 @group(0) @binding(2) var<storage, read> planes: array<vec4<f32>>;   // [nx, ny, nz, o]
-@group(0) @binding(3) var<storage, read> ranges: array<vec2<u32>>;   // [first, count]
+@group(0) @binding(3) var<storage, read> ranges: array<vec4<u32>>;   // [first, count, mask, 0]
 @group(0) @binding(4) var<storage, read_write> step_costs: array<StepCost>;
+@group(0) @binding(5) var<storage, read> masks: array<u32>;          // allowed-contact skip bits
 
 @compute @workgroup_size(WORKGROUP)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -46,11 +47,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         let b = points[base + j];
         for (var i = 0u; i < params.n_obstacles; i++) {
             let rg = ranges[i];
+            if (rg.z != NONE && ((masks[rg.z + j / 32u] >> (j % 32u)) & 1u) == 1u) {
+                continue; // an allowed contact: no cost, no collision
+            }
             var h = 0.0;
+            var top = -NO_DISTANCE;
             for (var k = 0u; k < rg.y; k++) {
                 let p = planes[rg.x + k];
                 let dh = p.x * b.x + p.y * b.y + p.z * b.z - p.w - b.w;
                 h += max(dh, 0.0);
+                top = max(top, dh);
             }
             let term = 1.0 / (2.0 * h + params.delta);
             let y = term - comp;
@@ -63,7 +69,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
                     first = j * params.n_obstacles + i;
                 }
             }
-            min_h = min(min_h, h);
+            min_h = min(min_h, max(top, 0.0));
         }
     }
     step_costs[idx] = StepCost(sum, colliding, min_h, first);

@@ -28,17 +28,24 @@ pub struct PackedPlane {
     pub o: f32,
 }
 
-/// The planes of one obstacle: `planes[first .. first + count]`. WGSL `vec2<u32>`.
+/// The planes of one obstacle: `planes[first .. first + count]`, and its allowed
+/// contacts: body point `j` is skipped for this obstacle when bit `j % 32` of
+/// `masks[mask + j / 32]` is set (`mask = NO_MASK`: none skipped). WGSL `vec4<u32>`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct ObstacleRange {
     pub first: u32,
     pub count: u32,
+    pub mask: u32,
+    pub _pad: u32,
 }
+
+/// `ObstacleRange::mask` of an obstacle that every body point sees.
+pub const NO_MASK: u32 = u32::MAX;
 
 const _: () = assert!(std::mem::size_of::<PackedPoint>() == 16);
 const _: () = assert!(std::mem::size_of::<PackedPlane>() == 16);
-const _: () = assert!(std::mem::size_of::<ObstacleRange>() == 8);
+const _: () = assert!(std::mem::size_of::<ObstacleRange>() == 16);
 
 /// A packed batch of body-point trajectories, `[row][step][point]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,6 +90,8 @@ impl Batch {
 pub struct PackedObstacles {
     pub planes: Vec<PackedPlane>,
     pub ranges: Vec<ObstacleRange>,
+    /// Skip bits of the obstacles with allowed contacts (see [`ObstacleRange`]).
+    pub masks: Vec<u32>,
 }
 
 impl PackedObstacles {
@@ -93,6 +102,8 @@ impl PackedObstacles {
             out.ranges.push(ObstacleRange {
                 first: out.planes.len() as u32,
                 count: planes.len() as u32,
+                mask: NO_MASK,
+                _pad: 0,
             });
             out.planes.extend(planes.iter().map(|p| PackedPlane {
                 nx: p[0] as f32,
@@ -102,6 +113,36 @@ impl PackedObstacles {
             }));
         }
         out
+    }
+
+    /// Skip body points for obstacles: `skip[i]`, when given, holds one flag per body
+    /// point (`true`: that point neither collides with obstacle `i` nor adds cost).
+    pub fn with_skips(mut self, skip: &[Option<Vec<bool>>]) -> Self {
+        for (r, s) in self.ranges.iter_mut().zip(skip) {
+            let Some(s) = s else { continue };
+            if !s.iter().any(|b| *b) {
+                continue;
+            }
+            r.mask = self.masks.len() as u32;
+            let words = s.len().div_ceil(32);
+            self.masks.extend(std::iter::repeat_n(0u32, words));
+            for (j, b) in s.iter().enumerate() {
+                if *b {
+                    self.masks[r.mask as usize + j / 32] |= 1 << (j % 32);
+                }
+            }
+        }
+        self
+    }
+
+    /// Is body point `j` skipped for obstacle `i`?
+    pub fn skips(&self, i: usize, j: usize) -> bool {
+        let m = self.ranges[i].mask;
+        m != NO_MASK
+            && self
+                .masks
+                .get(m as usize + j / 32)
+                .is_some_and(|w| (w >> (j % 32)) & 1 == 1)
     }
 
     /// Number of obstacles.

@@ -76,6 +76,14 @@ pub enum Error {
     /// A number that must be finite is NaN or infinite.
     #[error("{what} is not finite ({value})")]
     NonFinite { what: String, value: f64 },
+    /// A link's collision mesh cannot be found or read.
+    #[error("{origin}: link '{link}': collision mesh '{file}': {message}")]
+    Mesh {
+        origin: String,
+        link: String,
+        file: String,
+        message: String,
+    },
     /// A body-point specification cannot be used.
     #[error("body points: {0}")]
     BodyPoints(String),

@@ -3,6 +3,7 @@
 //! See `ARCHITECTURE.md` for the rooms and how data flows through them.
 
 pub mod error;
+pub mod geometry;
 pub mod robot;
 
 pub use error::{Error, Result};
@@ -15,3 +16,4 @@ pub mod report;
 pub mod rng;
 pub mod scene;
 pub mod sweep;
+pub mod verdict;

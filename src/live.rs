@@ -277,13 +277,21 @@ impl<'a> Live<'a> {
                 ObstacleUpdate::Planes(p) => p.clone(),
             };
         }
-        let packed = PackedObstacles::new(self.planes.iter().map(|p| p.as_slice()));
+        let packed = PackedObstacles::new(self.planes.iter().map(|p| p.as_slice()))
+            .with_skips(&self.scene.point_skips);
         let n = self.scene.grasps.len();
-        let costs = if self.prepared.batch.rows == 0 {
+        let mut costs = if self.prepared.batch.rows == 0 {
             Vec::new()
         } else {
             backend.score(&packed, &self.params)?
         };
+        crate::verdict::refine(
+            self.scene,
+            &self.prepared,
+            &self.planes,
+            &packed,
+            &mut costs,
+        )?;
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let ranking = sweep::ranking(&best_rows, &costs);
         let best = ranking.first().copied();

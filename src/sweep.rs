@@ -53,8 +53,11 @@ pub struct GraspResult {
     pub feasible: bool,
     pub infeasible_reason: Option<String>,
     pub collision_free: Option<bool>,
+    /// (step, link, obstacle) triples whose link hulls touch the obstacle (narrow phase).
     pub colliding_samples: Option<u64>,
-    /// Smallest `d / 2` over all samples (m); null when infeasible or without obstacles.
+    /// A lower bound (m) on the smallest distance between the robot's collision hulls
+    /// and any obstacle over the motion; 0 in contact; null when infeasible or without
+    /// obstacles.
     pub min_clearance: Option<f64>,
     pub first_collision: Option<FirstCollision>,
     /// The IK branch that scored best.
@@ -100,7 +103,7 @@ pub struct SweepReport {
     pub body_points: usize,
     pub delta: f64,
     pub warnings: Vec<String>,
-    /// Seconds per phase: ik, pack, sampling (the rule's check), cost, rank, total.
+    /// Seconds per phase: ik, pack, sampling (the rule's check), cost, narrow, rank, total.
     pub timing: IndexMap<String, f64>,
 }
 
@@ -265,11 +268,24 @@ pub struct Prepared {
     started: Instant,
 }
 
+impl Prepared {
+    /// The joint trajectory of batch row `r` (steps x dof, chain order).
+    pub fn row_joints(&self, r: usize) -> &[f64] {
+        let (g, b) = self.rows_index[r];
+        self.outcomes[g]
+            .branches
+            .iter()
+            .find(|(i, _)| *i == b)
+            .map(|(_, q)| q.as_slice())
+            .unwrap_or(&[])
+    }
+}
+
 /// Run IK and pack the batch (resampling when the scene asks and the rule fails).
 pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Prepared {
     let started = Instant::now();
     let mut timing = IndexMap::new();
-    let mut warnings = Vec::new();
+    let mut warnings = scene.warnings.clone();
     let mut traj = scene.trajectory.clone();
     let smallest = scene
         .obstacles
@@ -377,7 +393,8 @@ pub fn score(
             scene.obstacles.len()
         )));
     }
-    let packed = PackedObstacles::new(planes.iter().map(|p| p.as_slice()));
+    let packed =
+        PackedObstacles::new(planes.iter().map(|p| p.as_slice())).with_skips(&scene.point_skips);
     let obstacles = &packed;
     let mut timing = prepared.timing.clone();
     let mut warnings = prepared.warnings.clone();
@@ -393,7 +410,7 @@ pub fn score(
     let n_rows = batch.rows;
     let steps = batch.steps;
     let mut backend_name = backend.name();
-    let costs: Vec<RowCost> = if n_rows == 0 {
+    let mut costs: Vec<RowCost> = if n_rows == 0 {
         Vec::new()
     } else {
         match backend.evaluate(batch.clone(), obstacles, &params) {
@@ -415,6 +432,9 @@ pub fn score(
         )));
     }
     timing.insert("cost".into(), t.elapsed().as_secs_f64());
+    let t = Instant::now();
+    crate::verdict::refine(scene, prepared, planes, obstacles, &mut costs)?;
+    timing.insert("narrow".into(), t.elapsed().as_secs_f64());
 
     let t = Instant::now();
     let n_dof = scene.chain.dof();
@@ -452,7 +472,7 @@ pub fn score(
                         infeasible_reason: None,
                         collision_free: Some(c.colliding_samples == 0),
                         colliding_samples: Some(c.colliding_samples),
-                        min_clearance: c.min_half_d.is_finite().then_some(c.min_half_d),
+                        min_clearance: c.min_clearance.is_finite().then_some(c.min_clearance),
                         first_collision: c.first_collision.map(|f| FirstCollision {
                             step: f.step as usize,
                             body_point: f.point as usize,

@@ -3,10 +3,8 @@
 mod common;
 
 use common::{f64s, panda, planar3, reference};
-use nalgebra::{Point3, Vector3};
-use postgrasp::robot::{
-    BodyPointParams, BodyPointSet, ExplicitPoint, PointRule, RadiusRule, ShapeKind,
-};
+use nalgebra::Vector3;
+use postgrasp::robot::{BodyPointParams, BodyPointSet, ExplicitPoint, PointRule, RadiusRule};
 
 /// (truly colliding and flagged, truly colliding and missed, free and flagged, free)
 fn box_counts(set: &BodyPointSet) -> (usize, usize, usize, usize) {
@@ -78,42 +76,45 @@ fn derived_spheres_miss_no_true_collision_on_the_panda() {
 #[test]
 fn zero_radius_paper_points_do_miss_collisions() {
     // the check above can fail: points without radius miss link surfaces
-    let set = BodyPointSet::new(&panda(), &BodyPointParams::default()).unwrap();
+    let paper = BodyPointParams {
+        rule: PointRule::Paper,
+        ..Default::default()
+    };
+    let set = BodyPointSet::new(&panda(), &paper).unwrap();
     let (_, missed, _, _) = box_counts(&set);
     assert!(missed > 0);
 }
 
-/// Inside a primitive, in its frame, with a tolerance (m).
-fn inside(kind: &ShapeKind, p: &Point3<f64>, tol: f64) -> bool {
-    match *kind {
-        ShapeKind::Sphere { radius } => p.coords.norm() <= radius + tol,
-        ShapeKind::Cylinder { radius, length } => {
-            p.z.abs() <= 0.5 * length + tol && p.xy().coords.norm() <= radius + tol
-        }
-        ShapeKind::Capsule { radius, length } => {
-            let z = p.z.clamp(-0.5 * length, 0.5 * length);
-            (p.coords - Vector3::new(0.0, 0.0, z)).norm() <= radius + tol
-        }
-        ShapeKind::Box { size } => (0..3).all(|i| p[i].abs() <= 0.5 * size[i] + tol),
-    }
-}
-
 #[test]
-fn panda_urdf_geometry_encloses_the_makers_mesh_vertices() {
+fn panda_urdf_hulls_are_the_makers_hulls() {
+    // every maker vertex lies on or inside its link's hull, and every hull vertex is a
+    // maker vertex: the shipped geometry is the maker's, neither grown nor shrunk
     let chain = panda();
     let r = reference("panda_link_surface_points.json");
     let mut n = 0;
     for (link, v) in r["links"].as_object().unwrap() {
         let li = chain.link_index(link).unwrap_or_else(|| panic!("{link}"));
-        let shapes = &chain.links[li].shapes;
-        assert!(!shapes.is_empty(), "{link} has collision geometry");
-        for p in v["points"].as_array().unwrap() {
-            let p = Point3::from_slice(&f64s(p));
-            let ok = shapes
-                .iter()
-                .any(|s| inside(&s.kind, &(s.link_from_shape.inverse() * p), 1e-4));
-            assert!(ok, "{link}: vertex {p:?} outside every primitive");
+        let hulls = &chain.links[li].hulls;
+        assert!(!hulls.is_empty(), "{link} has collision geometry");
+        let pts: Vec<Vector3<f64>> = v["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| Vector3::from_vec(f64s(p)))
+            .collect();
+        for p in &pts {
+            let ok = hulls.iter().any(|h| h.hull.depth(p) >= -2e-5);
+            assert!(ok, "{link}: vertex {p:?} outside every hull");
             n += 1;
+        }
+        for h in hulls {
+            for hv in &h.hull.vertices {
+                let near = pts
+                    .iter()
+                    .map(|p| (p - hv).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(near < 2e-5, "{link}: hull vertex {hv:?} is no maker vertex");
+            }
         }
     }
     assert!(n > 1000);
@@ -122,7 +123,11 @@ fn panda_urdf_geometry_encloses_the_makers_mesh_vertices() {
 #[test]
 fn paper_rule_places_joint_origins_and_midpoints() {
     let chain = planar3();
-    let set = BodyPointSet::new(&chain, &BodyPointParams::default()).unwrap();
+    let paper = BodyPointParams {
+        rule: PointRule::Paper,
+        ..Default::default()
+    };
+    let set = BodyPointSet::new(&chain, &paper).unwrap();
     // base and link1 origins coincide (no midpoint between them; both kept, they move
     // differently), then link1, mid, link2, mid, link3, mid, tool
     assert_eq!(set.len(), 8);

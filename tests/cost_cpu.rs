@@ -67,7 +67,7 @@ fn one_point_one_box_known_distances() {
     assert_eq!(r[0].colliding_samples, 1);
     let f = r[0].first_collision.unwrap();
     assert_eq!((f.step, f.point, f.obstacle), (1, 0, 0));
-    assert_eq!(r[0].min_half_d, 0.0);
+    assert_eq!(r[0].min_clearance, 0.0);
 }
 
 #[test]
@@ -100,7 +100,7 @@ fn a_sphere_touching_a_table_plane_collides_and_one_above_does_not() {
         .unwrap();
     assert_eq!(r[0].colliding_samples, 1);
     assert_eq!(r[1].colliding_samples, 0);
-    assert!((r[1].min_half_d - 0.1).abs() < 1e-7);
+    assert!((r[1].min_clearance - 0.1).abs() < 1e-7);
     assert!((r[1].cost - 1.0 / (0.2 + 0.01)).abs() < 1e-4);
 }
 
@@ -117,7 +117,7 @@ fn no_obstacles_cost_nothing_and_an_unloaded_backend_says_so() {
     assert_eq!(r.len(), 3);
     assert!(
         r.iter()
-            .all(|c| c.cost == 0.0 && c.colliding_samples == 0 && c.min_half_d.is_infinite())
+            .all(|c| c.cost == 0.0 && c.colliding_samples == 0 && c.min_clearance.is_infinite())
     );
     let e = CpuBackend::new()
         .score(&PackedObstacles::default(), &CostParams::default())

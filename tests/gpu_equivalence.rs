@@ -100,7 +100,7 @@ fn compare(cpu: &[RowCost], gpu: &[RowCost], near_plane: &[bool]) -> Result<(), 
                 ));
             }
         }
-        let (a, b) = (c.min_half_d, g.min_half_d);
+        let (a, b) = (c.min_clearance, g.min_clearance);
         if a.is_finite() != b.is_finite() || (a.is_finite() && (a - b).abs() > 1e-5) {
             return Err(format!("row {i}: min d/2 cpu {a} gpu {b}"));
         }

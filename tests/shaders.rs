@@ -62,12 +62,12 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
         ],
         [4; 8],
     );
-    let step = offsets(["cost", "colliding", "min_half_d", "first"], [4; 4]);
+    let step = offsets(["cost", "colliding", "min_clearance", "first"], [4; 4]);
     let row = offsets(
         [
             "cost",
             "colliding",
-            "min_half_d",
+            "min_clearance",
             "first_step",
             "first_index",
             "_pad0",
@@ -102,7 +102,7 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
     assert_eq!(std::mem::size_of::<layout::RowResult>(), 32);
     assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPoint>(), 16);
     assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPlane>(), 16);
-    assert_eq!(std::mem::size_of::<postgrasp::batch::ObstacleRange>(), 8);
+    assert_eq!(std::mem::size_of::<postgrasp::batch::ObstacleRange>(), 16);
 }
 
 #[test]

@@ -46,8 +46,9 @@ pub struct RowCost {
     pub cost: f64,
     /// Samples (step, point, obstacle) with `d = 0`.
     pub colliding_samples: u64,
-    /// Smallest `d / 2` over all samples (m): 0 inside an obstacle, +inf with none.
-    pub min_half_d: f64,
+    /// Smallest clearance bound over all samples, `max(0, max_h dhat_h)` (m): a lower
+    /// bound on every sphere's distance to every obstacle; 0 in contact, +inf with none.
+    pub min_clearance: f64,
     /// First collision, if any.
     pub first_collision: Option<CollisionIndex>,
     /// Per-step cost, when asked for.

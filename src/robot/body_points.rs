@@ -5,13 +5,19 @@
 
 use nalgebra::{Point3, Vector3};
 
+use rayon::prelude::*;
+
 use super::kinematics::ChainData;
 use super::model::Chain;
+use super::spheres::{SphereFitParams, fit_hull_cached};
 use crate::error::{Error, Result};
 
 /// Where the points go.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PointRule {
+    /// Spheres fitted to every collision hull of every link (chain and attached): they
+    /// enclose the hull and stick out of it by at most the tolerance. The default.
+    Fitted(SphereFitParams),
     /// The paper's rule: a point at every joint origin on the chain (every chain link
     /// frame) and one in the middle of every segment between consecutive origins, plus
     /// points on attached links with collision geometry (the fingers): their origin and
@@ -55,9 +61,9 @@ pub enum RadiusRule {
 /// Body-point tunables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyPointParams {
-    /// Placement rule. Default: `Paper`.
+    /// Placement rule. Default: `Fitted` with the default tolerance (0.01 m).
     pub rule: PointRule,
-    /// Radius rule. Default: `Zero`.
+    /// Radius rule for the other rules (`Fitted` sets its own radii). Default: `Zero`.
     pub radius: RadiusRule,
     /// Surface sample spacing for `FromCollision` (m). Default 0.005.
     pub sample_spacing: f64,
@@ -66,7 +72,7 @@ pub struct BodyPointParams {
 impl Default for BodyPointParams {
     fn default() -> Self {
         Self {
-            rule: PointRule::Paper,
+            rule: PointRule::Fitted(SphereFitParams::default()),
             radius: RadiusRule::Zero,
             sample_spacing: 0.005,
         }
@@ -86,6 +92,22 @@ pub struct BodyPoint {
     pub moving: Option<usize>,
     /// The point in its moving frame (m).
     pub(crate) in_moving: Point3<f64>,
+    /// The point lies inside one of its link's collision hulls (every fitted centre
+    /// does), so the point inside an obstacle means the link touches it.
+    pub inside_hull: bool,
+}
+
+/// How the fitted spheres of one link came out.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LinkFit {
+    pub link: String,
+    /// Convex collision pieces of the link.
+    pub hulls: usize,
+    pub spheres: usize,
+    /// The largest distance (m) any of its spheres sticks out of its hull.
+    pub overshoot: f64,
+    /// The tolerance asked for (m).
+    pub tolerance: f64,
 }
 
 /// The body points of a chain.
@@ -95,6 +117,8 @@ pub struct BodyPointSet {
     pub points: Vec<BodyPoint>,
     /// Links whose collision geometry no point covers (only with `FromCollision`).
     pub uncovered_links: Vec<String>,
+    /// Per link, the fit achieved (only with `Fitted`).
+    pub fits: Vec<LinkFit>,
 }
 
 impl BodyPointSet {
@@ -110,16 +134,53 @@ impl BodyPointSet {
         chain.forward(&q0, &mut data);
         let attached = |raw: &mut Vec<(usize, Point3<f64>, Option<f64>)>| {
             for (li, l) in chain.links.iter().enumerate().skip(chain.n_chain_links) {
-                if l.shapes.is_empty() {
+                if l.hulls.is_empty() {
                     continue;
                 }
                 raw.push((li, Point3::origin(), None));
                 for s in &l.shapes {
                     raw.push((li, Point3::from(s.link_from_shape.translation.vector), None));
                 }
+                for h in l.hulls.iter().filter(|h| !h.is_primitive()) {
+                    raw.push((li, Point3::from(h.hull.centroid()), None));
+                }
             }
         };
+        let mut fits = Vec::new();
         match &params.rule {
+            PointRule::Fitted(fp) => {
+                fp.validate().map_err(Error::BodyPoints)?;
+                let pieces: Vec<(usize, &super::model::LinkHull)> = chain
+                    .links
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(li, l)| l.hulls.iter().map(move |h| (li, h)))
+                    .collect();
+                let fitted: Vec<_> = pieces
+                    .par_iter()
+                    .map(|(_, h)| fit_hull_cached(&h.hull, fp))
+                    .collect();
+                for ((li, _), f) in pieces.iter().zip(&fitted) {
+                    for s in &f.spheres {
+                        raw.push((*li, Point3::from(s.centre), Some(s.radius)));
+                    }
+                    let name = &chain.links[*li].name;
+                    match fits.iter_mut().find(|x: &&mut LinkFit| &x.link == name) {
+                        Some(x) => {
+                            x.hulls += 1;
+                            x.spheres += f.spheres.len();
+                            x.overshoot = x.overshoot.max(f.overshoot);
+                        }
+                        None => fits.push(LinkFit {
+                            link: name.clone(),
+                            hulls: 1,
+                            spheres: f.spheres.len(),
+                            overshoot: f.overshoot,
+                            tolerance: fp.tolerance,
+                        }),
+                    }
+                }
+            }
             PointRule::Paper => Self::segments(chain, &data, 2, &mut raw),
             PointRule::PerSegment(n) => {
                 if *n == 0 {
@@ -133,6 +194,11 @@ impl BodyPointSet {
                 for (li, l) in chain.links.iter().enumerate() {
                     for s in &l.shapes {
                         raw.extend(s.axis_centres().into_iter().map(|c| (li, c, None)));
+                    }
+                    // meshes: the centres of their fitted spheres
+                    for h in l.hulls.iter().filter(|h| !h.is_primitive()) {
+                        let f = fit_hull_cached(&h.hull, &SphereFitParams::default());
+                        raw.extend(f.spheres.iter().map(|s| (li, Point3::from(s.centre), None)));
                     }
                 }
             }
@@ -186,13 +252,16 @@ impl BodyPointSet {
                 radius: r.unwrap_or(0.0),
                 moving: l.moving,
                 in_moving,
+                inside_hull: l.hulls.iter().any(|h| h.hull.depth(&off.coords) >= 0.0),
             });
         }
         let mut set = BodyPointSet {
             points,
             uncovered_links: Vec::new(),
+            fits,
         };
         let explicit_r: Vec<bool> = match &params.rule {
+            PointRule::Fitted(_) => vec![true; set.points.len()],
             PointRule::Explicit(list) => {
                 // after de-duplication indices may shift; recompute by matching
                 set.points
@@ -257,7 +326,7 @@ impl BodyPointSet {
     fn derive_radii(&mut self, chain: &Chain, spacing: f64, keep: &[bool]) {
         let mut r = vec![0.0f64; self.points.len()];
         for l in &chain.links {
-            if l.shapes.is_empty() {
+            if l.hulls.is_empty() {
                 continue;
             }
             let group: Vec<usize> = (0..self.points.len())
@@ -267,8 +336,20 @@ impl BodyPointSet {
                 self.uncovered_links.push(l.name.clone());
                 continue;
             }
-            for s in &l.shapes {
-                for p in s.surface_samples(spacing) {
+            let mesh_samples = l
+                .hulls
+                .iter()
+                .filter(|h| !h.is_primitive())
+                .flat_map(|h| super::spheres::surface_samples(&h.hull, spacing))
+                .map(Point3::from);
+            let samples: Vec<Point3<f64>> = l
+                .shapes
+                .iter()
+                .flat_map(|s| s.surface_samples(spacing))
+                .chain(mesh_samples)
+                .collect();
+            {
+                for p in samples {
                     let pm = l.moving_from_link * p;
                     let (best, d) = group
                         .iter()

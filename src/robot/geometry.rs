@@ -94,7 +94,93 @@ fn sphere(out: &mut Vec<Point3<f64>>, r: f64, cz: f64, sign: f64, spacing: f64) 
     }
 }
 
+impl ShapeKind {
+    /// The URDF element name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ShapeKind::Box { .. } => "box",
+            ShapeKind::Cylinder { .. } => "cylinder",
+            ShapeKind::Capsule { .. } => "capsule",
+            ShapeKind::Sphere { .. } => "sphere",
+        }
+    }
+}
+
+/// Segments around round primitives in their enclosing polytopes.
+const ROUND_SEGMENTS: usize = 32;
+
+/// Unit-sphere directions on a latitude-longitude grid (poles included).
+fn sphere_dirs() -> Vec<Vector3<f64>> {
+    let n_lat = ROUND_SEGMENTS / 2;
+    let mut out = vec![Vector3::z(), -Vector3::z()];
+    for i in 1..n_lat {
+        let phi = std::f64::consts::PI * i as f64 / n_lat as f64;
+        for k in 0..ROUND_SEGMENTS {
+            let a = std::f64::consts::TAU * k as f64 / ROUND_SEGMENTS as f64;
+            out.push(Vector3::new(
+                phi.sin() * a.cos(),
+                phi.sin() * a.sin(),
+                phi.cos(),
+            ));
+        }
+    }
+    out
+}
+
 impl Shape {
+    /// A convex polytope (link frame) that encloses the primitive: a box exactly;
+    /// round primitives by a polytope whose faces all lie outside the surface.
+    pub fn enclosing_hull(&self) -> Result<crate::geometry::ConvexHull, String> {
+        let mut local: Vec<Vector3<f64>> = Vec::new();
+        match self.kind {
+            ShapeKind::Box { size } => {
+                for i in 0..8 {
+                    local.push(Vector3::new(
+                        if i & 1 == 0 { -0.5 } else { 0.5 } * size[0],
+                        if i & 2 == 0 { -0.5 } else { 0.5 } * size[1],
+                        if i & 4 == 0 { -0.5 } else { 0.5 } * size[2],
+                    ));
+                }
+            }
+            ShapeKind::Cylinder { radius, length } => {
+                // a circumscribed prism: its side faces touch the cylinder
+                let rr = radius / (std::f64::consts::PI / ROUND_SEGMENTS as f64).cos();
+                for k in 0..ROUND_SEGMENTS {
+                    let a = std::f64::consts::TAU * k as f64 / ROUND_SEGMENTS as f64;
+                    for z in [-0.5 * length, 0.5 * length] {
+                        local.push(Vector3::new(rr * a.cos(), rr * a.sin(), z));
+                    }
+                }
+            }
+            ShapeKind::Sphere { radius } | ShapeKind::Capsule { radius, .. } => {
+                let half = match self.kind {
+                    ShapeKind::Capsule { length, .. } => 0.5 * length,
+                    _ => 0.0,
+                };
+                // grow the unit grid until its hull's faces clear the unit sphere
+                let dirs = sphere_dirs();
+                let pts: Vec<[f64; 3]> = dirs.iter().map(|d| [d.x, d.y, d.z]).collect();
+                let unit = crate::geometry::ConvexHull::from_points(&pts)?;
+                let grow = 1.0 / unit.depth(&Vector3::zeros());
+                for d in &dirs {
+                    let p = d * radius * grow;
+                    local.push(p + Vector3::new(0.0, 0.0, half));
+                    if half > 0.0 {
+                        local.push(p - Vector3::new(0.0, 0.0, half));
+                    }
+                }
+            }
+        }
+        let pts: Vec<[f64; 3]> = local
+            .iter()
+            .map(|v| {
+                let p = self.link_from_shape * Point3::from(*v);
+                [p.x, p.y, p.z]
+            })
+            .collect();
+        crate::geometry::ConvexHull::from_points(&pts)
+    }
+
     /// Points on the surface of the primitive, in the link frame, no farther than
     /// about `spacing` (m) from each other along the surface.
     pub fn surface_samples(&self, spacing: f64) -> Vec<Point3<f64>> {

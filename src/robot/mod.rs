@@ -8,12 +8,14 @@ mod geometry;
 mod kinematics;
 mod model;
 mod pose;
+mod spheres;
 pub mod trig;
 
 pub use body_points::{
-    BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, PointRule, RadiusRule,
+    BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, LinkFit, PointRule, RadiusRule,
 };
 pub use geometry::{Shape, ShapeKind};
 pub use kinematics::{ChainData, Jacobian};
-pub use model::{Chain, Dof, DofKind, LinkFrame};
+pub use model::{Chain, Dof, DofKind, LinkFrame, LinkHull, MissingMeshes, UrdfOptions};
 pub use pose::{Pose, pose_from_matrix, pose_to_matrix, pose_xyz_rpy};
+pub use spheres::{FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached};

@@ -7,13 +7,53 @@
 //! `sin_cos` per joint.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Unit, Vector3};
 
 use super::geometry::{Shape, ShapeKind};
 use super::pose::{Pose, pose_xyz_rpy};
 use crate::error::{Error, Result};
+use crate::geometry::{ConvexHull, MeshResolver, read_mesh_vertices};
+
+/// What to do with a collision mesh that cannot be found or read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MissingMeshes {
+    /// An error naming the link and every path tried (the default for files).
+    #[default]
+    Error,
+    /// Skip it (listed in [`Chain::skipped_meshes`]); the link keeps its other geometry.
+    Skip,
+}
+
+/// How a URDF's collision meshes are found.
+#[derive(Debug, Clone, Default)]
+pub struct UrdfOptions {
+    /// Folders holding ROS packages (`package://NAME/...` is `DIR/NAME/...`), before
+    /// those of `ROS_PACKAGE_PATH`.
+    pub package_paths: Vec<PathBuf>,
+    /// Missing or unreadable meshes: an error (default) or skipped.
+    pub missing_meshes: MissingMeshes,
+}
+
+impl LinkHull {
+    /// True for a URDF primitive (box, cylinder, ...), false for a mesh.
+    pub fn is_primitive(&self) -> bool {
+        matches!(
+            self.source.as_str(),
+            "box" | "cylinder" | "capsule" | "sphere"
+        )
+    }
+}
+
+/// A convex collision piece of a link, in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkHull {
+    /// The convex hull (link frame, m).
+    pub hull: ConvexHull,
+    /// Where it came from: the mesh file, or the primitive (`box`, `cylinder`, ...).
+    pub source: String,
+}
 
 /// How a degree of freedom moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,8 +115,11 @@ pub struct LinkFrame {
     pub(crate) moving_from_link: Pose,
     /// True for links on the base-to-tip path.
     pub on_chain: bool,
-    /// Collision primitives of this link (meshes are skipped).
+    /// Collision primitives of this link (URDF box, cylinder, capsule, sphere).
     pub shapes: Vec<Shape>,
+    /// Every collision element as a convex hull in the link frame: meshes (their
+    /// convex hull) and primitives (an enclosing polytope).
+    pub hulls: Vec<LinkHull>,
 }
 
 /// An immutable serial chain from `base` to `tip`. `Sync`; share it between threads.
@@ -117,30 +160,59 @@ fn align_z_to(axis: &Vector3<f64>) -> Rotation3<f64> {
 }
 
 impl Chain {
-    /// Load the chain `base` -> `tip` from a URDF file. Mesh files need not exist.
+    /// Load the chain `base` -> `tip` from a URDF file; collision meshes are resolved
+    /// relative to it and through `ROS_PACKAGE_PATH`, and must exist.
     pub fn from_urdf_file(path: &Path, base: &str, tip: &str) -> Result<Chain> {
+        Self::from_urdf_file_with(path, base, tip, &UrdfOptions::default())
+    }
+
+    /// Load the chain from a URDF file with explicit mesh options.
+    pub fn from_urdf_file_with(
+        path: &Path,
+        base: &str,
+        tip: &str,
+        opts: &UrdfOptions,
+    ) -> Result<Chain> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_urdf_str(&text, &path.display().to_string(), base, tip)
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
+            origin: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let resolver = MeshResolver::new(dir, opts.package_paths.clone());
+        Self::from_urdf_robot(
+            &robot,
+            &path.display().to_string(),
+            base,
+            tip,
+            &resolver,
+            opts.missing_meshes,
+        )
     }
 
     /// Load the chain `base` -> `tip` from URDF text; `origin` names it in errors.
+    /// Relative mesh paths are looked up from the working directory, and meshes that
+    /// cannot be found are skipped (listed in `skipped_meshes`).
     pub fn from_urdf_str(text: &str, origin: &str, base: &str, tip: &str) -> Result<Chain> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| Error::MalformedUrdf {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
-        Self::from_urdf_robot(&robot, origin, base, tip)
+        let resolver = MeshResolver::new(Path::new("."), Vec::new());
+        Self::from_urdf_robot(&robot, origin, base, tip, &resolver, MissingMeshes::Skip)
     }
 
-    /// Convert a parsed `urdf_rs::Robot`.
+    /// Convert a parsed `urdf_rs::Robot`, reading its collision meshes through `resolver`.
     pub fn from_urdf_robot(
         robot: &urdf_rs::Robot,
         origin: &str,
         base: &str,
         tip: &str,
+        resolver: &MeshResolver,
+        missing: MissingMeshes,
     ) -> Result<Chain> {
         let o = || origin.to_string();
         let mut link_index: HashMap<&str, usize> = HashMap::new();
@@ -216,9 +288,12 @@ impl Chain {
         }
         path.reverse();
 
-        let shapes_of = |link: &str, skipped: &mut Vec<(String, String)>| -> Result<Vec<Shape>> {
+        let shapes_of = |link: &str,
+                         skipped: &mut Vec<(String, String)>|
+         -> Result<(Vec<Shape>, Vec<LinkHull>)> {
             let l = &robot.links[link_index[link]];
             let mut out = Vec::new();
+            let mut hulls = Vec::new();
             for c in &l.collision {
                 let (xyz, rpy) = (c.origin.xyz.0, c.origin.rpy.0);
                 if !fin3(xyz) || !fin3(rpy) {
@@ -227,6 +302,7 @@ impl Chain {
                         message: format!("link '{link}': collision origin is not finite"),
                     });
                 }
+                let link_from_shape = pose_xyz_rpy(xyz, rpy);
                 let kind = match &c.geometry {
                     urdf_rs::Geometry::Box { size } => ShapeKind::Box { size: size.0 },
                     urdf_rs::Geometry::Cylinder { radius, length } => ShapeKind::Cylinder {
@@ -238,8 +314,50 @@ impl Chain {
                         length: *length,
                     },
                     urdf_rs::Geometry::Sphere { radius } => ShapeKind::Sphere { radius: *radius },
-                    urdf_rs::Geometry::Mesh { filename, .. } => {
-                        skipped.push((link.to_string(), filename.clone()));
+                    urdf_rs::Geometry::Mesh { filename, scale } => {
+                        let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                        let fail = |why: String| Error::Mesh {
+                            origin: o(),
+                            link: link.to_string(),
+                            file: filename.clone(),
+                            message: why,
+                        };
+                        let loaded = resolver
+                            .resolve(filename)
+                            .map_err(|tried| {
+                                let t: Vec<String> =
+                                    tried.iter().map(|p| p.display().to_string()).collect();
+                                fail(if t.is_empty() {
+                                    "not found: no package path is set ([robot] package_paths or ROS_PACKAGE_PATH)".to_string()
+                                } else {
+                                    format!("not found (tried {})", t.join(", "))
+                                })
+                            })
+                            .and_then(|path| {
+                                let v = read_mesh_vertices(&path, scale)
+                                    .map_err(|m| fail(format!("{}: {m}", path.display())))?;
+                                let pts: Vec<[f64; 3]> = v
+                                    .iter()
+                                    .map(|p| {
+                                        let q = link_from_shape
+                                            * nalgebra::Point3::new(p[0], p[1], p[2]);
+                                        [q.x, q.y, q.z]
+                                    })
+                                    .collect();
+                                ConvexHull::from_points(&pts)
+                                    .map_err(|m| fail(format!("{}: {m}", path.display())))
+                            });
+                        match loaded {
+                            Ok(hull) => hulls.push(LinkHull {
+                                hull,
+                                source: filename.clone(),
+                            }),
+                            Err(e) if missing == MissingMeshes::Skip => {
+                                let _ = e;
+                                skipped.push((link.to_string(), filename.clone()));
+                            }
+                            Err(e) => return Err(e),
+                        }
                         continue;
                     }
                 };
@@ -247,22 +365,33 @@ impl Chain {
                     origin: o(),
                     message: format!("link '{link}': collision {m}"),
                 })?;
-                out.push(Shape {
-                    link_from_shape: pose_xyz_rpy(xyz, rpy),
+                let shape = Shape {
+                    link_from_shape,
                     kind,
+                };
+                let hull = shape.enclosing_hull().map_err(|m| Error::MalformedUrdf {
+                    origin: o(),
+                    message: format!("link '{link}': collision {kind:?}: {m}"),
+                })?;
+                hulls.push(LinkHull {
+                    hull,
+                    source: shape.kind.name().to_string(),
                 });
+                out.push(shape);
             }
-            Ok(out)
+            Ok((out, hulls))
         };
 
         let mut skipped = Vec::new();
         let mut dofs: Vec<Dof> = Vec::new();
+        let (shapes, hulls) = shapes_of(base, &mut skipped)?;
         let mut links: Vec<LinkFrame> = vec![LinkFrame {
             name: base.to_string(),
             moving: None,
             moving_from_link: Pose::identity(),
             on_chain: true,
-            shapes: shapes_of(base, &mut skipped)?,
+            shapes,
+            hulls,
         }];
         let mut moving: Option<usize> = None;
         let mut acc = Pose::identity(); // moving_from_current_link
@@ -333,12 +462,14 @@ impl Chain {
                     acc = Pose::from_parts(Default::default(), align.inverse());
                 }
             }
+            let (shapes, hulls) = shapes_of(&j.child.link, &mut skipped)?;
             links.push(LinkFrame {
                 name: j.child.link.clone(),
                 moving,
                 moving_from_link: acc,
                 on_chain: true,
-                shapes: shapes_of(&j.child.link, &mut skipped)?,
+                shapes,
+                hulls,
             });
         }
         let n_chain_links = links.len();
@@ -386,12 +517,14 @@ impl Chain {
                         _ => {}
                     }
                 }
+                let (shapes, hulls) = shapes_of(&j.child.link, &mut skipped)?;
                 links.push(LinkFrame {
                     name: j.child.link.clone(),
                     moving: pmoving,
                     moving_from_link: p,
                     on_chain: false,
-                    shapes: shapes_of(&j.child.link, &mut skipped)?,
+                    shapes,
+                    hulls,
                 });
                 stack.push(links.len() - 1);
             }
@@ -406,6 +539,36 @@ impl Chain {
             n_chain_links,
             skipped_meshes: skipped,
         })
+    }
+
+    /// An upper bound (m) on how far any collision hull of the chain can get from the
+    /// base origin, at any joint values (prismatic joints at their farthest limit).
+    pub fn reach(&self) -> f64 {
+        let joints: f64 = self
+            .dofs
+            .iter()
+            .map(|d| {
+                let travel = match d.kind {
+                    DofKind::Prismatic => d.lower.abs().max(d.upper.abs()),
+                    DofKind::Revolute => 0.0,
+                };
+                d.pre.translation.vector.norm() + if travel.is_finite() { travel } else { 1e3 }
+            })
+            .sum();
+        let geometry = self
+            .links
+            .iter()
+            .flat_map(|l| {
+                l.hulls.iter().flat_map(move |h| {
+                    h.hull.vertices.iter().map(move |v| {
+                        (l.moving_from_link * nalgebra::Point3::from(*v))
+                            .coords
+                            .norm()
+                    })
+                })
+            })
+            .fold(0.0, f64::max);
+        joints + geometry
     }
 
     /// Number of actuated joints.

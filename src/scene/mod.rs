@@ -18,7 +18,8 @@ use spec::{PoseSpec, SceneSpec};
 use crate::error::{Error, Result};
 use crate::ik::{IkMode, IkParams};
 use crate::robot::{
-    BodyPointParams, BodyPointSet, Chain, ExplicitPoint, PointRule, Pose, RadiusRule,
+    BodyPointParams, BodyPointSet, Chain, ExplicitPoint, MissingMeshes, PointRule, Pose,
+    RadiusRule, SphereFitParams, UrdfOptions,
 };
 
 /// A grasp candidate: the TCP pose in the object frame (the paper's `c x_g`).
@@ -53,6 +54,12 @@ pub struct Scene {
     pub sampling_check: bool,
     /// Resample automatically when the rule fails.
     pub resample: bool,
+    /// Per obstacle, the body points it skips (allowed contacts); `None`: none.
+    pub point_skips: Vec<Option<Vec<bool>>>,
+    /// (obstacle, links) pairs of allowed contacts, as given.
+    pub allowed_contacts: Vec<(String, Vec<String>)>,
+    /// What loading noticed (skipped meshes, the paper's radius-0 rule near obstacles).
+    pub warnings: Vec<String>,
 }
 
 /// Context for error messages: the file being read.
@@ -296,7 +303,43 @@ impl Scene {
         if !urdf.exists() {
             return Err(ctx.err("robot.urdf", format!("no such file '{}'", urdf.display())));
         }
-        let chain = Chain::from_urdf_file(&urdf, &spec.robot.base, &spec.robot.tip)?;
+        let missing_meshes = match spec.robot.missing_meshes.as_deref() {
+            None | Some("error") => MissingMeshes::Error,
+            Some("skip") => MissingMeshes::Skip,
+            Some(m) => {
+                return Err(ctx.err(
+                    "robot.missing_meshes",
+                    format!("'{m}' is not one of error, skip"),
+                ));
+            }
+        };
+        let mut package_paths = Vec::new();
+        for (i, p) in spec.robot.package_paths.iter().enumerate() {
+            let d = resolve(p);
+            if !d.is_dir() {
+                return Err(ctx.err(
+                    format!("robot.package_paths[{i}]"),
+                    format!("no such folder '{}'", d.display()),
+                ));
+            }
+            package_paths.push(d);
+        }
+        let chain = Chain::from_urdf_file_with(
+            &urdf,
+            &spec.robot.base,
+            &spec.robot.tip,
+            &UrdfOptions {
+                package_paths,
+                missing_meshes,
+            },
+        )?;
+        let mut warnings: Vec<String> = chain
+            .skipped_meshes
+            .iter()
+            .map(|(l, f)| {
+                format!("robot: link '{l}': collision mesh '{f}' not found or unreadable; skipped")
+            })
+            .collect();
         let world_from_base = ctx.pose("robot.base_pose", &spec.robot.base_pose)?;
 
         // body points
@@ -318,7 +361,31 @@ impl Scene {
         {
             return Err(ctx.err("body_points.radius", format!("{r} must be finite and >= 0")));
         }
+        if bp.tolerance.is_some() && bp.rule != "fitted" {
+            return Err(ctx.err(
+                "body_points.tolerance",
+                format!("tolerance applies to rule \"fitted\", not \"{}\"", bp.rule),
+            ));
+        }
         let rule = match bp.rule.as_str() {
+            "fitted" => {
+                if bp.radius.is_some() {
+                    return Err(ctx.err(
+                        "body_points.radius",
+                        "rule \"fitted\" sets its own radii (give tolerance instead)",
+                    ));
+                }
+                let fp = SphereFitParams {
+                    tolerance: bp.tolerance.unwrap_or(0.01),
+                    sample_spacing: bp
+                        .sample_spacing
+                        .unwrap_or(SphereFitParams::default().sample_spacing),
+                    ..SphereFitParams::default()
+                };
+                fp.validate()
+                    .map_err(|m| ctx.err("body_points.tolerance", m))?;
+                PointRule::Fitted(fp)
+            }
             "paper" => PointRule::Paper,
             "collision" => PointRule::Collision,
             "per_segment" => PointRule::PerSegment(bp.per_segment.ok_or_else(|| {
@@ -348,7 +415,9 @@ impl Scene {
             other => {
                 return Err(ctx.err(
                     "body_points.rule",
-                    format!("'{other}' is not one of paper, per_segment, collision, explicit"),
+                    format!(
+                        "'{other}' is not one of fitted, paper, per_segment, collision, explicit"
+                    ),
                 ));
             }
         };
@@ -360,7 +429,10 @@ impl Scene {
         let body_points = BodyPointSet::new(&chain, &params)
             .map_err(|e| ctx.err("body_points", e.to_string()))?;
         if body_points.is_empty() {
-            return Err(ctx.err("body_points", "no body points"));
+            return Err(ctx.err(
+                "body_points",
+                "no body points (rule \"fitted\" needs links with collision geometry)",
+            ));
         }
 
         // trajectory
@@ -540,6 +612,60 @@ impl Scene {
             });
         }
 
+        // allowed contacts
+        let mut point_skips: Vec<Option<Vec<bool>>> = vec![None; obstacles.len()];
+        let mut allowed_contacts = Vec::new();
+        for (i, a) in spec.allowed_contacts.iter().enumerate() {
+            let key = format!("allowed_contacts[{i}]");
+            let oi = obstacles
+                .iter()
+                .position(|o| o.name == a.obstacle)
+                .ok_or_else(|| {
+                    let names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
+                    ctx.err(
+                        format!("{key}.obstacle"),
+                        format!(
+                            "no obstacle named '{}' (obstacles: {})",
+                            a.obstacle,
+                            if names.is_empty() {
+                                "none".into()
+                            } else {
+                                names.join(", ")
+                            }
+                        ),
+                    )
+                })?;
+            if a.links.is_empty() {
+                return Err(ctx.err(format!("{key}.links"), "name at least one link"));
+            }
+            for (k, l) in a.links.iter().enumerate() {
+                if chain.link_index(l).is_none() {
+                    return Err(ctx.err(
+                        format!("{key}.links[{k}]"),
+                        format!(
+                            "no link '{l}' on or attached to the chain {} -> {}",
+                            chain.base, chain.tip
+                        ),
+                    ));
+                }
+            }
+            let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
+            for (j, p) in body_points.points.iter().enumerate() {
+                if a.links.contains(&p.link) {
+                    skip[j] = true;
+                }
+            }
+            allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
+        }
+        if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_))
+            && params.radius == RadiusRule::Zero
+            && !obstacles.is_empty()
+        {
+            warnings.push(
+                "body points: the paper's radius-0 points see only the links' axes, so a verdict of collision-free does not hold for the links' real geometry (the default rule \"fitted\" does)".into(),
+            );
+        }
+
         // cost and IK
         let delta = spec.cost.delta.unwrap_or(0.01);
         if !(delta.is_finite() && delta > 0.0) {
@@ -606,6 +732,9 @@ impl Scene {
             ik_seed,
             sampling_check: spec.sampling.check.unwrap_or(true),
             resample: spec.sampling.resample.unwrap_or(false),
+            point_skips,
+            allowed_contacts,
+            warnings,
         })
     }
 }

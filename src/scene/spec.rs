@@ -36,6 +36,19 @@ pub struct SceneSpec {
     pub ik: IkSpec,
     #[serde(default)]
     pub sampling: SamplingSpec,
+    /// Contacts that are allowed (MoveIt's allowed collision matrix): these links
+    /// neither collide with nor add cost for that obstacle.
+    #[serde(default)]
+    pub allowed_contacts: Vec<AllowedContactSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AllowedContactSpec {
+    /// Link names (on the chain or attached to it).
+    pub links: Vec<String>,
+    /// Obstacle name.
+    pub obstacle: String,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -48,14 +61,24 @@ pub struct RobotSpec {
     /// `world_from_base`. Default identity.
     #[serde(default)]
     pub base_pose: PoseSpec,
+    /// Folders holding ROS packages for `package://NAME/...` meshes (package NAME is
+    /// `DIR/NAME`), relative to the scene file; searched before `ROS_PACKAGE_PATH`.
+    #[serde(default)]
+    pub package_paths: Vec<String>,
+    /// A collision mesh that cannot be found or read: "error" (default) or "skip"
+    /// (a warning; the link keeps its other geometry).
+    pub missing_meshes: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BodyPointsSpec {
-    /// "paper" (default), "per_segment", "collision" or "explicit".
+    /// "fitted" (default: spheres fitted to the collision hulls), "paper",
+    /// "per_segment", "collision" or "explicit".
     #[serde(default = "default_rule")]
     pub rule: String,
+    /// For "fitted": the most a sphere may stick out of its hull (m). Default 0.01.
+    pub tolerance: Option<f64>,
     /// Points per segment for "per_segment".
     pub per_segment: Option<usize>,
     /// A number (m) or "collision" (derived from the URDF collision geometry). Default 0.
@@ -68,13 +91,14 @@ pub struct BodyPointsSpec {
 }
 
 fn default_rule() -> String {
-    "paper".into()
+    "fitted".into()
 }
 
 impl Default for BodyPointsSpec {
     fn default() -> Self {
         Self {
             rule: default_rule(),
+            tolerance: None,
             per_segment: None,
             radius: None,
             sample_spacing: None,

@@ -1,144 +1,63 @@
 <?xml version="1.0"?>
 <!-- Franka Emika Panda, written for postgrasp from Franka's published kinematics.
-     Collision geometry: cylinders fitted by tools/fit_panda_collision.py to enclose the convex hull
-     of each link's collision mesh. Visual meshes are referenced but not needed. -->
+     Collision geometry: the maker's collision hulls, meshes/collision/*.stl, written by
+     tools/panda_hulls.rs from the vertices of Franka's meshes/collision/*.stl (example-robot-data
+     6.0.0, Apache-2.0; ../shared/reference/panda_link_surface_points.json), and the maker's finger
+     boxes. Visual meshes are referenced but not needed. -->
 <robot name="panda">
   <link name="panda_link0">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link0.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="-0.07853 0 0.06" rpy="-0 1.5708 0"/>
-      <geometry><cylinder radius="0.1037" length="0.1551"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0.06999" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.1033" length="0.1440"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link0.stl"/></geometry></collision>
   </link>
   <link name="panda_link1">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link1.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0 -0.09831" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0771" length="0.1914"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 -0.05335 0" rpy="-1.5708 0 0"/>
-      <geometry><cylinder radius="0.0620" length="0.1560"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 -0.04058 -0.05913" rpy="0.588003 0 0"/>
-      <geometry><cylinder radius="0.0771" length="0.1449"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link1.stl"/></geometry></collision>
   </link>
   <link name="panda_link2">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link2.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 -0.10048 0" rpy="-1.5708 0 0"/>
-      <geometry><cylinder radius="0.0776" length="0.1911"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0.05326" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0629" length="0.1565"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 -0.06027 0.03982" rpy="-0.982794 0 0"/>
-      <geometry><cylinder radius="0.0775" length="0.1459"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link2.stl"/></geometry></collision>
   </link>
   <link name="panda_link3">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link3.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0 -0.05422" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0706" length="0.1376"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.0825 0.03781 0" rpy="-1.5708 0 0"/>
-      <geometry><cylinder radius="0.0713" length="0.1508"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.04092 0.0248 -0.04032" rpy="-0.558599 0.718546 -0.214598"/>
-      <geometry><cylinder radius="0.0721" length="0.1224"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link3.stl"/></geometry></collision>
   </link>
   <link name="panda_link4">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link4.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0 0.03788" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0750" length="0.1503"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="-0.0825 0.03875 0" rpy="-1.5708 0 0"/>
-      <geometry><cylinder radius="0.0765" length="0.1745"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="-0.04052 0.03438 0.03053" rpy="-2.27942 -0.729956 1.38644"/>
-      <geometry><cylinder radius="0.0772" length="0.1206"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link4.stl"/></geometry></collision>
   </link>
   <link name="panda_link5">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link5.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0 -0.22365" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0866" length="0.0858"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0.03033 -0.11933" rpy="-0.463648 0 0"/>
-      <geometry><cylinder radius="0.0870" length="0.2289"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0.06003 0" rpy="-1.5708 0 0"/>
-      <geometry><cylinder radius="0.0718" length="0.1437"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link5.stl"/></geometry></collision>
   </link>
   <link name="panda_link6">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link6.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0 0.01059" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0689" length="0.0954"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.088 0 0.00384" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0789" length="0.0997"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.05535 0.01887 0" rpy="-1.5708 1.24224 -1.24224"/>
-      <geometry><cylinder radius="0.0687" length="0.1163"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link6.stl"/></geometry></collision>
   </link>
   <link name="panda_link7">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/link7.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0 0.07942" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0560" length="0.0588"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.035 0.035 0.07941" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0495" length="0.0588"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/link7.stl"/></geometry></collision>
   </link>
   <link name="panda_link8">
   </link>
   <link name="panda_hand">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/hand.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 -0.00178 0.02" rpy="-1.5708 0 0"/>
-      <geometry><cylinder radius="0.0499" length="0.2084"/></geometry>
-    </collision>
+    <collision><geometry><mesh filename="meshes/collision/hand.stl"/></geometry></collision>
   </link>
   <link name="panda_hand_tcp">
   </link>
   <link name="panda_leftfinger">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/finger.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 0.013 0.0274" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0190" length="0.0582"/></geometry>
-    </collision>
+    <collision><origin xyz="0 18.5e-3 11e-3" rpy="0 0 0"/><geometry><box size="22e-3 15e-3 20e-3"/></geometry></collision>
+    <collision><origin xyz="0 6.8e-3 2.2e-3" rpy="0 0 0"/><geometry><box size="22e-3 8.8e-3 3.8e-3"/></geometry></collision>
+    <collision><origin xyz="0 15.9e-3 28.35e-3" rpy="0.5235987755982988 0 0"/><geometry><box size="17.5e-3 7e-3 23.5e-3"/></geometry></collision>
+    <collision><origin xyz="0 7.58e-3 45.25e-3" rpy="0 0 0"/><geometry><box size="17.5e-3 15.2e-3 18.5e-3"/></geometry></collision>
   </link>
   <link name="panda_rightfinger">
     <visual><geometry><mesh filename="package://franka_description/meshes/visual/finger.dae"/></geometry></visual>
-    <collision>
-      <origin xyz="0 -0.013 0.0274" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0190" length="0.0582"/></geometry>
-    </collision>
+    <collision><origin xyz="0 -18.5e-3 11e-3" rpy="0 0 0"/><geometry><box size="22e-3 15e-3 20e-3"/></geometry></collision>
+    <collision><origin xyz="0 -6.8e-3 2.2e-3" rpy="0 0 0"/><geometry><box size="22e-3 8.8e-3 3.8e-3"/></geometry></collision>
+    <collision><origin xyz="0 -15.9e-3 28.35e-3" rpy="-0.5235987755982988 0 0"/><geometry><box size="17.5e-3 7e-3 23.5e-3"/></geometry></collision>
+    <collision><origin xyz="0 -7.58e-3 45.25e-3" rpy="0 0 0"/><geometry><box size="17.5e-3 15.2e-3 18.5e-3"/></geometry></collision>
   </link>
   <joint name="panda_joint1" type="revolute">
     <origin xyz="0 0 0.333" rpy="0.0 0.0 0.0"/>

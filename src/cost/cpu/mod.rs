@@ -9,7 +9,9 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 pub use reduce_rows::reduce_row;
-pub use sample_cost::{Scratch, Soa, SoaSlice, StepCost, sample_cost, sample_cost_row};
+pub use sample_cost::{
+    Scratch, Soa, SoaSlice, StepCost, WidePlanes, sample_cost, sample_cost_row, widen,
+};
 
 use super::{CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{Batch, PackedObstacles};
@@ -62,9 +64,9 @@ impl CostBackend for CpuBackend {
             .batch
             .as_ref()
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
-        check_obstacles(obstacles)?;
+        check_obstacles(obstacles, batch.points)?;
         let t = std::time::Instant::now();
-        let planes = sample_cost::widen(obstacles);
+        let planes = sample_cost::widen(obstacles, batch.points);
         let out: Vec<RowCost> = (0..batch.rows)
             .into_par_iter()
             .map_init(
@@ -79,7 +81,7 @@ impl CostBackend for CpuBackend {
                         scratch,
                         steps,
                     );
-                    reduce_row(steps, planes.len() as u32, params.profile)
+                    reduce_row(steps, planes.planes.len() as u32, params.profile)
                 },
             )
             .collect();
@@ -116,9 +118,17 @@ fn transpose(batch: &Batch) -> Soa {
     soa
 }
 
-/// Ranges must lie inside the plane list.
-pub(crate) fn check_obstacles(o: &PackedObstacles) -> Result<()> {
+/// Ranges must lie inside the plane list, masks inside the mask list.
+pub(crate) fn check_obstacles(o: &PackedObstacles, points: usize) -> Result<()> {
     for (i, r) in o.ranges.iter().enumerate() {
+        if r.mask != crate::batch::NO_MASK && r.mask as usize + points.div_ceil(32) > o.masks.len()
+        {
+            return Err(Error::Backend(format!(
+                "obstacle {i}: skip mask at {} outside the {} mask words given",
+                r.mask,
+                o.masks.len()
+            )));
+        }
         if (r.first as usize + r.count as usize) > o.planes.len() {
             return Err(Error::Backend(format!(
                 "obstacle {i}: planes {}..{} outside the {} planes given",

@@ -9,14 +9,14 @@ pub fn reduce_row(steps: &[StepCost], n_obstacles: u32, profile: bool) -> RowCos
     let mut out = RowCost {
         cost: 0.0,
         colliding_samples: 0,
-        min_half_d: f64::INFINITY,
+        min_clearance: f64::INFINITY,
         first_collision: None,
         profile: profile.then(|| steps.iter().map(|s| s.cost).collect()),
     };
     for (k, s) in steps.iter().enumerate() {
         out.cost += s.cost;
         out.colliding_samples += s.colliding as u64;
-        out.min_half_d = out.min_half_d.min(s.min_half_d);
+        out.min_clearance = out.min_clearance.min(s.min_clearance);
         if out.first_collision.is_none() && s.first != u32::MAX {
             out.first_collision = Some(CollisionIndex {
                 step: k as u32,

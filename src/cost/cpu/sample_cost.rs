@@ -15,26 +15,42 @@ pub struct StepCost {
     pub cost: f64,
     /// Samples with `d = 0`.
     pub colliding: u32,
-    /// Smallest `d / 2` (m); +inf with no obstacles.
-    pub min_half_d: f64,
+    /// Smallest clearance bound `max(0, max_h dhat_h)` (m) over the samples: never more
+    /// than the distance from the sphere to the obstacle; +inf with no obstacles.
+    pub min_clearance: f64,
     /// First colliding (point, obstacle) as `point * n_obstacles + obstacle`; `u32::MAX` if none.
     pub first: u32,
 }
 
-/// Obstacles widened to f64 from their f32 values, one plane list each.
-pub type WidePlanes = Vec<Vec<[f64; 4]>>;
+/// Obstacles widened to f64 from their f32 values, one plane list each, with the body
+/// points each one skips (allowed contacts).
+#[derive(Debug, Clone, Default)]
+pub struct WidePlanes {
+    pub planes: Vec<Vec<[f64; 4]>>,
+    /// Per obstacle, one flag per body point (`true`: skipped); `None`: none skipped.
+    pub skip: Vec<Option<Vec<bool>>>,
+}
 
-/// Widen the packed f32 planes once per score call.
-pub fn widen(o: &PackedObstacles) -> WidePlanes {
-    o.ranges
-        .iter()
-        .map(|r| {
-            o.planes[r.first as usize..(r.first + r.count) as usize]
-                .iter()
-                .map(|p| [p.nx as f64, p.ny as f64, p.nz as f64, p.o as f64])
-                .collect()
-        })
-        .collect()
+/// Widen the packed f32 planes once per score call (`points`: body points per step).
+pub fn widen(o: &PackedObstacles, points: usize) -> WidePlanes {
+    WidePlanes {
+        planes: o
+            .ranges
+            .iter()
+            .map(|r| {
+                o.planes[r.first as usize..(r.first + r.count) as usize]
+                    .iter()
+                    .map(|p| [p.nx as f64, p.ny as f64, p.nz as f64, p.o as f64])
+                    .collect()
+            })
+            .collect(),
+        skip: (0..o.len())
+            .map(|i| {
+                (o.ranges[i].mask != crate::batch::NO_MASK)
+                    .then(|| (0..points).map(|j| o.skips(i, j)).collect())
+            })
+            .collect(),
+    }
 }
 
 /// Body points as structure-of-arrays f32 (the packed values, unchanged), so the
@@ -83,6 +99,7 @@ pub struct SoaSlice<'a> {
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
     h: Vec<f64>,
+    m: Vec<f64>,
     t: Vec<f64>,
     first: Vec<(u32, u32)>,
 }
@@ -90,7 +107,7 @@ pub struct Scratch {
 const EMPTY: StepCost = StepCost {
     cost: 0.0,
     colliding: 0,
-    min_half_d: f64::INFINITY,
+    min_clearance: f64::INFINITY,
     first: u32::MAX,
 };
 
@@ -107,18 +124,21 @@ fn kernel(
     let steps = n.checked_div(points).unwrap_or(0);
     out.clear();
     out.resize(steps, EMPTY);
-    if n == 0 || obstacles.is_empty() {
+    if n == 0 || obstacles.planes.is_empty() {
         return;
     }
     s.h.resize(n, 0.0);
+    s.m.resize(n, 0.0);
     s.t.resize(n, 0.0);
     let (x, y, z, r) = (row.x, row.y, row.z, row.r);
-    let n_obs = obstacles.len() as u32;
+    let n_obs = obstacles.planes.len() as u32;
     s.first.clear();
     s.first.resize(steps, (u32::MAX, u32::MAX));
     let first = &mut s.first;
-    for (i, planes) in obstacles.iter().enumerate() {
+    for (i, planes) in obstacles.planes.iter().enumerate() {
+        let skip = obstacles.skip.get(i).and_then(|v| v.as_deref());
         let h = &mut s.h[..n];
+        let mx = &mut s.m[..n];
         // blocks of 8 points stay in registers (widened to f64) across the planes
         const B: usize = 8;
         let full = n / B * B;
@@ -132,27 +152,41 @@ fn kernel(
             };
             let (xb, yb, zb, rb) = (widen(x), widen(y), widen(z), widen(r));
             let mut acc = [0.0f64; B];
+            let mut top = [f64::NEG_INFINITY; B];
             for p in planes {
                 for l in 0..B {
                     // dhat = n . b - o - r, evaluated in this order on every path
                     let dh = p[0] * xb[l] + p[1] * yb[l] + p[2] * zb[l] - p[3] - rb[l];
                     acc[l] += if dh > 0.0 { dh } else { 0.0 };
+                    top[l] = if dh > top[l] { dh } else { top[l] };
                 }
             }
             h[j0..j0 + B].copy_from_slice(&acc);
+            mx[j0..j0 + B].copy_from_slice(&top);
         }
         for j in full..n {
             let (xj, yj, zj, rj) = (x[j] as f64, y[j] as f64, z[j] as f64, r[j] as f64);
             let mut a = 0.0;
+            let mut m = f64::NEG_INFINITY;
             for p in planes {
                 let dh = p[0] * xj + p[1] * yj + p[2] * zj - p[3] - rj;
                 a += if dh > 0.0 { dh } else { 0.0 };
+                m = if dh > m { dh } else { m };
             }
             h[j] = a;
+            mx[j] = m;
         }
         let t = &mut s.t[..n];
         for j in 0..n {
             t[j] = 1.0 / (2.0 * h[j] + delta);
+        }
+        if let Some(sk) = skip {
+            // allowed contacts add nothing (+0.0 leaves every sum's bits alone)
+            for (j, tj) in t.iter_mut().enumerate() {
+                if sk[j % points] {
+                    *tj = 0.0;
+                }
+            }
         }
         for (k, o) in out.iter_mut().enumerate() {
             let (hs, ts) = (
@@ -167,17 +201,22 @@ fn kernel(
                 }
             }
             o.cost += (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            let mut m = o.min_half_d;
-            for (j, &hj) in hs.iter().enumerate() {
+            let ms = &mx[k * points..(k + 1) * points];
+            let mut m = o.min_clearance;
+            for (j, (&hj, &mj)) in hs.iter().zip(ms).enumerate() {
+                if skip.is_some_and(|sk| sk[j]) {
+                    continue;
+                }
                 if hj <= 0.0 {
                     o.colliding += 1;
                     if (j as u32, i as u32) < first[k] {
                         first[k] = (j as u32, i as u32);
                     }
                 }
-                m = if hj < m { hj } else { m };
+                let c = if mj > 0.0 { mj } else { 0.0 };
+                m = if c < m { c } else { m };
             }
-            o.min_half_d = m;
+            o.min_clearance = m;
         }
     }
     for (o, f) in out.iter_mut().zip(first.iter()) {

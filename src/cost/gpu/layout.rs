@@ -24,7 +24,7 @@ pub struct Params {
 pub struct StepCost {
     pub cost: f32,
     pub colliding: u32,
-    pub min_half_d: f32,
+    pub min_clearance: f32,
     pub first: u32,
 }
 
@@ -34,7 +34,7 @@ pub struct StepCost {
 pub struct RowResult {
     pub cost: f32,
     pub colliding: u32,
-    pub min_half_d: f32,
+    pub min_clearance: f32,
     pub first_step: u32,
     pub first_index: u32,
     pub _pad0: u32,

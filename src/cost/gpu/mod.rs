@@ -158,6 +158,7 @@ pub struct GpuBackend {
     resident: Option<Resident>,
     planes: Grow,
     ranges: Grow,
+    masks: Grow,
     results: Grow,
     staging: Grow,
     profile_staging: Grow,
@@ -270,6 +271,7 @@ impl GpuBackend {
                 layout_entry(2, RO),
                 layout_entry(3, RO),
                 layout_entry(4, RW),
+                layout_entry(5, RO),
             ],
         );
         let reduce = make(
@@ -309,6 +311,7 @@ impl GpuBackend {
             resident: None,
             planes: Grow::new("planes", ro_dst),
             ranges: Grow::new("obstacle ranges", ro_dst),
+            masks: Grow::new("allowed-contact masks", ro_dst),
             results: Grow::new("row results", rw_src),
             staging: Grow::new("row results staging", map),
             profile_staging: Grow::new("step costs staging", map),
@@ -464,17 +467,17 @@ impl CostBackend for GpuBackend {
     }
 
     fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>> {
-        super::cpu::check_obstacles(obstacles)?;
         let res = self
             .resident
             .as_ref()
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
+        super::cpu::check_obstacles(obstacles, res.points)?;
         let n_obs = obstacles.len() as u32;
         if res.chunks.is_empty() {
             let empty = RowCost {
                 cost: 0.0,
                 colliding_samples: 0,
-                min_half_d: f64::INFINITY,
+                min_clearance: f64::INFINITY,
                 first_collision: None,
                 profile: params.profile.then(|| vec![0.0; res.steps]),
             };
@@ -489,8 +492,24 @@ impl CostBackend for GpuBackend {
             .clone();
         let ranges = self
             .ranges
-            .get(&self.device, (obstacles.ranges.len() * 8) as u64)
+            .get(
+                &self.device,
+                (obstacles.ranges.len() * std::mem::size_of::<crate::batch::ObstacleRange>())
+                    as u64,
+            )
             .clone();
+        // at least one word: a binding is never empty
+        let mask_words: &[u32] = if obstacles.masks.is_empty() {
+            &[0]
+        } else {
+            &obstacles.masks
+        };
+        let masks = self
+            .masks
+            .get(&self.device, (mask_words.len() * 4) as u64)
+            .clone();
+        self.queue
+            .write_buffer(&masks, 0, bytemuck::cast_slice(mask_words));
         let results = self.results.get(&self.device, res_bytes).clone();
         let staging = self.staging.get(&self.device, res_bytes).clone();
         if !obstacles.planes.is_empty() {
@@ -552,6 +571,10 @@ impl CostBackend for GpuBackend {
                     wgpu::BindGroupEntry {
                         binding: 4,
                         resource: c.step_costs.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: masks.as_entire_binding(),
                     },
                 ],
             });
@@ -616,7 +639,7 @@ impl CostBackend for GpuBackend {
             .map(|_| RowCost {
                 cost: 0.0,
                 colliding_samples: 0,
-                min_half_d: f64::INFINITY,
+                min_clearance: f64::INFINITY,
                 first_collision: None,
                 profile: params.profile.then(|| Vec::with_capacity(res.steps)),
             })
@@ -627,8 +650,8 @@ impl CostBackend for GpuBackend {
             let o = &mut out[seg.row];
             o.cost += r.cost as f64;
             o.colliding_samples += r.colliding as u64;
-            if r.min_half_d < NO_DISTANCE {
-                o.min_half_d = o.min_half_d.min(r.min_half_d as f64);
+            if r.min_clearance < NO_DISTANCE {
+                o.min_clearance = o.min_clearance.min(r.min_clearance as f64);
             }
             if o.first_collision.is_none() && r.first_step != NONE {
                 let m = n_obs.max(1);

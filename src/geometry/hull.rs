@@ -1,0 +1,155 @@
+//! Convex hulls of link geometry: vertices, outward face planes and parry3d's
+//! polyhedron for GJK, all in the frame the points were given in (m).
+
+use nalgebra::{Point3, Vector3};
+use parry3d_f64::math::Vector as PVec;
+use parry3d_f64::shape::ConvexPolyhedron;
+
+/// Hulls thinner than this (m) across any face pair are rejected as degenerate.
+pub const MIN_HULL_THICKNESS: f64 = 1e-4;
+
+/// A convex polytope given by its vertices (the hull of some points).
+#[derive(Clone)]
+pub struct ConvexHull {
+    /// Hull vertices (m).
+    pub vertices: Vec<Vector3<f64>>,
+    /// Hull triangles (indices into `vertices`), outward wound.
+    pub triangles: Vec<[u32; 3]>,
+    /// Face planes `[nx, ny, nz, o]`: inside is `n . x <= o`, `|n| = 1`.
+    pub planes: Vec<[f64; 4]>,
+    /// The smallest width across the hull (m): the thinnest slab holding it, over face normals.
+    pub thickness: f64,
+    pub(crate) shape: ConvexPolyhedron,
+}
+
+impl std::fmt::Debug for ConvexHull {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ConvexHull")
+            .field("vertices", &self.vertices.len())
+            .field("planes", &self.planes.len())
+            .field("thickness", &self.thickness)
+            .finish()
+    }
+}
+
+impl PartialEq for ConvexHull {
+    fn eq(&self, other: &Self) -> bool {
+        self.vertices == other.vertices && self.triangles == other.triangles
+    }
+}
+
+impl ConvexHull {
+    /// The convex hull of `points` (m). Errors for fewer than 4 points, non-finite
+    /// values, or a hull thinner than [`MIN_HULL_THICKNESS`] (flat or collinear points).
+    pub fn from_points(points: &[[f64; 3]]) -> Result<ConvexHull, String> {
+        if points.len() < 4 {
+            return Err(format!(
+                "a hull needs at least 4 points, got {}",
+                points.len()
+            ));
+        }
+        if let Some(p) = points.iter().find(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(format!("point {p:?} is not finite"));
+        }
+        let pv: Vec<PVec> = points.iter().map(|p| PVec::new(p[0], p[1], p[2])).collect();
+        let (verts, tris) = parry3d_f64::transformation::try_convex_hull(&pv)
+            .map_err(|e| format!("no convex hull (flat, collinear or repeated points?): {e:?}"))?;
+        let vertices: Vec<Vector3<f64>> =
+            verts.iter().map(|v| Vector3::new(v.x, v.y, v.z)).collect();
+        let centroid = vertices.iter().sum::<Vector3<f64>>() / vertices.len().max(1) as f64;
+        let mut planes: Vec<[f64; 4]> = Vec::new();
+        let mut triangles = Vec::with_capacity(tris.len());
+        for t in &tris {
+            let (a, b, c) = (
+                vertices[t[0] as usize],
+                vertices[t[1] as usize],
+                vertices[t[2] as usize],
+            );
+            let n = (b - a).cross(&(c - a));
+            let len = n.norm();
+            if len.is_nan() || len <= 1e-18 {
+                continue;
+            }
+            let mut n = n / len;
+            let mut tri = *t;
+            if n.dot(&(a - centroid)) < 0.0 {
+                n = -n;
+                tri = [t[0], t[2], t[1]];
+            }
+            triangles.push(tri);
+            let o = n.dot(&a);
+            let dup = planes.iter().any(|q| {
+                (q[0] - n.x).abs() < 1e-9
+                    && (q[1] - n.y).abs() < 1e-9
+                    && (q[2] - n.z).abs() < 1e-9
+                    && (q[3] - o).abs() < 1e-9
+            });
+            if !dup {
+                planes.push([n.x, n.y, n.z, o]);
+            }
+        }
+        let thickness = planes
+            .iter()
+            .map(|h| {
+                let n = Vector3::new(h[0], h[1], h[2]);
+                let lo = vertices
+                    .iter()
+                    .map(|v| n.dot(v))
+                    .fold(f64::INFINITY, f64::min);
+                h[3] - lo
+            })
+            .fold(f64::INFINITY, f64::min);
+        if thickness.is_nan() || thickness < MIN_HULL_THICKNESS || planes.len() < 4 {
+            return Err(format!(
+                "the points are (nearly) flat: the hull is {thickness:.2e} m thick, less than {MIN_HULL_THICKNESS} m"
+            ));
+        }
+        let shape = ConvexPolyhedron::from_convex_mesh(verts, &tris)
+            .ok_or_else(|| "parry3d rejected the hull".to_string())?;
+        Ok(ConvexHull {
+            vertices,
+            triangles,
+            planes,
+            thickness,
+            shape,
+        })
+    }
+
+    /// Distance (m) from `p` to the hull's boundary, positive inside:
+    /// `min_f (o_f - n_f . p)`. Negative values are a lower bound on how far outside.
+    pub fn depth(&self, p: &Vector3<f64>) -> f64 {
+        self.planes
+            .iter()
+            .map(|h| h[3] - (h[0] * p.x + h[1] * p.y + h[2] * p.z))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Axis-aligned bounds (m).
+    pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for v in &self.vertices {
+            lo = lo.inf(v);
+            hi = hi.sup(v);
+        }
+        (lo, hi)
+    }
+
+    /// The mean of the vertices (inside the hull).
+    pub fn centroid(&self) -> Vector3<f64> {
+        self.vertices.iter().sum::<Vector3<f64>>() / self.vertices.len() as f64
+    }
+
+    /// The hull with every vertex moved by `to_from_this`.
+    pub fn transformed(&self, to_from_this: &crate::robot::Pose) -> Result<ConvexHull, String> {
+        let pts: Vec<[f64; 3]> = self
+            .vertices
+            .iter()
+            .map(|v| {
+                let p = to_from_this * Point3::from(*v);
+                [p.x, p.y, p.z]
+            })
+            .collect();
+        ConvexHull::from_points(&pts)
+    }
+}

@@ -1,0 +1,135 @@
+//! The exact narrow phase: a link's convex hull against an obstacle polytope
+//! `{x : n_h . x <= o_h}` (GJK in parry3d, f64).
+//!
+//! An unbounded obstacle (a table as one plane) is clipped to a cube that holds
+//! everything the robot can reach, which changes no answer about the robot.
+
+use nalgebra::{Matrix3, Vector3};
+use parry3d_f64::math::{Pose as PPose, Rotation as PRot, Vector as PVec};
+use parry3d_f64::shape::ConvexPolyhedron;
+
+use super::hull::ConvexHull;
+use crate::robot::Pose;
+
+/// Obstacles with more planes than this are refused by the narrow phase (its vertex
+/// enumeration is cubic in the plane count).
+pub const MAX_NARROW_PLANES: usize = 512;
+
+/// An obstacle polytope ready for GJK (world frame).
+#[derive(Clone)]
+pub struct ObstacleShape {
+    /// `None` when nothing of the obstacle lies inside the clip cube.
+    poly: Option<ConvexPolyhedron>,
+}
+
+impl std::fmt::Debug for ObstacleShape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ObstacleShape")
+            .field("vertices", &self.poly.as_ref().map(|p| p.points().len()))
+            .finish()
+    }
+}
+
+impl ObstacleShape {
+    /// The polytope of unit-normal `planes` (world frame), clipped to the cube of
+    /// half-size `clip_half` (m) around `clip_centre`.
+    pub fn from_planes(
+        planes: &[[f64; 4]],
+        clip_centre: Vector3<f64>,
+        clip_half: f64,
+    ) -> Result<ObstacleShape, String> {
+        if planes.len() > MAX_NARROW_PLANES {
+            return Err(format!(
+                "{} planes: the narrow phase takes at most {MAX_NARROW_PLANES}",
+                planes.len()
+            ));
+        }
+        let mut all: Vec<[f64; 4]> = planes.to_vec();
+        for a in 0..3 {
+            let mut n = Vector3::zeros();
+            n[a] = 1.0;
+            all.push([n.x, n.y, n.z, clip_centre[a] + clip_half]);
+            all.push([-n.x, -n.y, -n.z, -clip_centre[a] + clip_half]);
+        }
+        let scale = clip_centre.norm() + clip_half;
+        let eps = 1e-9 * scale.max(1.0);
+        let m = all.len();
+        let mut verts: Vec<PVec> = Vec::new();
+        for i in 0..m {
+            for j in i + 1..m {
+                for k in j + 1..m {
+                    let (a, b, c) = (all[i], all[j], all[k]);
+                    let mat = Matrix3::new(a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]);
+                    let Some(inv) = mat.try_inverse() else {
+                        continue;
+                    };
+                    let x = inv * Vector3::new(a[3], b[3], c[3]);
+                    if !x.iter().all(|v| v.is_finite()) {
+                        continue;
+                    }
+                    if all
+                        .iter()
+                        .all(|h| h[0] * x.x + h[1] * x.y + h[2] * x.z <= h[3] + eps)
+                    {
+                        let p = PVec::new(x.x, x.y, x.z);
+                        if !verts.iter().any(|q| (*q - p).length() < eps) {
+                            verts.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        if verts.len() < 4 {
+            return Ok(ObstacleShape { poly: None });
+        }
+        // a flat remainder (a zero-thickness obstacle) has no hull: nothing to hit
+        Ok(ObstacleShape {
+            poly: ConvexPolyhedron::from_convex_hull(&verts),
+        })
+    }
+}
+
+fn to_parry(p: &Pose) -> PPose {
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&p.rotation);
+    let t = p.translation.vector;
+    PPose::from_parts(
+        PVec::new(t.x, t.y, t.z),
+        PRot::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+/// Does `hull` (in the link frame, the link at `world_from_link`) touch or overlap
+/// the obstacle?
+pub fn hull_intersects(
+    hull: &ConvexHull,
+    world_from_link: &Pose,
+    obstacle: &ObstacleShape,
+) -> bool {
+    let Some(poly) = &obstacle.poly else {
+        return false;
+    };
+    parry3d_f64::query::intersection_test(
+        &to_parry(world_from_link),
+        &hull.shape,
+        &PPose::IDENTITY,
+        poly,
+    )
+    .map(|r| r.intersecting)
+    .unwrap_or(true)
+}
+
+/// The distance (m) between `hull` at `world_from_link` and the obstacle; 0 when they
+/// touch or overlap; +inf when the obstacle is empty.
+pub fn hull_distance(hull: &ConvexHull, world_from_link: &Pose, obstacle: &ObstacleShape) -> f64 {
+    let Some(poly) = &obstacle.poly else {
+        return f64::INFINITY;
+    };
+    parry3d_f64::query::distance(
+        &to_parry(world_from_link),
+        &hull.shape,
+        &PPose::IDENTITY,
+        poly,
+    )
+    .map(|r| r.distance.max(0.0))
+    .unwrap_or(0.0)
+}
