@@ -9,7 +9,7 @@ struct Params {
     n_obstacles: u32,
     delta: f32,
     result_offset: u32,
-    _pad0: u32,
+    frames: u32,
     _pad1: u32,
 }
 

@@ -1,35 +1,52 @@
-// sample_cost: the cost of one step of one row (segment), over all body points and
+// sample_cost: the cost of one step of one row (segment), over all body spheres and
 // obstacles (paper eq. 11-13). One invocation per (segment, step).
-// CPU twin: src/cost/cpu/sample_cost.rs. Structs mirror src/cost/gpu/layout.rs.
+// Per (frame, obstacle) the frame's bounding sphere decides each plane first: wholly
+// outside it (by more than MARGIN), every sphere's excess over it is positive and the
+// plane adds to one linear function of the sphere's centre and radius (moved into the
+// frame once); wholly inside, it adds nothing; the planes it straddles are evaluated per
+// sphere, posed in the world.
+// CPU twin: src/cost/cpu/sample_cost.rs. Structs mirror src/cost/gpu/layout.rs and
+// src/batch.rs.
 
 struct Params {
     segments: u32,      // segments (GPU rows) in this chunk
     steps: u32,         // steps per segment
-    points: u32,        // body points per step
+    points: u32,        // body spheres per step
     n_obstacles: u32,
     delta: f32,         // 1/delta is the largest cost one sample adds (m)
     result_offset: u32, // where this chunk's segments start in the results buffer
-    _pad0: u32,
+    frames: u32,        // frames per step (poses per step)
     _pad1: u32,
 }
 
 struct StepCost {
     cost: f32,          // sum_j sum_i 1 / (d_i + delta), Kahan-compensated
     colliding: u32,     // samples with d = 0
-    min_clearance: f32, // smallest max(0, max_h dhat_h); NO_DISTANCE with no obstacles
+    min_clearance: f32, // smallest clearance bound max(0, max_h dhat_h) or less; NO_DISTANCE with no obstacles
     first: u32,         // first colliding point * n_obstacles + obstacle, or NONE
+}
+
+struct FrameSpheres {
+    first: u32,         // spheres[first .. first + count] ride on this frame
+    count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    bound: vec4<f32>,   // a sphere (centre in the frame, radius) holding all of them
 }
 
 const WORKGROUP: u32 = 64u;
 const NONE: u32 = 0xffffffffu;
 const NO_DISTANCE: f32 = 3.4028235e38;
+const MARGIN: f32 = 1e-6;
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> points: array<vec4<f32>>;   // [x, y, z, r]
+@group(0) @binding(1) var<storage, read> poses: array<vec4<f32>>;    // rows of [R | t], 3 per frame
 @group(0) @binding(2) var<storage, read> planes: array<vec4<f32>>;   // [nx, ny, nz, o]
 @group(0) @binding(3) var<storage, read> ranges: array<vec4<u32>>;   // [first, count, mask, 0]
 @group(0) @binding(4) var<storage, read_write> step_costs: array<StepCost>;
 @group(0) @binding(5) var<storage, read> masks: array<u32>;          // allowed-contact skip bits
+@group(0) @binding(6) var<storage, read> spheres: array<vec4<f32>>;  // [x, y, z, r] in the frame
+@group(0) @binding(7) var<storage, read> frame_spheres: array<FrameSpheres>;
 
 @compute @workgroup_size(WORKGROUP)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -37,39 +54,92 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     if (idx >= params.segments * params.steps) {
         return;
     }
-    let base = idx * params.points;
+    let base = idx * params.frames * 3u;
     var sum = 0.0;
     var comp = 0.0;
     var colliding = 0u;
     var min_h = NO_DISTANCE;
     var first = NONE;
-    for (var j = 0u; j < params.points; j++) {
-        let b = points[base + j];
+    for (var f = 0u; f < params.frames; f++) {
+        let fs = frame_spheres[f];
+        if (fs.count == 0u) {
+            continue;
+        }
+        let r0 = poses[base + 3u * f];
+        let r1 = poses[base + 3u * f + 1u];
+        let r2 = poses[base + 3u * f + 2u];
+        let c = fs.bound.xyz;
+        let cw = vec3<f32>(
+            r0.x * c.x + r0.y * c.y + r0.z * c.z + r0.w,
+            r1.x * c.x + r1.y * c.y + r1.z * c.z + r1.w,
+            r2.x * c.x + r2.y * c.y + r2.z * c.z + r2.w,
+        );
+        let reach = fs.bound.w + MARGIN;
         for (var i = 0u; i < params.n_obstacles; i++) {
             let rg = ranges[i];
-            if (rg.z != NONE && ((masks[rg.z + j / 32u] >> (j % 32u)) & 1u) == 1u) {
-                continue; // an allowed contact: no cost, no collision
-            }
-            var h = 0.0;
-            var top = -NO_DISTANCE;
+            var a = vec3<f32>(0.0, 0.0, 0.0);
+            var b = 0.0;
+            var n_active = 0u;
+            var decided = true;
+            var top0 = -NO_DISTANCE;
             for (var k = 0u; k < rg.y; k++) {
                 let p = planes[rg.x + k];
-                let dh = p.x * b.x + p.y * b.y + p.z * b.z - p.w - b.w;
-                h += max(dh, 0.0);
-                top = max(top, dh);
-            }
-            let term = 1.0 / (2.0 * h + params.delta);
-            let y = term - comp;
-            let t = sum + y;
-            comp = (t - sum) - y;
-            sum = t;
-            if (h <= 0.0) {
-                colliding += 1u;
-                if (first == NONE) {
-                    first = j * params.n_obstacles + i;
+                let sh = p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w;
+                if (sh >= reach) {
+                    a += p.xyz;
+                    b += p.w;
+                    n_active += 1u;
+                    top0 = max(top0, sh - reach);
+                } else if (sh > -reach) {
+                    decided = false;
                 }
             }
-            min_h = min(min_h, max(top, 0.0));
+            // A . (R c + t) - B = (R^T A) . c - (B - A . t)
+            let al = vec3<f32>(
+                r0.x * a.x + r1.x * a.y + r2.x * a.z,
+                r0.y * a.x + r1.y * a.y + r2.y * a.z,
+                r0.z * a.x + r1.z * a.y + r2.z * a.z,
+            );
+            let bl = b - (a.x * r0.w + a.y * r1.w + a.z * r2.w);
+            let kf = f32(n_active);
+            for (var j = fs.first; j < fs.first + fs.count; j++) {
+                if (rg.z != NONE && ((masks[rg.z + j / 32u] >> (j % 32u)) & 1u) == 1u) {
+                    continue; // an allowed contact: no cost, no collision
+                }
+                let s = spheres[j];
+                var h = 0.0;
+                var top = top0;
+                if (n_active > 0u) {
+                    h = al.x * s.x + al.y * s.y + al.z * s.z - bl - kf * s.w;
+                }
+                if (!decided) {
+                    // the planes the bound straddles, per sphere (decided ones as above)
+                    let w = vec3<f32>(
+                        r0.x * s.x + r0.y * s.y + r0.z * s.z + r0.w,
+                        r1.x * s.x + r1.y * s.y + r1.z * s.z + r1.w,
+                        r2.x * s.x + r2.y * s.y + r2.z * s.z + r2.w,
+                    );
+                    for (var k = 0u; k < rg.y; k++) {
+                        let p = planes[rg.x + k];
+                        let sh = p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w;
+                        if (sh < reach && sh > -reach) {
+                            let dh = p.x * w.x + p.y * w.y + p.z * w.z - p.w - s.w;
+                            h += max(dh, 0.0);
+                            top = max(top, dh);
+                        }
+                    }
+                }
+                let term = 1.0 / (2.0 * h + params.delta);
+                let y = term - comp;
+                let t = sum + y;
+                comp = (t - sum) - y;
+                sum = t;
+                if (h <= 0.0) {
+                    colliding += 1u;
+                    first = min(first, j * params.n_obstacles + i);
+                }
+                min_h = min(min_h, max(top, 0.0));
+            }
         }
     }
     step_costs[idx] = StepCost(sum, colliding, min_h, first);

@@ -1,14 +1,17 @@
 //! The packed f32 layout shared by every cost backend and by the WGSL shaders.
 //!
-//! Body points are grasp-major, `[row][step][point]` of `[x, y, z, r]` (16 bytes, world
-//! frame, metres); a "row" is one (grasp, IK branch) joint trajectory. Obstacles are
-//! `[nx, ny, nz, o]` planes (inside: `n . x <= o`) with one `[first, count]` range each.
-//! The Rust structs mirror the WGSL structs field by field (see `shaders/`), with
-//! size asserts here.
+//! Body spheres ride on frames (the robot's base and its moving joint frames). A batch
+//! holds, grasp-major, the pose of every frame at every step, `[row][step][frame]` of
+//! `world_from_frame` as a row-major 3x4 `[R | t]` (48 bytes, f32, metres); a "row" is
+//! one (grasp, IK branch) joint trajectory. The spheres themselves, `[x, y, z, r]` in
+//! their frame, are one constant [`SphereTable`], grouped by frame, each frame with a
+//! bounding sphere. Obstacles are `[nx, ny, nz, o]` planes (inside: `n . x <= o`) with
+//! one range each. The Rust structs mirror the WGSL structs field by field (see
+//! `shaders/`), with size asserts here.
 
 use bytemuck::{Pod, Zeroable};
 
-/// One body point sample: position (m, world frame) and radius (m). WGSL `vec4<f32>`.
+/// A sphere: centre (m, in its frame; world frame once posed) and radius (m). WGSL `vec4<f32>`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct PackedPoint {
@@ -16,6 +19,65 @@ pub struct PackedPoint {
     pub y: f32,
     pub z: f32,
     pub r: f32,
+}
+
+/// `world_from_frame` as the rows of `[R | t]`. WGSL: three `vec4<f32>`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct PackedPose {
+    pub rows: [[f32; 4]; 3],
+}
+
+impl PackedPose {
+    /// The identity pose moved to `t`.
+    pub fn translation(t: [f32; 3]) -> Self {
+        Self {
+            rows: [
+                [1.0, 0.0, 0.0, t[0]],
+                [0.0, 1.0, 0.0, t[1]],
+                [0.0, 0.0, 1.0, t[2]],
+            ],
+        }
+    }
+
+    /// From an f64 pose.
+    pub fn from_pose(p: &crate::robot::Pose) -> Self {
+        let r = p.rotation.matrix();
+        let t = p.translation.vector;
+        let row = |i: usize| {
+            [
+                r[(i, 0)] as f32,
+                r[(i, 1)] as f32,
+                r[(i, 2)] as f32,
+                t[i] as f32,
+            ]
+        };
+        Self {
+            rows: [row(0), row(1), row(2)],
+        }
+    }
+
+    /// `R c + t` in f64 from the f32 values (the order every backend uses).
+    #[inline(always)]
+    pub fn apply(&self, c: [f64; 3]) -> [f64; 3] {
+        let m = &self.rows;
+        let e = |i: usize| {
+            m[i][0] as f64 * c[0] + m[i][1] as f64 * c[1] + m[i][2] as f64 * c[2] + m[i][3] as f64
+        };
+        [e(0), e(1), e(2)]
+    }
+}
+
+/// The spheres of one frame, `spheres[first .. first + count]`, and a sphere `bound`
+/// (centre in the frame, radius) holding all of them. WGSL `FrameSpheres`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct FrameSpheres {
+    pub first: u32,
+    pub count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub bound: [f32; 4],
 }
 
 /// One half-space `n . x <= o` with `|n| = 1`. WGSL `vec4<f32>`.
@@ -44,44 +106,167 @@ pub struct ObstacleRange {
 pub const NO_MASK: u32 = u32::MAX;
 
 const _: () = assert!(std::mem::size_of::<PackedPoint>() == 16);
+const _: () = assert!(std::mem::size_of::<PackedPose>() == 48);
+const _: () = assert!(std::mem::size_of::<FrameSpheres>() == 32);
 const _: () = assert!(std::mem::size_of::<PackedPlane>() == 16);
 const _: () = assert!(std::mem::size_of::<ObstacleRange>() == 16);
 
-/// A packed batch of body-point trajectories, `[row][step][point]`.
+/// The body spheres in their frames, grouped by frame (sphere `j` is body point `j`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SphereTable {
+    pub spheres: Vec<PackedPoint>,
+    pub frames: Vec<FrameSpheres>,
+}
+
+impl SphereTable {
+    /// From the spheres of each frame, in frame order; the bounds are computed here
+    /// (centre: the middle of the centres' box; radius: the farthest sphere surface,
+    /// rounded up so the f32 bound holds every f32 sphere).
+    pub fn new(per_frame: &[Vec<PackedPoint>]) -> Self {
+        let mut t = SphereTable::default();
+        for s in per_frame {
+            let first = t.spheres.len() as u32;
+            t.spheres.extend_from_slice(s);
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for p in s {
+                for (a, v) in [p.x, p.y, p.z].iter().enumerate() {
+                    lo[a] = lo[a].min(*v as f64);
+                    hi[a] = hi[a].max(*v as f64);
+                }
+            }
+            let c = if s.is_empty() {
+                [0.0; 3]
+            } else {
+                [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]))
+            };
+            let c32 = c.map(|v| v as f32);
+            let r = s
+                .iter()
+                .map(|p| {
+                    let d = [
+                        p.x as f64 - c32[0] as f64,
+                        p.y as f64 - c32[1] as f64,
+                        p.z as f64 - c32[2] as f64,
+                    ];
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + p.r as f64
+                })
+                .fold(0.0f64, f64::max);
+            t.frames.push(FrameSpheres {
+                first,
+                count: s.len() as u32,
+                _pad0: 0,
+                _pad1: 0,
+                bound: [c32[0], c32[1], c32[2], (r * (1.0 + 1e-6) + 1e-7) as f32],
+            });
+        }
+        t
+    }
+
+    /// Number of spheres (body points).
+    pub fn points(&self) -> usize {
+        self.spheres.len()
+    }
+
+    /// Number of frames.
+    pub fn frames(&self) -> usize {
+        self.frames.len()
+    }
+}
+
+/// A packed batch: frame poses `[row][step][frame]` and the sphere table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Batch {
     /// Rows (grasp, branch trajectories).
     pub rows: usize,
     /// Samples per row (K).
     pub steps: usize,
-    /// Body points per sample (P).
-    pub points: usize,
-    /// `rows * steps * points` entries.
-    pub data: Vec<PackedPoint>,
+    /// The spheres, constant over rows and steps.
+    pub table: SphereTable,
+    /// `rows * steps * table.frames()` poses.
+    pub poses: Vec<PackedPose>,
 }
 
 impl Batch {
-    /// An all-zero batch of the given shape. The memory comes zeroed from the
-    /// allocator (no pass over it), so a large batch costs one write, when packed.
-    pub fn zeros(rows: usize, steps: usize, points: usize) -> Self {
-        let floats: Vec<f32> = vec![0.0; rows * steps * points * 4];
+    /// A batch of the given shape with every pose zero. The memory comes zeroed from
+    /// the allocator (no pass over it), so a large batch costs one write, when packed.
+    pub fn zeros(rows: usize, steps: usize, table: SphereTable) -> Self {
+        let floats: Vec<f32> = vec![0.0; rows * steps * table.frames() * 12];
         Self {
             rows,
             steps,
-            points,
-            data: bytemuck::allocation::cast_vec(floats),
+            table,
+            poses: bytemuck::allocation::cast_vec(floats),
         }
     }
 
-    /// Entries per row.
-    pub fn row_len(&self) -> usize {
-        self.steps * self.points
+    /// Spheres already in the world frame, `[row][step][point]`: one frame per point
+    /// (a translation), each sphere's radius the one of its first sample (radii are
+    /// constant per body point). For tests and synthetic benchmarks.
+    pub fn from_world_points(
+        rows: usize,
+        steps: usize,
+        points: usize,
+        data: &[PackedPoint],
+    ) -> Self {
+        let radius = |j: usize| data.get(j).map(|p| p.r).unwrap_or(0.0);
+        let per_frame: Vec<Vec<PackedPoint>> = (0..points)
+            .map(|j| {
+                vec![PackedPoint {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    r: radius(j),
+                }]
+            })
+            .collect();
+        Self {
+            rows,
+            steps,
+            table: SphereTable::new(&per_frame),
+            poses: data
+                .iter()
+                .map(|p| PackedPose::translation([p.x, p.y, p.z]))
+                .collect(),
+        }
     }
 
-    /// The entries of one row.
-    pub fn row(&self, r: usize) -> &[PackedPoint] {
+    /// Body points (spheres) per step.
+    pub fn points(&self) -> usize {
+        self.table.points()
+    }
+
+    /// Frames per step.
+    pub fn frames(&self) -> usize {
+        self.table.frames()
+    }
+
+    /// Poses per row.
+    pub fn row_len(&self) -> usize {
+        self.steps * self.frames()
+    }
+
+    /// The poses of one row.
+    pub fn row(&self, r: usize) -> &[PackedPose] {
         let n = self.row_len();
-        &self.data[r * n..(r + 1) * n]
+        &self.poses[r * n..(r + 1) * n]
+    }
+
+    /// Sphere `j` at step `k` of row `r`, in the world (f64 from the f32 values).
+    pub fn world_sphere(&self, r: usize, k: usize, j: usize) -> ([f64; 3], f64) {
+        let f = self.frame_of(j);
+        let pose = &self.poses[(r * self.steps + k) * self.frames() + f];
+        let s = &self.table.spheres[j];
+        (pose.apply([s.x as f64, s.y as f64, s.z as f64]), s.r as f64)
+    }
+
+    /// The frame that carries sphere `j`.
+    pub fn frame_of(&self, j: usize) -> usize {
+        self.table
+            .frames
+            .iter()
+            .position(|f| (j as u32) >= f.first && (j as u32) < f.first + f.count)
+            .unwrap_or(0)
     }
 }
 

@@ -267,8 +267,12 @@ pub struct BackendRun {
     pub upload_s: f64,
     pub kernel_s: f64,
     pub readback_s: f64,
+    /// The narrow phase on the flagged rows (CPU), its rows and GJK tests.
+    pub narrow_s: f64,
+    pub narrow_rows: usize,
+    pub narrow_gjk: u64,
     pub rank_s: f64,
-    /// parse + IK + pack + sampling check + upload + kernel + readback + rank.
+    /// parse + IK + pack + sampling check + upload + kernel + readback + narrow + rank.
     pub end_to_end_s: f64,
     pub grasps_per_s: f64,
     pub plane_evaluations_per_s: f64,
@@ -342,27 +346,31 @@ pub fn pipeline_bench(
         );
     }
     let shared_s: f64 = shared.values().sum();
-    let packed =
-        crate::batch::PackedObstacles::new(scene.obstacles.iter().map(|o| o.planes.as_slice()));
+    let scene_planes: Vec<Vec<[f64; 4]>> =
+        scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let packed = crate::batch::PackedObstacles::new(scene_planes.iter().map(|p| p.as_slice()));
     let planes: usize = packed.planes.len();
     let params = crate::cost::CostParams {
         delta: scene.delta,
         profile: false,
     };
     let batch = prepared.batch.clone();
-    let evals = (batch.rows * batch.steps * batch.points * planes) as f64;
+    let evals = (batch.rows * batch.steps * batch.points() * planes) as f64;
     let mut runs = Vec::new();
     for b in backends.iter_mut() {
         b.load(batch.clone())?;
         let upload = b.timing().upload_s;
         b.score(&packed, &params)?; // warm-up (shader compilation, first touch)
-        let costs = b.score(&packed, &params)?;
+        let mut costs = b.score(&packed, &params)?;
         let st = b.timing();
+        let t = Instant::now();
+        let stats = crate::verdict::refine(&scene, &prepared, &scene_planes, &packed, &mut costs)?;
+        let narrow = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &costs);
         std::hint::black_box(crate::sweep::ranking(&best, &costs));
         let rank = t.elapsed().as_secs_f64();
-        let end = shared_s + upload + st.kernel_s + st.readback_s + rank;
+        let end = shared_s + upload + st.kernel_s + st.readback_s + narrow + rank;
         // live: one box crossing the workspace, 20 frames
         let frames = 20;
         let t = Instant::now();
@@ -384,6 +392,9 @@ pub fn pipeline_bench(
             upload_s: upload,
             kernel_s: st.kernel_s,
             readback_s: st.readback_s,
+            narrow_s: narrow,
+            narrow_rows: stats.rows,
+            narrow_gjk: stats.gjk,
             rank_s: rank,
             end_to_end_s: end,
             grasps_per_s: o.grasps as f64 / end,
@@ -414,7 +425,7 @@ pub fn pipeline_bench(
         software_adapter: false,
         grasps: o.grasps,
         samples: batch.steps,
-        body_points: batch.points,
+        body_points: batch.points(),
         boxes: o.boxes,
         feasible: prepared.rows_index.len(),
         ik_samples_per_s: (o.grasps * batch.steps) as f64 / shared["ik"].max(1e-12),
@@ -442,12 +453,17 @@ pub struct CostBenchRow {
     pub samples_per_s: f64,
     /// Plane evaluations (point x plane) per second over the kernel.
     pub plane_evaluations_per_s: f64,
-    /// Body-point bytes read per second over the kernel (GB/s).
+    /// Frame-pose bytes read per second over the kernel (GB/s).
     pub gb_per_s: f64,
 }
 
-/// A seeded random batch: `grasps` rows of `samples` steps of `points` points, and
-/// `boxes` random boxes (6 planes each).
+/// The frames a random batch spreads its spheres over (like an arm's moving frames).
+pub const RANDOM_FRAMES: usize = 8;
+
+/// A seeded random posed batch: `points` spheres (radius up to 6 cm, within 0.15 m of
+/// their frame's origin) over [`RANDOM_FRAMES`] frames, each frame at a random pose in
+/// the workspace at each of `samples` steps of `grasps` rows; and `boxes` random boxes
+/// (6 planes each).
 pub fn random_cost_case(
     grasps: usize,
     samples: usize,
@@ -456,14 +472,30 @@ pub fn random_cost_case(
     seed: u64,
 ) -> (crate::batch::Batch, crate::batch::PackedObstacles) {
     let mut rng = Rng::new(seed);
-    let mut batch = crate::batch::Batch::zeros(grasps, samples, points);
-    for p in batch.data.iter_mut() {
-        *p = crate::batch::PackedPoint {
-            x: rng.uniform(-0.6, 0.6) as f32,
-            y: rng.uniform(-0.6, 0.6) as f32,
-            z: rng.uniform(0.0, 1.0) as f32,
+    let frames = RANDOM_FRAMES.min(points.max(1));
+    let mut per_frame = vec![Vec::new(); frames];
+    for j in 0..points {
+        per_frame[j * frames / points.max(1)].push(crate::batch::PackedPoint {
+            x: rng.uniform(-0.15, 0.15) as f32,
+            y: rng.uniform(-0.15, 0.15) as f32,
+            z: rng.uniform(-0.15, 0.15) as f32,
             r: rng.uniform(0.0, 0.06) as f32,
-        };
+        });
+    }
+    let mut batch =
+        crate::batch::Batch::zeros(grasps, samples, crate::batch::SphereTable::new(&per_frame));
+    for p in batch.poses.iter_mut() {
+        let rot = nalgebra::Rotation3::from_euler_angles(
+            rng.uniform(-3.1, 3.1),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-3.1, 3.1),
+        );
+        let t = nalgebra::Translation3::new(
+            rng.uniform(-0.6, 0.6),
+            rng.uniform(-0.6, 0.6),
+            rng.uniform(0.0, 1.0),
+        );
+        *p = crate::batch::PackedPose::from_pose(&crate::robot::Pose::from_parts(t, rot));
     }
     let planes: Vec<Vec<[f64; 4]>> = (0..boxes)
         .map(|_| {
@@ -520,18 +552,18 @@ pub fn cost_row(
     kernel: f64,
     readback: f64,
 ) -> CostBenchRow {
-    let evals = (batch.rows * batch.steps * batch.points * planes) as f64;
+    let evals = (batch.rows * batch.steps * batch.points() * planes) as f64;
     CostBenchRow {
         backend,
         grasps: batch.rows,
         samples: batch.steps,
-        points: batch.points,
+        points: batch.points(),
         planes,
         upload_s: upload,
         kernel_s: kernel,
         readback_s: readback,
         samples_per_s: (batch.rows * batch.steps) as f64 / (kernel + readback).max(1e-12),
         plane_evaluations_per_s: evals / kernel.max(1e-12),
-        gb_per_s: (batch.data.len() * 16) as f64 / kernel.max(1e-12) / 1e9,
+        gb_per_s: std::mem::size_of_val(batch.poses.as_slice()) as f64 / kernel.max(1e-12) / 1e9,
     }
 }

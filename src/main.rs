@@ -368,11 +368,12 @@ fn bench_pipeline(
         r.ik_samples_per_s
     );
     println!(
-        "  {:<44} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>11} {:>9}",
+        "  {:<44} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>11} {:>9}",
         "backend",
         "upload s",
         "kernel s",
         "readbk s",
+        "narrow s",
         "rank s",
         "total s",
         "grasps/s",
@@ -381,11 +382,12 @@ fn bench_pipeline(
     );
     for b in &r.backends {
         println!(
-            "  {:<44} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>9.3} {:>10.0} {:>11.3e} {:>9.1}",
+            "  {:<44} {:>9.3} {:>9.3} {:>9.4} {:>9.3} {:>9.4} {:>9.3} {:>10.0} {:>11.3e} {:>9.1}",
             b.backend,
             b.upload_s,
             b.kernel_s,
             b.readback_s,
+            b.narrow_s,
             b.rank_s,
             b.end_to_end_s,
             b.grasps_per_s,

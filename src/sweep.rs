@@ -5,11 +5,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use indexmap::IndexMap;
-use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::batch::{Batch, PackedObstacles, PackedPoint};
+use crate::batch::{Batch, PackedObstacles, PackedPose};
 use crate::cost::{CostBackend, CostParams, RowCost};
 use crate::error::Result;
 use crate::ik::{self, IkData};
@@ -194,38 +193,29 @@ fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> 
     out
 }
 
-/// Body points of every (grasp, branch) row, world frame, packed.
+/// Frame poses of every (grasp, branch) row, world frame, packed: frame 0 the base,
+/// frame `m + 1` moving frame `m`.
 fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
-    let p = scene.body_points.len();
     let n = scene.chain.dof();
-    let mut batch = Batch::zeros(rows.len(), steps, p);
-    if p == 0 || steps == 0 {
+    let mut batch = Batch::zeros(rows.len(), steps, scene.body_points.sphere_table(n));
+    let frames = batch.frames();
+    if steps == 0 || rows.is_empty() {
         return batch;
     }
+    let base = PackedPose::from_pose(&scene.world_from_base);
     batch
-        .data
-        .par_chunks_mut(steps * p)
+        .poses
+        .par_chunks_mut(steps * frames)
         .zip(rows.par_iter())
         .for_each_init(
-            || (scene.chain.data(), vec![Vector3::zeros(); p]),
-            |(data, pos), (chunk, (_, q))| {
+            || scene.chain.data(),
+            |data, (chunk, (_, q))| {
                 for k in 0..steps {
                     scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
-                    // world_from_moving in place of base_from_moving (data is scratch)
-                    scene
-                        .body_points
-                        .positions_in(&scene.world_from_base, data, pos);
-                    for ((out, w), bp) in chunk[k * p..(k + 1) * p]
-                        .iter_mut()
-                        .zip(pos.iter())
-                        .zip(&scene.body_points.points)
-                    {
-                        *out = PackedPoint {
-                            x: w.x as f32,
-                            y: w.y as f32,
-                            z: w.z as f32,
-                            r: bp.radius as f32,
-                        };
+                    let out = &mut chunk[k * frames..(k + 1) * frames];
+                    out[0] = base;
+                    for (o, m) in out[1..].iter_mut().zip(&data.moving) {
+                        *o = PackedPose::from_pose(&(scene.world_from_base * m));
                     }
                 }
             },
@@ -233,20 +223,53 @@ fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
     batch
 }
 
-/// Largest body-point displacement between consecutive samples over all rows (m).
+/// An upper bound on the largest body-sphere displacement between consecutive samples
+/// over all rows (m): per frame, the bound centre's move plus the rotation's change
+/// times the farthest sphere centre from it.
 pub fn max_step_displacement(batch: &Batch) -> f64 {
-    let p = batch.points;
+    let frames = batch.frames();
+    let spread: Vec<f64> = batch
+        .table
+        .frames
+        .iter()
+        .map(|f| {
+            let c = [f.bound[0] as f64, f.bound[1] as f64, f.bound[2] as f64];
+            batch.table.spheres[f.first as usize..(f.first + f.count) as usize]
+                .iter()
+                .map(|s| {
+                    ((s.x as f64 - c[0]).powi(2)
+                        + (s.y as f64 - c[1]).powi(2)
+                        + (s.z as f64 - c[2]).powi(2))
+                    .sqrt()
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect();
     (0..batch.rows)
         .into_par_iter()
         .map(|r| {
             let row = batch.row(r);
             let mut m = 0.0f64;
             for k in 1..batch.steps {
-                for j in 0..p {
-                    let (a, b) = (row[(k - 1) * p + j], row[k * p + j]);
-                    let d =
-                        ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (a.z - b.z).powi(2)).sqrt();
-                    m = m.max(d as f64);
+                for (f, fr) in batch.table.frames.iter().enumerate() {
+                    if fr.count == 0 {
+                        continue;
+                    }
+                    let (a, b) = (&row[(k - 1) * frames + f], &row[k * frames + f]);
+                    let c = [fr.bound[0] as f64, fr.bound[1] as f64, fr.bound[2] as f64];
+                    let (pa, pb) = (a.apply(c), b.apply(c));
+                    let moved = ((pa[0] - pb[0]).powi(2)
+                        + (pa[1] - pb[1]).powi(2)
+                        + (pa[2] - pb[2]).powi(2))
+                    .sqrt();
+                    // Frobenius norm of the rotation's change bounds its spectral norm
+                    let mut dr = 0.0f64;
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            dr += (a.rows[i][j] as f64 - b.rows[i][j] as f64).powi(2);
+                        }
+                    }
+                    m = m.max(moved + dr.sqrt() * spread[f]);
                 }
             }
             m

@@ -5,8 +5,10 @@
 //! obstacle) whose sphere touches the obstacle. Here, for each row with a flag (or a
 //! sphere within [`NEAR`] of an obstacle), every flagged (step, link, obstacle) is
 //! decided on the link's convex collision hulls against the obstacle polytope (GJK,
-//! [`crate::geometry`]), and the row's `colliding_samples`, `first_collision` and
-//! `min_clearance` are replaced by exact ones. `cost` (the paper's `J`) is left as
+//! [`crate::geometry`]), and the row's `colliding_samples` (the samples, i.e. steps,
+//! at which some link hull touches some obstacle), `first_collision` and
+//! `min_clearance` are replaced by exact ones. A step is decided at its first contact
+//! in (body point, obstacle) order, so that contact is the first collision. `cost` (the paper's `J`) is left as
 //! the backend computed it over the spheres.
 
 use std::time::Instant;
@@ -29,7 +31,7 @@ pub const NEAR: f64 = 1e-5;
 pub struct NarrowStats {
     /// Rows examined.
     pub rows: usize,
-    /// Flagged (step, link, obstacle) triples decided.
+    /// Flagged (step, link, obstacle) triples looked at.
     pub pairs: u64,
     /// Of those, decided by GJK on the hulls (the rest had a sphere centre, which lies
     /// inside the hull, inside the obstacle: certain contact; or a link without hulls).
@@ -113,6 +115,11 @@ struct RowVerdict {
     gjk: u64,
 }
 
+/// A link without collision hulls: its sphere's flag stands.
+fn no_hulls(scene: &Scene, li: usize) -> bool {
+    scene.chain.links.get(li).is_none_or(|l| l.hulls.is_empty())
+}
+
 /// What every row's examination reads.
 struct Ctx<'a> {
     scene: &'a Scene,
@@ -134,10 +141,11 @@ impl Ctx<'_> {
             point_link,
         } = *self;
         let batch = &prepared.batch;
-        let (p, steps) = (batch.points, batch.steps);
+        let steps = batch.steps;
+        let frames = batch.frames();
+        let row = batch.row(r);
         let n_dof = scene.chain.dof();
         let q = prepared.row_joints(r);
-        let row = batch.row(r);
         let mut v = RowVerdict {
             colliding: 0,
             first: None,
@@ -145,83 +153,157 @@ impl Ctx<'_> {
             pairs: 0,
             gjk: 0,
         };
-        // per step and obstacle: flagged links, with their first flagged point and whether
-        // a flagged sphere's centre (inside its hull) is inside the obstacle
-        let mut flagged: Vec<(usize, usize, bool)> = Vec::new();
+        // per step: flagged (first point, obstacle, link, certain) over all obstacles,
+        // where `certain` says a flagged sphere's centre (inside its hull) is inside
+        // the obstacle
+        let mut flagged: Vec<(usize, usize, usize, bool)> = Vec::new();
+        // flagged pairs that do not touch, for the clearance of a row that stays free
+        let mut near: Vec<(crate::robot::Pose, usize, usize)> = Vec::new();
+        let mut undecided: Vec<[f64; 4]> = Vec::new();
+        let inside_hull: Vec<bool> = scene
+            .body_points
+            .points
+            .iter()
+            .map(|p| p.inside_hull)
+            .collect();
         for k in 0..steps {
-            let pts = &row[k * p..(k + 1) * p];
-            let mut posed = false;
+            flagged.clear();
             for (i, obstacle) in wide.iter().enumerate() {
-                flagged.clear();
-                for (j, b) in pts.iter().enumerate() {
-                    if packed.skips(i, j) {
+                for (f, fr) in batch.table.frames.iter().enumerate() {
+                    if fr.count == 0 {
                         continue;
                     }
-                    let (x, y, z, rr) = (b.x as f64, b.y as f64, b.z as f64, b.r as f64);
-                    let mut h = 0.0f64;
-                    let mut top = f64::NEG_INFINITY;
+                    let pose = &row[k * frames + f];
+                    let cw =
+                        pose.apply([fr.bound[0] as f64, fr.bound[1] as f64, fr.bound[2] as f64]);
+                    let reach = fr.bound[3] as f64 + crate::cost::cpu::MARGIN;
+                    // a plane the frame's bound clears: no sphere of it touches; planes
+                    // it lies inside hold every sphere; the rest are checked per sphere,
+                    // moved into the frame
+                    let m = &pose.rows;
+                    let mut culled = f64::NEG_INFINITY;
+                    undecided.clear();
                     for pl in obstacle {
-                        let dh = pl[0] * x + pl[1] * y + pl[2] * z - pl[3] - rr;
-                        h += dh.max(0.0);
-                        top = top.max(dh);
-                    }
-                    if h <= 0.0 {
-                        let centre_in = top + rr <= 0.0 && scene.body_points.points[j].inside_hull;
-                        match flagged.iter_mut().find(|f| f.0 == point_link[j]) {
-                            Some(f) => f.2 |= centre_in,
-                            None => flagged.push((point_link[j], j, centre_in)),
+                        let sh = pl[0] * cw[0] + pl[1] * cw[1] + pl[2] * cw[2] - pl[3];
+                        if sh >= reach {
+                            culled = culled.max(sh - reach);
+                        } else if sh > -reach {
+                            let nl = [0, 1, 2].map(|c| {
+                                m[0][c] as f64 * pl[0]
+                                    + m[1][c] as f64 * pl[1]
+                                    + m[2][c] as f64 * pl[2]
+                            });
+                            let ol = pl[3]
+                                - (pl[0] * m[0][3] as f64
+                                    + pl[1] * m[1][3] as f64
+                                    + pl[2] * m[2][3] as f64);
+                            undecided.push([nl[0], nl[1], nl[2], ol]);
                         }
-                    } else {
-                        v.min_clearance = v.min_clearance.min(top.max(0.0));
+                    }
+                    if culled > f64::NEG_INFINITY {
+                        v.min_clearance = v.min_clearance.min(culled);
+                        continue;
+                    }
+                    for j in fr.first as usize..(fr.first + fr.count) as usize {
+                        if packed.skips(i, j) {
+                            continue;
+                        }
+                        let s = &batch.table.spheres[j];
+                        let (x, y, z, rr) = (s.x as f64, s.y as f64, s.z as f64, s.r as f64);
+                        let mut h = 0.0f64;
+                        let mut top = f64::NEG_INFINITY;
+                        for pl in &undecided {
+                            let dh = pl[0] * x + pl[1] * y + pl[2] * z - pl[3] - rr;
+                            h += dh.max(0.0);
+                            top = top.max(dh);
+                        }
+                        if h <= 0.0 {
+                            let centre_in = top + rr <= 0.0 && inside_hull[j];
+                            let li = point_link[j];
+                            match flagged.iter_mut().find(|x| x.1 == i && x.2 == li) {
+                                Some(x) => x.3 |= centre_in,
+                                None => flagged.push((j, i, li, centre_in)),
+                            }
+                        } else {
+                            v.min_clearance = v.min_clearance.min(top.max(0.0));
+                        }
                     }
                 }
-                for &(li, j, certain) in &flagged {
-                    v.pairs += 1;
-                    let link = scene.chain.links.get(li);
-                    let hulls = link.map(|l| l.hulls.as_slice()).unwrap_or(&[]);
-                    let hit = if certain || hulls.is_empty() {
-                        true
-                    } else {
-                        v.gjk += 1;
-                        if !posed {
-                            scene
-                                .chain
-                                .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
-                            posed = true;
-                        }
-                        let l = &scene.chain.links[li];
-                        let base_from_link = match l.moving {
-                            Some(m) => data.moving[m] * l.moving_from_link,
-                            None => l.moving_from_link,
-                        };
-                        let world_from_link = scene.world_from_base * base_from_link;
-                        let hit = hulls
-                            .iter()
-                            .any(|h| hull_intersects(&h.hull, &world_from_link, &shapes[i]));
-                        if !hit {
-                            let d = hulls
-                                .iter()
-                                .map(|h| hull_distance(&h.hull, &world_from_link, &shapes[i]))
-                                .fold(f64::INFINITY, f64::min);
-                            v.min_clearance = v.min_clearance.min(d);
-                        }
-                        hit
+            }
+            if flagged.is_empty() {
+                continue;
+            }
+            // in (point, obstacle) order: the first hit is the step's first collision,
+            // and the step is decided
+            flagged.sort_unstable_by_key(|x| (x.0, x.1));
+            // certain contacts first decide the step without GJK; the order among them
+            // still gives the first collision
+            let certain_first = flagged
+                .iter()
+                .find(|x| x.3 || no_hulls(scene, x.2))
+                .copied();
+            let mut posed = false;
+            let mut hit_at: Option<(usize, usize)> = None;
+            for &(j, i, li, certain) in &flagged {
+                if let Some(c) = certain_first
+                    && (j, i) > (c.0, c.1)
+                {
+                    hit_at = Some((c.0, c.1));
+                    break;
+                }
+                v.pairs += 1;
+                let hit = if certain || no_hulls(scene, li) {
+                    true
+                } else {
+                    v.gjk += 1;
+                    if !posed {
+                        scene
+                            .chain
+                            .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
+                        posed = true;
+                    }
+                    let l = &scene.chain.links[li];
+                    let base_from_link = match l.moving {
+                        Some(m) => data.moving[m] * l.moving_from_link,
+                        None => l.moving_from_link,
                     };
-                    if hit {
-                        v.colliding += 1;
-                        v.min_clearance = 0.0;
-                        let c = CollisionIndex {
-                            step: k as u32,
-                            point: j as u32,
-                            obstacle: i as u32,
-                        };
-                        if v.first.is_none_or(|f| {
-                            (c.step, c.point, c.obstacle) < (f.step, f.point, f.obstacle)
-                        }) {
-                            v.first = Some(c);
-                        }
+                    let world_from_link = scene.world_from_base * base_from_link;
+                    let hit = l
+                        .hulls
+                        .iter()
+                        .any(|h| hull_intersects(&h.hull, &world_from_link, &shapes[i]));
+                    if !hit && v.colliding == 0 {
+                        near.push((world_from_link, li, i));
                     }
+                    hit
+                };
+                if hit {
+                    hit_at = Some((j, i));
+                    break;
                 }
+            }
+            if let Some((j, i)) = hit_at {
+                v.colliding += 1;
+                v.min_clearance = 0.0;
+                if v.first.is_none() {
+                    v.first = Some(CollisionIndex {
+                        step: k as u32,
+                        point: j as u32,
+                        obstacle: i as u32,
+                    });
+                }
+                near.clear();
+            }
+        }
+        if v.colliding == 0 {
+            // the exact hull distance where the spheres touched but the hulls did not
+            for (world_from_link, li, i) in &near {
+                let d = scene.chain.links[*li]
+                    .hulls
+                    .iter()
+                    .map(|h| hull_distance(&h.hull, world_from_link, &shapes[*i]))
+                    .fold(f64::INFINITY, f64::min);
+                v.min_clearance = v.min_clearance.min(d);
             }
         }
         v

@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use postgrasp::batch::{Batch, PackedObstacles, PackedPoint};
+use postgrasp::batch::{Batch, PackedObstacles, PackedPoint, PackedPose, SphereTable};
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
 use postgrasp::cost::{CostBackend, CostParams, RowCost};
@@ -27,7 +27,8 @@ fn gpu(opts: &GpuOptions) -> Option<GpuBackend> {
     }
 }
 
-/// Random rows of points around a workspace, with radii, and random boxes and tables.
+/// Random rows of posed frames carrying spheres (random local offsets and radii, random
+/// rotations), and random boxes.
 fn random_case(
     rng: &mut Rng,
     rows: usize,
@@ -35,14 +36,29 @@ fn random_case(
     points: usize,
     boxes: usize,
 ) -> (Batch, Vec<Vec<[f64; 4]>>) {
-    let mut data = Vec::with_capacity(rows * steps * points);
-    for _ in 0..rows * steps * points {
-        data.push(PackedPoint {
-            x: rng.uniform(-0.6, 0.6) as f32,
-            y: rng.uniform(-0.6, 0.6) as f32,
-            z: rng.uniform(0.0, 1.0) as f32,
+    let frames = 1 + (rng.next_u64() % points.clamp(1, 6) as u64) as usize;
+    let mut per_frame = vec![Vec::new(); frames];
+    for j in 0..points {
+        per_frame[j * frames / points.max(1)].push(PackedPoint {
+            x: rng.uniform(-0.15, 0.15) as f32,
+            y: rng.uniform(-0.15, 0.15) as f32,
+            z: rng.uniform(-0.15, 0.15) as f32,
             r: rng.uniform(0.0, 0.08) as f32,
         });
+    }
+    let mut batch = Batch::zeros(rows, steps, SphereTable::new(&per_frame));
+    for p in batch.poses.iter_mut() {
+        let rot = nalgebra::Rotation3::from_euler_angles(
+            rng.uniform(-3.1, 3.1),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-3.1, 3.1),
+        );
+        let t = nalgebra::Translation3::new(
+            rng.uniform(-0.6, 0.6),
+            rng.uniform(-0.6, 0.6),
+            rng.uniform(0.0, 1.0),
+        );
+        *p = PackedPose::from_pose(&postgrasp::robot::Pose::from_parts(t, rot));
     }
     let mut obs = Vec::new();
     for _ in 0..boxes {
@@ -63,15 +79,20 @@ fn random_case(
         );
         obs.push(box_planes(c, s, &rot));
     }
-    (
-        Batch {
-            rows,
-            steps,
-            points,
-            data,
-        },
-        obs,
-    )
+    (batch, obs)
+}
+
+/// World points `[row][step][point]` with random radii constant per point.
+fn world_points(rng: &mut Rng, rows: usize, steps: usize, points: usize) -> Vec<PackedPoint> {
+    let radii: Vec<f32> = (0..points).map(|_| rng.uniform(0.0, 0.08) as f32).collect();
+    (0..rows * steps * points)
+        .map(|e| PackedPoint {
+            x: rng.uniform(-0.6, 0.6) as f32,
+            y: rng.uniform(-0.6, 0.6) as f32,
+            z: rng.uniform(0.0, 1.0) as f32,
+            r: radii[e % points],
+        })
+        .collect()
 }
 
 /// The equivalence rule: costs within 1e-5 relative + 1e-6, the same colliding counts
@@ -136,17 +157,18 @@ fn compare(cpu: &[RowCost], gpu: &[RowCost], near_plane: &[bool]) -> Result<(), 
     Ok(())
 }
 
-/// Rows with some sample within 1e-6 of a plane (where f32 and f64 may disagree on "inside").
+/// Rows with some sample within 1e-5 of a plane (where f32 and f64 may disagree on "inside").
 fn near_plane(batch: &Batch, obs: &[Vec<[f64; 4]>]) -> Vec<bool> {
     (0..batch.rows)
         .map(|r| {
-            batch.row(r).iter().any(|b| {
-                obs.iter().any(|planes| {
-                    planes.iter().any(|p| {
-                        let dh = p[0] * b.x as f64 + p[1] * b.y as f64 + p[2] * b.z as f64
-                            - p[3]
-                            - b.r as f64;
-                        dh.abs() < 1e-6
+            (0..batch.steps).any(|k| {
+                (0..batch.points()).any(|j| {
+                    let (w, rr) = batch.world_sphere(r, k, j);
+                    obs.iter().any(|planes| {
+                        planes.iter().any(|p| {
+                            let dh = p[0] * w[0] + p[1] * w[1] + p[2] * w[2] - p[3] - rr;
+                            dh.abs() < 1e-5
+                        })
                     })
                 })
             })
@@ -250,7 +272,7 @@ fn edge_cases() {
         profile: true,
     };
     // 0 grasps
-    let (c, gg, n) = both(&mut g, Batch::zeros(0, 10, 5), &[], params);
+    let (c, gg, n) = both(&mut g, random_case(&mut rng, 0, 10, 5, 0).0, &[], params);
     assert!(c.is_empty() && gg.is_empty());
     compare(&c, &gg, &n).unwrap();
     // 1 grasp, 1 sample; 0 obstacles
@@ -261,19 +283,20 @@ fn edge_cases() {
     }
     // an unbounded obstacle (a table) and a point exactly on a plane
     let table = vec![vec![[0.0, 0.0, 1.0, 0.25]]];
-    let mut batch = random_case(&mut rng, 5, 40, 6, 0).0;
-    batch.data[3] = PackedPoint {
+    let mut pts = world_points(&mut rng, 5, 40, 6);
+    pts[3] = PackedPoint {
         x: 0.1,
         y: 0.2,
         z: 0.25,
-        r: 0.0,
+        r: pts[3].r,
     };
-    batch.data[9] = PackedPoint {
+    pts[9] = PackedPoint {
         x: 0.1,
         y: 0.2,
-        z: 0.5,
-        r: 0.25,
+        z: 0.5 + pts[3].r,
+        r: pts[3].r,
     };
+    let batch = Batch::from_world_points(5, 40, 6, &pts);
     let (c, gg, n) = both(&mut g, batch, &table, params);
     assert_eq!(
         c[0].first_collision.map(|f| f.step),
@@ -288,7 +311,7 @@ fn edge_cases() {
 
 #[test]
 fn batches_larger_than_one_binding_are_split() {
-    // 4 KiB bindings: 64 (step, point) entries each
+    // 4 KiB bindings: 85 frame poses each
     let Some(mut g) = gpu(&GpuOptions {
         max_chunk_bytes: Some(4096),
         ..Default::default()
@@ -300,7 +323,7 @@ fn batches_larger_than_one_binding_are_split() {
         delta: 0.01,
         profile: true,
     };
-    // rows that fit (3 steps x 8 points = 384 B): many chunks of whole rows
+    // rows that fit (3 steps x up to 6 frames <= 864 B): many chunks of whole rows
     let (batch, obs) = random_case(&mut rng, 100, 3, 8, 3);
     let (c, gg, n) = both(&mut g, batch, &obs, params);
     compare(&c, &gg, &n).unwrap();
@@ -315,24 +338,20 @@ fn batches_larger_than_one_binding_are_split() {
         z: 5.0,
         r: 0.01,
     };
-    let mut batch = Batch {
-        rows: 2,
-        steps: 700,
-        points: 8,
-        data: vec![far; 2 * 700 * 8],
-    };
-    batch.data[(700 + 523) * 8 + 3] = PackedPoint {
+    let mut pts = vec![far; 2 * 700 * 8];
+    pts[(700 + 523) * 8 + 3] = PackedPoint {
         x: 0.0,
         y: 0.0,
         z: 0.5,
         r: 0.01,
     };
-    batch.data[(700 + 640) * 8 + 1] = PackedPoint {
+    pts[(700 + 640) * 8 + 1] = PackedPoint {
         x: 0.0,
         y: 0.0,
         z: 0.5,
         r: 0.01,
     };
+    let batch = Batch::from_world_points(2, 700, 8, &pts);
     let obs = vec![box_planes(
         [0.0, 0.0, 0.5],
         [0.1, 0.1, 0.1],
@@ -345,7 +364,7 @@ fn batches_larger_than_one_binding_are_split() {
     assert_eq!(gg[1].colliding_samples, 2);
     assert!(gg[0].first_collision.is_none());
     // a step wider than a binding is refused, clearly
-    let (batch, _) = random_case(&mut rng, 1, 1, 300, 0);
+    let batch = Batch::from_world_points(1, 1, 100, &world_points(&mut rng, 1, 1, 100));
     let e = g.load(Arc::new(batch)).unwrap_err();
     assert!(e.to_string().contains("storage binding limit"), "{e}");
 }
@@ -374,4 +393,33 @@ fn resident_batch_rescored_with_moving_obstacles() {
         let gg = g.score(&packed, &params).unwrap();
         compare(&c, &gg, &near_plane(&batch, &obs)).unwrap();
     }
+}
+
+#[test]
+fn allowed_contact_masks_match_the_cpu() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng::new(17);
+    let (batch, obs) = random_case(&mut rng, 12, 40, 40, 3);
+    let points = batch.points();
+    let params = CostParams::default();
+    // obstacle 0 skips every third sphere, obstacle 2 the first 35 (more than a word)
+    let skips = vec![
+        Some((0..points).map(|j| j % 3 == 0).collect::<Vec<bool>>()),
+        None,
+        Some((0..points).map(|j| j < 35).collect()),
+    ];
+    let plain = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+    let masked = plain.clone().with_skips(&skips);
+    let near = near_plane(&batch, &obs);
+    let batch = Arc::new(batch);
+    let mut cpu = CpuBackend::new();
+    let c = cpu.evaluate(batch.clone(), &masked, &params).unwrap();
+    let gg = g.evaluate(batch.clone(), &masked, &params).unwrap();
+    compare(&c, &gg, &near).unwrap();
+    // the masks do something, and the comparison sees it
+    let unmasked = cpu.score(&plain, &params).unwrap();
+    assert!(c.iter().zip(&unmasked).all(|(m, u)| m.cost < u.cost));
+    assert!(compare(&unmasked, &gg, &near).is_err());
 }

@@ -57,10 +57,14 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
             "n_obstacles",
             "delta",
             "result_offset",
-            "_pad0",
+            "frames",
             "_pad1",
         ],
         [4; 8],
+    );
+    let frame = offsets(
+        ["first", "count", "_pad0", "_pad1", "bound"],
+        [4, 4, 4, 4, 16],
     );
     let step = offsets(["cost", "colliding", "min_clearance", "first"], [4; 4]);
     let row = offsets(
@@ -79,7 +83,11 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
     for (src, structs) in [
         (
             layout::SAMPLE_COST_WGSL,
-            vec![("Params", &params, 32usize), ("StepCost", &step, 16)],
+            vec![
+                ("Params", &params, 32usize),
+                ("StepCost", &step, 16),
+                ("FrameSpheres", &frame, 32),
+            ],
         ),
         (
             layout::REDUCE_ROWS_WGSL,
@@ -103,6 +111,8 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
     assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPoint>(), 16);
     assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPlane>(), 16);
     assert_eq!(std::mem::size_of::<postgrasp::batch::ObstacleRange>(), 16);
+    assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPose>(), 48);
+    assert_eq!(std::mem::size_of::<postgrasp::batch::FrameSpheres>(), 32);
 }
 
 #[test]

@@ -20,6 +20,10 @@ pub const MAX_NARROW_PLANES: usize = 512;
 pub struct ObstacleShape {
     /// `None` when nothing of the obstacle lies inside the clip cube.
     poly: Option<ConvexPolyhedron>,
+    /// Its planes (world frame, clip cube included) and vertices, for the quick
+    /// separating-plane tests before GJK.
+    planes: Vec<[f64; 4]>,
+    vertices: Vec<Vector3<f64>>,
 }
 
 impl std::fmt::Debug for ObstacleShape {
@@ -79,14 +83,53 @@ impl ObstacleShape {
                 }
             }
         }
+        let vertices: Vec<Vector3<f64>> =
+            verts.iter().map(|v| Vector3::new(v.x, v.y, v.z)).collect();
         if verts.len() < 4 {
-            return Ok(ObstacleShape { poly: None });
+            return Ok(ObstacleShape {
+                poly: None,
+                planes: all,
+                vertices,
+            });
         }
         // a flat remainder (a zero-thickness obstacle) has no hull: nothing to hit
         Ok(ObstacleShape {
             poly: ConvexPolyhedron::from_convex_hull(&verts),
+            planes: all,
+            vertices,
         })
     }
+}
+
+/// An exact quick test: does a face plane of the obstacle or of the hull separate them?
+/// (GJK is left the edge-edge cases.)
+fn separated_by_a_face(
+    hull: &ConvexHull,
+    world_from_link: &Pose,
+    obstacle: &ObstacleShape,
+) -> bool {
+    let r = world_from_link.rotation.matrix();
+    let t = world_from_link.translation.vector;
+    // obstacle planes in the link frame: n' = R^T n, o' = o - n . t
+    for p in &obstacle.planes {
+        let n = Vector3::new(p[0], p[1], p[2]);
+        let nl = r.transpose() * n;
+        let ol = p[3] - n.dot(&t);
+        if hull.vertices.iter().all(|v| nl.dot(v) > ol) {
+            return true;
+        }
+    }
+    // obstacle vertices in the link frame against the hull's faces
+    let local: Vec<Vector3<f64>> = obstacle
+        .vertices
+        .iter()
+        .map(|v| r.transpose() * (v - t))
+        .collect();
+    hull.planes.iter().any(|h| {
+        local
+            .iter()
+            .all(|v| h[0] * v.x + h[1] * v.y + h[2] * v.z > h[3])
+    })
 }
 
 fn to_parry(p: &Pose) -> PPose {
@@ -108,6 +151,9 @@ pub fn hull_intersects(
     let Some(poly) = &obstacle.poly else {
         return false;
     };
+    if separated_by_a_face(hull, world_from_link, obstacle) {
+        return false;
+    }
     parry3d_f64::query::intersection_test(
         &to_parry(world_from_link),
         &hull.shape,

@@ -255,6 +255,9 @@ impl BodyPointSet {
                 inside_hull: l.hulls.iter().any(|h| h.hull.depth(&off.coords) >= 0.0),
             });
         }
+        // grouped by carrying frame (the base, then each moving frame), so a packed batch
+        // holds each frame's spheres together; the order within a frame is kept
+        points.sort_by_key(|p| p.moving.map(|m| m + 1).unwrap_or(0));
         let mut set = BodyPointSet {
             points,
             uncovered_links: Vec::new(),
@@ -369,6 +372,21 @@ impl BodyPointSet {
                 p.radius = if ri > 0.0 { ri + spacing } else { 0.0 };
             }
         }
+    }
+
+    /// The spheres in their carrying frames, for a packed batch: frame 0 is the base,
+    /// frame `m + 1` moving frame `m` (`frames = dof + 1`).
+    pub fn sphere_table(&self, dof: usize) -> crate::batch::SphereTable {
+        let mut per_frame = vec![Vec::new(); dof + 1];
+        for p in &self.points {
+            per_frame[p.moving.map(|m| m + 1).unwrap_or(0)].push(crate::batch::PackedPoint {
+                x: p.in_moving.x as f32,
+                y: p.in_moving.y as f32,
+                z: p.in_moving.z as f32,
+                r: p.radius as f32,
+            });
+        }
+        crate::batch::SphereTable::new(&per_frame)
     }
 
     /// Number of points.

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 pub use reduce_rows::reduce_row;
 pub use sample_cost::{
-    Scratch, Soa, SoaSlice, StepCost, WidePlanes, sample_cost, sample_cost_row, widen,
+    MARGIN, Scratch, StepCost, WideFrame, WidePlanes, sample_cost_row, widen, widen_table,
 };
 
 use super::{CostBackend, CostParams, RowCost, StageTiming};
@@ -21,8 +21,8 @@ use crate::error::{Error, Result};
 #[derive(Debug, Default)]
 pub struct CpuBackend {
     batch: Option<Arc<Batch>>,
-    /// The resident batch transposed once at load.
-    soa: Soa,
+    /// The resident batch's sphere table, widened once at load.
+    table: Vec<WideFrame>,
     timing: StageTiming,
 }
 
@@ -30,6 +30,34 @@ impl CpuBackend {
     pub fn new() -> Self {
         Self::default()
     }
+}
+
+/// The batch's shape must be consistent: poses for every (row, step, frame), frame
+/// ranges inside the sphere list and in order.
+pub(crate) fn check_batch(batch: &Batch) -> Result<()> {
+    let want = batch.rows * batch.steps * batch.frames();
+    if batch.poses.len() != want {
+        return Err(Error::Backend(format!(
+            "batch holds {} poses, its shape {} x {} x {} frames needs {want}",
+            batch.poses.len(),
+            batch.rows,
+            batch.steps,
+            batch.frames()
+        )));
+    }
+    let mut next = 0u32;
+    for (f, fr) in batch.table.frames.iter().enumerate() {
+        if fr.first != next || (fr.first + fr.count) as usize > batch.table.spheres.len() {
+            return Err(Error::Backend(format!(
+                "frame {f}: spheres {}..{} out of order or outside the {} given",
+                fr.first,
+                fr.first + fr.count,
+                batch.table.spheres.len()
+            )));
+        }
+        next += fr.count;
+    }
+    Ok(())
 }
 
 impl CostBackend for CpuBackend {
@@ -43,17 +71,8 @@ impl CostBackend for CpuBackend {
 
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
         let t = std::time::Instant::now();
-        if batch.data.len() != batch.rows * batch.steps * batch.points {
-            return Err(Error::Backend(format!(
-                "batch holds {} entries, its shape {} x {} x {} needs {}",
-                batch.data.len(),
-                batch.rows,
-                batch.steps,
-                batch.points,
-                batch.rows * batch.steps * batch.points
-            )));
-        }
-        self.soa = transpose(&batch);
+        check_batch(&batch)?;
+        self.table = widen_table(&batch.table);
         self.batch = Some(batch);
         self.timing.upload_s = t.elapsed().as_secs_f64();
         Ok(())
@@ -64,18 +83,17 @@ impl CostBackend for CpuBackend {
             .batch
             .as_ref()
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
-        check_obstacles(obstacles, batch.points)?;
+        check_obstacles(obstacles, batch.points())?;
         let t = std::time::Instant::now();
-        let planes = sample_cost::widen(obstacles, batch.points);
+        let planes = sample_cost::widen(obstacles, batch.points());
         let out: Vec<RowCost> = (0..batch.rows)
             .into_par_iter()
             .map_init(
                 || (Scratch::default(), Vec::with_capacity(batch.steps)),
                 |(scratch, steps): &mut (Scratch, Vec<StepCost>), r| {
-                    let n = batch.row_len();
                     sample_cost_row(
-                        self.soa.slice(r * n, (r + 1) * n),
-                        batch.points,
+                        batch.row(r),
+                        &self.table,
                         &planes,
                         params.delta,
                         scratch,
@@ -89,33 +107,6 @@ impl CostBackend for CpuBackend {
         self.timing.readback_s = 0.0;
         Ok(out)
     }
-}
-
-/// The batch as SoA, in parallel over rows.
-fn transpose(batch: &Batch) -> Soa {
-    let n = batch.data.len();
-    let mut soa = Soa {
-        x: vec![0.0; n],
-        y: vec![0.0; n],
-        z: vec![0.0; n],
-        r: vec![0.0; n],
-    };
-    let chunk = batch.row_len().max(1);
-    soa.x
-        .par_chunks_mut(chunk)
-        .zip(soa.y.par_chunks_mut(chunk))
-        .zip(soa.z.par_chunks_mut(chunk))
-        .zip(soa.r.par_chunks_mut(chunk))
-        .zip(batch.data.par_chunks(chunk))
-        .for_each(|((((x, y), z), r), src)| {
-            for (j, p) in src.iter().enumerate() {
-                x[j] = p.x;
-                y[j] = p.y;
-                z[j] = p.z;
-                r[j] = p.r;
-            }
-        });
-    soa
 }
 
 /// Ranges must lie inside the plane list, masks inside the mask list.

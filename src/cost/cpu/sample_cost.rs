@@ -1,12 +1,14 @@
-//! CPU twin of `shaders/sample_cost.wgsl`: the cost of one step of one row, over all
-//! body points and obstacles.
+//! CPU twin of `shaders/sample_cost.wgsl`: the cost of every step of one row, over all
+//! body spheres and obstacles.
 //!
-//! The points are kept structure-of-arrays (f32, widened to f64 in registers), so
-//! the plane loop runs over points and vectorises; on x86-64 the same code is also compiled
-//! for AVX2 and chosen at run time (plain IEEE arithmetic either way: no FMA
-//! contraction, so both give the same bits).
+//! Per (step, frame, obstacle), the frame's bounding sphere decides each plane first:
+//! when it lies wholly outside a plane (by more than [`MARGIN`]) every sphere's excess
+//! over it is positive, so those planes add one linear function of the sphere's centre
+//! and radius (`A . c - B - k r`); wholly inside, the plane adds nothing. Only the
+//! planes it straddles are evaluated per sphere, moved into the frame once. The result
+//! is `d / 2 = sum_h max(dhat_h, 0)` exactly as eq. 11-13 define it.
 
-use crate::batch::{PackedObstacles, PackedPoint};
+use crate::batch::{PackedObstacles, PackedPose};
 
 /// The cost of one step: what `sample_cost.wgsl` writes per (row, step).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,12 +17,17 @@ pub struct StepCost {
     pub cost: f64,
     /// Samples with `d = 0`.
     pub colliding: u32,
-    /// Smallest clearance bound `max(0, max_h dhat_h)` (m) over the samples: never more
-    /// than the distance from the sphere to the obstacle; +inf with no obstacles.
+    /// Smallest clearance bound over the samples, `max(0, max_h dhat_h)` or less (for a
+    /// plane the frame's bound decides, its excess at the bound's surface): never more
+    /// than the sphere's distance to the obstacle; +inf with no obstacles.
     pub min_clearance: f64,
     /// First colliding (point, obstacle) as `point * n_obstacles + obstacle`; `u32::MAX` if none.
     pub first: u32,
 }
+
+/// A bounding sphere decides a plane only when it clears it by this much (m), so f32
+/// rounding cannot put a sphere on the wrong side.
+pub const MARGIN: f64 = 1e-6;
 
 /// Obstacles widened to f64 from their f32 values, one plane list each, with the body
 /// points each one skips (allowed contacts).
@@ -53,55 +60,45 @@ pub fn widen(o: &PackedObstacles, points: usize) -> WidePlanes {
     }
 }
 
-/// Body points as structure-of-arrays f32 (the packed values, unchanged), so the
-/// plane loop runs over points and vectorises. The CPU backend keeps one for the
-/// resident batch.
-#[derive(Debug, Default, Clone)]
-pub struct Soa {
-    pub x: Vec<f32>,
-    pub y: Vec<f32>,
-    pub z: Vec<f32>,
-    pub r: Vec<f32>,
+/// One frame's spheres widened to f64, structure-of-arrays, and its bound.
+#[derive(Debug, Clone, Default)]
+pub struct WideFrame {
+    /// Index of the frame's first sphere among all body points.
+    pub first: usize,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub r: Vec<f64>,
+    /// Bounding sphere centre (frame coordinates) and radius plus [`MARGIN`].
+    pub centre: [f64; 3],
+    pub reach: f64,
 }
 
-impl Soa {
-    /// Transpose packed points.
-    pub fn from_points(points: &[PackedPoint]) -> Self {
-        Self {
-            x: points.iter().map(|p| p.x).collect(),
-            y: points.iter().map(|p| p.y).collect(),
-            z: points.iter().map(|p| p.z).collect(),
-            r: points.iter().map(|p| p.r).collect(),
-        }
-    }
-
-    /// Entries `a..b`.
-    pub fn slice(&self, a: usize, b: usize) -> SoaSlice<'_> {
-        SoaSlice {
-            x: &self.x[a..b],
-            y: &self.y[a..b],
-            z: &self.z[a..b],
-            r: &self.r[a..b],
-        }
-    }
+/// The sphere table widened once at load.
+pub fn widen_table(t: &crate::batch::SphereTable) -> Vec<WideFrame> {
+    t.frames
+        .iter()
+        .map(|f| {
+            let s = &t.spheres[f.first as usize..(f.first + f.count) as usize];
+            WideFrame {
+                first: f.first as usize,
+                x: s.iter().map(|p| p.x as f64).collect(),
+                y: s.iter().map(|p| p.y as f64).collect(),
+                z: s.iter().map(|p| p.z as f64).collect(),
+                r: s.iter().map(|p| p.r as f64).collect(),
+                centre: [f.bound[0] as f64, f.bound[1] as f64, f.bound[2] as f64],
+                reach: f.bound[3] as f64 + MARGIN,
+            }
+        })
+        .collect()
 }
 
-/// A run of [`Soa`] entries (one row).
-#[derive(Debug, Clone, Copy)]
-pub struct SoaSlice<'a> {
-    pub x: &'a [f32],
-    pub y: &'a [f32],
-    pub z: &'a [f32],
-    pub r: &'a [f32],
-}
-
-/// Per-thread scratch: `d / 2` and the terms for one obstacle over a row.
+/// Per-thread scratch.
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
     h: Vec<f64>,
-    m: Vec<f64>,
-    t: Vec<f64>,
-    first: Vec<(u32, u32)>,
+    top: Vec<f64>,
+    undecided: Vec<[f64; 4]>,
 }
 
 const EMPTY: StepCost = StepCost {
@@ -113,152 +110,176 @@ const EMPTY: StepCost = StepCost {
 
 #[inline(always)]
 fn kernel(
-    row: SoaSlice<'_>,
-    points: usize,
+    row: &[PackedPose],
+    table: &[WideFrame],
     obstacles: &WidePlanes,
     delta: f64,
     s: &mut Scratch,
     out: &mut Vec<StepCost>,
 ) {
-    let n = row.x.len();
-    let steps = n.checked_div(points).unwrap_or(0);
+    let n_frames = table.len();
+    let steps = row.len().checked_div(n_frames).unwrap_or(0);
     out.clear();
     out.resize(steps, EMPTY);
-    if n == 0 || obstacles.planes.is_empty() {
+    if obstacles.planes.is_empty() {
         return;
     }
-    s.h.resize(n, 0.0);
-    s.m.resize(n, 0.0);
-    s.t.resize(n, 0.0);
-    let (x, y, z, r) = (row.x, row.y, row.z, row.r);
     let n_obs = obstacles.planes.len() as u32;
-    s.first.clear();
-    s.first.resize(steps, (u32::MAX, u32::MAX));
-    let first = &mut s.first;
-    for (i, planes) in obstacles.planes.iter().enumerate() {
-        let skip = obstacles.skip.get(i).and_then(|v| v.as_deref());
-        let h = &mut s.h[..n];
-        let mx = &mut s.m[..n];
-        // blocks of 8 points stay in registers (widened to f64) across the planes
-        const B: usize = 8;
-        let full = n / B * B;
-        for j0 in (0..full).step_by(B) {
-            let widen = |v: &[f32]| -> [f64; B] {
-                let mut o = [0.0f64; B];
-                for (o, v) in o.iter_mut().zip(&v[j0..j0 + B]) {
-                    *o = *v as f64;
-                }
-                o
-            };
-            let (xb, yb, zb, rb) = (widen(x), widen(y), widen(z), widen(r));
-            let mut acc = [0.0f64; B];
-            let mut top = [f64::NEG_INFINITY; B];
-            for p in planes {
-                for l in 0..B {
-                    // dhat = n . b - o - r, evaluated in this order on every path
-                    let dh = p[0] * xb[l] + p[1] * yb[l] + p[2] * zb[l] - p[3] - rb[l];
-                    acc[l] += if dh > 0.0 { dh } else { 0.0 };
-                    top[l] = if dh > top[l] { dh } else { top[l] };
-                }
+    let widest = table.iter().map(|f| f.x.len()).max().unwrap_or(0);
+    s.h.resize(widest, 0.0);
+    s.top.resize(widest, 0.0);
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut first = (u32::MAX, u32::MAX);
+        for (f, fr) in table.iter().enumerate() {
+            let n = fr.x.len();
+            if n == 0 {
+                continue;
             }
-            h[j0..j0 + B].copy_from_slice(&acc);
-            mx[j0..j0 + B].copy_from_slice(&top);
-        }
-        for j in full..n {
-            let (xj, yj, zj, rj) = (x[j] as f64, y[j] as f64, z[j] as f64, r[j] as f64);
-            let mut a = 0.0;
-            let mut m = f64::NEG_INFINITY;
-            for p in planes {
-                let dh = p[0] * xj + p[1] * yj + p[2] * zj - p[3] - rj;
-                a += if dh > 0.0 { dh } else { 0.0 };
-                m = if dh > m { dh } else { m };
-            }
-            h[j] = a;
-            mx[j] = m;
-        }
-        let t = &mut s.t[..n];
-        for j in 0..n {
-            t[j] = 1.0 / (2.0 * h[j] + delta);
-        }
-        if let Some(sk) = skip {
-            // allowed contacts add nothing (+0.0 leaves every sum's bits alone)
-            for (j, tj) in t.iter_mut().enumerate() {
-                if sk[j % points] {
-                    *tj = 0.0;
-                }
-            }
-        }
-        for (k, o) in out.iter_mut().enumerate() {
-            let (hs, ts) = (
-                &h[k * points..(k + 1) * points],
-                &t[k * points..(k + 1) * points],
-            );
-            // four partial sums (fixed order), so the adds do not wait on each other
-            let mut acc = [0.0f64; 4];
-            for chunk in ts.chunks(4) {
-                for (a, v) in acc.iter_mut().zip(chunk) {
-                    *a += v;
-                }
-            }
-            o.cost += (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            let ms = &mx[k * points..(k + 1) * points];
-            let mut m = o.min_clearance;
-            for (j, (&hj, &mj)) in hs.iter().zip(ms).enumerate() {
-                if skip.is_some_and(|sk| sk[j]) {
-                    continue;
-                }
-                if hj <= 0.0 {
-                    o.colliding += 1;
-                    if (j as u32, i as u32) < first[k] {
-                        first[k] = (j as u32, i as u32);
+            let m = &row[k * n_frames + f].rows;
+            let rm = [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[i][j] as f64));
+            let t = [m[0][3] as f64, m[1][3] as f64, m[2][3] as f64];
+            let cw = [0, 1, 2].map(|i| {
+                rm[i][0] * fr.centre[0] + rm[i][1] * fr.centre[1] + rm[i][2] * fr.centre[2] + t[i]
+            });
+            let (xs, ys, zs, rs) = (&fr.x[..n], &fr.y[..n], &fr.z[..n], &fr.r[..n]);
+            for (i, planes) in obstacles.planes.iter().enumerate() {
+                // each plane: decided by the frame's bound (active: every sphere outside
+                // it; inactive: every sphere inside it) or left to each sphere
+                let (mut a, mut b, mut active) = ([0.0f64; 3], 0.0f64, 0u32);
+                let mut top0 = f64::NEG_INFINITY;
+                s.undecided.clear();
+                for p in planes {
+                    let sh = p[0] * cw[0] + p[1] * cw[1] + p[2] * cw[2] - p[3];
+                    if sh >= fr.reach {
+                        a = [a[0] + p[0], a[1] + p[1], a[2] + p[2]];
+                        b += p[3];
+                        active += 1;
+                        top0 = top0.max(sh - fr.reach);
+                    } else if sh > -fr.reach {
+                        // n . (R c + t) - o = (R^T n) . c - (o - n . t)
+                        let nl =
+                            [0, 1, 2].map(|j| rm[0][j] * p[0] + rm[1][j] * p[1] + rm[2][j] * p[2]);
+                        let ol = p[3] - (p[0] * t[0] + p[1] * t[1] + p[2] * t[2]);
+                        s.undecided.push([nl[0], nl[1], nl[2], ol]);
                     }
                 }
-                let c = if mj > 0.0 { mj } else { 0.0 };
-                m = if c < m { c } else { m };
+                let (h, top) = (&mut s.h[..n], &mut s.top[..n]);
+                if active > 0 {
+                    // A . (R c + t) - B = (R^T A) . c - (B - A . t)
+                    let al = [0, 1, 2].map(|j| rm[0][j] * a[0] + rm[1][j] * a[1] + rm[2][j] * a[2]);
+                    let bl = b - (a[0] * t[0] + a[1] * t[1] + a[2] * t[2]);
+                    let kf = active as f64;
+                    for j in 0..n {
+                        h[j] = al[0] * xs[j] + al[1] * ys[j] + al[2] * zs[j] - bl - kf * rs[j];
+                    }
+                } else {
+                    h.fill(0.0);
+                }
+                top.fill(top0);
+                for p in &s.undecided {
+                    for j in 0..n {
+                        let dh = p[0] * xs[j] + p[1] * ys[j] + p[2] * zs[j] - p[3] - rs[j];
+                        h[j] += if dh > 0.0 { dh } else { 0.0 };
+                        top[j] = if dh > top[j] { dh } else { top[j] };
+                    }
+                }
+                let mut sum = 0.0f64;
+                let mut clear = o.min_clearance;
+                let skip = obstacles.skip.get(i).and_then(|v| v.as_deref());
+                match skip {
+                    None => {
+                        // eight partial sums and minima (fixed order): no add waits on the last
+                        let mut acc = [0.0f64; 8];
+                        let mut low = [f64::INFINITY; 8];
+                        let full = n / 8 * 8;
+                        for j0 in (0..full).step_by(8) {
+                            for l in 0..8 {
+                                let j = j0 + l;
+                                acc[l] += 1.0 / (2.0 * h[j] + delta);
+                                let c = if top[j] > 0.0 { top[j] } else { 0.0 };
+                                low[l] = if c < low[l] { c } else { low[l] };
+                            }
+                        }
+                        for j in full..n {
+                            acc[j - full] += 1.0 / (2.0 * h[j] + delta);
+                            let c = if top[j] > 0.0 { top[j] } else { 0.0 };
+                            low[j - full] = if c < low[j - full] { c } else { low[j - full] };
+                        }
+                        sum = ((acc[0] + acc[1]) + (acc[2] + acc[3]))
+                            + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+                        for v in low {
+                            clear = if v < clear { v } else { clear };
+                        }
+                        let hits = h.iter().filter(|v| **v <= 0.0).count() as u32;
+                        if hits > 0 {
+                            o.colliding += hits;
+                            let j = h.iter().position(|v| *v <= 0.0).unwrap_or(0);
+                            let jj = (fr.first + j) as u32;
+                            if (jj, i as u32) < first {
+                                first = (jj, i as u32);
+                            }
+                        }
+                    }
+                    Some(sk) => {
+                        for j in 0..n {
+                            let jj = fr.first + j;
+                            if sk[jj] {
+                                continue; // an allowed contact: no cost, no collision
+                            }
+                            sum += 1.0 / (2.0 * h[j] + delta);
+                            let c = if top[j] > 0.0 { top[j] } else { 0.0 };
+                            clear = if c < clear { c } else { clear };
+                            if h[j] <= 0.0 {
+                                o.colliding += 1;
+                                if (jj as u32, i as u32) < first {
+                                    first = (jj as u32, i as u32);
+                                }
+                            }
+                        }
+                    }
+                }
+                o.cost += sum;
+                o.min_clearance = clear;
             }
-            o.min_clearance = m;
         }
-    }
-    for (o, f) in out.iter_mut().zip(first.iter()) {
-        if f.0 != u32::MAX {
-            o.first = f.0 * n_obs + f.1;
+        if first.0 != u32::MAX {
+            o.first = first.0 * n_obs + first.1;
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn kernel_avx2(
-    row: SoaSlice<'_>,
-    points: usize,
+    row: &[PackedPose],
+    table: &[WideFrame],
     obstacles: &WidePlanes,
     delta: f64,
     s: &mut Scratch,
     out: &mut Vec<StepCost>,
 ) {
-    kernel(row, points, obstacles, delta, s, out)
+    kernel(row, table, obstacles, delta, s, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn kernel_avx512(
-    row: SoaSlice<'_>,
-    points: usize,
+    row: &[PackedPose],
+    table: &[WideFrame],
     obstacles: &WidePlanes,
     delta: f64,
     s: &mut Scratch,
     out: &mut Vec<StepCost>,
 ) {
-    kernel(row, points, obstacles, delta, s, out)
+    kernel(row, table, obstacles, delta, s, out)
 }
 
-/// The cost of every step of one row (`row` = its `steps x points` body points, SoA), into
-/// `out`, one [`StepCost`] per step: what the shader writes per (row, step). Within a
-/// step the terms are summed obstacle by obstacle, each over the points in a fixed
-/// order of four partial sums, all in f64.
+/// The cost of every step of one row (`row` = its `steps x frames` poses), into `out`,
+/// one [`StepCost`] per step: what the shader writes per (row, step). Within a step
+/// the terms are summed frame by frame, obstacle by obstacle, sphere by sphere, in f64.
 pub fn sample_cost_row(
-    row: SoaSlice<'_>,
-    points: usize,
+    row: &[PackedPose],
+    table: &[WideFrame],
     obstacles: &WidePlanes,
     delta: f64,
     s: &mut Scratch,
@@ -268,32 +289,13 @@ pub fn sample_cost_row(
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { kernel_avx512(row, points, obstacles, delta, s, out) };
+            return unsafe { kernel_avx512(row, table, obstacles, delta, s, out) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { kernel_avx2(row, points, obstacles, delta, s, out) };
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            return unsafe { kernel_avx2(row, table, obstacles, delta, s, out) };
         }
     }
-    kernel(row, points, obstacles, delta, s, out)
-}
-
-/// The cost of one step (`points` = that step's body points).
-pub fn sample_cost(
-    points: &[PackedPoint],
-    obstacles: &WidePlanes,
-    delta: f64,
-    s: &mut Scratch,
-) -> StepCost {
-    let mut out = Vec::with_capacity(1);
-    let soa = Soa::from_points(points);
-    sample_cost_row(
-        soa.slice(0, points.len()),
-        points.len().max(1),
-        obstacles,
-        delta,
-        s,
-        &mut out,
-    );
-    out.first().copied().unwrap_or(EMPTY)
+    kernel(row, table, obstacles, delta, s, out)
 }

@@ -14,7 +14,7 @@ pub struct Params {
     pub n_obstacles: u32,
     pub delta: f32,
     pub result_offset: u32,
-    pub _pad0: u32,
+    pub frames: u32,
     pub _pad1: u32,
 }
 

@@ -111,6 +111,10 @@ struct Resident {
     rows: usize,
     steps: usize,
     points: usize,
+    frames: usize,
+    /// The sphere table (at least one entry each: a binding is never empty).
+    spheres: wgpu::Buffer,
+    frame_spheres: wgpu::Buffer,
     segments: Vec<Segment>,
     chunks: Vec<Chunk>,
 }
@@ -272,6 +276,8 @@ impl GpuBackend {
                 layout_entry(3, RO),
                 layout_entry(4, RW),
                 layout_entry(5, RO),
+                layout_entry(6, RO),
+                layout_entry(7, RO),
             ],
         );
         let reduce = make(
@@ -369,18 +375,53 @@ impl CostBackend for GpuBackend {
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
         let t = Instant::now();
         self.resident = None;
-        let (rows, steps, points) = (batch.rows, batch.steps, batch.points);
-        if batch.data.len() != rows * steps * points {
-            return Err(Error::Backend(format!(
-                "batch holds {} entries, its shape {rows} x {steps} x {points} needs {}",
-                batch.data.len(),
-                rows * steps * points
-            )));
-        }
+        super::cpu::check_batch(&batch)?;
+        let (rows, steps, points, frames) =
+            (batch.rows, batch.steps, batch.points(), batch.frames());
+        let one_sphere = [crate::batch::PackedPoint {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            r: 0.0,
+        }];
+        let one_frame = [crate::batch::FrameSpheres {
+            first: 0,
+            count: 0,
+            _pad0: 0,
+            _pad1: 0,
+            bound: [0.0; 4],
+        }];
+        let sphere_data: &[crate::batch::PackedPoint] = if batch.table.spheres.is_empty() {
+            &one_sphere
+        } else {
+            &batch.table.spheres
+        };
+        let frame_data: &[crate::batch::FrameSpheres] = if batch.table.frames.is_empty() {
+            &one_frame
+        } else {
+            &batch.table.frames
+        };
+        let spheres = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("body spheres"),
+                contents: bytemuck::cast_slice(sphere_data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let frame_spheres = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("frame spheres"),
+                contents: bytemuck::cast_slice(frame_data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
         let mut resident = Resident {
             rows,
             steps,
             points,
+            frames,
+            spheres,
+            frame_spheres,
             segments: Vec::new(),
             chunks: Vec::new(),
         };
@@ -388,10 +429,11 @@ impl CostBackend for GpuBackend {
             self.resident = Some(resident);
             return Ok(());
         }
-        let step_bytes = (points * 16) as u64;
+        let pose_bytes = std::mem::size_of::<crate::batch::PackedPose>();
+        let step_bytes = (frames * pose_bytes) as u64;
         if step_bytes > self.binding_limit {
             return Err(Error::Backend(format!(
-                "one step of {points} body points ({step_bytes} B) exceeds the adapter's storage binding limit of {} B",
+                "one step of {frames} frame poses ({step_bytes} B) exceeds the adapter's storage binding limit of {} B",
                 self.binding_limit
             )));
         }
@@ -403,7 +445,7 @@ impl CostBackend for GpuBackend {
             let mut r = 0;
             while r < rows {
                 let n = per_chunk.min(rows - r);
-                groups.push((r * steps * points, n, steps));
+                groups.push((r * steps * frames, n, steps));
                 for k in 0..n {
                     resident.segments.push(Segment { row: r + k, steps });
                 }
@@ -414,7 +456,7 @@ impl CostBackend for GpuBackend {
                 let mut s = 0;
                 while s < steps {
                     let n = seg_steps.min(steps - s);
-                    groups.push(((r * steps + s) * points, 1, n));
+                    groups.push(((r * steps + s) * frames, 1, n));
                     resident.segments.push(Segment { row: r, steps: n });
                     s += n;
                 }
@@ -423,12 +465,12 @@ impl CostBackend for GpuBackend {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let mut result_offset = 0u32;
         for (first, segs, seg_len) in groups {
-            let n_entries = segs * seg_len * points;
-            let bytes: &[u8] = bytemuck::cast_slice(&batch.data[first..first + n_entries]);
+            let n_entries = segs * seg_len * frames;
+            let bytes: &[u8] = bytemuck::cast_slice(&batch.poses[first..first + n_entries]);
             let points_buf = self
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("body points"),
+                    label: Some("frame poses"),
                     contents: bytes,
                     usage: wgpu::BufferUsages::STORAGE,
                 });
@@ -543,7 +585,7 @@ impl CostBackend for GpuBackend {
                 n_obstacles: n_obs,
                 delta: params.delta as f32,
                 result_offset: c.result_offset,
-                _pad0: 0,
+                frames: res.frames as u32,
                 _pad1: 0,
             };
             self.queue
@@ -575,6 +617,14 @@ impl CostBackend for GpuBackend {
                     wgpu::BindGroupEntry {
                         binding: 5,
                         resource: masks.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: res.spheres.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: res.frame_spheres.as_entire_binding(),
                     },
                 ],
             });
