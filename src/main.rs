@@ -74,13 +74,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Validate a scene without running it.
+    /// Validate a scene without running it: the body spheres and their fit, the
+    /// allowed contacts, what loading noticed.
     Check {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Print a JSON summary.
         #[arg(long)]
         json: bool,
+        /// Draw the body spheres over the link hulls into DIR (body_spheres.png, .svg).
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
     },
     /// Benchmarks: `bench` (the whole pipeline on a seeded synthetic scene) and
     /// `bench ik` (TRAC-IK's method on the Panda).
@@ -814,8 +818,13 @@ fn sweep_cmd(a: SweepArgs) -> Result<()> {
     Ok(())
 }
 
-fn check_cmd(path: &std::path::Path, json: bool) -> Result<()> {
+fn check_cmd(path: &std::path::Path, json: bool, plot: Option<&std::path::Path>) -> Result<()> {
     let s = Scene::load(path)?;
+    if let Some(dir) = plot {
+        for f in report::plot::body_spheres(&s, dir)? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
     let smallest = s
         .obstacles
         .iter()
@@ -827,7 +836,11 @@ fn check_cmd(path: &std::path::Path, json: bool) -> Result<()> {
             "scene": path.display().to_string(),
             "urdf": s.urdf.display().to_string(),
             "dof": s.chain.dof(),
-            "body_points": s.body_points.len(),
+            "body_point_count": s.body_points.len(),
+            "body_points": s.body_points.points.iter().map(|p| serde_json::json!({"link": p.link, "offset": p.offset, "radius": p.radius})).collect::<Vec<_>>(),
+            "sphere_fit": s.body_points.fits,
+            "allowed_contacts": s.allowed_contacts.iter().map(|(o, l)| serde_json::json!({"obstacle": o, "links": l})).collect::<Vec<_>>(),
+            "warnings": s.warnings,
             "samples": s.trajectory.len(),
             "grasps": s.grasps.len(),
             "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "planes": o.planes.len()})).collect::<Vec<_>>(),
@@ -848,6 +861,19 @@ fn check_cmd(path: &std::path::Path, json: bool) -> Result<()> {
             s.obstacles.len(),
             s.delta
         );
+        for f in &s.body_points.fits {
+            println!(
+                "  {:<20} {:>2} hull(s) {:>4} spheres, overshoot {:.1} mm (tolerance {:.1} mm)",
+                f.link,
+                f.hulls,
+                f.spheres,
+                f.overshoot * 1e3,
+                f.tolerance * 1e3
+            );
+        }
+        for w in &s.warnings {
+            eprintln!("warning: {w}");
+        }
     }
     Ok(())
 }
@@ -862,7 +888,7 @@ fn run(cli: Cli) -> Result<()> {
         } => fk(&chain, &q, all, json),
         Command::Ik(a) => ik_cmd(a),
         Command::Sweep(a) => sweep_cmd(a),
-        Command::Check { scene, json } => check_cmd(&scene, json),
+        Command::Check { scene, json, plot } => check_cmd(&scene, json, plot.as_deref()),
         Command::Adapters { json } => adapters_cmd(json),
         Command::Live(a) => live_cmd(a),
         Command::Bench {

@@ -508,3 +508,31 @@ fn ros_package_path_is_searched_too() {
         "{err}"
     );
 }
+
+#[test]
+fn check_lists_the_body_spheres_and_their_fit_and_draws_them() {
+    let dir = std::env::temp_dir().join(format!("postgrasp-check-{}", std::process::id()));
+    let (code, out, err) = common::run_cli(&[
+        "check",
+        "assets/scenes/pick_place.toml",
+        "--json",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let pts = v["body_points"].as_array().unwrap();
+    assert_eq!(pts.len() as u64, v["body_point_count"].as_u64().unwrap());
+    assert!(pts.len() > 100);
+    for p in pts {
+        assert!(p["link"].is_string() && p["offset"].as_array().unwrap().len() == 3);
+        assert!(p["radius"].as_f64().unwrap() > 0.0);
+    }
+    let fit = v["sphere_fit"].as_array().unwrap();
+    assert_eq!(fit.len(), 11);
+    for f in fit {
+        assert!(f["overshoot"].as_f64().unwrap() <= f["tolerance"].as_f64().unwrap() + 1e-12);
+    }
+    let png = std::fs::read(dir.join("body_spheres.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}

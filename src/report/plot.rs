@@ -524,3 +524,107 @@ pub fn scene_views(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<Pat
         Ok(())
     })
 }
+
+/// The body spheres over the link hulls, one panel per fitted link, each seen from the
+/// side in its own frame (x right, z up; the hull's silhouette in grey, the spheres'
+/// outlines in blue), with the link's sphere count and overshoot.
+pub fn body_spheres(scene: &Scene, dir: &Path) -> Result<Vec<PathBuf>> {
+    // (silhouettes, sphere circles ((x, z), r), label) per link
+    type Panel = (Vec<Vec<(f64, f64)>>, Vec<((f64, f64), f64)>, String);
+    let links: Vec<Panel> = scene
+        .chain
+        .links
+        .iter()
+        .filter(|l| !l.hulls.is_empty())
+        .map(|l| {
+            let outlines = l
+                .hulls
+                .iter()
+                .map(|h| hull2(h.hull.vertices.iter().map(|v| (v.x, v.z)).collect()))
+                .collect();
+            let spheres = scene
+                .body_points
+                .points
+                .iter()
+                .filter(|p| p.link == l.name)
+                .map(|p| ((p.offset[0], p.offset[2]), p.radius))
+                .collect::<Vec<_>>();
+            let label = match scene.body_points.fits.iter().find(|f| f.link == l.name) {
+                Some(f) => format!(
+                    "{}: {} spheres, out {:.1} mm",
+                    l.name,
+                    f.spheres,
+                    f.overshoot * 1e3
+                ),
+                None => format!("{}: {} points", l.name, spheres.len()),
+            };
+            (outlines, spheres, label)
+        })
+        .collect();
+    if links.is_empty() {
+        return Err(Error::Invalid(
+            "no link has collision geometry to draw".into(),
+        ));
+    }
+    let cols = 4usize;
+    let rows = links.len().div_ceil(cols);
+    both!(dir, "body_spheres", |root| {
+        let panels = root.split_evenly((rows, cols));
+        for (panel, (outlines, spheres, label)) in panels.iter().zip(&links) {
+            // equal scales: a square window around everything drawn
+            let (mut lo, mut hi) = (
+                (f64::INFINITY, f64::INFINITY),
+                (f64::NEG_INFINITY, f64::NEG_INFINITY),
+            );
+            for ((x, z), r) in spheres {
+                lo = (lo.0.min(x - r), lo.1.min(z - r));
+                hi = (hi.0.max(x + r), hi.1.max(z + r));
+            }
+            for o in outlines {
+                for (x, z) in o {
+                    lo = (lo.0.min(*x), lo.1.min(*z));
+                    hi = (hi.0.max(*x), hi.1.max(*z));
+                }
+            }
+            let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-3) * 0.55;
+            let c = (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1));
+            let mut chart = ChartBuilder::on(panel)
+                .caption(label, (FONT, 14))
+                .margin(6)
+                .x_label_area_size(22)
+                .y_label_area_size(40)
+                .build_cartesian_2d(c.0 - span..c.0 + span, c.1 - span..c.1 + span)
+                .map_err(e2s)?;
+            chart
+                .configure_mesh()
+                .x_labels(4)
+                .y_labels(4)
+                .label_style((FONT, 11))
+                .draw()
+                .map_err(e2s)?;
+            for o in outlines {
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        o.clone(),
+                        RGBColor(190, 190, 190).mix(0.8).filled(),
+                    )))
+                    .map_err(e2s)?;
+            }
+            for ((x, z), r) in spheres {
+                let ring: Vec<(f64, f64)> = (0..=48)
+                    .map(|k| {
+                        let a = std::f64::consts::TAU * k as f64 / 48.0;
+                        (x + r * a.cos(), z + r * a.sin())
+                    })
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        ring,
+                        BLUE.mix(0.45).stroke_width(1),
+                    )))
+                    .map_err(e2s)?;
+            }
+        }
+        Ok(())
+    })
+}

@@ -163,6 +163,46 @@ fn kernel(
                         s.undecided.push([nl[0], nl[1], nl[2], ol]);
                     }
                 }
+                let skip = obstacles.skip.get(i).and_then(|v| v.as_deref());
+                if s.undecided.is_empty() && skip.is_none() {
+                    // the bound decides every plane: one fused pass, nothing stored
+                    if active == 0 {
+                        // inside every plane: every sphere collides, d = 0
+                        o.cost += n as f64 / delta;
+                        o.colliding += n as u32;
+                        o.min_clearance = 0.0;
+                        let jj = fr.first as u32;
+                        if (jj, i as u32) < first {
+                            first = (jj, i as u32);
+                        }
+                        continue;
+                    }
+                    let al = [0, 1, 2].map(|j| rm[0][j] * a[0] + rm[1][j] * a[1] + rm[2][j] * a[2]);
+                    let bl = b - (a[0] * t[0] + a[1] * t[1] + a[2] * t[2]);
+                    let kf = active as f64;
+                    let mut acc = [0.0f64; 8];
+                    let full = n / 8 * 8;
+                    for j0 in (0..full).step_by(8) {
+                        for (l, a) in acc.iter_mut().enumerate() {
+                            let j = j0 + l;
+                            let h = al[0] * xs[j] + al[1] * ys[j] + al[2] * zs[j] - bl - kf * rs[j];
+                            *a += 1.0 / (2.0 * h + delta);
+                        }
+                    }
+                    for j in full..n {
+                        let h = al[0] * xs[j] + al[1] * ys[j] + al[2] * zs[j] - bl - kf * rs[j];
+                        acc[j - full] += 1.0 / (2.0 * h + delta);
+                    }
+                    o.cost += ((acc[0] + acc[1]) + (acc[2] + acc[3]))
+                        + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+                    let c = if top0 > 0.0 { top0 } else { 0.0 };
+                    o.min_clearance = if c < o.min_clearance {
+                        c
+                    } else {
+                        o.min_clearance
+                    };
+                    continue;
+                }
                 let (h, top) = (&mut s.h[..n], &mut s.top[..n]);
                 if active > 0 {
                     // A . (R c + t) - B = (R^T A) . c - (B - A . t)
@@ -185,18 +225,18 @@ fn kernel(
                 }
                 let mut sum = 0.0f64;
                 let mut clear = o.min_clearance;
-                let skip = obstacles.skip.get(i).and_then(|v| v.as_deref());
                 match skip {
                     None => {
                         // eight partial sums and minima (fixed order): no add waits on the last
                         let mut acc = [0.0f64; 8];
                         let mut low = [f64::INFINITY; 8];
                         let full = n / 8 * 8;
-                        for j0 in (0..full).step_by(8) {
+                        for (hc, tc) in h[..full].chunks_exact(8).zip(top[..full].chunks_exact(8)) {
+                            let hc: &[f64; 8] = hc.try_into().unwrap_or(&[0.0; 8]);
+                            let tc: &[f64; 8] = tc.try_into().unwrap_or(&[0.0; 8]);
                             for l in 0..8 {
-                                let j = j0 + l;
-                                acc[l] += 1.0 / (2.0 * h[j] + delta);
-                                let c = if top[j] > 0.0 { top[j] } else { 0.0 };
+                                acc[l] += 1.0 / (2.0 * hc[l] + delta);
+                                let c = if tc[l] > 0.0 { tc[l] } else { 0.0 };
                                 low[l] = if c < low[l] { c } else { low[l] };
                             }
                         }
