@@ -85,6 +85,13 @@ pub struct ObstacleInfo {
     pub planes: Vec<[f64; 4]>,
 }
 
+/// An allowed contact as used: these links neither collide with nor add cost for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AllowedContact {
+    pub obstacle: String,
+    pub links: Vec<String>,
+}
+
 /// The whole result of a sweep (the `--json` document).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepReport {
@@ -95,6 +102,8 @@ pub struct SweepReport {
     pub grasps: Vec<GraspResult>,
     pub robot: RobotInfo,
     pub obstacles: Vec<ObstacleInfo>,
+    #[serde(default)]
+    pub allowed_contacts: Vec<AllowedContact>,
     /// Who computed the cost.
     pub backend: String,
     /// Trajectory samples used (after any resampling).
@@ -540,6 +549,14 @@ pub fn score(
             .map(|(o, p)| ObstacleInfo {
                 name: o.name.clone(),
                 planes: p.clone(),
+            })
+            .collect(),
+        allowed_contacts: scene
+            .allowed_contacts
+            .iter()
+            .map(|(o, l)| AllowedContact {
+                obstacle: o.clone(),
+                links: l.clone(),
             })
             .collect(),
         backend: backend_name,

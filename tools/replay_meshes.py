@@ -1,0 +1,147 @@
+#!/usr/bin/env python3
+"""Replay postgrasp's joint trajectories on the maker's collision meshes, independently.
+
+For every feasible grasp of a `postgrasp sweep --json - --emit-joints` report, every
+sample's joint vector is posed with Pinocchio on the maker's URDF (example-robot-data's
+panda.urdf, meshes resolved from its package folder), and each link's collision mesh
+(as its convex hull, which is what the maker's collision checking uses) is measured with
+coal against every obstacle exactly as postgrasp used it (the report's world planes,
+clipped to a 10 m cube). Allowed contacts from the scene are skipped.
+
+Prints, per report: grasps, how many postgrasp calls free and how many of those collide
+on the meshes (misses), how many are free on the meshes and how many of those postgrasp
+rejects (false alarms); a mesh contact deeper than --slack (default 1 mm, the
+reference's uncertainty) counts as a collision, a gap wider than --slack as free.
+
+    pip install pin coal example-robot-data   # or unpack its wheel
+    postgrasp sweep scene.toml --json report.json --emit-joints
+    python3 tools/replay_meshes.py --urdf .../panda_description/urdf/panda.urdf \
+        --package-dir .../share report.json [report2.json ...] [--json]
+"""
+
+import argparse
+import itertools
+import json
+import sys
+
+import numpy as np
+
+
+def polytope_vertices(planes, centre, half=5.0):
+    """Vertices of {x : n.x <= o} clipped to a cube (every plane triple intersected)."""
+    rows = [list(p) for p in planes]
+    for a in range(3):
+        n = [0.0, 0.0, 0.0]
+        n[a] = 1.0
+        rows.append(n + [centre[a] + half])
+        rows.append([-v for v in n] + [-centre[a] + half])
+    rows = np.array(rows, dtype=float)
+    out = []
+    for i, j, k in itertools.combinations(range(len(rows)), 3):
+        m = rows[[i, j, k], :3]
+        if abs(np.linalg.det(m)) < 1e-12:
+            continue
+        x = np.linalg.solve(m, rows[[i, j, k], 3])
+        if np.all(rows[:, :3] @ x <= rows[:, 3] + 1e-9):
+            if not any(np.linalg.norm(x - y) < 1e-9 for y in out):
+                out.append(x)
+    return np.array(out)
+
+
+def convex_of(points):
+    import coal
+
+    v = coal.StdVec_Vec3s()
+    for p in points:
+        v.append(np.asarray(p, dtype=float))
+    return coal.Convex.convexHull(v, False, None)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("reports", nargs="+")
+    ap.add_argument("--urdf", required=True)
+    ap.add_argument("--package-dir", required=True)
+    ap.add_argument("--slack", type=float, default=1e-3)
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args()
+
+    import coal
+    import pinocchio as pin
+
+    model, cmodel = pin.buildModelsFromUrdf(
+        a.urdf, a.package_dir, geometry_types=pin.GeometryType.COLLISION
+    )
+    data = model.createData()
+    cdata = pin.GeometryData(cmodel)
+    # each collision object as its convex hull (in its own frame)
+    hulls = []
+    for g in cmodel.geometryObjects:
+        geom = g.geometry
+        if isinstance(geom, coal.BVHModelBase):
+            geom.buildConvexHull(True, "Qt")
+            geom = geom.convex
+        link = model.frames[g.parentFrame].name
+        hulls.append((link, geom))
+    names = [model.names[i] for i in range(1, model.njoints)]
+    arm = [i for i, n in enumerate(names) if "finger" not in n]
+
+    total = {"grasps": 0, "pg_free": 0, "misses": 0, "mesh_free": 0, "false_alarms": 0,
+             "deepest_miss": 0.0}
+    rows = []
+    for path in a.reports:
+        with open(path) as f:
+            rep = json.load(f)
+        wfb = np.array(rep["robot"]["world_from_base"], dtype=float)
+        base = pin.SE3(wfb[:3, :3], wfb[:3, 3])
+        allowed = {(c["obstacle"], l) for c in rep.get("allowed_contacts", []) for l in c["links"]}
+        obstacles = []
+        for o in rep["obstacles"]:
+            verts = polytope_vertices(o["planes"], wfb[:3, 3])
+            obstacles.append((o["name"], convex_of(verts) if len(verts) >= 4 else None))
+        for g in rep["grasps"]:
+            if not g["feasible"]:
+                continue
+            total["grasps"] += 1
+            dmin = np.inf
+            for q7 in g["joints"]:
+                q = pin.neutral(model)
+                for k, i in enumerate(arm):
+                    q[model.joints[i + 1].idx_q] = q7[k]
+                pin.forwardKinematics(model, data, q)
+                pin.updateGeometryPlacements(model, data, cmodel, cdata)
+                for (link, geom), placement in zip(hulls, cdata.oMg):
+                    world = base * placement
+                    for name, conv in obstacles:
+                        if conv is None or (name, link) in allowed:
+                            continue
+                        req = coal.DistanceRequest()
+                        res = coal.DistanceResult()
+                        d = coal.distance(geom, coal.Transform3s(world.rotation, world.translation),
+                                          conv, coal.Transform3s(), req, res)
+                        dmin = min(dmin, d)
+            pg_free = bool(g["collision_free"])
+            if pg_free:
+                total["pg_free"] += 1
+                if dmin < -a.slack or (dmin <= 0.0 and a.slack == 0.0):
+                    total["misses"] += 1
+                    total["deepest_miss"] = max(total["deepest_miss"], -dmin)
+            if dmin > a.slack:
+                total["mesh_free"] += 1
+                if not pg_free:
+                    total["false_alarms"] += 1
+            rows.append({"report": path, "grasp": g["name"], "postgrasp_free": pg_free,
+                         "mesh_min_distance": dmin})
+    if a.json:
+        json.dump({"total": total, "grasps": rows}, sys.stdout, indent=1)
+        print()
+    else:
+        print(f"{total['grasps']} feasible grasps; postgrasp free {total['pg_free']}, "
+              f"of which collide on the meshes: {total['misses']} "
+              f"(deepest {1e3 * total['deepest_miss']:.1f} mm); free on the meshes "
+              f"{total['mesh_free']}, of which postgrasp rejects: {total['false_alarms']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
