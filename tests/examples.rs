@@ -152,3 +152,23 @@ fn the_sampling_rule_warns_and_resamples() {
         r.warnings
     );
 }
+
+#[test]
+fn table_mount_top_grasps_are_free_with_the_base_on_its_table() {
+    let r = run("table_mount.toml");
+    for g in ["top-x", "top-y"] {
+        assert_eq!(by_name(&r, g).collision_free, Some(true), "{g}");
+    }
+    let side = by_name(&r, "side-y");
+    assert_eq!(side.collision_free, Some(false));
+    assert_eq!(side.first_collision.as_ref().unwrap().link, "panda_hand");
+    assert_ne!(r.best, Some(2));
+    assert_eq!(r.allowed_contacts.len(), 1);
+    assert!(
+        r.grasps
+            .iter()
+            .filter_map(|g| g.first_collision.as_ref())
+            .all(|f| f.link != "panda_link0"),
+        "the allowed contact never collides"
+    );
+}
