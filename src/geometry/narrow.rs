@@ -101,35 +101,52 @@ impl ObstacleShape {
     }
 }
 
-/// An exact quick test: does a face plane of the obstacle or of the hull separate them?
-/// (GJK is left the edge-edge cases.)
-fn separated_by_a_face(
-    hull: &ConvexHull,
-    world_from_link: &Pose,
-    obstacle: &ObstacleShape,
-) -> bool {
+/// Exact quick answers before GJK, in the link frame: a vertex of one inside the other
+/// is a contact; a face plane of either with the other wholly outside it separates
+/// them. `None`: only GJK can tell (edge-edge cases).
+fn quick_test(hull: &ConvexHull, world_from_link: &Pose, obstacle: &ObstacleShape) -> Option<bool> {
     let r = world_from_link.rotation.matrix();
     let t = world_from_link.translation.vector;
     // obstacle planes in the link frame: n' = R^T n, o' = o - n . t
-    for p in &obstacle.planes {
-        let n = Vector3::new(p[0], p[1], p[2]);
-        let nl = r.transpose() * n;
-        let ol = p[3] - n.dot(&t);
-        if hull.vertices.iter().all(|v| nl.dot(v) > ol) {
-            return true;
-        }
-    }
-    // obstacle vertices in the link frame against the hull's faces
+    let planes: Vec<(Vector3<f64>, f64)> = obstacle
+        .planes
+        .iter()
+        .map(|p| {
+            let n = Vector3::new(p[0], p[1], p[2]);
+            (r.transpose() * n, p[3] - n.dot(&t))
+        })
+        .collect();
     let local: Vec<Vector3<f64>> = obstacle
         .vertices
         .iter()
         .map(|v| r.transpose() * (v - t))
         .collect();
-    hull.planes.iter().any(|h| {
-        local
-            .iter()
-            .all(|v| h[0] * v.x + h[1] * v.y + h[2] * v.z > h[3])
-    })
+    // the clip cube's planes (last six) hold the whole robot: containment skips them
+    let real = &planes[..planes.len().saturating_sub(6)];
+    if hull
+        .vertices
+        .iter()
+        .any(|v| real.iter().all(|(n, o)| n.dot(v) <= *o))
+        || local.iter().any(|v| {
+            hull.planes
+                .iter()
+                .all(|h| h[0] * v.x + h[1] * v.y + h[2] * v.z <= h[3])
+        })
+    {
+        return Some(true);
+    }
+    if planes
+        .iter()
+        .any(|(n, o)| hull.vertices.iter().all(|v| n.dot(v) > *o))
+        || hull.planes.iter().any(|h| {
+            local
+                .iter()
+                .all(|v| h[0] * v.x + h[1] * v.y + h[2] * v.z > h[3])
+        })
+    {
+        return Some(false);
+    }
+    None
 }
 
 fn to_parry(p: &Pose) -> PPose {
@@ -151,8 +168,8 @@ pub fn hull_intersects(
     let Some(poly) = &obstacle.poly else {
         return false;
     };
-    if separated_by_a_face(hull, world_from_link, obstacle) {
-        return false;
+    if let Some(answer) = quick_test(hull, world_from_link, obstacle) {
+        return answer;
     }
     parry3d_f64::query::intersection_test(
         &to_parry(world_from_link),
