@@ -536,3 +536,46 @@ fn check_lists_the_body_spheres_and_their_fit_and_draws_them() {
     let png = std::fs::read(dir.join("body_spheres.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+#[test]
+fn collada_meshes_and_flat_meshes_are_clear_errors_and_skip_is_a_warning() {
+    let dir = std::env::temp_dir().join(format!("postgrasp-dae-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = |mesh: &str| {
+        format!(
+            r#"<robot name="r"><link name="a"/><link name="b"><collision><geometry><mesh filename="{mesh}"/></geometry></collision></link>
+<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#
+        )
+    };
+    std::fs::write(dir.join("m.dae"), "<COLLADA/>").unwrap();
+    std::fs::write(dir.join("dae.urdf"), urdf("m.dae")).unwrap();
+    let e = Chain::from_urdf_file(&dir.join("dae.urdf"), "a", "b")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("link 'b'") && e.contains("COLLADA"), "{e}");
+    // a flat mesh (all vertices in a plane) has no hull: an error, not a silent pass
+    std::fs::write(
+        dir.join("flat.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("flat.urdf"), urdf("flat.obj")).unwrap();
+    let e = Chain::from_urdf_file(&dir.join("flat.urdf"), "a", "b")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("flat.obj") && e.contains("flat"), "{e}");
+    // a scene may ask for missing meshes to be skipped: a warning names them
+    std::fs::write(dir.join("missing.urdf"), urdf("nowhere/m.stl")).unwrap();
+    let scene = format!(
+        "[robot]\nurdf = \"missing.urdf\"\nbase = \"a\"\ntip = \"b\"\nmissing_meshes = \"skip\"\n\n[body_points]\nrule = \"paper\"\n\n[trajectory]\nposes = [{{ xyz = [0, 0, 0] }}, {{ xyz = [0, 0, 0] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n"
+    );
+    std::fs::write(dir.join("s.toml"), scene).unwrap();
+    let s = postgrasp::scene::Scene::load(&dir.join("s.toml")).unwrap();
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("nowhere/m.stl") && w.contains("'b'")),
+        "{:?}",
+        s.warnings
+    );
+}

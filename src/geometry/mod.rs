@@ -11,4 +11,4 @@ mod narrow;
 
 pub use hull::ConvexHull;
 pub use mesh::{MeshResolver, read_mesh_vertices};
-pub use narrow::{ObstacleShape, hull_distance, hull_intersects};
+pub use narrow::{MAX_NARROW_PLANES, ObstacleShape, hull_distance, hull_intersects};

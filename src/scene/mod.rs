@@ -588,6 +588,16 @@ impl Scene {
                 if rows.is_empty() {
                     return Err(ctx.err(format!("{key}.planes"), "need at least one plane"));
                 }
+                if rows.len() > crate::geometry::MAX_NARROW_PLANES {
+                    return Err(ctx.err(
+                        format!("{key}.planes"),
+                        format!(
+                            "{} planes: an obstacle takes at most {} (the narrow phase's limit)",
+                            rows.len(),
+                            crate::geometry::MAX_NARROW_PLANES
+                        ),
+                    ));
+                }
                 let planes =
                     normalise_planes(rows).map_err(|m| ctx.err(format!("{key}.planes"), m))?;
                 let w = min_width_of_planes(&planes)
