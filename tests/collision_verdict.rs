@@ -566,9 +566,7 @@ fn collada_meshes_and_flat_meshes_are_clear_errors_and_skip_is_a_warning() {
     assert!(e.contains("flat.obj") && e.contains("flat"), "{e}");
     // a scene may ask for missing meshes to be skipped: a warning names them
     std::fs::write(dir.join("missing.urdf"), urdf("nowhere/m.stl")).unwrap();
-    let scene = format!(
-        "[robot]\nurdf = \"missing.urdf\"\nbase = \"a\"\ntip = \"b\"\nmissing_meshes = \"skip\"\n\n[body_points]\nrule = \"paper\"\n\n[trajectory]\nposes = [{{ xyz = [0, 0, 0] }}, {{ xyz = [0, 0, 0] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n"
-    );
+    let scene = "[robot]\nurdf = \"missing.urdf\"\nbase = \"a\"\ntip = \"b\"\nmissing_meshes = \"skip\"\n\n[body_points]\nrule = \"paper\"\n\n[trajectory]\nposes = [{ xyz = [0, 0, 0] }, { xyz = [0, 0, 0] }]\n\n[[grasps]]\npose = { xyz = [0, 0, 0] }\n";
     std::fs::write(dir.join("s.toml"), scene).unwrap();
     let s = postgrasp::scene::Scene::load(&dir.join("s.toml")).unwrap();
     assert!(
