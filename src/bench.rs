@@ -189,6 +189,8 @@ pub struct PipelineOptions {
     pub samples: usize,
     pub boxes: usize,
     pub seed: u64,
+    /// The body spheres' fit tolerance (m); `None`: the scene default.
+    pub tolerance: Option<f64>,
 }
 
 impl Default for PipelineOptions {
@@ -198,13 +200,15 @@ impl Default for PipelineOptions {
             samples: 100,
             boxes: 10,
             seed: 7,
+            tolerance: None,
         }
     }
 }
 
 /// Write a seeded synthetic Panda scene (scene.toml and grasps.csv) into `dir`: an
 /// object carried 0.3 m across the workspace while turning 0.5 rad, top grasps with
-/// random yaw and tilt, `boxes` boxes around the path, the paper's body points.
+/// random yaw and tilt, `boxes` boxes around the path, the default body spheres (fitted
+/// to the Panda's hulls, at `tolerance` when given).
 /// Returns the scene file's path.
 pub fn write_synthetic_scene(
     dir: &std::path::Path,
@@ -245,6 +249,9 @@ pub fn write_synthetic_scene(
         "grasp_files = [\"grasps.csv\"]\n{}",
         toml.replace("grasp_files = [\"grasps.csv\"]\n\n", "")
     );
+    if let Some(t) = o.tolerance {
+        toml.push_str(&format!("\n[body_points]\ntolerance = {t:?}\n"));
+    }
     for b in 0..o.boxes {
         let a = std::f64::consts::TAU * b as f64 / o.boxes.max(1) as f64;
         let (cx, cy) = (0.47 + 0.35 * a.cos(), 0.45 * a.sin());

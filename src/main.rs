@@ -112,6 +112,10 @@ enum Command {
         /// Skip the scaling table (pipeline).
         #[arg(long)]
         no_scaling: bool,
+        /// Sphere-fit tolerance of the body spheres (pipeline; m; default the scene
+        /// default, 0.01): fewer spheres, faster, looser.
+        #[arg(long, allow_negative_numbers = true)]
+        tolerance: Option<f64>,
         /// URDF file (default: the shipped Panda).
         #[arg(long, default_value = "assets/robots/panda/panda.urdf")]
         urdf: PathBuf,
@@ -305,11 +309,13 @@ struct IkArgs {
     json: bool,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn bench_pipeline(
     grasps: usize,
     steps: usize,
     boxes: usize,
     seed: u64,
+    tolerance: Option<f64>,
     adapter: Option<String>,
     scaling: bool,
     json: bool,
@@ -319,6 +325,7 @@ fn bench_pipeline(
         samples: steps,
         boxes,
         seed,
+        tolerance,
     };
     let mut cpu = CpuBackend::new();
     let mut gpu = match GpuBackend::new(&GpuOptions {
@@ -899,6 +906,7 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             adapter,
             no_scaling,
+            tolerance,
             json,
             ..
         } => bench_pipeline(
@@ -906,6 +914,7 @@ fn run(cli: Cli) -> Result<()> {
             steps,
             boxes.unwrap_or(10),
             seed,
+            tolerance,
             adapter,
             !no_scaling,
             json,
