@@ -108,6 +108,16 @@ const EMPTY: StepCost = StepCost {
     first: u32::MAX,
 };
 
+/// `R^T v`.
+#[inline(always)]
+fn rt(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
+        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
+        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
+    ]
+}
+
 #[inline(always)]
 fn kernel(
     row: &[PackedPose],
@@ -136,11 +146,18 @@ fn kernel(
                 continue;
             }
             let m = &row[k * n_frames + f].rows;
-            let rm = [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[i][j] as f64));
+            let rm = [
+                [m[0][0] as f64, m[0][1] as f64, m[0][2] as f64],
+                [m[1][0] as f64, m[1][1] as f64, m[1][2] as f64],
+                [m[2][0] as f64, m[2][1] as f64, m[2][2] as f64],
+            ];
             let t = [m[0][3] as f64, m[1][3] as f64, m[2][3] as f64];
-            let cw = [0, 1, 2].map(|i| {
-                rm[i][0] * fr.centre[0] + rm[i][1] * fr.centre[1] + rm[i][2] * fr.centre[2] + t[i]
-            });
+            let c = &fr.centre;
+            let cw = [
+                rm[0][0] * c[0] + rm[0][1] * c[1] + rm[0][2] * c[2] + t[0],
+                rm[1][0] * c[0] + rm[1][1] * c[1] + rm[1][2] * c[2] + t[1],
+                rm[2][0] * c[0] + rm[2][1] * c[1] + rm[2][2] * c[2] + t[2],
+            ];
             let (xs, ys, zs, rs) = (&fr.x[..n], &fr.y[..n], &fr.z[..n], &fr.r[..n]);
             for (i, planes) in obstacles.planes.iter().enumerate() {
                 // each plane: decided by the frame's bound (active: every sphere outside
@@ -157,8 +174,7 @@ fn kernel(
                         top0 = top0.max(sh - fr.reach);
                     } else if sh > -fr.reach {
                         // n . (R c + t) - o = (R^T n) . c - (o - n . t)
-                        let nl =
-                            [0, 1, 2].map(|j| rm[0][j] * p[0] + rm[1][j] * p[1] + rm[2][j] * p[2]);
+                        let nl = rt(&rm, [p[0], p[1], p[2]]);
                         let ol = p[3] - (p[0] * t[0] + p[1] * t[1] + p[2] * t[2]);
                         s.undecided.push([nl[0], nl[1], nl[2], ol]);
                     }
@@ -177,7 +193,7 @@ fn kernel(
                         }
                         continue;
                     }
-                    let al = [0, 1, 2].map(|j| rm[0][j] * a[0] + rm[1][j] * a[1] + rm[2][j] * a[2]);
+                    let al = rt(&rm, a);
                     let bl = b - (a[0] * t[0] + a[1] * t[1] + a[2] * t[2]);
                     let kf = active as f64;
                     let mut acc = [0.0f64; 8];
@@ -206,7 +222,7 @@ fn kernel(
                 let (h, top) = (&mut s.h[..n], &mut s.top[..n]);
                 if active > 0 {
                     // A . (R c + t) - B = (R^T A) . c - (B - A . t)
-                    let al = [0, 1, 2].map(|j| rm[0][j] * a[0] + rm[1][j] * a[1] + rm[2][j] * a[2]);
+                    let al = rt(&rm, a);
                     let bl = b - (a[0] * t[0] + a[1] * t[1] + a[2] * t[2]);
                     let kf = active as f64;
                     for j in 0..n {
