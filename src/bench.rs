@@ -464,6 +464,22 @@ pub struct CostBenchRow {
     pub gb_per_s: f64,
 }
 
+/// A seeded random frame pose in the workspace: any turn, within 0.6 m of the base in
+/// x and y, 0 to 1 m up.
+pub fn random_pose(rng: &mut Rng) -> crate::batch::PackedPose {
+    let rot = nalgebra::Rotation3::from_euler_angles(
+        rng.uniform(-3.1, 3.1),
+        rng.uniform(-1.5, 1.5),
+        rng.uniform(-3.1, 3.1),
+    );
+    let t = nalgebra::Translation3::new(
+        rng.uniform(-0.6, 0.6),
+        rng.uniform(-0.6, 0.6),
+        rng.uniform(0.0, 1.0),
+    );
+    crate::batch::PackedPose::from_pose(&crate::robot::Pose::from_parts(t, rot))
+}
+
 /// The frames a random batch spreads its spheres over (like an arm's moving frames).
 pub const RANDOM_FRAMES: usize = 8;
 
@@ -492,17 +508,7 @@ pub fn random_cost_case(
     let mut batch =
         crate::batch::Batch::zeros(grasps, samples, crate::batch::SphereTable::new(&per_frame));
     for p in batch.poses.iter_mut() {
-        let rot = nalgebra::Rotation3::from_euler_angles(
-            rng.uniform(-3.1, 3.1),
-            rng.uniform(-1.5, 1.5),
-            rng.uniform(-3.1, 3.1),
-        );
-        let t = nalgebra::Translation3::new(
-            rng.uniform(-0.6, 0.6),
-            rng.uniform(-0.6, 0.6),
-            rng.uniform(0.0, 1.0),
-        );
-        *p = crate::batch::PackedPose::from_pose(&crate::robot::Pose::from_parts(t, rot));
+        *p = random_pose(&mut rng);
     }
     let planes: Vec<Vec<[f64; 4]>> = (0..boxes)
         .map(|_| {

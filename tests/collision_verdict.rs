@@ -21,6 +21,20 @@ const READY: [f64; 7] = [
     std::f64::consts::FRAC_PI_4,
 ];
 
+/// The box collision reference, its box's planes and its polytope for GJK.
+fn reference_box() -> (serde_json::Value, Vec<[f64; 4]>, ObstacleShape) {
+    let r = reference("panda_box_collision_reference.json");
+    let c = f64s(&r["box"]["center"]);
+    let h = f64s(&r["box"]["half_extents"]);
+    let planes = box_planes(
+        [c[0], c[1], c[2]],
+        [2.0 * h[0], 2.0 * h[1], 2.0 * h[2]],
+        &Rotation3::identity(),
+    );
+    let shape = ObstacleShape::from_planes(&planes, Vector3::zeros(), 3.0).unwrap();
+    (r, planes, shape)
+}
+
 /// `base_from_link` of every link of `chain` at `q`.
 fn link_poses(chain: &Chain, q: &[f64]) -> Vec<Pose> {
     let mut data = chain.data();
@@ -101,15 +115,7 @@ fn fitted_overshoot_is_measured_not_assumed() {
 #[test]
 fn narrow_phase_matches_the_reference_distances_on_200_configurations() {
     let chain = panda();
-    let r = reference("panda_box_collision_reference.json");
-    let c = f64s(&r["box"]["center"]);
-    let h = f64s(&r["box"]["half_extents"]);
-    let planes = box_planes(
-        [c[0], c[1], c[2]],
-        [2.0 * h[0], 2.0 * h[1], 2.0 * h[2]],
-        &Rotation3::identity(),
-    );
-    let shape = ObstacleShape::from_planes(&planes, Vector3::zeros(), 3.0).unwrap();
+    let (r, planes, shape) = reference_box();
     let set = BodyPointSet::new(&chain, &BodyPointParams::default()).unwrap();
     let (mut worst, mut checked, mut colliding) = (0.0f64, 0, 0);
     let mut missed = 0;
@@ -184,15 +190,7 @@ fn narrow_phase_matches_the_reference_distances_on_200_configurations() {
 fn narrow_phase_rejects_a_wrong_link_frame() {
     // the comparison above can fail: move one link's hull by 5 cm and distances disagree
     let chain = panda();
-    let r = reference("panda_box_collision_reference.json");
-    let c = f64s(&r["box"]["center"]);
-    let h = f64s(&r["box"]["half_extents"]);
-    let planes = box_planes(
-        [c[0], c[1], c[2]],
-        [2.0 * h[0], 2.0 * h[1], 2.0 * h[2]],
-        &Rotation3::identity(),
-    );
-    let shape = ObstacleShape::from_planes(&planes, Vector3::zeros(), 3.0).unwrap();
+    let (r, _, shape) = reference_box();
     let mut worst: f64 = 0.0;
     for s in r["samples"].as_array().unwrap() {
         let q = f64s(&s["q"]);

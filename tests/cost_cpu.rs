@@ -161,16 +161,7 @@ fn posed_frames_give_eq_11_13_exactly_as_brute_force_and_a_wrong_plane_shows() {
     // rotated frames carrying many spheres, boxes near and far: the kernel's bound
     // decisions (linear planes, straddled planes) must add up to the brute-force cost
     let (batch, packed) = postgrasp::bench::random_cost_case(40, 30, 48, 6, 11);
-    let obs: Vec<Vec<[f64; 4]>> = packed
-        .ranges
-        .iter()
-        .map(|r| {
-            packed.planes[r.first as usize..(r.first + r.count) as usize]
-                .iter()
-                .map(|p| [p.nx as f64, p.ny as f64, p.nz as f64, p.o as f64])
-                .collect()
-        })
-        .collect();
+    let obs = postgrasp::cost::cpu::widen(&packed, 0).planes;
     let delta = 0.01;
     let batch = Arc::new(batch);
     let got = CpuBackend::new()

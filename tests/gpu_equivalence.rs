@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use postgrasp::batch::{Batch, PackedObstacles, PackedPoint, PackedPose, SphereTable};
+use postgrasp::batch::{Batch, PackedObstacles, PackedPoint, SphereTable};
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
 use postgrasp::cost::{CostBackend, CostParams, RowCost};
@@ -48,17 +48,7 @@ fn random_case(
     }
     let mut batch = Batch::zeros(rows, steps, SphereTable::new(&per_frame));
     for p in batch.poses.iter_mut() {
-        let rot = nalgebra::Rotation3::from_euler_angles(
-            rng.uniform(-3.1, 3.1),
-            rng.uniform(-1.5, 1.5),
-            rng.uniform(-3.1, 3.1),
-        );
-        let t = nalgebra::Translation3::new(
-            rng.uniform(-0.6, 0.6),
-            rng.uniform(-0.6, 0.6),
-            rng.uniform(0.0, 1.0),
-        );
-        *p = PackedPose::from_pose(&postgrasp::robot::Pose::from_parts(t, rot));
+        *p = postgrasp::bench::random_pose(rng);
     }
     let mut obs = Vec::new();
     for _ in 0..boxes {
