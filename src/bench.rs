@@ -274,10 +274,10 @@ pub struct BackendRun {
     pub upload_s: f64,
     pub kernel_s: f64,
     pub readback_s: f64,
-    /// The narrow phase on the flagged rows (CPU), its rows and GJK tests.
+    /// The narrow phase on the flagged rows (CPU), its rows and hull tests.
     pub narrow_s: f64,
     pub narrow_rows: usize,
-    pub narrow_gjk: u64,
+    pub narrow_hull_tests: u64,
     pub rank_s: f64,
     /// parse + IK + pack + sampling check + upload + kernel + readback + narrow + rank.
     pub end_to_end_s: f64,
@@ -401,7 +401,7 @@ pub fn pipeline_bench(
             readback_s: st.readback_s,
             narrow_s: narrow,
             narrow_rows: stats.rows,
-            narrow_gjk: stats.gjk,
+            narrow_hull_tests: stats.hull_tests,
             rank_s: rank,
             end_to_end_s: end,
             grasps_per_s: o.grasps as f64 / end,

@@ -33,9 +33,10 @@ pub struct NarrowStats {
     pub rows: usize,
     /// Flagged (step, link, obstacle) triples looked at.
     pub pairs: u64,
-    /// Of those, decided by GJK on the hulls (the rest had a sphere centre, which lies
-    /// inside the hull, inside the obstacle: certain contact; or a link without hulls).
-    pub gjk: u64,
+    /// Of those, decided on the hulls (quick vertex and face tests, then GJK); the rest
+    /// had a sphere centre, which lies inside its hull, inside the obstacle (certain
+    /// contact), or a link without hulls.
+    pub hull_tests: u64,
     /// Seconds.
     pub seconds: f64,
 }
@@ -101,7 +102,7 @@ pub fn refine(
         c.first_collision = v.first;
         c.min_clearance = v.min_clearance;
         stats.pairs += v.pairs;
-        stats.gjk += v.gjk;
+        stats.hull_tests += v.hull_tests;
     }
     stats.seconds = t.elapsed().as_secs_f64();
     Ok(stats)
@@ -112,7 +113,7 @@ struct RowVerdict {
     first: Option<CollisionIndex>,
     min_clearance: f64,
     pairs: u64,
-    gjk: u64,
+    hull_tests: u64,
 }
 
 /// A link without collision hulls: its sphere's flag stands.
@@ -151,7 +152,7 @@ impl Ctx<'_> {
             first: None,
             min_clearance: f64::INFINITY,
             pairs: 0,
-            gjk: 0,
+            hull_tests: 0,
         };
         // per step: flagged (first point, obstacle, link, certain) over all obstacles,
         // where `certain` says a flagged sphere's centre (inside its hull) is inside
@@ -255,7 +256,7 @@ impl Ctx<'_> {
                 let hit = if certain || no_hulls(scene, li) {
                     true
                 } else {
-                    v.gjk += 1;
+                    v.hull_tests += 1;
                     if !posed {
                         scene
                             .chain

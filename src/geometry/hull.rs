@@ -1,7 +1,7 @@
 //! Convex hulls of link geometry: vertices, outward face planes and parry3d's
 //! polyhedron for GJK, all in the frame the points were given in (m).
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::shape::ConvexPolyhedron;
 
@@ -138,18 +138,5 @@ impl ConvexHull {
     /// The mean of the vertices (inside the hull).
     pub fn centroid(&self) -> Vector3<f64> {
         self.vertices.iter().sum::<Vector3<f64>>() / self.vertices.len() as f64
-    }
-
-    /// The hull with every vertex moved by `to_from_this`.
-    pub fn transformed(&self, to_from_this: &crate::robot::Pose) -> Result<ConvexHull, String> {
-        let pts: Vec<[f64; 3]> = self
-            .vertices
-            .iter()
-            .map(|v| {
-                let p = to_from_this * Point3::from(*v);
-                [p.x, p.y, p.z]
-            })
-            .collect();
-        ConvexHull::from_points(&pts)
     }
 }
