@@ -1,4 +1,5 @@
-//! `sweep` with the GPU backend equals the CPU backend on every example scene.
+//! `sweep` with the GPU backend equals the CPU backend on every example scene: the cost
+//! (broad phase on the GPU) within the tolerance, the verdict (narrow phase) exactly.
 
 use std::path::PathBuf;
 
@@ -29,6 +30,7 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
         "peg_push.toml",
         "peg_rotate.toml",
         "pick_place.toml",
+        "table_mount.toml",
     ] {
         let scene = Scene::load(&dir.join(name)).unwrap();
         let c = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
