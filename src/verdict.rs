@@ -80,6 +80,9 @@ pub fn refine(
         .collect();
     // the planes exactly as the backends saw them: the packed f32 values, widened
     let wide = crate::cost::cpu::widen(packed, 0).planes;
+    let points = &scene.body_points.points;
+    let inside_hull: Vec<bool> = points.iter().map(|p| p.inside_hull).collect();
+    let inner: Vec<f64> = points.iter().map(|p| p.inner_radius).collect();
     let ctx = Ctx {
         scene,
         prepared,
@@ -87,6 +90,8 @@ pub fn refine(
         packed,
         shapes: &shapes,
         point_link: &point_link,
+        inside_hull: &inside_hull,
+        inner: &inner,
     };
     let results: Vec<(usize, RowVerdict)> = rows
         .par_iter()
@@ -129,6 +134,9 @@ struct Ctx<'a> {
     packed: &'a PackedObstacles,
     shapes: &'a [ObstacleShape],
     point_link: &'a [usize],
+    /// Per body point: inside its hull, and its inner ball's radius (m).
+    inside_hull: &'a [bool],
+    inner: &'a [f64],
 }
 
 impl Ctx<'_> {
@@ -140,6 +148,8 @@ impl Ctx<'_> {
             packed,
             shapes,
             point_link,
+            inside_hull,
+            inner,
         } = *self;
         let batch = &prepared.batch;
         let steps = batch.steps;
@@ -161,12 +171,6 @@ impl Ctx<'_> {
         // flagged pairs that do not touch, for the clearance of a row that stays free
         let mut near: Vec<(crate::robot::Pose, usize, usize)> = Vec::new();
         let mut undecided: Vec<[f64; 4]> = Vec::new();
-        let inside_hull: Vec<bool> = scene
-            .body_points
-            .points
-            .iter()
-            .map(|p| p.inside_hull)
-            .collect();
         for k in 0..steps {
             flagged.clear();
             for (i, obstacle) in wide.iter().enumerate() {
@@ -219,7 +223,13 @@ impl Ctx<'_> {
                             top = top.max(dh);
                         }
                         if h <= 0.0 {
-                            let centre_in = top + rr <= 0.0 && inside_hull[j];
+                            // certain: the centre (inside its hull) is inside the
+                            // obstacle, or a box lies within the centre's inner ball
+                            let centre_in = inside_hull[j]
+                                && (top + rr <= 0.0
+                                    || shapes[i]
+                                        .box_distance(pose.apply([x, y, z]))
+                                        .is_some_and(|d| d <= inner[j]));
                             let li = point_link[j];
                             match flagged.iter_mut().find(|x| x.1 == i && x.2 == li) {
                                 Some(x) => x.3 |= centre_in,

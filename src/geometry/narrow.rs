@@ -24,6 +24,57 @@ pub struct ObstacleShape {
     /// separating-plane tests before GJK.
     planes: Vec<[f64; 4]>,
     vertices: Vec<Vector3<f64>>,
+    /// For a box (three orthogonal pairs of opposite planes), for exact point distances.
+    as_box: Option<BoxFrame>,
+}
+
+/// A box: centre (m), unit axes, half sizes (m).
+type BoxFrame = ([f64; 3], [[f64; 3]; 3], [f64; 3]);
+
+/// A box's centre, unit axes and half sizes, when `planes` are three orthogonal pairs
+/// of opposite planes.
+fn box_of(planes: &[[f64; 4]]) -> Option<BoxFrame> {
+    if planes.len() != 6 {
+        return None;
+    }
+    let dot = |a: &[f64; 4], b: &[f64; 4]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let mut used = [false; 6];
+    let mut axes = Vec::new();
+    for i in 0..6 {
+        if used[i] {
+            continue;
+        }
+        let j = (i + 1..6).find(|&j| !used[j] && dot(&planes[i], &planes[j]) < -1.0 + 1e-9)?;
+        used[i] = true;
+        used[j] = true;
+        let (a, b) = (planes[i], planes[j]);
+        // n . x <= a3 and -n . x <= b3: the slab -b3 <= n . x <= a3
+        let half = 0.5 * (a[3] + b[3]);
+        if half < 0.0 {
+            return None;
+        }
+        axes.push(([a[0], a[1], a[2]], 0.5 * (a[3] - b[3]), half));
+    }
+    for x in 0..3 {
+        for y in x + 1..3 {
+            let (u, v) = (axes[x].0, axes[y].0);
+            if (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]).abs() > 1e-9 {
+                return None;
+            }
+        }
+    }
+    // centre: the point whose projection on each axis is the slab's middle
+    let mut c = [0.0; 3];
+    for (n, mid, _) in &axes {
+        for k in 0..3 {
+            c[k] += n[k] * mid;
+        }
+    }
+    Some((
+        c,
+        [axes[0].0, axes[1].0, axes[2].0],
+        [axes[0].2, axes[1].2, axes[2].2],
+    ))
 }
 
 impl std::fmt::Debug for ObstacleShape {
@@ -90,6 +141,7 @@ impl ObstacleShape {
                 poly: None,
                 planes: all,
                 vertices,
+                as_box: None,
             });
         }
         // a flat remainder (a zero-thickness obstacle) has no hull: nothing to hit
@@ -97,6 +149,7 @@ impl ObstacleShape {
             poly: ConvexPolyhedron::from_convex_hull(&verts),
             planes: all,
             vertices,
+            as_box: box_of(planes),
         })
     }
 }
@@ -147,6 +200,23 @@ fn quick_test(hull: &ConvexHull, world_from_link: &Pose, obstacle: &ObstacleShap
         return Some(false);
     }
     None
+}
+
+impl ObstacleShape {
+    /// The exact distance (m) from `p` (world) to the obstacle when it is a box; `None`
+    /// for other shapes.
+    pub fn box_distance(&self, p: [f64; 3]) -> Option<f64> {
+        let (c, axes, half) = self.as_box.as_ref()?;
+        let d = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+        let mut s = 0.0;
+        for (n, h) in axes.iter().zip(half) {
+            let e = (n[0] * d[0] + n[1] * d[1] + n[2] * d[2]).abs() - h;
+            if e > 0.0 {
+                s += e * e;
+            }
+        }
+        Some(s.sqrt())
+    }
 }
 
 fn to_parry(p: &Pose) -> PPose {

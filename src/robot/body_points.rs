@@ -95,6 +95,9 @@ pub struct BodyPoint {
     /// The point lies inside one of its link's collision hulls (every fitted centre
     /// does), so the point inside an obstacle means the link touches it.
     pub inside_hull: bool,
+    /// The radius of the largest ball about the point inside that hull (m; 0 outside):
+    /// an obstacle within it of the point touches the link.
+    pub inner_radius: f64,
 }
 
 /// How the fitted spheres of one link came out.
@@ -253,6 +256,11 @@ impl BodyPointSet {
                 moving: l.moving,
                 in_moving,
                 inside_hull: l.hulls.iter().any(|h| h.hull.depth(&off.coords) >= 0.0),
+                inner_radius: l
+                    .hulls
+                    .iter()
+                    .map(|h| h.hull.depth(&off.coords))
+                    .fold(0.0, f64::max),
             });
         }
         // grouped by carrying frame (the base, then each moving frame), so a packed batch
