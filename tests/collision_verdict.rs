@@ -575,3 +575,25 @@ fn collada_meshes_and_flat_meshes_are_clear_errors_and_skip_is_a_warning() {
         s.warnings
     );
 }
+
+#[test]
+fn box_distance_is_exact_and_only_for_boxes() {
+    let rot = Rotation3::from_euler_angles(0.3, -0.2, 0.9);
+    let planes = box_planes([0.5, -0.1, 0.3], [0.2, 0.4, 0.1], &rot);
+    let b = ObstacleShape::from_planes(&planes, Vector3::zeros(), 3.0).unwrap();
+    // a point off a corner by (0.03, 0.04, 0) in the box frame: 0.05 m away
+    let local = Vector3::new(0.1 + 0.03, 0.2 + 0.04, 0.0);
+    let p = Vector3::new(0.5, -0.1, 0.3) + rot * local;
+    let d = b.box_distance([p.x, p.y, p.z]).unwrap();
+    assert!((d - 0.05).abs() < 1e-12, "{d}");
+    // inside: 0
+    assert_eq!(b.box_distance([0.5, -0.1, 0.3]), Some(0.0));
+    // a wedge (two planes) is no box
+    let wedge = ObstacleShape::from_planes(
+        &[[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0]],
+        Vector3::zeros(),
+        3.0,
+    )
+    .unwrap();
+    assert_eq!(wedge.box_distance([1.0, 0.0, 1.0]), None);
+}
