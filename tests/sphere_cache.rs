@@ -21,9 +21,9 @@ fn fits_are_cached_on_disk_and_a_damaged_cache_is_refit() {
         .collect();
     let hull = ConvexHull::from_points(&pts).unwrap();
     let params = SphereFitParams::default();
-    let fresh = fit_hull(&hull, &params);
+    let fresh = fit_hull(&hull, &params).unwrap();
     assert!(fresh.overshoot <= params.tolerance + 1e-12);
-    let cached = fit_hull_cached(&hull, &params);
+    let cached = fit_hull_cached(&hull, &params).unwrap();
     assert_eq!(cached, fresh, "deterministic");
     let files: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert_eq!(files.len(), 1, "one cache file");
@@ -35,10 +35,17 @@ fn fits_are_cached_on_disk_and_a_damaged_cache_is_refit() {
         tolerance: 0.02,
         ..params
     };
-    let l = fit_hull_cached(&hull, &looser);
+    let l = fit_hull_cached(&hull, &looser).unwrap();
     assert!(l.spheres.len() <= fresh.spheres.len());
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
     // a damaged file is ignored (the in-memory copy aside, a new process refits)
     std::fs::write(&file, "{ not json").unwrap();
-    assert_eq!(fit_hull(&hull, &params), fresh);
+    assert_eq!(fit_hull(&hull, &params).unwrap(), fresh);
+    // a hull far too big for its tolerance is an error, not a memory blow-up
+    let huge: Vec<[f64; 3]> = pts
+        .iter()
+        .map(|p| [p[0] * 400.0, p[1] * 400.0, p[2] * 100.0])
+        .collect();
+    let e = fit_hull(&ConvexHull::from_points(&huge).unwrap(), &params).unwrap_err();
+    assert!(e.contains("raise body_points.tolerance"), "{e}");
 }

@@ -159,10 +159,17 @@ impl BodyPointSet {
                     .enumerate()
                     .flat_map(|(li, l)| l.hulls.iter().map(move |h| (li, h)))
                     .collect();
-                let fitted: Vec<_> = pieces
+                let fitted: Vec<super::spheres::HullFit> = pieces
                     .par_iter()
-                    .map(|(_, h)| fit_hull_cached(&h.hull, fp))
-                    .collect();
+                    .map(|(li, h)| {
+                        fit_hull_cached(&h.hull, fp).map_err(|m| {
+                            Error::BodyPoints(format!(
+                                "link '{}' ({}): {m}",
+                                chain.links[*li].name, h.source
+                            ))
+                        })
+                    })
+                    .collect::<Result<_>>()?;
                 for ((li, _), f) in pieces.iter().zip(&fitted) {
                     for s in &f.spheres {
                         raw.push((*li, Point3::from(s.centre), Some(s.radius)));
@@ -200,7 +207,10 @@ impl BodyPointSet {
                     }
                     // meshes: the centres of their fitted spheres
                     for h in l.hulls.iter().filter(|h| !h.is_primitive()) {
-                        let f = fit_hull_cached(&h.hull, &SphereFitParams::default());
+                        let f =
+                            fit_hull_cached(&h.hull, &SphereFitParams::default()).map_err(|m| {
+                                Error::BodyPoints(format!("link '{}' ({}): {m}", l.name, h.source))
+                            })?;
                         raw.extend(f.spheres.iter().map(|s| (li, Point3::from(s.centre), None)));
                     }
                 }

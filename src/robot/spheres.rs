@@ -194,11 +194,12 @@ impl SampleGrid {
     }
 }
 
-/// Fit spheres to one hull (not cached; see [`fit_hull_cached`]).
-pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> HullFit {
-    // surface sample spacing, coarser for huge hulls (it stays below the tolerance)
-    let area: f64 = hull
-        .triangles
+/// Fit spheres to one hull (not cached; see [`fit_hull_cached`]). Errors for bad
+/// parameters and for a hull too large for the tolerance (more than 60,000 surface
+/// samples at a spacing of 0.9 tolerance).
+/// Surface samples [`surface_samples`] would make at `spacing`.
+fn sample_count(hull: &ConvexHull, spacing: f64) -> f64 {
+    hull.triangles
         .iter()
         .map(|t| {
             let (a, b, c) = (
@@ -206,12 +207,28 @@ pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> HullFit {
                 hull.vertices[t[1] as usize],
                 hull.vertices[t[2] as usize],
             );
-            0.5 * (b - a).cross(&(c - a)).norm()
+            let longest = (b - a).norm().max((c - b).norm()).max((a - c).norm());
+            let n = (longest / spacing).ceil().max(1.0);
+            0.5 * (n + 1.0) * (n + 2.0)
         })
-        .sum();
+        .sum()
+}
+
+pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> Result<HullFit, String> {
+    params.validate()?;
+    // surface sample spacing, coarser for huge hulls (it stays below the tolerance)
     let mut spacing = params.sample_spacing;
-    while area / (0.4 * spacing * spacing) > MAX_SAMPLES as f64 && spacing < 0.9 * params.tolerance
-    {
+    while sample_count(hull, spacing) > MAX_SAMPLES as f64 {
+        if spacing >= 0.9 * params.tolerance {
+            let (lo, hi) = hull.aabb();
+            return Err(format!(
+                "a hull of {:.2} x {:.2} x {:.2} m needs more than {MAX_SAMPLES} surface samples at a {} m tolerance: raise body_points.tolerance",
+                hi.x - lo.x,
+                hi.y - lo.y,
+                hi.z - lo.z,
+                params.tolerance
+            ));
+        }
         spacing = (spacing * 1.25).min(0.9 * params.tolerance);
     }
     let eps = spacing / 3f64.sqrt();
@@ -355,7 +372,7 @@ pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> HullFit {
             });
         }
     }
-    HullFit { spheres, overshoot }
+    Ok(HullFit { spheres, overshoot })
 }
 
 /// FNV-1a over the hull's vertices and the parameters: the cache key.
@@ -414,12 +431,12 @@ fn memory() -> &'static Mutex<HashMap<u64, HullFit>> {
 
 /// [`fit_hull`], cached by hull content and parameters (in memory, then on disk). A
 /// cache that cannot be read or written is ignored: the fit is redone.
-pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> HullFit {
+pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> Result<HullFit, String> {
     let k = key(hull, params);
     if let Ok(m) = memory().lock()
         && let Some(f) = m.get(&k)
     {
-        return f.clone();
+        return Ok(f.clone());
     }
     let file = cache_dir().map(|d| d.join(format!("spheres-{k:016x}.json")));
     let from_disk = file.as_ref().and_then(|f| {
@@ -443,7 +460,7 @@ pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> HullFit {
     let fit = match from_disk {
         Some(f) => f,
         None => {
-            let f = fit_hull(hull, params);
+            let f = fit_hull(hull, params)?;
             if let Some(path) = &file {
                 let c = CacheFile {
                     version: FIT_VERSION,
@@ -470,5 +487,5 @@ pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> HullFit {
     if let Ok(mut m) = memory().lock() {
         m.insert(k, fit.clone());
     }
-    fit
+    Ok(fit)
 }
