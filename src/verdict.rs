@@ -173,7 +173,9 @@ impl Ctx<'_> {
         let mut undecided: Vec<[f64; 4]> = Vec::new();
         for k in 0..steps {
             flagged.clear();
-            for (i, obstacle) in wide.iter().enumerate() {
+            // once the row has its first collision, a later step needs only one contact
+            let any_contact = v.first.is_some();
+            'scan: for (i, obstacle) in wide.iter().enumerate() {
                 for (f, fr) in batch.table.frames.iter().enumerate() {
                     if fr.count == 0 {
                         continue;
@@ -235,6 +237,9 @@ impl Ctx<'_> {
                                 Some(x) => x.3 |= centre_in,
                                 None => flagged.push((j, i, li, centre_in)),
                             }
+                            if any_contact && centre_in {
+                                break 'scan;
+                            }
                         } else {
                             v.min_clearance = v.min_clearance.min(top.max(0.0));
                         }
@@ -255,7 +260,12 @@ impl Ctx<'_> {
                 .copied();
             let mut posed = false;
             let mut hit_at: Option<(usize, usize)> = None;
-            for &(j, i, li, certain) in &flagged {
+            // a later step with a certain contact is decided: no hull test
+            let decided = any_contact && certain_first.is_some();
+            if decided {
+                hit_at = certain_first.map(|c| (c.0, c.1));
+            }
+            for &(j, i, li, certain) in flagged.iter().filter(|_| !decided) {
                 if let Some(c) = certain_first
                     && (j, i) > (c.0, c.1)
                 {
