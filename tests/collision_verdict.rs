@@ -221,6 +221,10 @@ fn still_scene(q: &[f64], extra: &str) -> String {
     let t = tcp.translation.vector;
     let quat = nalgebra::UnitQuaternion::from_rotation_matrix(&tcp.rotation);
     let urdf = root().join("assets/robots/panda/panda.urdf");
+    let pose = format!(
+        "{{ xyz = [{}, {}, {}], quat = [{}, {}, {}, {}] }}",
+        t.x, t.y, t.z, quat.i, quat.j, quat.k, quat.w
+    );
     format!(
         r#"
 [robot]
@@ -229,10 +233,7 @@ base = "panda_link0"
 tip = "panda_hand_tcp"
 
 [trajectory]
-poses = [
-  {{ xyz = [{}, {}, {}], quat = [{}, {}, {}, {}] }},
-  {{ xyz = [{}, {}, {}], quat = [{}, {}, {}, {}] }},
-]
+poses = [{pose}, {pose}]
 
 [[grasps]]
 name = "still"
@@ -246,20 +247,6 @@ check = false
 {extra}
 "#,
         urdf.display(),
-        t.x,
-        t.y,
-        t.z,
-        quat.i,
-        quat.j,
-        quat.k,
-        quat.w,
-        t.x,
-        t.y,
-        t.z,
-        quat.i,
-        quat.j,
-        quat.k,
-        quat.w,
         q.iter()
             .map(|v| v.to_string())
             .collect::<Vec<_>>()
