@@ -369,19 +369,17 @@ impl BodyPointSet {
                 .flat_map(|s| s.surface_samples(spacing))
                 .chain(mesh_samples)
                 .collect();
-            {
-                for p in samples {
-                    let pm = l.moving_from_link * p;
-                    let (best, d) = group
-                        .iter()
-                        .map(|&i| (i, (self.points[i].in_moving - pm).norm()))
-                        .fold(
-                            (usize::MAX, f64::INFINITY),
-                            |b, x| if x.1 < b.1 { x } else { b },
-                        );
-                    if d > r[best] {
-                        r[best] = d;
-                    }
+            for p in samples {
+                let pm = l.moving_from_link * p;
+                let (best, d) = group
+                    .iter()
+                    .map(|&i| (i, (self.points[i].in_moving - pm).norm()))
+                    .fold(
+                        (usize::MAX, f64::INFINITY),
+                        |b, x| if x.1 < b.1 { x } else { b },
+                    );
+                if d > r[best] {
+                    r[best] = d;
                 }
             }
         }

@@ -352,8 +352,7 @@ impl Chain {
                                 hull,
                                 source: filename.clone(),
                             }),
-                            Err(e) if missing == MissingMeshes::Skip => {
-                                let _ = e;
+                            Err(_) if missing == MissingMeshes::Skip => {
                                 skipped.push((link.to_string(), filename.clone()));
                             }
                             Err(e) => return Err(e),

@@ -249,7 +249,7 @@ pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> Result<HullFit, 
 
     let mut uncovered = vec![true; samples.len()];
     let mut left = samples.len();
-    let count = |i: usize, unc: &[bool], c: &Vector3<f64>, r: f64| -> usize {
+    let count = |unc: &[bool], c: &Vector3<f64>, r: f64| -> usize {
         let mut n = 0;
         let r2 = r * r;
         grid.around(c, r, |s| {
@@ -257,12 +257,11 @@ pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> Result<HullFit, 
                 n += 1;
             }
         });
-        let _ = i;
         n
     };
     let initial: Vec<usize> = (0..candidates.len())
         .into_par_iter()
-        .map(|i| count(i, &uncovered, &candidates[i], depth[i] + reach))
+        .map(|i| count(&uncovered, &candidates[i], depth[i] + reach))
         .collect();
     let mut heap: BinaryHeap<(usize, std::cmp::Reverse<usize>)> = initial
         .iter()
@@ -279,7 +278,7 @@ pub fn fit_hull(hull: &ConvexHull, params: &SphereFitParams) -> Result<HullFit, 
             if n == 0 {
                 break None;
             }
-            let now = count(i, &uncovered, &candidates[i], depth[i] + reach);
+            let now = count(&uncovered, &candidates[i], depth[i] + reach);
             let next = heap.peek().map(|t| t.0).unwrap_or(0);
             if now >= next && now > 0 {
                 break Some((candidates[i], depth[i] + reach, depth[i]));
