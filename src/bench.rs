@@ -329,21 +329,22 @@ pub fn pipeline_bench(
     backends: &mut [&mut dyn crate::cost::CostBackend],
     scaling: bool,
 ) -> crate::Result<PipelineReport> {
-    let dir =
-        std::env::temp_dir().join(format!("postgrasp-bench-{}-{}", std::process::id(), o.seed));
-    std::fs::create_dir_all(&dir).map_err(|source| crate::Error::Io {
-        path: dir.clone(),
-        source,
-    })?;
-    let path = write_synthetic_scene(&dir, o).map_err(|source| crate::Error::Io {
-        path: dir.clone(),
-        source,
+    if o.grasps == 0 || o.samples < 2 || o.boxes == 0 {
+        return Err(crate::Error::Invalid(format!(
+            "bench: --grasps {} --steps {} --boxes {}: need at least 1 grasp, 2 samples and 1 box",
+            o.grasps, o.samples, o.boxes
+        )));
+    }
+    let dir = TempDir::new("bench")?;
+    let path = write_synthetic_scene(dir.path(), o).map_err(|cause| crate::Error::Write {
+        path: dir.path().to_path_buf(),
+        cause,
     })?;
     let t = Instant::now();
     let scene = crate::scene::Scene::load(&path)?;
     let parse = t.elapsed().as_secs_f64();
-    let _ = std::fs::remove_dir_all(&dir);
-    let prepared = crate::sweep::prepare(&scene, &crate::sweep::SweepOptions::default());
+    drop(dir);
+    let prepared = crate::sweep::prepare(&scene, &crate::sweep::SweepOptions::default())?;
     let mut shared = indexmap::IndexMap::new();
     shared.insert("parse".to_string(), parse);
     for k in ["ik", "pack", "sampling"] {
@@ -578,5 +579,51 @@ pub fn cost_row(
         samples_per_s: (batch.rows * batch.steps) as f64 / (kernel + readback).max(1e-12),
         plane_evaluations_per_s: evals / kernel.max(1e-12),
         gb_per_s: std::mem::size_of_val(batch.poses.as_slice()) as f64 / kernel.max(1e-12) / 1e9,
+    }
+}
+
+/// A temporary folder under the system's, removed when dropped (errors and panics
+/// included). Folders left by killed runs (their process gone) are removed on creation.
+pub struct TempDir(std::path::PathBuf);
+
+impl TempDir {
+    /// `postgrasp-<what>-<pid>-<n>` under the system temporary folder.
+    pub fn new(what: &str) -> crate::Result<Self> {
+        static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let base = std::env::temp_dir();
+        let prefix = format!("postgrasp-{what}-");
+        if let Ok(entries) = std::fs::read_dir(&base) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let pid = name
+                    .strip_prefix(&prefix)
+                    .and_then(|r| r.split('-').next())
+                    .and_then(|p| p.parse::<u32>().ok());
+                if let Some(pid) = pid
+                    && pid != std::process::id()
+                    && std::path::Path::new("/proc/self").exists()
+                    && !std::path::Path::new(&format!("/proc/{pid}")).exists()
+                {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
+        let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = base.join(format!("{prefix}{}-{n}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|cause| crate::Error::Write {
+            path: dir.clone(),
+            cause,
+        })?;
+        Ok(Self(dir))
+    }
+
+    pub fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
     }
 }

@@ -2,6 +2,16 @@
 
 use std::path::PathBuf;
 
+/// An OS error as people read it: "No such file or directory", without Rust's
+/// "(os error 2)" suffix.
+fn os_message(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.rfind(" (os error ") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}
+
 /// Result alias used throughout the library.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -9,12 +19,21 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {}", path.display(), os_message(cause))]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
+    /// A file or folder could not be written (nothing half-written is left).
+    #[error("{}: cannot write: {}", path.display(), os_message(cause))]
+    Write {
+        path: PathBuf,
+        cause: std::io::Error,
+    },
+    /// A run would need more memory than its budget: the estimate, and the keys or
+    /// flags that drive it.
+    #[error("{0}")]
+    TooLarge(String),
     /// The URDF is not well-formed XML or misses required elements.
     #[error("{origin}: malformed URDF: {message}")]
     MalformedUrdf { origin: String, message: String },

@@ -12,6 +12,7 @@ pub mod bench;
 pub mod cost;
 pub mod ik;
 pub mod live;
+pub mod memory;
 pub mod report;
 pub mod rng;
 pub mod scene;

@@ -33,7 +33,9 @@ pub struct Frame {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FrameResult {
     pub t: f64,
-    /// Best grasp (lowest cost among feasible; ties by index).
+    /// Best grasp (lowest cost among feasible; ties by number): 0-based here, from 1
+    /// in JSON.
+    #[serde(with = "crate::report::numbering::option")]
     pub best: Option<usize>,
     pub best_name: Option<String>,
     /// Cost of every grasp (its best branch); null when infeasible.
@@ -68,6 +70,13 @@ fn parse_update(nums: &[f64], planes: bool) -> std::result::Result<ObstacleUpdat
                 nums.len()
             ));
         }
+        if nums.len() / 4 > crate::geometry::MAX_NARROW_PLANES {
+            return Err(format!(
+                "{} planes: an obstacle takes at most {}",
+                nums.len() / 4,
+                crate::geometry::MAX_NARROW_PLANES
+            ));
+        }
         let rows: Vec<[f64; 4]> = nums.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         return normalise_planes(&rows).map(ObstacleUpdate::Planes);
     }
@@ -77,6 +86,7 @@ fn parse_update(nums: &[f64], planes: bool) -> std::result::Result<ObstacleUpdat
             nums.len()
         ));
     }
+    crate::robot::check_coordinates(&[nums[0], nums[1], nums[2]])?;
     let rot =
         quat_rotation([nums[3], nums[4], nums[5], nums[6]]).ok_or("zero-length quaternion")?;
     Ok(ObstacleUpdate::Pose(Pose::from_parts(
@@ -85,13 +95,18 @@ fn parse_update(nums: &[f64], planes: bool) -> std::result::Result<ObstacleUpdat
     )))
 }
 
+/// Longest JSON line `live --stdin` reads (bytes): a frame of many obstacles with
+/// [`crate::geometry::MAX_NARROW_PLANES`] planes each fits easily; a longer line is
+/// answered with an error and skipped.
+pub const MAX_LINE_BYTES: usize = 4 << 20;
+
 /// Read a track CSV: rows `t,obstacle,x,y,z,qx,qy,qz,qw` or `t,obstacle,planes,nx,ny,nz,o,...`
 /// (a header row is allowed; rows with the same `t` form one frame; `t` must not
 /// decrease). Errors name the file and the row.
 pub fn read_track(scene: &Scene, path: &Path) -> Result<Vec<Frame>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     let err = |row: usize, m: String| Error::Scene {
         file: path.to_path_buf(),
@@ -159,7 +174,7 @@ pub fn read_track(scene: &Scene, path: &Path) -> Result<Vec<Frame>> {
 pub fn parse_json_frame(
     scene: &Scene,
     line: &str,
-    default_t: f64,
+    previous_t: Option<f64>,
 ) -> std::result::Result<Frame, String> {
     let v: serde_json::Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
     let obj = v.as_object().ok_or("expected a JSON object")?;
@@ -169,12 +184,19 @@ pub fn parse_json_frame(
         }
     }
     let t = match obj.get("t") {
-        None => default_t,
+        None => return Err("no \"t\" (the frame's time, s)".into()),
         Some(t) => t
             .as_f64()
             .filter(|t| t.is_finite())
             .ok_or("t must be a finite number")?,
     };
+    if let Some(p) = previous_t
+        && t < p
+    {
+        return Err(format!(
+            "t = {t} s is before the previous frame's t = {p} s (t must not decrease)"
+        ));
+    }
     let obs = obj
         .get("obstacles")
         .and_then(|o| o.as_object())
@@ -245,7 +267,7 @@ impl<'a> Live<'a> {
         backend: &mut dyn CostBackend,
         opts: &SweepOptions,
     ) -> Result<Self> {
-        let prepared = sweep::prepare(scene, opts);
+        let prepared = sweep::prepare(scene, opts)?;
         backend.load(prepared.batch.clone())?;
         Ok(Self {
             scene,

@@ -27,6 +27,31 @@ pub struct SweepOptions {
     /// When the backend fails (device lost, out of memory), score on the CPU instead
     /// and say so in the warnings (`--backend auto`).
     pub cpu_fallback: bool,
+    /// Memory budget (bytes); `None`: half of the machine's memory
+    /// ([`crate::memory::budget`]). A run estimated above it is refused before IK.
+    pub max_memory: Option<u64>,
+}
+
+impl Scene {
+    /// The memory a sweep of this scene needs, estimated from its sizes, at `samples`
+    /// samples per trajectory.
+    pub fn memory_estimate(
+        &self,
+        opts: &SweepOptions,
+        samples: usize,
+    ) -> crate::memory::MemoryEstimate {
+        let dof = self.chain.dof();
+        crate::memory::sweep_estimate(
+            self.grasps.len(),
+            self.branches,
+            samples,
+            self.body_points.sphere_table(dof).frames(),
+            dof,
+            self.obstacles.len(),
+            opts.profile,
+            opts.emit_joints,
+        )
+    }
 }
 
 /// The first collision of a grasp.
@@ -45,10 +70,15 @@ pub struct FirstCollision {
 /// One grasp's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspResult {
+    /// Position in the scene's grasp list (0-based here, from 1 in JSON and tables).
+    #[serde(with = "crate::report::numbering::one")]
     pub index: usize,
     pub name: String,
     /// `J` of the best branch (1/m); null when infeasible.
     pub cost: Option<f64>,
+    /// `J / samples` (1/m): the mean cost of one sample, comparable between runs with
+    /// different sampling (`J` itself grows with the number of samples).
+    pub mean_cost: Option<f64>,
     pub feasible: bool,
     pub infeasible_reason: Option<String>,
     pub collision_free: Option<bool>,
@@ -95,9 +125,12 @@ pub struct AllowedContact {
 /// The whole result of a sweep (the `--json` document).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepReport {
-    /// Index of the best grasp (lowest cost among feasible; ties by index).
+    /// The best grasp (lowest cost among feasible; ties by number); 0-based here,
+    /// numbered from 1 in JSON (see [`crate::report::numbering`]).
+    #[serde(with = "crate::report::numbering::option")]
     pub best: Option<usize>,
-    /// Feasible grasp indices, best first.
+    /// Feasible grasps, best first (0-based here, from 1 in JSON).
+    #[serde(with = "crate::report::numbering::list")]
     pub ranking: Vec<usize>,
     pub grasps: Vec<GraspResult>,
     pub robot: RobotInfo,
@@ -314,7 +347,12 @@ impl Prepared {
 }
 
 /// Run IK and pack the batch (resampling when the scene asks and the rule fails).
-pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Prepared {
+/// Refuses, before any of it, a run whose memory estimate is above the budget.
+pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
+    let budget = crate::memory::budget(opts.max_memory);
+    scene
+        .memory_estimate(opts, scene.trajectory.len())
+        .check(budget)?;
     let started = Instant::now();
     let mut timing = IndexMap::new();
     let mut warnings = scene.warnings.clone();
@@ -348,31 +386,62 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Prepared {
             *timing.entry("sampling".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
             if m > smallest {
                 let factor = (m / smallest).floor() as usize + 1;
-                if scene.resample && factor <= 16 && traj.len() == scene.trajectory.len() {
+                let wanted = (traj.len() - 1) * factor + 1;
+                let first_pass = traj.len() == scene.trajectory.len();
+                let fits = scene
+                    .memory_estimate(opts, wanted)
+                    .check(budget)
+                    .err()
+                    .map(|e| e.to_string());
+                let cap = crate::scene::MAX_RESAMPLE;
+                if scene.resample
+                    && first_pass
+                    && factor <= cap
+                    && wanted <= crate::scene::MAX_SAMPLES
+                    && fits.is_none()
+                {
                     warnings.push(format!(
-                        "sampling: a body point moved {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m; resampled {} -> {} samples",
+                        "sampling: a body point moved {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m; resampled {} -> {wanted} samples ({factor}x, [sampling] resample = true)",
                         traj.len(),
-                        (traj.len() - 1) * factor + 1
                     ));
                     traj = refine(&traj, factor);
                     continue;
                 }
+                let why = if !scene.resample {
+                    format!("use about {wanted} samples, or [sampling] resample = true")
+                } else if !first_pass {
+                    format!(
+                        "this is after resampling {} -> {} samples once; resampling runs once, so give trajectory.samples = {wanted} or more",
+                        scene.trajectory.len(),
+                        traj.len()
+                    )
+                } else if factor > cap {
+                    format!(
+                        "not resampled: it needs {factor}x, past the cap of {cap}x; give trajectory.samples = {wanted} or more, or a slower motion"
+                    )
+                } else if wanted > crate::scene::MAX_SAMPLES {
+                    format!(
+                        "not resampled: {wanted} samples is past the cap of {}",
+                        crate::scene::MAX_SAMPLES
+                    )
+                } else {
+                    format!("not resampled: {}", fits.unwrap_or_default())
+                };
                 warnings.push(format!(
-                    "sampling: a body point moves {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m: a collision can fall between samples (use about {} samples, or [sampling] resample = true)",
-                    (traj.len() - 1) * factor + 1
+                    "sampling: a body point moves {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m: a collision can fall between samples ({why})"
                 ));
             }
         }
         break (outcomes, batch, rows_index);
     };
-    Prepared {
+    Ok(Prepared {
         outcomes,
         batch: Arc::new(batch),
         rows_index,
         timing,
         warnings,
         started,
-    }
+    })
 }
 
 /// For each grasp, the batch row of its best branch (lowest cost; ties: lower branch).
@@ -404,7 +473,7 @@ pub fn run(
     backend: &mut dyn CostBackend,
     opts: &SweepOptions,
 ) -> Result<SweepReport> {
-    let prepared = prepare(scene, opts);
+    let prepared = prepare(scene, opts)?;
     let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
     score(scene, &prepared, backend, &planes, opts)
 }
@@ -463,6 +532,14 @@ pub fn score(
             costs.len()
         )));
     }
+    if let Some(r) = costs.iter().position(|c| !c.cost.is_finite()) {
+        return Err(crate::Error::Backend(format!(
+            "{backend_name} gave a non-finite cost ({}) for grasp {} '{}'; nothing was written",
+            costs[r].cost,
+            crate::report::numbering::number(rows_index[r].0),
+            scene.grasps[rows_index[r].0].name
+        )));
+    }
     timing.insert("cost".into(), t.elapsed().as_secs_f64());
     let t = Instant::now();
     crate::verdict::refine(scene, prepared, planes, obstacles, &mut costs)?;
@@ -482,6 +559,7 @@ pub fn score(
                     index: g,
                     name: grasp.name.clone(),
                     cost: None,
+                    mean_cost: None,
                     feasible: false,
                     infeasible_reason: o.failure.clone(),
                     collision_free: None,
@@ -500,6 +578,7 @@ pub fn score(
                         index: g,
                         name: grasp.name.clone(),
                         cost: Some(c.cost),
+                        mean_cost: Some(c.cost / steps.max(1) as f64),
                         feasible: true,
                         infeasible_reason: None,
                         collision_free: Some(c.colliding_samples == 0),

@@ -7,9 +7,12 @@ use common::run_cli as run;
 fn sweep_prints_a_ranked_table_with_the_best_marked() {
     let (rc, out, err) = run(&["sweep", "assets/scenes/planar_fig3.toml"]);
     assert_eq!(rc, 0, "{err}");
-    assert!(out.contains("best: grasp 8 'edge-9'"), "{out}");
+    // one numbering: the default name edge-9, the table's grasp column, the best line
+    assert!(out.contains("best: grasp 9 'edge-9'"), "{out}");
     let star = out.lines().find(|l| l.starts_with('*')).unwrap();
     assert!(star.contains("edge-9"));
+    let cols: Vec<&str> = star.split_whitespace().collect();
+    assert_eq!(cols[2], "9", "{star}");
     let (_, top, _) = run(&["sweep", "assets/scenes/planar_fig3.toml", "--top", "3"]);
     assert!(top.contains("6 more feasible grasps"), "{top}");
 }
@@ -30,7 +33,18 @@ fn sweep_json_to_stdout_and_csv_to_a_file() {
     ]);
     assert_eq!(rc, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("stdout is only JSON");
-    assert!(v["best"].as_u64().unwrap() >= 4);
+    // grasps are numbered from 1 in JSON as in the table: grasp n is grasps[n - 1]
+    let best = v["best"].as_u64().unwrap() as usize;
+    assert!(best >= 5, "{best}");
+    assert_eq!(v["grasps"][best - 1]["index"].as_u64(), Some(best as u64));
+    assert!(
+        v["grasps"][best - 1]["name"]
+            .as_str()
+            .unwrap()
+            .starts_with(&best.to_string())
+    );
+    assert_eq!(v["ranking"][0].as_u64(), Some(best as u64));
+    assert_eq!(v["grasps"][0]["index"], 1);
     assert_eq!(v["grasps"].as_array().unwrap().len(), 6);
     assert!(v["grasps"][0]["joints"].is_array());
     for phase in ["parse", "ik", "pack", "cost", "rank", "total"] {
@@ -38,10 +52,18 @@ fn sweep_json_to_stdout_and_csv_to_a_file() {
     }
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 7);
-    assert!(text.starts_with("index,name,rank,cost"));
+    assert!(text.starts_with("grasp,name,rank,cost,mean_cost"));
+    assert!(
+        text.lines()
+            .nth(best)
+            .unwrap()
+            .starts_with(&format!("{best},"))
+    );
+    // --quiet alone still says which grasp is best
     let (rc, out, _) = run(&["sweep", "assets/scenes/pick_place.toml", "--quiet"]);
     assert_eq!(rc, 0);
-    assert!(out.is_empty());
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(out.starts_with(&format!("best: grasp {best} ")), "{out}");
 }
 
 #[test]

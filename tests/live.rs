@@ -160,9 +160,11 @@ fn json_lines_mode_answers_every_line() {
     let input = concat!(
         "{\"t\": 0.5, \"obstacles\": {\"box\": {\"xyz\": [0.45, 0.0, 0.62], \"rpy\": [0, 0, 0.3]}}}\n",
         "this is not json\n",
-        "{\"obstacles\": {\"crate\": {\"xyz\": [0, 0, 0]}}}\n",
-        "{\"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0]}}, \"extra\": 1}\n",
+        "{\"t\": 1, \"obstacles\": {\"crate\": {\"xyz\": [0, 0, 0]}}}\n",
+        "{\"t\": 1, \"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0]}}, \"extra\": 1}\n",
         "{\"t\": 2, \"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0], \"quat\": [0, 0, 0, 1]}}}\n",
+        "{\"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0]}}}\n",
+        "{\"t\": 1.5, \"obstacles\": {\"box\": {\"xyz\": [2.0, 2.0, 2.0]}}}\n",
     );
     child
         .stdin
@@ -177,7 +179,22 @@ fn json_lines_mode_answers_every_line() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(lines.len(), 5, "one answer per line");
+    assert_eq!(lines.len(), 7, "one answer per line");
+    // a line without t, and a t that goes back in time, are errors, not guesses
+    assert!(
+        lines[5]["error"].as_str().unwrap().contains("no \"t\""),
+        "{}",
+        lines[5]
+    );
+    assert!(
+        lines[6]["error"]
+            .as_str()
+            .unwrap()
+            .contains("before the previous"),
+        "{}",
+        lines[6]
+    );
+    assert_eq!(lines[6]["line"], 7);
     assert_eq!(lines[0]["t"], 0.5);
     assert_eq!(lines[0]["costs"].as_array().unwrap().len(), 6);
     assert!(lines[1]["error"].as_str().unwrap().contains("not JSON"));

@@ -9,6 +9,6 @@ mod hull;
 mod mesh;
 mod narrow;
 
-pub use hull::ConvexHull;
+pub use hull::{ConvexHull, MIN_HULL_THICKNESS};
 pub use mesh::{MeshResolver, read_mesh_vertices};
 pub use narrow::{MAX_NARROW_PLANES, ObstacleShape, hull_distance, hull_intersects};

@@ -90,3 +90,81 @@ impl Default for IkParams {
         }
     }
 }
+
+/// Most random restarts one solve may take: past this a pose that has not converged
+/// will not.
+pub const MAX_RESTARTS: usize = 100_000;
+/// Most LM iterations per attempt.
+pub const MAX_ITERATIONS: usize = 10_000;
+/// Most sub-steps between two samples.
+pub const MAX_SUBSTEPS: usize = 64;
+/// Most IK branches per grasp (each is a whole trajectory solve).
+pub const MAX_BRANCHES: usize = 64;
+
+impl IkParams {
+    /// `Err` naming the first tunable outside its range: tolerances in (0, 0.1] (m,
+    /// rad), `max_joint_step` and `max_iteration_step` in (0, 10], `damping` in
+    /// (0, 1e3], `nullspace_limit_gain` in [0, 1], restarts <= [`MAX_RESTARTS`],
+    /// 1 <= iterations <= [`MAX_ITERATIONS`], sub-steps <= [`MAX_SUBSTEPS`], a time
+    /// budget in (0, 3600] s.
+    pub fn validate(&self) -> Result<(), String> {
+        let range = |name: &str, v: f64, lo: f64, lo_open: bool, hi: f64| {
+            let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+            if ok {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} = {v} is outside {}{lo}, {hi}]",
+                    if lo_open { "(" } else { "[" }
+                ))
+            }
+        };
+        range("tolerance (position)", self.tol_position, 0.0, true, 0.1)?;
+        range("tolerance (rotation)", self.tol_rotation, 0.0, true, 0.1)?;
+        range("max_joint_step", self.max_joint_step, 0.0, true, 10.0)?;
+        range(
+            "max_iteration_step",
+            self.max_iteration_step,
+            0.0,
+            true,
+            10.0,
+        )?;
+        range("damping", self.damping, 0.0, true, 1e3)?;
+        range(
+            "nullspace_limit_gain",
+            self.nullspace_limit_gain,
+            0.0,
+            false,
+            1.0,
+        )?;
+        if let Some(b) = self.time_budget {
+            range("time_budget", b, 0.0, true, 3600.0)?;
+        }
+        if self.max_restarts > MAX_RESTARTS {
+            return Err(format!(
+                "restarts = {} is above the cap of {MAX_RESTARTS}",
+                self.max_restarts
+            ));
+        }
+        if !(1..=MAX_ITERATIONS).contains(&self.max_iterations) {
+            return Err(format!(
+                "max_iterations = {} is outside [1, {MAX_ITERATIONS}]",
+                self.max_iterations
+            ));
+        }
+        if self.max_substeps > MAX_SUBSTEPS {
+            return Err(format!(
+                "max_substeps = {} is above the cap of {MAX_SUBSTEPS}",
+                self.max_substeps
+            ));
+        }
+        if let IkMode::Weighted(w) = self.mode
+            && (w.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || w.iter().all(|v| *v == 0.0))
+        {
+            return Err(format!(
+                "mode weights {w:?} must be finite, >= 0 and not all 0"
+            ));
+        }
+        Ok(())
+    }
+}

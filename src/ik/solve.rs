@@ -140,7 +140,7 @@ pub(crate) fn attempt(
         chain.forward_moving(q, &mut data.chain);
         let mut tip = chain.tip_from_data(&data.chain);
         let (mut e, mut pe, mut re) = task_error(target, &tip, sw);
-        if pe <= p.tol_position && re <= p.tol_rotation {
+        if within(pe, re, p) {
             return (true, pe, re, it);
         }
         let mut big_e = 0.5 * e.norm_squared();
@@ -264,10 +264,16 @@ pub(crate) fn attempt(
     }
     chain.forward_moving(q, &mut data.chain);
     let (_, pe, re) = task_error(target, &chain.tip_from_data(&data.chain), sw);
-    if pe <= p.tol_position && re <= p.tol_rotation {
+    if within(pe, re, p) {
         return (true, pe, re, p.max_iterations);
     }
     (false, pe, re, p.max_iterations)
+}
+
+/// Converged: both errors finite and within tolerance (a NaN never converges).
+#[inline]
+fn within(pe: f64, re: f64, p: &IkParams) -> bool {
+    pe.is_finite() && re.is_finite() && pe <= p.tol_position && re <= p.tol_rotation
 }
 
 /// Solve for `base_from_tip = target` starting at `seed`, restarting from seeded random
@@ -285,7 +291,7 @@ pub fn solve(
     let mut rng = Rng::new(p.seed);
     let mut q = seed.to_vec();
     clamp_into(chain, &mut q);
-    let mut best = (f64::INFINITY, 0.0, 0.0);
+    let mut best = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut iterations = 0;
     let mut restarts = 0;
     loop {
@@ -318,7 +324,7 @@ pub fn solve(
         .zip(&chain.dofs)
         .any(|(v, d)| (*v - d.lower).abs() < 1e-9 || (*v - d.upper).abs() < 1e-9);
     IkResult {
-        converged: best.1 <= p.tol_position && best.2 <= p.tol_rotation,
+        converged: within(best.1, best.2, p) && q.iter().all(|v| v.is_finite()),
         q,
         position_error: best.1,
         rotation_error: best.2,

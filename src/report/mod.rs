@@ -1,5 +1,8 @@
 //! Reports of a sweep: the ranked table, CSV, pictures, and whole-file writes.
 
+pub mod bench;
+pub mod live;
+pub mod numbering;
 pub mod plot;
 
 use std::io::Write;
@@ -20,10 +23,19 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
+    let io = |cause| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::Write {
+            path: path.to_path_buf(),
+            cause,
+        }
     };
+    if path.is_dir() {
+        return Err(Error::Invalid(format!(
+            "{}: is a folder, not a file",
+            path.display()
+        )));
+    }
     let mut f = std::fs::File::create(&tmp).map_err(io)?;
     f.write_all(bytes).map_err(io)?;
     f.sync_all().map_err(io)?;
@@ -43,11 +55,12 @@ fn fmt_opt(v: Option<f64>, prec: usize) -> String {
 pub fn table(r: &SweepReport, top: Option<usize>) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "{:>5}  {:>5}  {:<16} {:>14}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",
+        "{:>5}  {:>5}  {:<16} {:>14} {:>12}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",
         "rank",
-        "index",
+        "grasp",
         "name",
-        "cost J [1/m]",
+        "J [1/m]",
+        "J/sample",
         "free",
         "colliding",
         "clear [m]",
@@ -63,12 +76,13 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
             .map(|f| format!("{}, {}, {}", f.step, f.link, f.obstacle))
             .unwrap_or_else(|| "-".into());
         s.push_str(&format!(
-            "{}{:>4}  {:>5}  {:<16} {:>14.4}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",
+            "{}{:>4}  {:>5}  {:<16} {:>14.4} {:>12.4}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",
             if rank == 0 { "*" } else { " " },
             rank + 1,
-            g.index,
+            numbering::number(g.index),
             g.name,
             g.cost.unwrap_or(f64::NAN),
+            g.mean_cost.unwrap_or(f64::NAN),
             if g.collision_free == Some(true) {
                 "yes"
             } else {
@@ -92,7 +106,7 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
         for g in infeasible.iter().take(n.min(20)) {
             s.push_str(&format!(
                 "  {:>5}  {:<16} {}\n",
-                g.index,
+                numbering::number(g.index),
                 g.name,
                 g.infeasible_reason.as_deref().unwrap_or("")
             ));
@@ -101,9 +115,27 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
             s.push_str(&format!("  ... {} more\n", infeasible.len() - n.min(20)));
         }
     }
+    s.push_str(&best_line(r));
+    if !r.timing.is_empty() {
+        let t: Vec<String> = r
+            .timing
+            .iter()
+            .map(|(k, v)| format!("{k} {:.3} s", v))
+            .collect();
+        s.push_str(&format!("timing: {}\n", t.join(", ")));
+    }
+    s.push_str(
+        "J = sum over samples, body spheres and obstacles of 1/(d + delta) (paper eq. 11-13): it grows with the number of samples; J/sample compares runs sampled differently\n",
+    );
+    s
+}
+
+/// The one line that says which grasp is best.
+pub fn best_line(r: &SweepReport) -> String {
     match r.best {
-        Some(b) => s.push_str(&format!(
-            "best: grasp {b} '{}', J = {:.4}{}\n",
+        Some(b) => format!(
+            "best: grasp {} '{}', J = {:.4}{}\n",
+            numbering::number(b),
             r.grasps[b].name,
             r.grasps[b].cost.unwrap_or(f64::NAN),
             if r.grasps[b].collision_free == Some(true) {
@@ -111,22 +143,15 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
             } else {
                 ", COLLIDES"
             }
-        )),
-        None => s.push_str("best: none (no grasp is feasible)\n"),
+        ),
+        None => "best: none (no grasp is feasible)\n".into(),
     }
-    let t: Vec<String> = r
-        .timing
-        .iter()
-        .map(|(k, v)| format!("{k} {:.3} s", v))
-        .collect();
-    s.push_str(&format!("timing: {}\n", t.join(", ")));
-    s
 }
 
 /// One CSV row per grasp, in index order.
 pub fn csv(r: &SweepReport) -> String {
     let mut s = String::from(
-        "index,name,rank,cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch\n",
+        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch\n",
     );
     let mut rank = vec![None; r.grasps.len()];
     for (k, &i) in r.ranking.iter().enumerate() {
@@ -142,11 +167,12 @@ pub fn csv(r: &SweepReport) -> String {
     for g in &r.grasps {
         let f = g.first_collision.as_ref();
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            g.index,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            numbering::number(g.index),
             q(&g.name),
             rank[g.index].map(|v| v.to_string()).unwrap_or_default(),
             g.cost.map(|v| format!("{v:.9e}")).unwrap_or_default(),
+            g.mean_cost.map(|v| format!("{v:.9e}")).unwrap_or_default(),
             g.feasible,
             q(g.infeasible_reason.as_deref().unwrap_or("")),
             g.collision_free.map(|v| v.to_string()).unwrap_or_default(),
@@ -161,6 +187,59 @@ pub fn csv(r: &SweepReport) -> String {
             f.map(|f| q(&f.obstacle)).unwrap_or_default(),
             g.branch.map(|v| v.to_string()).unwrap_or_default(),
         ));
+    }
+    s
+}
+
+/// A pose as text: xyz, rpy, quaternion (x y z w) and the 4x4 matrix.
+pub fn pose_text(name: &str, p: &crate::robot::Pose) -> String {
+    let t = p.translation.vector;
+    let (r, pi, y) = p.rotation.euler_angles();
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&p.rotation);
+    let mut s = format!("{name}\n");
+    s += &format!("  xyz  [m]   {:>12.9} {:>12.9} {:>12.9}\n", t.x, t.y, t.z);
+    s += &format!("  rpy  [rad] {:>12.9} {:>12.9} {:>12.9}\n", r, pi, y);
+    s += &format!(
+        "  quat (x y z w) {:.9} {:.9} {:.9} {:.9}\n",
+        q.i, q.j, q.k, q.w
+    );
+    for row in crate::robot::pose_to_matrix(p) {
+        s += &format!(
+            "  [{:>12.9} {:>12.9} {:>12.9} {:>12.9}]\n",
+            row[0], row[1], row[2], row[3]
+        );
+    }
+    s
+}
+
+/// The adapter list as text, numbered as `--adapter N` selects them.
+pub fn adapters_text(list: &[crate::cost::gpu::AdapterSummary]) -> String {
+    let mut s = String::new();
+    if list.is_empty() {
+        s.push_str("no GPU adapters (the CPU backend needs none)\n");
+    }
+    for (i, a) in list.iter().enumerate() {
+        s += &format!(
+            "{i}: {} [{} {}] driver {}{}\n",
+            a.name,
+            a.backend,
+            a.device_type,
+            a.driver,
+            if a.device_type == "Cpu" {
+                " (software: `--backend auto` skips it; select it with --adapter)"
+            } else {
+                ""
+            }
+        );
+        s += &format!(
+            "   --adapter {i} or --adapter '{}@{}'; max storage binding {} MiB, max buffer {} MiB, {} workgroups/dim, {} invocations/workgroup\n",
+            a.name,
+            a.backend.to_lowercase(),
+            a.max_storage_buffer_binding_size >> 20,
+            a.max_buffer_size >> 20,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup
+        );
     }
     s
 }

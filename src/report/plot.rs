@@ -57,26 +57,68 @@ fn both_impl(
     draw_svg: impl Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
 ) -> Result<Vec<PathBuf>> {
     register_font();
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    writable_dir(dir)?;
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
-    let fail = |p: &Path, m: String| Error::Invalid(format!("{}: cannot draw: {m}", p.display()));
+    // drawn under temporary names and renamed into place: never half a picture
+    // the extension stays last: the encoder goes by it
+    let tmp = |p: &Path| {
+        dir.join(format!(
+            ".{name}.tmp{}.{}",
+            std::process::id(),
+            p.extension().unwrap_or_default().to_string_lossy()
+        ))
+    };
+    let (png_tmp, svg_tmp) = (tmp(&png), tmp(&svg));
+    let fail = |p: &Path, m: String| {
+        let _ = std::fs::remove_file(&png_tmp);
+        let _ = std::fs::remove_file(&svg_tmp);
+        Error::Invalid(format!("{}: cannot draw: {m}", p.display()))
+    };
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = BitMapBackend::new(&png_tmp, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(&png, e2s(e)))?;
         draw_png(&root).map_err(|m| fail(&png, m))?;
         root.present().map_err(|e| fail(&png, e2s(e)))?;
     }
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::new(&svg_tmp, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(&svg, e2s(e)))?;
         draw_svg(&root).map_err(|m| fail(&svg, m))?;
         root.present().map_err(|e| fail(&svg, e2s(e)))?;
     }
+    for (t, p) in [(&png_tmp, &png), (&svg_tmp, &svg)] {
+        std::fs::rename(t, p).map_err(|cause| {
+            let _ = std::fs::remove_file(t);
+            Error::Write {
+                path: p.clone(),
+                cause,
+            }
+        })?;
+    }
     Ok(vec![png, svg])
+}
+
+/// Make `dir` (a folder for pictures) and check that files can be written in it, with
+/// an error naming it when it is a file or read-only.
+fn writable_dir(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Invalid(format!(
+            "{}: is a file, not a folder (--plot takes a folder)",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|cause| Error::Write {
+        path: dir.to_path_buf(),
+        cause,
+    })?;
+    let probe = dir.join(format!(".postgrasp-probe{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|cause| Error::Write {
+        path: dir.to_path_buf(),
+        cause,
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }
 
 fn scene_name(path: &Path) -> String {

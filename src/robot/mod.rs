@@ -7,7 +7,7 @@ mod body_points;
 mod geometry;
 mod kinematics;
 mod model;
-mod pose;
+pub mod pose;
 mod spheres;
 pub mod trig;
 
@@ -17,5 +17,8 @@ pub use body_points::{
 pub use geometry::{Shape, ShapeKind};
 pub use kinematics::{ChainData, Jacobian};
 pub use model::{Chain, Dof, DofKind, LinkFrame, LinkHull, MissingMeshes, UrdfOptions};
-pub use pose::{Pose, pose_from_matrix, pose_to_matrix, pose_xyz_rpy};
+pub use pose::{
+    MAX_COORDINATE, Pose, check_coordinates, pose_from_matrix, pose_to_matrix, pose_xyz_rpy,
+    quat_rotation,
+};
 pub use spheres::{FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached};

@@ -173,9 +173,9 @@ impl Chain {
         tip: &str,
         opts: &UrdfOptions,
     ) -> Result<Chain> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
             origin: path.display().to_string(),

@@ -5,6 +5,41 @@ use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Vector3};
 /// A rigid transform (rotation matrix + translation, metres), f64.
 pub type Pose = IsometryMatrix3<f64>;
 
+/// The largest coordinate (m) a pose, waypoint or IK target may have: a kilometre, far
+/// beyond any robot cell, and small enough that every squared distance stays finite.
+pub const MAX_COORDINATE: f64 = 1e3;
+
+/// Rotation of a ROS-order quaternion `[x, y, z, w]`, normalised (scaled first, so huge
+/// or tiny components do not overflow); `None` if zero or not finite.
+pub fn quat_rotation(q: [f64; 4]) -> Option<Rotation3<f64>> {
+    let m = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(m.is_finite() && m > 0.0) {
+        return None;
+    }
+    let v = nalgebra::Quaternion::new(q[3] / m, q[0] / m, q[1] / m, q[2] / m);
+    if v.norm() < 1e-12 {
+        return None;
+    }
+    Some(nalgebra::UnitQuaternion::from_quaternion(v).to_rotation_matrix())
+}
+
+/// `Err` naming the first coordinate that is not finite or lies beyond
+/// [`MAX_COORDINATE`].
+pub fn check_coordinates(xyz: &[f64; 3]) -> Result<(), String> {
+    for (i, v) in xyz.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(format!("{} = {v} is not finite", ["x", "y", "z"][i]));
+        }
+        if v.abs() > MAX_COORDINATE {
+            return Err(format!(
+                "{} = {v} m is beyond {MAX_COORDINATE} m (a pose that far is an input error)",
+                ["x", "y", "z"][i]
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The pose from URDF-style `xyz` (m) and `rpy` (rad, fixed axes: `R = Rz(y) Ry(p) Rx(r)`).
 pub fn pose_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
     Pose::from_parts(

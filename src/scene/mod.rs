@@ -8,7 +8,7 @@ pub mod spec;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
 pub use obstacles::{
     Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes, transform_planes,
@@ -88,6 +88,8 @@ impl Ctx<'_> {
 
     pub fn pose(&self, key: &str, p: &PoseSpec) -> Result<Pose> {
         self.finite(&format!("{key}.xyz"), &p.xyz)?;
+        crate::robot::pose::check_coordinates(&p.xyz)
+            .map_err(|m| self.err(format!("{key}.xyz"), m))?;
         let rot = match (p.rpy, p.quat) {
             (Some(_), Some(_)) => return Err(self.err(key, "give rpy or quat, not both")),
             (Some(rpy), None) => {
@@ -108,14 +110,24 @@ impl Ctx<'_> {
     }
 }
 
-/// Rotation of a ROS-order quaternion `[x, y, z, w]`, normalised; `None` if zero.
-pub fn quat_rotation(q: [f64; 4]) -> Option<Rotation3<f64>> {
-    let v = nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
-    if v.norm() < 1e-12 || !v.norm().is_finite() {
-        return None;
-    }
-    Some(UnitQuaternion::from_quaternion(v).to_rotation_matrix())
-}
+/// The range of `[cost] delta` (m): below 1e-6 the cost of one colliding sample
+/// (1/delta) outgrows f32 sums; above 10 m the cost no longer tells near from far.
+pub const DELTA_RANGE: (f64, f64) = (1e-6, 10.0);
+/// Most trajectory samples (after resampling too): a million samples is far past the
+/// paper's sampling rule for any real motion.
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// Most grasps in one scene (sweeps and files together).
+pub const MAX_GRASPS: usize = 10_000_000;
+/// Most obstacles in one scene.
+pub const MAX_OBSTACLES: usize = 1024;
+/// Most planes over all obstacles of a scene.
+pub const MAX_SCENE_PLANES: usize = 16_384;
+/// Most points per link segment (`rule = "per_segment"`).
+pub const MAX_PER_SEGMENT: usize = 1000;
+/// Most resampling: `[sampling] resample` refines at most this many times.
+pub const MAX_RESAMPLE: usize = 16;
+
+pub use crate::robot::pose::quat_rotation;
 
 /// Parse `x,y,z,qx,qy,qz,qw` rows (CSV; an optional leading name column; a header row
 /// is allowed). Returns (name, pose) per row.
@@ -171,6 +183,8 @@ pub(crate) fn pose_rows(
             ));
         }
         ctx.finite(&format!("{key} row {}", ln + 1), &v)?;
+        crate::robot::check_coordinates(&[v[0], v[1], v[2]])
+            .map_err(|m| ctx.err(format!("{key} row {}", ln + 1), m))?;
         let rot = quat_rotation([v[3], v[4], v[5], v[6]])
             .ok_or_else(|| ctx.err(format!("{key} row {}", ln + 1), "zero-length quaternion"))?;
         out.push((
@@ -265,9 +279,9 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 impl Scene {
     /// Read and validate a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
         Self::from_toml(&text, path)
     }
@@ -388,12 +402,21 @@ impl Scene {
             }
             "paper" => PointRule::Paper,
             "collision" => PointRule::Collision,
-            "per_segment" => PointRule::PerSegment(bp.per_segment.ok_or_else(|| {
-                ctx.err(
-                    "body_points.per_segment",
-                    "rule \"per_segment\" needs per_segment = N",
-                )
-            })?),
+            "per_segment" => {
+                let n = bp.per_segment.ok_or_else(|| {
+                    ctx.err(
+                        "body_points.per_segment",
+                        "rule \"per_segment\" needs per_segment = N",
+                    )
+                })?;
+                if !(1..=MAX_PER_SEGMENT).contains(&n) {
+                    return Err(ctx.err(
+                        "body_points.per_segment",
+                        format!("{n}: must be between 1 and {MAX_PER_SEGMENT}"),
+                    ));
+                }
+                PointRule::PerSegment(n)
+            }
             "explicit" => {
                 if bp.points.is_empty() {
                     return Err(ctx.err(
@@ -467,11 +490,17 @@ impl Scene {
                     format!("need at least 2 samples, got {samples}"),
                 ));
             }
+            if samples > MAX_SAMPLES {
+                return Err(ctx.err(
+                    "trajectory.samples",
+                    format!("{samples} samples: a trajectory takes at most {MAX_SAMPLES}"),
+                ));
+            }
             let w = t.rotation_weight.unwrap_or(0.1);
-            if !(w.is_finite() && w >= 0.0) {
+            if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
                 return Err(ctx.err(
                     "trajectory.rotation_weight",
-                    "must be finite and >= 0 (m/rad)",
+                    format!("{w} is outside [0, 100] m/rad"),
                 ));
             }
             resample_waypoints(&way, samples, w)
@@ -502,6 +531,15 @@ impl Scene {
             return Err(ctx.err(
                 "trajectory",
                 format!("need at least 2 samples, got {}", trajectory.len()),
+            ));
+        }
+        if trajectory.len() > MAX_SAMPLES {
+            return Err(ctx.err(
+                "trajectory",
+                format!(
+                    "{} samples: a trajectory takes at most {MAX_SAMPLES}",
+                    trajectory.len()
+                ),
             ));
         }
 
@@ -554,8 +592,26 @@ impl Scene {
                 "no grasps: give grasps, grasp_sweeps or grasp_files",
             ));
         }
+        if grasps.len() > MAX_GRASPS {
+            return Err(ctx.err(
+                "grasps",
+                format!(
+                    "{} grasps: a scene takes at most {MAX_GRASPS}",
+                    grasps.len()
+                ),
+            ));
+        }
 
         // obstacles
+        if spec.obstacles.len() > MAX_OBSTACLES {
+            return Err(ctx.err(
+                "obstacles",
+                format!(
+                    "{} obstacles: a scene takes at most {MAX_OBSTACLES}",
+                    spec.obstacles.len()
+                ),
+            ));
+        }
         let mut obstacles = Vec::new();
         for (i, o) in spec.obstacles.iter().enumerate() {
             let key = format!("obstacles[{i}] ('{}')", o.name);
@@ -570,12 +626,31 @@ impl Scene {
                 ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
                 ctx.finite(&format!("{key}.box.size"), &b.size)?;
                 ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
-                if b.size.iter().any(|s| *s <= 0.0) {
+                let thin = crate::geometry::MIN_HULL_THICKNESS;
+                if b.size.iter().any(|s| *s < thin) {
                     return Err(ctx.err(
                         format!("{key}.box.size"),
-                        format!("{:?}: every edge must be > 0", b.size),
+                        format!(
+                            "{:?}: every edge must be at least {thin} m (a thinner box is degenerate)",
+                            b.size
+                        ),
                     ));
                 }
+                if b.size
+                    .iter()
+                    .any(|s| *s > 2.0 * crate::robot::MAX_COORDINATE)
+                {
+                    return Err(ctx.err(
+                        format!("{key}.box.size"),
+                        format!(
+                            "{:?}: an edge beyond {} m is an input error (use a plane list for a half-space)",
+                            b.size,
+                            2.0 * crate::robot::MAX_COORDINATE
+                        ),
+                    ));
+                }
+                crate::robot::check_coordinates(&b.centre)
+                    .map_err(|m| ctx.err(format!("{key}.box.centre"), m))?;
                 world_from_obstacle = Pose::from_parts(
                     Translation3::from(Vector3::from(b.centre)),
                     Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
@@ -602,6 +677,21 @@ impl Scene {
                     normalise_planes(rows).map_err(|m| ctx.err(format!("{key}.planes"), m))?;
                 let w = min_width_of_planes(&planes)
                     .map_err(|m| ctx.err(format!("{key}.planes"), m))?;
+                if w < crate::geometry::MIN_HULL_THICKNESS {
+                    return Err(ctx.err(
+                        format!("{key}.planes"),
+                        format!(
+                            "opposite planes are {w:.2e} m apart, less than {} m: a degenerate obstacle",
+                            crate::geometry::MIN_HULL_THICKNESS
+                        ),
+                    ));
+                }
+                if let Some(i) = planes.iter().position(|p| p[3].abs() > 1e6) {
+                    return Err(ctx.err(
+                        format!("{key}.planes"),
+                        format!("plane {}: offset {} m is beyond 1e6 m", i + 1, planes[i][3]),
+                    ));
+                }
                 (planes, w)
             } else {
                 let pts = o.hull.as_deref().unwrap_or_default();
@@ -620,6 +710,14 @@ impl Scene {
                 world_from_obstacle,
                 min_dimension,
             });
+        }
+
+        let total_planes: usize = obstacles.iter().map(|o: &Obstacle| o.planes.len()).sum();
+        if total_planes > MAX_SCENE_PLANES {
+            return Err(ctx.err(
+                "obstacles",
+                format!("{total_planes} planes in all: a scene takes at most {MAX_SCENE_PLANES}"),
+            ));
         }
 
         // allowed contacts
@@ -678,8 +776,14 @@ impl Scene {
 
         // cost and IK
         let delta = spec.cost.delta.unwrap_or(0.01);
-        if !(delta.is_finite() && delta > 0.0) {
-            return Err(ctx.err("cost.delta", format!("{delta} must be finite and > 0")));
+        if !(delta.is_finite() && (DELTA_RANGE.0..=DELTA_RANGE.1).contains(&delta)) {
+            return Err(ctx.err(
+                "cost.delta",
+                format!(
+                    "{delta} is outside [{}, {}] m (1/delta, the most one sample adds, stays finite in f32)",
+                    DELTA_RANGE.0, DELTA_RANGE.1
+                ),
+            ));
         }
         let ik = &spec.ik;
         let mode = match ik.mode.as_deref().unwrap_or("full") {
@@ -705,8 +809,14 @@ impl Scene {
             ));
         }
         let branches = ik.branches.unwrap_or(1);
-        if branches == 0 {
-            return Err(ctx.err("ik.branches", "must be at least 1"));
+        if !(1..=crate::ik::MAX_BRANCHES).contains(&branches) {
+            return Err(ctx.err(
+                "ik.branches",
+                format!(
+                    "{branches}: must be between 1 and {}",
+                    crate::ik::MAX_BRANCHES
+                ),
+            ));
         }
         let ik_params = IkParams {
             mode,
@@ -717,6 +827,15 @@ impl Scene {
             seed: ik.rng_seed.unwrap_or(1),
             ..IkParams::default()
         };
+        if let Some(r) = ik.restarts
+            && r > crate::ik::MAX_RESTARTS
+        {
+            return Err(ctx.err(
+                "ik.restarts",
+                format!("{r}: at most {}", crate::ik::MAX_RESTARTS),
+            ));
+        }
+        ik_params.validate().map_err(|m| ctx.err("ik", m))?;
         let ik_seed = match &ik.seed {
             Some(s) => {
                 chain
@@ -790,6 +909,18 @@ fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Result<Vec<Gr
     let kinds = [s.line.is_some(), s.ring.is_some(), s.grid.is_some()];
     if kinds.iter().filter(|k| **k).count() != 1 {
         return Err(ctx.err(key, "give exactly one of line, ring, grid"));
+    }
+    let count = match (&s.line, &s.ring, &s.grid) {
+        (Some(l), _, _) => l.count as u128,
+        (_, Some(r), _) => r.count as u128,
+        (_, _, Some(g)) => g.counts[0] as u128 * g.counts[1] as u128,
+        _ => 0,
+    };
+    if count > MAX_GRASPS as u128 {
+        return Err(ctx.err(
+            key,
+            format!("{count} grasps: a scene takes at most {MAX_GRASPS} (split the sweep)"),
+        ));
     }
     let mut out = Vec::new();
     if let Some(l) = &s.line {

@@ -95,71 +95,27 @@ pub fn box_planes(
     out
 }
 
-/// Planes of the convex hull of `points` (brute force over point triples; up to 64
-/// points). Errors for fewer than 4 points or coplanar points.
+/// Most points of a hull obstacle.
+pub const MAX_HULL_POINTS: usize = 100_000;
+
+/// Planes of the convex hull of `points` (parry3d's quickhull, through
+/// [`crate::geometry::ConvexHull`]) and its thickness (m). Errors for fewer than 4
+/// points, repeated, collinear, coplanar or nearly flat points (thinner than
+/// [`crate::geometry::MIN_HULL_THICKNESS`]), or more faces than the narrow phase takes.
 pub fn hull_planes(points: &[[f64; 3]]) -> Result<(Vec<[f64; 4]>, f64), String> {
-    if points.len() < 4 {
+    if points.len() > MAX_HULL_POINTS {
         return Err(format!(
-            "a hull needs at least 4 points, got {}",
+            "a hull takes at most {MAX_HULL_POINTS} points, got {}",
             points.len()
         ));
     }
-    if points.len() > 64 {
+    let hull = crate::geometry::ConvexHull::from_points(points)?;
+    if hull.planes.len() > crate::geometry::MAX_NARROW_PLANES {
         return Err(format!(
-            "a hull takes at most 64 points, got {}",
-            points.len()
+            "the hull has {} faces: an obstacle takes at most {}",
+            hull.planes.len(),
+            crate::geometry::MAX_NARROW_PLANES
         ));
     }
-    let p: Vec<Vector3<f64>> = points.iter().map(|v| Vector3::from(*v)).collect();
-    let scale = p.iter().map(|v| v.norm()).fold(1e-3, f64::max);
-    let eps = 1e-9 * scale;
-    let mut planes: Vec<[f64; 4]> = Vec::new();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            for k in j + 1..p.len() {
-                let n = (p[j] - p[i]).cross(&(p[k] - p[i]));
-                let len = n.norm();
-                if len < 1e-12 * scale * scale {
-                    continue;
-                }
-                let n = n / len;
-                let o = n.dot(&p[i]);
-                let (mut above, mut below) = (false, false);
-                for q in &p {
-                    let s = n.dot(q) - o;
-                    above |= s > eps;
-                    below |= s < -eps;
-                }
-                let plane = match (above, below) {
-                    (false, true) => [n.x, n.y, n.z, o],
-                    (true, false) => [-n.x, -n.y, -n.z, -o],
-                    (false, false) => {
-                        return Err("hull points are coplanar (a flat obstacle)".into());
-                    }
-                    (true, true) => continue,
-                };
-                let dup = planes.iter().any(|q| {
-                    (0..4)
-                        .all(|t| (q[t] - plane[t]).abs() < 1e-9 * if t == 3 { scale } else { 1.0 })
-                });
-                if !dup {
-                    planes.push(plane);
-                }
-            }
-        }
-    }
-    let width = planes
-        .iter()
-        .map(|h| {
-            let n = Vector3::new(h[0], h[1], h[2]);
-            let (lo, hi) = p
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                    let s = n.dot(q);
-                    (lo.min(s), hi.max(s))
-                });
-            hi - lo
-        })
-        .fold(f64::INFINITY, f64::min);
-    Ok((planes, width))
+    Ok((hull.planes.clone(), hull.thickness))
 }

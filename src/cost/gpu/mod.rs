@@ -24,8 +24,13 @@ use crate::error::{Error, Result};
 /// GPU backend options.
 #[derive(Debug, Clone, Default)]
 pub struct GpuOptions {
-    /// Pick the first adapter whose name contains this text (case-insensitive).
+    /// Which adapter: its index in [`list_adapters`] (`"1"`), or the first whose name
+    /// contains this text (case-insensitive), optionally with its backend after an `@`
+    /// (`"llvmpipe@gl"`, `"@vulkan"`): two adapters of the same name stay selectable.
     pub adapter: Option<String>,
+    /// Refuse software adapters (lavapipe, llvmpipe: slower than the CPU backend) when
+    /// no adapter is named: what `--backend auto` asks for.
+    pub hardware_only: bool,
     /// Cap on one storage binding (bytes), below the adapter's own limit (tests use it
     /// to force chunking).
     pub max_chunk_bytes: Option<u64>,
@@ -86,6 +91,71 @@ fn adapters_sorted() -> Vec<wgpu::Adapter> {
     let mut v = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
     v.sort_by_key(preference);
     v
+}
+
+/// The adapter `opts` asks for (see [`GpuOptions::adapter`]), from `adapters` in order
+/// of preference.
+fn select_adapter(adapters: Vec<wgpu::Adapter>, opts: &GpuOptions) -> Result<wgpu::Adapter> {
+    let names = || {
+        let v: Vec<String> = adapters
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let s = summary(a);
+                format!("{i}: {}@{}", s.name, s.backend.to_lowercase())
+            })
+            .collect();
+        if v.is_empty() {
+            "none".into()
+        } else {
+            v.join(", ")
+        }
+    };
+    let Some(text) = &opts.adapter else {
+        let software = |a: &wgpu::Adapter| a.get_info().device_type == wgpu::DeviceType::Cpu;
+        if let Some(i) = adapters
+            .iter()
+            .position(|a| !(opts.hardware_only && software(a)))
+        {
+            return Ok(adapters.into_iter().nth(i).expect("index found above"));
+        }
+        return Err(Error::Backend(if adapters.is_empty() {
+            "no GPU adapter found (`postgrasp adapters` lists what wgpu sees)".into()
+        } else {
+            format!(
+                "no hardware GPU adapter, only software ones ({}), which are slower than the \
+                 CPU backend; name one with --backend gpu --adapter to use it anyway",
+                names()
+            )
+        }));
+    };
+    if let Ok(i) = text.trim().parse::<usize>() {
+        let n = adapters.len();
+        return adapters.into_iter().nth(i).ok_or_else(|| {
+            Error::Backend(format!(
+                "--adapter {i}: there are {n} adapter(s), numbered from 0 (`postgrasp adapters`)"
+            ))
+        });
+    }
+    let t = text.to_lowercase();
+    let (name, backend) = match t.split_once('@') {
+        Some((n, b)) => (n.trim().to_string(), Some(b.trim().to_string())),
+        None => (t.clone(), None),
+    };
+    let found = adapters.iter().position(|a| {
+        let s = summary(a);
+        s.name.to_lowercase().contains(&name)
+            && backend
+                .as_ref()
+                .is_none_or(|b| s.backend.to_lowercase() == *b)
+    });
+    match found {
+        Some(i) => Ok(adapters.into_iter().nth(i).expect("index found above")),
+        None => Err(Error::Backend(format!(
+            "no GPU adapter named like '{text}' (adapters: {})",
+            names()
+        ))),
+    }
 }
 
 /// Every adapter wgpu finds, in order of preference.
@@ -200,21 +270,7 @@ impl GpuBackend {
     /// Open the preferred adapter (or the one named in `opts`) and build the pipelines.
     /// Fails clearly when there is no adapter.
     pub fn new(opts: &GpuOptions) -> Result<Self> {
-        let adapters = adapters_sorted();
-        let adapter = match &opts.adapter {
-            Some(text) => {
-                let t = text.to_lowercase();
-                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&t)).ok_or_else(|| {
-                    let names: Vec<String> = list_adapters().into_iter().map(|a| a.name).collect();
-                    Error::Backend(format!("no GPU adapter named like '{text}' (adapters: {})", if names.is_empty() { "none".into() } else { names.join(", ") }))
-                })?
-            }
-            None => adapters.into_iter().next().ok_or_else(|| {
-                Error::Backend(
-                    "no GPU adapter found (on Linux, Mesa's lavapipe gives one: apt-get install mesa-vulkan-drivers)".into(),
-                )
-            })?,
-        };
+        let adapter = select_adapter(adapters_sorted(), opts)?;
         let summary = summary(&adapter);
         let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {

@@ -1,0 +1,99 @@
+//! `postgrasp check`: validate a scene without running it.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use postgrasp::memory::{self, human};
+use postgrasp::report;
+use postgrasp::scene::Scene;
+use postgrasp::sweep::SweepOptions;
+
+use super::MemoryArgs;
+
+#[derive(clap::Args)]
+pub struct CheckArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Print a JSON summary.
+    #[arg(long)]
+    json: bool,
+    /// Draw the body spheres over the link hulls into DIR (body_spheres.png, .svg).
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    memory: MemoryArgs,
+}
+
+pub fn run(a: CheckArgs) -> Result<()> {
+    let path = &a.scene;
+    let s = Scene::load(path)?;
+    if let Some(dir) = &a.plot {
+        for f in report::plot::body_spheres(&s, dir)? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    let smallest = s
+        .obstacles
+        .iter()
+        .map(|o| o.min_dimension)
+        .fold(f64::INFINITY, f64::min);
+    let estimate = s.memory_estimate(&SweepOptions::default(), s.trajectory.len());
+    let budget = memory::budget(a.memory.max_memory);
+    let fits = estimate.check(budget);
+    if a.json {
+        let out = serde_json::json!({
+            "ok": fits.is_ok(),
+            "scene": path.display().to_string(),
+            "urdf": s.urdf.display().to_string(),
+            "dof": s.chain.dof(),
+            "body_point_count": s.body_points.len(),
+            "body_points": s.body_points.points.iter().map(|p| serde_json::json!({"link": p.link, "offset": p.offset, "radius": p.radius})).collect::<Vec<_>>(),
+            "sphere_fit": s.body_points.fits,
+            "allowed_contacts": s.allowed_contacts.iter().map(|(o, l)| serde_json::json!({"obstacle": o, "links": l})).collect::<Vec<_>>(),
+            "warnings": s.warnings,
+            "samples": s.trajectory.len(),
+            "grasps": s.grasps.len(),
+            "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "planes": o.planes.len()})).collect::<Vec<_>>(),
+            "smallest_obstacle_dimension": smallest.is_finite().then_some(smallest),
+            "delta": s.delta,
+            "ik_branches": s.branches,
+            "memory": {
+                "estimate_bytes": estimate.total_bytes,
+                "budget_bytes": budget,
+                "parts": estimate.parts.iter().map(|p| serde_json::json!({"part": p.0, "bytes": p.1, "from": p.2})).collect::<Vec<_>>(),
+            },
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{}: ok: {} ({} dof), {} body points, {} samples, {} grasps, {} obstacles, delta {}",
+            path.display(),
+            s.urdf.display(),
+            s.chain.dof(),
+            s.body_points.len(),
+            s.trajectory.len(),
+            s.grasps.len(),
+            s.obstacles.len(),
+            s.delta
+        );
+        println!(
+            "  memory: a sweep needs about {} (budget {})",
+            human(estimate.total_bytes),
+            human(budget as f64)
+        );
+        for f in &s.body_points.fits {
+            println!(
+                "  {:<20} {:>2} hull(s) {:>4} spheres, overshoot {:.1} mm (tolerance {:.1} mm)",
+                f.link,
+                f.hulls,
+                f.spheres,
+                f.overshoot * 1e3,
+                f.tolerance * 1e3
+            );
+        }
+        for w in &s.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    Ok(fits?)
+}

@@ -1,0 +1,167 @@
+//! The command line: one file per command, parsing and printing only; the library
+//! does the work and `postgrasp::report` holds every output format.
+
+mod adapters;
+mod bench;
+mod check;
+mod fk;
+mod ik;
+mod live;
+mod sweep;
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Parser, Subcommand};
+use postgrasp::cost::CostBackend;
+use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::robot::Chain;
+
+#[derive(Parser)]
+#[command(
+    name = "postgrasp",
+    version,
+    about = "Choose robot grasps by what happens after the grasp"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Forward kinematics: the tip pose (or every chain frame) in the base frame.
+    Fk(fk::FkArgs),
+    /// Inverse kinematics of one tip pose (exits 0 whether or not it converged).
+    Ik(ik::IkArgs),
+    /// Score every grasp of a scene and rank them (the main job).
+    Sweep(sweep::SweepArgs),
+    /// Re-score every grasp while obstacles move: IK once, then per frame only the
+    /// obstacles change (a track CSV, or JSON lines on stdin).
+    Live(live::LiveArgs),
+    /// List the GPU adapters wgpu finds, best first, with the limits that matter.
+    Adapters(adapters::AdaptersArgs),
+    /// Validate a scene without running it: the body spheres and their fit, the
+    /// allowed contacts, the memory a sweep needs, what loading noticed.
+    Check(check::CheckArgs),
+    /// Benchmarks: `bench` (the whole pipeline on a seeded synthetic scene),
+    /// `bench cost` (the cost alone, CPU and GPU side by side) and `bench ik`
+    /// (TRAC-IK's method on the Panda).
+    Bench(bench::BenchArgs),
+}
+
+/// The chain of a URDF: file, base link, tip link.
+#[derive(clap::Args)]
+struct ChainArgs {
+    /// URDF file.
+    #[arg(long)]
+    urdf: PathBuf,
+    /// Base link (poses are in its frame).
+    #[arg(long)]
+    base: String,
+    /// Tip link.
+    #[arg(long)]
+    tip: String,
+}
+
+impl ChainArgs {
+    fn load(&self) -> Result<Chain> {
+        Ok(Chain::from_urdf_file(&self.urdf, &self.base, &self.tip)?)
+    }
+}
+
+/// Parse a comma-separated list of numbers, naming the bad element.
+fn parse_list(flag: &str, s: &str) -> Result<Vec<f64>> {
+    s.split(',')
+        .enumerate()
+        .map(|(i, t)| {
+            let t = t.trim();
+            let v: f64 = t.parse().map_err(|_| {
+                anyhow::anyhow!("{flag}: element {} ('{t}') is not a number", i + 1)
+            })?;
+            if !v.is_finite() {
+                bail!("{flag}: element {} ('{t}') is not finite", i + 1);
+            }
+            Ok(v)
+        })
+        .collect()
+}
+
+/// The backend named on the command line. `auto` takes a hardware GPU adapter and
+/// never a software one (lavapipe, llvmpipe: slower than the CPU backend); it falls
+/// back to the CPU with a note. `gpu` takes whatever `--adapter` selects, software
+/// included.
+fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend>> {
+    let gpu = |hardware_only: bool| {
+        GpuBackend::new(&GpuOptions {
+            adapter: adapter.map(str::to_string),
+            hardware_only,
+            ..Default::default()
+        })
+    };
+    match name {
+        "cpu" => Ok(Box::new(CpuBackend::new())),
+        "gpu" => Ok(Box::new(gpu(false)?)),
+        // an explicit --adapter is a request for that adapter, software or not
+        "auto" => match gpu(adapter.is_none()) {
+            Ok(g) => Ok(Box::new(g)),
+            Err(e) => {
+                eprintln!("note: {e}; using the CPU backend");
+                Ok(Box::new(CpuBackend::new()))
+            }
+        },
+        other => bail!("--backend: '{other}' is not one of auto, cpu, gpu"),
+    }
+}
+
+/// Where `--json`/`--csv` output goes: `-` is stdout.
+enum Sink<'a> {
+    Stdout,
+    File(&'a std::path::Path),
+}
+
+impl<'a> Sink<'a> {
+    fn of(s: &'a str) -> Self {
+        if s == "-" {
+            Sink::Stdout
+        } else {
+            Sink::File(std::path::Path::new(s))
+        }
+    }
+}
+
+/// A whole number flag; negative values are read (not mistaken for flags) and answered
+/// with the real constraint.
+fn count_at_least(flag: &'static str, min: i64) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| {
+        let v: i64 = s.trim().parse().map_err(|_| {
+            format!("'{s}' is not a whole number ({flag} takes a whole number >= {min})")
+        })?;
+        if v < min {
+            return Err(format!("{v} is too small: {flag} must be at least {min}"));
+        }
+        usize::try_from(v).map_err(|_| format!("{v} does not fit: {flag}"))
+    }
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Fk(a) => fk::run(a),
+        Command::Ik(a) => ik::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Adapters(a) => adapters::run(a),
+        Command::Live(a) => live::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
+}
+
+/// `--max-memory SIZE`: the memory budget of a run.
+#[derive(clap::Args, Clone, Copy)]
+struct MemoryArgs {
+    /// Refuse a run estimated above SIZE (bytes, or with K, M, G, T: `4G`); default
+    /// half of this machine's memory.
+    #[arg(long, value_name = "SIZE", value_parser = postgrasp::memory::parse_size)]
+    max_memory: Option<u64>,
+}

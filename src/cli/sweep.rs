@@ -1,0 +1,135 @@
+//! `postgrasp sweep`: score every grasp of a scene and rank them (the main job).
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use postgrasp::report;
+use postgrasp::scene::Scene;
+use postgrasp::sweep::{self, SweepOptions};
+
+use super::{MemoryArgs, Sink, count_at_least, make_backend};
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Cost backend: auto (a hardware GPU adapter if any, never a software one; else
+    /// the CPU, with a note), cpu, gpu (any adapter, software included).
+    #[arg(long, default_value = "auto")]
+    backend: String,
+    /// Pick the GPU adapter by index or name, `NAME@BACKEND` to tell two of the same
+    /// name apart (see `postgrasp adapters`).
+    #[arg(long)]
+    adapter: Option<String>,
+    /// Write the JSON report to FILE, or to stdout with `-` (then no table).
+    #[arg(long)]
+    json: Option<String>,
+    /// Write one CSV row per grasp to FILE, or to stdout with `-` (then no table).
+    #[arg(long)]
+    csv: Option<String>,
+    /// Show only the best N grasps in the table.
+    #[arg(long, allow_negative_numbers = true, value_parser = count_at_least("--top", 1))]
+    top: Option<usize>,
+    /// Include each grasp's joint trajectory in the JSON (chain order, base to tip).
+    #[arg(long)]
+    emit_joints: bool,
+    /// Include each grasp's per-step cost profile in the JSON.
+    #[arg(long)]
+    profile: bool,
+    /// No progress bar and no table: only the `best:` line (errors and warnings
+    /// still go to stderr).
+    #[arg(long)]
+    quiet: bool,
+    /// Leave the wall-clock `timing` out of the JSON and the table, so that two runs
+    /// can be diffed.
+    #[arg(long)]
+    no_timing: bool,
+    /// Write pictures (PNG and SVG) into DIR: cost per grasp, per-sample profiles of
+    /// the best grasps, top and side views of the scene with the best and worst arm.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    memory: MemoryArgs,
+}
+
+pub fn run(a: SweepArgs) -> Result<()> {
+    let t = std::time::Instant::now();
+    let scene = Scene::load(&a.scene)?;
+    let parse_s = t.elapsed().as_secs_f64();
+    let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
+    let opts = SweepOptions {
+        // the pictures need the profiles and the joints
+        profile: a.profile || a.plot.is_some(),
+        emit_joints: a.emit_joints || a.plot.is_some(),
+        progress: !a.quiet,
+        cpu_fallback: a.backend == "auto",
+        max_memory: a.memory.max_memory,
+    };
+    let mut report = sweep::run(&scene, backend.as_mut(), &opts)?;
+    if let Some(dir) = &a.plot {
+        let mut files = report::plot::cost_bars(&report, &scene, dir)?;
+        if !report.ranking.is_empty() {
+            files.extend(report::plot::profiles(&report, &scene, 3, dir)?);
+            files.extend(report::plot::scene_views(&report, &scene, dir)?);
+        }
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+        for g in report.grasps.iter_mut() {
+            if !a.profile {
+                g.profile = None;
+            }
+            if !a.emit_joints {
+                g.joints = None;
+            }
+        }
+    }
+    if a.no_timing {
+        report.timing.clear();
+    } else {
+        report.timing.shift_insert(0, "parse".into(), parse_s);
+        if let Some(t) = report.timing.get_mut("total") {
+            *t += parse_s;
+        }
+    }
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    // render everything before writing anything, so a failure leaves nothing half-done
+    let json = serde_json::to_string_pretty(&report)?;
+    let csv = report::csv(&report);
+    let (json_sink, csv_sink) = (
+        a.json.as_deref().map(Sink::of),
+        a.csv.as_deref().map(Sink::of),
+    );
+    if matches!(json_sink, Some(Sink::Stdout)) && matches!(csv_sink, Some(Sink::Stdout)) {
+        anyhow::bail!("--json - and --csv -: only one of them can go to stdout");
+    }
+    if let Some(Sink::File(path)) = csv_sink {
+        report::write_atomic(path, csv.as_bytes())?;
+    }
+    if let Some(Sink::File(path)) = json_sink {
+        report::write_atomic(path, json.as_bytes())?;
+    }
+    if matches!(json_sink, Some(Sink::Stdout)) {
+        println!("{json}");
+    } else if matches!(csv_sink, Some(Sink::Stdout)) {
+        print!("{csv}");
+    } else if a.quiet {
+        print!("{}", report::best_line(&report));
+    } else {
+        if json_sink.is_none() {
+            println!(
+                "{}: {} grasps, {} samples, {} body points, {} obstacles; cost by {}",
+                a.scene.display(),
+                report.grasps.len(),
+                report.samples,
+                report.body_points,
+                report.obstacles.len(),
+                report.backend
+            );
+        }
+        print!("{}", report::table(&report, a.top));
+    }
+    Ok(())
+}

@@ -1,0 +1,153 @@
+//! Memory of a run, estimated before anything large is allocated, and the budget it
+//! must fit: a run that would not fit is refused with the estimate and the keys that
+//! drive it, instead of aborting or swapping half-way.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// Share of the machine's physical memory a run may use by default.
+pub const DEFAULT_SHARE: f64 = 0.5;
+/// The budget when the machine's memory cannot be read (bytes).
+pub const FALLBACK_BUDGET: u64 = 8 << 30;
+
+/// The budget (bytes): `max` when given, else [`DEFAULT_SHARE`] of physical memory.
+pub fn budget(max: Option<u64>) -> u64 {
+    max.unwrap_or_else(|| match physical_memory() {
+        Some(b) => (b as f64 * DEFAULT_SHARE) as u64,
+        None => FALLBACK_BUDGET,
+    })
+}
+
+/// Physical memory (bytes) from `/proc/meminfo`; `None` elsewhere.
+pub fn physical_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Parse a size: bytes, or a number with K, M, G or T (binary: 1K = 1024 B), e.g.
+/// `512M`, `4G`, `1.5G`.
+pub fn parse_size(s: &str) -> std::result::Result<u64, String> {
+    let t = s.trim();
+    let (num, mult) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
+        Some('K') => (&t[..t.len() - 1], 1u64 << 10),
+        Some('M') => (&t[..t.len() - 1], 1 << 20),
+        Some('G') => (&t[..t.len() - 1], 1 << 30),
+        Some('T') => (&t[..t.len() - 1], 1 << 40),
+        _ => (t, 1),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a size (bytes, or a number with K, M, G or T)"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("'{s}': a size must be > 0"));
+    }
+    Ok((v * mult as f64).min(u64::MAX as f64) as u64)
+}
+
+/// Bytes as people read them.
+pub fn human(b: f64) -> String {
+    const U: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = b;
+    let mut i = 0;
+    while v >= 1024.0 && i + 1 < U.len() {
+        v /= 1024.0;
+        i += 1;
+    }
+    format!("{v:.1} {}", U[i])
+}
+
+/// What a run needs (bytes, estimated from the sizes alone), part by part.
+#[derive(Debug, Clone, Serialize)]
+pub struct MemoryEstimate {
+    /// `(part, bytes, how: the sizes that drive it)`.
+    pub parts: Vec<(String, f64, String)>,
+    pub total_bytes: f64,
+    /// The keys or flags to lower.
+    pub drivers: String,
+}
+
+impl MemoryEstimate {
+    pub fn new(parts: Vec<(String, f64, String)>, drivers: impl Into<String>) -> Self {
+        let total_bytes = parts.iter().map(|p| p.1).sum();
+        Self {
+            parts,
+            total_bytes,
+            drivers: drivers.into(),
+        }
+    }
+
+    /// `Err(TooLarge)` when the estimate exceeds `budget` bytes.
+    pub fn check(&self, budget: u64) -> Result<()> {
+        if self.total_bytes <= budget as f64 {
+            return Ok(());
+        }
+        let parts: Vec<String> = self
+            .parts
+            .iter()
+            .filter(|p| p.1 > 0.0)
+            .map(|p| format!("{} {} ({})", p.0, human(p.1), p.2))
+            .collect();
+        Err(Error::TooLarge(format!(
+            "the run needs about {} ({}), above the memory budget of {} (--max-memory to change it; the default is half of this machine's memory): lower {}",
+            human(self.total_bytes),
+            parts.join("; "),
+            human(budget as f64),
+            self.drivers
+        )))
+    }
+}
+
+/// The memory of a sweep of `grasps x branches` rows of `samples` samples: the packed
+/// frame poses (48 B per frame per sample), the joint trajectories, the per-row
+/// results, and the optional profiles and joints in the report.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_estimate(
+    grasps: usize,
+    branches: usize,
+    samples: usize,
+    frames: usize,
+    dof: usize,
+    obstacles: usize,
+    profile: bool,
+    emit_joints: bool,
+) -> MemoryEstimate {
+    let rows = grasps as f64 * branches as f64;
+    let k = samples as f64;
+    let mut parts = vec![
+        (
+            "frame poses".to_string(),
+            rows * k * frames as f64 * 48.0,
+            format!(
+                "{grasps} grasps x {branches} branches x {samples} samples x {frames} frames x 48 B"
+            ),
+        ),
+        (
+            "joint trajectories".into(),
+            rows * k * dof as f64 * 8.0,
+            format!("x {dof} joints x 8 B"),
+        ),
+        (
+            "results".into(),
+            rows * (160.0 + 8.0 * obstacles as f64) + grasps as f64 * 400.0,
+            "per row and grasp".into(),
+        ),
+    ];
+    if profile {
+        parts.push(("profiles".into(), rows * k * 8.0 * 4.0, "--profile".into()));
+    }
+    if emit_joints {
+        parts.push((
+            "joints in the report".into(),
+            grasps as f64 * k * dof as f64 * 8.0 * 4.0,
+            "--emit-joints (and its JSON text)".into(),
+        ));
+    }
+    MemoryEstimate::new(
+        parts,
+        "trajectory.samples, the number of grasps or ik.branches",
+    )
+}

@@ -1,0 +1,159 @@
+//! Reports of `postgrasp bench`: the text tables of the pipeline, cost and IK benches.
+
+use crate::bench::{CostBenchRow, IkBenchReport, PipelineReport, Timing};
+use crate::cost::gpu::AdapterSummary;
+
+/// The pipeline bench as text.
+pub fn pipeline_text(r: &PipelineReport) -> String {
+    let mut s = format!(
+        "bench: {} grasps x {} samples x {} body points x {} boxes ({} feasible rows)\n",
+        r.grasps, r.samples, r.body_points, r.boxes, r.feasible
+    );
+    s += &format!("  machine: {}\n", r.machine);
+    if let Some(a) = &r.adapter {
+        s += &format!(
+            "  adapter: {} ({}, {}){}\n",
+            a.name,
+            a.backend,
+            a.device_type,
+            if r.software_adapter {
+                ": software, on these same CPU cores; it shows correctness, not GPU speed"
+            } else {
+                ""
+            }
+        );
+    }
+    let t: Vec<String> = r
+        .shared
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.3} s"))
+        .collect();
+    s += &format!(
+        "  shared stages: {} ({:.3e} IK samples/s)\n",
+        t.join(", "),
+        r.ik_samples_per_s
+    );
+    s += &format!(
+        "  {:<44} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>11} {:>9}\n",
+        "backend",
+        "upload s",
+        "kernel s",
+        "readbk s",
+        "narrow s",
+        "rank s",
+        "total s",
+        "grasps/s",
+        "planes/s",
+        "live Hz"
+    );
+    for b in &r.backends {
+        s += &format!(
+            "  {:<44} {:>9.3} {:>9.3} {:>9.4} {:>9.3} {:>9.4} {:>9.3} {:>10.0} {:>11.3e} {:>9.1}\n",
+            b.backend,
+            b.upload_s,
+            b.kernel_s,
+            b.readback_s,
+            b.narrow_s,
+            b.rank_s,
+            b.end_to_end_s,
+            b.grasps_per_s,
+            b.plane_evaluations_per_s,
+            b.live_hz
+        );
+    }
+    if !r.scaling.is_empty() {
+        s += &format!(
+            "  scaling (cost only, {} samples x {} points per grasp):\n",
+            r.samples, r.body_points
+        );
+        s += &format!(
+            "  {:<44} {:>8} {:>7} {:>10} {:>10} {:>12} {:>12}\n",
+            "backend", "grasps", "planes", "kernel s", "readbk s", "samples/s", "planes/s"
+        );
+        for x in &r.scaling {
+            s += &format!(
+                "  {:<44} {:>8} {:>7} {:>10.4} {:>10.4} {:>12.3e} {:>12.3e}\n",
+                x.backend,
+                x.grasps,
+                x.planes,
+                x.kernel_s,
+                x.readback_s,
+                x.samples_per_s,
+                x.plane_evaluations_per_s
+            );
+        }
+    }
+    s
+}
+
+/// The cost bench as text.
+pub fn cost_text(
+    rows: &[CostBenchRow],
+    adapter: Option<&AdapterSummary>,
+    steps: usize,
+    points: usize,
+    boxes: usize,
+) -> String {
+    let mut s = format!(
+        "bench cost: {steps} samples x {points} points x {boxes} boxes per grasp; best of 3 after a warm-up\n"
+    );
+    if let Some(a) = adapter {
+        s += &format!("  adapter: {} ({}, {})\n", a.name, a.backend, a.device_type);
+        if a.device_type == "Cpu" {
+            s += "  note: this adapter is software (Mesa on these CPU cores): it shows correctness, not GPU speed\n";
+        }
+    }
+    s += &format!(
+        "  {:<44} {:>8} {:>10} {:>10} {:>10} {:>12} {:>12} {:>8}\n",
+        "backend", "grasps", "upload s", "kernel s", "readback s", "samples/s", "planes/s", "GB/s"
+    );
+    for r in rows {
+        s += &format!(
+            "  {:<44} {:>8} {:>10.4} {:>10.4} {:>10.4} {:>12.3e} {:>12.3e} {:>8.2}\n",
+            r.backend,
+            r.grasps,
+            r.upload_s,
+            r.kernel_s,
+            r.readback_s,
+            r.samples_per_s,
+            r.plane_evaluations_per_s,
+            r.gb_per_s
+        );
+    }
+    s
+}
+
+fn timing_line(name: &str, t: &Timing) -> String {
+    format!(
+        "  {name:<24} mean {:>9.2} µs   median {:>9.2} µs   p95 {:>9.2} µs   (n = {})\n",
+        t.mean_us, t.median_us, t.p95_us, t.count
+    )
+}
+
+/// The IK bench as text.
+pub fn ik_text(r: &IkBenchReport, seed: u64) -> String {
+    let mut s = format!(
+        "bench ik: {} on {} thread(s), seed {seed}\n",
+        r.chain, r.threads
+    );
+    s += &format!(
+        "  cold (from mid-limits, 5 ms budget, tol 1e-5): success {:.2} %, mean restarts {:.2}\n",
+        r.cold_success_percent, r.cold_mean_restarts
+    );
+    s += &timing_line("cold", &r.cold);
+    s += &format!(
+        "  warm (seed ± 0.05 rad, tol 1e-6): success {:.2} %\n",
+        r.warm_success_percent
+    );
+    s += &timing_line("warm", &r.warm);
+    s += &format!(
+        "  trajectories ({} samples, tol 1e-6): success {:.2} %\n",
+        r.trajectory_samples, r.trajectory_success_percent
+    );
+    s += &timing_line("trajectory, one core", &r.trajectory_one_core);
+    s += &format!(
+        "  IK samples/s: one core {:.0}, all cores {:.0}\n",
+        r.ik_samples_per_s_one_core, r.ik_samples_per_s_all_cores
+    );
+    s
+}
