@@ -121,6 +121,47 @@ fn writable_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A tick label for a cost: plain up to 10^4, then with a power of ten (`1.4e5`).
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if a >= 1e4 {
+        format!("{v:.1e}")
+    } else if a >= 10.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+/// Green shades for collision-free grasps, red for colliding ones: the same meaning
+/// in every picture.
+fn verdict_colour(free: bool, n: usize) -> RGBColor {
+    const GREENS: [RGBColor; 3] = [RGBColor(0, 109, 44), RGBColor(49, 163, 84), RGBColor(116, 196, 118)];
+    const REDS: [RGBColor; 3] = [RGBColor(165, 15, 21), RGBColor(222, 45, 38), RGBColor(251, 106, 74)];
+    if free { GREENS[n % 3] } else { REDS[n % 3] }
+}
+
+/// Muted fills told apart in the key: obstacle `i`.
+fn obstacle_colour(i: usize) -> RGBColor {
+    const C: [RGBColor; 6] = [
+        RGBColor(110, 110, 130),
+        RGBColor(150, 120, 80),
+        RGBColor(90, 130, 150),
+        RGBColor(140, 100, 140),
+        RGBColor(120, 140, 100),
+        RGBColor(160, 140, 120),
+    ];
+    C[i % C.len()]
+}
+
+/// Head room above the curves (as a factor of the largest value) that keeps a legend
+/// of `entries` lines in the upper right clear of them.
+fn legend_headroom(entries: usize) -> f64 {
+    1.1 + 0.075 * entries.min(12) as f64
+}
+
 fn scene_name(path: &Path) -> String {
     path.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -142,20 +183,35 @@ pub fn cost_bars(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<PathB
         "Cost per grasp: {} (green free, red colliding, x infeasible)",
         scene_name(&scene.path)
     );
+    // every bar labelled: its number, and its name while the names fit
+    let label_of = |x: &f64| -> String {
+        let i = x.round();
+        if (x - i).abs() > 1e-6 || i < 0.0 || i as usize >= n {
+            return String::new();
+        }
+        let g = &r.grasps[i as usize];
+        if n <= 12 {
+            format!("{} {}", crate::report::numbering::number(g.index), g.name)
+        } else {
+            crate::report::numbering::number(g.index).to_string()
+        }
+    };
     both!(dir, "cost_per_grasp", |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(&title, (FONT, 22))
             .margin(12)
+            .margin_right(24)
             .x_label_area_size(50)
             .y_label_area_size(90)
             .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0.0..top)
             .map_err(e2s)?;
         chart
             .configure_mesh()
-            .x_desc("grasp index")
+            .x_desc(if n <= 12 { "grasp (number, name)" } else { "grasp number" })
             .y_desc("cost J [1/m]")
-            .x_labels(n.min(20))
-            .x_label_formatter(&|x| format!("{}", x.round() as i64))
+            .x_labels(n.min(24) + 1)
+            .x_label_formatter(&label_of)
+            .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 17))
             .disable_x_mesh()
@@ -223,7 +279,7 @@ pub fn profiles(r: &SweepReport, scene: &Scene, k: usize, dir: &Path) -> Result<
         .flat_map(|i| r.grasps[*i].profile.iter().flatten().copied())
         .fold(0.0f64, f64::max)
         .max(1e-9)
-        * 1.1;
+        * legend_headroom(picks.len());
     let title = format!(
         "Per-sample cost of the best {} grasps: {}",
         picks.len(),
@@ -241,13 +297,15 @@ pub fn profiles(r: &SweepReport, scene: &Scene, k: usize, dir: &Path) -> Result<
             .configure_mesh()
             .x_desc("trajectory sample k")
             .y_desc("cost of sample k [1/m]")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 17))
             .draw()
             .map_err(e2s)?;
         for (n, i) in picks.iter().enumerate() {
             let g = &r.grasps[*i];
-            let colour = Palette99::pick(n).to_rgba();
+            let colour = verdict_colour(g.collision_free == Some(true), n);
             let p = g.profile.as_deref().unwrap_or(&[]);
             chart
                 .draw_series(LineSeries::new(
@@ -256,10 +314,12 @@ pub fn profiles(r: &SweepReport, scene: &Scene, k: usize, dir: &Path) -> Result<
                 ))
                 .map_err(e2s)?
                 .label(format!(
-                    "#{} {} (J = {:.1})",
+                    "rank {}: grasp {} {} (J = {}, {})",
                     n + 1,
+                    crate::report::numbering::number(g.index),
                     g.name,
-                    g.cost.unwrap_or(f64::NAN)
+                    tick(&g.cost.unwrap_or(f64::NAN)),
+                    if g.collision_free == Some(true) { "free" } else { "collides" }
                 ))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
@@ -267,6 +327,7 @@ pub fn profiles(r: &SweepReport, scene: &Scene, k: usize, dir: &Path) -> Result<
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 15))
@@ -288,7 +349,7 @@ pub fn live_costs(frames: &[FrameResult], names: &[String], dir: &Path) -> Resul
         .flat_map(|f| f.costs.iter().flatten().copied())
         .fold(0.0f64, f64::max)
         .max(1e-9)
-        * 1.1;
+        * legend_headroom(names.len());
     both!(dir, "live_costs", |root| {
         let mut chart = ChartBuilder::on(root)
             .caption("Cost of every grasp while the obstacle moves", (FONT, 22))
@@ -301,6 +362,7 @@ pub fn live_costs(frames: &[FrameResult], names: &[String], dir: &Path) -> Resul
             .configure_mesh()
             .x_desc("time t [s]")
             .y_desc("cost J [1/m]")
+            .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 17))
             .draw()
@@ -321,6 +383,7 @@ pub fn live_costs(frames: &[FrameResult], names: &[String], dir: &Path) -> Resul
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 15))
@@ -479,7 +542,29 @@ pub fn scene_views(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<Pat
     );
     both!(dir, "scene_views", |root| {
         let root = root.titled(&title, (FONT, 20)).map_err(e2s)?;
-        let (left, right) = root.split_horizontally(W / 2);
+        // the key below both views, so no label lies over a drawing
+        let (views, key) = root.split_vertically(H - 90);
+        let mut x = 20i32;
+        let mut y = 8i32;
+        let mut entry = |colour: RGBColor, text: String| -> DrawResult {
+            let w = 28 + 8 * text.chars().count() as i32;
+            if x + w > W as i32 - 10 {
+                x = 20;
+                y += 22;
+            }
+            key.draw(&Rectangle::new([(x, y + 2), (x + 14, y + 14)], colour.filled()))
+                .map_err(e2s)?;
+            key.draw(&Text::new(text, (x + 20, y), (FONT, 14))).map_err(e2s)?;
+            x += w;
+            Ok(())
+        };
+        entry(BLUE, "object path (starts at the circle)".into())?;
+        entry(RGBColor(46, 160, 67), "best arm, 5 samples (fainter: earlier)".into())?;
+        entry(RGBColor(215, 48, 39), "worst arm".into())?;
+        for (i, (n, _)) in obstacles.iter().enumerate() {
+            entry(obstacle_colour(i), format!("obstacle '{n}'"))?;
+        }
+        let (left, right) = views.split_horizontally(W / 2);
         for (area, (a, b), name) in [
             (left, (0usize, 1usize), "top view (x-y)"),
             (right, (0, 2), "side view (x-z)"),
@@ -507,21 +592,14 @@ pub fn scene_views(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<Pat
                 .axis_desc_style((FONT, 15))
                 .draw()
                 .map_err(e2s)?;
-            for (n, verts) in &obstacles {
+            for (i, (_, verts)) in obstacles.iter().enumerate() {
                 let poly = hull2(verts.iter().map(|v| (v[a], v[b])).collect());
                 if poly.len() >= 3 {
                     chart
                         .draw_series(std::iter::once(Polygon::new(
                             poly.clone(),
-                            RGBColor(120, 120, 140).mix(0.45).filled(),
+                            obstacle_colour(i).mix(0.45).filled(),
                         )))
-                        .map_err(e2s)?;
-                    let (mx, my) = poly
-                        .iter()
-                        .fold((0.0, 0.0), |acc, p| (acc.0 + p.0, acc.1 + p.1));
-                    let c = (mx / poly.len() as f64, my / poly.len() as f64);
-                    chart
-                        .draw_series(std::iter::once(Text::new(n.clone(), c, (FONT, 13))))
                         .map_err(e2s)?;
                 }
             }
@@ -532,10 +610,10 @@ pub fn scene_views(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<Pat
                 ))
                 .map_err(e2s)?;
             chart
-                .draw_series(std::iter::once(Text::new(
-                    "object path",
+                .draw_series(std::iter::once(Circle::new(
                     (path[0][a], path[0][b]),
-                    (FONT, 13),
+                    5,
+                    BLUE.stroke_width(2),
                 )))
                 .map_err(e2s)?;
             for (arms, colour) in [

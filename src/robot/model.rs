@@ -177,6 +177,7 @@ impl Chain {
             path: path.to_path_buf(),
             cause,
         })?;
+        check_not_xacro(&text, &path.display().to_string())?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
             origin: path.display().to_string(),
             message: e.to_string(),
@@ -197,6 +198,7 @@ impl Chain {
     /// Relative mesh paths are looked up from the working directory, and meshes that
     /// cannot be found are skipped (listed in `skipped_meshes`).
     pub fn from_urdf_str(text: &str, origin: &str, base: &str, tip: &str) -> Result<Chain> {
+        check_not_xacro(text, origin)?;
         let robot = urdf_rs::read_from_string(text).map_err(|e| Error::MalformedUrdf {
             origin: origin.to_string(),
             message: e.to_string(),
@@ -253,6 +255,12 @@ impl Chain {
             }
             children.entry(j.parent.link.as_str()).or_default().push(ji);
         }
+        if robot.links.is_empty() {
+            return Err(Error::MalformedUrdf {
+                origin: o(),
+                message: "the robot has no links".into(),
+            });
+        }
         for (which, l) in [("base", base), ("tip", tip)] {
             if !link_index.contains_key(l) {
                 return Err(Error::NoSuchLink {
@@ -261,6 +269,11 @@ impl Chain {
                     context: format!("requested {which}; links are: {}", names()),
                 });
             }
+        }
+        if base == tip {
+            return Err(Error::Invalid(format!(
+                "{origin}: base and tip are the same link '{base}': a chain needs at least one joint between them"
+            )));
         }
         // walk up from the tip to the base
         let mut path: Vec<usize> = Vec::new();
@@ -631,4 +644,16 @@ impl Chain {
         }
         Ok(())
     }
+}
+
+/// A xacro file (macros, `$(find ...)`, `${...}`) is not a URDF: say so and how to
+/// expand it, instead of failing on its missing links.
+fn check_not_xacro(text: &str, origin: &str) -> Result<()> {
+    if text.contains("xmlns:xacro") || text.contains("<xacro:") || text.contains("$(find ") {
+        return Err(Error::MalformedUrdf {
+            origin: origin.to_string(),
+            message: "this is a xacro file, not a URDF: expand it first (`xacro robot.urdf.xacro > robot.urdf`, or `ros2 run xacro xacro ...`)".into(),
+        });
+    }
+    Ok(())
 }

@@ -138,11 +138,13 @@ pub(crate) fn pose_rows(
     names: bool,
 ) -> Result<Vec<(Option<String>, Pose)>> {
     let mut out = Vec::new();
+    let mut first = true;
     for (ln, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
+        let is_first = std::mem::replace(&mut first, false);
         let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
         let (name, nums) = if names && cells.len() == 8 {
             (Some(cells[0].to_string()), &cells[1..])
@@ -152,8 +154,9 @@ pub(crate) fn pose_rows(
         let parsed: std::result::Result<Vec<f64>, _> =
             nums.iter().map(|c| c.parse::<f64>()).collect();
         let Ok(v) = parsed else {
-            if out.is_empty() && ln == 0 {
-                continue; // a header row
+            // a header row: the first row, and no cell of it a number
+            if is_first && nums.iter().all(|c| c.parse::<f64>().is_err()) {
+                continue;
             }
             let bad = nums
                 .iter()
