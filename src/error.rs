@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 /// An OS error as people read it: "No such file or directory", without Rust's
 /// "(os error 2)" suffix.
-fn os_message(e: &std::io::Error) -> String {
+pub fn os_message(e: &std::io::Error) -> String {
     let s = e.to_string();
     match s.rfind(" (os error ") {
         Some(i) => s[..i].to_string(),

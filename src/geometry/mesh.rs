@@ -68,7 +68,8 @@ pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>,
         .unwrap_or_default();
     let raw: Vec<[f64; 3]> = match ext.as_str() {
         "stl" => {
-            let mut f = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
+            let mut f = std::fs::File::open(path)
+                .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))?;
             let mesh =
                 stl_io::read_stl(&mut f).map_err(|e| format!("not a readable STL file: {e}"))?;
             mesh.vertices

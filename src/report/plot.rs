@@ -138,8 +138,16 @@ fn tick(v: &f64) -> String {
 /// Green shades for collision-free grasps, red for colliding ones: the same meaning
 /// in every picture.
 fn verdict_colour(free: bool, n: usize) -> RGBColor {
-    const GREENS: [RGBColor; 3] = [RGBColor(0, 109, 44), RGBColor(49, 163, 84), RGBColor(116, 196, 118)];
-    const REDS: [RGBColor; 3] = [RGBColor(165, 15, 21), RGBColor(222, 45, 38), RGBColor(251, 106, 74)];
+    const GREENS: [RGBColor; 3] = [
+        RGBColor(0, 109, 44),
+        RGBColor(49, 163, 84),
+        RGBColor(116, 196, 118),
+    ];
+    const REDS: [RGBColor; 3] = [
+        RGBColor(165, 15, 21),
+        RGBColor(222, 45, 38),
+        RGBColor(251, 106, 74),
+    ];
     if free { GREENS[n % 3] } else { REDS[n % 3] }
 }
 
@@ -207,7 +215,11 @@ pub fn cost_bars(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<PathB
             .map_err(e2s)?;
         chart
             .configure_mesh()
-            .x_desc(if n <= 12 { "grasp (number, name)" } else { "grasp number" })
+            .x_desc(if n <= 12 {
+                "grasp (number, name)"
+            } else {
+                "grasp number"
+            })
             .y_desc("cost J [1/m]")
             .x_labels(n.min(24) + 1)
             .x_label_formatter(&label_of)
@@ -319,7 +331,11 @@ pub fn profiles(r: &SweepReport, scene: &Scene, k: usize, dir: &Path) -> Result<
                     crate::report::numbering::number(g.index),
                     g.name,
                     tick(&g.cost.unwrap_or(f64::NAN)),
-                    if g.collision_free == Some(true) { "free" } else { "collides" }
+                    if g.collision_free == Some(true) {
+                        "free"
+                    } else {
+                        "collides"
+                    }
                 ))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
@@ -552,14 +568,21 @@ pub fn scene_views(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<Pat
                 x = 20;
                 y += 22;
             }
-            key.draw(&Rectangle::new([(x, y + 2), (x + 14, y + 14)], colour.filled()))
+            key.draw(&Rectangle::new(
+                [(x, y + 2), (x + 14, y + 14)],
+                colour.filled(),
+            ))
+            .map_err(e2s)?;
+            key.draw(&Text::new(text, (x + 20, y), (FONT, 14)))
                 .map_err(e2s)?;
-            key.draw(&Text::new(text, (x + 20, y), (FONT, 14))).map_err(e2s)?;
             x += w;
             Ok(())
         };
         entry(BLUE, "object path (starts at the circle)".into())?;
-        entry(RGBColor(46, 160, 67), "best arm, 5 samples (fainter: earlier)".into())?;
+        entry(
+            RGBColor(46, 160, 67),
+            "best arm, 5 samples (fainter: earlier)".into(),
+        )?;
         entry(RGBColor(215, 48, 39), "worst arm".into())?;
         for (i, (n, _)) in obstacles.iter().enumerate() {
             entry(obstacle_colour(i), format!("obstacle '{n}'"))?;

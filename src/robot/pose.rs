@@ -32,7 +32,7 @@ pub fn check_coordinates(xyz: &[f64; 3]) -> Result<(), String> {
         }
         if v.abs() > MAX_COORDINATE {
             return Err(format!(
-                "{} = {v} m is beyond {MAX_COORDINATE} m (a pose that far is an input error)",
+                "{} = {v:e} m is beyond {MAX_COORDINATE} m (a pose that far is an input error)",
                 ["x", "y", "z"][i]
             ));
         }

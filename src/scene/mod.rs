@@ -521,7 +521,11 @@ impl Scene {
             let text = std::fs::read_to_string(&file).map_err(|e| {
                 ctx.err(
                     "trajectory.csv",
-                    format!("cannot read '{}': {e}", file.display()),
+                    format!(
+                        "cannot read '{}': {}",
+                        file.display(),
+                        crate::error::os_message(&e)
+                    ),
                 )
             })?;
             let fctx = Ctx { file: &file };
@@ -566,7 +570,11 @@ impl Scene {
             let text = std::fs::read_to_string(&file).map_err(|e| {
                 ctx.err(
                     format!("grasp_files[{i}]"),
-                    format!("cannot read '{}': {e}", file.display()),
+                    format!(
+                        "cannot read '{}': {}",
+                        file.display(),
+                        crate::error::os_message(&e)
+                    ),
                 )
             })?;
             let fctx = Ctx { file: &file };
