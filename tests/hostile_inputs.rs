@@ -146,6 +146,7 @@ fn refused_with_stdin(case: &str, args: &[&str], stdin: Option<&[u8]>, needles: 
 }
 
 #[test]
+#[allow(clippy::type_complexity)]
 fn hostile_scenes_are_refused_naming_the_key() {
     let d = dir("scenes");
     let before = temp_entries();
@@ -232,6 +233,7 @@ fn hostile_scenes_are_refused_naming_the_key() {
 }
 
 #[test]
+#[allow(clippy::type_complexity)]
 fn hostile_files_are_refused_naming_the_file_and_row() {
     let d = dir("files");
     let write = |n: &str, text: &str| {
