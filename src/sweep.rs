@@ -222,6 +222,16 @@ fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> 
                         failure,
                     }
                 };
+                // a joint trajectory with a non-finite value never reaches the cost:
+                // a feasible grasp always gets a finite cost
+                let mut outcome = outcome;
+                let before = outcome.branches.len();
+                outcome
+                    .branches
+                    .retain(|(_, q)| q.iter().all(|v| v.is_finite()));
+                if outcome.branches.is_empty() && before > 0 {
+                    outcome.failure = Some("IK gave non-finite joint values".into());
+                }
                 if let Some(b) = &bar {
                     b.inc(1);
                 }
