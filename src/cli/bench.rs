@@ -108,6 +108,14 @@ pub fn run(a: BenchArgs) -> Result<()> {
 
 fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
     let boxes = a.boxes.unwrap_or(10);
+    if let Some(t) = a.tolerance {
+        postgrasp::robot::SphereFitParams {
+            tolerance: t,
+            ..Default::default()
+        }
+        .validate()
+        .map_err(|m| anyhow::anyhow!("--tolerance: {m}"))?;
+    }
     // the synthetic Panda: 12 frames of spheres, 7 joints; the batch is packed twice
     // at most (CPU and GPU side by side share it)
     memory::sweep_estimate(a.grasps, 1, a.steps, 12, 7, boxes, false, false)

@@ -113,6 +113,8 @@ impl Ctx<'_> {
 /// The range of `[cost] delta` (m): below 1e-6 the cost of one colliding sample
 /// (1/delta) outgrows f32 sums; above 10 m the cost no longer tells near from far.
 pub const DELTA_RANGE: (f64, f64) = (1e-6, 10.0);
+/// The largest body-point radius (m).
+pub const MAX_BODY_RADIUS: f64 = 10.0;
 /// Most trajectory samples (after resampling too): a million samples is far past the
 /// paper's sampling rule for any real motion.
 pub const MAX_SAMPLES: usize = 1_000_000;
@@ -374,9 +376,12 @@ impl Scene {
             }
         };
         if let RadiusRule::Fixed(r) = radius
-            && !(r.is_finite() && r >= 0.0)
+            && !(r.is_finite() && (0.0..=MAX_BODY_RADIUS).contains(&r))
         {
-            return Err(ctx.err("body_points.radius", format!("{r} must be finite and >= 0")));
+            return Err(ctx.err(
+                "body_points.radius",
+                format!("{r} is outside [0, {MAX_BODY_RADIUS}] m"),
+            ));
         }
         if bp.tolerance.is_some() && bp.rule != "fitted" {
             return Err(ctx.err(
@@ -430,6 +435,20 @@ impl Scene {
                 let mut list = Vec::new();
                 for (i, p) in bp.points.iter().enumerate() {
                     ctx.finite(&format!("body_points.points[{i}].offset"), &p.offset)?;
+                    if p.offset.iter().any(|v| v.abs() > 10.0) {
+                        return Err(ctx.err(
+                            format!("body_points.points[{i}].offset"),
+                            format!("{:?}: more than 10 m from its link", p.offset),
+                        ));
+                    }
+                    if let Some(r) = p.radius
+                        && !(r.is_finite() && (0.0..=MAX_BODY_RADIUS).contains(&r))
+                    {
+                        return Err(ctx.err(
+                            format!("body_points.points[{i}].radius"),
+                            format!("{r} is outside [0, {MAX_BODY_RADIUS}] m"),
+                        ));
+                    }
                     list.push(ExplicitPoint {
                         link: p.link.clone(),
                         offset: p.offset,
