@@ -13,6 +13,14 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_postgrasp");
 
+/// Held by the tests that compare the temporary folder before and after, and by the
+/// one that leaves a folder there on purpose.
+static TEMP_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn temp_lock() -> std::sync::MutexGuard<'static, ()> {
+    TEMP_LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// (exit code, stdout, stderr) of `postgrasp args` under `ulimit -v 4 GB`, killed
 /// after 20 s (which fails the case).
 fn run_limited(args: &[&str], stdin: Option<&[u8]>) -> (i32, String, String) {
@@ -148,6 +156,7 @@ fn refused_with_stdin(case: &str, args: &[&str], stdin: Option<&[u8]>, needles: 
 #[test]
 #[allow(clippy::type_complexity)]
 fn hostile_scenes_are_refused_naming_the_key() {
+    let _guard = temp_lock();
     let d = dir("scenes");
     let before = temp_entries();
     let box_line = "box = { centre = [0.2, 0.45, 0.2], size = [0.1, 0.1, 0.1] }";
@@ -204,6 +213,43 @@ fn hostile_scenes_are_refused_naming_the_key() {
         ("no grasps", vec![("[[grasps]]\nname = \"top\"\npose = { xyz = [0.0, 0.0, 0.0], rpy = [3.141592653589793, 0.0, 0.0] }", String::new())], vec!["grasps"]),
         ("rotation weight 1e9", vec![("samples = 20", "samples = 20\nrotation_weight = 1e9".into())], vec!["trajectory.rotation_weight"]),
     ];
+    // 2000 obstacles; 40 obstacles of 500 planes each (20,000 planes in all)
+    let many_boxes: String = (0..2000)
+        .map(|i| format!("[[obstacles]]\nname = \"b{i}\"\nbox = {{ centre = [2.0, 0.0, {}], size = [0.1, 0.1, 0.1] }}\n\n", i as f64 * 0.2))
+        .collect();
+    let fib = |k: usize, n: usize| -> [f64; 3] {
+        let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+        let r = (1.0 - z * z).sqrt();
+        let a = k as f64 * 2.399963229728653;
+        [r * a.cos(), r * a.sin(), z]
+    };
+    let many_planes: String = (0..40)
+        .map(|i| {
+            let rows: Vec<String> = (0..500)
+                .map(|k| {
+                    let n = fib(k, 500);
+                    let c = [2.0, 0.0, i as f64 * 0.5];
+                    let o = n[0] * c[0] + n[1] * c[1] + n[2] * c[2] + 0.1;
+                    format!("[{}, {}, {}, {}]", n[0], n[1], n[2], o)
+                })
+                .collect();
+            format!(
+                "[[obstacles]]\nname = \"p{i}\"\nplanes = [{}]\n\n",
+                rows.join(", ")
+            )
+        })
+        .collect();
+    let mut cases = cases;
+    cases.push((
+        "2000 obstacles",
+        vec![("[cost]", format!("{many_boxes}[cost]"))],
+        vec!["obstacles", "at most 1024"],
+    ));
+    cases.push((
+        "20,000 planes",
+        vec![("[cost]", format!("{many_planes}[cost]"))],
+        vec!["obstacles", "planes in all"],
+    ));
     assert!(cases.len() >= 45);
     for (case, patch, needles) in &cases {
         let name = case.replace(' ', "_");
@@ -329,6 +375,7 @@ fn hostile_files_are_refused_naming_the_file_and_row() {
 
 #[test]
 fn hostile_flags_are_refused_naming_the_flag() {
+    let _guard = temp_lock();
     let d = dir("flags");
     let p = scene(&d, "ok", &[]);
     let u = urdf();
@@ -595,6 +642,45 @@ fn hostile_flags_are_refused_naming_the_flag() {
         refused(case, &args, needles);
     }
     assert_eq!(temp_entries(), before, "temporary files left behind");
+}
+
+#[test]
+fn a_killed_bench_leaves_nothing_behind_for_long() {
+    use std::os::unix::process::ExitStatusExt;
+    let _guard = temp_lock();
+    let mut child = Command::new(BIN)
+        .args(["bench", "--grasps", "3000", "--no-scaling"])
+        .current_dir(common::root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("postgrasp-bench-{}-0", child.id()));
+    let t = Instant::now();
+    while !dir.exists() && t.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(dir.exists(), "the bench made no temporary folder");
+    child.kill().unwrap();
+    assert_eq!(child.wait().unwrap().signal(), Some(9));
+    assert!(dir.exists(), "SIGKILL leaves the folder");
+    // the next bench removes what a killed one left
+    let (code, _, err) = run_limited(
+        &[
+            "bench",
+            "--grasps",
+            "2",
+            "--steps",
+            "2",
+            "--boxes",
+            "1",
+            "--no-scaling",
+            "--json",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!dir.exists(), "the killed bench's folder is still there");
 }
 
 #[test]
