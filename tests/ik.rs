@@ -122,7 +122,14 @@ fn a_tight_continuity_bound_reports_a_jump_at_the_first_sample_that_breaks_it() 
     let targets = line(&chain, &READY, Vector3::new(0.3, 0.0, 0.0), 20);
     let e = ik::solve_trajectory(&chain, &p, &targets, &READY, &mut data).unwrap_err();
     assert_eq!(e.step, 1);
-    assert!(matches!(e.reason, StepFailure::Jump { .. }), "{e}");
+    // the tracker's jump, and the search over the self-motion found no path either
+    match &e.reason {
+        StepFailure::NoPath { tracker, searched } => {
+            assert!(matches!(**tracker, StepFailure::Jump { .. }), "{e}");
+            assert!(searched.contains("no continuous path"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
     assert!(e.to_string().contains("sample 1"));
 }
 

@@ -8,9 +8,11 @@
 //! are kept by projecting every iterate into the box. Errors are in the base frame:
 //! position (m) and the log of the rotation error (rad), each axis weighted.
 
+mod search;
 mod solve;
 mod trajectory;
 
+pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{
     Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, solve_branches,
@@ -70,6 +72,10 @@ pub struct IkParams {
     pub nullspace_limit_gain: f64,
     /// Trajectories: sub-steps tried between two samples when the direct step fails. Default 4.
     pub max_substeps: usize,
+    /// Trajectories: when tracking fails, search the whole self-motion for a
+    /// continuous path before calling the grasp infeasible (`None`: tracking only).
+    /// Default on.
+    pub search: Option<SearchParams>,
 }
 
 impl Default for IkParams {
@@ -87,6 +93,7 @@ impl Default for IkParams {
             max_joint_step: 0.15,
             nullspace_limit_gain: 0.05,
             max_substeps: 4,
+            search: Some(SearchParams::default()),
         }
     }
 }

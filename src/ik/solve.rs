@@ -17,6 +17,9 @@ pub struct IkData {
     pub(crate) z: Vec<f64>,
     pub(crate) best: Vec<f64>,
     pub(crate) accepted: Vec<f64>,
+    /// A joint the LM must not move (the search fixes the redundant joint); `None`
+    /// outside the search.
+    pub(crate) frozen: Option<usize>,
     /// LM iterations (FK evaluations) run with this scratch so far; a statistic.
     pub iterations: u64,
 }
@@ -31,6 +34,7 @@ impl IkData {
             z: vec![0.0; n],
             best: vec![0.0; n],
             accepted: vec![0.0; n],
+            frozen: None,
             iterations: 0,
         }
     }
@@ -177,7 +181,7 @@ pub(crate) fn attempt(
         let jac = data.chain.jacobian.as_mut_slice();
         let pt = tip.translation.vector;
         for (i, col) in jac.chunks_exact_mut(6).enumerate() {
-            if tip_moving.is_none_or(|last| i > last) {
+            if tip_moving.is_none_or(|last| i > last) || data.frozen == Some(i) {
                 col.fill(0.0);
                 continue;
             }

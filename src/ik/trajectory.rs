@@ -31,6 +31,32 @@ pub enum StepFailure {
         step: f64,
         bound: f64,
     },
+    /// The tracker failed (`tracker`), and the search over the whole self-motion
+    /// found no continuous path either (`searched`: what it searched, how close it came).
+    NoPath {
+        tracker: Box<StepFailure>,
+        searched: String,
+    },
+}
+
+impl StepFailure {
+    fn describe(&self) -> String {
+        match self {
+            StepFailure::Unreachable {
+                position_error,
+                rotation_error,
+            } => format!(
+                "unreachable (position error {position_error:.3e} m, rotation error {rotation_error:.3e} rad)"
+            ),
+            StepFailure::JointLimit { joint } => format!("joint limit of '{joint}'"),
+            StepFailure::Jump { joint, step, bound } => {
+                format!("joint '{joint}' would jump {step:.3} (bound {bound:.3})")
+            }
+            StepFailure::NoPath { tracker, searched } => {
+                format!("{}; {searched}", tracker.describe())
+            }
+        }
+    }
 }
 
 /// The first failing sample of a trajectory and why.
@@ -44,24 +70,7 @@ pub struct TrajectoryFailure {
 
 impl std::fmt::Display for TrajectoryFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.reason {
-            StepFailure::Unreachable {
-                position_error,
-                rotation_error,
-            } => write!(
-                f,
-                "sample {}: unreachable (position error {position_error:.3e} m, rotation error {rotation_error:.3e} rad)",
-                self.step
-            ),
-            StepFailure::JointLimit { joint } => {
-                write!(f, "sample {}: joint limit of '{joint}'", self.step)
-            }
-            StepFailure::Jump { joint, step, bound } => write!(
-                f,
-                "sample {}: joint '{joint}' would jump {step:.3} (bound {bound:.3})",
-                self.step
-            ),
-        }
+        write!(f, "sample {}: {}", self.step, self.reason.describe())
     }
 }
 
@@ -176,7 +185,32 @@ pub fn solve_trajectory(
         };
         return Err(TrajectoryFailure { step: 0, reason });
     }
-    follow(chain, p, targets, &r.q, data)
+    let q0 = r.q;
+    follow(chain, p, targets, &q0, data).or_else(|f| rescue(chain, p, targets, &q0, f, data))
+}
+
+/// Where tracking failed: search the whole self-motion (see `search.rs`) for a path,
+/// nearest `hint` first; without one, the tracker's failure with what was searched.
+fn rescue(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    hint: &[f64],
+    failure: TrajectoryFailure,
+    data: &mut IkData,
+) -> TrajectoryResult {
+    let Some(sp) = &p.search else {
+        return Err(failure);
+    };
+    super::search::search_path(chain, p, sp, targets, hint, data).map_err(|searched| {
+        TrajectoryFailure {
+            step: failure.step,
+            reason: StepFailure::NoPath {
+                tracker: Box::new(failure.reason),
+                searched: searched.to_string(),
+            },
+        }
+    })
 }
 
 /// Follow a trajectory from a known solution `q0` of `targets[0]`.
@@ -274,11 +308,25 @@ pub fn solve_branches(
             trajectory: solve_trajectory(chain, p, targets, seed, data),
         }];
     }
-    starts
+    let mut branches: Vec<Branch> = starts
         .into_iter()
         .map(|q0| {
             let trajectory = follow(chain, p, targets, &q0, data);
             Branch { q0, trajectory }
         })
-        .collect()
+        .collect();
+    // every branch lost: the search decides, once for the grasp
+    if branches.iter().all(|b| b.trajectory.is_err())
+        && let Some(Err(f)) = branches.first().map(|b| b.trajectory.clone())
+    {
+        let hint = branches[0].q0.clone();
+        match rescue(chain, p, targets, &hint, f, data) {
+            Ok(q) => branches.push(Branch {
+                q0: q[..chain.dof()].to_vec(),
+                trajectory: Ok(q),
+            }),
+            Err(e) => branches[0].trajectory = Err(e),
+        }
+    }
+    branches
 }

@@ -1,0 +1,386 @@
+//! The path search behind "infeasible": when the local tracker fails, look for a
+//! continuous joint path over the whole self-motion of the arm before giving up.
+//!
+//! Layers of solutions, one per trajectory sample (as ROS-Industrial's Descartes
+//! does): the arm's redundancy is sampled by fixing one *free* joint (the last one: q7
+//! on the Panda, the parameter of He & Liu's analytic IK) on a grid over its range, and
+//! for each grid value every solution family of the rest of the arm is a node. Two
+//! nodes of consecutive samples are linked when every joint moves by at most
+//! `max_joint_step` and both lie inside the limits. A depth-first search from every
+//! family of the first sample, smallest motion first, finds a path whenever one exists
+//! on the grid; nodes are made lazily, by warm-started LM from their parent, and each
+//! one is explored once (a node that led nowhere leads nowhere from any parent). Arms
+//! without redundancy (6 dof, full pose) have finitely many families, all tried.
+//! The search changes no verdict the tracker reaches: it runs only where it fails.
+
+use std::collections::HashMap;
+
+use super::IkParams;
+use super::solve::{IkData, attempt, sqrt_weights};
+use crate::rng::Rng;
+use crate::robot::{Chain, Pose};
+
+/// Tunables of the search, with defaults and units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchParams {
+    /// Grid spacing of the free joint (rad or m); at most a third of
+    /// `max_joint_step` is used. Default 0.05.
+    pub grid_step: f64,
+    /// Two solutions of one sample and one grid value are the same node when no joint
+    /// differs by more than this (rad or m). Default 0.1.
+    pub same_node: f64,
+    /// Random seeds per grid value at the first sample, on every third grid value
+    /// (families found on one grid value are continued to the next). Default 3.
+    pub start_seeds: usize,
+    /// Most nodes one search may make before it gives up (and says so). Default 200,000.
+    pub max_nodes: usize,
+}
+
+impl Default for SearchParams {
+    fn default() -> Self {
+        Self {
+            grid_step: 0.05,
+            same_node: 0.1,
+            start_seeds: 3,
+            max_nodes: 200_000,
+        }
+    }
+}
+
+/// Why no path was found: what was searched and how close it came.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchFailure {
+    /// Solution families (nodes) at the first sample.
+    pub families: usize,
+    /// Nodes made in all.
+    pub nodes: usize,
+    /// The last sample some path reached (0-based).
+    pub deepest: usize,
+    /// From the deepest nodes to the next sample: the joint that must move most and by
+    /// how much (rad or m), when the next sample is reachable at all.
+    pub closest: Option<(String, f64)>,
+    /// The node budget ran out before the search was complete.
+    pub exhausted: bool,
+}
+
+impl std::fmt::Display for SearchFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.families == 0 {
+            return write!(f, "no solution of sample 0 over the self-motion");
+        }
+        write!(
+            f,
+            "no continuous path among {} solution families of sample 0 ({} nodes searched{}); closest: sample {}",
+            self.families,
+            self.nodes,
+            if self.exhausted {
+                ", budget exhausted"
+            } else {
+                ""
+            },
+            self.deepest + 1
+        )?;
+        match &self.closest {
+            Some((joint, step)) => write!(f, ", joint '{joint}' needs {step:.3}"),
+            None => write!(f, " is unreachable from every path"),
+        }
+    }
+}
+
+/// Most grid values of the free joint.
+const MAX_GRID: usize = 2000;
+
+struct Node {
+    q: Vec<f64>,
+    parent: u32,
+    explored: bool,
+}
+
+/// The grid of the free joint (or one value, none, for arms without redundancy).
+fn free_grid(chain: &Chain, p: &IkParams, sp: &SearchParams) -> (Option<usize>, Vec<f64>) {
+    let n = chain.dof();
+    let task_dims = p.mode.weights().iter().filter(|w| **w > 0.0).count();
+    if n <= task_dims || n == 0 {
+        return (None, vec![0.0]);
+    }
+    let f = n - 1;
+    let (lo, hi) = chain.dofs[f].range();
+    let h = sp.grid_step.min(p.max_joint_step / 3.0).max(1e-3);
+    let count = (((hi - lo) / h).floor() as usize + 1).min(MAX_GRID);
+    let grid = (0..count)
+        .map(|i| lo + (hi - lo) * i as f64 / (count - 1).max(1) as f64)
+        .collect();
+    (Some(f), grid)
+}
+
+fn max_step(a: &[f64], b: &[f64]) -> (usize, f64) {
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .map(|(i, (x, y))| (i, (x - y).abs()))
+        .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m })
+}
+
+fn inside(chain: &Chain, q: &[f64]) -> bool {
+    q.iter()
+        .zip(&chain.dofs)
+        .all(|(v, d)| v.is_finite() && *v >= d.lower && *v <= d.upper)
+}
+
+/// Search a continuous joint path through `targets` (base frame); `hint` orders the
+/// first-sample families (nearest first). Returns the path, sample-major and
+/// flattened, or what was searched.
+pub fn search_path(
+    chain: &Chain,
+    p: &IkParams,
+    sp: &SearchParams,
+    targets: &[Pose],
+    hint: &[f64],
+    data: &mut IkData,
+) -> Result<Vec<f64>, SearchFailure> {
+    let n = chain.dof();
+    let k_last = targets.len().saturating_sub(1);
+    let sw = sqrt_weights(p);
+    let (free, grid) = free_grid(chain, p, sp);
+    let g = grid.len();
+    let mut nodes: Vec<Node> = Vec::new();
+    // (sample, grid index) -> nodes
+    let mut cells: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    let saved_frozen = data.frozen;
+    data.frozen = free;
+    let mut q = vec![0.0; n];
+    // solve sample k from `seed` with the free joint at grid value i
+    let solve_at = |k: usize, i: usize, seed: &[f64], q: &mut [f64], data: &mut IkData| -> bool {
+        q.copy_from_slice(seed);
+        if let Some(f) = free {
+            q[f] = grid[i];
+        }
+        let (ok, ..) = attempt(chain, p, &sw, &targets[k], q, None, data);
+        ok && inside(chain, q)
+    };
+    let same = |a: &[f64], b: &[f64]| max_step(a, b).1 <= sp.same_node;
+
+    // the first sample: every family on every grid value
+    let mut rng = Rng::new(p.seed ^ 0x5EA2_C4F0_0D11);
+    let mut starts: Vec<u32> = Vec::new();
+    let mut seeds: Vec<Vec<f64>> = Vec::new();
+    for i in 0..g {
+        seeds.clear();
+        seeds.push(hint.to_vec());
+        if i > 0
+            && let Some(prev) = cells.get(&(0, i as u32 - 1))
+        {
+            seeds.extend(prev.iter().map(|&id| nodes[id as usize].q.clone()));
+        }
+        let randoms = if free.is_none() {
+            16 * sp.start_seeds.max(1)
+        } else if i % 3 == 0 {
+            sp.start_seeds
+        } else {
+            0
+        };
+        for _ in 0..randoms {
+            seeds.push(
+                chain
+                    .dofs
+                    .iter()
+                    .map(|d| {
+                        let (lo, hi) = d.range();
+                        rng.uniform(lo, hi)
+                    })
+                    .collect(),
+            );
+        }
+        for s in &seeds {
+            if solve_at(0, i, s, &mut q, data) {
+                let cell = cells.entry((0, i as u32)).or_default();
+                if !cell.iter().any(|&id| same(&nodes[id as usize].q, &q)) {
+                    cell.push(nodes.len() as u32);
+                    starts.push(nodes.len() as u32);
+                    nodes.push(Node {
+                        q: q.clone(),
+                        parent: u32::MAX,
+                        explored: false,
+                    });
+                }
+            }
+        }
+    }
+    let families = starts.len();
+    // nearest the hint first (popped last-in, first-out)
+    starts.sort_by(|a, b| {
+        let d = |id: &u32| max_step(&nodes[*id as usize].q, hint).1;
+        d(b).total_cmp(&d(a))
+    });
+    let mut stack: Vec<(u32, u32, u32)> = starts
+        .iter()
+        .map(|&id| {
+            let i = grid_index(&grid, free, &nodes[id as usize].q);
+            (id, 0, i)
+        })
+        .collect();
+    let mut deepest = (0usize, Vec::<u32>::new());
+    let mut exhausted = false;
+    let window = match free {
+        Some(_) => {
+            let h = if g > 1 { grid[1] - grid[0] } else { 1.0 };
+            (p.max_joint_step / h).floor() as i64
+        }
+        None => 0,
+    };
+    let mut children: Vec<(f64, u32, u32)> = Vec::new();
+    while let Some((id, k, i)) = stack.pop() {
+        if nodes[id as usize].explored {
+            continue;
+        }
+        nodes[id as usize].explored = true;
+        let k = k as usize;
+        if k > deepest.0 {
+            deepest = (k, Vec::new());
+        }
+        if k == deepest.0 && deepest.1.len() < 64 {
+            deepest.1.push(id);
+        }
+        if k == k_last {
+            data.frozen = saved_frozen;
+            return Ok(path_to(&nodes, id, n, targets.len()));
+        }
+        if nodes.len() >= sp.max_nodes {
+            exhausted = true;
+            break;
+        }
+        children.clear();
+        let parent_q = nodes[id as usize].q.clone();
+        for dj in -window..=window {
+            let j = i as i64 + dj;
+            if j < 0 || j >= g as i64 {
+                continue;
+            }
+            let j = j as usize;
+            let key = ((k + 1) as u32, j as u32);
+            // an existing node within reach: the edge, no solve
+            if let Some(cell) = cells.get(&key)
+                && let Some(&c) = cell
+                    .iter()
+                    .find(|&&c| max_step(&nodes[c as usize].q, &parent_q).1 <= p.max_joint_step)
+            {
+                if !nodes[c as usize].explored {
+                    children.push((max_step(&nodes[c as usize].q, &parent_q).1, c, j as u32));
+                }
+                continue;
+            }
+            if !solve_at(k + 1, j, &parent_q, &mut q, data) {
+                continue;
+            }
+            let step = max_step(&q, &parent_q).1;
+            if step > p.max_joint_step {
+                continue;
+            }
+            // (a node like it may be there but out of this parent's reach: keep both)
+            let cell = cells.entry(key).or_default();
+            cell.push(nodes.len() as u32);
+            children.push((step, nodes.len() as u32, j as u32));
+            nodes.push(Node {
+                q: q.clone(),
+                parent: id,
+                explored: false,
+            });
+        }
+        // the smallest motion on top
+        children.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for &(_, c, j) in &children {
+            // an existing node reached from a new parent is popped from this push
+            // first (last in, first out), so its path runs through this parent
+            nodes[c as usize].parent = id;
+            stack.push((c, (k + 1) as u32, j));
+        }
+    }
+    // no path: how close did it come?
+    data.frozen = None;
+    let mut closest: Option<(String, f64)> = None;
+    if deepest.0 < k_last {
+        for &id in &deepest.1 {
+            let from = nodes[id as usize].q.clone();
+            q.copy_from_slice(&from);
+            let (ok, ..) = attempt(chain, p, &sw, &targets[deepest.0 + 1], &mut q, None, data);
+            if ok && inside(chain, &q) {
+                let (j, step) = max_step(&q, &from);
+                if closest.as_ref().is_none_or(|c| step < c.1) {
+                    closest = Some((chain.dofs[j].name.clone(), step));
+                }
+            }
+        }
+    }
+    data.frozen = saved_frozen;
+    Err(SearchFailure {
+        families,
+        nodes: nodes.len(),
+        deepest: deepest.0,
+        closest,
+        exhausted,
+    })
+}
+
+fn grid_index(grid: &[f64], free: Option<usize>, q: &[f64]) -> u32 {
+    match free {
+        None => 0,
+        Some(f) => grid
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - q[f]).abs().total_cmp(&(b.1 - q[f]).abs()))
+            .map(|(i, _)| i as u32)
+            .unwrap_or(0),
+    }
+}
+
+fn path_to(nodes: &[Node], last: u32, n: usize, samples: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n * samples];
+    let mut id = last;
+    let mut k = samples;
+    while id != u32::MAX && k > 0 {
+        k -= 1;
+        out[k * n..(k + 1) * n].copy_from_slice(&nodes[id as usize].q);
+        id = nodes[id as usize].parent;
+    }
+    out
+}
+
+/// Check a joint path: every sample within `tol` of its target (position m, rotation
+/// rad, on the constrained axes), inside the limits, every joint step within
+/// `max_joint_step`. `Err` names the first sample that breaks it.
+pub fn verify_path(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    path: &[f64],
+) -> Result<(), String> {
+    let n = chain.dof();
+    if path.len() != n * targets.len() {
+        return Err(format!(
+            "{} values for {} samples of {n} joints",
+            path.len(),
+            targets.len()
+        ));
+    }
+    let sw = sqrt_weights(p);
+    for (k, target) in targets.iter().enumerate() {
+        let q = &path[k * n..(k + 1) * n];
+        if !inside(chain, q) {
+            return Err(format!("sample {k}: outside the joint limits"));
+        }
+        let (_, pe, re) = super::solve::task_error(target, &chain.tip_pose(q), &sw);
+        if !(pe <= p.tol_position * 1.000001 && re <= p.tol_rotation * 1.000001) {
+            return Err(format!("sample {k}: pose error {pe:.2e} m, {re:.2e} rad"));
+        }
+        if k > 0 {
+            let (j, step) = max_step(q, &path[(k - 1) * n..k * n]);
+            if step > p.max_joint_step * (1.0 + 1e-12) {
+                return Err(format!(
+                    "sample {k}: joint {} steps {step:.4} > {}",
+                    chain.dofs[j].name, p.max_joint_step
+                ));
+            }
+        }
+    }
+    Ok(())
+}
