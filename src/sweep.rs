@@ -22,6 +22,8 @@ pub struct SweepOptions {
     pub profile: bool,
     /// Keep each grasp's joint trajectory (chain order, base to tip).
     pub emit_joints: bool,
+    /// Keep each grasp's IK targets (`base_from_tcp` per sample).
+    pub emit_targets: bool,
     /// Draw a progress bar on stderr (only when stderr is a terminal).
     pub progress: bool,
     /// When the backend fails (device lost, out of memory), score on the CPU instead
@@ -97,6 +99,10 @@ pub struct GraspResult {
     pub profile: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub joints: Option<Vec<Vec<f64>>>,
+    /// `base_from_tcp` at every sample as `[x, y, z, qx, qy, qz, qw]` (with
+    /// `--emit-targets`, feasible or not): what IK was asked, for independent checks.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub targets: Option<Vec<[f64; 7]>>,
 }
 
 /// The robot as used.
@@ -152,6 +158,32 @@ pub struct SweepReport {
 pub(crate) struct IkOutcome {
     branches: Vec<(usize, Vec<f64>)>,
     failure: Option<String>,
+    /// When the failure was a joint jump beyond the continuity bound: how many times
+    /// the bound the jump was (a verdict that depends on the sampling).
+    jump: Option<f64>,
+}
+
+/// How many times the continuity bound a failure's jump is, when it is one.
+fn jump_ratio(f: &ik::TrajectoryFailure) -> Option<f64> {
+    let mut r = &f.reason;
+    while let ik::StepFailure::NoPath { tracker, .. } = r {
+        r = tracker;
+    }
+    match r {
+        ik::StepFailure::Jump { step, bound, .. } if *bound > 0.0 => Some(step / bound),
+        _ => None,
+    }
+}
+
+/// A failure as the report says it; a jump says that the verdict depends on the
+/// sampling.
+fn failure_text(f: &ik::TrajectoryFailure) -> String {
+    match jump_ratio(f) {
+        Some(_) => {
+            format!("{f} (a jump between samples: at finer sampling the motion may be continuous)")
+        }
+        None => f.to_string(),
+    }
 }
 
 fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> Vec<IkOutcome> {
@@ -189,10 +221,12 @@ fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> 
                         Ok(q) => IkOutcome {
                             branches: vec![(0, q)],
                             failure: None,
+                            jump: None,
                         },
                         Err(e) => IkOutcome {
                             branches: vec![],
-                            failure: Some(e.to_string()),
+                            failure: Some(failure_text(&e)),
+                            jump: jump_ratio(&e),
                         },
                     }
                 } else {
@@ -206,11 +240,15 @@ fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> 
                     );
                     let mut ok = Vec::new();
                     let mut first_err = None;
+                    let mut jump = None;
                     for (i, b) in bs.into_iter().enumerate() {
                         match b.trajectory {
                             Ok(q) => ok.push((i, q)),
                             Err(e) => {
-                                first_err.get_or_insert(format!("branch {i}: {e}"));
+                                if first_err.is_none() {
+                                    jump = jump_ratio(&e);
+                                    first_err = Some(format!("branch {i}: {}", failure_text(&e)));
+                                }
                             }
                         }
                     }
@@ -218,6 +256,7 @@ fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> 
                         .is_empty()
                         .then(|| first_err.unwrap_or_else(|| "no IK branch".into()));
                     IkOutcome {
+                        jump: if ok.is_empty() { jump } else { None },
                         branches: ok,
                         failure,
                     }
@@ -333,6 +372,8 @@ pub fn max_step_displacement(batch: &Batch) -> f64 {
 /// positions. Live re-scoring keeps this and scores it again and again.
 pub struct Prepared {
     pub(crate) outcomes: Vec<IkOutcome>,
+    /// `world_from_object` at every sample, as used (after any resampling).
+    pub trajectory: Vec<crate::robot::Pose>,
     /// The packed body points of every feasible (grasp, branch) row.
     pub batch: Arc<Batch>,
     /// `(grasp, branch)` of each batch row.
@@ -390,6 +431,39 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             .enumerate()
             .flat_map(|(g, o)| o.branches.iter().map(move |(b, _)| (g, *b)))
             .collect();
+        // every grasp lost, some to jumps between samples: a jump at coarse sampling is
+        // no evidence of infeasibility, so refine (when asked) and solve again
+        let first_pass = traj.len() == scene.trajectory.len();
+        if batch.rows == 0
+            && scene.sampling_check
+            && let Some(r) = outcomes
+                .iter()
+                .filter_map(|o| o.jump)
+                .max_by(|a, b| a.total_cmp(b))
+        {
+            let factor = (r.ceil() as usize).clamp(2, crate::scene::MAX_RESAMPLE);
+            let wanted = (traj.len() - 1) * factor + 1;
+            let fits = scene.memory_estimate(opts, wanted).check(budget).is_ok()
+                && wanted <= crate::scene::MAX_SAMPLES;
+            if scene.resample && first_pass && fits {
+                warnings.push(format!(
+                    "sampling: every grasp failed IK, some by joint jumps between samples (up to {r:.1}x the bound), which coarse sampling can cause; resampled {} -> {wanted} samples ({factor}x, [sampling] resample = true) and solved again",
+                    traj.len()
+                ));
+                traj = refine(&traj, factor);
+                continue;
+            }
+            warnings.push(format!(
+                "sampling: every grasp failed IK, some by joint jumps between samples (up to {r:.1}x the bound): a jump at coarse sampling is not evidence of infeasibility; {}",
+                if scene.resample && !first_pass {
+                    "this is after resampling once".to_string()
+                } else if scene.resample {
+                    format!("resampling to {wanted} samples would not fit (memory or the sample cap)")
+                } else {
+                    format!("try about {wanted} samples, or [sampling] resample = true")
+                }
+            ));
+        }
         if scene.sampling_check && smallest.is_finite() && batch.rows > 0 {
             let t = Instant::now();
             let m = max_step_displacement(&batch);
@@ -397,7 +471,6 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             if m > smallest {
                 let factor = (m / smallest).floor() as usize + 1;
                 let wanted = (traj.len() - 1) * factor + 1;
-                let first_pass = traj.len() == scene.trajectory.len();
                 let fits = scene
                     .memory_estimate(opts, wanted)
                     .check(budget)
@@ -445,6 +518,7 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
         break (outcomes, batch, rows_index);
     };
     Ok(Prepared {
+        trajectory: traj,
         outcomes,
         batch: Arc::new(batch),
         rows_index,
@@ -558,6 +632,21 @@ pub fn score(
     let t = Instant::now();
     let n_dof = scene.chain.dof();
     let best_row = best_rows(scene.grasps.len(), rows_index, &costs);
+    let base_from_world = scene.world_from_base.inverse();
+    let targets_of = |g: usize| -> Option<Vec<[f64; 7]>> {
+        opts.emit_targets.then(|| {
+            prepared
+                .trajectory
+                .iter()
+                .map(|w| {
+                    let t = base_from_world * w * scene.grasps[g].object_from_grasp;
+                    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&t.rotation);
+                    let v = t.translation.vector;
+                    [v.x, v.y, v.z, q.i, q.j, q.k, q.w]
+                })
+                .collect()
+        })
+    };
     let grasps: Vec<GraspResult> = scene
         .grasps
         .iter()
@@ -580,6 +669,7 @@ pub fn score(
                     feasible_branches: 0,
                     profile: None,
                     joints: None,
+                    targets: targets_of(g),
                 },
                 Some(r) => {
                     let c = &costs[r];
@@ -612,6 +702,7 @@ pub fn score(
                                 .unwrap_or(&[]);
                             q.chunks(n_dof).map(|s| s.to_vec()).collect()
                         }),
+                        targets: targets_of(g),
                     }
                 }
             }

@@ -179,3 +179,55 @@ fn verify_path_rejects_a_path_with_a_jump() {
     q[50 * 7 + 2] += 0.3; // a deliberately wrong sample
     assert!(ik::verify_path(&chain, &p, &targets, &q).is_err());
 }
+
+#[test]
+fn jumps_at_coarse_sampling_refine_the_trajectory_instead_of_rejecting_every_grasp() {
+    let dir = std::env::temp_dir().join(format!("pg-jump-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = |resample: bool| {
+        let text = format!(
+            r#"[robot]
+urdf = "{}/assets/robots/panda/panda.urdf"
+base = "panda_link0"
+tip = "panda_hand_tcp"
+
+[body_points]
+rule = "paper"
+radius = "collision"
+
+[trajectory]
+waypoints = [ {{ xyz = [0.5, 0.0, 0.4], rpy = [0.0, 0.0, -1.5] }}, {{ xyz = [0.5, 0.0, 0.4], rpy = [0.0, 0.0, 1.5] }} ]
+samples = 8
+
+[[grasps]]
+name = "top"
+pose = {{ xyz = [0.0, 0.0, 0.0], rpy = [3.141592653589793, 0.0, 0.0] }}
+
+[sampling]
+resample = {resample}
+"#,
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let p = dir.join(format!("jump-{resample}.toml"));
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    // 3 rad of turn in 8 samples: every grasp would jump; the verdict says it depends
+    // on the sampling, and the warning says what to do
+    let (rc, out, err) =
+        common::run_cli(&["sweep", &scene(false), "--backend", "cpu", "--json", "-"]);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let reason = v["grasps"][0]["infeasible_reason"].as_str().unwrap();
+    assert!(reason.contains("at finer sampling"), "{reason}");
+    assert!(reason.contains("no continuous path among"), "{reason}");
+    assert!(err.contains("not evidence of infeasibility"), "{err}");
+    // with resample: refined and solved again, and the grasp is kept
+    let (rc, out, err) =
+        common::run_cli(&["sweep", &scene(true), "--backend", "cpu", "--json", "-"]);
+    assert_eq!(rc, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["grasps"][0]["feasible"], true, "{err}");
+    assert!(v["samples"].as_u64().unwrap() > 8);
+    assert!(err.contains("resampled 8 ->"), "{err}");
+}

@@ -36,6 +36,10 @@ pub struct SweepArgs {
     /// Include each grasp's per-step cost profile in the JSON.
     #[arg(long)]
     profile: bool,
+    /// Include each grasp's IK targets in the JSON (`base_from_tcp` per sample,
+    /// x,y,z,qx,qy,qz,qw), feasible or not: for independent checks.
+    #[arg(long)]
+    emit_targets: bool,
     /// No progress bar and no table: only the `best:` line (errors and warnings
     /// still go to stderr).
     #[arg(long)]
@@ -61,6 +65,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         // the pictures need the profiles and the joints
         profile: a.profile || a.plot.is_some(),
         emit_joints: a.emit_joints || a.plot.is_some(),
+        emit_targets: a.emit_targets,
         progress: !a.quiet,
         cpu_fallback: a.backend == "auto",
         max_memory: a.memory.max_memory,

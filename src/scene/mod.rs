@@ -855,6 +855,10 @@ impl Scene {
             max_joint_step: step,
             max_restarts: ik.restarts.unwrap_or(200),
             seed: ik.rng_seed.unwrap_or(1),
+            search: ik
+                .search
+                .unwrap_or(true)
+                .then(crate::ik::SearchParams::default),
             ..IkParams::default()
         };
         if let Some(r) = ik.restarts

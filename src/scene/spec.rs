@@ -247,6 +247,9 @@ pub struct IkSpec {
     pub restarts: Option<usize>,
     /// Seed of the restart generator. Default 1.
     pub rng_seed: Option<u64>,
+    /// Where tracking fails, search the whole self-motion for a path before calling a
+    /// grasp infeasible. Default true.
+    pub search: Option<bool>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
