@@ -65,6 +65,100 @@ pub struct IkBenchReport {
     pub ik_samples_per_s_one_core: f64,
     pub ik_samples_per_s_all_cores: f64,
     pub threads: usize,
+    /// Hard trajectories: 60-sample Cartesian lines with large turns, solved from the
+    /// middle of the limits. How many the tracker alone loses, how many of those the
+    /// search over the self-motion saves, and the time per lost trajectory (one core,
+    /// search included) against a tracked one.
+    pub hard: HardIkReport,
+}
+
+/// `bench ik`'s hard trajectories (see [`IkBenchReport::hard`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct HardIkReport {
+    pub trajectories: usize,
+    pub first_pose_solved: usize,
+    pub tracker_lost: usize,
+    pub search_found: usize,
+    /// Mean time (ms, one core) of a trajectory the tracker loses, search included.
+    pub lost_mean_ms: f64,
+    /// The search's share of it.
+    pub search_mean_ms: f64,
+    /// Mean time (ms) of a trajectory the tracker follows.
+    pub tracked_mean_ms: f64,
+}
+
+/// Seeded hard trajectories for `bench ik`: lines in the Panda's workspace turning up to
+/// 2.5 rad about each axis.
+pub fn hard_trajectories(n: usize, seed: u64) -> Vec<Vec<crate::robot::Pose>> {
+    let mut rng = Rng::new(seed);
+    (0..n)
+        .map(|_| {
+            let mut v = |lo: f64, hi: f64| rng.uniform(lo, hi);
+            let a = [v(0.3, 0.6), v(-0.3, 0.3), v(0.1, 0.6)];
+            let b = [v(0.3, 0.6), v(-0.3, 0.3), v(0.1, 0.6)];
+            let r0 = [v(-3.0, 3.0), v(-1.0, 1.0), v(-3.0, 3.0)];
+            let turn = [v(-2.5, 2.5), v(-1.5, 1.5), v(-2.5, 2.5)];
+            (0..60)
+                .map(|k| {
+                    let t = k as f64 / 59.0;
+                    crate::robot::Pose::from_parts(
+                        nalgebra::Translation3::new(
+                            a[0] + (b[0] - a[0]) * t,
+                            a[1] + (b[1] - a[1]) * t,
+                            a[2] + (b[2] - a[2]) * t,
+                        ),
+                        nalgebra::Rotation3::from_euler_angles(
+                            r0[0] + turn[0] * t,
+                            r0[1] + turn[1] * t,
+                            r0[2] + turn[2] * t,
+                        ),
+                    )
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn hard_bench(chain: &Chain, n: usize, seed: u64, data: &mut IkData) -> HardIkReport {
+    let trajs = hard_trajectories(n, seed);
+    let off = IkParams {
+        search: None,
+        ..IkParams::default()
+    };
+    let sp = crate::ik::SearchParams::default();
+    let mid = chain.mid_configuration();
+    let (mut first, mut lost, mut found) = (0, 0, 0);
+    let (mut lost_s, mut search_s, mut tracked_s, mut tracked) = (0.0, 0.0, 0.0, 0usize);
+    for poses in &trajs {
+        let s = Instant::now();
+        let r = ik::solve(chain, &off, &poses[0], &mid, data);
+        if !r.converged {
+            continue;
+        }
+        first += 1;
+        let tracked_r = ik::follow(chain, &off, poses, &r.q, data);
+        let t_track = s.elapsed().as_secs_f64();
+        if tracked_r.is_ok() {
+            tracked += 1;
+            tracked_s += t_track;
+            continue;
+        }
+        lost += 1;
+        let s2 = Instant::now();
+        found += crate::ik::search_path(chain, &off, &sp, poses, &r.q, data).is_ok() as usize;
+        let t_search = s2.elapsed().as_secs_f64();
+        search_s += t_search;
+        lost_s += t_track + t_search;
+    }
+    HardIkReport {
+        trajectories: n,
+        first_pose_solved: first,
+        tracker_lost: lost,
+        search_found: found,
+        lost_mean_ms: 1e3 * lost_s / lost.max(1) as f64,
+        search_mean_ms: 1e3 * search_s / lost.max(1) as f64,
+        tracked_mean_ms: 1e3 * tracked_s / tracked.max(1) as f64,
+    }
 }
 
 fn random_q(chain: &Chain, rng: &mut Rng, shrink: f64) -> Vec<f64> {
@@ -166,7 +260,9 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
         .sum();
     let all_s = s.elapsed().as_secs_f64();
     std::hint::black_box(solved);
+    let hard = hard_bench(chain, opts.trajectories.min(400), opts.seed, &mut data);
     IkBenchReport {
+        hard,
         chain: format!("{} -> {} ({} dof)", chain.base, chain.tip, chain.dof()),
         cold_success_percent: 100.0 * ok as f64 / opts.samples.max(1) as f64,
         cold,

@@ -82,7 +82,7 @@ impl std::fmt::Display for SearchFailure {
         )?;
         match &self.closest {
             Some((joint, step)) => write!(f, ", joint '{joint}' needs {step:.3}"),
-            None => write!(f, " is unreachable from every path"),
+            None => write!(f, " is out of reach (no solution found)"),
         }
     }
 }
@@ -286,6 +286,32 @@ pub fn search_path(
                 explored: false,
             });
         }
+        // and the step with the free joint free too (off the grid): the tracker's step
+        if free.is_some() {
+            data.frozen = None;
+            q.copy_from_slice(&parent_q);
+            let (ok, ..) = attempt(chain, p, &sw, &targets[k + 1], &mut q, None, data);
+            data.frozen = free;
+            let step = max_step(&q, &parent_q).1;
+            let j = grid_index(&grid, free, &q);
+            // one node per solution within `same_node`: what is already there stands
+            // for it (which keeps the node count bounded as on the grid)
+            let known = cells
+                .get(&((k + 1) as u32, j))
+                .is_some_and(|cell| cell.iter().any(|&c| same(&nodes[c as usize].q, &q)));
+            if ok && inside(chain, &q) && step <= p.max_joint_step && !known {
+                cells
+                    .entry(((k + 1) as u32, j))
+                    .or_default()
+                    .push(nodes.len() as u32);
+                children.push((step, nodes.len() as u32, j));
+                nodes.push(Node {
+                    q: q.clone(),
+                    parent: id,
+                    explored: false,
+                });
+            }
+        }
         // the smallest motion on top
         children.sort_by(|a, b| b.0.total_cmp(&a.0));
         for &(_, c, j) in &children {
@@ -309,6 +335,20 @@ pub fn search_path(
                     closest = Some((chain.dofs[j].name.clone(), step));
                 }
             }
+        }
+    }
+    // no solution near any deepest node: the nearest one anywhere (with restarts)
+    if closest.is_none()
+        && deepest.0 < k_last
+        && let Some(&id) = deepest.1.first()
+    {
+        let from = nodes[id as usize].q.clone();
+        let mut pr = p.clone();
+        pr.max_restarts = pr.max_restarts.min(50);
+        let r = super::solve::solve(chain, &pr, &targets[deepest.0 + 1], &from, data);
+        if r.converged {
+            let (j, step) = max_step(&r.q, &from);
+            closest = Some((chain.dofs[j].name.clone(), step));
         }
     }
     data.frozen = saved_frozen;

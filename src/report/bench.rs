@@ -155,5 +155,14 @@ pub fn ik_text(r: &IkBenchReport, seed: u64) -> String {
         "  IK samples/s: one core {:.0}, all cores {:.0}\n",
         r.ik_samples_per_s_one_core, r.ik_samples_per_s_all_cores
     );
+    let h = &r.hard;
+    s += &format!(
+        "  hard trajectories (60-sample lines turning up to 2.5 rad, {} of {} first poses solved): tracker lost {}, search found a path for {} of them\n",
+        h.first_pose_solved, h.trajectories, h.tracker_lost, h.search_found
+    );
+    s += &format!(
+        "  one core: a lost trajectory {:.2} ms (search {:.2} ms), a tracked one {:.3} ms\n",
+        h.lost_mean_ms, h.search_mean_ms, h.tracked_mean_ms
+    );
     s
 }
