@@ -70,7 +70,7 @@ impl std::fmt::Display for SearchFailure {
         }
         write!(
             f,
-            "no continuous path among {} solution families of sample 0 ({} nodes searched{}); closest: sample {}",
+            "no continuous path among {} solution families of sample 0 ({} nodes searched, from both ends{}); closest: sample {}",
             self.families,
             self.nodes,
             if self.exhausted {
@@ -129,8 +129,35 @@ fn inside(chain: &Chain, q: &[f64]) -> bool {
 
 /// Search a continuous joint path through `targets` (base frame); `hint` orders the
 /// first-sample families (nearest first). Returns the path, sample-major and
-/// flattened, or what was searched.
+/// flattened, or what was searched. Where the search from the first sample finds
+/// none, it searches again from the last sample backwards (the same graph, made from
+/// the other end: nodes stand for their neighbours within `same_node`, so the two
+/// passes are not the same search).
 pub fn search_path(
+    chain: &Chain,
+    p: &IkParams,
+    sp: &SearchParams,
+    targets: &[Pose],
+    hint: &[f64],
+    data: &mut IkData,
+) -> Result<Vec<f64>, SearchFailure> {
+    let forward = search_once(chain, p, sp, targets, hint, data);
+    let Err(failure) = forward else {
+        return forward;
+    };
+    let n = chain.dof();
+    let reversed: Vec<Pose> = targets.iter().rev().copied().collect();
+    match search_once(chain, p, sp, &reversed, hint, data) {
+        Ok(back) => Ok(back.chunks(n).rev().flatten().copied().collect()),
+        Err(b) => Err(SearchFailure {
+            nodes: failure.nodes + b.nodes,
+            exhausted: failure.exhausted || b.exhausted,
+            ..failure
+        }),
+    }
+}
+
+fn search_once(
     chain: &Chain,
     p: &IkParams,
     sp: &SearchParams,
@@ -212,15 +239,24 @@ pub fn search_path(
         let d = |id: &u32| max_step(&nodes[*id as usize].q, hint).1;
         d(b).total_cmp(&d(a))
     });
-    let mut stack: Vec<(u32, u32, u32)> = starts
+    // the depth-first search, lazily: a frame's candidates are tried one at a time,
+    // the free-joint step first (the tracker's), then the grid values nearest the
+    // node's own outward; the first that works is descended into at once
+    struct Frame {
+        id: u32,
+        k: u32,
+        i: u32,
+        next: u32,
+    }
+    let mut stack: Vec<Frame> = starts
         .iter()
-        .map(|&id| {
-            let i = grid_index(&grid, free, &nodes[id as usize].q);
-            (id, 0, i)
+        .map(|&id| Frame {
+            id,
+            k: 0,
+            i: grid_index(&grid, free, &nodes[id as usize].q),
+            next: 0,
         })
         .collect();
-    let mut deepest = (0usize, Vec::<u32>::new());
-    let mut exhausted = false;
     let window = match free {
         Some(_) => {
             let h = if g > 1 { grid[1] - grid[0] } else { 1.0 };
@@ -228,98 +264,116 @@ pub fn search_path(
         }
         None => 0,
     };
-    let mut children: Vec<(f64, u32, u32)> = Vec::new();
-    while let Some((id, k, i)) = stack.pop() {
-        if nodes[id as usize].explored {
+    // candidate c: 0 the free step (when there is a free joint), then offsets 0, +1,
+    // -1, +2, -2, ...
+    let offset_of = |c: u32| -> Option<i64> {
+        let c = c as i64 - free.is_some() as i64;
+        (c >= 0).then(|| if c % 2 == 1 { (c + 1) / 2 } else { -(c / 2) })
+    };
+    let n_candidates = (2 * window + 1) as u32 + free.is_some() as u32;
+    let mut deepest = (0usize, Vec::<u32>::new());
+    let mut exhausted = false;
+    let mut parent_q = vec![0.0; n];
+    while let Some(top) = stack.last_mut() {
+        let (id, k, i) = (top.id, top.k as usize, top.i);
+        if top.next == 0 {
+            if nodes[id as usize].explored {
+                stack.pop();
+                continue;
+            }
+            nodes[id as usize].explored = true;
+            if k > deepest.0 {
+                deepest = (k, Vec::new());
+            }
+            if k == deepest.0 && deepest.1.len() < 64 {
+                deepest.1.push(id);
+            }
+            if k == k_last {
+                data.frozen = saved_frozen;
+                return Ok(path_to(&nodes, id, n, targets.len()));
+            }
+        }
+        if top.next >= n_candidates {
+            stack.pop();
             continue;
         }
-        nodes[id as usize].explored = true;
-        let k = k as usize;
-        if k > deepest.0 {
-            deepest = (k, Vec::new());
-        }
-        if k == deepest.0 && deepest.1.len() < 64 {
-            deepest.1.push(id);
-        }
-        if k == k_last {
-            data.frozen = saved_frozen;
-            return Ok(path_to(&nodes, id, n, targets.len()));
-        }
+        let c = top.next;
+        top.next += 1;
         if nodes.len() >= sp.max_nodes {
             exhausted = true;
             break;
         }
-        children.clear();
-        let parent_q = nodes[id as usize].q.clone();
-        for dj in -window..=window {
-            let j = i as i64 + dj;
-            if j < 0 || j >= g as i64 {
-                continue;
-            }
-            let j = j as usize;
-            let key = ((k + 1) as u32, j as u32);
-            // an existing node within reach: the edge, no solve
-            if let Some(cell) = cells.get(&key)
-                && let Some(&c) = cell
-                    .iter()
-                    .find(|&&c| max_step(&nodes[c as usize].q, &parent_q).1 <= p.max_joint_step)
-            {
-                if !nodes[c as usize].explored {
-                    children.push((max_step(&nodes[c as usize].q, &parent_q).1, c, j as u32));
+        parent_q.copy_from_slice(&nodes[id as usize].q);
+        let child = match offset_of(c) {
+            None => {
+                // the step with the free joint free too (off the grid)
+                data.frozen = None;
+                q.copy_from_slice(&parent_q);
+                let (ok, ..) = attempt(chain, p, &sw, &targets[k + 1], &mut q, None, data);
+                data.frozen = free;
+                let j = grid_index(&grid, free, &q);
+                if !(ok && inside(chain, &q) && max_step(&q, &parent_q).1 <= p.max_joint_step) {
+                    None
+                } else if let Some(&c) = cells.get(&((k + 1) as u32, j)).and_then(|cell| {
+                    // one node per solution within `same_node`: what is there stands for
+                    // it (which keeps the node count bounded as on the grid)
+                    cell.iter().find(|&&c| same(&nodes[c as usize].q, &q))
+                }) {
+                    (!nodes[c as usize].explored
+                        && max_step(&nodes[c as usize].q, &parent_q).1 <= p.max_joint_step)
+                        .then_some((c, j))
+                } else {
+                    Some((u32::MAX, j))
                 }
-                continue;
             }
-            if !solve_at(k + 1, j, &parent_q, &mut q, data) {
-                continue;
+            Some(d) => {
+                let j = i as i64 + d;
+                if j < 0 || j >= g as i64 {
+                    None
+                } else {
+                    let j = j as u32;
+                    // existing nodes within reach: an edge each, no solve; explored
+                    // ones lead nowhere
+                    let (mut any, mut open) = (false, None);
+                    for &c in cells.get(&((k + 1) as u32, j)).into_iter().flatten() {
+                        if max_step(&nodes[c as usize].q, &parent_q).1 <= p.max_joint_step {
+                            any = true;
+                            if !nodes[c as usize].explored {
+                                open = Some(c);
+                                break;
+                            }
+                        }
+                    }
+                    match (open, any) {
+                        (Some(c), _) => Some((c, j)),
+                        (None, true) => None,
+                        (None, false) => (solve_at(k + 1, j as usize, &parent_q, &mut q, data)
+                            && max_step(&q, &parent_q).1 <= p.max_joint_step)
+                            .then_some((u32::MAX, j)),
+                    }
+                }
             }
-            let step = max_step(&q, &parent_q).1;
-            if step > p.max_joint_step {
-                continue;
-            }
-            // (a node like it may be there but out of this parent's reach: keep both)
-            let cell = cells.entry(key).or_default();
-            cell.push(nodes.len() as u32);
-            children.push((step, nodes.len() as u32, j as u32));
+        };
+        let Some((mut c, j)) = child else {
+            continue;
+        };
+        if c == u32::MAX {
+            // a new node (a node like it may be there but out of this parent's reach)
+            c = nodes.len() as u32;
+            cells.entry(((k + 1) as u32, j)).or_default().push(c);
             nodes.push(Node {
                 q: q.clone(),
                 parent: id,
                 explored: false,
             });
         }
-        // and the step with the free joint free too (off the grid): the tracker's step
-        if free.is_some() {
-            data.frozen = None;
-            q.copy_from_slice(&parent_q);
-            let (ok, ..) = attempt(chain, p, &sw, &targets[k + 1], &mut q, None, data);
-            data.frozen = free;
-            let step = max_step(&q, &parent_q).1;
-            let j = grid_index(&grid, free, &q);
-            // one node per solution within `same_node`: what is already there stands
-            // for it (which keeps the node count bounded as on the grid)
-            let known = cells
-                .get(&((k + 1) as u32, j))
-                .is_some_and(|cell| cell.iter().any(|&c| same(&nodes[c as usize].q, &q)));
-            if ok && inside(chain, &q) && step <= p.max_joint_step && !known {
-                cells
-                    .entry(((k + 1) as u32, j))
-                    .or_default()
-                    .push(nodes.len() as u32);
-                children.push((step, nodes.len() as u32, j));
-                nodes.push(Node {
-                    q: q.clone(),
-                    parent: id,
-                    explored: false,
-                });
-            }
-        }
-        // the smallest motion on top
-        children.sort_by(|a, b| b.0.total_cmp(&a.0));
-        for &(_, c, j) in &children {
-            // an existing node reached from a new parent is popped from this push
-            // first (last in, first out), so its path runs through this parent
-            nodes[c as usize].parent = id;
-            stack.push((c, (k + 1) as u32, j));
-        }
+        nodes[c as usize].parent = id;
+        stack.push(Frame {
+            id: c,
+            k: (k + 1) as u32,
+            i: j,
+            next: 0,
+        });
     }
     // no path: how close did it come?
     data.frozen = None;
