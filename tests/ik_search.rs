@@ -236,3 +236,39 @@ resample = {resample}
     assert!(v["samples"].as_u64().unwrap() > 8);
     assert!(err.contains("resampled 8 ->"), "{err}");
 }
+
+#[test]
+fn an_arm_without_redundancy_tries_every_branch() {
+    // planar3 in planar mode (x, y, yaw: as many task axes as joints): two elbow
+    // branches, no self-motion. The wrist sweeps behind the base from 2.0 to 2.8 rad:
+    // one branch needs joint 1 past its limit of pi, the other stays inside
+    let chain = common::planar3();
+    let targets: Vec<Pose> = (0..60)
+        .map(|k| {
+            let th = 2.0 + 0.8 * k as f64 / 59.0;
+            let r = 0.6 + 0.2; // the wrist at 0.6 m, the tool 0.2 m beyond, pointing out
+            Pose::from_parts(
+                Translation3::new(r * th.cos(), r * th.sin(), 0.0),
+                Rotation3::from_euler_angles(0.0, 0.0, th),
+            )
+        })
+        .collect();
+    let p = IkParams {
+        mode: ik::IkMode::Planar,
+        ..IkParams::default()
+    };
+    let off = IkParams {
+        search: None,
+        ..p.clone()
+    };
+    let mut data = IkData::new(&chain);
+    let seed_a = [2.7, -1.2, 0.5];
+    let seed_b = [1.3, 1.2, -0.5];
+    let a = ik::solve_trajectory(&chain, &off, &targets, &seed_a, &mut data);
+    let b = ik::solve_trajectory(&chain, &off, &targets, &seed_b, &mut data);
+    // exactly one of the two starts leads through
+    assert!(a.is_err() != b.is_err(), "{a:?} / {b:?}");
+    let lost = if a.is_err() { seed_a } else { seed_b };
+    let q = ik::solve_trajectory(&chain, &p, &targets, &lost, &mut data).expect("the other branch");
+    ik::verify_path(&chain, &p, &targets, &q).unwrap();
+}
