@@ -34,6 +34,8 @@ pub struct SearchParams {
     pub start_seeds: usize,
     /// Most nodes one search may make before it gives up (and says so). Default 200,000.
     pub max_nodes: usize,
+    /// LM iterations for a successor, warm-started from its parent. Default 12.
+    pub warm_iterations: usize,
 }
 
 impl Default for SearchParams {
@@ -43,6 +45,7 @@ impl Default for SearchParams {
             same_node: 0.1,
             start_seeds: 3,
             max_nodes: 200_000,
+            warm_iterations: 12,
         }
     }
 }
@@ -176,13 +179,20 @@ fn search_once(
     let saved_frozen = data.frozen;
     data.frozen = free;
     let mut q = vec![0.0; n];
+    // a successor starts within one step of its solution: a few LM iterations reach it,
+    // and one that needs many is no neighbour (cold starts keep the full budget)
+    let pw = IkParams {
+        max_iterations: p.max_iterations.min(sp.warm_iterations.max(1)),
+        ..p.clone()
+    };
     // solve sample k from `seed` with the free joint at grid value i
     let solve_at = |k: usize, i: usize, seed: &[f64], q: &mut [f64], data: &mut IkData| -> bool {
         q.copy_from_slice(seed);
         if let Some(f) = free {
             q[f] = grid[i];
         }
-        let (ok, ..) = attempt(chain, p, &sw, &targets[k], q, None, data);
+        let pk = if k == 0 { p } else { &pw };
+        let (ok, ..) = attempt(chain, pk, &sw, &targets[k], q, None, data);
         ok && inside(chain, q)
     };
     let same = |a: &[f64], b: &[f64]| max_step(a, b).1 <= sp.same_node;
@@ -309,7 +319,7 @@ fn search_once(
                 // the step with the free joint free too (off the grid)
                 data.frozen = None;
                 q.copy_from_slice(&parent_q);
-                let (ok, ..) = attempt(chain, p, &sw, &targets[k + 1], &mut q, None, data);
+                let (ok, ..) = attempt(chain, &pw, &sw, &targets[k + 1], &mut q, None, data);
                 data.frozen = free;
                 let j = grid_index(&grid, free, &q);
                 if !(ok && inside(chain, &q) && max_step(&q, &parent_q).1 <= p.max_joint_step) {
