@@ -7,9 +7,12 @@
 //! for each grid value every solution family of the rest of the arm is a node. Two
 //! nodes of consecutive samples are linked when every joint moves by at most
 //! `max_joint_step` and both lie inside the limits. A depth-first search from every
-//! family of the first sample, smallest motion first, finds a path whenever one exists
-//! on the grid; nodes are made lazily, by warm-started LM from their parent, and each
-//! one is explored once (a node that led nowhere leads nowhere from any parent). Arms
+//! family of the first sample (nearest the tracker's start first) descends into the
+//! first successor that works: the free-joint step, then the grid values nearest the
+//! node's own. Nodes are made lazily, by warm-started LM from their parent, and each
+//! one is explored once (a node that led nowhere leads nowhere from any parent;
+//! solutions within `same_node` count as one, so the search is exhaustive up to that).
+//! When it finds nothing, it searches again from the last sample backwards. Arms
 //! without redundancy (6 dof, full pose) have finitely many families, all tried.
 //! The search changes no verdict the tracker reaches: it runs only where it fails.
 
