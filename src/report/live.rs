@@ -31,13 +31,7 @@ impl Latency {
 
 /// Per-frame costs: `t,best,best_name,<one column per grasp>` (best numbered from 1).
 pub fn live_csv(results: &[FrameResult], names: &[String]) -> String {
-    let q = |t: &str| {
-        if t.contains([',', '"', '\n']) {
-            format!("\"{}\"", t.replace('"', "\"\""))
-        } else {
-            t.to_string()
-        }
-    };
+    let q = super::csv_field;
     let mut csv = String::from("t,best,best_name");
     for n in names {
         csv.push(',');

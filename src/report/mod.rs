@@ -148,6 +148,15 @@ pub fn best_line(r: &SweepReport) -> String {
     }
 }
 
+/// A CSV field: quoted (quotes doubled) when it holds a comma, a quote or a newline.
+pub(crate) fn csv_field(t: &str) -> String {
+    if t.contains([',', '"', '\n']) {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
+    }
+}
+
 /// One CSV row per grasp, in index order.
 pub fn csv(r: &SweepReport) -> String {
     let mut s = String::from(
@@ -157,13 +166,7 @@ pub fn csv(r: &SweepReport) -> String {
     for (k, &i) in r.ranking.iter().enumerate() {
         rank[i] = Some(k + 1);
     }
-    let q = |t: &str| {
-        if t.contains([',', '"', '\n']) {
-            format!("\"{}\"", t.replace('"', "\"\""))
-        } else {
-            t.to_string()
-        }
-    };
+    let q = csv_field;
     for g in &r.grasps {
         let f = g.first_collision.as_ref();
         s.push_str(&format!(
