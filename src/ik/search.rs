@@ -19,7 +19,7 @@
 use std::collections::HashMap;
 
 use super::IkParams;
-use super::solve::{IkData, attempt, sqrt_weights};
+use super::solve::{IkData, attempt, random_within_limits, sqrt_weights};
 use crate::rng::Rng;
 use crate::robot::{Chain, Pose};
 
@@ -220,16 +220,9 @@ fn search_once(
             0
         };
         for _ in 0..randoms {
-            seeds.push(
-                chain
-                    .dofs
-                    .iter()
-                    .map(|d| {
-                        let (lo, hi) = d.range();
-                        rng.uniform(lo, hi)
-                    })
-                    .collect(),
-            );
+            let mut r = vec![0.0; n];
+            random_within_limits(chain, &mut rng, &mut r);
+            seeds.push(r);
         }
         for s in &seeds {
             if solve_at(0, i, s, &mut q, data) {
@@ -428,15 +421,14 @@ fn search_once(
     })
 }
 
+/// The grid value nearest the free joint of `q` (the grid is uniform).
 fn grid_index(grid: &[f64], free: Option<usize>, q: &[f64]) -> u32 {
-    match free {
-        None => 0,
-        Some(f) => grid
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1 - q[f]).abs().total_cmp(&(b.1 - q[f]).abs()))
-            .map(|(i, _)| i as u32)
-            .unwrap_or(0),
+    match (free, grid) {
+        (Some(f), [lo, .., hi]) => {
+            let t = (q[f] - lo) / (hi - lo) * (grid.len() - 1) as f64;
+            t.round().clamp(0.0, (grid.len() - 1) as f64) as u32
+        }
+        _ => 0,
     }
 }
 

@@ -274,6 +274,14 @@ pub(crate) fn attempt(
     (false, pe, re, p.max_iterations)
 }
 
+/// A configuration drawn uniformly within the limits (continuous joints over +-pi).
+pub(crate) fn random_within_limits(chain: &Chain, rng: &mut Rng, q: &mut [f64]) {
+    for (v, d) in q.iter_mut().zip(&chain.dofs) {
+        let (lo, hi) = d.range();
+        *v = rng.uniform(lo, hi);
+    }
+}
+
 /// Converged: both errors finite and within tolerance (a NaN never converges).
 #[inline]
 fn within(pe: f64, re: f64, p: &IkParams) -> bool {
@@ -317,10 +325,7 @@ pub fn solve(
             break;
         }
         restarts += 1;
-        for (v, d) in q.iter_mut().zip(&chain.dofs) {
-            let (lo, hi) = d.range();
-            *v = rng.uniform(lo, hi);
-        }
+        random_within_limits(chain, &mut rng, &mut q);
     }
     let q = data.best.clone();
     let at_limit = q

@@ -10,7 +10,7 @@
 use nalgebra::Translation3;
 
 use super::IkParams;
-use super::solve::{IkData, Nullspace, attempt, solve, sqrt_weights};
+use super::solve::{IkData, Nullspace, attempt, random_within_limits, solve, sqrt_weights};
 use crate::rng::Rng;
 use crate::robot::{Chain, Pose};
 
@@ -282,14 +282,9 @@ pub fn solve_branches(
         let s: Vec<f64> = if t == 0 {
             seed.to_vec()
         } else {
-            chain
-                .dofs
-                .iter()
-                .map(|d| {
-                    let (lo, hi) = d.range();
-                    rng.uniform(lo, hi)
-                })
-                .collect()
+            let mut q = vec![0.0; chain.dof()];
+            random_within_limits(chain, &mut rng, &mut q);
+            q
         };
         cold.seed = rng.next_u64();
         let r = solve(chain, &cold, first, &s, data);
