@@ -601,7 +601,7 @@ pub fn score(
         match backend.evaluate(batch.clone(), obstacles, &params) {
             Ok(c) => c,
             Err(e) if opts.cpu_fallback => {
-                let mut cpu = crate::cost::cpu::CpuBackend::new();
+                let mut cpu = crate::cost::simd::SimdBackend::new();
                 warnings.push(format!("{e}; scored on the CPU instead"));
                 backend_name = cpu.name();
                 cpu.evaluate(batch.clone(), obstacles, &params)?

@@ -7,6 +7,7 @@ use postgrasp::bench::{PipelineOptions, RANDOM_FRAMES, random_cost_case, time_ba
 use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::simd::SimdBackend;
 use postgrasp::memory::{self, MemoryEstimate};
 use postgrasp::report::bench as text;
 use postgrasp::robot::Chain;
@@ -48,6 +49,10 @@ pub struct BenchArgs {
     /// GPU adapter: index or name (see `postgrasp adapters`); software ones included.
     #[arg(long)]
     adapter: Option<String>,
+    /// Also time the f64 reference backend (pipeline, cost): the one the others are
+    /// tested against, several times slower.
+    #[arg(long)]
+    reference: bool,
     /// Skip the scaling table (pipeline).
     #[arg(long)]
     no_scaling: bool,
@@ -128,10 +133,14 @@ fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
         seed: a.seed,
         tolerance: a.tolerance,
     };
-    let mut cpu = CpuBackend::new();
+    let mut cpu = SimdBackend::new();
+    let mut reference = CpuBackend::new();
     let mut gpu = bench_gpu(a.adapter.clone());
     let adapter = gpu.as_ref().map(|g| g.adapter().clone());
     let mut list: Vec<&mut dyn CostBackend> = vec![&mut cpu];
+    if a.reference {
+        list.push(&mut reference);
+    }
     if let Some(g) = gpu.as_mut() {
         list.push(g);
     }
@@ -177,12 +186,16 @@ fn cost(a: &BenchArgs, budget: u64) -> Result<()> {
     )
     .check(budget)?;
     let mut gpu = bench_gpu(a.adapter.clone());
-    let mut cpu = CpuBackend::new();
+    let mut cpu = SimdBackend::new();
+    let mut reference = CpuBackend::new();
     let mut rows = Vec::new();
     for &n in &sizes {
         let (batch, obstacles) = random_cost_case(n, a.steps, a.points, boxes, a.seed);
         let batch = std::sync::Arc::new(batch);
         rows.push(time_backend(&mut cpu, batch.clone(), &obstacles)?);
+        if a.reference {
+            rows.push(time_backend(&mut reference, batch.clone(), &obstacles)?);
+        }
         if let Some(g) = gpu.as_mut() {
             rows.push(time_backend(g, batch.clone(), &obstacles)?);
         }

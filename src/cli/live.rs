@@ -22,7 +22,8 @@ pub struct LiveArgs {
     /// `t` required and not decreasing); answer each with one JSON line.
     #[arg(long)]
     stdin: bool,
-    /// Cost backend: auto (a hardware GPU if any, else the CPU), cpu, gpu.
+    /// Cost backend: auto (a hardware GPU if any, else the CPU), cpu (f32 SIMD),
+    /// reference (f64), gpu.
     #[arg(long, default_value = "auto")]
     backend: String,
     /// GPU adapter: index or name (see `postgrasp adapters`).

@@ -16,6 +16,7 @@ use clap::{Parser, Subcommand};
 use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::simd::SimdBackend;
 use postgrasp::robot::Chain;
 
 #[derive(Parser)]
@@ -101,17 +102,18 @@ fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend
         })
     };
     match name {
-        "cpu" => Ok(Box::new(CpuBackend::new())),
+        "cpu" => Ok(Box::new(SimdBackend::new())),
+        "reference" => Ok(Box::new(CpuBackend::new())),
         "gpu" => Ok(Box::new(gpu(false)?)),
         // an explicit --adapter is a request for that adapter, software or not
         "auto" => match gpu(adapter.is_none()) {
             Ok(g) => Ok(Box::new(g)),
             Err(e) => {
                 eprintln!("note: {e}; using the CPU backend");
-                Ok(Box::new(CpuBackend::new()))
+                Ok(Box::new(SimdBackend::new()))
             }
         },
-        other => bail!("--backend: '{other}' is not one of auto, cpu, gpu"),
+        other => bail!("--backend: '{other}' is not one of auto, cpu, reference, gpu"),
     }
 }
 

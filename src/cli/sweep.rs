@@ -14,7 +14,8 @@ pub struct SweepArgs {
     /// Scene file (TOML).
     scene: PathBuf,
     /// Cost backend: auto (a hardware GPU adapter if any, never a software one; else
-    /// the CPU, with a note), cpu, gpu (any adapter, software included).
+    /// the CPU, with a note), cpu (f32 SIMD), reference (the f64 CPU reference the
+    /// others are tested against), gpu (any adapter, software included).
     #[arg(long, default_value = "auto")]
     backend: String,
     /// Pick the GPU adapter by index or name, `NAME@BACKEND` to tell two of the same

@@ -7,6 +7,7 @@
 //! computes, never what is computed.
 
 pub mod cpu;
+pub mod simd;
 
 use std::sync::Arc;
 

@@ -1,0 +1,224 @@
+//! f32 vector lanes for the SIMD kernel: AVX-512 through `std::arch`, and a portable
+//! form (plain arrays) that the compiler vectorises for AVX2 or NEON.
+//!
+//! Every method is `#[inline(always)]`: the kernel is monomorphised per lane type and
+//! inlined into a `#[target_feature]` function, so the intrinsics land in a function
+//! that has the feature (see `sample_cost.rs`).
+
+/// A vector of `W` f32 lanes and its lane mask.
+pub trait Lanes: Copy {
+    /// Lanes.
+    const W: usize;
+    /// One flag per lane.
+    type M: Copy;
+    fn splat(v: f32) -> Self;
+    /// The first `W` values of `a`.
+    fn load(a: &[f32]) -> Self;
+    /// Into the first `W` values of `out`.
+    fn store(self, out: &mut [f32]);
+    fn add(self, b: Self) -> Self;
+    fn sub(self, b: Self) -> Self;
+    fn mul(self, b: Self) -> Self;
+    /// `self * b + c`, fused.
+    fn mul_add(self, b: Self, c: Self) -> Self;
+    fn max(self, b: Self) -> Self;
+    fn min(self, b: Self) -> Self;
+    /// `1 / self` to within 2 ulp (a reciprocal estimate and one Newton step, or a
+    /// division).
+    fn recip(self) -> Self;
+    /// `self >= b`.
+    fn ge(self, b: Self) -> Self::M;
+    /// `self <= b`.
+    fn le(self, b: Self) -> Self::M;
+    /// `-b < self < b`.
+    fn inside(self, b: Self) -> Self::M;
+    /// `a` where `m`, else `b`.
+    fn select(m: Self::M, a: Self, b: Self) -> Self;
+    /// Any lane set.
+    fn any(m: Self::M) -> bool;
+}
+
+/// Portable lanes: eight f32 in an array; the compiler vectorises the loops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Portable([f32; 8]);
+
+macro_rules! lanewise {
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (a, b) = ($a.0, $b.0);
+        let mut o = [0.0f32; 8];
+        for l in 0..8 {
+            let ($x, $y) = (a[l], b[l]);
+            o[l] = $e;
+        }
+        Portable(o)
+    }};
+}
+
+impl Lanes for Portable {
+    const W: usize = 8;
+    type M = [bool; 8];
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        Portable([v; 8])
+    }
+    #[inline(always)]
+    fn load(a: &[f32]) -> Self {
+        let mut o = [0.0f32; 8];
+        o.copy_from_slice(&a[..8]);
+        Portable(o)
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f32]) {
+        out[..8].copy_from_slice(&self.0);
+    }
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        lanewise!(self, b, |x, y| x + y)
+    }
+    #[inline(always)]
+    fn sub(self, b: Self) -> Self {
+        lanewise!(self, b, |x, y| x - y)
+    }
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        lanewise!(self, b, |x, y| x * y)
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        let mut o = [0.0f32; 8];
+        for (l, v) in o.iter_mut().enumerate() {
+            *v = self.0[l].mul_add(b.0[l], c.0[l]);
+        }
+        Portable(o)
+    }
+    #[inline(always)]
+    fn max(self, b: Self) -> Self {
+        lanewise!(self, b, |x, y| if x > y { x } else { y })
+    }
+    #[inline(always)]
+    fn min(self, b: Self) -> Self {
+        lanewise!(self, b, |x, y| if x < y { x } else { y })
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        let mut o = [0.0f32; 8];
+        for (l, v) in o.iter_mut().enumerate() {
+            *v = 1.0 / self.0[l];
+        }
+        Portable(o)
+    }
+    #[inline(always)]
+    fn ge(self, b: Self) -> [bool; 8] {
+        std::array::from_fn(|l| self.0[l] >= b.0[l])
+    }
+    #[inline(always)]
+    fn le(self, b: Self) -> [bool; 8] {
+        std::array::from_fn(|l| self.0[l] <= b.0[l])
+    }
+    #[inline(always)]
+    fn inside(self, b: Self) -> [bool; 8] {
+        std::array::from_fn(|l| self.0[l] < b.0[l] && self.0[l] > -b.0[l])
+    }
+    #[inline(always)]
+    fn select(m: [bool; 8], a: Self, b: Self) -> Self {
+        Portable(std::array::from_fn(|l| if m[l] { a.0[l] } else { b.0[l] }))
+    }
+    #[inline(always)]
+    fn any(m: [bool; 8]) -> bool {
+        m.iter().fold(false, |a, b| a | b)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use avx512::Avx512;
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::*;
+
+    use super::Lanes;
+
+    /// Sixteen f32 lanes in one AVX-512 register. Only built inside functions that
+    /// enable `avx512f`, after the CPU was checked for it.
+    #[derive(Debug, Clone, Copy)]
+    pub struct Avx512(__m512);
+
+    // SAFETY (every block below): these methods run only inside the kernel's
+    // `#[target_feature(enable = "avx512f")]` instance, which is called only after
+    // `is_x86_feature_detected!("avx512f")`; loads and stores take slices of at least
+    // 16 values (checked by the slice index).
+    impl Lanes for Avx512 {
+        const W: usize = 16;
+        type M = __mmask16;
+        #[inline(always)]
+        fn splat(v: f32) -> Self {
+            Avx512(unsafe { _mm512_set1_ps(v) })
+        }
+        #[inline(always)]
+        fn load(a: &[f32]) -> Self {
+            let a = &a[..16];
+            Avx512(unsafe { _mm512_loadu_ps(a.as_ptr()) })
+        }
+        #[inline(always)]
+        fn store(self, out: &mut [f32]) {
+            let out = &mut out[..16];
+            unsafe { _mm512_storeu_ps(out.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn add(self, b: Self) -> Self {
+            Avx512(unsafe { _mm512_add_ps(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn sub(self, b: Self) -> Self {
+            Avx512(unsafe { _mm512_sub_ps(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn mul(self, b: Self) -> Self {
+            Avx512(unsafe { _mm512_mul_ps(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            Avx512(unsafe { _mm512_fmadd_ps(self.0, b.0, c.0) })
+        }
+        #[inline(always)]
+        fn max(self, b: Self) -> Self {
+            Avx512(unsafe { _mm512_max_ps(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn min(self, b: Self) -> Self {
+            Avx512(unsafe { _mm512_min_ps(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn recip(self) -> Self {
+            // a 14-bit estimate, then one Newton step: r (2 - x r), about 2^-23 relative
+            unsafe {
+                let r = _mm512_rcp14_ps(self.0);
+                let two = _mm512_set1_ps(2.0);
+                Avx512(_mm512_mul_ps(r, _mm512_fnmadd_ps(self.0, r, two)))
+            }
+        }
+        #[inline(always)]
+        fn ge(self, b: Self) -> __mmask16 {
+            unsafe { _mm512_cmp_ps_mask::<_CMP_GE_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
+        fn le(self, b: Self) -> __mmask16 {
+            unsafe { _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
+        fn inside(self, b: Self) -> __mmask16 {
+            unsafe {
+                let abs = _mm512_abs_ps(self.0);
+                _mm512_cmp_ps_mask::<_CMP_LT_OQ>(abs, b.0)
+            }
+        }
+        #[inline(always)]
+        fn select(m: __mmask16, a: Self, b: Self) -> Self {
+            Avx512(unsafe { _mm512_mask_blend_ps(m, b.0, a.0) })
+        }
+        #[inline(always)]
+        fn any(m: __mmask16) -> bool {
+            m != 0
+        }
+    }
+}
