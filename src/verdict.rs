@@ -171,12 +171,18 @@ impl Ctx<'_> {
         // flagged pairs that do not touch, for the clearance of a row that stays free
         let mut near: Vec<(crate::robot::Pose, usize, usize)> = Vec::new();
         let mut undecided: Vec<[f64; 4]> = Vec::new();
+        // the scan's order: a later step, which needs only one certain contact, starts
+        // where the last one was found (a contact usually lasts several steps)
+        let mut obstacle_order: Vec<usize> = (0..wide.len()).collect();
+        let mut frame_order: Vec<usize> = (0..frames).collect();
         for k in 0..steps {
             flagged.clear();
             // once the row has its first collision, a later step needs only one contact
             let any_contact = v.first.is_some();
-            'scan: for (i, obstacle) in wide.iter().enumerate() {
-                for (f, fr) in batch.table.frames.iter().enumerate() {
+            'scan: for &i in &obstacle_order {
+                let obstacle = &wide[i];
+                for &f in &frame_order {
+                    let fr = &batch.table.frames[f];
                     if fr.count == 0 {
                         continue;
                     }
@@ -238,6 +244,12 @@ impl Ctx<'_> {
                                 None => flagged.push((j, i, li, centre_in)),
                             }
                             if any_contact && centre_in {
+                                if let Some(p) = obstacle_order.iter().position(|&x| x == i) {
+                                    obstacle_order[..=p].rotate_right(1);
+                                }
+                                if let Some(p) = frame_order.iter().position(|&x| x == f) {
+                                    frame_order[..=p].rotate_right(1);
+                                }
                                 break 'scan;
                             }
                         } else {

@@ -12,8 +12,11 @@ pub trait Lanes: Copy {
     /// One flag per lane.
     type M: Copy;
     fn splat(v: f32) -> Self;
-    /// The first `W` values of `a`.
-    fn load(a: &[f32]) -> Self;
+    /// Lane `l` from `a[idx[l]]`.
+    ///
+    /// # Safety
+    /// Every index must lie in `0..a.len()`.
+    unsafe fn gather(a: &[f32], idx: &[i32; 16]) -> Self;
     /// Into the first `W` values of `out`.
     fn store(self, out: &mut [f32]);
     fn add(self, b: Self) -> Self;
@@ -30,10 +33,16 @@ pub trait Lanes: Copy {
     fn ge(self, b: Self) -> Self::M;
     /// `self <= b`.
     fn le(self, b: Self) -> Self::M;
+    /// `self < b`.
+    fn lt(self, b: Self) -> Self::M;
     /// `-b < self < b`.
     fn inside(self, b: Self) -> Self::M;
     /// `a` where `m`, else `b`.
     fn select(m: Self::M, a: Self, b: Self) -> Self;
+    /// `self + b` where `m`, else `self`.
+    fn add_where(self, m: Self::M, b: Self) -> Self;
+    /// `max(self, b)` where `m`, else `self`.
+    fn max_where(self, m: Self::M, b: Self) -> Self;
     /// Any lane set.
     fn any(m: Self::M) -> bool;
 }
@@ -62,10 +71,8 @@ impl Lanes for Portable {
         Portable([v; 8])
     }
     #[inline(always)]
-    fn load(a: &[f32]) -> Self {
-        let mut o = [0.0f32; 8];
-        o.copy_from_slice(&a[..8]);
-        Portable(o)
+    unsafe fn gather(a: &[f32], idx: &[i32; 16]) -> Self {
+        Portable(std::array::from_fn(|l| a[idx[l] as usize]))
     }
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
@@ -116,12 +123,24 @@ impl Lanes for Portable {
         std::array::from_fn(|l| self.0[l] <= b.0[l])
     }
     #[inline(always)]
+    fn lt(self, b: Self) -> [bool; 8] {
+        std::array::from_fn(|l| self.0[l] < b.0[l])
+    }
+    #[inline(always)]
     fn inside(self, b: Self) -> [bool; 8] {
         std::array::from_fn(|l| self.0[l] < b.0[l] && self.0[l] > -b.0[l])
     }
     #[inline(always)]
     fn select(m: [bool; 8], a: Self, b: Self) -> Self {
         Portable(std::array::from_fn(|l| if m[l] { a.0[l] } else { b.0[l] }))
+    }
+    #[inline(always)]
+    fn add_where(self, m: [bool; 8], b: Self) -> Self {
+        Self::select(m, self.add(b), self)
+    }
+    #[inline(always)]
+    fn max_where(self, m: [bool; 8], b: Self) -> Self {
+        Self::select(m, self.max(b), self)
     }
     #[inline(always)]
     fn any(m: [bool; 8]) -> bool {
@@ -155,9 +174,13 @@ mod avx512 {
             Avx512(unsafe { _mm512_set1_ps(v) })
         }
         #[inline(always)]
-        fn load(a: &[f32]) -> Self {
-            let a = &a[..16];
-            Avx512(unsafe { _mm512_loadu_ps(a.as_ptr()) })
+        unsafe fn gather(a: &[f32], idx: &[i32; 16]) -> Self {
+            debug_assert!(idx.iter().all(|&i| i >= 0 && (i as usize) < a.len()));
+            // SAFETY: the caller keeps every index inside `a`
+            unsafe {
+                let v = _mm512_loadu_si512(idx.as_ptr() as *const _);
+                Avx512(_mm512_i32gather_ps::<4>(v, a.as_ptr()))
+            }
         }
         #[inline(always)]
         fn store(self, out: &mut [f32]) {
@@ -206,6 +229,10 @@ mod avx512 {
             unsafe { _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, b.0) }
         }
         #[inline(always)]
+        fn lt(self, b: Self) -> __mmask16 {
+            unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
         fn inside(self, b: Self) -> __mmask16 {
             unsafe {
                 let abs = _mm512_abs_ps(self.0);
@@ -215,6 +242,14 @@ mod avx512 {
         #[inline(always)]
         fn select(m: __mmask16, a: Self, b: Self) -> Self {
             Avx512(unsafe { _mm512_mask_blend_ps(m, b.0, a.0) })
+        }
+        #[inline(always)]
+        fn add_where(self, m: __mmask16, b: Self) -> Self {
+            Avx512(unsafe { _mm512_mask_add_ps(self.0, m, self.0, b.0) })
+        }
+        #[inline(always)]
+        fn max_where(self, m: __mmask16, b: Self) -> Self {
+            Avx512(unsafe { _mm512_mask_max_ps(self.0, m, self.0, b.0) })
         }
         #[inline(always)]
         fn any(m: __mmask16) -> bool {

@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-pub use sample_cost::{LaneFrame, LaneObstacles, LaneScratch};
+pub use sample_cost::{CLUSTER_SPHERES, LaneCluster, LaneFrame, LaneObstacles};
 
 use super::cpu::{MARGIN, StepCost, check_batch, check_obstacles, reduce_row};
 use super::{CostBackend, CostParams, RowCost, StageTiming};
@@ -74,55 +74,153 @@ impl Isa {
     }
 }
 
-/// The sphere table with centres relative to each frame's bound, f32.
+/// A bound (centre, radius) of f32 sphere records `[x, y, z, r]`: the middle of the
+/// centres' box, and the farthest sphere surface rounded up so the f32 bound holds.
+fn bound(s: &[[f32; 4]]) -> ([f32; 3], f32) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in s {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] as f64);
+            hi[a] = hi[a].max(p[a] as f64);
+        }
+    }
+    let c = [0, 1, 2].map(|a| (0.5 * (lo[a] + hi[a])) as f32);
+    let r = s
+        .iter()
+        .map(|p| {
+            let d = [0, 1, 2].map(|a| p[a] as f64 - c[a] as f64);
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + p[3] as f64
+        })
+        .fold(0.0f64, f64::max);
+    (c, (r * (1.0 + 1e-6) + 1e-7) as f32)
+}
+
+/// Split `(record, body index)` pairs into clusters of at most [`CLUSTER_SPHERES`]:
+/// halves at the median along the centres' longest extent, recursively.
+fn split(mut s: Vec<([f32; 4], u32)>, out: &mut Vec<Vec<([f32; 4], u32)>>) {
+    if s.len() <= sample_cost::CLUSTER_SPHERES {
+        out.push(s);
+        return;
+    }
+    let ext = |a: usize| {
+        let (lo, hi) = s
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), p| {
+                (l.min(p.0[a]), h.max(p.0[a]))
+            });
+        hi - lo
+    };
+    let axis = (0..3).fold(0, |b, a| if ext(a) > ext(b) { a } else { b });
+    s.sort_by(|p, q| p.0[axis].total_cmp(&q.0[axis]).then(p.1.cmp(&q.1)));
+    let rest = s.split_off(s.len() / 2);
+    split(s, out);
+    split(rest, out);
+}
+
+/// The sphere table in clusters, centres relative to each cluster's bound, f32.
 pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
+    let mut next_cluster = 0;
     t.frames
         .iter()
         .map(|f| {
-            let c = [f.bound[0], f.bound[1], f.bound[2]];
-            let s = &t.spheres[f.first as usize..(f.first + f.count) as usize];
-            LaneFrame {
-                first: f.first,
-                centre: c,
-                reach: (f.bound[3] as f64 + MARGIN) as f32,
-                spheres: s
-                    .iter()
-                    .map(|p| {
-                        [
-                            (p.x as f64 - c[0] as f64) as f32,
-                            (p.y as f64 - c[1] as f64) as f32,
-                            (p.z as f64 - c[2] as f64) as f32,
-                            p.r,
-                        ]
-                    })
-                    .collect(),
+            let fc = [f.bound[0], f.bound[1], f.bound[2]];
+            let js = f.first..f.first + f.count;
+            // relative to the frame's centre
+            let rel: Vec<([f32; 4], u32)> = js
+                .map(|j| {
+                    let p = &t.spheres[j as usize];
+                    let d = [p.x, p.y, p.z]
+                        .iter()
+                        .zip(fc)
+                        .map(|(v, c)| (*v as f64 - c as f64) as f32)
+                        .collect::<Vec<_>>();
+                    ([d[0], d[1], d[2], p.r], j)
+                })
+                .collect();
+            let mut groups = Vec::new();
+            if !rel.is_empty() {
+                split(rel, &mut groups);
             }
+            let clusters: Vec<LaneCluster> = groups
+                .into_iter()
+                .map(|g| {
+                    let recs: Vec<[f32; 4]> = g.iter().map(|x| x.0).collect();
+                    let (cc, _) = bound(&recs);
+                    let spheres: Vec<[f32; 4]> = recs
+                        .iter()
+                        .map(|p| {
+                            let u = [0, 1, 2].map(|a| (p[a] as f64 - cc[a] as f64) as f32);
+                            [u[0], u[1], u[2], p[3]]
+                        })
+                        .collect();
+                    let (_, r) = bound(&spheres);
+                    // the radius about the cluster's centre, measured on the stored values
+                    let r = spheres
+                        .iter()
+                        .map(|u| {
+                            let n = (u[0] as f64).hypot(u[1] as f64).hypot(u[2] as f64);
+                            n + u[3] as f64
+                        })
+                        .fold(r as f64, f64::max);
+                    LaneCluster {
+                        centre: cc,
+                        reach: ((r * (1.0 + 1e-6) + 1e-7) + MARGIN) as f32,
+                        spheres,
+                        index: g.iter().map(|x| x.1).collect(),
+                    }
+                })
+                .collect();
+            let frame = LaneFrame {
+                centre: fc,
+                reach: (f.bound[3] as f64 + MARGIN) as f32,
+                first_cluster: next_cluster,
+                clusters,
+            };
+            next_cluster += frame.clusters.len();
+            frame
         })
         .collect()
 }
 
-/// The packed obstacles as the kernel reads them, for `table`'s frames.
-pub fn lane_obstacles(o: &PackedObstacles, table: &SphereTable) -> LaneObstacles {
-    let points = table.points();
+/// The packed obstacles as the kernel reads them, for `frames` of `points` spheres.
+pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) -> LaneObstacles {
     let skip: Vec<Option<Vec<bool>>> = (0..o.len())
         .map(|i| {
             (o.ranges[i].mask != crate::batch::NO_MASK)
                 .then(|| (0..points).map(|j| o.skips(i, j)).collect())
         })
         .collect();
-    let live = skip
+    let skipped = |sk: &Option<Vec<bool>>, j: u32| sk.as_ref().is_some_and(|s| s[j as usize]);
+    let live: Vec<Vec<(u32, f32, bool)>> = skip
         .iter()
         .map(|sk| {
-            table
-                .frames
+            frames
+                .iter()
+                .flat_map(|f| &f.clusters)
+                .map(|c| {
+                    let seen: Vec<u32> = c
+                        .index
+                        .iter()
+                        .copied()
+                        .filter(|&j| !skipped(sk, j))
+                        .collect();
+                    let lowest = seen.iter().copied().min().unwrap_or(0);
+                    (seen.len() as u32, lowest as f32, seen.len() < c.index.len())
+                })
+                .collect()
+        })
+        .collect();
+    let frame_live = live
+        .iter()
+        .map(|per_cluster| {
+            frames
                 .iter()
                 .map(|f| {
-                    let js = f.first as usize..(f.first + f.count) as usize;
-                    let mut seen = js.filter(|&j| !sk.as_ref().is_some_and(|s| s[j]));
-                    match seen.next() {
-                        Some(j0) => (1 + seen.count() as u32, j0 as f32),
-                        None => (0, 0.0),
-                    }
+                    per_cluster[f.first_cluster..f.first_cluster + f.clusters.len()]
+                        .iter()
+                        .map(|x| x.0)
+                        .sum()
                 })
                 .collect()
         })
@@ -140,6 +238,7 @@ pub fn lane_obstacles(o: &PackedObstacles, table: &SphereTable) -> LaneObstacles
             .collect(),
         skip,
         live,
+        frame_live,
     }
 }
 
@@ -150,10 +249,9 @@ fn kernel_avx512(
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    s: &mut LaneScratch,
     out: &mut Vec<StepCost>,
 ) {
-    sample_cost::kernel::<lanes::Avx512>(row, frames, o, delta, s, out)
+    sample_cost::kernel::<lanes::Avx512>(row, frames, o, delta, out)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -163,10 +261,9 @@ fn kernel_avx2(
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    s: &mut LaneScratch,
     out: &mut Vec<StepCost>,
 ) {
-    sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, s, out)
+    sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, out)
 }
 
 /// The cost of every step of one row on `isa` (which the caller checked is
@@ -177,25 +274,24 @@ pub fn sample_cost_row(
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    s: &mut LaneScratch,
     out: &mut Vec<StepCost>,
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { kernel_avx512(row, frames, o, delta, s, out) };
+            return unsafe { kernel_avx512(row, frames, o, delta, out) };
         }
         if isa == Isa::Avx2
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { kernel_avx2(row, frames, o, delta, s, out) };
+            return unsafe { kernel_avx2(row, frames, o, delta, out) };
         }
     }
     let _ = isa;
-    sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, s, out)
+    sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, out)
 }
 
 /// The fast CPU backend.
@@ -264,14 +360,14 @@ impl CostBackend for SimdBackend {
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
         check_obstacles(obstacles, batch.points())?;
         let t = std::time::Instant::now();
-        let o = lane_obstacles(obstacles, &batch.table);
+        let o = lane_obstacles(obstacles, &self.frames, batch.points());
         let (isa, frames, delta) = (self.isa, &self.frames, params.delta as f32);
         let out: Vec<RowCost> = (0..batch.rows)
             .into_par_iter()
             .map_init(
-                || (LaneScratch::default(), Vec::with_capacity(batch.steps)),
-                |(scratch, steps): &mut (LaneScratch, Vec<StepCost>), r| {
-                    sample_cost_row(isa, batch.row(r), frames, &o, delta, scratch, steps);
+                || Vec::with_capacity(batch.steps),
+                |steps: &mut Vec<StepCost>, r| {
+                    sample_cost_row(isa, batch.row(r), frames, &o, delta, steps);
                     reduce_row(steps, o.planes.len() as u32, params.profile)
                 },
             )

@@ -6,27 +6,51 @@
 //! Per (frame, obstacle) every plane is decided per lane by the frame's bounding sphere
 //! exactly as in the reference: planes the bound lies wholly outside add one linear
 //! function of each sphere, planes it lies inside add nothing, the rest are evaluated
-//! per sphere. Sphere centres are kept relative to the bound's centre and the plane
-//! offsets are taken at the bound's centre, so every f32 term is a difference of
-//! numbers of the link's size, not of the scene's. Each sphere's term `1 / (d + delta)`
-//! is a reciprocal estimate plus one Newton step; a (frame, obstacle) block's terms
-//! (at most a frame's spheres) are summed in f32 and the blocks in f64.
+//! per sphere. A frame's spheres are split into clusters of at most
+//! [`CLUSTER_SPHERES`], each with its own bound, which decides again the planes its
+//! frame's bound left undecided, so most spheres take the fused form (one linear
+//! function, a reciprocal). Sphere centres are kept relative to their cluster's centre
+//! and plane offsets are taken there, so every f32 term is a difference of numbers of
+//! a link's size, not of the scene's. Each sphere's term `1 / (d + delta)` is a
+//! reciprocal estimate plus one Newton step; one (frame, obstacle) block's terms are
+//! summed in f32, the blocks in f64.
+//!
+//! What it computes is the reference's, term for term: a plane a cluster's bound
+//! decides adds to each sphere exactly what it adds in the reference (its excess when
+//! outside, nothing when inside). The clearance is the reference's too (each sphere's
+//! largest excess over the planes its frame's bound leaves undecided, or that bound's
+//! excess), computed per sphere only where it can lower a lane's running minimum.
 
 use super::lanes::Lanes;
 use crate::batch::PackedPose;
 use crate::cost::cpu::StepCost;
 
-/// One frame's spheres relative to its bound's centre, f32.
+/// Most spheres in one cluster.
+pub const CLUSTER_SPHERES: usize = 16;
+
+/// Spheres of one frame that share a bound.
+#[derive(Debug, Clone, Default)]
+pub struct LaneCluster {
+    /// The cluster bound's centre relative to its frame's bound centre (m).
+    pub centre: [f32; 3],
+    /// The cluster bound's radius plus [`crate::cost::cpu::MARGIN`] (m).
+    pub reach: f32,
+    /// Per sphere: centre minus the cluster's centre, and radius (m).
+    pub spheres: Vec<[f32; 4]>,
+    /// Per sphere, its body point index.
+    pub index: Vec<u32>,
+}
+
+/// One frame's spheres in clusters, f32.
 #[derive(Debug, Clone, Default)]
 pub struct LaneFrame {
-    /// Index of the frame's first sphere among all body points.
-    pub first: u32,
     /// The bound's centre (frame coordinates, m).
     pub centre: [f32; 3],
     /// The bound's radius plus [`crate::cost::cpu::MARGIN`] (m).
     pub reach: f32,
-    /// Per sphere: centre minus the bound's centre, and radius (m).
-    pub spheres: Vec<[f32; 4]>,
+    /// Index of this frame's first cluster among all clusters.
+    pub first_cluster: usize,
+    pub clusters: Vec<LaneCluster>,
 }
 
 /// The obstacles as the kernel reads them.
@@ -36,15 +60,24 @@ pub struct LaneObstacles {
     pub planes: Vec<Vec<[f32; 4]>>,
     /// Per obstacle, one flag per body point (`true`: skipped); `None`: none skipped.
     pub skip: Vec<Option<Vec<bool>>>,
-    /// Per obstacle, per frame: the spheres not skipped, and the first of them
-    /// (body point index, as f32; exact below 2^24).
-    pub live: Vec<Vec<(u32, f32)>>,
+    /// Per obstacle, per cluster (all frames'): the spheres not skipped, the smallest
+    /// body index among them (f32; exact below 2^24), and whether any is skipped.
+    pub live: Vec<Vec<(u32, f32, bool)>>,
+    /// Per obstacle, per frame: spheres not skipped.
+    pub frame_live: Vec<Vec<u32>>,
 }
 
-/// Per-thread scratch: the undecided planes of one block, `4 * W` f32 each.
-#[derive(Debug, Default, Clone)]
-pub struct LaneScratch {
-    undecided: Vec<f32>,
+/// Planes of one block, per lane: normal in the frame, excess at a bound's centre;
+/// lanes without the plane hold a zero normal and [`FAR_BELOW`]. Each list is as long
+/// as the largest obstacle's plane list, allocated once per row: the hot loops make
+/// no calls (a call would spill every vector register).
+struct PlaneLists<V> {
+    /// Left undecided by the frame's bound.
+    frame: Vec<[V; 4]>,
+    /// Left undecided by a cluster's bound.
+    cluster: Vec<[V; 4]>,
+    /// Undecided by the frame's bound, wholly outside by the cluster's.
+    outside: Vec<[V; 4]>,
 }
 
 const EMPTY: StepCost = StepCost {
@@ -54,8 +87,8 @@ const EMPTY: StepCost = StepCost {
     first: u32::MAX,
 };
 
-/// Stands for "no plane" in the undecided list: its excess is never positive and
-/// never the largest.
+/// Stands for "no plane" in a plane list: its excess is never positive and never the
+/// largest.
 const FAR_BELOW: f32 = -1e30;
 
 #[inline(always)]
@@ -64,10 +97,16 @@ pub(super) fn kernel<V: Lanes>(
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
     delta: f32,
-    s: &mut LaneScratch,
     out: &mut Vec<StepCost>,
 ) {
     let w = V::W;
+    let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
+    let blank = [V::splat(0.0); 4];
+    let mut s = PlaneLists::<V> {
+        frame: vec![blank; widest],
+        cluster: vec![blank; widest],
+        outside: vec![blank; widest],
+    };
     let n_frames = frames.len();
     let steps = row.len().checked_div(n_frames).unwrap_or(0);
     out.clear();
@@ -78,31 +117,30 @@ pub(super) fn kernel<V: Lanes>(
     let n_obs = obstacles.planes.len() as u32;
     let zero = V::splat(0.0);
     let one = V::splat(1.0);
+    let two = V::splat(2.0);
     let inf = V::splat(f32::INFINITY);
+    let far = V::splat(FAR_BELOW);
     let dv = V::splat(delta);
     let mut tmp = [0.0f32; 16];
+    let floats: &[f32] = bytemuck::cast_slice(row);
     for g0 in (0..steps).step_by(w) {
         let valid = w.min(steps - g0);
+        let idx: [i32; 16] = std::array::from_fn(|l| (l.min(valid - 1) * n_frames * 12) as i32);
         let mut cost = [0.0f64; 16];
         let mut colliding = [0u32; 16];
         let mut first = [u32::MAX; 16];
         let mut clear = inf;
         for (f, fr) in frames.iter().enumerate() {
-            if fr.spheres.is_empty() {
+            if fr.clusters.is_empty() {
                 continue;
             }
             // this frame's pose at each lane's step (lanes past the row's end repeat
             // its last step; their results are dropped)
-            let mut m = [[0.0f32; 16]; 12];
-            for l in 0..w {
-                let p = &row[(g0 + l.min(valid - 1)) * n_frames + f].rows;
-                for a in 0..3 {
-                    for b in 0..4 {
-                        m[a * 4 + b][l] = p[a][b];
-                    }
-                }
-            }
-            let r: [V; 12] = std::array::from_fn(|i| V::load(&m[i]));
+            let base = &floats[(g0 * n_frames + f) * 12..];
+            // SAFETY: lane l reads float (g0 + l') * n_frames * 12 + f * 12 + i of the
+            // row with l' = min(l, valid - 1) < steps - g0, f < n_frames and i < 12:
+            // inside the row's steps * n_frames * 12 floats
+            let r: [V; 12] = std::array::from_fn(|i| unsafe { V::gather(&base[i..], &idx) });
             let c = fr.centre.map(V::splat);
             // the bound's centre in the world
             let cw: [V; 3] = std::array::from_fn(|a| {
@@ -111,116 +149,207 @@ pub(super) fn kernel<V: Lanes>(
                     r[a * 4 + 1].mul_add(c[1], r[a * 4 + 2].mul_add(c[2], r[a * 4 + 3])),
                 )
             });
+            // R^T v: a world direction in the frame
+            let local = |x: V, y: V, z: V| -> [V; 3] {
+                std::array::from_fn(|b| r[b].mul_add(x, r[4 + b].mul_add(y, r[8 + b].mul(z))))
+            };
             let reach = V::splat(fr.reach);
             for (i, planes) in obstacles.planes.iter().enumerate() {
-                let (live, first_live) = obstacles.live[i][f];
-                if live == 0 {
+                if obstacles.frame_live[i][f] == 0 {
                     continue;
                 }
                 let skip = obstacles.skip[i].as_deref();
-                // per lane: the sum of the planes the bound lies outside (normal, excess
-                // at the centre, count) and the largest such excess at the bound
+                // per lane: the planes the frame's bound lies wholly outside summed
+                // (normal, excess at the centre, count), the largest such excess at the
+                // bound; the planes it straddles listed
                 let (mut ax, mut ay, mut az) = (zero, zero, zero);
                 let (mut e0, mut k) = (zero, zero);
                 let mut top0 = V::splat(f32::NEG_INFINITY);
-                s.undecided.clear();
+                let mut n_frame = 0;
                 for p in planes {
                     let (nx, ny, nz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
                     let sh =
                         nx.mul_add(cw[0], ny.mul_add(cw[1], nz.mul_add(cw[2], V::splat(-p[3]))));
                     let act = sh.ge(reach);
-                    ax = ax.add(V::select(act, nx, zero));
-                    ay = ay.add(V::select(act, ny, zero));
-                    az = az.add(V::select(act, nz, zero));
-                    e0 = e0.add(V::select(act, sh, zero));
-                    k = k.add(V::select(act, one, zero));
-                    top0 = top0.max(V::select(act, sh.sub(reach), top0));
+                    ax = ax.add_where(act, nx);
+                    ay = ay.add_where(act, ny);
+                    az = az.add_where(act, nz);
+                    e0 = e0.add_where(act, sh);
+                    k = k.add_where(act, one);
+                    top0 = top0.max_where(act, sh.sub(reach));
                     let und = sh.inside(reach);
                     if V::any(und) {
-                        // the plane in the frame: R^T n, excess at the centre
-                        let nl: [V; 3] = std::array::from_fn(|b| {
-                            r[b].mul_add(nx, r[4 + b].mul_add(ny, r[8 + b].mul(nz)))
-                        });
-                        for v in [nl[0], nl[1], nl[2]] {
-                            V::select(und, v, zero).store(&mut tmp);
-                            s.undecided.extend_from_slice(&tmp[..w]);
-                        }
-                        V::select(und, sh, V::splat(FAR_BELOW)).store(&mut tmp);
-                        s.undecided.extend_from_slice(&tmp[..w]);
+                        let nl = local(nx, ny, nz);
+                        s.frame[n_frame] = [
+                            V::select(und, nl[0], zero),
+                            V::select(und, nl[1], zero),
+                            V::select(und, nl[2], zero),
+                            V::select(und, sh, far),
+                        ];
+                        n_frame += 1;
                     }
                 }
-                // the summed normal in the frame
-                let al: [V; 3] = std::array::from_fn(|b| {
-                    r[b].mul_add(ax, r[4 + b].mul_add(ay, r[8 + b].mul(az)))
-                });
+                let al = local(ax, ay, az);
+
+                let floor0 = top0.max(zero);
                 let mut sum = zero;
                 let mut hits = zero;
                 let mut first_j = inf;
-                if s.undecided.is_empty() {
-                    // every plane decided: 2 h + delta = 2 al . u + 2 e0 + delta - 2 k r,
-                    // never below delta (h >= 0: f32 rounding must not make it negative)
-                    let two = V::splat(2.0);
-                    let (bx, by, bz) = (al[0].mul(two), al[1].mul(two), al[2].mul(two));
-                    let bk = k.mul(V::splat(-2.0));
-                    let b0 = e0.mul_add(two, dv);
-                    let mut acc = [zero; 2];
-                    for (j, u) in fr.spheres.iter().enumerate() {
-                        if skip.is_some_and(|sk| sk[fr.first as usize + j]) {
-                            continue;
+                for (ci, cl) in fr.clusters.iter().enumerate() {
+                    let (live, first_live, any_skip) = obstacles.live[i][fr.first_cluster + ci];
+                    if live == 0 {
+                        continue;
+                    }
+                    let cc = cl.centre.map(V::splat);
+                    // the linear part at the cluster's centre
+                    let (mut bx, mut by, mut bz) = (al[0], al[1], al[2]);
+                    let mut e =
+                        al[0].mul_add(cc[0], al[1].mul_add(cc[1], al[2].mul_add(cc[2], e0)));
+                    let mut kc = k;
+                    // a lower bound on each sphere's clearance term
+                    let mut floor = floor0;
+                    let (mut n_und, mut n_out) = (0, 0);
+                    if n_frame > 0 {
+                        let rc = V::splat(cl.reach);
+                        for &[nx, ny, nz, sh] in &s.frame[..n_frame] {
+                            let shc = nx.mul_add(cc[0], ny.mul_add(cc[1], nz.mul_add(cc[2], sh)));
+                            let act = shc.ge(rc);
+                            if V::any(act) {
+                                bx = bx.add_where(act, nx);
+                                by = by.add_where(act, ny);
+                                bz = bz.add_where(act, nz);
+                                e = e.add_where(act, shc);
+                                kc = kc.add_where(act, one);
+                                floor = floor.max_where(act, shc.sub(rc));
+                                s.outside[n_out] = [
+                                    V::select(act, nx, zero),
+                                    V::select(act, ny, zero),
+                                    V::select(act, nz, zero),
+                                    V::select(act, shc, far),
+                                ];
+                                n_out += 1;
+                            }
+                            let und = shc.inside(rc);
+                            if V::any(und) {
+                                s.cluster[n_und] = [
+                                    V::select(und, nx, zero),
+                                    V::select(und, ny, zero),
+                                    V::select(und, nz, zero),
+                                    V::select(und, shc, far),
+                                ];
+                                n_und += 1;
+                            }
                         }
-                        let den = bx.mul_add(
+                    }
+
+                    // per-sphere clearance only where it can lower a lane's minimum
+                    let need_clear = V::any(V::lt(floor, clear));
+                    if !need_clear {
+                        n_out = 0;
+                    }
+                    // no lane can hit unless some lane has no plane wholly outside
+                    let can_hit = V::any(kc.le(zero));
+                    let live_j =
+                        |j: usize| !(any_skip && skip.is_some_and(|sk| sk[cl.index[j] as usize]));
+                    if n_und == 0 && n_out == 0 {
+                        // 2 h + delta = 2 b . u + 2 e + delta - 2 k r, never below delta
+                        let (bx2, by2, bz2) = (bx.mul(two), by.mul(two), bz.mul(two));
+                        let bk = kc.mul(V::splat(-2.0));
+                        let b0 = e.mul_add(two, dv);
+                        let term = |u: &[f32; 4]| {
+                            let den = bx2.mul_add(
+                                V::splat(u[0]),
+                                by2.mul_add(
+                                    V::splat(u[1]),
+                                    bz2.mul_add(V::splat(u[2]), bk.mul_add(V::splat(u[3]), b0)),
+                                ),
+                            );
+                            den.max(dv).recip()
+                        };
+                        let (mut acc0, mut acc1) = (zero, zero);
+                        if any_skip {
+                            for (j, u) in cl.spheres.iter().enumerate() {
+                                if live_j(j) {
+                                    acc0 = acc0.add(term(u));
+                                }
+                            }
+                        } else {
+                            // two sums: no add waits on the one before
+                            let pairs = cl.spheres.chunks_exact(2);
+                            if let [u] = pairs.remainder() {
+                                acc1 = term(u);
+                            }
+                            for p in pairs {
+                                acc0 = acc0.add(term(&p[0]));
+                                acc1 = acc1.add(term(&p[1]));
+                            }
+                        }
+                        sum = sum.add(acc0.add(acc1));
+                        if can_hit {
+                            // lanes inside every plane: every live sphere collides
+                            let inside = kc.le(zero);
+                            hits = hits.add(V::select(inside, V::splat(live as f32), zero));
+                            first_j = first_j.min(V::select(inside, V::splat(first_live), inf));
+                        }
+                        // exact: every plane the frame's bound left open is inside this
+                        // cluster's (or the minimum cannot drop here)
+                        clear = clear.min(floor);
+                        continue;
+                    }
+                    // plane by plane over the cluster's spheres: every sphere's sum and
+                    // largest excess are independent of the others'
+                    let n = cl.spheres.len();
+                    let mut hv = [zero; CLUSTER_SPHERES];
+                    let mut tv = [top0; CLUSTER_SPHERES];
+                    let nk = kc.mul(V::splat(-1.0));
+                    for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
+                        *h = bx.mul_add(
                             V::splat(u[0]),
                             by.mul_add(
                                 V::splat(u[1]),
-                                bz.mul_add(V::splat(u[2]), bk.mul_add(V::splat(u[3]), b0)),
+                                bz.mul_add(V::splat(u[2]), nk.mul_add(V::splat(u[3]), e)),
                             ),
                         );
-                        acc[j & 1] = acc[j & 1].add(den.max(dv).recip());
                     }
-                    sum = acc[0].add(acc[1]);
-                    // lanes inside every plane: every live sphere collides
-                    let inside = k.le(zero);
-                    if V::any(inside) {
-                        hits = V::select(inside, V::splat(live as f32), zero);
-                        first_j = V::select(inside, V::splat(first_live), inf);
+                    let excess = |p: &[V; 4], u: &[f32; 4]| {
+                        p[0].mul_add(
+                            V::splat(u[0]),
+                            p[1].mul_add(
+                                V::splat(u[1]),
+                                p[2].mul_add(V::splat(u[2]), p[3].sub(V::splat(u[3]))),
+                            ),
+                        )
+                    };
+                    for p in &s.cluster[..n_und] {
+                        for ((h, t), u) in hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres) {
+                            let dh = excess(p, u);
+                            *h = h.add(dh.max(zero));
+                            *t = t.max(dh);
+                        }
                     }
-                    clear = clear.min(top0.max(zero));
-                } else {
-                    let und = &s.undecided[..];
-                    let n_und = und.len() / (4 * w);
-                    for (j, u) in fr.spheres.iter().enumerate() {
-                        if skip.is_some_and(|sk| sk[fr.first as usize + j]) {
+                    for p in &s.outside[..n_out] {
+                        for (t, u) in tv[..n].iter_mut().zip(&cl.spheres) {
+                            *t = t.max(excess(p, u));
+                        }
+                    }
+                    let mut acc = zero;
+                    for j in 0..n {
+                        if !live_j(j) {
                             continue;
                         }
-                        let (ux, uy, uz, ur) = (
-                            V::splat(u[0]),
-                            V::splat(u[1]),
-                            V::splat(u[2]),
-                            V::splat(u[3]),
-                        );
-                        let mut h = al[0]
-                            .mul_add(ux, al[1].mul_add(uy, al[2].mul_add(uz, e0.sub(k.mul(ur)))));
-                        let mut top = top0;
-                        for q in 0..n_und {
-                            let b = q * 4 * w;
-                            let nx = V::load(&und[b..]);
-                            let ny = V::load(&und[b + w..]);
-                            let nz = V::load(&und[b + 2 * w..]);
-                            let sh = V::load(&und[b + 3 * w..]);
-                            let dh = nx.mul_add(ux, ny.mul_add(uy, nz.mul_add(uz, sh.sub(ur))));
-                            h = h.add(dh.max(zero));
-                            top = top.max(dh);
+                        let h = hv[j];
+                        if can_hit {
+                            let hit = h.le(zero);
+                            hits = hits.add_where(hit, one);
+                            first_j =
+                                first_j.min(V::select(hit, V::splat(cl.index[j] as f32), inf));
                         }
-                        let hit = h.le(zero);
-                        hits = hits.add(V::select(hit, one, zero));
-                        first_j = first_j.min(V::select(
-                            hit,
-                            V::splat((fr.first as usize + j) as f32),
-                            inf,
-                        ));
-                        sum = sum.add(h.max(zero).mul_add(V::splat(2.0), dv).recip());
-                        clear = clear.min(top.max(zero));
+                        acc = acc.add(h.max(zero).mul_add(two, dv).recip());
+                        if need_clear {
+                            clear = clear.min(tv[j].max(zero));
+                        }
                     }
+                    sum = sum.add(acc);
                 }
                 sum.store(&mut tmp);
                 for l in 0..w {

@@ -1,0 +1,201 @@
+//! The SIMD CPU backend on real Panda scenes (444 fitted spheres in clusters, allowed
+//! contacts, collisions), against the f64 reference: sweeps of the example scenes, and
+//! row by row on the synthetic bench scene.
+
+mod common;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use common::equivalence::{compare, near_plane};
+use postgrasp::batch::PackedObstacles;
+use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::simd::{Isa, SimdBackend, lane_frames};
+use postgrasp::cost::{CostBackend, CostParams};
+use postgrasp::scene::Scene;
+use postgrasp::sweep::{self, SweepOptions};
+
+fn isas() -> Vec<Isa> {
+    [Isa::Avx512, Isa::Avx2, Isa::Portable]
+        .into_iter()
+        .filter(|i| i.available())
+        .collect()
+}
+
+#[test]
+fn simd_sweeps_equal_reference_sweeps_on_the_example_scenes() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    let opts = SweepOptions {
+        profile: true,
+        ..Default::default()
+    };
+    for name in [
+        "planar_fig3.toml",
+        "peg_push.toml",
+        "peg_rotate.toml",
+        "pick_place.toml",
+        "table_mount.toml",
+    ] {
+        let scene = Scene::load(&dir.join(name)).unwrap();
+        let c = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
+        for isa in isas() {
+            let g = sweep::run(&scene, &mut SimdBackend::with_isa(isa), &opts).unwrap();
+            assert!(g.backend.starts_with("cpu (f32"), "{}", g.backend);
+            assert_eq!(c.best, g.best, "{name} {isa:?}");
+            assert_eq!(c.ranking, g.ranking, "{name} {isa:?}");
+            for (a, b) in c.grasps.iter().zip(&g.grasps) {
+                assert_eq!(a.cost.is_some(), b.cost.is_some());
+                if let (Some(x), Some(y)) = (a.cost, b.cost) {
+                    assert!(
+                        (x - y).abs() <= 1e-5 * x.abs() + 1e-6,
+                        "{name} {isa:?} {}: {x} vs {y}",
+                        a.name
+                    );
+                }
+                assert_eq!(
+                    a.colliding_samples, b.colliding_samples,
+                    "{name} {}",
+                    a.name
+                );
+                assert_eq!(a.collision_free, b.collision_free);
+                assert_eq!(a.first_collision, b.first_collision, "{name} {}", a.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn clusters_hold_their_spheres() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    let scene = Scene::load(&dir.join("pick_place.toml")).unwrap();
+    let prepared = sweep::prepare(&scene, &SweepOptions::default()).unwrap();
+    let table = &prepared.batch.table;
+    let frames = lane_frames(table);
+    let mut seen = vec![false; table.points()];
+    let mut clusters = 0;
+    for (f, fr) in frames.iter().zip(&table.frames) {
+        let fc = [f.centre[0] as f64, f.centre[1] as f64, f.centre[2] as f64];
+        for c in &f.clusters {
+            clusters += 1;
+            assert!(c.spheres.len() <= postgrasp::cost::simd::CLUSTER_SPHERES);
+            for (u, &j) in c.spheres.iter().zip(&c.index) {
+                assert!(j >= fr.first && j < fr.first + fr.count);
+                assert!(!seen[j as usize], "sphere {j} in two clusters");
+                seen[j as usize] = true;
+                // the record is the sphere, relative to the cluster's centre
+                let s = &table.spheres[j as usize];
+                for a in 0..3 {
+                    let back = fc[a] + c.centre[a] as f64 + u[a] as f64;
+                    let orig = [s.x, s.y, s.z][a] as f64;
+                    assert!((back - orig).abs() < 1e-6, "sphere {j}: {back} vs {orig}");
+                }
+                let d = (u[0] as f64).hypot(u[1] as f64).hypot(u[2] as f64) + u[3] as f64;
+                assert!(d <= c.reach as f64, "sphere {j} sticks out of its cluster");
+            }
+        }
+    }
+    assert!(seen.iter().all(|s| *s), "every sphere in a cluster");
+    assert!(
+        clusters > frames.len(),
+        "the Panda's frames are split ({clusters} clusters)"
+    );
+}
+
+#[test]
+fn rows_of_the_bench_scene_match_the_reference() {
+    let dir = tempdir("simd-bench");
+    let o = postgrasp::bench::PipelineOptions {
+        grasps: 120,
+        samples: 37,
+        boxes: 10,
+        seed: 3,
+        tolerance: None,
+    };
+    let path = postgrasp::bench::write_synthetic_scene(&dir, &o).unwrap();
+    let scene = Scene::load(&path).unwrap();
+    let prepared = sweep::prepare(&scene, &SweepOptions::default()).unwrap();
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let packed = PackedObstacles::new(planes.iter().map(|p| p.as_slice()));
+    let params = CostParams {
+        delta: scene.delta,
+        profile: true,
+    };
+    let batch: Arc<_> = prepared.batch.clone();
+    let near = near_plane(&batch, &planes);
+    let reference = CpuBackend::new()
+        .evaluate(batch.clone(), &packed, &params)
+        .unwrap();
+    assert!(reference.iter().any(|r| r.colliding_samples > 0));
+    // one box crossing the workspace, as `live` moves it: clearances as well as contacts
+    let mut reference_rt = CpuBackend::new();
+    reference_rt.load(batch.clone()).unwrap();
+    let crossing: Vec<Vec<Vec<[f64; 4]>>> = (0..4)
+        .map(|f| {
+            vec![postgrasp::scene::box_planes(
+                [0.2 + 0.15 * f as f64, 0.0, 0.35],
+                [0.12, 0.12, 0.3],
+                &nalgebra::Rotation3::identity(),
+            )]
+        })
+        .collect();
+    let crossing_ref: Vec<_> = crossing
+        .iter()
+        .map(|o| {
+            let r = reference_rt
+                .score(
+                    &PackedObstacles::new(o.iter().map(|p| p.as_slice())),
+                    &params,
+                )
+                .unwrap();
+            (r, near_plane(&batch, o))
+        })
+        .collect();
+    assert!(
+        crossing_ref
+            .iter()
+            .any(|(r, _)| r.iter().any(|x| x.min_clearance > 0.0))
+    );
+    assert!(
+        crossing_ref
+            .iter()
+            .any(|(r, _)| r.iter().any(|x| x.colliding_samples > 0))
+    );
+    for isa in isas() {
+        let mut b = SimdBackend::with_isa(isa);
+        let got = b.evaluate(batch.clone(), &packed, &params).unwrap();
+        compare(&reference, &got, &near).unwrap_or_else(|e| panic!("{isa:?}: {e}"));
+        for (o, (r, n)) in crossing.iter().zip(&crossing_ref) {
+            let got = b
+                .score(
+                    &PackedObstacles::new(o.iter().map(|p| p.as_slice())),
+                    &params,
+                )
+                .unwrap();
+            compare(r, &got, n).unwrap_or_else(|e| panic!("{isa:?}, one box: {e}"));
+        }
+        // a box moved by 2 mm is told apart
+        let moved: Vec<Vec<[f64; 4]>> = planes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                p.iter()
+                    .map(|q| [q[0], q[1], q[2], q[3] + if i == 3 { 2e-3 } else { 0.0 }])
+                    .collect()
+            })
+            .collect();
+        let wrong = b
+            .score(
+                &PackedObstacles::new(moved.iter().map(|p| p.as_slice())),
+                &params,
+            )
+            .unwrap();
+        assert!(compare(&reference, &wrong, &near).is_err(), "{isa:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn tempdir(what: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("postgrasp-{what}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
