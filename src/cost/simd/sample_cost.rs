@@ -213,32 +213,31 @@ pub(super) fn kernel<V: Lanes>(
                         let rc = V::splat(cl.reach);
                         for &[nx, ny, nz, sh] in &s.frame[..n_frame] {
                             let shc = nx.mul_add(cc[0], ny.mul_add(cc[1], nz.mul_add(cc[2], sh)));
+                            // no branches: each list's next slot is written always and
+                            // kept when some lane needs it (a mispredicted branch per
+                            // plane would cost more than the writes)
                             let act = shc.ge(rc);
-                            if V::any(act) {
-                                bx = bx.add_where(act, nx);
-                                by = by.add_where(act, ny);
-                                bz = bz.add_where(act, nz);
-                                e = e.add_where(act, shc);
-                                kc = kc.add_where(act, one);
-                                floor = floor.max_where(act, shc.sub(rc));
-                                s.outside[n_out] = [
-                                    V::select(act, nx, zero),
-                                    V::select(act, ny, zero),
-                                    V::select(act, nz, zero),
-                                    V::select(act, shc, far),
-                                ];
-                                n_out += 1;
-                            }
+                            bx = bx.add_where(act, nx);
+                            by = by.add_where(act, ny);
+                            bz = bz.add_where(act, nz);
+                            e = e.add_where(act, shc);
+                            kc = kc.add_where(act, one);
+                            floor = floor.max_where(act, shc.sub(rc));
+                            s.outside[n_out] = [
+                                V::select(act, nx, zero),
+                                V::select(act, ny, zero),
+                                V::select(act, nz, zero),
+                                V::select(act, shc, far),
+                            ];
+                            n_out += V::any(act) as usize;
                             let und = shc.inside(rc);
-                            if V::any(und) {
-                                s.cluster[n_und] = [
-                                    V::select(und, nx, zero),
-                                    V::select(und, ny, zero),
-                                    V::select(und, nz, zero),
-                                    V::select(und, shc, far),
-                                ];
-                                n_und += 1;
-                            }
+                            s.cluster[n_und] = [
+                                V::select(und, nx, zero),
+                                V::select(und, ny, zero),
+                                V::select(und, nz, zero),
+                                V::select(und, shc, far),
+                            ];
+                            n_und += V::any(und) as usize;
                         }
                     }
 
@@ -321,10 +320,17 @@ pub(super) fn kernel<V: Lanes>(
                         )
                     };
                     for p in &s.cluster[..n_und] {
-                        for ((h, t), u) in hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres) {
-                            let dh = excess(p, u);
-                            *h = h.add(dh.max(zero));
-                            *t = t.max(dh);
+                        if need_clear {
+                            let spheres = hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres);
+                            for ((h, t), u) in spheres {
+                                let dh = excess(p, u);
+                                *h = h.add(dh.max(zero));
+                                *t = t.max(dh);
+                            }
+                        } else {
+                            for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
+                                *h = h.add(excess(p, u).max(zero));
+                            }
                         }
                     }
                     for p in &s.outside[..n_out] {
