@@ -250,40 +250,15 @@ pub(super) fn kernel<V: Lanes>(
                     let can_hit = V::any(kc.le(zero));
                     let live_j =
                         |j: usize| !(any_skip && skip.is_some_and(|sk| sk[cl.index[j] as usize]));
+                    let lin = [bx, by, bz, kc.mul(V::splat(-1.0)), e];
+                    let spheres = (
+                        &cl.spheres[..],
+                        any_skip.then_some(skip).flatten(),
+                        &cl.index[..],
+                    );
                     if n_und == 0 && n_out == 0 {
-                        // 2 h + delta = 2 b . u + 2 e + delta - 2 k r, never below delta
-                        let (bx2, by2, bz2) = (bx.mul(two), by.mul(two), bz.mul(two));
-                        let bk = kc.mul(V::splat(-2.0));
-                        let b0 = e.mul_add(two, dv);
-                        let term = |u: &[f32; 4]| {
-                            let den = bx2.mul_add(
-                                V::splat(u[0]),
-                                by2.mul_add(
-                                    V::splat(u[1]),
-                                    bz2.mul_add(V::splat(u[2]), bk.mul_add(V::splat(u[3]), b0)),
-                                ),
-                            );
-                            den.max(dv).recip()
-                        };
-                        let (mut acc0, mut acc1) = (zero, zero);
-                        if any_skip {
-                            for (j, u) in cl.spheres.iter().enumerate() {
-                                if live_j(j) {
-                                    acc0 = acc0.add(term(u));
-                                }
-                            }
-                        } else {
-                            // two sums: no add waits on the one before
-                            let pairs = cl.spheres.chunks_exact(2);
-                            if let [u] = pairs.remainder() {
-                                acc1 = term(u);
-                            }
-                            for p in pairs {
-                                acc0 = acc0.add(term(&p[0]));
-                                acc1 = acc1.add(term(&p[1]));
-                            }
-                        }
-                        sum = sum.add(acc0.add(acc1));
+                        // 2 h + delta = 2 (b . u + e - k r) + delta, never below delta
+                        sum = sum.add(straddled::<V, 0>(lin, [], spheres, delta));
                         if can_hit {
                             // lanes inside every plane: every live sphere collides
                             let inside = kc.le(zero);
@@ -293,6 +268,23 @@ pub(super) fn kernel<V: Lanes>(
                         // exact: every plane the frame's bound left open is inside this
                         // cluster's (or the minimum cannot drop here)
                         clear = clear.min(floor);
+                        continue;
+                    }
+                    if !need_clear && !can_hit && n_und <= 3 {
+                        // the common straddle: up to three planes, no hit and no clearance
+                        // to track; each sphere in one pass, in registers
+                        sum = sum.add(match n_und {
+                            1 => straddled::<V, 1>(lin, [s.cluster[0]], spheres, delta),
+                            2 => {
+                                straddled::<V, 2>(lin, [s.cluster[0], s.cluster[1]], spheres, delta)
+                            }
+                            _ => straddled::<V, 3>(
+                                lin,
+                                [s.cluster[0], s.cluster[1], s.cluster[2]],
+                                spheres,
+                                delta,
+                            ),
+                        });
                         continue;
                     }
                     // plane by plane over the cluster's spheres: every sphere's sum and
@@ -384,4 +376,39 @@ pub(super) fn kernel<V: Lanes>(
             };
         }
     }
+}
+
+/// The summed terms of a cluster's live spheres with `K` straddled planes and nothing
+/// else to track: `lin = [bx, by, bz, -k, e]` is the linear part, `(spheres, skip,
+/// index)` the cluster's records, the skip flags (where any is set) and body indices.
+#[inline(always)]
+fn straddled<V: Lanes, const K: usize>(
+    lin: [V; 5],
+    planes: [[V; 4]; K],
+    (spheres, skip, index): (&[[f32; 4]], Option<&[bool]>, &[u32]),
+    delta: f32,
+) -> V {
+    let (zero, two, dv) = (V::splat(0.0), V::splat(2.0), V::splat(delta));
+    let mut acc = zero;
+    for (j, u) in spheres.iter().enumerate() {
+        if skip.is_some_and(|sk| sk[index[j] as usize]) {
+            continue;
+        }
+        let (ux, uy, uz, ur) = (
+            V::splat(u[0]),
+            V::splat(u[1]),
+            V::splat(u[2]),
+            V::splat(u[3]),
+        );
+        let mut h = lin[0].mul_add(
+            ux,
+            lin[1].mul_add(uy, lin[2].mul_add(uz, lin[3].mul_add(ur, lin[4]))),
+        );
+        for p in &planes {
+            let dh = p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3].sub(ur))));
+            h = h.add(dh.max(zero));
+        }
+        acc = acc.add(h.max(zero).mul_add(two, dv).recip());
+    }
+    acc
 }
