@@ -466,7 +466,8 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
         }
         if scene.sampling_check && smallest.is_finite() && batch.rows > 0 {
             let t = Instant::now();
-            let m = max_step_displacement(&batch);
+            let m =
+                crate::cost::simd::max_step_displacement(&batch, crate::cost::simd::Isa::detect());
             *timing.entry("sampling".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
             if m > smallest {
                 let factor = (m / smallest).floor() as usize + 1;

@@ -199,3 +199,22 @@ fn tempdir(what: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[test]
+fn the_sampling_rule_bound_in_lanes_bounds_the_f64_one_tightly() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    for name in ["peg_push.toml", "pick_place.toml", "table_mount.toml"] {
+        let scene = Scene::load(&dir.join(name)).unwrap();
+        let prepared = sweep::prepare(&scene, &SweepOptions::default()).unwrap();
+        let exact = sweep::max_step_displacement(&prepared.batch);
+        assert!(exact > 0.0, "{name}");
+        for isa in isas() {
+            let m = postgrasp::cost::simd::max_step_displacement(&prepared.batch, isa);
+            assert!(m >= exact, "{name} {isa:?}: {m} < {exact}");
+            assert!(
+                m <= exact * (1.0 + 1e-4) + 2e-6,
+                "{name} {isa:?}: {m} vs {exact}"
+            );
+        }
+    }
+}

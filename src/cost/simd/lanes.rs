@@ -26,6 +26,11 @@ pub trait Lanes: Copy {
     fn mul_add(self, b: Self, c: Self) -> Self;
     fn max(self, b: Self) -> Self;
     fn min(self, b: Self) -> Self;
+    fn sqrt(self) -> Self;
+    /// Lane `l` added to `acc[l]` in f64.
+    fn accumulate(self, acc: &mut [f64; 16]);
+    /// The largest lane.
+    fn reduce_max(self) -> f32;
     /// `1 / self` to within 2 ulp (a reciprocal estimate and one Newton step, or a
     /// division).
     fn recip(self) -> Self;
@@ -105,6 +110,20 @@ impl Lanes for Portable {
     #[inline(always)]
     fn min(self, b: Self) -> Self {
         lanewise!(self, b, |x, y| if x < y { x } else { y })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Portable(self.0.map(f32::sqrt))
+    }
+    #[inline(always)]
+    fn accumulate(self, acc: &mut [f64; 16]) {
+        for (a, v) in acc.iter_mut().zip(self.0) {
+            *a += v as f64;
+        }
+    }
+    #[inline(always)]
+    fn reduce_max(self) -> f32 {
+        self.0.iter().fold(f32::NEG_INFINITY, |a, b| a.max(*b))
     }
     #[inline(always)]
     fn recip(self) -> Self {
@@ -210,6 +229,26 @@ mod avx512 {
         #[inline(always)]
         fn min(self, b: Self) -> Self {
             Avx512(unsafe { _mm512_min_ps(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            Avx512(unsafe { _mm512_sqrt_ps(self.0) })
+        }
+        #[inline(always)]
+        fn reduce_max(self) -> f32 {
+            unsafe { _mm512_reduce_max_ps(self.0) }
+        }
+        #[inline(always)]
+        fn accumulate(self, acc: &mut [f64; 16]) {
+            unsafe {
+                let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(self.0));
+                let hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
+                    _mm512_castps_pd(self.0),
+                )));
+                let p = acc.as_mut_ptr();
+                _mm512_storeu_pd(p, _mm512_add_pd(_mm512_loadu_pd(p), lo));
+                _mm512_storeu_pd(p.add(8), _mm512_add_pd(_mm512_loadu_pd(p.add(8)), hi));
+            }
         }
         #[inline(always)]
         fn recip(self) -> Self {

@@ -294,6 +294,116 @@ pub fn sample_cost_row(
     sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, out)
 }
 
+/// Per lane group: the largest sphere displacement between consecutive steps of one
+/// row (see [`crate::sweep::max_step_displacement`]), f32 in lanes across steps.
+#[inline(always)]
+fn row_moves<V: lanes::Lanes>(
+    row: &[f32],
+    steps: usize,
+    frames: &[([f32; 3], f32, usize)],
+    n_frames: usize,
+) -> f32 {
+    let w = V::W;
+    let mut m = V::splat(0.0);
+    // pairs (k - 1, k) for k = 1..steps, W at a time; lanes past the end repeat the last
+    for g0 in (1..steps).step_by(w) {
+        let valid = w.min(steps - g0);
+        let at = |back: usize| -> [i32; 16] {
+            std::array::from_fn(|l| ((g0 + l.min(valid - 1) - back) * n_frames * 12) as i32)
+        };
+        let (now, before) = (at(0), at(1));
+        for &(c, spread, f) in frames {
+            let base = &row[f * 12..];
+            let (mut moved2, mut dr) = (V::splat(0.0), V::splat(0.0));
+            for i in 0..3 {
+                // SAFETY: every index is (step * n_frames + f) * 12 + i * 4 + j of a step
+                // below `steps`, with f < n_frames and i * 4 + j < 12: inside the row
+                let d: [V; 4] = std::array::from_fn(|j| unsafe {
+                    V::gather(&base[i * 4 + j..], &now).sub(V::gather(&base[i * 4 + j..], &before))
+                });
+                let e = d[0].mul_add(
+                    V::splat(c[0]),
+                    d[1].mul_add(V::splat(c[1]), d[2].mul_add(V::splat(c[2]), d[3])),
+                );
+                moved2 = e.mul_add(e, moved2);
+                dr = d[0].mul_add(d[0], d[1].mul_add(d[1], d[2].mul_add(d[2], dr)));
+            }
+            m = m.max(dr.sqrt().mul_add(V::splat(spread), moved2.sqrt()));
+        }
+    }
+    m.reduce_max()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn row_moves_avx512(row: &[f32], steps: usize, frames: &[([f32; 3], f32, usize)], n: usize) -> f32 {
+    row_moves::<lanes::Avx512>(row, steps, frames, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn row_moves_avx2(row: &[f32], steps: usize, frames: &[([f32; 3], f32, usize)], n: usize) -> f32 {
+    row_moves::<lanes::Portable>(row, steps, frames, n)
+}
+
+/// An upper bound on the largest body-sphere displacement between consecutive steps
+/// over all rows of `batch` (m), in f32 lanes: per frame with spheres, the bound
+/// centre's move `(R_b - R_a) c + (t_b - t_a)` plus the Frobenius norm of `R_b - R_a`
+/// (which bounds its spectral norm) times the farthest sphere centre from `c`; rounded
+/// up by more than the f32 arithmetic can lose.
+pub fn max_step_displacement(batch: &Batch, isa: Isa) -> f64 {
+    let frames: Vec<([f32; 3], f32, usize)> = batch
+        .table
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.count > 0)
+        .map(|(i, f)| {
+            let c = [f.bound[0], f.bound[1], f.bound[2]];
+            let spread = batch.table.spheres[f.first as usize..(f.first + f.count) as usize]
+                .iter()
+                .map(|s| {
+                    let d = [
+                        s.x as f64 - c[0] as f64,
+                        s.y as f64 - c[1] as f64,
+                        s.z as f64 - c[2] as f64,
+                    ];
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                })
+                .fold(0.0f64, f64::max);
+            (c, spread as f32, i)
+        })
+        .collect();
+    if batch.steps < 2 || frames.is_empty() {
+        return 0.0;
+    }
+    let n = batch.frames();
+    let m = (0..batch.rows)
+        .into_par_iter()
+        .map(|r| {
+            let row: &[f32] = bytemuck::cast_slice(batch.row(r));
+            #[cfg(target_arch = "x86_64")]
+            {
+                if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F (checked just above).
+                    return unsafe { row_moves_avx512(row, batch.steps, &frames, n) };
+                }
+                if isa == Isa::Avx2
+                    && std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                    return unsafe { row_moves_avx2(row, batch.steps, &frames, n) };
+                }
+            }
+            let _ = isa;
+            row_moves::<lanes::Portable>(row, batch.steps, &frames, n)
+        })
+        .reduce(|| 0.0, f32::max);
+    // relative f32 error of a few dozen operations on numbers of a metre or less
+    m as f64 * (1.0 + 1e-5) + 1e-6
+}
+
 /// The fast CPU backend.
 #[derive(Debug)]
 pub struct SimdBackend {

@@ -258,7 +258,7 @@ pub(super) fn kernel<V: Lanes>(
                     );
                     if n_und == 0 && n_out == 0 {
                         // 2 h + delta = 2 (b . u + e - k r) + delta, never below delta
-                        sum = sum.add(straddled::<V, 0>(lin, [], spheres, delta));
+                        sum = sum.add(straddled::<V, 0, false>(lin, [], spheres, delta).0);
                         if can_hit {
                             // lanes inside every plane: every live sphere collides
                             let inside = kc.le(zero);
@@ -270,21 +270,39 @@ pub(super) fn kernel<V: Lanes>(
                         clear = clear.min(floor);
                         continue;
                     }
-                    if !need_clear && !can_hit && n_und <= 3 {
-                        // the common straddle: up to three planes, no hit and no clearance
-                        // to track; each sphere in one pass, in registers
-                        sum = sum.add(match n_und {
-                            1 => straddled::<V, 1>(lin, [s.cluster[0]], spheres, delta),
-                            2 => {
-                                straddled::<V, 2>(lin, [s.cluster[0], s.cluster[1]], spheres, delta)
+                    if !need_clear && n_und <= 4 {
+                        // the common straddle: up to four planes and no clearance to
+                        // track; each sphere in one pass, in registers
+                        let c = &s.cluster;
+                        let (t, h, f) = match (n_und, can_hit) {
+                            (1, false) => straddled::<V, 1, false>(lin, [c[0]], spheres, delta),
+                            (2, false) => {
+                                straddled::<V, 2, false>(lin, [c[0], c[1]], spheres, delta)
                             }
-                            _ => straddled::<V, 3>(
+                            (3, false) => {
+                                straddled::<V, 3, false>(lin, [c[0], c[1], c[2]], spheres, delta)
+                            }
+                            (_, false) => straddled::<V, 4, false>(
                                 lin,
-                                [s.cluster[0], s.cluster[1], s.cluster[2]],
+                                [c[0], c[1], c[2], c[3]],
                                 spheres,
                                 delta,
                             ),
-                        });
+                            (1, true) => straddled::<V, 1, true>(lin, [c[0]], spheres, delta),
+                            (2, true) => straddled::<V, 2, true>(lin, [c[0], c[1]], spheres, delta),
+                            (3, true) => {
+                                straddled::<V, 3, true>(lin, [c[0], c[1], c[2]], spheres, delta)
+                            }
+                            (_, true) => straddled::<V, 4, true>(
+                                lin,
+                                [c[0], c[1], c[2], c[3]],
+                                spheres,
+                                delta,
+                            ),
+                        };
+                        sum = sum.add(t);
+                        hits = hits.add(h);
+                        first_j = first_j.min(f);
                         continue;
                     }
                     // plane by plane over the cluster's spheres: every sphere's sum and
@@ -349,10 +367,7 @@ pub(super) fn kernel<V: Lanes>(
                     }
                     sum = sum.add(acc);
                 }
-                sum.store(&mut tmp);
-                for l in 0..w {
-                    cost[l] += tmp[l] as f64;
-                }
+                sum.accumulate(&mut cost);
                 if V::any(hits.ge(one)) {
                     let mut fj = [0.0f32; 16];
                     first_j.store(&mut fj);
@@ -378,18 +393,21 @@ pub(super) fn kernel<V: Lanes>(
     }
 }
 
-/// The summed terms of a cluster's live spheres with `K` straddled planes and nothing
-/// else to track: `lin = [bx, by, bz, -k, e]` is the linear part, `(spheres, skip,
-/// index)` the cluster's records, the skip flags (where any is set) and body indices.
+/// The summed terms of a cluster's live spheres with `K` straddled planes and no
+/// clearance to track: `lin = [bx, by, bz, -k, e]` is the linear part, `(spheres,
+/// skip, index)` the cluster's records, the skip flags (where any is set) and body
+/// indices. With `HIT`, also per lane the spheres that collide (`h <= 0`) and the
+/// smallest body index among them (+inf if none).
 #[inline(always)]
-fn straddled<V: Lanes, const K: usize>(
+fn straddled<V: Lanes, const K: usize, const HIT: bool>(
     lin: [V; 5],
     planes: [[V; 4]; K],
     (spheres, skip, index): (&[[f32; 4]], Option<&[bool]>, &[u32]),
     delta: f32,
-) -> V {
+) -> (V, V, V) {
     let (zero, two, dv) = (V::splat(0.0), V::splat(2.0), V::splat(delta));
-    let mut acc = zero;
+    let (one, inf) = (V::splat(1.0), V::splat(f32::INFINITY));
+    let (mut acc, mut hits, mut first) = (zero, zero, inf);
     for (j, u) in spheres.iter().enumerate() {
         if skip.is_some_and(|sk| sk[index[j] as usize]) {
             continue;
@@ -408,7 +426,12 @@ fn straddled<V: Lanes, const K: usize>(
             let dh = p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3].sub(ur))));
             h = h.add(dh.max(zero));
         }
+        if HIT {
+            let hit = h.le(zero);
+            hits = hits.add_where(hit, one);
+            first = first.min(V::select(hit, V::splat(index[j] as f32), inf));
+        }
         acc = acc.add(h.max(zero).mul_add(two, dv).recip());
     }
-    acc
+    (acc, hits, first)
 }
