@@ -68,7 +68,8 @@ pub struct StageTiming {
 /// number of obstacle sets. Joint trajectories do not depend on obstacles, so live
 /// re-scoring only sends planes again.
 pub trait CostBackend {
-    /// Who computes: "cpu (rayon, N threads)", or the adapter's name.
+    /// Who computes: "cpu (f32 avx512, rayon, N threads)", "reference (f64, ...)", or the
+    /// adapter's name.
     fn name(&self) -> String;
     /// Make `batch` the resident batch.
     fn load(&mut self, batch: Arc<Batch>) -> Result<()>;

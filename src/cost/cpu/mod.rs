@@ -62,7 +62,10 @@ pub(crate) fn check_batch(batch: &Batch) -> Result<()> {
 
 impl CostBackend for CpuBackend {
     fn name(&self) -> String {
-        format!("cpu (rayon, {} threads)", rayon::current_num_threads())
+        format!(
+            "reference (f64, rayon, {} threads)",
+            rayon::current_num_threads()
+        )
     }
 
     fn timing(&self) -> StageTiming {
