@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use crate::geometry::ConvexHull;
 
 /// Bumped whenever the fit changes what it computes (old cache files are ignored).
-const FIT_VERSION: u64 = 1;
+const FIT_VERSION: u64 = 2;
 
 /// Sphere-fit tunables (metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,7 +94,7 @@ pub struct HullFit {
 }
 
 /// Candidates, samples and work are capped so a huge hull cannot run away.
-const MAX_SAMPLES: usize = 60_000;
+const MAX_SAMPLES: usize = 250_000;
 const MAX_CANDIDATES: usize = 40_000;
 
 pub(crate) fn surface_samples(hull: &ConvexHull, spacing: f64) -> Vec<Vector3<f64>> {
@@ -195,7 +195,7 @@ impl SampleGrid {
 }
 
 /// Fit spheres to one hull (not cached; see [`fit_hull_cached`]). Errors for bad
-/// parameters and for a hull too large for the tolerance (more than 60,000 surface
+/// parameters and for a hull too large for the tolerance (more than 250,000 surface
 /// samples at a spacing of 0.9 tolerance).
 /// Surface samples [`surface_samples`] would make at `spacing`.
 fn sample_count(hull: &ConvexHull, spacing: f64) -> f64 {
