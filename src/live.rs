@@ -45,18 +45,19 @@ pub struct FrameResult {
     pub latency_s: f64,
 }
 
-fn obstacle_index(scene: &Scene, name: &str) -> std::result::Result<usize, String> {
-    scene
-        .obstacles
-        .iter()
-        .position(|o| o.name == name)
-        .ok_or_else(|| {
-            let names: Vec<&str> = scene.obstacles.iter().map(|o| o.name.as_str()).collect();
-            format!(
-                "no obstacle named '{name}' (the scene has: {})",
-                names.join(", ")
-            )
-        })
+/// The obstacles a track's name moves: the one of that name, or every piece of the
+/// mesh, cloud or environment of that name.
+fn obstacle_indices(scene: &Scene, name: &str) -> std::result::Result<Vec<usize>, String> {
+    let found: Vec<usize> = (0..scene.obstacles.len())
+        .filter(|&k| scene.obstacles[k].name == name || scene.obstacles[k].group == name)
+        .collect();
+    Some(found).filter(|f| !f.is_empty()).ok_or_else(|| {
+        let names: Vec<&str> = scene.obstacles.iter().map(|o| o.name.as_str()).collect();
+        format!(
+            "no obstacle named '{name}' (the scene has: {})",
+            names.join(", ")
+        )
+    })
 }
 
 fn parse_update(nums: &[f64], planes: bool) -> std::result::Result<ObstacleUpdate, String> {
@@ -136,8 +137,18 @@ pub fn read_track(scene: &Scene, path: &Path) -> Result<Vec<Frame>> {
                 "expected t,obstacle,x,y,z,qx,qy,qz,qw or t,obstacle,planes,...".into(),
             ));
         }
-        let idx = obstacle_index(scene, cells[1]).map_err(|m| err(row, m))?;
+        let idx = obstacle_indices(scene, cells[1]).map_err(|m| err(row, m))?;
         let planes = cells[2] == "planes";
+        if planes && idx.len() > 1 {
+            return Err(err(
+                row,
+                format!(
+                    "'{}' has {} pieces: move it by a pose, not planes",
+                    cells[1],
+                    idx.len()
+                ),
+            ));
+        }
         let rest = if planes { &cells[3..] } else { &cells[2..] };
         let mut nums = Vec::with_capacity(rest.len());
         for (c, v) in rest.iter().enumerate() {
@@ -149,8 +160,9 @@ pub fn read_track(scene: &Scene, path: &Path) -> Result<Vec<Frame>> {
             })?);
         }
         let update = parse_update(&nums, planes).map_err(|m| err(row, m))?;
+        let each = idx.iter().map(|i| (*i, update.clone()));
         match frames.last_mut() {
-            Some(f) if f.t == t => f.updates.push((idx, update)),
+            Some(f) if f.t == t => f.updates.extend(each),
             Some(f) if f.t > t => {
                 return Err(err(
                     row,
@@ -159,7 +171,7 @@ pub fn read_track(scene: &Scene, path: &Path) -> Result<Vec<Frame>> {
             }
             _ => frames.push(Frame {
                 t,
-                updates: vec![(idx, update)],
+                updates: each.collect(),
             }),
         }
     }
@@ -213,7 +225,7 @@ pub fn parse_json_frame(
         };
     let mut updates = Vec::new();
     for (name, spec) in obs {
-        let idx = obstacle_index(scene, name)?;
+        let idx = obstacle_indices(scene, name)?;
         let spec = spec
             .as_object()
             .ok_or(format!("obstacle '{name}': expected an object"))?;
@@ -247,7 +259,13 @@ pub fn parse_json_frame(
             parse_update(&[xyz[0], xyz[1], xyz[2], q[0], q[1], q[2], q[3]], false)
         }
         .map_err(|m| format!("obstacle '{name}': {m}"))?;
-        updates.push((idx, update));
+        if matches!(update, ObstacleUpdate::Planes(_)) && idx.len() > 1 {
+            return Err(format!(
+                "obstacle '{name}' has {} pieces: move it by a pose, not planes",
+                idx.len()
+            ));
+        }
+        updates.extend(idx.iter().map(|i| (*i, update.clone())));
     }
     Ok(Frame { t, updates })
 }

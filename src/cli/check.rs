@@ -53,7 +53,8 @@ pub fn run(a: CheckArgs) -> Result<()> {
             "warnings": s.warnings,
             "samples": s.trajectory.len(),
             "grasps": s.grasps.len(),
-            "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "planes": o.planes.len()})).collect::<Vec<_>>(),
+            "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "group": o.group, "planes": o.planes.len()})).collect::<Vec<_>>(),
+            "decompositions": s.decompositions,
             "smallest_obstacle_dimension": smallest.is_finite().then_some(smallest),
             "delta": s.delta,
             "ik_branches": s.branches,
@@ -89,6 +90,18 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 f.spheres,
                 f.overshoot * 1e3,
                 f.tolerance * 1e3
+            );
+        }
+        for d in &s.decompositions {
+            println!(
+                "  mesh {:<18} {} triangles -> {} convex piece(s), excess volume {}{}",
+                d.name,
+                d.triangles,
+                d.pieces,
+                d.excess
+                    .map(|e| format!("{:.1} %", e * 100.0))
+                    .unwrap_or_else(|| "- (mesh not closed)".into()),
+                if d.cached { " (cached)" } else { "" }
             );
         }
         for w in &s.warnings {

@@ -120,3 +120,400 @@ pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>,
         .map(|v| [v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]])
         .collect())
 }
+
+/// A triangle mesh (m): vertices and triangles indexing them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TriMesh {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Most triangles read from one mesh file.
+pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
+
+/// A triangle mesh from a file, by extension: `.stl` (binary or ASCII), `.obj`, `.ply`
+/// (ASCII or binary, a `vertex` element with x, y, z and a `face` element of index
+/// lists, polygons fanned into triangles); each coordinate times `scale`. Errors name
+/// what is wrong; the caller adds the file.
+pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    let open = || {
+        std::fs::File::open(path)
+            .map(std::io::BufReader::new)
+            .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))
+    };
+    let mut mesh = match ext.as_str() {
+        "stl" => {
+            let mut f = open()?;
+            let m =
+                stl_io::read_stl(&mut f).map_err(|e| format!("not a readable STL file: {e}"))?;
+            TriMesh {
+                vertices: m
+                    .vertices
+                    .iter()
+                    .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+                    .collect(),
+                triangles: m
+                    .faces
+                    .iter()
+                    .map(|f| f.vertices.map(|i| i as u32))
+                    .collect(),
+            }
+        }
+        "obj" => {
+            let (models, _) = tobj::load_obj(
+                path,
+                &tobj::LoadOptions {
+                    triangulate: true,
+                    single_index: true,
+                    ignore_points: true,
+                    ignore_lines: true,
+                },
+            )
+            .map_err(|e| format!("not a readable OBJ file: {e}"))?;
+            let mut out = TriMesh::default();
+            for m in &models {
+                let base = out.vertices.len() as u32;
+                out.vertices.extend(
+                    m.mesh
+                        .positions
+                        .chunks_exact(3)
+                        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]),
+                );
+                out.triangles.extend(
+                    m.mesh
+                        .indices
+                        .chunks_exact(3)
+                        .map(|t| [base + t[0], base + t[1], base + t[2]]),
+                );
+            }
+            out
+        }
+        "ply" => {
+            let ply = read_ply(path)?;
+            let vertices = ply_vertices(&ply)?;
+            let mut triangles = Vec::new();
+            let faces = ply.payload.get("face").map(|v| v.as_slice()).unwrap_or(&[]);
+            for (k, f) in faces.iter().enumerate() {
+                let idx = f
+                    .get("vertex_indices")
+                    .or_else(|| f.get("vertex_index"))
+                    .and_then(ply_list)
+                    .ok_or_else(|| format!("face {k} has no vertex_indices list"))?;
+                if idx.len() < 3 {
+                    return Err(format!("face {k} has {} vertices (at least 3)", idx.len()));
+                }
+                for w in 1..idx.len() - 1 {
+                    triangles.push([idx[0], idx[w], idx[w + 1]]);
+                }
+            }
+            TriMesh {
+                vertices,
+                triangles,
+            }
+        }
+        "dae" => return Err("COLLADA (.dae) meshes are not read; convert it to STL or OBJ".into()),
+        other => {
+            return Err(format!(
+                "unknown mesh format '.{other}' (STL, OBJ and PLY are read)"
+            ));
+        }
+    };
+    if mesh.triangles.is_empty() {
+        return Err("the mesh has no triangles".into());
+    }
+    if mesh.triangles.len() > MAX_MESH_TRIANGLES {
+        return Err(format!(
+            "{} triangles: a mesh takes at most {MAX_MESH_TRIANGLES}",
+            mesh.triangles.len()
+        ));
+    }
+    let n = mesh.vertices.len() as u32;
+    if let Some((k, t)) = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, t)| t.iter().any(|i| *i >= n))
+    {
+        return Err(format!("triangle {k} {t:?} indexes past the {n} vertices"));
+    }
+    if let Some((k, v)) = mesh
+        .vertices
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !v.iter().all(|x| x.is_finite()))
+    {
+        return Err(format!("vertex {k} {v:?} is not finite"));
+    }
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(format!("scale {scale} must be a finite number > 0"));
+    }
+    for v in &mut mesh.vertices {
+        *v = v.map(|x| x * scale);
+    }
+    Ok(mesh)
+}
+
+type PlyFile = ply_rs_bw::ply::Ply<ply_rs_bw::ply::DefaultElement>;
+
+fn read_ply(path: &Path) -> Result<PlyFile, String> {
+    let mut f = std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))?;
+    ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
+        .read_ply(&mut f)
+        .map_err(|e| format!("not a readable PLY file: {e}"))
+}
+
+fn ply_scalar(p: &ply_rs_bw::ply::Property) -> Option<f64> {
+    use ply_rs_bw::ply::Property as P;
+    Some(match p {
+        P::Char(v) => *v as f64,
+        P::UChar(v) => *v as f64,
+        P::Short(v) => *v as f64,
+        P::UShort(v) => *v as f64,
+        P::Int(v) => *v as f64,
+        P::UInt(v) => *v as f64,
+        P::Float(v) => *v as f64,
+        P::Double(v) => *v,
+        _ => return None,
+    })
+}
+
+fn ply_list(p: &ply_rs_bw::ply::Property) -> Option<Vec<u32>> {
+    use ply_rs_bw::ply::Property as P;
+    let ok = |v: i64| u32::try_from(v).ok();
+    match p {
+        P::ListChar(v) => v.iter().map(|x| ok(*x as i64)).collect(),
+        P::ListUChar(v) => v.iter().map(|x| ok(*x as i64)).collect(),
+        P::ListShort(v) => v.iter().map(|x| ok(*x as i64)).collect(),
+        P::ListUShort(v) => v.iter().map(|x| ok(*x as i64)).collect(),
+        P::ListInt(v) => v.iter().map(|x| ok(*x as i64)).collect(),
+        P::ListUInt(v) => Some(v.clone()),
+        _ => None,
+    }
+}
+
+fn ply_vertices(ply: &PlyFile) -> Result<Vec<[f64; 3]>, String> {
+    let vs = ply
+        .payload
+        .get("vertex")
+        .ok_or("the PLY file has no 'vertex' element")?;
+    vs.iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let c = |name: &str| {
+                v.get(name)
+                    .and_then(ply_scalar)
+                    .ok_or_else(|| format!("vertex {k} has no numeric '{name}'"))
+            };
+            Ok([c("x")?, c("y")?, c("z")?])
+        })
+        .collect()
+}
+
+/// Most points read from one cloud file.
+pub const MAX_CLOUD_POINTS: usize = 50_000_000;
+
+/// The points of a cloud file (m), by extension: `.ply` (the `vertex` element),
+/// `.pcd` (ASCII or binary, fields x y z of type F), `.xyz` / `.txt` (three numbers a
+/// line, `#` comments). Errors name the line or point.
+pub fn read_cloud(path: &Path) -> Result<Vec<[f64; 3]>, String> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    let pts = match ext.as_str() {
+        "ply" => ply_vertices(&read_ply(path)?)?,
+        "pcd" => read_pcd(path)?,
+        "xyz" | "txt" => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))?;
+            let mut pts = Vec::new();
+            for (i, line) in text.lines().enumerate() {
+                let line = line.split('#').next().unwrap_or("").trim();
+                if line.is_empty() {
+                    continue;
+                }
+                let v: Vec<&str> = line
+                    .split(|c: char| c == ',' || c.is_whitespace())
+                    .filter(|s| !s.is_empty())
+                    .collect();
+                if v.len() < 3 {
+                    return Err(format!("line {}: '{line}' is not x y z", i + 1));
+                }
+                let mut p = [0.0; 3];
+                for (a, s) in v[..3].iter().enumerate() {
+                    p[a] = s
+                        .parse::<f64>()
+                        .map_err(|_| format!("line {}: '{s}' is not a number", i + 1))?;
+                }
+                pts.push(p);
+                if pts.len() > MAX_CLOUD_POINTS {
+                    return Err(format!("more than {MAX_CLOUD_POINTS} points"));
+                }
+            }
+            pts
+        }
+        other => {
+            return Err(format!(
+                "unknown point-cloud format '.{other}' (PLY, PCD and XYZ are read)"
+            ));
+        }
+    };
+    if pts.is_empty() {
+        return Err("the cloud has no points".into());
+    }
+    if pts.len() > MAX_CLOUD_POINTS {
+        return Err(format!(
+            "{} points: a cloud takes at most {MAX_CLOUD_POINTS}",
+            pts.len()
+        ));
+    }
+    if let Some((k, p)) = pts
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !p.iter().all(|x| x.is_finite()))
+    {
+        return Err(format!("point {k} {p:?} is not finite"));
+    }
+    Ok(pts)
+}
+
+/// PCD v0.7: header lines, then `DATA ascii` or `DATA binary` (packed records).
+fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))?;
+    let mut fields: Vec<String> = Vec::new();
+    let (mut sizes, mut types, mut counts): (Vec<usize>, Vec<char>, Vec<usize>) =
+        (Vec::new(), Vec::new(), Vec::new());
+    let mut points: Option<usize> = None;
+    let mut at = 0;
+    let mut data = None;
+    while at < bytes.len() {
+        let end = bytes[at..]
+            .iter()
+            .position(|b| *b == b'\n')
+            .map_or(bytes.len(), |e| at + e);
+        let line = String::from_utf8_lossy(&bytes[at..end]).trim().to_string();
+        at = end + 1;
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut w = line.split_whitespace();
+        let key = w.next().unwrap_or("").to_uppercase();
+        let rest: Vec<String> = w.map(str::to_string).collect();
+        let nums = |what: &str| -> Result<Vec<usize>, String> {
+            rest.iter()
+                .map(|s| {
+                    s.parse::<usize>()
+                        .map_err(|_| format!("header {what}: '{s}' is not a count"))
+                })
+                .collect()
+        };
+        match key.as_str() {
+            "FIELDS" => fields = rest.clone(),
+            "SIZE" => sizes = nums("SIZE")?,
+            "TYPE" => {
+                types = rest
+                    .iter()
+                    .map(|s| s.chars().next().unwrap_or('?'))
+                    .collect()
+            }
+            "COUNT" => counts = nums("COUNT")?,
+            "POINTS" => points = nums("POINTS")?.first().copied(),
+            "DATA" => {
+                data = Some(rest.first().cloned().unwrap_or_default().to_lowercase());
+                break;
+            }
+            _ => {}
+        }
+    }
+    let data = data.ok_or("no DATA line in the PCD header")?;
+    let n = points.ok_or("no POINTS line in the PCD header")?;
+    if n > MAX_CLOUD_POINTS {
+        return Err(format!(
+            "POINTS {n}: a cloud takes at most {MAX_CLOUD_POINTS}"
+        ));
+    }
+    if counts.is_empty() {
+        counts = vec![1; fields.len()];
+    }
+    if sizes.len() != fields.len() || types.len() != fields.len() || counts.len() != fields.len() {
+        return Err("FIELDS, SIZE, TYPE and COUNT disagree in length".into());
+    }
+    let col = |name: &str| {
+        fields
+            .iter()
+            .position(|f| f == name)
+            .ok_or(format!("no '{name}' field"))
+    };
+    let (ix, iy, iz) = (col("x")?, col("y")?, col("z")?);
+    let mut out = Vec::with_capacity(n);
+    match data.as_str() {
+        "ascii" => {
+            // the value index of each field's first element
+            let mut first = vec![0; fields.len()];
+            for k in 1..fields.len() {
+                first[k] = first[k - 1] + counts[k - 1];
+            }
+            let text = String::from_utf8_lossy(&bytes[at.min(bytes.len())..]);
+            for (i, line) in text.lines().filter(|l| !l.trim().is_empty()).enumerate() {
+                if i >= n {
+                    break;
+                }
+                let v: Vec<&str> = line.split_whitespace().collect();
+                let get = |k: usize| -> Result<f64, String> {
+                    v.get(first[k])
+                        .ok_or(format!("point {i}: too few values"))?
+                        .parse::<f64>()
+                        .map_err(|_| format!("point {i}: '{}' is not a number", v[first[k]]))
+                };
+                out.push([get(ix)?, get(iy)?, get(iz)?]);
+            }
+        }
+        "binary" => {
+            let mut off = vec![0; fields.len()];
+            for k in 1..fields.len() {
+                off[k] = off[k - 1] + sizes[k - 1] * counts[k - 1];
+            }
+            let rec = off[fields.len() - 1] + sizes[fields.len() - 1] * counts[fields.len() - 1];
+            for k in [ix, iy, iz] {
+                if types[k] != 'F' || !(sizes[k] == 4 || sizes[k] == 8) {
+                    return Err(format!(
+                        "field '{}' is not a float (TYPE F, SIZE 4 or 8)",
+                        fields[k]
+                    ));
+                }
+            }
+            let body = &bytes[at.min(bytes.len())..];
+            if body.len() < n * rec {
+                return Err(format!(
+                    "binary data holds {} bytes, {n} points of {rec} bytes need {}: truncated",
+                    body.len(),
+                    n * rec
+                ));
+            }
+            for i in 0..n {
+                let r = &body[i * rec..(i + 1) * rec];
+                let get = |k: usize| -> f64 {
+                    let b = &r[off[k]..off[k] + sizes[k]];
+                    if sizes[k] == 4 {
+                        f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64
+                    } else {
+                        f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])
+                    }
+                };
+                out.push([get(ix), get(iy), get(iz)]);
+            }
+        }
+        other => return Err(format!("DATA {other} is not read (ascii and binary are)")),
+    }
+    if out.len() != n {
+        return Err(format!("POINTS says {n}, the data holds {}", out.len()));
+    }
+    Ok(out)
+}

@@ -5,10 +5,15 @@
 //! [`ObstacleShape`]. parry3d (GJK) answers the exact questions; nothing outside this
 //! module sees its types.
 
+mod decompose;
 mod hull;
 mod mesh;
 mod narrow;
 
+pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose};
 pub use hull::{ConvexHull, MIN_HULL_THICKNESS};
-pub use mesh::{MeshResolver, read_mesh_vertices};
+pub use mesh::{
+    MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, MeshResolver, TriMesh, read_cloud, read_mesh_vertices,
+    read_trimesh,
+};
 pub use narrow::{MAX_NARROW_PLANES, ObstacleShape, hull_distance, hull_intersects};

@@ -3,6 +3,7 @@
 //! Every error names the file, the key (a path such as `obstacles[2].box.size`, with the
 //! line where the TOML parser gives one) and what was expected.
 
+mod imported;
 mod obstacles;
 pub mod spec;
 
@@ -10,12 +11,14 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
+pub use imported::{DecompositionReport, MAX_CLOUD_BOXES};
 pub use obstacles::{
     Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes, transform_planes,
 };
 use spec::{PoseSpec, SceneSpec};
 
 use crate::error::{Error, Result};
+use crate::geometry::DecompositionParams;
 use crate::ik::{IkMode, IkParams};
 use crate::robot::{
     BodyPointParams, BodyPointSet, Chain, ExplicitPoint, MissingMeshes, PointRule, Pose,
@@ -43,6 +46,8 @@ pub struct Scene {
     pub trajectory: Vec<Pose>,
     pub grasps: Vec<Grasp>,
     pub obstacles: Vec<Obstacle>,
+    /// What decomposing each mesh obstacle (and environment mesh) gave.
+    pub decompositions: Vec<DecompositionReport>,
     /// `1/delta` is the largest cost one sample adds.
     pub delta: f64,
     pub ik: IkParams,
@@ -348,7 +353,7 @@ impl Scene {
             &spec.robot.base,
             &spec.robot.tip,
             &UrdfOptions {
-                package_paths,
+                package_paths: package_paths.clone(),
                 missing_meshes,
             },
         )?;
@@ -643,11 +648,118 @@ impl Scene {
             ));
         }
         let mut obstacles = Vec::new();
+        let mut decompositions = Vec::new();
         for (i, o) in spec.obstacles.iter().enumerate() {
             let key = format!("obstacles[{i}] ('{}')", o.name);
-            let kinds = [o.box_.is_some(), o.planes.is_some(), o.hull.is_some()];
+            let kinds = [
+                o.box_.is_some(),
+                o.planes.is_some(),
+                o.hull.is_some(),
+                o.mesh.is_some(),
+                o.cloud.is_some(),
+                o.urdf.is_some(),
+            ];
             if kinds.iter().filter(|k| **k).count() != 1 {
-                return Err(ctx.err(&key, "give exactly one of box, planes, hull"));
+                return Err(ctx.err(
+                    &key,
+                    "give exactly one of box, planes, hull, mesh, cloud, urdf",
+                ));
+            }
+            if o.name.contains('#') {
+                return Err(ctx.err(
+                    &key,
+                    "an obstacle name may not hold '#' (it names the pieces of meshes and clouds)",
+                ));
+            }
+            if obstacles.iter().any(|x: &Obstacle| x.group == o.name) {
+                return Err(ctx.err(&key, format!("two obstacles are named '{}'", o.name)));
+            }
+            // obstacles from files: pieces in the file's frame, posed by the scene
+            if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() {
+                let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
+                    let k = format!("{key}.mesh");
+                    let file = resolve(&m.file);
+                    let scale = match &m.scale {
+                        None => [1.0; 3],
+                        Some(spec::ScaleSpec::Uniform(v)) => [*v; 3],
+                        Some(spec::ScaleSpec::PerAxis(v)) => *v,
+                    };
+                    if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 1e3) {
+                        return Err(ctx.err(
+                            format!("{k}.scale"),
+                            format!("{scale:?}: each scale must be a finite number in (0, 1000]"),
+                        ));
+                    }
+                    let d = DecompositionParams::default();
+                    let params = DecompositionParams {
+                        concavity: m.concavity.unwrap_or(d.concavity),
+                        resolution: m.resolution.unwrap_or(d.resolution),
+                        max_pieces: m.max_pieces.unwrap_or(d.max_pieces),
+                        ..d
+                    };
+                    if !(params.concavity.is_finite() && (0.0..=1.0).contains(&params.concavity)) {
+                        return Err(ctx.err(format!("{k}.concavity"), "must lie in [0, 1]"));
+                    }
+                    if !(8..=512).contains(&params.resolution) {
+                        return Err(ctx.err(format!("{k}.resolution"), "must lie in 8..=512"));
+                    }
+                    if !(1..=256).contains(&params.max_pieces) {
+                        return Err(ctx.err(format!("{k}.max_pieces"), "must lie in 1..=256"));
+                    }
+                    let (pieces, report) = imported::mesh_pieces(&o.name, &file, scale, &params)
+                        .map_err(|m| {
+                            ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
+                        })?;
+                    decompositions.push(report);
+                    (pieces, m.pose.clone(), "mesh")
+                } else if let Some(c) = &o.cloud {
+                    let k = format!("{key}.cloud");
+                    let file = resolve(&c.file);
+                    let points = crate::geometry::read_cloud(&file).map_err(|m| {
+                        ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
+                    })?;
+                    let pieces = imported::cloud_pieces(&o.name, &points, c.voxel)
+                        .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
+                    (pieces, c.pose.clone(), "cloud")
+                } else {
+                    let u = o.urdf.as_ref().ok_or_else(|| ctx.err(&key, "no urdf"))?;
+                    let k = format!("{key}.urdf");
+                    let file = resolve(&u.file);
+                    let (pieces, reports) = imported::urdf_pieces(
+                        &o.name,
+                        &file,
+                        &package_paths,
+                        &DecompositionParams::default(),
+                    )
+                    .map_err(|m| {
+                        ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
+                    })?;
+                    decompositions.extend(reports);
+                    (pieces, u.pose.clone(), "urdf")
+                };
+                let world_from_obstacle = match &pose_spec {
+                    Some(p) => ctx.pose(&format!("{key}.{what}.pose"), p)?,
+                    None => Pose::identity(),
+                };
+                for piece in pieces {
+                    obstacles.push(Obstacle {
+                        name: piece.name,
+                        group: o.name.clone(),
+                        planes: transform_planes(&piece.local_planes, &world_from_obstacle),
+                        local_planes: piece.local_planes,
+                        world_from_obstacle,
+                        min_dimension: piece.min_dimension,
+                    });
+                    if obstacles.len() > MAX_OBSTACLES {
+                        return Err(ctx.err(
+                            &key,
+                            format!(
+                                "more than {MAX_OBSTACLES} obstacles (pieces included): a scene takes at most {MAX_OBSTACLES}"
+                            ),
+                        ));
+                    }
+                }
+                continue;
             }
             // planes in the obstacle's own frame, and its pose in the world (a box's
             // centre and rpy; identity for plane lists and hulls)
@@ -730,11 +842,9 @@ impl Scene {
                 }
                 hull_planes(pts).map_err(|m| ctx.err(format!("{key}.hull"), m))?
             };
-            if obstacles.iter().any(|x: &Obstacle| x.name == o.name) {
-                return Err(ctx.err(&key, format!("two obstacles are named '{}'", o.name)));
-            }
             obstacles.push(Obstacle {
                 name: o.name.clone(),
+                group: o.name.clone(),
                 planes: transform_planes(&local_planes, &world_from_obstacle),
                 local_planes,
                 world_from_obstacle,
@@ -755,24 +865,25 @@ impl Scene {
         let mut allowed_contacts = Vec::new();
         for (i, a) in spec.allowed_contacts.iter().enumerate() {
             let key = format!("allowed_contacts[{i}]");
-            let oi = obstacles
-                .iter()
-                .position(|o| o.name == a.obstacle)
-                .ok_or_else(|| {
-                    let names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
-                    ctx.err(
-                        format!("{key}.obstacle"),
-                        format!(
-                            "no obstacle named '{}' (obstacles: {})",
-                            a.obstacle,
-                            if names.is_empty() {
-                                "none".into()
-                            } else {
-                                names.join(", ")
-                            }
-                        ),
-                    )
-                })?;
+            // an obstacle, or every piece of a mesh, cloud or environment by its name
+            let pieces: Vec<usize> = (0..obstacles.len())
+                .filter(|&k| obstacles[k].name == a.obstacle || obstacles[k].group == a.obstacle)
+                .collect();
+            pieces.first().copied().ok_or_else(|| {
+                let names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
+                ctx.err(
+                    format!("{key}.obstacle"),
+                    format!(
+                        "no obstacle named '{}' (obstacles: {})",
+                        a.obstacle,
+                        if names.is_empty() {
+                            "none".into()
+                        } else {
+                            names.join(", ")
+                        }
+                    ),
+                )
+            })?;
             if a.links.is_empty() {
                 return Err(ctx.err(format!("{key}.links"), "name at least one link"));
             }
@@ -787,10 +898,12 @@ impl Scene {
                     ));
                 }
             }
-            let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
-            for (j, p) in body_points.points.iter().enumerate() {
-                if a.links.contains(&p.link) {
-                    skip[j] = true;
+            for oi in pieces {
+                let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
+                for (j, p) in body_points.points.iter().enumerate() {
+                    if a.links.contains(&p.link) {
+                        skip[j] = true;
+                    }
                 }
             }
             allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
@@ -889,6 +1002,7 @@ impl Scene {
             trajectory,
             grasps,
             obstacles,
+            decompositions,
             delta,
             ik: ik_params,
             branches,

@@ -5,8 +5,12 @@ use nalgebra::Vector3;
 /// A validated convex obstacle: unit normals.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
-    /// Name from the scene.
+    /// Name from the scene (`name#k` for the pieces of a mesh or a cloud,
+    /// `name/link` for an environment's links).
     pub name: String,
+    /// The scene obstacle it belongs to: `name` itself, or the mesh, cloud or
+    /// environment that made this piece. Allowed contacts and live tracks may name it.
+    pub group: String,
     /// `[nx, ny, nz, o]` in the world frame: inside is `n . x <= o`, `|n| = 1`.
     pub planes: Vec<[f64; 4]>,
     /// The same planes in the obstacle's own frame (a box centred on its origin).

@@ -212,6 +212,56 @@ pub struct ObstacleSpec {
     pub planes: Option<Vec<[f64; 4]>>,
     /// Points (world frame) whose convex hull is the obstacle.
     pub hull: Option<Vec<[f64; 3]>>,
+    /// A mesh file (OBJ, STL, PLY), decomposed into convex pieces that enclose it.
+    pub mesh: Option<MeshObstacleSpec>,
+    /// A point cloud file (PLY, PCD, XYZ), as occupied voxels merged into boxes.
+    pub cloud: Option<CloudObstacleSpec>,
+    /// A URDF environment: every link's collision geometry at the zero configuration.
+    pub urdf: Option<UrdfObstacleSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshObstacleSpec {
+    /// Relative to the scene file's folder.
+    pub file: String,
+    /// The mesh frame in the world. Default identity.
+    pub pose: Option<PoseSpec>,
+    /// Uniform scale, or one per axis. Default 1.
+    pub scale: Option<ScaleSpec>,
+    /// V-HACD's largest concavity of a piece (fraction). Default 0.002.
+    pub concavity: Option<f64>,
+    /// V-HACD's voxel resolution. Default 64.
+    pub resolution: Option<u32>,
+    /// Most pieces. Default 64.
+    pub max_pieces: Option<u32>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum ScaleSpec {
+    Uniform(f64),
+    PerAxis([f64; 3]),
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CloudObstacleSpec {
+    /// Relative to the scene file's folder.
+    pub file: String,
+    /// Voxel edge (m).
+    pub voxel: f64,
+    /// The cloud's frame in the world. Default identity.
+    pub pose: Option<PoseSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfObstacleSpec {
+    /// Relative to the scene file's folder; its meshes as the robot's (package paths).
+    pub file: String,
+    /// The URDF root's frame in the world. Default identity.
+    pub pose: Option<PoseSpec>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
