@@ -488,7 +488,7 @@ pub fn pipeline_bench(
             let one = crate::batch::PackedObstacles::new([planes.as_slice()]);
             let c = b.score(&one, &params)?;
             let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &c);
-            std::hint::black_box(crate::sweep::ranking(&best, &c));
+            std::hint::black_box(crate::sweep::best_grasp(&best, &c));
         }
         let live = t.elapsed().as_secs_f64() / frames as f64;
         runs.push(BackendRun {

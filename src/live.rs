@@ -333,8 +333,7 @@ impl<'a> Live<'a> {
             &mut costs,
         )?;
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
-        let ranking = sweep::ranking(&best_rows, &costs);
-        let best = ranking.first().copied();
+        let best = sweep::best_grasp(&best_rows, &costs);
         Ok(FrameResult {
             t: frame.t,
             best,

@@ -544,6 +544,21 @@ pub fn best_rows(
     best
 }
 
+/// The first of [`ranking`], by one scan instead of a sort: what a live frame needs.
+pub fn best_grasp(best: &[Option<usize>], costs: &[RowCost]) -> Option<usize> {
+    let mut top: Option<(f64, usize)> = None;
+    for (g, r) in best.iter().enumerate() {
+        if let Some(r) = r {
+            let c = costs[*r].cost;
+            // strictly lower wins: ties keep the lower index, as the ranking's sort does
+            if top.is_none_or(|(t, _)| c.total_cmp(&t).is_lt()) {
+                top = Some((c, g));
+            }
+        }
+    }
+    top.map(|t| t.1)
+}
+
 /// Feasible grasps, best first (ties by index).
 pub fn ranking(best: &[Option<usize>], costs: &[RowCost]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..best.len()).filter(|g| best[*g].is_some()).collect();

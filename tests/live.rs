@@ -247,3 +247,39 @@ fn live_cli_writes_the_costs_csv_and_reports_the_rate() {
     assert_eq!(rows.lines().count(), 92);
     assert!(rows.starts_with("t,best,best_name,1-side-x,"));
 }
+
+#[test]
+fn the_best_grasp_by_a_scan_is_the_first_of_the_ranking() {
+    use postgrasp::cost::RowCost;
+    let row = |c: f64| RowCost {
+        cost: c,
+        colliding_samples: 0,
+        min_clearance: 0.0,
+        first_collision: None,
+        profile: None,
+    };
+    let costs: Vec<RowCost> = [5.0, 2.0, 2.0, 9.0, 1.5, 1.5]
+        .iter()
+        .map(|c| row(*c))
+        .collect();
+    let cases: Vec<Vec<Option<usize>>> = vec![
+        vec![Some(0), Some(1), Some(2), Some(3)],
+        vec![Some(0), None, Some(2), Some(3)],
+        vec![None, Some(4), Some(5), Some(1)],
+        vec![None, None],
+        vec![],
+    ];
+    for best in cases {
+        let ranking = postgrasp::sweep::ranking(&best, &costs);
+        assert_eq!(
+            postgrasp::sweep::best_grasp(&best, &costs),
+            ranking.first().copied(),
+            "{best:?}"
+        );
+    }
+    // and it is not a constant: a different cost changes the answer
+    let mut other = costs.clone();
+    other[3].cost = 0.1;
+    let best = vec![Some(0), Some(1), Some(2), Some(3)];
+    assert_eq!(postgrasp::sweep::best_grasp(&best, &other), Some(3));
+}
