@@ -3,6 +3,7 @@
 //! Every error names the file, the key (a path such as `obstacles[2].box.size`, with the
 //! line where the TOML parser gives one) and what was expected.
 
+mod grasp_arrays;
 mod imported;
 mod obstacles;
 pub mod spec;
@@ -11,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
+pub use grasp_arrays::{ArrayGrasp, array_grasps, read_array};
 pub use imported::{DecompositionReport, MAX_CLOUD_BOXES};
 pub use obstacles::{
     Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes, transform_planes,
@@ -589,11 +591,55 @@ impl Scene {
             let key = format!("grasp_sweeps[{i}]");
             grasps.extend(sweep_grasps(&ctx, &key, s)?);
         }
+        // widths where a file gives them (GraspNet), for the filter
+        let mut widths: Vec<Option<f64>> = vec![None; grasps.len()];
         for (i, f) in spec.grasp_files.iter().enumerate() {
-            let file = resolve(f);
+            let key = format!("grasp_files[{i}]");
+            let (path, array_key, format, frame) = match f {
+                spec::GraspFileSpec::Path(p) => (p.clone(), None, None, None),
+                spec::GraspFileSpec::Table(t) => (
+                    t.file.clone(),
+                    t.key.clone(),
+                    t.format.clone(),
+                    t.frame.clone(),
+                ),
+            };
+            let file = resolve(&path);
+            let generator_from_tcp = match &frame {
+                Some(p) => ctx.pose(&format!("{key}.frame"), p)?,
+                None => Pose::identity(),
+            };
+            let ext = file
+                .extension()
+                .map(|e| e.to_string_lossy().to_lowercase())
+                .unwrap_or_default();
+            let stem = file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if ext == "npy" || ext == "npz" {
+                let (shape, values) = grasp_arrays::read_array(&file, array_key.as_deref())
+                    .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
+                let got = grasp_arrays::array_grasps(&shape, &values, format.as_deref())
+                    .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
+                for (k, g) in got.into_iter().enumerate() {
+                    grasps.push(Grasp {
+                        name: format!("{stem}-{}", k + 1),
+                        object_from_grasp: g.pose * generator_from_tcp,
+                    });
+                    widths.push(g.width);
+                }
+                continue;
+            }
+            if array_key.is_some() || format.is_some() {
+                return Err(ctx.err(
+                    &key,
+                    "key and format are for NumPy files (.npy, .npz); CSV and JSON hold poses",
+                ));
+            }
             let text = std::fs::read_to_string(&file).map_err(|e| {
                 ctx.err(
-                    format!("grasp_files[{i}]"),
+                    &key,
                     format!(
                         "cannot read '{}': {}",
                         file.display(),
@@ -602,7 +648,7 @@ impl Scene {
                 )
             })?;
             let fctx = Ctx { file: &file };
-            let rows = if file.extension().is_some_and(|e| e == "json") {
+            let rows = if ext == "json" {
                 json_grasps(&fctx, &text)?
             } else {
                 pose_rows(&fctx, &text, "grasps", true)?
@@ -610,16 +656,66 @@ impl Scene {
             if rows.is_empty() {
                 return Err(fctx.err("grasps", "the file holds no grasps"));
             }
-            let stem = file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
             for (k, (name, pose)) in rows.into_iter().enumerate() {
                 grasps.push(Grasp {
                     name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
-                    object_from_grasp: pose,
+                    object_from_grasp: pose * generator_from_tcp,
                 });
+                widths.push(None);
             }
+        }
+        // the grasp filter: approach cone and opening width, before any IK
+        let mut filter_notes: Vec<String> = Vec::new();
+        let gf = &spec.grasp_filter;
+        if let Some(a) = &gf.approach {
+            ctx.finite("grasp_filter.approach.axis", &a.axis)?;
+            let axis = Vector3::from(a.axis);
+            if axis.norm() < 1e-9 {
+                return Err(ctx.err("grasp_filter.approach.axis", "a zero axis has no direction"));
+            }
+            if !(a.max_angle.is_finite() && (0.0..=std::f64::consts::PI).contains(&a.max_angle)) {
+                return Err(ctx.err("grasp_filter.approach.max_angle", "must lie in [0, pi] rad"));
+            }
+            let axis = axis.normalize();
+            let world_from_object = trajectory.first().copied().unwrap_or_else(Pose::identity);
+            let before = grasps.len();
+            let keep: Vec<bool> = grasps
+                .iter()
+                .map(|g: &Grasp| {
+                    let z = (world_from_object * g.object_from_grasp).rotation * Vector3::z();
+                    z.dot(&axis).clamp(-1.0, 1.0).acos() <= a.max_angle
+                })
+                .collect();
+            let mut k = keep.iter();
+            grasps.retain(|_| *k.next().unwrap_or(&true));
+            let mut k = keep.iter();
+            widths.retain(|_| *k.next().unwrap_or(&true));
+            filter_notes.push(format!(
+                "grasp filter: approach within {:.3} rad of {:?} removed {} of {before} grasps",
+                a.max_angle,
+                a.axis,
+                before - grasps.len()
+            ));
+        }
+        if let Some(w) = gf.max_width {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(ctx.err("grasp_filter.max_width", "must be a finite width > 0 m"));
+            }
+            let before = grasps.len();
+            let keep: Vec<bool> = widths.iter().map(|x| x.is_none_or(|x| x <= w)).collect();
+            let mut k = keep.iter();
+            grasps.retain(|_| *k.next().unwrap_or(&true));
+            filter_notes.push(format!(
+                "grasp filter: width at most {w} m removed {} of {before} grasps (grasps without a width are kept)",
+                before - grasps.len()
+            ));
+        }
+        warnings.extend(filter_notes.iter().cloned());
+        if grasps.is_empty() && !filter_notes.is_empty() {
+            return Err(ctx.err(
+                "grasp_filter",
+                format!("no grasp is left: {}", filter_notes.join("; ")),
+            ));
         }
         if grasps.is_empty() {
             return Err(ctx.err(

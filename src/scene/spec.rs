@@ -27,7 +27,9 @@ pub struct SceneSpec {
     #[serde(default)]
     pub grasp_sweeps: Vec<GraspSweepSpec>,
     #[serde(default)]
-    pub grasp_files: Vec<String>,
+    pub grasp_files: Vec<GraspFileSpec>,
+    #[serde(default)]
+    pub grasp_filter: GraspFilterSpec,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
     #[serde(default)]
@@ -218,6 +220,45 @@ pub struct ObstacleSpec {
     pub cloud: Option<CloudObstacleSpec>,
     /// A URDF environment: every link's collision geometry at the zero configuration.
     pub urdf: Option<UrdfObstacleSpec>,
+}
+
+/// A grasp file: a path, or a table naming what to read and the generator's frame.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum GraspFileSpec {
+    Path(String),
+    Table(GraspFileTable),
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspFileTable {
+    /// CSV, JSON, `.npy` or `.npz`; relative to the scene file's folder.
+    pub file: String,
+    /// The array of an `.npz` (default: its only one).
+    pub key: Option<String>,
+    /// "poses" ((N, 4, 4)) or "graspnet" ((N, 17)); default: from the shape.
+    pub format: Option<String>,
+    /// `generator_from_tcp`: the robot's TCP in the generator's gripper frame.
+    /// Default identity.
+    pub frame: Option<PoseSpec>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspFilterSpec {
+    /// Keep grasps whose approach (the TCP's z axis in the world, at the first sample)
+    /// lies within `max_angle` (rad) of `axis`.
+    pub approach: Option<ApproachSpec>,
+    /// Drop grasps wider than this (m), where the file gives widths (GraspNet).
+    pub max_width: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachSpec {
+    pub axis: [f64; 3],
+    pub max_angle: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

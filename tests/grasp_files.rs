@@ -1,0 +1,180 @@
+//! Grasps from generators' NumPy files (written by numpy itself, by
+//! tools/make_grasp_arrays.py): (N, 4, 4) poses in .npy and .npz, GraspNet (N, 17)
+//! arrays, the frame offset, the grasp filter, and the readers' errors.
+
+mod common;
+
+use std::path::PathBuf;
+
+use postgrasp::scene::Scene;
+
+fn fixture(name: &str) -> PathBuf {
+    common::root().join("tests/reference/grasps").join(name)
+}
+
+/// The pick-and-place scene's robot and path with `extra` TOML (grasp files, filter)
+/// and no inline grasps.
+fn scene_with(extra: &str) -> Result<Scene, String> {
+    let base =
+        std::fs::read_to_string(common::root().join("assets/scenes/pick_place.toml")).unwrap();
+    let head = &base[..base.find("# 1: from").unwrap()];
+    let urdf = common::root().join("assets/robots/panda/panda.urdf");
+    let text = extra.to_string()
+        + "\n"
+        + &head.replace("../robots/panda/panda.urdf", &urdf.display().to_string());
+    let dir = std::env::temp_dir().join(format!("postgrasp-grasp-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(format!("s{}.toml", text.len()));
+    std::fs::write(&p, text).unwrap();
+    Scene::load(&p).map_err(|e| e.to_string())
+}
+
+fn files(list: &str) -> String {
+    format!("grasp_files = [{list}]")
+}
+
+fn close(a: &postgrasp::robot::Pose, b: &postgrasp::robot::Pose) -> bool {
+    (a.translation.vector - b.translation.vector).norm() < 1e-6
+        && a.rotation.angle_to(&b.rotation) < 1e-6
+}
+
+#[test]
+fn poses_from_npy_and_npz_and_the_frame_offset() {
+    let npy = scene_with(&files(&format!("\"{}\"", fixture("poses.npy").display()))).unwrap();
+    assert_eq!(npy.grasps.len(), 3);
+    assert_eq!(npy.grasps[0].name, "poses-1");
+    // the first grasp: from the top, 8 cm above the object's origin, TCP z down
+    let g = &npy.grasps[0].object_from_grasp;
+    assert!((g.translation.vector - nalgebra::Vector3::new(0.0, 0.0, 0.08)).norm() < 1e-12);
+    assert!(((g.rotation * nalgebra::Vector3::z()) + nalgebra::Vector3::z()).norm() < 1e-12);
+    // the same poses from a Contact-GraspNet-style .npz (float32, a named key)
+    let npz = scene_with(&files(&format!(
+        "{{ file = \"{}\", key = \"pred_grasps_cam\" }}",
+        fixture("cgn.npz").display()
+    )))
+    .unwrap();
+    for (a, b) in npy.grasps.iter().zip(&npz.grasps) {
+        assert!(close(&a.object_from_grasp, &b.object_from_grasp));
+    }
+    // a frame offset (generator_from_tcp) moves every grasp: object_from_tcp = pose * frame
+    let off = scene_with(&files(&format!(
+        "{{ file = \"{}\", frame = {{ xyz = [0.0, 0.0, 0.1034], rpy = [0.0, 0.0, 1.5707963267948966] }} }}",
+        fixture("poses.npy").display()
+    )))
+    .unwrap();
+    let frame = postgrasp::robot::Pose::from_parts(
+        nalgebra::Translation3::new(0.0, 0.0, 0.1034),
+        nalgebra::Rotation3::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+    );
+    for (a, b) in npy.grasps.iter().zip(&off.grasps) {
+        assert!(close(&(a.object_from_grasp * frame), &b.object_from_grasp));
+        assert!(!close(&a.object_from_grasp, &b.object_from_grasp));
+    }
+}
+
+#[test]
+fn graspnet_arrays_and_the_grasp_filter() {
+    let gn = format!(
+        "{{ file = \"{}\", key = \"grasps\" }}",
+        fixture("graspnet.npz").display()
+    );
+    let all = scene_with(&files(&gn)).unwrap();
+    assert_eq!(all.grasps.len(), 4);
+    // GraspNet's rotation row-major and translation: the second grasp turned 0.5 rad about z
+    let g = &all.grasps[1].object_from_grasp;
+    assert!((g.translation.vector - nalgebra::Vector3::new(0.01, 0.0, 0.05)).norm() < 1e-6);
+    assert!((g.rotation.angle() - 0.5).abs() < 1e-6);
+    // widths 0.02, 0.05, 0.09, 0.12: at most 0.08 m keeps two
+    let w = scene_with(&(files(&gn) + "\n[grasp_filter]\nmax_width = 0.08")).unwrap();
+    assert_eq!(w.grasps.len(), 2);
+    assert!(
+        w.warnings.iter().any(|m| m.contains("removed 2 of 4")),
+        "{:?}",
+        w.warnings
+    );
+    // approach within 0.6 rad of straight down (world -z at the first sample) keeps the
+    // top grasp of poses.npy only
+    let p = files(&format!("\"{}\"", fixture("poses.npy").display()));
+    let a = scene_with(
+        &(p.clone() + "\n[grasp_filter]\napproach = { axis = [0.0, 0.0, -1.0], max_angle = 0.6 }"),
+    )
+    .unwrap();
+    assert_eq!(a.grasps.len(), 1);
+    assert_eq!(a.grasps[0].name, "poses-1");
+    assert!(
+        a.warnings.iter().any(|m| m.contains("removed 2 of 3")),
+        "{:?}",
+        a.warnings
+    );
+    // a filter that leaves nothing is an error saying so
+    let e = scene_with(
+        &(p + "\n[grasp_filter]\napproach = { axis = [0.0, 0.0, 1.0], max_angle = 0.1 }"),
+    )
+    .unwrap_err();
+    assert!(e.contains("no grasp is left"), "{e}");
+}
+
+#[test]
+fn bad_grasp_arrays_are_clear_errors() {
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!("\"{}\"", fixture("bad_shape.npy").display()),
+            "shape [2, 3, 3]",
+        ),
+        (
+            format!("\"{}\"", fixture("nan.npy").display()),
+            "grasp 1: a value is not finite",
+        ),
+        (
+            format!("\"{}\"", fixture("not_rotation.npy").display()),
+            "grasp 0: the rotation is not a rotation",
+        ),
+        (
+            format!("\"{}\"", fixture("pickled.npy").display()),
+            "pickled",
+        ),
+        (format!("\"{}\"", fixture("ints.npy").display()), "dtype"),
+        (
+            format!("\"{}\"", fixture("truncated.npy").display()),
+            "cannot be read",
+        ),
+        (
+            format!("\"{}\"", fixture("cgn.npz").display()),
+            "name one with key",
+        ),
+        (
+            format!(
+                "{{ file = \"{}\", key = \"nope\" }}",
+                fixture("cgn.npz").display()
+            ),
+            "no array 'nope'",
+        ),
+        (
+            format!(
+                "{{ file = \"{}\", key = \"x\" }}",
+                fixture("poses.npy").display()
+            ),
+            "an .npy holds one",
+        ),
+        (
+            format!(
+                "{{ file = \"{}\", format = \"graspnet\" }}",
+                fixture("poses.npy").display()
+            ),
+            "(N, 17)",
+        ),
+        (
+            format!(
+                "{{ file = \"{}\", format = \"contact\" }}",
+                fixture("poses.npy").display()
+            ),
+            "not one of poses, graspnet",
+        ),
+        ("\"/no/such/grasps.npy\"".to_string(), "/no/such/grasps.npy"),
+    ];
+    for (entry, want) in cases {
+        let e = scene_with(&files(&entry)).expect_err(&entry);
+        assert!(e.contains("grasp_files[0]"), "{entry}: {e}");
+        assert!(e.contains(want), "{entry}: wanted '{want}' in: {e}");
+    }
+}
