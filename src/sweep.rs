@@ -118,6 +118,9 @@ pub struct RobotInfo {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObstacleInfo {
     pub name: String,
+    /// The scene obstacle it is a piece of (its own name when it is whole).
+    #[serde(default)]
+    pub group: String,
     pub planes: Vec<[f64; 4]>,
 }
 
@@ -143,6 +146,9 @@ pub struct SweepReport {
     pub obstacles: Vec<ObstacleInfo>,
     #[serde(default)]
     pub allowed_contacts: Vec<AllowedContact>,
+    /// The meshes obstacle pieces were decomposed from (for replays on the exact mesh).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mesh_sources: Vec<crate::scene::MeshSource>,
     /// Who computed the cost.
     pub backend: String,
     /// Trajectory samples used (after any resampling).
@@ -744,9 +750,11 @@ pub fn score(
             .zip(planes)
             .map(|(o, p)| ObstacleInfo {
                 name: o.name.clone(),
+                group: o.group.clone(),
                 planes: p.clone(),
             })
             .collect(),
+        mesh_sources: scene.mesh_sources.clone(),
         allowed_contacts: scene
             .allowed_contacts
             .iter()

@@ -395,3 +395,30 @@ fn the_example_scenes_with_file_obstacles_sweep_alike_on_both_cpu_backends() {
     .unwrap();
     assert!(r.grasps.iter().any(|g| g.collision_free == Some(false)));
 }
+
+#[test]
+fn the_sweep_report_names_the_mesh_each_piece_came_from() {
+    cache();
+    let scene = Scene::load(&common::root().join("assets/scenes/workcell_urdf.toml")).unwrap();
+    let r = postgrasp::sweep::run(
+        &scene,
+        &mut postgrasp::cost::simd::SimdBackend::new(),
+        &Default::default(),
+    )
+    .unwrap();
+    assert_eq!(r.mesh_sources.len(), 1);
+    let m = &r.mesh_sources[0];
+    assert!(m.file.is_absolute() && m.file.ends_with("shelf.obj"));
+    // the shelf joint's origin: x = 0.85
+    assert!((m.world_from_mesh[0][3] - 0.85).abs() < 1e-12);
+    let from_mesh: Vec<&str> = r
+        .obstacles
+        .iter()
+        .filter(|o| o.name.starts_with("workcell/shelf"))
+        .map(|o| o.name.as_str())
+        .collect();
+    assert_eq!(m.pieces, from_mesh);
+    assert!(r.obstacles.iter().all(|o| o.group == "workcell"));
+    let text = serde_json::to_string(&r).unwrap();
+    assert!(text.contains("\"mesh_sources\""));
+}

@@ -4,7 +4,11 @@
 near an object's path, and 8-30 grasps of the object (top and side, random offsets and
 yaw). For checking the collision verdict with tools/replay_meshes.py.
 
-    python3 tools/gen_scenes.py OUT_DIR [--count 20] [--seed 1] [--urdf URDF --package-path DIR]
+    python3 tools/gen_scenes.py OUT_DIR [--count 20] [--seed 1] [--urdf URDF --package-path DIR] [--meshes]
+
+With --meshes every scene also holds a concave bookshelf mesh (assets/scenes/env/shelf.obj)
+near the path, at a random pose; its shelf scenes use it instead of box boards. Replay
+them with tools/replay_meshes.py, which checks the exact mesh.
 """
 
 import argparse
@@ -26,6 +30,7 @@ def main():
     ap.add_argument("--urdf", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                    "..", "assets", "robots", "panda", "panda.urdf"))
     ap.add_argument("--package-path", help="a folder holding the URDF's package (package_paths)")
+    ap.add_argument("--meshes", action="store_true", help="add a concave shelf mesh to every scene")
     a = ap.parse_args()
     pkg = f'package_paths = ["{os.path.abspath(a.package_path)}"]\n' if a.package_path else ""
     rng = random.Random(a.seed)
@@ -42,7 +47,19 @@ def main():
             way = [(x - 0.1, 0.0, z0), (x + 0.1, 0.0, z0)]
         obs = []
         nb = rng.randint(1, 6)
+        shelf_mesh = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets", "scenes", "env", "shelf.obj")
+        if a.meshes:
+            if kind == "shelf":
+                # the path runs into a compartment: the shelf's open side faces the robot
+                mx, my, mz = x + rng.uniform(0.2, 0.35), rng.uniform(-0.15, 0.15), min(z0, z1) - rng.uniform(0.32, 0.45)
+            else:
+                mx, my, mz = rng.uniform(0.5, 0.85), rng.uniform(-0.5, 0.5), rng.uniform(-0.1, 0.1)
+            yaw = math.atan2(my, mx) + rng.uniform(-0.4, 0.4)
+            obs.append(f'[[obstacles]]\nname = "bookshelf"\nmesh = {{ file = "{os.path.abspath(shelf_mesh)}", '
+                       f'pose = {{ xyz = [{mx:.4f}, {my:.4f}, {mz:.4f}], rpy = [0.0, 0.0, {yaw:.4f}] }} }}\n')
         for b in range(nb):
+            if kind == "shelf" and a.meshes:
+                continue
             if kind == "shelf":
                 obs.append(box(f"shelf{b}", (x + rng.uniform(0.12, 0.3), rng.uniform(-0.3, 0.3),
                                              rng.uniform(0.1, 0.6)), (0.25, 0.4, 0.02)))

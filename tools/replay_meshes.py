@@ -57,6 +57,61 @@ def convex_of(points):
     return coal.Convex.convexHull(v, False, None)
 
 
+def read_mesh(path):
+    """Vertices and triangles of an OBJ (v/f lines, polygons fanned) or an STL (binary
+    or ASCII), in the file's units."""
+    import struct
+    verts, tris = [], []
+    if path.lower().endswith(".obj"):
+        with open(path) as f:
+            for line in f:
+                w = line.split()
+                if not w:
+                    continue
+                if w[0] == "v":
+                    verts.append([float(x) for x in w[1:4]])
+                elif w[0] == "f":
+                    idx = [int(t.split("/")[0]) for t in w[1:]]
+                    idx = [i - 1 if i > 0 else len(verts) + i for i in idx]
+                    for k in range(1, len(idx) - 1):
+                        tris.append([idx[0], idx[k], idx[k + 1]])
+    elif path.lower().endswith(".stl"):
+        data = open(path, "rb").read()
+        n = struct.unpack("<I", data[80:84])[0] if len(data) >= 84 else 0
+        if len(data) == 84 + 50 * n:
+            for t in range(n):
+                vals = struct.unpack("<12f", data[84 + 50 * t: 84 + 50 * t + 48])
+                for k in range(3):
+                    verts.append(list(vals[3 + 3 * k: 6 + 3 * k]))
+                tris.append([3 * t, 3 * t + 1, 3 * t + 2])
+        else:
+            for line in data.decode(errors="replace").splitlines():
+                w = line.split()
+                if w and w[0] == "vertex":
+                    verts.append([float(x) for x in w[1:4]])
+            tris = [[3 * t, 3 * t + 1, 3 * t + 2] for t in range(len(verts) // 3)]
+    else:
+        raise SystemExit(f"{path}: only OBJ and STL meshes are replayed")
+    return np.array(verts, dtype=float), tris
+
+
+def mesh_bvh(m):
+    """The exact mesh of a mesh source, posed in the world, as coal's BVH."""
+    import coal
+    v, tris = read_mesh(m["file"])
+    v = v * np.array(m["scale"], dtype=float)
+    T = np.array(m["world_from_mesh"], dtype=float)
+    v = v @ T[:3, :3].T + T[:3, 3]
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(tris), len(v))
+    for p in v:
+        bvh.addVertex(np.array(p))
+    for t in tris:
+        bvh.addTriangle(v[t[0]], v[t[1]], v[t[2]])
+    bvh.endModel()
+    return bvh
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("reports", nargs="+")
@@ -95,10 +150,21 @@ def main():
         wfb = np.array(rep["robot"]["world_from_base"], dtype=float)
         base = pin.SE3(wfb[:3, :3], wfb[:3, 3])
         allowed = {(c["obstacle"], l) for c in rep.get("allowed_contacts", []) for l in c["links"]}
+        # pieces decomposed from a mesh are replayed as that exact (concave) mesh
+        exact = {}
+        for m in rep.get("mesh_sources", []):
+            exact[m["file"] + repr(m["world_from_mesh"])] = m
+        replaced = {p for m in exact.values() for p in m["pieces"]}
         obstacles = []
         for o in rep["obstacles"]:
+            if o["name"] in replaced:
+                continue
             verts = polytope_vertices(o["planes"], wfb[:3, 3])
-            obstacles.append((o["name"], convex_of(verts) if len(verts) >= 4 else None))
+            group = o.get("group", o["name"])
+            obstacles.append(((o["name"], group), convex_of(verts) if len(verts) >= 4 else None, False))
+        for m in exact.values():
+            group = m["pieces"][0].split("#")[0] if m["pieces"] else m["file"]
+            obstacles.append(((group, group.split("/")[0]), mesh_bvh(m), True))
         for g in rep["grasps"]:
             if not g["feasible"]:
                 continue
@@ -112,13 +178,22 @@ def main():
                 pin.updateGeometryPlacements(model, data, cmodel, cdata)
                 for (link, geom), placement in zip(hulls, cdata.oMg):
                     world = base * placement
-                    for name, conv in obstacles:
-                        if conv is None or (name, link) in allowed:
+                    for (name, group), conv, is_mesh in obstacles:
+                        if conv is None or (name, link) in allowed or (group, link) in allowed:
                             continue
+                        tf = coal.Transform3s(world.rotation, world.translation)
+                        if is_mesh:
+                            # a mesh: contact depth when they touch (coal's distance is 0 then)
+                            creq = coal.CollisionRequest()
+                            creq.enable_contact = True
+                            cres = coal.CollisionResult()
+                            if coal.collide(geom, tf, conv, coal.Transform3s(), creq, cres):
+                                depth = max((c.penetration_depth for c in cres.getContacts()), default=0.0)
+                                dmin = min(dmin, -abs(depth) if depth else -1e-9)
+                                continue
                         req = coal.DistanceRequest()
                         res = coal.DistanceResult()
-                        d = coal.distance(geom, coal.Transform3s(world.rotation, world.translation),
-                                          conv, coal.Transform3s(), req, res)
+                        d = coal.distance(geom, tf, conv, coal.Transform3s(), req, res)
                         dmin = min(dmin, d)
             pg_free = bool(g["collision_free"])
             if pg_free:

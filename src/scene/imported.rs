@@ -44,6 +44,25 @@ pub struct DecompositionReport {
 /// Each piece's vertices.
 type Pieces = Vec<Vec<[f64; 3]>>;
 
+/// A mesh an obstacle was decomposed from, for replaying verdicts on the exact mesh.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeshSource {
+    /// The mesh file.
+    pub file: PathBuf,
+    /// Per-axis scale applied to its vertices.
+    pub scale: [f64; 3],
+    /// `world_from_mesh` as a row-major 4 x 4 matrix.
+    pub world_from_mesh: [[f64; 4]; 4],
+    /// The obstacle pieces it became.
+    pub pieces: Vec<String>,
+}
+
+/// A pose as a row-major 4 x 4 matrix.
+pub fn matrix(p: &Pose) -> [[f64; 4]; 4] {
+    let m = p.to_homogeneous();
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
 /// Most boxes one point cloud may become.
 pub const MAX_CLOUD_BOXES: usize = 1024;
 
@@ -313,6 +332,14 @@ pub fn cloud_pieces(group: &str, points: &[[f64; 3]], voxel: f64) -> Result<Vec<
         .collect())
 }
 
+/// An environment's pieces, its decompositions, and each mesh's source with its
+/// `root_from_mesh`.
+pub type Environment = (
+    Vec<Piece>,
+    Vec<DecompositionReport>,
+    Vec<(MeshSource, Pose)>,
+);
+
 /// A URDF environment: every link's collision geometry at the zero configuration, in
 /// the URDF root's frame. Boxes exactly, cylinders, spheres and capsules as enclosing
 /// polytopes, meshes decomposed as mesh obstacles are. Pieces are named
@@ -322,7 +349,7 @@ pub fn urdf_pieces(
     file: &Path,
     package_paths: &[PathBuf],
     p: &DecompositionParams,
-) -> Result<(Vec<Piece>, Vec<DecompositionReport>), String> {
+) -> Result<Environment, String> {
     let robot = urdf_rs::read_file(file).map_err(|e| format!("not a readable URDF: {e}"))?;
     // poses at the zero configuration, from the root down
     let mut root_from_link = std::collections::HashMap::<String, Pose>::new();
@@ -363,6 +390,8 @@ pub fn urdf_pieces(
     );
     let mut pieces = Vec::new();
     let mut reports = Vec::new();
+    // per mesh: its source (pieces named below) and root_from_mesh
+    let mut sources: Vec<(MeshSource, Pose)> = Vec::new();
     for l in &robot.links {
         let Some(link_pose) = root_from_link.get(&l.name) else {
             return Err(format!("link '{}' is not connected to the root", l.name));
@@ -370,6 +399,7 @@ pub fn urdf_pieces(
         let mut hulls: Vec<ConvexHull> = Vec::new();
         // per mesh: its pieces' range among the link's hulls, and their vertices
         let mut mesh_ranges: Vec<(usize, usize, Pieces)> = Vec::new();
+        let mut link_sources: Vec<(PathBuf, [f64; 3], Pose)> = Vec::new();
         let lname = format!("{group}/{}", l.name);
         for (ci, c) in l.collision.iter().enumerate() {
             let root_from_shape = *link_pose * origin(&c.origin);
@@ -429,6 +459,7 @@ pub fn urdf_pieces(
                         );
                     }
                     mesh_ranges.push((first_mesh_hull, hulls.len(), d.pieces.clone()));
+                    link_sources.push((path.clone(), s, root_from_shape));
                     reports.push(DecompositionReport {
                         name: lname.clone(),
                         file: path,
@@ -443,13 +474,22 @@ pub fn urdf_pieces(
             }
         }
         let mut named = name_pieces(&lname, hulls);
-        for (a, b, v) in &mesh_ranges {
+        for ((a, b, v), (f, sc, root_from_mesh)) in mesh_ranges.iter().zip(link_sources) {
             unsliver(&mut named[*a..*b], v, p);
+            sources.push((
+                MeshSource {
+                    file: std::fs::canonicalize(&f).unwrap_or(f),
+                    scale: sc,
+                    world_from_mesh: matrix(&root_from_mesh),
+                    pieces: named[*a..*b].iter().map(|x| x.name.clone()).collect(),
+                },
+                root_from_mesh,
+            ));
         }
         pieces.extend(named);
     }
     if pieces.is_empty() {
         return Err("no link has collision geometry".into());
     }
-    Ok((pieces, reports))
+    Ok((pieces, reports, sources))
 }

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
 pub use grasp_arrays::{ArrayGrasp, array_grasps, read_array};
-pub use imported::{DecompositionReport, MAX_CLOUD_BOXES};
+pub use imported::{DecompositionReport, MAX_CLOUD_BOXES, MeshSource};
 pub use obstacles::{
     Obstacle, box_planes, hull_planes, min_width_of_planes, normalise_planes, transform_planes,
 };
@@ -50,6 +50,8 @@ pub struct Scene {
     pub obstacles: Vec<Obstacle>,
     /// What decomposing each mesh obstacle (and environment mesh) gave.
     pub decompositions: Vec<DecompositionReport>,
+    /// The meshes obstacle pieces were decomposed from, posed in the world.
+    pub mesh_sources: Vec<MeshSource>,
     /// `1/delta` is the largest cost one sample adds.
     pub delta: f64,
     pub ik: IkParams,
@@ -745,6 +747,7 @@ impl Scene {
         }
         let mut obstacles = Vec::new();
         let mut decompositions = Vec::new();
+        let mut mesh_sources: Vec<MeshSource> = Vec::new();
         for (i, o) in spec.obstacles.iter().enumerate() {
             let key = format!("obstacles[{i}] ('{}')", o.name);
             let kinds = [
@@ -807,6 +810,13 @@ impl Scene {
                             ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
                         })?;
                     decompositions.push(report);
+                    // posed below, once the pose is known
+                    mesh_sources.push(MeshSource {
+                        file: std::fs::canonicalize(&file).unwrap_or(file.clone()),
+                        scale,
+                        world_from_mesh: imported::matrix(&Pose::identity()),
+                        pieces: pieces.iter().map(|x| x.name.clone()).collect(),
+                    });
                     (pieces, m.pose.clone(), "mesh")
                 } else if let Some(c) = &o.cloud {
                     let k = format!("{key}.cloud");
@@ -821,7 +831,7 @@ impl Scene {
                     let u = o.urdf.as_ref().ok_or_else(|| ctx.err(&key, "no urdf"))?;
                     let k = format!("{key}.urdf");
                     let file = resolve(&u.file);
-                    let (pieces, reports) = imported::urdf_pieces(
+                    let (pieces, reports, sources) = imported::urdf_pieces(
                         &o.name,
                         &file,
                         &package_paths,
@@ -831,12 +841,25 @@ impl Scene {
                         ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
                     })?;
                     decompositions.extend(reports);
+                    let world_from_root = match &u.pose {
+                        Some(p) => ctx.pose(&format!("{key}.urdf.pose"), p)?,
+                        None => Pose::identity(),
+                    };
+                    for (mut src, root_from_mesh) in sources {
+                        src.world_from_mesh = imported::matrix(&(world_from_root * root_from_mesh));
+                        mesh_sources.push(src);
+                    }
                     (pieces, u.pose.clone(), "urdf")
                 };
                 let world_from_obstacle = match &pose_spec {
                     Some(p) => ctx.pose(&format!("{key}.{what}.pose"), p)?,
                     None => Pose::identity(),
                 };
+                if what == "mesh"
+                    && let Some(src) = mesh_sources.last_mut()
+                {
+                    src.world_from_mesh = imported::matrix(&world_from_obstacle);
+                }
                 for piece in pieces {
                     obstacles.push(Obstacle {
                         name: piece.name,
@@ -1099,6 +1122,7 @@ impl Scene {
             grasps,
             obstacles,
             decompositions,
+            mesh_sources,
             delta,
             ik: ik_params,
             branches,
