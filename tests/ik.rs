@@ -67,8 +67,40 @@ fn unreachable_pose_reports_not_converged() {
     let r = ik::solve_pose(&chain, &p, &target, &[0.0, -0.7, 0.0, -2.3, 0.0, 1.5, 0.7]);
     assert!(!r.converged);
     assert!(r.position_error > 0.8, "{}", r.position_error);
-    assert_eq!(r.restarts, 20);
+    // beyond the tip's reach: one attempt, not the restart budget
+    assert_eq!(r.restarts, 0);
     assert!(within_limits(&chain, &r.q));
+}
+
+#[test]
+fn the_tip_reach_ball_holds_every_tip_and_is_tight() {
+    let chain = panda();
+    let (centre, radius) = chain.tip_reach();
+    let mut rng = Rng::new(3);
+    let mut far = 0.0f64;
+    for _ in 0..20_000 {
+        let tip = chain.tip_pose(&random_q(&chain, &mut rng));
+        let d = (tip.translation.vector - centre).norm();
+        assert!(
+            d <= radius + 1e-12,
+            "tip {d} m from the centre, the ball is {radius} m"
+        );
+        far = far.max(d);
+    }
+    // not a trivially huge ball: random configurations come within 15 % of it
+    assert!(far > 0.85 * radius, "farthest {far} of {radius}");
+    // a pose just inside the ball is still solved with restarts as before
+    let inside = Pose::from_parts(
+        Translation3::new(0.5, 0.0, 0.4),
+        Rotation3::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+    );
+    let r = ik::solve_pose(
+        &chain,
+        &IkParams::default(),
+        &inside,
+        &[0.0, -0.7, 0.0, -2.3, 0.0, 1.5, 0.7],
+    );
+    assert!(r.converged);
 }
 
 /// A Cartesian straight line of the tip from the pose at `q`, `k` samples.

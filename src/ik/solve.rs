@@ -306,6 +306,12 @@ pub fn solve(
     let mut best = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut iterations = 0;
     let mut restarts = 0;
+    // a target outside the ball every tip position lies in cannot be reached: one
+    // attempt (for the closest configuration and its error), no restarts
+    let (centre, radius) = chain.tip_reach();
+    let beyond = (target.translation.vector - centre).norm() > radius + p.tol_position
+        && p.mode != super::IkMode::Planar;
+    let max_restarts = if beyond { 0 } else { p.max_restarts };
     loop {
         let (ok, pe, re, it) = attempt(chain, p, &sw, target, &mut q, None, data);
         iterations += it;
@@ -321,7 +327,7 @@ pub fn solve(
             (Some(s), Some(b)) => s.elapsed().as_secs_f64() >= b,
             _ => false,
         };
-        if restarts >= p.max_restarts || over_time {
+        if restarts >= max_restarts || over_time {
             break;
         }
         restarts += 1;

@@ -553,6 +553,38 @@ impl Chain {
         })
     }
 
+    /// A ball that holds every tip position at any joint values: its centre is the first
+    /// joint's origin (a revolute joint turns about it) and its radius the sum of the
+    /// joint offsets after it, prismatic travel, and the tip's offset (m).
+    pub fn tip_reach(&self) -> (Vector3<f64>, f64) {
+        let first_turns = self
+            .dofs
+            .first()
+            .is_some_and(|d| d.kind == DofKind::Revolute);
+        let (centre, from) = if first_turns {
+            (self.dofs[0].pre.translation.vector, 1)
+        } else {
+            (Vector3::zeros(), 0)
+        };
+        let joints: f64 = self.dofs[from..]
+            .iter()
+            .map(|d| {
+                let travel = match d.kind {
+                    DofKind::Prismatic => d.lower.abs().max(d.upper.abs()),
+                    DofKind::Revolute => 0.0,
+                };
+                d.pre.translation.vector.norm() + if travel.is_finite() { travel } else { 1e3 }
+            })
+            .sum();
+        let tip = self
+            .links
+            .iter()
+            .find(|l| l.name == self.tip)
+            .map(|l| l.moving_from_link.translation.vector.norm())
+            .unwrap_or(0.0);
+        (centre, joints + tip)
+    }
+
     /// An upper bound (m) on how far any collision hull of the chain can get from the
     /// base origin, at any joint values (prismatic joints at their farthest limit).
     pub fn reach(&self) -> f64 {
