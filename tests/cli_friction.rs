@@ -283,14 +283,14 @@ fn every_picture_uses_one_verdict_colour_code() {
     let svg = std::fs::read_to_string(d.join("cost_profiles.svg"))
         .unwrap()
         .to_uppercase();
-    // the best (free) grasp's curve is the first green, the third (colliding) a red
+    // the best (free) grasp's curve is the first green, the colliding ones red
     assert!(
         svg.contains("#006D2C"),
         "no green curve for the free best grasp"
     );
     assert!(
-        svg.contains("#FB6A4A"),
-        "no red curve for the colliding grasp"
+        ["#A50F15", "#DE2D26", "#FB6A4A"].iter().any(|c| svg.contains(c)),
+        "no red curve for the colliding grasps"
     );
     assert!(!svg.contains("#D7301F") || svg.contains("COLLIDES"));
     let bars = std::fs::read_to_string(d.join("cost_per_grasp.svg")).unwrap();

@@ -287,7 +287,12 @@ pub fn solve_branches(
             q
         };
         cold.seed = rng.next_u64();
+        // when the first try, with the whole restart budget, fails, the first pose is
+        // out of reach for every branch: no more tries
         let r = solve(chain, &cold, first, &s, data);
+        if t == 0 && !r.converged {
+            break;
+        }
         if r.converged
             && !starts
                 .iter()
