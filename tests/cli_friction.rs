@@ -289,7 +289,9 @@ fn every_picture_uses_one_verdict_colour_code() {
         "no green curve for the free best grasp"
     );
     assert!(
-        ["#A50F15", "#DE2D26", "#FB6A4A"].iter().any(|c| svg.contains(c)),
+        ["#A50F15", "#DE2D26", "#FB6A4A"]
+            .iter()
+            .any(|c| svg.contains(c)),
         "no red curve for the colliding grasps"
     );
     assert!(!svg.contains("#D7301F") || svg.contains("COLLIDES"));
