@@ -330,6 +330,17 @@ impl PackedObstacles {
                 .is_some_and(|w| (w >> (j % 32)) & 1 == 1)
     }
 
+    /// Per obstacle, one skip flag per body point (of `points`), or `None` where it
+    /// skips none.
+    pub fn skip_flags(&self, points: usize) -> Vec<Option<Vec<bool>>> {
+        (0..self.len())
+            .map(|i| {
+                (self.ranges[i].mask != NO_MASK)
+                    .then(|| (0..points).map(|j| self.skips(i, j)).collect())
+            })
+            .collect()
+    }
+
     /// Number of obstacles.
     pub fn len(&self) -> usize {
         self.ranges.len()

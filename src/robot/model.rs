@@ -553,6 +553,20 @@ impl Chain {
         })
     }
 
+    /// The joint offsets of `dofs` summed, with each prismatic joint's farthest travel
+    /// (m): how far apart their frames can get.
+    fn offsets(dofs: &[Dof]) -> f64 {
+        dofs.iter()
+            .map(|d| {
+                let travel = match d.kind {
+                    DofKind::Prismatic => d.lower.abs().max(d.upper.abs()),
+                    DofKind::Revolute => 0.0,
+                };
+                d.pre.translation.vector.norm() + if travel.is_finite() { travel } else { 1e3 }
+            })
+            .sum()
+    }
+
     /// A ball that holds every tip position at any joint values: its centre is the first
     /// joint's origin (a revolute joint turns about it) and its radius the sum of the
     /// joint offsets after it, prismatic travel, and the tip's offset (m).
@@ -566,16 +580,7 @@ impl Chain {
         } else {
             (Vector3::zeros(), 0)
         };
-        let joints: f64 = self.dofs[from..]
-            .iter()
-            .map(|d| {
-                let travel = match d.kind {
-                    DofKind::Prismatic => d.lower.abs().max(d.upper.abs()),
-                    DofKind::Revolute => 0.0,
-                };
-                d.pre.translation.vector.norm() + if travel.is_finite() { travel } else { 1e3 }
-            })
-            .sum();
+        let joints = Self::offsets(&self.dofs[from..]);
         let tip = self
             .links
             .iter()
@@ -588,17 +593,7 @@ impl Chain {
     /// An upper bound (m) on how far any collision hull of the chain can get from the
     /// base origin, at any joint values (prismatic joints at their farthest limit).
     pub fn reach(&self) -> f64 {
-        let joints: f64 = self
-            .dofs
-            .iter()
-            .map(|d| {
-                let travel = match d.kind {
-                    DofKind::Prismatic => d.lower.abs().max(d.upper.abs()),
-                    DofKind::Revolute => 0.0,
-                };
-                d.pre.translation.vector.norm() + if travel.is_finite() { travel } else { 1e3 }
-            })
-            .sum();
+        let joints = Self::offsets(&self.dofs);
         let geometry = self
             .links
             .iter()

@@ -51,12 +51,7 @@ pub fn widen(o: &PackedObstacles, points: usize) -> WidePlanes {
                     .collect()
             })
             .collect(),
-        skip: (0..o.len())
-            .map(|i| {
-                (o.ranges[i].mask != crate::batch::NO_MASK)
-                    .then(|| (0..points).map(|j| o.skips(i, j)).collect())
-            })
-            .collect(),
+        skip: o.skip_flags(points),
     }
 }
 

@@ -185,12 +185,7 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
 
 /// The packed obstacles as the kernel reads them, for `frames` of `points` spheres.
 pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) -> LaneObstacles {
-    let skip: Vec<Option<Vec<bool>>> = (0..o.len())
-        .map(|i| {
-            (o.ranges[i].mask != crate::batch::NO_MASK)
-                .then(|| (0..points).map(|j| o.skips(i, j)).collect())
-        })
-        .collect();
+    let skip = o.skip_flags(points);
     let skipped = |sk: &Option<Vec<bool>>, j: u32| sk.as_ref().is_some_and(|s| s[j as usize]);
     let live: Vec<Vec<(u32, f32, bool)>> = skip
         .iter()
