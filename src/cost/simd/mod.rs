@@ -240,54 +240,61 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn kernel_avx512(
-    row: &[crate::batch::PackedPose],
+    rows: &[crate::batch::PackedPose],
+    steps: usize,
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    out: &mut Vec<StepCost>,
+    outs: &mut [Vec<StepCost>],
 ) {
-    sample_cost::kernel::<lanes::Avx512>(row, frames, o, delta, out)
+    sample_cost::kernel::<lanes::Avx512>(rows, steps, frames, o, delta, outs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn kernel_avx2(
-    row: &[crate::batch::PackedPose],
+    rows: &[crate::batch::PackedPose],
+    steps: usize,
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    out: &mut Vec<StepCost>,
+    outs: &mut [Vec<StepCost>],
 ) {
-    sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, out)
+    sample_cost::kernel::<lanes::Portable>(rows, steps, frames, o, delta, outs)
 }
 
-/// The cost of every step of one row on `isa` (which the caller checked is
-/// [`Isa::available`]); falls back to portable code where it is not.
-pub fn sample_cost_row(
+/// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
+/// `steps x frames`; at most `i32::MAX` floats in all) on `isa` (which the caller
+/// checked is [`Isa::available`]; portable code where it is not).
+pub fn sample_cost_rows(
     isa: Isa,
-    row: &[crate::batch::PackedPose],
+    rows: &[crate::batch::PackedPose],
+    steps: usize,
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    out: &mut Vec<StepCost>,
+    outs: &mut [Vec<StepCost>],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { kernel_avx512(row, frames, o, delta, out) };
+            return unsafe { kernel_avx512(rows, steps, frames, o, delta, outs) };
         }
         if isa == Isa::Avx2
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { kernel_avx2(row, frames, o, delta, out) };
+            return unsafe { kernel_avx2(rows, steps, frames, o, delta, outs) };
         }
     }
     let _ = isa;
-    sample_cost::kernel::<lanes::Portable>(row, frames, o, delta, out)
+    sample_cost::kernel::<lanes::Portable>(rows, steps, frames, o, delta, outs)
 }
+
+/// Rows scored together, so their leftover steps fill whole lane groups.
+const ROWS_PER_TASK: usize = 4;
 
 /// Per lane group: the largest sphere displacement between consecutive steps of one
 /// row (see [`crate::sweep::max_step_displacement`]), f32 in lanes across steps.
@@ -467,15 +474,35 @@ impl CostBackend for SimdBackend {
         let t = std::time::Instant::now();
         let o = lane_obstacles(obstacles, &self.frames, batch.points());
         let (isa, frames, delta) = (self.isa, &self.frames, params.delta as f32);
-        let out: Vec<RowCost> = (0..batch.rows)
+        let row_len = batch.row_len();
+        // lane indices are i32: a task's poses must stay below i32::MAX floats
+        let per_task = if ROWS_PER_TASK * row_len * 12 < i32::MAX as usize {
+            ROWS_PER_TASK
+        } else {
+            1
+        };
+        if row_len * 12 >= i32::MAX as usize {
+            return Err(Error::Backend(format!(
+                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
+                row_len
+            )));
+        }
+        let tasks = batch.rows.div_ceil(per_task);
+        let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()
             .map_init(
-                || Vec::with_capacity(batch.steps),
-                |steps: &mut Vec<StepCost>, r| {
-                    sample_cost_row(isa, batch.row(r), frames, &o, delta, steps);
-                    reduce_row(steps, o.planes.len() as u32, params.profile)
+                || vec![Vec::with_capacity(batch.steps); per_task],
+                |outs: &mut Vec<Vec<StepCost>>, t| {
+                    let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
+                    let outs = &mut outs[..b - a];
+                    let poses = &batch.poses[a * row_len..b * row_len];
+                    sample_cost_rows(isa, poses, batch.steps, frames, &o, delta, outs);
+                    outs.iter()
+                        .map(|steps| reduce_row(steps, o.planes.len() as u32, params.profile))
+                        .collect::<Vec<_>>()
                 },
             )
+            .flatten_iter()
             .collect();
         self.timing.kernel_s = t.elapsed().as_secs_f64();
         self.timing.readback_s = 0.0;

@@ -91,13 +91,40 @@ const EMPTY: StepCost = StepCost {
 /// largest.
 const FAR_BELOW: f32 = -1e30;
 
+/// Lane groups of `rows` rows of `steps` steps: every row's full groups of `w`
+/// consecutive steps, then the rows' leftover steps packed together, so a group's
+/// lanes may come from different rows. Each group: its lanes' (row, step) and how
+/// many are real (the rest repeat the last real one).
+fn lane_groups(rows: usize, steps: usize, w: usize) -> Vec<([(u32, u32); 16], usize)> {
+    let mut groups = Vec::with_capacity(rows * steps.div_ceil(w));
+    let full = steps / w * w;
+    for r in 0..rows {
+        for g0 in (0..full).step_by(w) {
+            groups.push((
+                std::array::from_fn(|l| (r as u32, (g0 + l.min(w - 1)) as u32)),
+                w,
+            ));
+        }
+    }
+    let tails: Vec<(u32, u32)> = (0..rows)
+        .flat_map(|r| (full..steps).map(move |k| (r as u32, k as u32)))
+        .collect();
+    for c in tails.chunks(w) {
+        groups.push((std::array::from_fn(|l| c[l.min(c.len() - 1)]), c.len()));
+    }
+    groups
+}
+
+/// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
+/// `steps x frames`), one [`StepCost`] per step into each row's `out`.
 #[inline(always)]
 pub(super) fn kernel<V: Lanes>(
-    row: &[PackedPose],
+    rows: &[PackedPose],
+    steps: usize,
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
     delta: f32,
-    out: &mut Vec<StepCost>,
+    outs: &mut [Vec<StepCost>],
 ) {
     let w = V::W;
     let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
@@ -108,12 +135,15 @@ pub(super) fn kernel<V: Lanes>(
         outside: vec![blank; widest],
     };
     let n_frames = frames.len();
-    let steps = row.len().checked_div(n_frames).unwrap_or(0);
-    out.clear();
-    out.resize(steps, EMPTY);
-    if obstacles.planes.is_empty() || steps == 0 {
+    let n_rows = outs.len();
+    for out in outs.iter_mut() {
+        out.clear();
+        out.resize(steps, EMPTY);
+    }
+    if obstacles.planes.is_empty() || steps == 0 || n_frames == 0 {
         return;
     }
+    debug_assert_eq!(rows.len(), n_rows * steps * n_frames);
     let n_obs = obstacles.planes.len() as u32;
     let zero = V::splat(0.0);
     let one = V::splat(1.0);
@@ -122,10 +152,12 @@ pub(super) fn kernel<V: Lanes>(
     let far = V::splat(FAR_BELOW);
     let dv = V::splat(delta);
     let mut tmp = [0.0f32; 16];
-    let floats: &[f32] = bytemuck::cast_slice(row);
-    for g0 in (0..steps).step_by(w) {
-        let valid = w.min(steps - g0);
-        let idx: [i32; 16] = std::array::from_fn(|l| (l.min(valid - 1) * n_frames * 12) as i32);
+    let floats: &[f32] = bytemuck::cast_slice(rows);
+    for (lanes, valid) in lane_groups(n_rows, steps, w) {
+        let idx: [i32; 16] = std::array::from_fn(|l| {
+            let (r, k) = lanes[l.min(valid - 1)];
+            ((r as usize * steps + k as usize) * n_frames * 12) as i32
+        });
         let mut cost = [0.0f64; 16];
         let mut colliding = [0u32; 16];
         let mut first = [u32::MAX; 16];
@@ -134,12 +166,12 @@ pub(super) fn kernel<V: Lanes>(
             if fr.clusters.is_empty() {
                 continue;
             }
-            // this frame's pose at each lane's step (lanes past the row's end repeat
-            // its last step; their results are dropped)
-            let base = &floats[(g0 * n_frames + f) * 12..];
-            // SAFETY: lane l reads float (g0 + l') * n_frames * 12 + f * 12 + i of the
-            // row with l' = min(l, valid - 1) < steps - g0, f < n_frames and i < 12:
-            // inside the row's steps * n_frames * 12 floats
+            // this frame's pose at each lane's (row, step) (lanes past the real ones
+            // repeat the last; their results are dropped)
+            let base = &floats[f * 12..];
+            // SAFETY: lane l reads float (r * steps + k) * n_frames * 12 + f * 12 + i
+            // with r < n_rows, k < steps, f < n_frames and i < 12: inside the rows'
+            // n_rows * steps * n_frames * 12 floats
             let r: [V; 12] = std::array::from_fn(|i| unsafe { V::gather(&base[i..], &idx) });
             let c = fr.centre.map(V::splat);
             // the bound's centre in the world
@@ -383,7 +415,8 @@ pub(super) fn kernel<V: Lanes>(
         }
         clear.store(&mut tmp);
         for l in 0..valid {
-            out[g0 + l] = StepCost {
+            let (r, k) = lanes[l];
+            outs[r as usize][k as usize] = StepCost {
                 cost: cost[l],
                 colliding: colliding[l],
                 min_clearance: tmp[l] as f64,
