@@ -26,7 +26,7 @@ use crate::batch::PackedPose;
 use crate::cost::cpu::StepCost;
 
 /// Most spheres in one cluster.
-pub const CLUSTER_SPHERES: usize = 16;
+pub const CLUSTER_SPHERES: usize = 24;
 
 /// Spheres of one frame that share a bound.
 #[derive(Debug, Clone, Default)]
