@@ -118,6 +118,41 @@ pub struct SphereTable {
     pub frames: Vec<FrameSpheres>,
 }
 
+/// A radius (m) rounded up so that the f32 bound holds what the f64 one does.
+pub fn round_up_radius(r: f64) -> f32 {
+    (r * (1.0 + 1e-6) + 1e-7) as f32
+}
+
+/// A bounding sphere `[cx, cy, cz, r]` of spheres: the middle of the centres' box (f32),
+/// and the farthest sphere surface from it, rounded up ([`round_up_radius`]); at the
+/// origin for none.
+pub fn sphere_bound(s: &[PackedPoint]) -> [f32; 4] {
+    if s.is_empty() {
+        return [0.0, 0.0, 0.0, round_up_radius(0.0)];
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in s {
+        for (a, v) in [p.x, p.y, p.z].iter().enumerate() {
+            lo[a] = lo[a].min(*v as f64);
+            hi[a] = hi[a].max(*v as f64);
+        }
+    }
+    let c = [0, 1, 2].map(|a| (0.5 * (lo[a] + hi[a])) as f32);
+    let r = s
+        .iter()
+        .map(|p| {
+            let d = [
+                p.x as f64 - c[0] as f64,
+                p.y as f64 - c[1] as f64,
+                p.z as f64 - c[2] as f64,
+            ];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + p.r as f64
+        })
+        .fold(0.0f64, f64::max);
+    [c[0], c[1], c[2], round_up_radius(r)]
+}
+
 impl SphereTable {
     /// From the spheres of each frame, in frame order; the bounds are computed here
     /// (centre: the middle of the centres' box; radius: the farthest sphere surface,
@@ -127,37 +162,13 @@ impl SphereTable {
         for s in per_frame {
             let first = t.spheres.len() as u32;
             t.spheres.extend_from_slice(s);
-            let mut lo = [f64::INFINITY; 3];
-            let mut hi = [f64::NEG_INFINITY; 3];
-            for p in s {
-                for (a, v) in [p.x, p.y, p.z].iter().enumerate() {
-                    lo[a] = lo[a].min(*v as f64);
-                    hi[a] = hi[a].max(*v as f64);
-                }
-            }
-            let c = if s.is_empty() {
-                [0.0; 3]
-            } else {
-                [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]))
-            };
-            let c32 = c.map(|v| v as f32);
-            let r = s
-                .iter()
-                .map(|p| {
-                    let d = [
-                        p.x as f64 - c32[0] as f64,
-                        p.y as f64 - c32[1] as f64,
-                        p.z as f64 - c32[2] as f64,
-                    ];
-                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + p.r as f64
-                })
-                .fold(0.0f64, f64::max);
+            let bound = sphere_bound(s);
             t.frames.push(FrameSpheres {
                 first,
                 count: s.len() as u32,
                 _pad0: 0,
                 _pad1: 0,
-                bound: [c32[0], c32[1], c32[2], (r * (1.0 + 1e-6) + 1e-7) as f32],
+                bound,
             });
         }
         t
@@ -339,6 +350,12 @@ impl PackedObstacles {
                     .then(|| (0..points).map(|j| self.skips(i, j)).collect())
             })
             .collect()
+    }
+
+    /// The planes of obstacle `i`.
+    pub fn plane_list(&self, i: usize) -> &[PackedPlane] {
+        let r = &self.ranges[i];
+        &self.planes[r.first as usize..(r.first + r.count) as usize]
     }
 
     /// Number of obstacles.

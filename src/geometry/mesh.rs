@@ -62,10 +62,7 @@ impl MeshResolver {
 /// The vertices of a mesh file (m, after `scale`), by extension: `.stl` (binary or
 /// ASCII) or `.obj`. Errors name the problem; the caller adds the link.
 pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>, String> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
+    let ext = extension(path);
     let raw: Vec<[f64; 3]> = match ext.as_str() {
         "stl" => {
             let mut f = std::fs::File::open(path)
@@ -121,6 +118,20 @@ pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>,
         .collect())
 }
 
+/// A file's extension, lower case ("" for none).
+pub fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default()
+}
+
+/// A file opened for buffered reading; the error says why it cannot be.
+pub fn open_buffered(path: &Path) -> Result<std::io::BufReader<std::fs::File>, String> {
+    std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))
+}
+
 /// A triangle mesh (m): vertices and triangles indexing them.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriMesh {
@@ -136,18 +147,10 @@ pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
 /// lists, polygons fanned into triangles); each coordinate times `scale`. Errors name
 /// what is wrong; the caller adds the file.
 pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
-    let open = || {
-        std::fs::File::open(path)
-            .map(std::io::BufReader::new)
-            .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))
-    };
+    let ext = extension(path);
     let mut mesh = match ext.as_str() {
         "stl" => {
-            let mut f = open()?;
+            let mut f = open_buffered(path)?;
             let m =
                 stl_io::read_stl(&mut f).map_err(|e| format!("not a readable STL file: {e}"))?;
             TriMesh {
@@ -260,9 +263,7 @@ pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
 type PlyFile = ply_rs_bw::ply::Ply<ply_rs_bw::ply::DefaultElement>;
 
 fn read_ply(path: &Path) -> Result<PlyFile, String> {
-    let mut f = std::fs::File::open(path)
-        .map(std::io::BufReader::new)
-        .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))?;
+    let mut f = open_buffered(path)?;
     ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
         .read_ply(&mut f)
         .map_err(|e| format!("not a readable PLY file: {e}"))
@@ -322,10 +323,7 @@ pub const MAX_CLOUD_POINTS: usize = 50_000_000;
 /// `.pcd` (ASCII or binary, fields x y z of type F), `.xyz` / `.txt` (three numbers a
 /// line, `#` comments). Errors name the line or point.
 pub fn read_cloud(path: &Path) -> Result<Vec<[f64; 3]>, String> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
+    let ext = extension(path);
     let pts = match ext.as_str() {
         "ply" => ply_vertices(&read_ply(path)?)?,
         "pcd" => read_pcd(path)?,

@@ -13,7 +13,7 @@ mod narrow;
 pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose};
 pub use hull::{ConvexHull, MIN_HULL_THICKNESS};
 pub use mesh::{
-    MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, MeshResolver, TriMesh, read_cloud, read_mesh_vertices,
-    read_trimesh,
+    MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, MeshResolver, TriMesh, extension, open_buffered,
+    read_cloud, read_mesh_vertices, read_trimesh,
 };
 pub use narrow::{MAX_NARROW_PLANES, ObstacleShape, hull_distance, hull_intersects};

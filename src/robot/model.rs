@@ -581,12 +581,11 @@ impl Chain {
             (Vector3::zeros(), 0)
         };
         let joints = Self::offsets(&self.dofs[from..]);
-        let tip = self
-            .links
-            .iter()
-            .find(|l| l.name == self.tip)
-            .map(|l| l.moving_from_link.translation.vector.norm())
-            .unwrap_or(0.0);
+        let tip = self.links[self.tip_index()]
+            .moving_from_link
+            .translation
+            .vector
+            .norm();
         (centre, joints + tip)
     }
 

@@ -70,15 +70,8 @@ fn read_f64(npy: npyz::NpyFile<impl std::io::Read>) -> Result<(Vec<u64>, Vec<f64
 /// The array in an `.npy` file, or the one named `key` in an `.npz` (the only one when
 /// `key` is not given).
 pub fn read_array(path: &Path, key: Option<&str>) -> Result<(Vec<u64>, Vec<f64>), String> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
-    let open = || {
-        std::fs::File::open(path)
-            .map(std::io::BufReader::new)
-            .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))
-    };
+    let ext = crate::geometry::extension(path);
+    let open = || crate::geometry::open_buffered(path);
     match ext.as_str() {
         "npy" => {
             if key.is_some() {

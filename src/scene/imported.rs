@@ -44,6 +44,10 @@ pub struct DecompositionReport {
 /// Each piece's vertices.
 type Pieces = Vec<Vec<[f64; 3]>>;
 
+/// One mesh of an environment link: its pieces' range among the link's hulls, their
+/// vertices, and the file, scale and `root_from_mesh` it came from.
+type LinkMesh = (std::ops::Range<usize>, Pieces, PathBuf, [f64; 3], Pose);
+
 /// A mesh an obstacle was decomposed from, for replaying verdicts on the exact mesh.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MeshSource {
@@ -397,9 +401,9 @@ pub fn urdf_pieces(
             return Err(format!("link '{}' is not connected to the root", l.name));
         };
         let mut hulls: Vec<ConvexHull> = Vec::new();
-        // per mesh: its pieces' range among the link's hulls, and their vertices
-        let mut mesh_ranges: Vec<(usize, usize, Pieces)> = Vec::new();
-        let mut link_sources: Vec<(PathBuf, [f64; 3], Pose)> = Vec::new();
+        // per mesh: its pieces' range among the link's hulls, their vertices, and the
+        // file, scale and root_from_mesh it came from
+        let mut meshes: Vec<LinkMesh> = Vec::new();
         let lname = format!("{group}/{}", l.name);
         for (ci, c) in l.collision.iter().enumerate() {
             let root_from_shape = *link_pose * origin(&c.origin);
@@ -458,8 +462,13 @@ pub fn urdf_pieces(
                                 .map_err(|m| format!("link '{}' mesh piece {k}: {m}", l.name))?,
                         );
                     }
-                    mesh_ranges.push((first_mesh_hull, hulls.len(), d.pieces.clone()));
-                    link_sources.push((path.clone(), s, root_from_shape));
+                    meshes.push((
+                        first_mesh_hull..hulls.len(),
+                        d.pieces.clone(),
+                        path.clone(),
+                        s,
+                        root_from_shape,
+                    ));
                     reports.push(DecompositionReport {
                         name: lname.clone(),
                         file: path,
@@ -474,14 +483,14 @@ pub fn urdf_pieces(
             }
         }
         let mut named = name_pieces(&lname, hulls);
-        for ((a, b, v), (f, sc, root_from_mesh)) in mesh_ranges.iter().zip(link_sources) {
-            unsliver(&mut named[*a..*b], v, p);
+        for (range, v, f, sc, root_from_mesh) in meshes {
+            unsliver(&mut named[range.clone()], &v, p);
             sources.push((
                 MeshSource {
                     file: std::fs::canonicalize(&f).unwrap_or(f),
                     scale: sc,
                     world_from_mesh: matrix(&root_from_mesh),
-                    pieces: named[*a..*b].iter().map(|x| x.name.clone()).collect(),
+                    pieces: named[range].iter().map(|x| x.name.clone()).collect(),
                 },
                 root_from_mesh,
             ));

@@ -611,10 +611,7 @@ impl Scene {
                 Some(p) => ctx.pose(&format!("{key}.frame"), p)?,
                 None => Pose::identity(),
             };
-            let ext = file
-                .extension()
-                .map(|e| e.to_string_lossy().to_lowercase())
-                .unwrap_or_default();
+            let ext = crate::geometry::extension(&file);
             let stem = file
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -688,10 +685,8 @@ impl Scene {
                     z.dot(&axis).clamp(-1.0, 1.0).acos() <= a.max_angle
                 })
                 .collect();
-            let mut k = keep.iter();
-            grasps.retain(|_| *k.next().unwrap_or(&true));
-            let mut k = keep.iter();
-            widths.retain(|_| *k.next().unwrap_or(&true));
+            keep_only(&mut grasps, &keep);
+            keep_only(&mut widths, &keep);
             filter_notes.push(format!(
                 "grasp filter: approach within {:.3} rad of {:?} removed {} of {before} grasps",
                 a.max_angle,
@@ -705,8 +700,7 @@ impl Scene {
             }
             let before = grasps.len();
             let keep: Vec<bool> = widths.iter().map(|x| x.is_none_or(|x| x <= w)).collect();
-            let mut k = keep.iter();
-            grasps.retain(|_| *k.next().unwrap_or(&true));
+            keep_only(&mut grasps, &keep);
             filter_notes.push(format!(
                 "grasp filter: width at most {w} m removed {} of {before} grasps (grasps without a width are kept)",
                 before - grasps.len()
@@ -1134,6 +1128,12 @@ impl Scene {
             warnings,
         })
     }
+}
+
+/// Keep the elements of `v` whose flag in `keep` is set.
+fn keep_only<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = keep.iter();
+    v.retain(|_| *k.next().unwrap_or(&true));
 }
 
 fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<(Option<String>, Pose)>> {

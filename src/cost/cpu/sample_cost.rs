@@ -41,11 +41,9 @@ pub struct WidePlanes {
 /// Widen the packed f32 planes once per score call (`points`: body points per step).
 pub fn widen(o: &PackedObstacles, points: usize) -> WidePlanes {
     WidePlanes {
-        planes: o
-            .ranges
-            .iter()
-            .map(|r| {
-                o.planes[r.first as usize..(r.first + r.count) as usize]
+        planes: (0..o.len())
+            .map(|i| {
+                o.plane_list(i)
                     .iter()
                     .map(|p| [p.nx as f64, p.ny as f64, p.nz as f64, p.o as f64])
                     .collect()

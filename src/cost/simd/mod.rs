@@ -17,7 +17,9 @@ pub use sample_cost::{CLUSTER_SPHERES, LaneCluster, LaneFrame, LaneObstacles};
 
 use super::cpu::{MARGIN, StepCost, check_batch, check_obstacles, reduce_row};
 use super::{CostBackend, CostParams, RowCost, StageTiming};
-use crate::batch::{Batch, PackedObstacles, SphereTable};
+use crate::batch::{
+    Batch, PackedObstacles, PackedPoint, SphereTable, round_up_radius, sphere_bound,
+};
 use crate::error::{Error, Result};
 
 /// Which instruction set the kernel runs on.
@@ -74,28 +76,6 @@ impl Isa {
     }
 }
 
-/// A bound (centre, radius) of f32 sphere records `[x, y, z, r]`: the middle of the
-/// centres' box, and the farthest sphere surface rounded up so the f32 bound holds.
-fn bound(s: &[[f32; 4]]) -> ([f32; 3], f32) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in s {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a] as f64);
-            hi[a] = hi[a].max(p[a] as f64);
-        }
-    }
-    let c = [0, 1, 2].map(|a| (0.5 * (lo[a] + hi[a])) as f32);
-    let r = s
-        .iter()
-        .map(|p| {
-            let d = [0, 1, 2].map(|a| p[a] as f64 - c[a] as f64);
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + p[3] as f64
-        })
-        .fold(0.0f64, f64::max);
-    (c, (r * (1.0 + 1e-6) + 1e-7) as f32)
-}
-
 /// Split `(record, body index)` pairs into clusters of at most [`CLUSTER_SPHERES`]:
 /// halves at the median along the centres' longest extent, recursively.
 fn split(mut s: Vec<([f32; 4], u32)>, out: &mut Vec<Vec<([f32; 4], u32)>>) {
@@ -145,27 +125,36 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
             let clusters: Vec<LaneCluster> = groups
                 .into_iter()
                 .map(|g| {
-                    let recs: Vec<[f32; 4]> = g.iter().map(|x| x.0).collect();
-                    let (cc, _) = bound(&recs);
+                    let recs: Vec<PackedPoint> = g
+                        .iter()
+                        .map(|(p, _)| PackedPoint {
+                            x: p[0],
+                            y: p[1],
+                            z: p[2],
+                            r: p[3],
+                        })
+                        .collect();
+                    let b = sphere_bound(&recs);
+                    let cc = [b[0], b[1], b[2]];
                     let spheres: Vec<[f32; 4]> = recs
                         .iter()
                         .map(|p| {
-                            let u = [0, 1, 2].map(|a| (p[a] as f64 - cc[a] as f64) as f32);
-                            [u[0], u[1], u[2], p[3]]
+                            let u = [p.x, p.y, p.z]
+                                .iter()
+                                .zip(cc)
+                                .map(|(v, c)| (*v as f64 - c as f64) as f32)
+                                .collect::<Vec<_>>();
+                            [u[0], u[1], u[2], p.r]
                         })
                         .collect();
-                    let (_, r) = bound(&spheres);
                     // the radius about the cluster's centre, measured on the stored values
                     let r = spheres
                         .iter()
-                        .map(|u| {
-                            let n = (u[0] as f64).hypot(u[1] as f64).hypot(u[2] as f64);
-                            n + u[3] as f64
-                        })
-                        .fold(r as f64, f64::max);
+                        .map(|u| (u[0] as f64).hypot(u[1] as f64).hypot(u[2] as f64) + u[3] as f64)
+                        .fold(0.0f64, f64::max);
                     LaneCluster {
                         centre: cc,
-                        reach: ((r * (1.0 + 1e-6) + 1e-7) + MARGIN) as f32,
+                        reach: (round_up_radius(r) as f64 + MARGIN) as f32,
                         spheres,
                         index: g.iter().map(|x| x.1).collect(),
                     }
@@ -221,11 +210,9 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
         })
         .collect();
     LaneObstacles {
-        planes: o
-            .ranges
-            .iter()
-            .map(|r| {
-                o.planes[r.first as usize..(r.first + r.count) as usize]
+        planes: (0..o.len())
+            .map(|i| {
+                o.plane_list(i)
                     .iter()
                     .map(|p| [p.nx, p.ny, p.nz, p.o])
                     .collect()
