@@ -4,6 +4,7 @@
 
 pub mod error;
 pub mod geometry;
+pub mod grasp;
 pub mod robot;
 
 pub use error::{Error, Result};

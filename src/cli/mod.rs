@@ -5,6 +5,7 @@ mod adapters;
 mod bench;
 mod check;
 mod fk;
+mod grasps;
 mod ik;
 mod live;
 mod sweep;
@@ -50,6 +51,9 @@ enum Command {
     /// `bench cost` (the cost alone, CPU and GPU side by side) and `bench ik`
     /// (TRAC-IK's method on the Panda).
     Bench(bench::BenchArgs),
+    /// Antipodal grasps of an object mesh or point cloud for a parallel-jaw gripper
+    /// (`object_from_tcp`, usable as a scene's grasp file).
+    Grasps(grasps::GraspsArgs),
 }
 
 /// The chain of a URDF: file, base link, tip link.
@@ -156,6 +160,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Adapters(a) => adapters::run(a),
         Command::Live(a) => live::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Grasps(a) => grasps::run(a),
     }
 }
 

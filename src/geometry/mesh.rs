@@ -319,18 +319,39 @@ fn ply_vertices(ply: &PlyFile) -> Result<Vec<[f64; 3]>, String> {
 /// Most points read from one cloud file.
 pub const MAX_CLOUD_POINTS: usize = 50_000_000;
 
+/// A point cloud as read: points (m) and, where the file has them, unit normals.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Cloud {
+    pub points: Vec<[f64; 3]>,
+    pub normals: Option<Vec<[f64; 3]>>,
+}
+
 /// The points of a cloud file (m), by extension: `.ply` (the `vertex` element),
 /// `.pcd` (ASCII or binary, fields x y z of type F), `.xyz` / `.txt` (three numbers a
 /// line, `#` comments). Errors name the line or point.
 pub fn read_cloud(path: &Path) -> Result<Vec<[f64; 3]>, String> {
+    read_cloud_normals(path).map(|c| c.points)
+}
+
+/// A cloud file with its normals where it has them: PLY `nx ny nz`, PCD `normal_x
+/// normal_y normal_z`, XYZ six numbers a line. Normals are made unit; a zero or
+/// non-finite normal is an error naming the point.
+pub fn read_cloud_normals(path: &Path) -> Result<Cloud, String> {
     let ext = extension(path);
-    let pts = match ext.as_str() {
-        "ply" => ply_vertices(&read_ply(path)?)?,
+    let (pts, normals) = match ext.as_str() {
+        "ply" => {
+            let ply = read_ply(path)?;
+            let pts = ply_vertices(&ply)?;
+            let normals = ply_normals(&ply)?;
+            (pts, normals)
+        }
         "pcd" => read_pcd(path)?,
         "xyz" | "txt" => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))?;
             let mut pts = Vec::new();
+            let mut normals = Vec::new();
+            let mut with_normals: Option<bool> = None;
             for (i, line) in text.lines().enumerate() {
                 let line = line.split('#').next().unwrap_or("").trim();
                 if line.is_empty() {
@@ -343,18 +364,29 @@ pub fn read_cloud(path: &Path) -> Result<Vec<[f64; 3]>, String> {
                 if v.len() < 3 {
                     return Err(format!("line {}: '{line}' is not x y z", i + 1));
                 }
-                let mut p = [0.0; 3];
-                for (a, s) in v[..3].iter().enumerate() {
+                let has = *with_normals.get_or_insert(v.len() >= 6);
+                if has && v.len() < 6 {
+                    return Err(format!(
+                        "line {}: '{line}' has no normal (the first point has x y z nx ny nz)",
+                        i + 1
+                    ));
+                }
+                let mut p = [0.0; 6];
+                let n = if has { 6 } else { 3 };
+                for (a, s) in v[..n].iter().enumerate() {
                     p[a] = s
                         .parse::<f64>()
                         .map_err(|_| format!("line {}: '{s}' is not a number", i + 1))?;
                 }
-                pts.push(p);
+                pts.push([p[0], p[1], p[2]]);
+                if has {
+                    normals.push([p[3], p[4], p[5]]);
+                }
                 if pts.len() > MAX_CLOUD_POINTS {
                     return Err(format!("more than {MAX_CLOUD_POINTS} points"));
                 }
             }
-            pts
+            (pts, with_normals.unwrap_or(false).then_some(normals))
         }
         other => {
             return Err(format!(
@@ -378,11 +410,51 @@ pub fn read_cloud(path: &Path) -> Result<Vec<[f64; 3]>, String> {
     {
         return Err(format!("point {k} {p:?} is not finite"));
     }
-    Ok(pts)
+    let normals = match normals {
+        None => None,
+        Some(ns) => {
+            let mut out = Vec::with_capacity(ns.len());
+            for (k, n) in ns.iter().enumerate() {
+                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                if !(len.is_finite() && len > 1e-12) {
+                    return Err(format!("point {k}: normal {n:?} has no direction"));
+                }
+                out.push(n.map(|x| x / len));
+            }
+            Some(out)
+        }
+    };
+    Ok(Cloud {
+        points: pts,
+        normals,
+    })
+}
+
+fn ply_normals(ply: &PlyFile) -> Result<Option<Vec<[f64; 3]>>, String> {
+    let Some(vs) = ply.payload.get("vertex") else {
+        return Ok(None);
+    };
+    if vs.first().is_none_or(|v| !v.contains_key("nx")) {
+        return Ok(None);
+    }
+    vs.iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let c = |name: &str| {
+                v.get(name)
+                    .and_then(ply_scalar)
+                    .ok_or_else(|| format!("vertex {k} has no numeric '{name}'"))
+            };
+            Ok([c("nx")?, c("ny")?, c("nz")?])
+        })
+        .collect::<Result<Vec<_>, String>>()
+        .map(Some)
 }
 
 /// PCD v0.7: header lines, then `DATA ascii` or `DATA binary` (packed records).
-fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
+type PcdCloud = (Vec<[f64; 3]>, Option<Vec<[f64; 3]>>);
+
+fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
     let bytes = std::fs::read(path)
         .map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))?;
     let mut fields: Vec<String> = Vec::new();
@@ -450,7 +522,12 @@ fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
             .ok_or(format!("no '{name}' field"))
     };
     let (ix, iy, iz) = (col("x")?, col("y")?, col("z")?);
+    let normal_cols = match (col("normal_x"), col("normal_y"), col("normal_z")) {
+        (Ok(a), Ok(b), Ok(c)) => Some([a, b, c]),
+        _ => None,
+    };
     let mut out = Vec::with_capacity(n);
+    let mut normals: Vec<[f64; 3]> = Vec::new();
     match data.as_str() {
         "ascii" => {
             // the value index of each field's first element
@@ -471,6 +548,9 @@ fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
                         .map_err(|_| format!("point {i}: '{}' is not a number", v[first[k]]))
                 };
                 out.push([get(ix)?, get(iy)?, get(iz)?]);
+                if let Some([a, b, c]) = normal_cols {
+                    normals.push([get(a)?, get(b)?, get(c)?]);
+                }
             }
         }
         "binary" => {
@@ -479,7 +559,11 @@ fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
                 off[k] = off[k - 1] + sizes[k - 1] * counts[k - 1];
             }
             let rec = off[fields.len() - 1] + sizes[fields.len() - 1] * counts[fields.len() - 1];
-            for k in [ix, iy, iz] {
+            let wanted: Vec<usize> = [ix, iy, iz]
+                .into_iter()
+                .chain(normal_cols.into_iter().flatten())
+                .collect();
+            for &k in &wanted {
                 if types[k] != 'F' || !(sizes[k] == 4 || sizes[k] == 8) {
                     return Err(format!(
                         "field '{}' is not a float (TYPE F, SIZE 4 or 8)",
@@ -506,6 +590,9 @@ fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
                     }
                 };
                 out.push([get(ix), get(iy), get(iz)]);
+                if let Some([a, b, c]) = normal_cols {
+                    normals.push([get(a), get(b), get(c)]);
+                }
             }
         }
         other => return Err(format!("DATA {other} is not read (ascii and binary are)")),
@@ -513,5 +600,5 @@ fn read_pcd(path: &Path) -> Result<Vec<[f64; 3]>, String> {
     if out.len() != n {
         return Err(format!("POINTS says {n}, the data holds {}", out.len()));
     }
-    Ok(out)
+    Ok((out, normal_cols.map(|_| normals)))
 }

@@ -8,12 +8,14 @@
 mod decompose;
 mod hull;
 mod mesh;
+mod mesh_query;
 mod narrow;
 
 pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose};
 pub use hull::{ConvexHull, MIN_HULL_THICKNESS};
 pub use mesh::{
-    MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, MeshResolver, TriMesh, extension, open_buffered,
-    read_cloud, read_mesh_vertices, read_trimesh,
+    Cloud, MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, MeshResolver, TriMesh, extension, open_buffered,
+    read_cloud, read_cloud_normals, read_mesh_vertices, read_trimesh,
 };
+pub use mesh_query::{ObjectMesh, SurfaceHit};
 pub use narrow::{MAX_NARROW_PLANES, ObstacleShape, hull_distance, hull_intersects};

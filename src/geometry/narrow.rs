@@ -219,7 +219,7 @@ impl ObstacleShape {
     }
 }
 
-fn to_parry(p: &Pose) -> PPose {
+pub(super) fn to_parry(p: &Pose) -> PPose {
     let q = nalgebra::UnitQuaternion::from_rotation_matrix(&p.rotation);
     let t = p.translation.vector;
     PPose::from_parts(

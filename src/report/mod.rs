@@ -1,6 +1,7 @@
 //! Reports of a sweep: the ranked table, CSV, pictures, and whole-file writes.
 
 pub mod bench;
+pub mod grasps;
 pub mod live;
 pub mod numbering;
 pub mod plot;

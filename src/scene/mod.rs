@@ -140,14 +140,13 @@ pub const MAX_RESAMPLE: usize = 16;
 
 pub use crate::robot::pose::quat_rotation;
 
+/// One row of a pose file: its name (if given), pose and width (m, if given).
+pub(crate) type PoseRow = (Option<String>, Pose, Option<f64>);
+
 /// Parse `x,y,z,qx,qy,qz,qw` rows (CSV; an optional leading name column; a header row
-/// is allowed). Returns (name, pose) per row.
-pub(crate) fn pose_rows(
-    ctx: &Ctx,
-    text: &str,
-    key: &str,
-    names: bool,
-) -> Result<Vec<(Option<String>, Pose)>> {
+/// is allowed). With names, a row may also end in `width,quality` (what `postgrasp
+/// grasps --csv` writes). Returns (name, pose, width) per row.
+pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result<Vec<PoseRow>> {
     let mut out = Vec::new();
     let mut first = true;
     for (ln, line) in text.lines().enumerate() {
@@ -157,7 +156,7 @@ pub(crate) fn pose_rows(
         }
         let is_first = std::mem::replace(&mut first, false);
         let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
-        let (name, nums) = if names && cells.len() == 8 {
+        let (name, nums) = if names && (cells.len() == 8 || cells.len() == 10) {
             (Some(cells[0].to_string()), &cells[1..])
         } else {
             (None, &cells[..])
@@ -182,6 +181,19 @@ pub(crate) fn pose_rows(
                 ),
             ));
         };
+        let width = if name.is_some() && v.len() == 9 {
+            let w = v[7];
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ctx.err(
+                    format!("{key} row {}", ln + 1),
+                    format!("width {w} is not a width (a finite number >= 0, m)"),
+                ));
+            }
+            Some(w)
+        } else {
+            None
+        };
+        let v = if width.is_some() { &v[..7] } else { &v[..] };
         if v.len() != 7 {
             return Err(ctx.err(
                 format!("{key} row {}", ln + 1),
@@ -196,7 +208,7 @@ pub(crate) fn pose_rows(
                 ),
             ));
         }
-        ctx.finite(&format!("{key} row {}", ln + 1), &v)?;
+        ctx.finite(&format!("{key} row {}", ln + 1), v)?;
         crate::robot::check_coordinates(&[v[0], v[1], v[2]])
             .map_err(|m| ctx.err(format!("{key} row {}", ln + 1), m))?;
         let rot = quat_rotation([v[3], v[4], v[5], v[6]])
@@ -204,6 +216,7 @@ pub(crate) fn pose_rows(
         out.push((
             name,
             Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
+            width,
         ));
     }
     Ok(out)
@@ -559,7 +572,7 @@ impl Scene {
             let fctx = Ctx { file: &file };
             pose_rows(&fctx, &text, "trajectory", false)?
                 .into_iter()
-                .map(|(_, p)| p)
+                .map(|(_, p, _)| p)
                 .collect()
         };
         if trajectory.len() < 2 {
@@ -655,12 +668,12 @@ impl Scene {
             if rows.is_empty() {
                 return Err(fctx.err("grasps", "the file holds no grasps"));
             }
-            for (k, (name, pose)) in rows.into_iter().enumerate() {
+            for (k, (name, pose, width)) in rows.into_iter().enumerate() {
                 grasps.push(Grasp {
                     name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
                     object_from_grasp: pose * generator_from_tcp,
                 });
-                widths.push(None);
+                widths.push(width);
             }
         }
         // the grasp filter: approach cone and opening width, before any IK
@@ -1136,7 +1149,9 @@ fn keep_only<T>(v: &mut Vec<T>, keep: &[bool]) {
     v.retain(|_| *k.next().unwrap_or(&true));
 }
 
-fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<(Option<String>, Pose)>> {
+/// Grasps of a JSON file: `[{name, xyz, rpy | quat}]` or `{"grasps": [...]}` (what
+/// `postgrasp grasps` writes: `width`, `quality` and `contacts` are read too).
+fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
     #[derive(serde::Deserialize)]
     #[serde(deny_unknown_fields)]
     struct Row {
@@ -1145,6 +1160,11 @@ fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<(Option<String>, Pose)>> {
         xyz: [f64; 3],
         rpy: Option<[f64; 3]>,
         quat: Option<[f64; 4]>,
+        width: Option<f64>,
+        #[allow(dead_code)]
+        quality: Option<f64>,
+        #[allow(dead_code)]
+        contacts: Option<Vec<[f64; 3]>>,
     }
     #[derive(serde::Deserialize)]
     #[serde(untagged)]
@@ -1168,7 +1188,15 @@ fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<(Option<String>, Pose)>> {
                     quat: r.quat,
                 },
             )?;
-            Ok((r.name, p))
+            if let Some(w) = r.width
+                && !(w.is_finite() && w >= 0.0)
+            {
+                return Err(ctx.err(
+                    format!("grasps[{i}].width"),
+                    format!("{w} is not a width (a finite number >= 0, m)"),
+                ));
+            }
+            Ok((r.name, p, r.width))
         })
         .collect()
 }

@@ -1,0 +1,624 @@
+//! Antipodal grasp sampling for a parallel-jaw gripper (as Dex-Net, GPD and
+//! graspnetAPI do), checked by closing the gripper's own geometry on the object.
+//!
+//! Per contact pair: a surface point by area (mesh) or uniformly (cloud); an axis
+//! inside its friction cone; the opposite contact where that axis leaves the object
+//! (a BVH ray cast on a mesh; on a cloud, the nearest point on the line whose normal
+//! faces out); the width within the opening; both contacts inside the friction cone.
+//! Per pair, the hand's approach is rolled about the closing axis in `roll_steps`
+//! steps and placed with the contacts' midpoint at the pads' midpoint. Each placement
+//! must have the open hand (palm and fingers fully open) free of the object; then
+//! each finger is closed along its joint until it first touches the object, and the
+//! touch points' normals must lie in the friction cone of the finger's motion.
+//! `quality` is the friction coefficient the grasp needs (the larger of the two
+//! contacts' `tan` of the angle between the finger's push and the inward normal);
+//! lower is better. Near-duplicates are dropped. Deterministic for a seed, whatever
+//! the thread count.
+
+use std::collections::HashMap;
+
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+use rayon::prelude::*;
+
+use super::gripper::Gripper;
+use super::object::{GraspObject, ObjectCloud};
+use crate::error::{Error, Result};
+use crate::geometry::{ConvexHull, ObjectMesh};
+use crate::rng::Rng;
+use crate::robot::Pose;
+
+/// How far along a contact axis the opposite contact is looked for, in openings: far
+/// enough to say how much too wide an object is.
+const SEARCH_WIDTHS: f64 = 3.0;
+
+/// Tunables of the sampler, with defaults and units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AntipodalParams {
+    /// Grasps wanted. Default 100.
+    pub count: usize,
+    /// Friction coefficient of the finger pads (the cone's half angle is `atan`).
+    /// Default 0.4.
+    pub friction: f64,
+    /// Seed of the sampling. Default 1.
+    pub seed: u64,
+    /// Approach directions per contact pair, evenly spaced about the closing axis from
+    /// a random phase. Default 8.
+    pub roll_steps: usize,
+    /// Most contact pairs tried before giving up; `None`: `200 * count`, at least
+    /// 2,000.
+    pub max_pairs: Option<usize>,
+    /// The width must stay this far inside the opening on each side (m). Default 0.002.
+    pub clearance: f64,
+    /// Two grasps are the same when their TCPs are within this distance (m)... Default
+    /// 0.005.
+    pub duplicate_distance: f64,
+    /// ...and their orientations within this angle (rad). Default 0.25.
+    pub duplicate_angle: f64,
+}
+
+impl Default for AntipodalParams {
+    fn default() -> Self {
+        Self {
+            count: 100,
+            friction: 0.4,
+            seed: 1,
+            roll_steps: 8,
+            max_pairs: None,
+            clearance: 0.002,
+            duplicate_distance: 0.005,
+            duplicate_angle: 0.25,
+        }
+    }
+}
+
+impl AntipodalParams {
+    /// Check every value; the message names the parameter.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.count == 0 {
+            return Err("count must be at least 1".into());
+        }
+        if !(self.friction.is_finite() && self.friction > 0.0) {
+            return Err(format!(
+                "friction {} must be a finite number > 0",
+                self.friction
+            ));
+        }
+        if self.roll_steps == 0 || self.roll_steps > 360 {
+            return Err(format!(
+                "roll_steps {} must lie in 1..=360",
+                self.roll_steps
+            ));
+        }
+        for (name, v) in [
+            ("clearance", self.clearance),
+            ("duplicate_distance", self.duplicate_distance),
+            ("duplicate_angle", self.duplicate_angle),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} {v} must be a finite number >= 0"));
+            }
+        }
+        if self.max_pairs == Some(0) {
+            return Err("max_pairs must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    fn pairs(&self) -> usize {
+        self.max_pairs
+            .unwrap_or_else(|| self.count.saturating_mul(200).max(2000))
+    }
+}
+
+/// One generated grasp (object frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthesizedGrasp {
+    pub name: String,
+    /// `object_from_tcp` for the robot's TCP.
+    pub object_from_tcp: Pose,
+    /// The distance between the two touch points (m): the object's width across the
+    /// grasp.
+    pub width: f64,
+    /// The friction coefficient the grasp needs (lower is better).
+    pub quality: f64,
+    /// Where each finger first touches the object (finger 0, finger 1), object frame.
+    pub contacts: [Vector3<f64>; 2],
+}
+
+/// Why candidates were rejected, counted.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct SynthesisStats {
+    /// Contact pairs sampled.
+    pub pairs: usize,
+    /// Pairs whose axis never leaves the object within the opening.
+    pub no_opposite: usize,
+    /// Pairs wider than the opening (less the clearance).
+    pub too_wide: usize,
+    /// Pairs whose opposite contact is outside its friction cone.
+    pub outside_cone: usize,
+    /// Hand placements where the open hand penetrates the object.
+    pub hand_collides: usize,
+    /// Placements where a closing finger never touches the object.
+    pub finger_misses: usize,
+    /// Placements whose closed fingers touch outside the friction cone.
+    pub contact_outside_cone: usize,
+    /// Accepted placements dropped as near-duplicates.
+    pub duplicates: usize,
+    /// Narrowest pair seen (m), to say why an object is too wide.
+    pub narrowest: f64,
+}
+
+/// The grasps and the counts behind them.
+#[derive(Debug, Clone)]
+pub struct Synthesis {
+    pub grasps: Vec<SynthesizedGrasp>,
+    pub stats: SynthesisStats,
+}
+
+enum PairOutcome {
+    NoOpposite,
+    TooWide(f64),
+    OutsideCone,
+    Placements(Vec<Placement>),
+}
+
+enum Placement {
+    HandCollides,
+    FingerMisses,
+    ContactOutsideCone,
+    Ok(Box<(SynthesizedGrasp, Rotation3<f64>)>),
+}
+
+/// The angle of the rotation between `a` and `b` (rad), robust to rounding (nalgebra's
+/// `angle_to` gives NaN for nearly equal rotations).
+fn angle_between(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+    let r = a.inverse() * b;
+    ((r.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
+}
+
+/// A unit vector perpendicular to unit `d`.
+fn perpendicular(d: &Vector3<f64>) -> Vector3<f64> {
+    let a = if d.x.abs() < 0.6 {
+        Vector3::x()
+    } else if d.y.abs() < 0.6 {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    d.cross(&a).normalize()
+}
+
+/// A direction uniform over the cap of half angle `half` (rad) about unit `w`.
+fn in_cone(w: &Vector3<f64>, half: f64, rng: &mut Rng) -> Vector3<f64> {
+    let cos_t = 1.0 - rng.uniform(0.0, 1.0) * (1.0 - half.cos());
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = rng.uniform(0.0, std::f64::consts::TAU);
+    let e1 = perpendicular(w);
+    let e2 = w.cross(&e1);
+    (w * cos_t + (e1 * phi.cos() + e2 * phi.sin()) * sin_t).normalize()
+}
+
+/// `tan` of the angle between a push `m` (unit) and the inward normal `-n`; +inf when
+/// the push does not press on the surface.
+fn needed_friction(m: &Vector3<f64>, n: &Vector3<f64>) -> f64 {
+    let c = -m.dot(n);
+    if c <= 1e-9 {
+        return f64::INFINITY;
+    }
+    (1.0 - c * c).max(0.0).sqrt() / c
+}
+
+/// The rotation taking the gripper's closing and approach axes to `d` and `a`.
+fn object_from_hand_rotation(g: &Gripper, d: &Vector3<f64>, a: &Vector3<f64>) -> Rotation3<f64> {
+    let to = Matrix3::from_columns(&[*d, *a, d.cross(a)]);
+    let from = Matrix3::from_columns(&[
+        g.closing_axis,
+        g.approach_axis,
+        g.closing_axis.cross(&g.approach_axis),
+    ]);
+    Rotation3::from_matrix(&(to * from.transpose()))
+}
+
+/// Generate antipodal grasps of `object` for `gripper`. Errors name what stopped it:
+/// an object too wide for the opening, or no grasp passing the checks (with counts).
+pub fn synthesize(
+    object: &GraspObject,
+    gripper: &Gripper,
+    p: &AntipodalParams,
+) -> Result<Synthesis> {
+    p.validate()
+        .map_err(|m| Error::Invalid(format!("grasp synthesis: {m}")))?;
+    let max_pairs = p.pairs();
+    let threads = rayon::current_num_threads().max(1);
+    let mut stats = SynthesisStats {
+        narrowest: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut grasps: Vec<SynthesizedGrasp> = Vec::new();
+    let mut rotations: Vec<Rotation3<f64>> = Vec::new();
+    let cell = p.duplicate_distance.max(1e-6);
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let key = |v: &Vector3<f64>| [0, 1, 2].map(|a| (v[a] / cell).floor() as i64);
+    let mut start = 0;
+    'outer: while start < max_pairs && grasps.len() < p.count {
+        // enough pairs for what is missing at the yield seen so far (half the rolls
+        // before any is seen), a few per thread at least
+        let per_pair = if stats.pairs == 0 {
+            p.roll_steps as f64 / 2.0
+        } else {
+            (grasps.len() as f64 / stats.pairs as f64).max(0.02)
+        };
+        let want = ((p.count - grasps.len()) as f64 / per_pair * 1.2).ceil() as usize;
+        let chunk = want.clamp(2 * threads, 4096);
+        let end = (start + chunk).min(max_pairs);
+        let outcomes: Vec<PairOutcome> = (start..end)
+            .into_par_iter()
+            .map(|i| {
+                // one stream per pair, hashed from (seed, pair)
+                let h = Rng::new(Rng::new(p.seed).next_u64() ^ i as u64).next_u64();
+                let mut rng = Rng::new(h);
+                pair(object, gripper, p, &mut rng)
+            })
+            .collect();
+        start = end;
+        for o in outcomes {
+            stats.pairs += 1;
+            match o {
+                PairOutcome::NoOpposite => stats.no_opposite += 1,
+                PairOutcome::TooWide(w) => {
+                    stats.too_wide += 1;
+                    stats.narrowest = stats.narrowest.min(w);
+                }
+                PairOutcome::OutsideCone => stats.outside_cone += 1,
+                PairOutcome::Placements(list) => {
+                    for pl in list {
+                        match pl {
+                            Placement::HandCollides => stats.hand_collides += 1,
+                            Placement::FingerMisses => stats.finger_misses += 1,
+                            Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
+                            Placement::Ok(b) => {
+                                let (mut g, rot) = *b;
+                                stats.narrowest = stats.narrowest.min(g.width);
+                                let t = g.object_from_tcp.translation.vector;
+                                let k = key(&t);
+                                let mut dup = false;
+                                'find: for dx in -1..=1 {
+                                    for dy in -1..=1 {
+                                        for dz in -1..=1 {
+                                            let kk = [k[0] + dx, k[1] + dy, k[2] + dz];
+                                            for &j in grid.get(&kk).map_or(&[][..], |v| v) {
+                                                let tj =
+                                                    grasps[j].object_from_tcp.translation.vector;
+                                                if (tj - t).norm() <= p.duplicate_distance
+                                                    && angle_between(&rot, &rotations[j])
+                                                        <= p.duplicate_angle
+                                                {
+                                                    dup = true;
+                                                    break 'find;
+                                                }
+                                            }
+                                        }
+                                    }
+                                }
+                                if dup {
+                                    stats.duplicates += 1;
+                                    continue;
+                                }
+                                g.name = format!("a{}", grasps.len() + 1);
+                                grid.entry(k).or_default().push(grasps.len());
+                                grasps.push(g);
+                                rotations.push(rot);
+                                if grasps.len() >= p.count {
+                                    break 'outer;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if grasps.is_empty() {
+        let s = &stats;
+        let placed = s.hand_collides + s.finger_misses + s.contact_outside_cone + s.duplicates;
+        let why = if placed == 0 && s.too_wide > 0 {
+            format!(
+                "the object is too wide for the gripper: the narrowest antipodal pair (both contacts inside the friction cone, mu {}) of {} sampled is {:.4} m wide, the opening {:.4} m less {:.4} m clearance a side",
+                p.friction, s.pairs, s.narrowest, gripper.max_width, p.clearance
+            )
+        } else if placed == 0 && s.too_wide == 0 && s.no_opposite > 0 {
+            format!(
+                "the object is too wide for the gripper: no antipodal pair (mu {}) closes within the {:.4} m opening; of {} contact axes {} leave the object farther than {:.4} m and {} leave it outside the friction cone",
+                p.friction,
+                gripper.max_width,
+                s.pairs,
+                s.no_opposite,
+                SEARCH_WIDTHS * gripper.max_width,
+                s.outside_cone
+            )
+        } else {
+            format!(
+                "no grasp passed the checks: of {} contact pairs, {} had no opposite contact, {} were too wide, {} outside the friction cone (mu {}); of their placements {} hit the object with the open hand, {} had a finger miss, {} touched outside the cone",
+                s.pairs,
+                s.no_opposite,
+                s.too_wide,
+                s.outside_cone,
+                p.friction,
+                s.hand_collides,
+                s.finger_misses,
+                s.contact_outside_cone
+            )
+        };
+        return Err(Error::Invalid(format!("grasp synthesis: {why}")));
+    }
+    Ok(Synthesis { grasps, stats })
+}
+
+/// Sample one contact pair and try its placements.
+fn pair(object: &GraspObject, g: &Gripper, p: &AntipodalParams, rng: &mut Rng) -> PairOutcome {
+    let half = p.friction.atan();
+    let limit = g.max_width - 2.0 * p.clearance;
+    let (p1, n1) = match object {
+        GraspObject::Mesh(m) => m.sample_surface(rng),
+        GraspObject::Cloud(c) => {
+            let i =
+                ((rng.uniform(0.0, 1.0) * c.points.len() as f64) as usize).min(c.points.len() - 1);
+            (c.points[i], c.normals[i])
+        }
+    };
+    let d = in_cone(&(-n1), half, rng);
+    let opposite = match object {
+        GraspObject::Mesh(m) => {
+            let eps = 1e-7;
+            m.ray_hit(&(p1 + d * eps), &d, SEARCH_WIDTHS * g.max_width)
+                .filter(|h| h.normal.dot(&d) > 0.0)
+                .map(|h| (h.point, h.normal, h.t + eps))
+        }
+        GraspObject::Cloud(c) => cloud_opposite(c, &p1, &d, SEARCH_WIDTHS * g.max_width),
+    };
+    let Some((p2, n2, w)) = opposite else {
+        return PairOutcome::NoOpposite;
+    };
+    if needed_friction(&(-d), &n2) > p.friction {
+        return PairOutcome::OutsideCone;
+    }
+    if w > limit {
+        return PairOutcome::TooWide(w);
+    }
+    let centre = (p1 + p2) / 2.0;
+    let sign = if rng.next_u64() & 1 == 0 { 1.0 } else { -1.0 };
+    let closing = d * sign;
+    let u = perpendicular(&closing);
+    let v = closing.cross(&u);
+    let phase = rng.uniform(0.0, std::f64::consts::TAU);
+    let mut out = Vec::with_capacity(p.roll_steps);
+    for k in 0..p.roll_steps {
+        let phi = phase + std::f64::consts::TAU * k as f64 / p.roll_steps as f64;
+        let a = u * phi.cos() + v * phi.sin();
+        let rot = object_from_hand_rotation(g, &closing, &a);
+        let object_from_hand = Pose::from_parts((centre - rot * g.pad_midpoint).into(), rot);
+        out.push(place(object, g, p, &object_from_hand));
+    }
+    PairOutcome::Placements(out)
+}
+
+/// The opposite contact on a cloud: the nearest point along the axis (within a line
+/// tolerance of twice the spacing) whose normal faces along it.
+fn cloud_opposite(
+    c: &ObjectCloud,
+    p1: &Vector3<f64>,
+    d: &Vector3<f64>,
+    max: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+    let tol = (2.0 * c.spacing).max(1e-4);
+    let mid = p1 + d * (max / 2.0);
+    let mut best: Option<(usize, f64)> = None;
+    for j in c.within(&mid, max / 2.0 + tol) {
+        let r = c.points[j] - p1;
+        let t = r.dot(d);
+        if t <= 2.0 * tol || t > max || c.normals[j].dot(d) <= 0.0 {
+            continue;
+        }
+        if (r - d * t).norm() > tol {
+            continue;
+        }
+        if best.is_none_or(|(_, bt)| t < bt) {
+            best = Some((j, t));
+        }
+    }
+    best.map(|(j, t)| (c.points[j], c.normals[j], t))
+}
+
+/// Check one hand placement: open hand free, each finger closed to its first touch,
+/// both touches inside the friction cone.
+fn place(
+    object: &GraspObject,
+    g: &Gripper,
+    p: &AntipodalParams,
+    object_from_hand: &Pose,
+) -> Placement {
+    let open = [g.fingers[0].travel, g.fingers[1].travel];
+    let hand_from_open = [
+        g.fingers[0].hand_from_finger(open[0]),
+        g.fingers[1].hand_from_finger(open[1]),
+    ];
+    let touches = match object {
+        GraspObject::Mesh(m) => mesh_touches(m, g, object_from_hand, &hand_from_open),
+        GraspObject::Cloud(c) => cloud_touches(c, g, object_from_hand, &hand_from_open),
+    };
+    let touches = match touches {
+        Err(pl) => return pl,
+        Ok(t) => t,
+    };
+    let mut quality: f64 = 0.0;
+    for (f, (_, _, n)) in g.fingers.iter().zip(&touches) {
+        let push = object_from_hand.rotation * (-f.opens_along);
+        quality = quality.max(needed_friction(&push, n));
+    }
+    if quality > p.friction {
+        return Placement::ContactOutsideCone;
+    }
+    let width = (touches[0].1 - touches[1].1).norm();
+    Placement::Ok(Box::new((
+        SynthesizedGrasp {
+            name: String::new(),
+            object_from_tcp: object_from_hand * g.hand_from_tcp,
+            width,
+            quality,
+            contacts: [touches[0].1, touches[1].1],
+        },
+        object_from_hand.rotation,
+    )))
+}
+
+type Touch = (f64, Vector3<f64>, Vector3<f64>);
+
+fn mesh_touches(
+    m: &ObjectMesh,
+    g: &Gripper,
+    object_from_hand: &Pose,
+    hand_from_open: &[Pose; 2],
+) -> std::result::Result<[Touch; 2], Placement> {
+    for (f, hf) in g.fingers.iter().zip(hand_from_open) {
+        let pose = object_from_hand * hf;
+        if f.hulls.iter().any(|h| m.hull_collides_surface(h, &pose)) {
+            return Err(Placement::HandCollides);
+        }
+    }
+    // the object reaching the palm along the approach axis: one parity count decides
+    // the common collision before the palm's exact test
+    if let Some(depth) = g.palm_depth {
+        let a = object_from_hand.rotation * g.approach_axis;
+        let centre = object_from_hand * Point3::from(g.pad_midpoint);
+        let q = centre.coords - a * (depth + 1e-4);
+        if m.inside_along(&q, &(-a)) {
+            return Err(Placement::HandCollides);
+        }
+    }
+    for h in &g.palm {
+        if m.hull_collides_surface(h, object_from_hand) {
+            return Err(Placement::HandCollides);
+        }
+    }
+    let mut touches = [(0.0, Vector3::zeros(), Vector3::zeros()); 2];
+    for (k, (f, hf)) in g.fingers.iter().zip(hand_from_open).enumerate() {
+        let pose = object_from_hand * hf;
+        let dir = object_from_hand.rotation * (-f.opens_along);
+        // the pad first; another piece of the finger counts only where it touches
+        // sooner (checked against the object's hull before its triangles)
+        let mut first = m.cast_hull(&f.hulls[f.pad_hull], &pose, &dir, f.travel);
+        for (i, h) in f.hulls.iter().enumerate() {
+            if i == f.pad_hull {
+                continue;
+            }
+            let max = first.map_or(f.travel, |h| h.t);
+            if let Some(hit) = m.cast_hull(h, &pose, &dir, max)
+                && first.is_none_or(|f| hit.t < f.t)
+            {
+                first = Some(hit);
+            }
+        }
+        let Some(hit) = first else {
+            return Err(Placement::FingerMisses);
+        };
+        touches[k] = (hit.t, hit.point, hit.normal);
+    }
+    // a hand wholly inside the object touches no surface: one point per piece decides
+    // (palm and fingers are connected and none crosses the surface)
+    let probes = g
+        .palm
+        .first()
+        .map(|h| object_from_hand * Point3::from(h.centroid()))
+        .into_iter()
+        .chain(g.fingers.iter().zip(hand_from_open).filter_map(|(f, hf)| {
+            f.hulls
+                .first()
+                .map(|h| object_from_hand * hf * Point3::from(h.centroid()))
+        }));
+    for pt in probes {
+        if m.contains(&pt.coords) {
+            return Err(Placement::HandCollides);
+        }
+    }
+    Ok(touches)
+}
+
+/// A cloud point `p` (hull frame) moving by `-s * m` relative to a hull: the range
+/// of `s` over which it is inside (`lo > hi`: never).
+fn inside_range(h: &ConvexHull, p: &Vector3<f64>, m: &Vector3<f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for pl in &h.planes {
+        let n = Vector3::new(pl[0], pl[1], pl[2]);
+        let a = n.dot(m);
+        let b = pl[3] - n.dot(p);
+        // inside: n . (p - s m) <= o  <=>  -s a <= b
+        if a > 1e-12 {
+            lo = lo.max(-b / a);
+        } else if a < -1e-12 {
+            hi = hi.min(-b / a);
+        } else if b < 0.0 {
+            return (1.0, 0.0);
+        }
+        if lo > hi {
+            break;
+        }
+    }
+    (lo, hi)
+}
+
+fn cloud_touches(
+    c: &ObjectCloud,
+    g: &Gripper,
+    object_from_hand: &Pose,
+    hand_from_open: &[Pose; 2],
+) -> std::result::Result<[Touch; 2], Placement> {
+    // the points the hand can reach: within the hand's reach of the pad midpoint
+    let reach = g
+        .hand_hulls(g.max_width)
+        .iter()
+        .flat_map(|(_, h, p)| {
+            h.vertices
+                .iter()
+                .map(move |v| (p * Point3::from(*v)).coords)
+        })
+        .map(|v| (v - g.pad_midpoint).norm())
+        .fold(0.0, f64::max);
+    let centre = object_from_hand * Point3::from(g.pad_midpoint);
+    let near = c.within(&centre.coords, reach + 1e-3);
+    let hand_from_object = object_from_hand.inverse();
+    let local: Vec<(usize, Vector3<f64>)> = near
+        .iter()
+        .map(|&j| (j, (hand_from_object * Point3::from(c.points[j])).coords))
+        .collect();
+    for h in &g.palm {
+        if local.iter().any(|(_, q)| h.depth(q) >= 0.0) {
+            return Err(Placement::HandCollides);
+        }
+    }
+    let mut touches = [(0.0, Vector3::zeros(), Vector3::zeros()); 2];
+    for (k, (f, hf)) in g.fingers.iter().zip(hand_from_open).enumerate() {
+        let finger_from_hand = hf.inverse();
+        let m = finger_from_hand.rotation * (-f.opens_along);
+        let mut first: Option<(f64, usize)> = None;
+        for (j, q) in &local {
+            let q = (finger_from_hand * Point3::from(*q)).coords;
+            for h in &f.hulls {
+                let (lo, hi) = inside_range(h, &q, &m);
+                if lo > hi || hi < 0.0 {
+                    continue;
+                }
+                if lo <= 0.0 {
+                    return Err(Placement::HandCollides);
+                }
+                if lo <= f.travel && first.is_none_or(|(t, _)| lo < t) {
+                    first = Some((lo, *j));
+                }
+            }
+        }
+        let Some((t, j)) = first else {
+            return Err(Placement::FingerMisses);
+        };
+        touches[k] = (t, c.points[j], c.normals[j]);
+    }
+    Ok(touches)
+}
