@@ -192,7 +192,12 @@ fn failure_text(f: &ik::TrajectoryFailure) -> String {
     }
 }
 
-fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> Vec<IkOutcome> {
+fn solve_ik(
+    scene: &Scene,
+    traj: &[crate::robot::Pose],
+    opts: &SweepOptions,
+    hand_blocked: &[Option<String>],
+) -> Vec<IkOutcome> {
     let base_from_world = scene.world_from_base.inverse();
     let bar = (opts.progress && std::io::stderr().is_terminal() && scene.grasps.len() >= 200).then(
         || {
@@ -209,9 +214,20 @@ fn solve_ik(scene: &Scene, traj: &[crate::robot::Pose], opts: &SweepOptions) -> 
     let out = scene
         .grasps
         .par_iter()
+        .zip(hand_blocked)
         .map_init(
             || IkData::new(&scene.chain),
-            |data, g| {
+            |data, (g, blocked)| {
+                if let Some(why) = blocked {
+                    if let Some(b) = &bar {
+                        b.inc(1);
+                    }
+                    return IkOutcome {
+                        branches: vec![],
+                        failure: Some(why.clone()),
+                        jump: None,
+                    };
+                }
                 let targets: Vec<_> = traj
                     .iter()
                     .map(|w| base_from_world * w * g.object_from_grasp)
@@ -420,9 +436,22 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
         .map(|o| o.min_dimension)
         .fold(f64::INFINITY, f64::min);
 
+    // the hand at each grasp, open to the grasp's width, against the obstacles
+    let hand_blocked: Vec<Option<String>> = match &scene.gripper {
+        Some(_) => {
+            let planes: Vec<Vec<[f64; 4]>> =
+                scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+            let shapes = crate::verdict::obstacle_shapes(scene, &planes)?;
+            (0..scene.grasps.len())
+                .into_par_iter()
+                .map(|g| crate::verdict::hand_at_grasp(scene, &shapes, g))
+                .collect()
+        }
+        None => vec![None; scene.grasps.len()],
+    };
     let (outcomes, batch, rows_index) = loop {
         let t = Instant::now();
-        let outcomes = solve_ik(scene, &traj, opts);
+        let outcomes = solve_ik(scene, &traj, opts, &hand_blocked);
         *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let rows: Vec<(usize, &[f64])> = outcomes

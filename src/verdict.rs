@@ -56,6 +56,39 @@ pub fn obstacle_shapes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Result<Vec<Ob
         .collect()
 }
 
+/// Extra opening (m) the hand is checked with at a grasp beyond the grasp's width,
+/// both sides together: the fingers arrive open a little wider than the object.
+pub const HAND_CLEARANCE: f64 = 0.004;
+
+/// The hand at grasp `g` (first sample), open to its width plus [`HAND_CLEARANCE`]:
+/// the first of its palm and finger hulls that touches an obstacle (allowed contacts
+/// excepted), as "hand at the grasp: LINK (open to W m) collides with 'NAME'". `None`:
+/// free, or the grasp has no width, or the scene no gripper.
+pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Option<String> {
+    let gripper = scene.gripper.as_ref()?;
+    let width = scene.grasp_widths.get(g).copied().flatten()?;
+    let open = (width + HAND_CLEARANCE).min(gripper.max_width);
+    let world_from_object = scene.trajectory.first()?;
+    let world_from_hand =
+        world_from_object * scene.grasps[g].object_from_grasp * gripper.hand_from_tcp.inverse();
+    for (link, hull, hand_from_hull) in gripper.hand_hulls(open) {
+        let world_from_hull = world_from_hand * hand_from_hull;
+        for (o, shape) in scene.obstacles.iter().zip(shapes) {
+            let allowed = scene
+                .allowed_contacts
+                .iter()
+                .any(|(name, links)| (name == &o.name || name == &o.group) && links.iter().any(|l| l == link));
+            if !allowed && hull_intersects(hull, &world_from_hull, shape) {
+                return Some(format!(
+                    "hand at the grasp: {link} (open to {open:.4} m) collides with '{}'",
+                    o.name
+                ));
+            }
+        }
+    }
+    None
+}
+
 /// Replace the broad-phase verdict of every flagged row of `costs` by the exact one.
 pub fn refine(
     scene: &Scene,

@@ -69,6 +69,11 @@ pub struct Scene {
     pub allowed_contacts: Vec<(String, Vec<String>)>,
     /// What loading noticed (skipped meshes, the paper's radius-0 rule near obstacles).
     pub warnings: Vec<String>,
+    /// Per grasp, its width (m) where its source gives one (synthesis, GraspNet, a
+    /// grasp file's `width`): the hand is checked at the grasp open to it.
+    pub grasp_widths: Vec<Option<f64>>,
+    /// The robot's parallel-jaw gripper, read when some grasp has a width.
+    pub gripper: Option<crate::grasp::Gripper>,
 }
 
 /// Context for error messages: the file being read.
@@ -676,6 +681,43 @@ impl Scene {
                 widths.push(width);
             }
         }
+        // grasps generated from the object (antipodal sampling)
+        if let Some(gs) = &spec.grasp_synthesis {
+            let key = "grasp_synthesis";
+            let file = resolve(&gs.object);
+            let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
+                .map_err(|e| ctx.err(&format!("{key}.object"), e.to_string()))?;
+            let gripper = crate::grasp::Gripper::from_urdf(&urdf, &chain, gs.hand.as_deref())
+                .map_err(|e| ctx.err(&format!("{key}.hand"), e.to_string()))?;
+            let d = crate::grasp::AntipodalParams::default();
+            let params = crate::grasp::AntipodalParams {
+                count: gs.count.unwrap_or(d.count),
+                friction: gs.friction.unwrap_or(d.friction),
+                seed: gs.seed.unwrap_or(d.seed),
+                roll_steps: gs.roll_steps.unwrap_or(d.roll_steps),
+                ..d
+            };
+            let s = crate::grasp::synthesize(&object, &gripper, &params)
+                .map_err(|e| ctx.err(key, format!("'{}': {e}", file.display())))?;
+            let stem = file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            warnings.push(format!(
+                "grasp synthesis: {} grasps of '{}' ({}) from {} contact pairs",
+                s.grasps.len(),
+                file.display(),
+                object.describe(),
+                s.stats.pairs
+            ));
+            for g in s.grasps {
+                grasps.push(Grasp {
+                    name: format!("{stem}-{}", g.name),
+                    object_from_grasp: g.object_from_tcp,
+                });
+                widths.push(Some(g.width));
+            }
+        }
         // the grasp filter: approach cone and opening width, before any IK
         let mut filter_notes: Vec<String> = Vec::new();
         let gf = &spec.grasp_filter;
@@ -714,12 +756,27 @@ impl Scene {
             let before = grasps.len();
             let keep: Vec<bool> = widths.iter().map(|x| x.is_none_or(|x| x <= w)).collect();
             keep_only(&mut grasps, &keep);
+            keep_only(&mut widths, &keep);
             filter_notes.push(format!(
                 "grasp filter: width at most {w} m removed {} of {before} grasps (grasps without a width are kept)",
                 before - grasps.len()
             ));
         }
         warnings.extend(filter_notes.iter().cloned());
+        let hand = spec.grasp_synthesis.as_ref().and_then(|g| g.hand.as_deref());
+        let gripper = if widths.iter().any(Option::is_some) {
+            match crate::grasp::Gripper::from_urdf(&urdf, &chain, hand) {
+                Ok(g) => Some(g),
+                Err(e) => {
+                    warnings.push(format!(
+                        "grasp widths: the hand is not checked open at the grasp: {e}"
+                    ));
+                    None
+                }
+            }
+        } else {
+            None
+        };
         if grasps.is_empty() && !filter_notes.is_empty() {
             return Err(ctx.err(
                 "grasp_filter",
@@ -729,7 +786,7 @@ impl Scene {
         if grasps.is_empty() {
             return Err(ctx.err(
                 "grasps",
-                "no grasps: give grasps, grasp_sweeps or grasp_files",
+                "no grasps: give grasps, grasp_sweeps, grasp_files or grasp_synthesis",
             ));
         }
         if grasps.len() > MAX_GRASPS {
@@ -1120,6 +1177,8 @@ impl Scene {
         };
 
         Ok(Scene {
+            grasp_widths: widths,
+            gripper,
             path: path.to_path_buf(),
             urdf,
             chain,

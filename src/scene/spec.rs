@@ -30,6 +30,8 @@ pub struct SceneSpec {
     pub grasp_files: Vec<GraspFileSpec>,
     #[serde(default)]
     pub grasp_filter: GraspFilterSpec,
+    /// Grasps generated from the object's mesh or cloud (antipodal sampling).
+    pub grasp_synthesis: Option<GraspSynthesisSpec>,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
     #[serde(default)]
@@ -242,6 +244,26 @@ pub struct GraspFileTable {
     /// `generator_from_tcp`: the robot's TCP in the generator's gripper frame.
     /// Default identity.
     pub frame: Option<PoseSpec>,
+}
+
+/// `[grasp_synthesis]`: antipodal grasps of the object, added to the scene's grasps.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSynthesisSpec {
+    /// The object's mesh or cloud, relative to the scene file, in the object frame.
+    pub object: String,
+    /// Multiply every object coordinate (default 1).
+    pub scale: Option<f64>,
+    /// Grasps wanted (default 100).
+    pub count: Option<usize>,
+    /// Friction coefficient of the pads (default 0.4).
+    pub friction: Option<f64>,
+    /// Seed (default 1).
+    pub seed: Option<u64>,
+    /// Approach directions per contact pair (default 8).
+    pub roll_steps: Option<usize>,
+    /// The hand link carrying the finger joints (default: found from the URDF).
+    pub hand: Option<String>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
