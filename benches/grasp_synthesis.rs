@@ -39,8 +39,14 @@ fn blob() -> TriMesh {
     let vertices = v
         .iter()
         .map(|d| {
-            let r = 1.0 + 0.15 * (3.0 * d[0] + 1.0).sin() * (2.0 * d[1]).cos() + 0.1 * (4.0 * d[2]).sin();
-            [d[0] * r * scale[0], d[1] * r * scale[1], d[2] * r * scale[2]]
+            let r = 1.0
+                + 0.15 * (3.0 * d[0] + 1.0).sin() * (2.0 * d[1]).cos()
+                + 0.1 * (4.0 * d[2]).sin();
+            [
+                d[0] * r * scale[0],
+                d[1] * r * scale[1],
+                d[2] * r * scale[2],
+            ]
         })
         .collect();
     TriMesh {

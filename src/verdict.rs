@@ -74,10 +74,9 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
     for (link, hull, hand_from_hull) in gripper.hand_hulls(open) {
         let world_from_hull = world_from_hand * hand_from_hull;
         for (o, shape) in scene.obstacles.iter().zip(shapes) {
-            let allowed = scene
-                .allowed_contacts
-                .iter()
-                .any(|(name, links)| (name == &o.name || name == &o.group) && links.iter().any(|l| l == link));
+            let allowed = scene.allowed_contacts.iter().any(|(name, links)| {
+                (name == &o.name || name == &o.group) && links.iter().any(|l| l == link)
+            });
             if !allowed && hull_intersects(hull, &world_from_hull, shape) {
                 return Some(format!(
                     "hand at the grasp: {link} (open to {open:.4} m) collides with '{}'",

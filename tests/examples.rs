@@ -178,7 +178,12 @@ fn can_slot_synthesized_grasps_most_ruled_out_the_free_ones_from_above() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/can_slot.toml");
     let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(scene.grasps.len(), 200, "200 grasps from [grasp_synthesis]");
-    assert!(scene.grasp_widths.iter().all(|w| w.is_some_and(|w| w > 0.06 && w < 0.1)));
+    assert!(
+        scene
+            .grasp_widths
+            .iter()
+            .all(|w| w.is_some_and(|w| w > 0.06 && w < 0.1))
+    );
     let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
     let free: Vec<usize> = r
         .grasps
@@ -188,7 +193,11 @@ fn can_slot_synthesized_grasps_most_ruled_out_the_free_ones_from_above() {
         .map(|(i, _)| i)
         .collect();
     assert!(free.len() >= 10, "{} free", free.len());
-    assert!(free.len() <= 80, "most grasps are ruled out: {} free of 200", free.len());
+    assert!(
+        free.len() <= 80,
+        "most grasps are ruled out: {} free of 200",
+        free.len()
+    );
     for i in free {
         // the approach (the TCP's z) points down: the hand comes from above the walls
         let z = scene.grasps[i].object_from_grasp.rotation * nalgebra::Vector3::z();

@@ -538,3 +538,64 @@ fn the_panda_gripper_is_read_from_its_urdf() {
     );
     assert!(!g.palm.is_empty());
 }
+
+#[test]
+fn cli_grasps_write_files_a_scene_reads_and_fail_clearly() {
+    let d = tmp("cli");
+    let exe = env!("CARGO_BIN_EXE_postgrasp");
+    let can = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/objects/can.obj");
+    let out = std::process::Command::new(exe)
+        .args(["grasps", can, "--count", "20", "--json"])
+        .arg(d.join("g.json"))
+        .arg("--csv")
+        .arg(d.join("g.csv"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("g.json")).unwrap()).unwrap();
+    assert_eq!(v["grasps"].as_array().unwrap().len(), 20);
+    assert_eq!(v["gripper"]["hand"], "panda_hand");
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/robots/panda/panda.urdf"
+    );
+    for file in ["g.json", "g.csv"] {
+        let scene = format!(
+            "grasp_files = [\"{file}\"]\n[robot]\nurdf = \"{urdf}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n[trajectory]\nwaypoints = [{{ xyz = [0.5, 0.0, 0.3] }}, {{ xyz = [0.5, 0.1, 0.3] }}]\nsamples = 5\n"
+        );
+        std::fs::write(d.join("s.toml"), scene).unwrap();
+        let s = postgrasp::scene::Scene::load(&d.join("s.toml"))
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(s.grasps.len(), 20, "{file}");
+        assert!(
+            s.grasp_widths.iter().all(Option::is_some),
+            "{file}: widths read"
+        );
+        assert!(s.gripper.is_some());
+    }
+    // too wide: exit 2, the reason on stderr, nothing written
+    let (v, f) = box_mesh([0.2, 0.2, 0.2]);
+    write_obj(&d.join("wide.obj"), &v, &f);
+    let out = std::process::Command::new(exe)
+        .args(["grasps"])
+        .arg(d.join("wide.obj"))
+        .arg("--json")
+        .arg(d.join("w.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("too wide"));
+    assert!(!d.join("w.json").exists());
+    // negative numbers are read and answered
+    let out = std::process::Command::new(exe)
+        .args(["grasps", can, "--count", "-3"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("at least 1"));
+}

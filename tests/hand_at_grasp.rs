@@ -12,7 +12,10 @@ use postgrasp::sweep::{self, SweepOptions};
 fn scene(dir: &Path, grasps: &str, file: &str) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     std::fs::write(dir.join(file), grasps).unwrap();
-    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf");
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/robots/panda/panda.urdf"
+    );
     let text = format!(
         r#"
 grasp_files = ["{file}"]
@@ -59,7 +62,10 @@ fn fingertips_in_the_table_make_the_grasp_infeasible() {
     let bottom = &r.grasps[1];
     assert!(!bottom.feasible);
     let why = bottom.infeasible_reason.clone().unwrap_or_default();
-    assert!(why.contains("hand at the grasp") && why.contains("finger") && why.contains("'table'"), "{why}");
+    assert!(
+        why.contains("hand at the grasp") && why.contains("finger") && why.contains("'table'"),
+        "{why}"
+    );
 }
 
 #[test]

@@ -686,9 +686,9 @@ impl Scene {
             let key = "grasp_synthesis";
             let file = resolve(&gs.object);
             let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
-                .map_err(|e| ctx.err(&format!("{key}.object"), e.to_string()))?;
+                .map_err(|e| ctx.err(format!("{key}.object"), e.to_string()))?;
             let gripper = crate::grasp::Gripper::from_urdf(&urdf, &chain, gs.hand.as_deref())
-                .map_err(|e| ctx.err(&format!("{key}.hand"), e.to_string()))?;
+                .map_err(|e| ctx.err(format!("{key}.hand"), e.to_string()))?;
             let d = crate::grasp::AntipodalParams::default();
             let params = crate::grasp::AntipodalParams {
                 count: gs.count.unwrap_or(d.count),
@@ -763,7 +763,10 @@ impl Scene {
             ));
         }
         warnings.extend(filter_notes.iter().cloned());
-        let hand = spec.grasp_synthesis.as_ref().and_then(|g| g.hand.as_deref());
+        let hand = spec
+            .grasp_synthesis
+            .as_ref()
+            .and_then(|g| g.hand.as_deref());
         let gripper = if widths.iter().any(Option::is_some) {
             match crate::grasp::Gripper::from_urdf(&urdf, &chain, hand) {
                 Ok(g) => Some(g),
