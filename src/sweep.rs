@@ -46,7 +46,7 @@ impl Scene {
         crate::memory::sweep_estimate(
             self.grasps.len(),
             self.branches,
-            samples,
+            self.steps(samples),
             self.body_points.sphere_table(dof).frames(),
             dof,
             self.obstacles.len(),
@@ -56,11 +56,21 @@ impl Scene {
     }
 }
 
+fn trajectory_phase() -> String {
+    "trajectory".into()
+}
+
 /// The first collision of a grasp.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FirstCollision {
-    /// Sample index (0-based).
+    /// Step index (0-based) over the whole motion: approach, trajectory, retreat.
     pub step: usize,
+    /// Where that step lies: "approach", "trajectory" or "retreat".
+    #[serde(default = "trajectory_phase")]
+    pub phase: String,
+    /// The step's index within its phase.
+    #[serde(default)]
+    pub phase_step: usize,
     /// Body point index.
     pub body_point: usize,
     /// The link carrying that point.
@@ -183,12 +193,17 @@ fn jump_ratio(f: &ik::TrajectoryFailure) -> Option<f64> {
 
 /// A failure as the report says it; a jump says that the verdict depends on the
 /// sampling.
-fn failure_text(f: &ik::TrajectoryFailure) -> String {
+/// The failure in words, its step named by phase ("approach: sample 3: ...").
+fn failure_text(scene: &Scene, samples: usize, f: &ik::TrajectoryFailure) -> String {
+    let at = scene.phase(f.step, samples);
+    let text = format!("{at}: {}", f.reason.describe());
     match jump_ratio(f) {
         Some(_) => {
-            format!("{f} (a jump between samples: at finer sampling the motion may be continuous)")
+            format!(
+                "{text} (a jump between samples: at finer sampling the motion may be continuous)"
+            )
         }
-        None => f.to_string(),
+        None => text,
     }
 }
 
@@ -214,10 +229,11 @@ fn solve_ik(
     let out = scene
         .grasps
         .par_iter()
+        .enumerate()
         .zip(hand_blocked)
         .map_init(
             || IkData::new(&scene.chain),
-            |data, (g, blocked)| {
+            |data, ((gi, _), blocked)| {
                 if let Some(why) = blocked {
                     if let Some(b) = &bar {
                         b.inc(1);
@@ -228,9 +244,10 @@ fn solve_ik(
                         jump: None,
                     };
                 }
-                let targets: Vec<_> = traj
+                let targets: Vec<_> = scene
+                    .tcp_targets(traj, gi)
                     .iter()
-                    .map(|w| base_from_world * w * g.object_from_grasp)
+                    .map(|w| base_from_world * w)
                     .collect();
                 let outcome = if scene.branches <= 1 {
                     match ik::solve_trajectory(
@@ -247,7 +264,7 @@ fn solve_ik(
                         },
                         Err(e) => IkOutcome {
                             branches: vec![],
-                            failure: Some(failure_text(&e)),
+                            failure: Some(failure_text(scene, traj.len(), &e)),
                             jump: jump_ratio(&e),
                         },
                     }
@@ -269,7 +286,10 @@ fn solve_ik(
                             Err(e) => {
                                 if first_err.is_none() {
                                     jump = jump_ratio(&e);
-                                    first_err = Some(format!("branch {i}: {}", failure_text(&e)));
+                                    first_err = Some(format!(
+                                        "branch {i}: {}",
+                                        failure_text(scene, traj.len(), &e)
+                                    ));
                                 }
                             }
                         }
@@ -459,7 +479,7 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             .enumerate()
             .flat_map(|(g, o)| o.branches.iter().map(move |(_, q)| (g, q.as_slice())))
             .collect();
-        let batch = pack(scene, &rows, traj.len());
+        let batch = pack(scene, &rows, scene.steps(traj.len()));
         *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let rows_index: Vec<(usize, usize)> = outcomes
             .iter()
@@ -686,11 +706,11 @@ pub fn score(
     let base_from_world = scene.world_from_base.inverse();
     let targets_of = |g: usize| -> Option<Vec<[f64; 7]>> {
         opts.emit_targets.then(|| {
-            prepared
-                .trajectory
+            scene
+                .tcp_targets(&prepared.trajectory, g)
                 .iter()
                 .map(|w| {
-                    let t = base_from_world * w * scene.grasps[g].object_from_grasp;
+                    let t = base_from_world * w;
                     let q = nalgebra::UnitQuaternion::from_rotation_matrix(&t.rotation);
                     let v = t.translation.vector;
                     [v.x, v.y, v.z, q.i, q.j, q.k, q.w]
@@ -737,6 +757,19 @@ pub fn score(
                         min_clearance: c.min_clearance.is_finite().then_some(c.min_clearance),
                         first_collision: c.first_collision.map(|f| FirstCollision {
                             step: f.step as usize,
+                            phase: match scene.phase(f.step as usize, prepared.trajectory.len()) {
+                                crate::scene::Phase::Approach(_) => "approach",
+                                crate::scene::Phase::Trajectory(_) => "trajectory",
+                                crate::scene::Phase::Retreat(_) => "retreat",
+                            }
+                            .into(),
+                            phase_step: match scene
+                                .phase(f.step as usize, prepared.trajectory.len())
+                            {
+                                crate::scene::Phase::Approach(k)
+                                | crate::scene::Phase::Trajectory(k)
+                                | crate::scene::Phase::Retreat(k) => k,
+                            },
                             body_point: f.point as usize,
                             link: scene.body_points.points[f.point as usize].link.clone(),
                             obstacle: scene.obstacles[f.obstacle as usize].name.clone(),

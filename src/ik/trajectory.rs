@@ -40,7 +40,8 @@ pub enum StepFailure {
 }
 
 impl StepFailure {
-    fn describe(&self) -> String {
+    /// The reason in words, without the sample.
+    pub fn describe(&self) -> String {
         match self {
             StepFailure::Unreachable {
                 position_error,

@@ -74,7 +74,10 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
         let first = g
             .first_collision
             .as_ref()
-            .map(|f| format!("{}, {}, {}", f.step, f.link, f.obstacle))
+            .map(|f| match f.phase.as_str() {
+                "trajectory" => format!("{}, {}, {}", f.phase_step, f.link, f.obstacle),
+                p => format!("{p} {}, {}, {}", f.phase_step, f.link, f.obstacle),
+            })
             .unwrap_or_else(|| "-".into());
         s.push_str(&format!(
             "{}{:>4}  {:>5}  {:<16} {:>14.4} {:>12.4}  {:>4}  {:>9}  {:>11}  {:<40}  {:>6}\n",

@@ -27,6 +27,16 @@ use crate::robot::{
     RadiusRule, SphereFitParams, UrdfOptions,
 };
 
+/// A straight TCP motion along its own z axis (m), in `samples` steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearMove {
+    pub distance: f64,
+    pub samples: usize,
+}
+
+/// Most samples of an approach or a retreat.
+pub const MAX_LINEAR_SAMPLES: usize = 1000;
+
 /// A grasp candidate: the TCP pose in the object frame (the paper's `c x_g`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grasp {
@@ -74,6 +84,74 @@ pub struct Scene {
     pub grasp_widths: Vec<Option<f64>>,
     /// The robot's parallel-jaw gripper, read when some grasp has a width.
     pub gripper: Option<crate::grasp::Gripper>,
+    /// `[approach]`: samples before the trajectory, the TCP moving along its z to the
+    /// grasp from `distance` behind it.
+    pub approach: Option<LinearMove>,
+    /// `[retreat]`: samples after the trajectory, the TCP backing out along its z.
+    pub retreat: Option<LinearMove>,
+}
+
+/// Where a step of a grasp's motion lies: its phase and its index in that phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Approach(usize),
+    Trajectory(usize),
+    Retreat(usize),
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Phase::Approach(k) => write!(f, "approach: sample {k}"),
+            Phase::Trajectory(k) => write!(f, "sample {k}"),
+            Phase::Retreat(k) => write!(f, "retreat: sample {k}"),
+        }
+    }
+}
+
+impl Scene {
+    /// Steps of every grasp's motion for a trajectory of `samples` samples: the
+    /// approach's, the trajectory's, the retreat's.
+    pub fn steps(&self, samples: usize) -> usize {
+        self.approach.map_or(0, |a| a.samples) + samples + self.retreat.map_or(0, |r| r.samples)
+    }
+
+    /// The phase of step `k` of a motion over a trajectory of `samples` samples.
+    pub fn phase(&self, k: usize, samples: usize) -> Phase {
+        let a = self.approach.map_or(0, |a| a.samples);
+        if k < a {
+            Phase::Approach(k)
+        } else if k < a + samples {
+            Phase::Trajectory(k - a)
+        } else {
+            Phase::Retreat(k - a - samples)
+        }
+    }
+
+    /// `world_from_tcp` at every step of grasp `g`'s motion along `traj` (world from
+    /// object per sample): the approach (from `distance` behind the grasp along the
+    /// TCP's z, ending one step short of it), the trajectory, the retreat (from one
+    /// step past the last sample to `distance` behind it).
+    pub fn tcp_targets(&self, traj: &[Pose], g: usize) -> Vec<Pose> {
+        let grasp = self.grasps[g].object_from_grasp;
+        let back =
+            |d: f64| Pose::from_parts(Translation3::new(0.0, 0.0, -d), Rotation3::identity());
+        let mut out = Vec::with_capacity(self.steps(traj.len()));
+        if let (Some(a), Some(first)) = (self.approach, traj.first()) {
+            let at = first * grasp;
+            for i in 0..a.samples {
+                out.push(at * back(a.distance * (a.samples - i) as f64 / a.samples as f64));
+            }
+        }
+        out.extend(traj.iter().map(|w| w * grasp));
+        if let (Some(r), Some(last)) = (self.retreat, traj.last()) {
+            let at = last * grasp;
+            for i in 1..=r.samples {
+                out.push(at * back(r.distance * i as f64 / r.samples as f64));
+            }
+        }
+        out
+    }
 }
 
 /// Context for error messages: the file being read.
@@ -1179,7 +1257,33 @@ impl Scene {
             None => chain.mid_configuration(),
         };
 
+        let linear = |key: &str, m: &Option<spec::LinearMoveSpec>| -> Result<Option<LinearMove>> {
+            let Some(m) = m else { return Ok(None) };
+            if !(m.distance.is_finite() && m.distance > 0.0 && m.distance <= 1.0) {
+                return Err(ctx.err(
+                    format!("{key}.distance"),
+                    format!("{} must be a distance in (0, 1] m", m.distance),
+                ));
+            }
+            let samples = m
+                .samples
+                .unwrap_or_else(|| ((m.distance / 0.01).ceil() as usize).max(2));
+            if samples == 0 || samples > MAX_LINEAR_SAMPLES {
+                return Err(ctx.err(
+                    format!("{key}.samples"),
+                    format!("{samples} must lie in 1..={MAX_LINEAR_SAMPLES}"),
+                ));
+            }
+            Ok(Some(LinearMove {
+                distance: m.distance,
+                samples,
+            }))
+        };
+        let approach = linear("approach", &spec.approach)?;
+        let retreat = linear("retreat", &spec.retreat)?;
         Ok(Scene {
+            approach,
+            retreat,
             grasp_widths: widths,
             gripper,
             path: path.to_path_buf(),

@@ -40,6 +40,11 @@ pub struct SceneSpec {
     pub ik: IkSpec,
     #[serde(default)]
     pub sampling: SamplingSpec,
+    /// A straight approach of the TCP along its own approach axis (z) to the grasp,
+    /// before the trajectory.
+    pub approach: Option<LinearMoveSpec>,
+    /// A straight retreat of the TCP back along its approach axis after the trajectory.
+    pub retreat: Option<LinearMoveSpec>,
     /// Contacts that are allowed (MoveIt's allowed collision matrix): these links
     /// neither collide with nor add cost for that obstacle.
     #[serde(default)]
@@ -244,6 +249,17 @@ pub struct GraspFileTable {
     /// `generator_from_tcp`: the robot's TCP in the generator's gripper frame.
     /// Default identity.
     pub frame: Option<PoseSpec>,
+}
+
+/// `[approach]` / `[retreat]`: a straight TCP motion along its z axis.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearMoveSpec {
+    /// How far (m).
+    pub distance: f64,
+    /// Samples of the motion, the grasp (approach) or the last sample (retreat) not
+    /// counted (default: one per centimetre, at least 2).
+    pub samples: Option<usize>,
 }
 
 /// `[grasp_synthesis]`: antipodal grasps of the object, added to the scene's grasps.
