@@ -543,15 +543,15 @@ fn mesh_touches(
     Ok(touches)
 }
 
-/// A cloud point `p` (hull frame) moving by `-s * m` relative to a hull: the range
-/// of `s` over which it is inside (`lo > hi`: never).
-fn inside_range(h: &ConvexHull, p: &Vector3<f64>, m: &Vector3<f64>) -> (f64, f64) {
+/// A cloud point `p` (hull frame) moving by `-s * m` relative to a hull grown by
+/// `margin` (m): the range of `s` over which it is inside (`lo > hi`: never).
+fn inside_range(h: &ConvexHull, p: &Vector3<f64>, m: &Vector3<f64>, margin: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     for pl in &h.planes {
         let n = Vector3::new(pl[0], pl[1], pl[2]);
         let a = n.dot(m);
-        let b = pl[3] - n.dot(p);
-        // inside: n . (p - s m) <= o  <=>  -s a <= b
+        let b = pl[3] + margin - n.dot(p);
+        // inside: n . (p - s m) <= o + margin  <=>  -s a <= b
         if a > 1e-12 {
             lo = lo.max(-b / a);
         } else if a < -1e-12 {
@@ -590,8 +590,11 @@ fn cloud_touches(
         .iter()
         .map(|&j| (j, (hand_from_object * Point3::from(c.points[j])).coords))
         .collect();
+    // the cloud samples a surface: the hand is grown by the point spacing so that it
+    // cannot slip between samples of the surface it would touch
+    let margin = c.spacing;
     for h in &g.palm {
-        if local.iter().any(|(_, q)| h.depth(q) >= 0.0) {
+        if local.iter().any(|(_, q)| h.depth(q) >= -margin) {
             return Err(Placement::HandCollides);
         }
     }
@@ -603,7 +606,7 @@ fn cloud_touches(
         for (j, q) in &local {
             let q = (finger_from_hand * Point3::from(*q)).coords;
             for h in &f.hulls {
-                let (lo, hi) = inside_range(h, &q, &m);
+                let (lo, hi) = inside_range(h, &q, &m, margin);
                 if lo > hi || hi < 0.0 {
                     continue;
                 }
