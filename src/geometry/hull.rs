@@ -20,6 +20,82 @@ pub struct ConvexHull {
     /// The smallest width across the hull (m): the thinnest slab holding it, over face normals.
     pub thickness: f64,
     pub(crate) shape: ConvexPolyhedron,
+    /// The same polytope with a hill-climbing support map (for GJK with many vertices).
+    pub(crate) climb: ClimbHull,
+}
+
+/// A convex hull whose support point is found by climbing its vertex graph from the
+/// best of a few extreme vertices: a few dozen dot products instead of one per
+/// vertex (a fine mesh's hull has thousands).
+#[derive(Clone)]
+pub(crate) struct ClimbHull {
+    vertices: Vec<PVec>,
+    neighbours: Vec<Vec<u32>>,
+    /// Starting vertices: the extremes along the 26 directions of `STARTS`.
+    starts: Vec<(PVec, u32)>,
+}
+
+impl ClimbHull {
+    fn new(points: &[Vector3<f64>], triangles: &[[u32; 3]]) -> ClimbHull {
+        let vertices: Vec<PVec> = points.iter().map(|v| PVec::new(v.x, v.y, v.z)).collect();
+        let mut neighbours = vec![Vec::new(); vertices.len()];
+        for t in triangles {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                for (x, y) in [(a, b), (b, a)] {
+                    let list: &mut Vec<u32> = &mut neighbours[x as usize];
+                    if !list.contains(&y) {
+                        list.push(y);
+                    }
+                }
+            }
+        }
+        let mut starts = Vec::new();
+        for x in -1i32..=1 {
+            for y in -1i32..=1 {
+                for z in -1i32..=1 {
+                    if x == 0 && y == 0 && z == 0 {
+                        continue;
+                    }
+                    let d = PVec::new(x as f64, y as f64, z as f64).normalize();
+                    let best = (0..vertices.len())
+                        .max_by(|&i, &j| vertices[i].dot(d).total_cmp(&vertices[j].dot(d)))
+                        .unwrap_or(0);
+                    starts.push((d, best as u32));
+                }
+            }
+        }
+        ClimbHull {
+            vertices,
+            neighbours,
+            starts,
+        }
+    }
+}
+
+impl parry3d_f64::shape::SupportMap for ClimbHull {
+    fn local_support_point(&self, dir: PVec) -> PVec {
+        let mut cur = self
+            .starts
+            .iter()
+            .max_by(|a, b| a.0.dot(dir).total_cmp(&b.0.dot(dir)))
+            .map_or(0, |s| s.1) as usize;
+        let mut best = self.vertices[cur].dot(dir);
+        // on a convex polytope a vertex no neighbour improves on is the support point
+        loop {
+            let mut next = cur;
+            for &n in &self.neighbours[cur] {
+                let v = self.vertices[n as usize].dot(dir);
+                if v > best {
+                    best = v;
+                    next = n as usize;
+                }
+            }
+            if next == cur {
+                return self.vertices[cur];
+            }
+            cur = next;
+        }
+    }
 }
 
 impl std::fmt::Debug for ConvexHull {
@@ -106,7 +182,9 @@ impl ConvexHull {
         }
         let shape = ConvexPolyhedron::from_convex_mesh(verts, &tris)
             .ok_or_else(|| "parry3d rejected the hull".to_string())?;
+        let climb = ClimbHull::new(&vertices, &triangles);
         Ok(ConvexHull {
+            climb,
             vertices,
             triangles,
             planes,

@@ -21,6 +21,67 @@ pub struct SurfaceHit {
     pub normal: Vector3<f64>,
 }
 
+/// A box hull moving along one of its own axes, in the object frame: the swept
+/// volume is a box too, and the first contact is where its front face first meets a
+/// triangle clipped to the face's rectangle, exactly.
+struct AlignedBox {
+    centre: Vector3<f64>,
+    /// Unit axes; `axes[0]` is the motion direction.
+    axes: [Vector3<f64>; 3],
+    /// Half-extents along `axes` (m).
+    half: [f64; 3],
+}
+
+impl AlignedBox {
+    /// `hull` as a box moving along `dir` (object frame), when it is one (6 planes in
+    /// orthogonal opposite pairs, 8 vertices) with an axis along `dir`.
+    fn of(hull: &ConvexHull, object_from_hull: &Pose, dir: &Vector3<f64>) -> Option<AlignedBox> {
+        if hull.vertices.len() != 8 || hull.planes.len() != 6 {
+            return None;
+        }
+        let rot = object_from_hull.rotation;
+        let normals: Vec<Vector3<f64>> = hull
+            .planes
+            .iter()
+            .map(|p| rot * Vector3::new(p[0], p[1], p[2]))
+            .collect();
+        let along = normals.iter().position(|n| n.dot(dir) > 1.0 - 1e-12)?;
+        let mut axes = vec![normals[along]];
+        for n in &normals {
+            if axes.len() == 3 {
+                break;
+            }
+            if axes.iter().all(|a| a.dot(n).abs() < 1e-9) {
+                axes.push(*n);
+            }
+        }
+        if axes.len() != 3
+            || normals
+                .iter()
+                .any(|n| axes.iter().filter(|a| a.dot(n).abs() > 1.0 - 1e-9).count() != 1)
+        {
+            return None;
+        }
+        let verts: Vec<Vector3<f64>> = hull
+            .vertices
+            .iter()
+            .map(|v| (object_from_hull * nalgebra::Point3::from(*v)).coords)
+            .collect();
+        let centre = verts.iter().sum::<Vector3<f64>>() / 8.0;
+        let half = [0, 1, 2].map(|k| {
+            verts
+                .iter()
+                .map(|v| axes[k].dot(&(v - centre)).abs())
+                .fold(0.0, f64::max)
+        });
+        Some(AlignedBox {
+            centre,
+            axes: [axes[0], axes[1], axes[2]],
+            half,
+        })
+    }
+}
+
 /// The object mesh with its BVH, its triangles wound outwards (by the sign of the
 /// enclosed volume) and an area table for sampling.
 pub struct ObjectMesh {
@@ -37,80 +98,7 @@ pub struct ObjectMesh {
     bounds: (parry3d_f64::shape::Cuboid, PPose),
     /// The convex hull of the vertices, the next filter: a piece that misses it misses
     /// the mesh (`None` for a flat mesh).
-    hull: Option<ClimbHull>,
-}
-
-/// A convex hull whose support point is found by climbing its vertex graph from the
-/// best of a few extreme vertices: a few dozen dot products instead of one per
-/// vertex (a fine mesh's hull has thousands).
-struct ClimbHull {
-    vertices: Vec<PVec>,
-    neighbours: Vec<Vec<u32>>,
-    /// Starting vertices: the extremes along the 26 directions of `STARTS`.
-    starts: Vec<(PVec, u32)>,
-}
-
-impl ClimbHull {
-    fn new(h: &ConvexHull) -> ClimbHull {
-        let vertices: Vec<PVec> = h.vertices.iter().map(pv).collect();
-        let mut neighbours = vec![Vec::new(); vertices.len()];
-        for t in &h.triangles {
-            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                for (x, y) in [(a, b), (b, a)] {
-                    let list: &mut Vec<u32> = &mut neighbours[x as usize];
-                    if !list.contains(&y) {
-                        list.push(y);
-                    }
-                }
-            }
-        }
-        let mut starts = Vec::new();
-        for x in -1i32..=1 {
-            for y in -1i32..=1 {
-                for z in -1i32..=1 {
-                    if x == 0 && y == 0 && z == 0 {
-                        continue;
-                    }
-                    let d = PVec::new(x as f64, y as f64, z as f64).normalize();
-                    let best = (0..vertices.len())
-                        .max_by(|&i, &j| vertices[i].dot(d).total_cmp(&vertices[j].dot(d)))
-                        .unwrap_or(0);
-                    starts.push((d, best as u32));
-                }
-            }
-        }
-        ClimbHull {
-            vertices,
-            neighbours,
-            starts,
-        }
-    }
-}
-
-impl parry3d_f64::shape::SupportMap for ClimbHull {
-    fn local_support_point(&self, dir: PVec) -> PVec {
-        let mut cur = self
-            .starts
-            .iter()
-            .max_by(|a, b| a.0.dot(dir).total_cmp(&b.0.dot(dir)))
-            .map_or(0, |s| s.1) as usize;
-        let mut best = self.vertices[cur].dot(dir);
-        // on a convex polytope a vertex no neighbour improves on is the support point
-        loop {
-            let mut next = cur;
-            for &n in &self.neighbours[cur] {
-                let v = self.vertices[n as usize].dot(dir);
-                if v > best {
-                    best = v;
-                    next = n as usize;
-                }
-            }
-            if next == cur {
-                return self.vertices[cur];
-            }
-            cur = next;
-        }
-    }
+    hull: Option<super::hull::ClimbHull>,
 }
 
 fn pv(v: &Vector3<f64>) -> PVec {
@@ -172,7 +160,7 @@ impl ObjectMesh {
         Ok(ObjectMesh {
             hull: ConvexHull::from_points(&m.vertices)
                 .ok()
-                .map(|h| ClimbHull::new(&h)),
+                .map(|h| h.climb.clone()),
             bounds,
             mesh,
             normals,
@@ -268,6 +256,73 @@ impl ObjectMesh {
         votes >= 2
     }
 
+    /// The first contact of an [`AlignedBox`] moving up to `max` along `axes[0]`.
+    fn cast_box(&self, b: &AlignedBox, max: f64) -> Option<SurfaceHit> {
+        let (mut lo, mut hi) = (PVec::splat(f64::INFINITY), PVec::splat(f64::NEG_INFINITY));
+        for corner in 0..8 {
+            for end in [0.0, max] {
+                let mut p = b.centre + b.axes[0] * end;
+                for k in 0..3 {
+                    let s = if corner >> k & 1 == 0 { -1.0 } else { 1.0 };
+                    p += b.axes[k] * (s * b.half[k]);
+                }
+                lo = lo.min(pv(&p));
+                hi = hi.max(pv(&p));
+            }
+        }
+        let aabb = parry3d_f64::bounding_volume::Aabb::new(lo, hi);
+        let mut best: Option<(f64, Vector3<f64>, usize)> = None;
+        let mut poly: Vec<Vector3<f64>> = Vec::with_capacity(9);
+        let mut next: Vec<Vector3<f64>> = Vec::with_capacity(9);
+        for i in self.mesh.bvh().intersect_aabb(&aabb) {
+            let i = i as usize;
+            // the triangle in box coordinates, clipped to |u1| <= h1, |u2| <= h2
+            poly.clear();
+            poly.extend(self.triangles[i].iter().map(|&v| {
+                let d = self.vertices[v as usize] - b.centre;
+                Vector3::new(b.axes[0].dot(&d), b.axes[1].dot(&d), b.axes[2].dot(&d))
+            }));
+            for k in 1..3 {
+                for s in [-1.0, 1.0] {
+                    // keep s * u_k <= h_k
+                    next.clear();
+                    for j in 0..poly.len() {
+                        let (a, c) = (poly[j], poly[(j + 1) % poly.len()]);
+                        let (da, dc) = (s * a[k] - b.half[k], s * c[k] - b.half[k]);
+                        if da <= 0.0 {
+                            next.push(a);
+                        }
+                        if (da < 0.0 && dc > 0.0) || (da > 0.0 && dc < 0.0) {
+                            next.push(a + (c - a) * (da / (da - dc)));
+                        }
+                    }
+                    std::mem::swap(&mut poly, &mut next);
+                    if poly.is_empty() {
+                        break;
+                    }
+                }
+                if poly.is_empty() {
+                    break;
+                }
+            }
+            // the front face is at u0 = h0; a clipped point at u0 is reached after
+            // u0 - h0 (points behind the face: the box already touches)
+            for p in &poly {
+                let t = (p[0] - b.half[0]).max(0.0);
+                if t <= max && best.is_none_or(|(bt, _, _)| t < bt) {
+                    best = Some((t, *p, i));
+                }
+            }
+        }
+        let (t, u, i) = best?;
+        let point = b.centre + b.axes[0] * u[0] + b.axes[1] * u[1] + b.axes[2] * u[2];
+        Some(SurfaceHit {
+            t,
+            point,
+            normal: self.normals[i],
+        })
+    }
+
     /// Whether `hull` placed at `object_from_hull` touches or crosses the surface (a
     /// hull wholly inside touches nothing: ask [`ObjectMesh::contains`] of a point).
     pub fn hull_collides_surface(&self, hull: &ConvexHull, object_from_hull: &Pose) -> bool {
@@ -277,15 +332,37 @@ impl ObjectMesh {
                 .map(|r| r.intersecting)
                 .unwrap_or(true)
         };
-        test(&self.bounds.1, &self.bounds.0)
-            && self.hull.as_ref().is_none_or(|h| {
+        if !test(&self.bounds.1, &self.bounds.0)
+            || !self.hull.as_ref().is_none_or(|h| {
                 parry3d_f64::query::details::intersection_test_support_map_support_map(
                     &pose,
                     h,
-                    &hull.shape,
+                    &hull.climb,
                 )
             })
-            && test(&PPose::IDENTITY, &self.mesh)
+        {
+            return false;
+        }
+        if hull.vertices.len() <= 16 {
+            return test(&PPose::IDENTITY, &self.mesh);
+        }
+        // a piece of many vertices: the triangles in its box, each by GJK with the
+        // piece's climbing support map (parry's polyhedron scans every vertex)
+        let (mut lo, mut hi) = (PVec::splat(f64::INFINITY), PVec::splat(f64::NEG_INFINITY));
+        for v in &hull.vertices {
+            let w = pose * pv(v);
+            lo = lo.min(w);
+            hi = hi.max(w);
+        }
+        let aabb = parry3d_f64::bounding_volume::Aabb::new(lo, hi);
+        self.mesh.bvh().intersect_aabb(&aabb).any(|i| {
+            let tri = self.mesh.triangle(i);
+            parry3d_f64::query::details::intersection_test_support_map_support_map(
+                &pose,
+                &tri,
+                &hull.climb,
+            )
+        })
     }
 
     /// Where `hull`, starting at `object_from_hull` and moving along the unit `dir`
@@ -327,6 +404,9 @@ impl ObjectMesh {
                     ..Default::default()
                 },
             )?;
+        }
+        if let Some(b) = AlignedBox::of(hull, object_from_hull, dir) {
+            return self.cast_box(&b, max);
         }
         let hit = cast(&PPose::IDENTITY, &self.mesh)?;
         let n = self

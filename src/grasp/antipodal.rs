@@ -479,12 +479,6 @@ fn mesh_touches(
     object_from_hand: &Pose,
     hand_from_open: &[Pose; 2],
 ) -> std::result::Result<[Touch; 2], Placement> {
-    for (f, hf) in g.fingers.iter().zip(hand_from_open) {
-        let pose = object_from_hand * hf;
-        if f.hulls.iter().any(|h| m.hull_collides_surface(h, &pose)) {
-            return Err(Placement::HandCollides);
-        }
-    }
     // the object reaching the palm along the approach axis: one parity count decides
     // the common collision before the palm's exact test
     if let Some(depth) = g.palm_depth {
@@ -492,6 +486,12 @@ fn mesh_touches(
         let centre = object_from_hand * Point3::from(g.pad_midpoint);
         let q = centre.coords - a * (depth + 1e-4);
         if m.inside_along(&q, &(-a)) {
+            return Err(Placement::HandCollides);
+        }
+    }
+    for (f, hf) in g.fingers.iter().zip(hand_from_open) {
+        let pose = object_from_hand * hf;
+        if f.hulls.iter().any(|h| m.hull_collides_surface(h, &pose)) {
             return Err(Placement::HandCollides);
         }
     }
