@@ -332,19 +332,20 @@ impl ObjectMesh {
                 .map(|r| r.intersecting)
                 .unwrap_or(true)
         };
-        if !test(&self.bounds.1, &self.bounds.0)
-            || !self.hull.as_ref().is_none_or(|h| {
-                parry3d_f64::query::details::intersection_test_support_map_support_map(
-                    &pose,
-                    h,
-                    &hull.climb,
-                )
-            })
-        {
+        if !test(&self.bounds.1, &self.bounds.0) {
             return false;
         }
         if hull.vertices.len() <= 16 {
             return test(&PPose::IDENTITY, &self.mesh);
+        }
+        if !self.hull.as_ref().is_none_or(|h| {
+            parry3d_f64::query::details::intersection_test_support_map_support_map(
+                &pose,
+                h,
+                &hull.climb,
+            )
+        }) {
+            return false;
         }
         // a piece of many vertices: the triangles in its box, each by GJK with the
         // piece's climbing support map (parry's polyhedron scans every vertex)
@@ -355,7 +356,28 @@ impl ObjectMesh {
             hi = hi.max(w);
         }
         let aabb = parry3d_f64::bounding_volume::Aabb::new(lo, hi);
+        let hull_from_object = object_from_hull.inverse();
         self.mesh.bvh().intersect_aabb(&aabb).any(|i| {
+            // in the piece's frame: a triangle wholly outside one face plane misses it,
+            // one with a corner inside every plane hits it; GJK decides the rest
+            let corners = self.triangles[i as usize]
+                .map(|v| hull_from_object * nalgebra::Point3::from(self.vertices[v as usize]));
+            let mut inside = [true; 3];
+            for p in &hull.planes {
+                let mut out = 0;
+                for (k, c) in corners.iter().enumerate() {
+                    if p[0] * c.x + p[1] * c.y + p[2] * c.z > p[3] {
+                        out += 1;
+                        inside[k] = false;
+                    }
+                }
+                if out == 3 {
+                    return false;
+                }
+            }
+            if inside.iter().any(|x| *x) {
+                return true;
+            }
             let tri = self.mesh.triangle(i);
             parry3d_f64::query::details::intersection_test_support_map_support_map(
                 &pose,
@@ -393,6 +415,9 @@ impl ObjectMesh {
             .flatten()
         };
         cast(&self.bounds.1, &self.bounds.0)?;
+        if let Some(b) = AlignedBox::of(hull, object_from_hull, dir) {
+            return self.cast_box(&b, max);
+        }
         if let Some(h) = &self.hull {
             parry3d_f64::query::details::cast_shapes_support_map_support_map(
                 &pose,
@@ -404,9 +429,6 @@ impl ObjectMesh {
                     ..Default::default()
                 },
             )?;
-        }
-        if let Some(b) = AlignedBox::of(hull, object_from_hull, dir) {
-            return self.cast_box(&b, max);
         }
         let hit = cast(&PPose::IDENTITY, &self.mesh)?;
         let n = self
