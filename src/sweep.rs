@@ -344,11 +344,16 @@ fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
             || scene.chain.data(),
             |data, (chunk, (_, q))| {
                 for k in 0..steps {
-                    scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
+                    // world-frame poses straight from FK started at world_from_base
+                    scene.chain.forward_moving_from(
+                        &scene.world_from_base,
+                        &q[k * n..(k + 1) * n],
+                        data,
+                    );
                     let out = &mut chunk[k * frames..(k + 1) * frames];
                     out[0] = base;
                     for (o, m) in out[1..].iter_mut().zip(&data.moving) {
-                        *o = PackedPose::from_pose(&(scene.world_from_base * m));
+                        *o = PackedPose::from_pose(m);
                     }
                 }
             },

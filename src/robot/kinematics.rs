@@ -66,7 +66,13 @@ impl Chain {
 
     /// Fill `data.moving` only (enough for body points and Jacobians).
     pub fn forward_moving(&self, q: &[f64], data: &mut ChainData) {
-        let mut m = Pose::identity();
+        self.forward_moving_from(&Pose::identity(), q, data);
+    }
+
+    /// As [`Chain::forward_moving`], every pose premultiplied by `start` (`world_from_base`
+    /// gives world-frame poses for the price of base-frame ones).
+    pub fn forward_moving_from(&self, start: &Pose, q: &[f64], data: &mut ChainData) {
+        let mut m = *start;
         for ((d, &qi), out) in self.dofs.iter().zip(q).zip(data.moving.iter_mut()) {
             m *= d.pre;
             apply_dof(&mut m, d.kind, qi);
