@@ -599,3 +599,40 @@ fn cli_grasps_write_files_a_scene_reads_and_fail_clearly() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("at least 1"));
 }
+
+#[test]
+fn a_scene_names_its_grasp_synthesis_errors() {
+    let d = tmp("scene-errors");
+    let (v, f) = box_mesh([0.2, 0.2, 0.2]);
+    write_obj(&d.join("wide.obj"), &v, &f);
+    let (v, f) = box_mesh([0.04, 0.04, 0.04]);
+    write_obj(&d.join("cube.obj"), &v, &f);
+    for (body, want) in [
+        ("object = \"missing.obj\"", "grasp_synthesis.object"),
+        ("object = \"wide.obj\"", "too wide"),
+        ("object = \"cube.obj\"\nfriction = -1.0", "friction"),
+        (
+            "object = \"cube.obj\"\nhand = \"panda_link2\"",
+            "grasp_synthesis.hand",
+        ),
+        ("object = \"cube.obj\"\ncolour = 1", "colour"),
+    ] {
+        let scene = format!(
+            "[robot]\nurdf = \"{PANDA}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n[trajectory]\nwaypoints = [{{ xyz = [0.5, 0.0, 0.3] }}, {{ xyz = [0.5, 0.1, 0.3] }}]\nsamples = 5\n[grasp_synthesis]\n{body}\n"
+        );
+        std::fs::write(d.join("s.toml"), scene).unwrap();
+        let e = postgrasp::scene::Scene::load(&d.join("s.toml"))
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains(want), "{body}: {e}");
+    }
+    // a good one adds its grasps, named after the object
+    let scene = format!(
+        "[robot]\nurdf = \"{PANDA}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n[trajectory]\nwaypoints = [{{ xyz = [0.5, 0.0, 0.3] }}, {{ xyz = [0.5, 0.1, 0.3] }}]\nsamples = 5\n[grasp_synthesis]\nobject = \"cube.obj\"\ncount = 12\n"
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let s = postgrasp::scene::Scene::load(&d.join("s.toml")).unwrap();
+    assert_eq!(s.grasps.len(), 12);
+    assert!(s.grasps.iter().all(|g| g.name.starts_with("cube-a")));
+}
