@@ -601,6 +601,36 @@ fn cli_grasps_write_files_a_scene_reads_and_fail_clearly() {
 }
 
 #[test]
+fn flat_objects_say_they_are_flat_and_inverted_meshes_still_work() {
+    let d = tmp("flat");
+    write_obj(
+        &d.join("flat.obj"),
+        &[
+            [0.0, 0.0, 0.0],
+            [0.05, 0.0, 0.0],
+            [0.05, 0.05, 0.0],
+            [0.0, 0.05, 0.0],
+        ],
+        &[[0, 1, 2], [0, 2, 3]],
+    );
+    let obj = GraspObject::load(&d.join("flat.obj"), 1.0).unwrap();
+    let e = synthesize(&obj, &gripper(), &params(5))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("flat or open"), "{e}");
+    // a box wound inwards (every triangle reversed) is oriented by its volume
+    let size = [0.04, 0.06, 0.10];
+    let (v, f) = box_mesh(size);
+    let inv: Vec<[usize; 3]> = f.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    write_obj(&d.join("inv.obj"), &v, &inv);
+    let obj = GraspObject::load(&d.join("inv.obj"), 1.0).unwrap();
+    let g = gripper();
+    let s = synthesize(&obj, &g, &params(40)).unwrap();
+    assert_eq!(s.grasps.len(), 40);
+    assert_eq!(open_hand_hits_box(&g, &s, size), 0);
+}
+
+#[test]
 fn a_scene_names_its_grasp_synthesis_errors() {
     let d = tmp("scene-errors");
     let (v, f) = box_mesh([0.2, 0.2, 0.2]);

@@ -321,7 +321,14 @@ pub fn synthesize(
     if grasps.is_empty() {
         let s = &stats;
         let placed = s.hand_collides + s.finger_misses + s.contact_outside_cone + s.duplicates;
-        let why = if placed == 0 && s.too_wide > 0 {
+        let why = if placed == 0 && s.no_opposite == s.pairs {
+            format!(
+                "no contact axis of the {} sampled crosses the object to an opposite side within {:.4} m: the object is flat or open (antipodal grasps need a closed surface, or a cloud all round it), or far too wide for the {:.4} m opening",
+                s.pairs,
+                SEARCH_WIDTHS * gripper.max_width,
+                gripper.max_width
+            )
+        } else if placed == 0 && s.too_wide > 0 {
             format!(
                 "the object is too wide for the gripper: the narrowest antipodal pair (both contacts inside the friction cone, mu {}) of {} sampled is {:.4} m wide, the opening {:.4} m less {:.4} m clearance a side",
                 p.friction, s.pairs, s.narrowest, gripper.max_width, p.clearance
