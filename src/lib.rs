@@ -17,5 +17,6 @@ pub mod memory;
 pub mod report;
 pub mod rng;
 pub mod scene;
+pub mod shard;
 pub mod sweep;
 pub mod verdict;

@@ -11,8 +11,24 @@ use super::{MemoryArgs, Sink, count_at_least, make_backend};
 
 #[derive(clap::Args)]
 pub struct SweepArgs {
-    /// Scene file (TOML).
-    scene: PathBuf,
+    /// Scene file (TOML); not with --manifest.
+    #[arg(required_unless_present = "manifest", conflicts_with = "manifest")]
+    scene: Option<PathBuf>,
+    /// Sweep every scene of a manifest (one scene path a line, relative to it), each
+    /// into its own JSON under --out-dir; scenes whose output exists are skipped.
+    #[arg(long, value_name = "FILE", requires = "out_dir")]
+    manifest: Option<PathBuf>,
+    /// With --manifest: only shard I of N (0-based), every N-th scene from the I-th.
+    #[arg(
+        long,
+        value_name = "I/N",
+        requires = "manifest",
+        allow_hyphen_values = true
+    )]
+    shard: Option<postgrasp::shard::Shard>,
+    /// With --manifest: the folder of the per-scene reports (made if missing).
+    #[arg(long, value_name = "DIR", requires = "manifest")]
+    out_dir: Option<PathBuf>,
     /// Cost backend: auto (a hardware GPU adapter if any, never a software one; else
     /// the CPU, with a note), cpu (f32 SIMD), reference (the f64 CPU reference the
     /// others are tested against), gpu (any adapter, software included).
@@ -58,8 +74,14 @@ pub struct SweepArgs {
 }
 
 pub fn run(a: SweepArgs) -> Result<()> {
+    if let Some(m) = &a.manifest {
+        return run_manifest(&a, m);
+    }
+    let Some(scene_path) = a.scene.clone() else {
+        anyhow::bail!("give a scene, or --manifest FILE --out-dir DIR");
+    };
     let t = std::time::Instant::now();
-    let scene = Scene::load(&a.scene)?;
+    let scene = Scene::load(&scene_path)?;
     let parse_s = t.elapsed().as_secs_f64();
     let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
     let opts = SweepOptions {
@@ -127,7 +149,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         if json_sink.is_none() {
             println!(
                 "{}: {} grasps, {} samples, {} body points, {} obstacles; cost by {}",
-                a.scene.display(),
+                scene_path.display(),
                 report.grasps.len(),
                 report.samples,
                 report.body_points,
@@ -136,6 +158,102 @@ pub fn run(a: SweepArgs) -> Result<()> {
             );
         }
         print!("{}", report::table(&report, a.top));
+    }
+    Ok(())
+}
+
+/// `--manifest`: every scene of this shard into its own JSON (the `sweep --json`
+/// document with `"scene"` added), written whole; done scenes are skipped, a failing
+/// one is reported and the rest go on (exit 2 at the end if any failed).
+fn run_manifest(a: &SweepArgs, manifest: &std::path::Path) -> Result<()> {
+    use postgrasp::shard;
+    let all = shard::read_manifest(manifest)?;
+    let mine = match a.shard {
+        Some(s) => shard::select(&all, s),
+        None => all.clone(),
+    };
+    let out_dir = a.out_dir.clone().unwrap_or_else(|| PathBuf::from("."));
+    std::fs::create_dir_all(&out_dir).map_err(|cause| postgrasp::Error::Write {
+        path: out_dir.clone(),
+        cause,
+    })?;
+    let root = manifest.parent().unwrap_or(std::path::Path::new("."));
+    let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
+    let opts = SweepOptions {
+        profile: a.profile,
+        emit_joints: a.emit_joints,
+        emit_targets: a.emit_targets,
+        progress: false,
+        cpu_fallback: a.backend == "auto",
+        max_memory: a.memory.max_memory,
+    };
+    let (mut done, mut skipped, mut failed) = (0usize, 0usize, Vec::new());
+    for scene_path in &mine {
+        let out = out_dir.join(shard::output_name(root, scene_path));
+        if out.is_file() {
+            skipped += 1;
+            continue;
+        }
+        let result = (|| -> Result<serde_json::Value> {
+            let scene = Scene::load(scene_path)?;
+            let mut report = sweep::run(&scene, backend.as_mut(), &opts)?;
+            if a.no_timing {
+                report.timing.clear();
+            }
+            let mut v = serde_json::to_value(&report)?;
+            if let serde_json::Value::Object(m) = &mut v {
+                m.shift_insert(
+                    0,
+                    "scene".into(),
+                    serde_json::json!(scene_path.display().to_string()),
+                );
+            }
+            Ok(v)
+        })();
+        match result {
+            Ok(v) => {
+                report::write_atomic(&out, serde_json::to_string_pretty(&v)?.as_bytes())?;
+                done += 1;
+                if !a.quiet {
+                    eprintln!("{} -> {}", scene_path.display(), out.display());
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {}: {e:#}", scene_path.display());
+                failed.push(scene_path.display().to_string());
+            }
+        }
+    }
+    let shard_text = a
+        .shard
+        .map(|s| format!(" (shard {}/{})", s.index, s.count))
+        .unwrap_or_default();
+    let summary = serde_json::json!({
+        "manifest": manifest.display().to_string(),
+        "scenes": all.len(),
+        "this_shard": mine.len(),
+        "done": done,
+        "skipped": skipped,
+        "failed": failed,
+    });
+    if a.json.is_some() {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{}{shard_text}: {} scenes here of {}: {done} swept, {skipped} already done, {} failed",
+            manifest.display(),
+            mine.len(),
+            all.len(),
+            failed.len()
+        );
+    }
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "{} of {} scenes failed: {}",
+            failed.len(),
+            mine.len(),
+            failed.join(", ")
+        );
     }
     Ok(())
 }
