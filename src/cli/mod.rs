@@ -15,9 +15,6 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
 use postgrasp::cost::CostBackend;
-use postgrasp::cost::cpu::CpuBackend;
-use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
-use postgrasp::cost::simd::SimdBackend;
 use postgrasp::robot::Chain;
 
 #[derive(Parser)]
@@ -98,27 +95,12 @@ fn parse_list(flag: &str, s: &str) -> Result<Vec<f64>> {
 /// back to the CPU with a note. `gpu` takes whatever `--adapter` selects, software
 /// included.
 fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend>> {
-    let gpu = |hardware_only: bool| {
-        GpuBackend::new(&GpuOptions {
-            adapter: adapter.map(str::to_string),
-            hardware_only,
-            ..Default::default()
-        })
-    };
-    match name {
-        "cpu" => Ok(Box::new(SimdBackend::new())),
-        "reference" => Ok(Box::new(CpuBackend::new())),
-        "gpu" => Ok(Box::new(gpu(false)?)),
-        // an explicit --adapter is a request for that adapter, software or not
-        "auto" => match gpu(adapter.is_none()) {
-            Ok(g) => Ok(Box::new(g)),
-            Err(e) => {
-                eprintln!("note: {e}; using the CPU backend");
-                Ok(Box::new(SimdBackend::new()))
-            }
-        },
-        other => bail!("--backend: '{other}' is not one of auto, cpu, reference, gpu"),
+    let (b, note) = postgrasp::cost::backend_named(name, adapter)
+        .map_err(|e| anyhow::anyhow!("--backend: {e}"))?;
+    if let Some(n) = note {
+        eprintln!("note: {n}");
     }
+    Ok(b)
 }
 
 /// Where `--json`/`--csv` output goes: `-` is stdout.

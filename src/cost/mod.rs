@@ -91,3 +91,36 @@ pub trait CostBackend {
     }
 }
 pub mod gpu;
+
+/// The backend called `name`: `cpu` (f32 SIMD), `reference` (f64), `gpu` (the adapter
+/// `adapter` selects, software included), `auto` (a hardware GPU adapter, never a
+/// software one, else the CPU: then the second value says why). Errors name the
+/// choices.
+pub fn backend_named(
+    name: &str,
+    adapter: Option<&str>,
+) -> crate::Result<(Box<dyn CostBackend>, Option<String>)> {
+    let gpu = |hardware_only: bool| {
+        gpu::GpuBackend::new(&gpu::GpuOptions {
+            adapter: adapter.map(str::to_string),
+            hardware_only,
+            ..Default::default()
+        })
+    };
+    match name {
+        "cpu" => Ok((Box::new(simd::SimdBackend::new()), None)),
+        "reference" => Ok((Box::new(cpu::CpuBackend::new()), None)),
+        "gpu" => Ok((Box::new(gpu(false)?), None)),
+        // an explicit adapter is a request for that adapter, software or not
+        "auto" => match gpu(adapter.is_none()) {
+            Ok(g) => Ok((Box::new(g), None)),
+            Err(e) => Ok((
+                Box::new(simd::SimdBackend::new()),
+                Some(format!("{e}; using the CPU backend")),
+            )),
+        },
+        other => Err(crate::Error::Invalid(format!(
+            "'{other}' is not one of auto, cpu, reference, gpu"
+        ))),
+    }
+}

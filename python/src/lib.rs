@@ -1,0 +1,139 @@
+//! The Python module `postgrasp._postgrasp`: a thin layer over the library. Paths and
+//! NumPy arrays in; JSON documents (parsed on the Python side) and arrays out; the
+//! GIL released while Rust works; every library error a `ValueError` with its message.
+
+use std::path::PathBuf;
+
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// `sweep --json` of a scene file, as a JSON string.
+#[pyfunction]
+#[pyo3(signature = (scene, backend = "cpu", emit_joints = false, profile = false, no_timing = false))]
+fn sweep_json(
+    py: Python<'_>,
+    scene: PathBuf,
+    backend: &str,
+    emit_joints: bool,
+    profile: bool,
+    no_timing: bool,
+) -> PyResult<String> {
+    let backend = backend.to_string();
+    py.detach(move || -> Result<String, String> {
+        let s = postgrasp::scene::Scene::load(&scene).map_err(|e| e.to_string())?;
+        let (mut b, _note) =
+            postgrasp::cost::backend_named(&backend, None).map_err(|e| e.to_string())?;
+        let opts = postgrasp::sweep::SweepOptions {
+            emit_joints,
+            profile,
+            cpu_fallback: backend == "auto",
+            ..Default::default()
+        };
+        let mut r = postgrasp::sweep::run(&s, b.as_mut(), &opts).map_err(|e| e.to_string())?;
+        if no_timing {
+            r.timing.clear();
+        }
+        serde_json::to_string(&r).map_err(|e| e.to_string())
+    })
+    .map_err(value_error)
+}
+
+/// Antipodal grasps of an object file: `(poses (N, 4, 4) object_from_tcp, width (N,),
+/// quality (N,), contacts (N, 2, 3), the `postgrasp grasps --json` document)`.
+#[pyfunction]
+#[pyo3(signature = (object, count = 100, friction = 0.4, seed = 1, roll_steps = 8, scale = 1.0, robot = None, tcp = "panda_hand_tcp", hand = None))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn grasps<'py>(
+    py: Python<'py>,
+    object: PathBuf,
+    count: usize,
+    friction: f64,
+    seed: u64,
+    roll_steps: usize,
+    scale: f64,
+    robot: Option<PathBuf>,
+    tcp: &str,
+    hand: Option<String>,
+) -> PyResult<(
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    String,
+)> {
+    let tcp = tcp.to_string();
+    let urdf = robot.unwrap_or_else(|| {
+        PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../assets/robots/panda/panda.urdf"
+        ))
+    });
+    let (poses, width, quality, contacts, doc) = py
+        .detach(move || -> Result<_, String> {
+            use postgrasp::grasp::{AntipodalParams, GraspObject, Gripper, synthesize};
+            let (_, g) = Gripper::load(&urdf, &tcp, hand.as_deref()).map_err(|e| e.to_string())?;
+            let o = GraspObject::load(&object, scale).map_err(|e| e.to_string())?;
+            let p = AntipodalParams {
+                count,
+                friction,
+                seed,
+                roll_steps,
+                ..Default::default()
+            };
+            let s = synthesize(&o, &g, &p).map_err(|e| format!("{}: {e}", object.display()))?;
+            let mut poses = Vec::with_capacity(s.grasps.len() * 16);
+            let mut contacts = Vec::with_capacity(s.grasps.len() * 6);
+            for x in &s.grasps {
+                let m = postgrasp::robot::pose_to_matrix(&x.object_from_tcp);
+                poses.extend(m.iter().flatten());
+                for c in &x.contacts {
+                    contacts.extend([c.x, c.y, c.z]);
+                }
+            }
+            let width: Vec<f64> = s.grasps.iter().map(|x| x.width).collect();
+            let quality: Vec<f64> = s.grasps.iter().map(|x| x.quality).collect();
+            let doc = postgrasp::report::grasps::json(
+                &object.display().to_string(),
+                &o.describe(),
+                &g,
+                &p,
+                &s,
+            );
+            Ok((poses, width, quality, contacts, doc.to_string()))
+        })
+        .map_err(value_error)?;
+    let n = width.len();
+    Ok((
+        PyArray1::from_vec(py, poses).reshape([n, 4, 4])?,
+        PyArray1::from_vec(py, width),
+        PyArray1::from_vec(py, quality),
+        PyArray1::from_vec(py, contacts).reshape([n, 2, 3])?,
+        doc,
+    ))
+}
+
+/// The tip pose `(4, 4)` of `q` for the chain `base` -> `tip` of a URDF (base frame).
+#[pyfunction]
+fn fk<'py>(
+    py: Python<'py>,
+    urdf: PathBuf,
+    base: &str,
+    tip: &str,
+    q: Vec<f64>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let chain = postgrasp::robot::Chain::from_urdf_file(&urdf, base, tip).map_err(value_error)?;
+    chain.check_q(&q).map_err(value_error)?;
+    let m = postgrasp::robot::pose_to_matrix(&chain.tip_pose(&q));
+    PyArray1::from_vec(py, m.iter().flatten().copied().collect()).reshape([4, 4])
+}
+
+#[pymodule(name = "_postgrasp")]
+mod module {
+    #[pymodule_export]
+    use super::{fk, grasps, sweep_json};
+}

@@ -1,0 +1,78 @@
+"""The Python package against the CLI: the same documents, errors as ValueError,
+sweeps from several threads at once."""
+import json
+import pathlib
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import postgrasp as pg
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CLI = ROOT / "target" / "release" / "postgrasp"
+SCENES = sorted((ROOT / "assets" / "scenes").glob("*.toml"))
+PANDA = ROOT / "assets" / "robots" / "panda" / "panda.urdf"
+
+
+def cli_json(*args):
+    out = subprocess.run([str(CLI), *map(str, args)], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.parametrize("scene", SCENES, ids=lambda p: p.name)
+def test_sweep_equals_the_cli_json(scene):
+    want = cli_json("sweep", scene, "--backend", "cpu", "--no-timing", "--json", "-")
+    got = pg.sweep(scene, backend="cpu", no_timing=True)
+    assert got == want
+
+
+def test_a_changed_document_is_told_apart():
+    # the rejecting case of the comparison above
+    scene = ROOT / "assets" / "scenes" / "pick_place.toml"
+    got = pg.sweep(scene, no_timing=True)
+    got["grasps"][0]["cost"] += 1e-9
+    assert got != cli_json("sweep", scene, "--no-timing", "--backend", "cpu", "--json", "-")
+
+
+def test_errors_are_value_errors_with_the_message(tmp_path):
+    with pytest.raises(ValueError, match="cannot read"):
+        pg.sweep(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot]\nurdf = 3\n")
+    with pytest.raises(ValueError, match="bad.toml"):
+        pg.sweep(bad)
+    with pytest.raises(ValueError, match="not one of"):
+        pg.sweep(ROOT / "assets" / "scenes" / "pick_place.toml", backend="quantum")
+    with pytest.raises(ValueError, match="friction"):
+        pg.grasps(ROOT / "assets" / "objects" / "can.obj", friction=-1.0)
+    with pytest.raises(ValueError, match="panda_link0"):
+        pg.fk(PANDA, "panda_link0", "panda_hand_tcp", [0.0, 1.0])
+
+
+def test_sweeps_from_several_threads_agree():
+    scene = ROOT / "assets" / "scenes" / "peg_push.toml"
+    one = pg.sweep(scene, no_timing=True)
+    with ThreadPoolExecutor(4) as ex:
+        many = list(ex.map(lambda _: pg.sweep(scene, no_timing=True), range(4)))
+    assert all(m == one for m in many)
+
+
+def test_grasps_as_arrays_equal_the_cli_document(tmp_path):
+    can = ROOT / "assets" / "objects" / "can.obj"
+    g = pg.grasps(can, count=30, seed=3)
+    assert g.poses.shape == (30, 4, 4) and g.width.shape == (30,) and g.contacts.shape == (30, 2, 3)
+    assert np.allclose(g.poses[:, 3], [0, 0, 0, 1])
+    want = cli_json("grasps", can, "--count", "30", "--seed", "3", "--json", "-")
+    assert [x["name"] for x in g.document["grasps"]] == [x["name"] for x in want["grasps"]]
+    for row, x in zip(g.poses, want["grasps"]):
+        assert np.allclose(row[:3, 3], x["xyz"], atol=0, rtol=0)
+    assert np.array_equal(g.width, [x["width"] for x in want["grasps"]])
+
+
+def test_fk_equals_the_cli():
+    q = [0.1, -0.5, 0.2, -2.0, 0.3, 1.8, 0.7]
+    want = cli_json("fk", "--urdf", PANDA, "--base", "panda_link0", "--tip", "panda_hand_tcp",
+                    "--q", ",".join(map(str, q)), "--json")
+    assert np.array_equal(pg.fk(PANDA, "panda_link0", "panda_hand_tcp", q), np.array(want["matrix"]))

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Every test: the Rust tests, then the Python package built from ./python and its
+# tests against the CLI. What the README's test command and .ci/run run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo test --release
+python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy
+python3 -m pip install -q --no-build-isolation ./python
+python3 -m pytest -q python/tests
