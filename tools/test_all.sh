@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release
-python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy
+python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61"
 python3 -m pip install -q --no-build-isolation ./python
-python3 -m pytest -q python/tests
+# the Ray tests run (not skip) here: a missing Ray fails them
+POSTGRASP_REQUIRE_RAY=1 python3 -m pytest -q python/tests
