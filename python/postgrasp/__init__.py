@@ -16,7 +16,8 @@ import numpy as np
 
 from . import _postgrasp
 
-__all__ = ["sweep", "grasps", "fk", "Grasps"]
+__all__ = ["sweep", "grasps", "fk", "Grasps", "Robot", "box", "planes", "mesh", "score", "Result",
+           "wxyz_to_xyzw"]
 
 
 def sweep(scene, backend="cpu", emit_joints=False, profile=False, no_timing=False):
@@ -51,3 +52,176 @@ def grasps(object, count=100, friction=0.4, seed=1, roll_steps=8, scale=1.0, rob
 def fk(urdf, base, tip, q):
     """The tip pose (4, 4) of joint vector `q` (rad or m) in the base frame."""
     return _postgrasp.fk(str(urdf), base, tip, [float(v) for v in np.asarray(q, dtype=float).ravel()])
+
+
+# ---------------------------------------------------------------------------
+# The array API: robot, trajectory (K, 4, 4), grasps (N, 4, 4), obstacles. It writes
+# the scene the library reads (TOML and CSV in a temporary folder) and runs the same
+# sweep, so every check and message is the library's.
+
+import math
+import os
+import tempfile
+
+
+def _poses(name, a, n=None):
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 2 and a.shape == (4, 4):
+        a = a[None]
+    if a.ndim != 3 or a.shape[1:] != (4, 4):
+        raise ValueError(f"{name}: expected (N, 4, 4) poses, got shape {a.shape}")
+    if n is not None and len(a) < n:
+        raise ValueError(f"{name}: need at least {n}, got {len(a)}")
+    if not np.all(np.isfinite(a)):
+        bad = int(np.argwhere(~np.isfinite(a))[0][0])
+        raise ValueError(f"{name}[{bad}] is not finite")
+    return a
+
+
+def _quat_xyzw(R):
+    """The unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method), as
+    Python floats."""
+    return [float(v) for v in _quat_of(np.asarray(R, dtype=float))]
+
+
+def _quat_of(R):
+    t = np.trace(R)
+    if t > 0:
+        s = math.sqrt(t + 1.0) * 2
+        return [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
+    i = int(np.argmax(np.diag(R)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = math.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k]) * 2
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[i] = 0.25 * s
+    q[j] = (R[j, i] + R[i, j]) / s
+    q[k] = (R[k, i] + R[i, k]) / s
+    q[3] = (R[k, j] - R[j, k]) / s
+    return q
+
+
+def wxyz_to_xyzw(q):
+    """A quaternion (or (N, 4) quaternions) in cuRobo's w, x, y, z order as x, y, z, w."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def _row(T):
+    return [float(v) for v in [*T[:3, 3], *_quat_xyzw(T[:3, :3])]]
+
+
+def _pose_toml(T):
+    x, y, z, qx, qy, qz, qw = _row(np.asarray(T, dtype=float))
+    return f"{{ xyz = [{x!r}, {y!r}, {z!r}], quat = [{qx!r}, {qy!r}, {qz!r}, {qw!r}] }}"
+
+
+class Robot:
+    """A robot: its URDF, the chain base -> tip (the TCP), and `world_from_base` (4, 4)."""
+
+    def __init__(self, urdf, base, tip, world_from_base=None):
+        self.urdf = os.path.abspath(str(urdf))
+        self.base, self.tip = base, tip
+        self.world_from_base = _poses("world_from_base", np.eye(4) if world_from_base is None else world_from_base)[0]
+
+
+def box(centre, size, rpy=(0.0, 0.0, 0.0), name=None):
+    """A box obstacle: centre (m, world), full size (m), roll-pitch-yaw (rad)."""
+    return {"kind": "box", "centre": [float(v) for v in centre], "size": [float(v) for v in size],
+            "rpy": [float(v) for v in rpy], "name": name}
+
+
+def planes(P, name=None):
+    """An obstacle as (M, 4) planes [nx, ny, nz, o], inside n . x <= o (world frame)."""
+    P = np.asarray(P, dtype=float)
+    if P.ndim != 2 or P.shape[1] != 4:
+        raise ValueError(f"planes: expected (M, 4), got shape {P.shape}")
+    return {"kind": "planes", "planes": P.tolist(), "name": name}
+
+
+def mesh(path, pose=None, name=None, scale=1.0):
+    """A mesh obstacle (OBJ, STL, PLY), decomposed into convex pieces; `pose` (4, 4)
+    world_from_mesh."""
+    return {"kind": "mesh", "file": os.path.abspath(str(path)),
+            "pose": None if pose is None else _poses("mesh pose", pose)[0], "scale": float(scale), "name": name}
+
+
+@dataclass
+class Result:
+    """Per grasp (N,): `cost` (inf where infeasible), `feasible`, `collision_free`
+    (False where infeasible), `min_clearance` (m, nan where none), `reasons` (None or
+    why infeasible); `best` (0-based, None if none), `ranking` (0-based, best first),
+    `joints` (N, K, dof), nan where infeasible, when asked; `report` the whole document."""
+
+    cost: np.ndarray
+    feasible: np.ndarray
+    collision_free: np.ndarray
+    min_clearance: np.ndarray
+    reasons: list
+    best: object
+    ranking: list
+    joints: object
+    report: dict
+
+
+def score(robot, trajectory, grasps, obstacles=(), delta=0.01, backend="auto", emit_joints=False,
+          branches=None):
+    """Score grasps (N, 4, 4) object_from_tcp along a trajectory (K, 4, 4)
+    world_from_object among obstacles (`box`, `planes`, `mesh`), as `postgrasp sweep`
+    does. float32 is accepted and widened."""
+    T = _poses("trajectory", trajectory, 2)
+    G = _poses("grasps", grasps, 1)
+    if not (isinstance(delta, (int, float)) and math.isfinite(delta) and delta > 0):
+        raise ValueError(f"delta {delta!r} must be a finite number > 0")
+    with tempfile.TemporaryDirectory(prefix="postgrasp-") as d:
+        with open(os.path.join(d, "trajectory.csv"), "w") as f:
+            f.write("x,y,z,qx,qy,qz,qw\n")
+            for t in T:
+                f.write(",".join(repr(v) for v in _row(t)) + "\n")
+        with open(os.path.join(d, "grasps.csv"), "w") as f:
+            f.write("name,x,y,z,qx,qy,qz,qw\n")
+            for i, g in enumerate(G):
+                f.write(f"g{i + 1}," + ",".join(repr(v) for v in _row(g)) + "\n")
+        lines = ['grasp_files = ["grasps.csv"]', "", "[robot]", f"urdf = {json.dumps(robot.urdf)}",
+                 f"base = {json.dumps(robot.base)}", f"tip = {json.dumps(robot.tip)}",
+                 f"base_pose = {_pose_toml(robot.world_from_base)}", "", "[trajectory]",
+                 'csv = "trajectory.csv"', "", "[cost]", f"delta = {float(delta)!r}", ""]
+        if branches is not None:
+            lines += ["[ik]", f"branches = {int(branches)}", ""]
+        for i, o in enumerate(obstacles):
+            if not isinstance(o, dict) or "kind" not in o:
+                raise ValueError(f"obstacles[{i}]: make it with pg.box, pg.planes or pg.mesh")
+            name = o.get("name") or f"obstacle-{i + 1}"
+            lines += ["[[obstacles]]", f"name = {json.dumps(name)}"]
+            if o["kind"] == "box":
+                lines.append(f"box = {{ centre = {o['centre']!r}, size = {o['size']!r}, rpy = {o['rpy']!r} }}")
+            elif o["kind"] == "planes":
+                lines.append(f"planes = {json.dumps(o['planes'])}")
+            else:
+                pose = "" if o["pose"] is None else f", pose = {_pose_toml(o['pose'])}"
+                lines.append(f"mesh = {{ file = {json.dumps(o['file'])}, scale = {o['scale']!r}{pose} }}")
+            lines.append("")
+        path = os.path.join(d, "scene.toml")
+        with open(path, "w") as f:
+            f.write("\n".join(lines))
+        r = sweep(path, backend=backend, emit_joints=emit_joints, no_timing=False)
+    n = len(G)
+    gs = sorted(r["grasps"], key=lambda g: g["index"])
+    cost = np.array([g["cost"] if g["feasible"] and g["cost"] is not None else np.inf for g in gs])
+    joints = None
+    if emit_joints:
+        dof = next((len(g["joints"][0]) for g in gs if g.get("joints")), 0)
+        joints = np.full((n, r["samples"], dof), np.nan)
+        for i, g in enumerate(gs):
+            if g.get("joints"):
+                joints[i] = np.asarray(g["joints"])
+    return Result(
+        cost=cost,
+        feasible=np.array([bool(g["feasible"]) for g in gs]),
+        collision_free=np.array([bool(g["collision_free"]) for g in gs]),
+        min_clearance=np.array([np.nan if g["min_clearance"] is None else g["min_clearance"] for g in gs]),
+        reasons=[g["infeasible_reason"] for g in gs],
+        best=None if r["best"] is None else r["best"] - 1,
+        ranking=[i - 1 for i in r["ranking"]],
+        joints=joints,
+        report=r,
+    )

@@ -1,0 +1,98 @@
+"""The array API (`pg.Robot`, `pg.score`) against the TOML path on the same scene,
+shapes checked at the boundary, float32 widened, cuRobo's quaternion order."""
+import math
+import pathlib
+
+import numpy as np
+import pytest
+
+import postgrasp as pg
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PANDA = ROOT / "assets" / "robots" / "panda" / "panda.urdf"
+
+
+def quat_matrix(q):
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def pose(xyz, q):
+    T = np.eye(4)
+    T[:3, :3] = quat_matrix(q)
+    T[:3, 3] = xyz
+    return T
+
+
+# the object carried 0.2 m along y at 0.45 m; five grasps from the top and the side
+TRAJ = [pose([0.45, -0.1 + 0.2 * k / 19, 0.45], [0, 0, 0, 1]) for k in range(20)]
+C, S = math.cos(math.pi / 4), math.sin(math.pi / 4)
+GRASPS = [
+    pose([0, 0, 0.05], [1, 0, 0, 0]),
+    pose([0, 0, 0.05], [C, S, 0, 0]),
+    pose([0, 0, 0.0], [0, S, 0, C]),
+    pose([0, 0, 0.0], [S, 0, 0, C]),
+    pose([0, 0, 0.03], [0.9, 0.1, 0.3, 0.2]),
+]
+WALL = dict(centre=[0.35, 0.0, 0.35], size=[0.04, 0.3, 0.3])
+
+
+def toml_scene(tmp_path):
+    def row(T):
+        q = pg._quat_xyzw(T[:3, :3])
+        return f"{{ xyz = {T[:3, 3].tolist()!r}, quat = {q!r} }}"
+
+    lines = ["[robot]", f"urdf = \"{PANDA}\"", "base = \"panda_link0\"", "tip = \"panda_hand_tcp\"", "",
+             "[trajectory]", "poses = [" + ", ".join(row(T) for T in TRAJ) + "]", ""]
+    for i, g in enumerate(GRASPS):
+        lines += ["[[grasps]]", f"name = \"g{i + 1}\"", f"pose = {row(g)}", ""]
+    lines += ["[[obstacles]]", "name = \"wall\"", f"box = {{ centre = {WALL['centre']!r}, size = {WALL['size']!r} }}", ""]
+    p = tmp_path / "scene.toml"
+    p.write_text("\n".join(lines))
+    return p
+
+
+def test_score_equals_the_toml_path(tmp_path):
+    robot = pg.Robot(PANDA, "panda_link0", "panda_hand_tcp")
+    res = pg.score(robot, np.array(TRAJ), np.array(GRASPS), [pg.box(**WALL, name="wall")],
+                   backend="cpu", emit_joints=True)
+    want = pg.sweep(toml_scene(tmp_path), backend="cpu")
+    assert res.cost.shape == (5,) and res.feasible.shape == (5,)
+    for i, g in enumerate(want["grasps"]):
+        assert res.feasible[i] == g["feasible"]
+        if g["feasible"]:
+            assert res.cost[i] == pytest.approx(g["cost"], rel=1e-9)
+            assert res.collision_free[i] == g["collision_free"]
+        else:
+            assert math.isinf(res.cost[i]) and res.reasons[i]
+    assert res.best == want["best"] - 1
+    assert res.joints.shape == (5, 20, 7)
+    # a moved wall gives other costs: the comparison can fail
+    moved = pg.score(robot, np.array(TRAJ), np.array(GRASPS),
+                     [pg.box([0.30, 0.0, 0.35], WALL["size"])], backend="cpu")
+    assert not np.allclose(moved.cost[res.feasible], res.cost[res.feasible])
+
+
+def test_float32_is_widened_and_bad_shapes_are_named():
+    robot = pg.Robot(PANDA, "panda_link0", "panda_hand_tcp")
+    a = pg.score(robot, np.array(TRAJ, dtype=np.float32), np.array(GRASPS, dtype=np.float32), backend="cpu")
+    assert a.cost.shape == (5,)
+    with pytest.raises(ValueError, match=r"grasps: expected \(N, 4, 4\)"):
+        pg.score(robot, np.array(TRAJ), np.zeros((5, 3, 3)))
+    with pytest.raises(ValueError, match="trajectory: need at least 2"):
+        pg.score(robot, np.array(TRAJ[:1]), np.array(GRASPS))
+    bad = np.array(GRASPS)
+    bad[2, 0, 3] = np.nan
+    with pytest.raises(ValueError, match=r"grasps\[2\] is not finite"):
+        pg.score(robot, np.array(TRAJ), bad)
+    with pytest.raises(ValueError, match="delta"):
+        pg.score(robot, np.array(TRAJ), np.array(GRASPS), delta=0.0)
+    with pytest.raises(ValueError, match="no_such_link"):
+        pg.score(pg.Robot(PANDA, "panda_link0", "no_such_link"), np.array(TRAJ), np.array(GRASPS))
+
+
+def test_curobo_quaternions():
+    assert np.allclose(pg.wxyz_to_xyzw([1.0, 0.0, 0.0, 0.0]), [0, 0, 0, 1])
+    assert np.allclose(pg.wxyz_to_xyzw([[0.5, 0.1, 0.2, 0.3]]), [[0.1, 0.2, 0.3, 0.5]])
