@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _postgrasp
 
-__all__ = ["sweep", "grasps", "fk", "Grasps", "Robot", "box", "planes", "mesh", "score", "Result",
+__all__ = ["sweep", "grasps", "fk", "Grasps", "Live", "Robot", "box", "planes", "mesh", "score", "Result",
            "wxyz_to_xyzw"]
 
 
@@ -25,6 +25,25 @@ def sweep(scene, backend="cpu", emit_joints=False, profile=False, no_timing=Fals
     document as Python objects (dicts, lists, floats). `backend`: cpu, reference, gpu,
     auto. The GIL is released while it runs."""
     return json.loads(_postgrasp.sweep_json(str(scene), backend, emit_joints, profile, no_timing))
+
+
+class Live:
+    """Live re-scoring of a scene file: IK once, then `score(obstacles, t)` per frame
+    with only the obstacles changed. `obstacles`: {name: {"xyz": [...], "quat": [x, y,
+    z, w]} or {"rpy": [...]} or {"planes": [[nx, ny, nz, o], ...]}}. Returns `(costs
+    (N,) nan where infeasible, best (0-based or None), the frame document)`. One thread
+    at a time."""
+
+    def __init__(self, scene, backend="cpu"):
+        self._live = _postgrasp.Live(str(scene), backend)
+        self.names = self._live.names()
+        self._t = 0.0
+
+    def score(self, obstacles, t=None):
+        self._t = self._t + 1.0 if t is None else float(t)
+        r = json.loads(self._live.score_json(json.dumps({"t": self._t, "obstacles": obstacles})))
+        costs = np.array([np.nan if c is None else c for c in r["costs"]])
+        return costs, (None if r["best"] is None else r["best"] - 1), r
 
 
 @dataclass

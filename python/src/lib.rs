@@ -132,8 +132,62 @@ fn fk<'py>(
     PyArray1::from_vec(py, m.iter().flatten().copied().collect()).reshape([4, 4])
 }
 
+/// Live re-scoring of a scene: IK once, the batch resident in the backend, then per
+/// frame only the obstacles change (the `live --stdin` frame format).
+#[pyclass(unsendable)]
+struct Live {
+    // `live` borrows `scene`: it is declared first so it is dropped first, and the
+    // scene is boxed so its address never changes
+    live: postgrasp::live::Live<'static>,
+    backend: Box<dyn postgrasp::cost::CostBackend>,
+    last_t: Option<f64>,
+    scene: Box<postgrasp::scene::Scene>,
+}
+
+#[pymethods]
+impl Live {
+    #[new]
+    #[pyo3(signature = (scene, backend = "cpu"))]
+    fn new(scene: PathBuf, backend: &str) -> PyResult<Self> {
+        let scene = Box::new(postgrasp::scene::Scene::load(&scene).map_err(value_error)?);
+        let (mut b, _) = postgrasp::cost::backend_named(backend, None).map_err(value_error)?;
+        // SAFETY: the scene lives on the heap for as long as `self`, is never moved or
+        // mutated, and `live` (which holds the reference) is dropped before it
+        let scene_ref: &'static postgrasp::scene::Scene =
+            unsafe { &*(scene.as_ref() as *const postgrasp::scene::Scene) };
+        let opts = postgrasp::sweep::SweepOptions::default();
+        let live = postgrasp::live::Live::new(scene_ref, b.as_mut(), &opts).map_err(value_error)?;
+        Ok(Live {
+            live,
+            backend: b,
+            last_t: None,
+            scene,
+        })
+    }
+
+    /// Score one frame, a JSON object as `live --stdin` reads it: `{"t": 0.1,
+    /// "obstacles": {"box": {"xyz": [...], "quat": [...]}}}`. Returns the frame's
+    /// result as JSON (`t`, `best` from 1, `best_name`, `costs`, `collision_free`,
+    /// `latency_s`).
+    fn score_json(&mut self, frame: &str) -> PyResult<String> {
+        let f = postgrasp::live::parse_json_frame(&self.scene, frame, self.last_t)
+            .map_err(value_error)?;
+        let r = self
+            .live
+            .frame(self.backend.as_mut(), &f)
+            .map_err(value_error)?;
+        self.last_t = Some(f.t);
+        serde_json::to_string(&r).map_err(value_error)
+    }
+
+    /// Grasp names, in scene order.
+    fn names(&self) -> Vec<String> {
+        self.scene.grasps.iter().map(|g| g.name.clone()).collect()
+    }
+}
+
 #[pymodule(name = "_postgrasp")]
 mod module {
     #[pymodule_export]
-    use super::{fk, grasps, sweep_json};
+    use super::{Live, fk, grasps, sweep_json};
 }

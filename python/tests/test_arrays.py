@@ -96,3 +96,19 @@ def test_float32_is_widened_and_bad_shapes_are_named():
 def test_curobo_quaternions():
     assert np.allclose(pg.wxyz_to_xyzw([1.0, 0.0, 0.0, 0.0]), [0, 0, 0, 1])
     assert np.allclose(pg.wxyz_to_xyzw([[0.5, 0.1, 0.2, 0.3]]), [[0.1, 0.2, 0.3, 0.5]])
+
+
+def test_live_equals_fresh_sweeps_of_the_moved_scene(tmp_path):
+    scene = ROOT / "assets" / "scenes" / "fig7_live.toml"
+    live = pg.Live(scene, backend="cpu")
+    first = pg.sweep(scene, backend="cpu")
+    costs, best, _ = live.score({}, t=0.0)
+    want = np.array([g["cost"] if g["feasible"] else np.nan for g in first["grasps"]])
+    assert np.allclose(costs, want, rtol=1e-12, equal_nan=True)
+    assert best == first["best"] - 1
+    # the tracked box moved onto the object's path: the scores change
+    moved, _, doc = live.score({"box": {"xyz": [0.45, 0.1, 0.6], "quat": [0, 0, 0, 1]}}, t=1.0)
+    assert doc["t"] == 1.0
+    assert not np.allclose(moved, costs, equal_nan=True)
+    with pytest.raises(ValueError, match="no obstacle named"):
+        live.score({"no-such": {"xyz": [0, 0, 0]}}, t=2.0)
