@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _postgrasp
 
-__all__ = ["sweep", "grasps", "fk", "Grasps", "Live", "Robot", "box", "planes", "mesh", "score", "Result",
+__all__ = ["sweep", "grasps", "fk", "ik", "Grasps", "Live", "Robot", "box", "planes", "mesh", "score", "Result",
            "wxyz_to_xyzw"]
 
 
@@ -71,6 +71,18 @@ def grasps(object, count=100, friction=0.4, seed=1, roll_steps=8, scale=1.0, rob
 def fk(urdf, base, tip, q):
     """The tip pose (4, 4) of joint vector `q` (rad or m) in the base frame."""
     return _postgrasp.fk(str(urdf), base, tip, [float(v) for v in np.asarray(q, dtype=float).ravel()])
+
+
+def ik(urdf, base, tip, pose, seed=None, mode="full", tolerance=1e-6, restarts=200, rng_seed=1):
+    """Solve one tip pose, (4, 4) base_from_tip, as `postgrasp ik`: the document
+    {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"},
+    with `q` an array. `mode`: full, position, planar."""
+    T = _poses("pose", pose)[0]
+    s = None if seed is None else [float(v) for v in np.asarray(seed, dtype=float).ravel()]
+    r = json.loads(_postgrasp.ik_json(str(urdf), base, tip, _row(T), s, mode, float(tolerance),
+                                      int(restarts), int(rng_seed)))
+    r["q"] = np.asarray(r["q"])
+    return r
 
 
 # ---------------------------------------------------------------------------

@@ -132,6 +132,74 @@ fn fk<'py>(
     PyArray1::from_vec(py, m.iter().flatten().copied().collect()).reshape([4, 4])
 }
 
+/// One IK solve of a tip pose `x, y, z, qx, qy, qz, qw` (base frame) for the chain
+/// `base` -> `tip`: the `postgrasp ik --json` document as a JSON string.
+#[pyfunction]
+#[pyo3(signature = (urdf, base, tip, pose, seed = None, mode = "full", tolerance = 1e-6, restarts = 200, rng_seed = 1))]
+#[allow(clippy::too_many_arguments)]
+fn ik_json(
+    py: Python<'_>,
+    urdf: PathBuf,
+    base: &str,
+    tip: &str,
+    pose: Vec<f64>,
+    seed: Option<Vec<f64>>,
+    mode: &str,
+    tolerance: f64,
+    restarts: usize,
+    rng_seed: u64,
+) -> PyResult<String> {
+    use postgrasp::ik::{IkMode, IkParams};
+    let chain = postgrasp::robot::Chain::from_urdf_file(&urdf, base, tip).map_err(value_error)?;
+    if pose.len() != 7 {
+        return Err(value_error(format!(
+            "pose: expected x, y, z, qx, qy, qz, qw, got {} numbers",
+            pose.len()
+        )));
+    }
+    postgrasp::robot::check_coordinates(&[pose[0], pose[1], pose[2]])
+        .map_err(|m| value_error(format!("pose: {m}")))?;
+    let rot = postgrasp::robot::quat_rotation([pose[3], pose[4], pose[5], pose[6]])
+        .ok_or_else(|| value_error("pose: the quaternion has zero length"))?;
+    let target = postgrasp::robot::Pose::from_parts(
+        nalgebra::Translation3::new(pose[0], pose[1], pose[2]),
+        rot,
+    );
+    let seed = seed.unwrap_or_else(|| chain.mid_configuration());
+    chain
+        .check_q(&seed)
+        .map_err(|e| value_error(format!("seed: {e}")))?;
+    let mode = match mode {
+        "full" => IkMode::Full,
+        "position" => IkMode::Position,
+        "planar" => IkMode::Planar,
+        m => {
+            return Err(value_error(format!(
+                "mode '{m}' is not one of full, position, planar"
+            )));
+        }
+    };
+    let p = IkParams {
+        mode,
+        tol_position: tolerance,
+        tol_rotation: tolerance,
+        max_restarts: restarts,
+        seed: rng_seed,
+        ..IkParams::default()
+    };
+    p.validate().map_err(value_error)?;
+    let r = py.detach(|| postgrasp::ik::solve_pose(&chain, &p, &target, &seed));
+    Ok(serde_json::json!({
+        "converged": r.converged,
+        "q": r.q,
+        "position_error": r.position_error,
+        "rotation_error": r.rotation_error,
+        "iterations": r.iterations,
+        "restarts": r.restarts,
+    })
+    .to_string())
+}
+
 /// Live re-scoring of a scene: IK once, the batch resident in the backend, then per
 /// frame only the obstacles change (the `live --stdin` frame format).
 #[pyclass(unsendable)]
@@ -189,5 +257,5 @@ impl Live {
 #[pymodule(name = "_postgrasp")]
 mod module {
     #[pymodule_export]
-    use super::{Live, fk, grasps, sweep_json};
+    use super::{Live, fk, grasps, ik_json, sweep_json};
 }

@@ -76,3 +76,22 @@ def test_fk_equals_the_cli():
     want = cli_json("fk", "--urdf", PANDA, "--base", "panda_link0", "--tip", "panda_hand_tcp",
                     "--q", ",".join(map(str, q)), "--json")
     assert np.array_equal(pg.fk(PANDA, "panda_link0", "panda_hand_tcp", q), np.array(want["matrix"]))
+
+
+def test_ik_equals_the_cli():
+    q = [0.1, -0.5, 0.2, -2.0, 0.3, 1.8, 0.7]
+    T = pg.fk(PANDA, "panda_link0", "panda_hand_tcp", q)
+    r = pg.ik(PANDA, "panda_link0", "panda_hand_tcp", T)
+    assert r["converged"] and r["position_error"] < 1e-6
+    # the CLI solves the same pose, given as x, y, z, qx, qy, qz, qw
+    row = pg._row(T)
+    want = cli_json("ik", "--urdf", PANDA, "--base", "panda_link0", "--tip", "panda_hand_tcp",
+                    "--pose", ",".join(repr(v) for v in row), "--json")
+    assert np.array_equal(r["q"], np.array(want["q"]))
+    assert r["iterations"] == want["iterations"]
+    # the solution reaches the pose
+    assert np.allclose(pg.fk(PANDA, "panda_link0", "panda_hand_tcp", r["q"]), T, atol=1e-6)
+    with pytest.raises(ValueError, match="mode"):
+        pg.ik(PANDA, "panda_link0", "panda_hand_tcp", T, mode="sideways")
+    with pytest.raises(ValueError, match="seed"):
+        pg.ik(PANDA, "panda_link0", "panda_hand_tcp", T, seed=[0.0])
