@@ -244,11 +244,10 @@ fn solve_ik(
                         jump: None,
                     };
                 }
-                let targets: Vec<_> = scene
-                    .tcp_targets(traj, gi)
-                    .iter()
-                    .map(|w| base_from_world * w)
-                    .collect();
+                let mut targets = scene.tcp_targets(traj, gi);
+                for t in &mut targets {
+                    *t = base_from_world * *t;
+                }
                 let outcome = if scene.branches <= 1 {
                     match ik::solve_trajectory(
                         &scene.chain,

@@ -5,6 +5,19 @@ use nalgebra::Vector3;
 use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::shape::ConvexPolyhedron;
 
+/// Axis-aligned bounds `(lo, hi)` of points (m); +inf/-inf for none.
+pub fn bounds<'a>(
+    points: impl IntoIterator<Item = &'a Vector3<f64>>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    points.into_iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), v| (lo.inf(v), hi.sup(v)),
+    )
+}
+
 /// Hulls thinner than this (m) across any face pair are rejected as degenerate.
 pub const MIN_HULL_THICKNESS: f64 = 1e-4;
 
@@ -204,13 +217,7 @@ impl ConvexHull {
 
     /// Axis-aligned bounds (m).
     pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let mut lo = Vector3::repeat(f64::INFINITY);
-        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for v in &self.vertices {
-            lo = lo.inf(v);
-            hi = hi.sup(v);
-        }
-        (lo, hi)
+        bounds(&self.vertices)
     }
 
     /// The mean of the vertices (inside the hull).

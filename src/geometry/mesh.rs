@@ -303,6 +303,14 @@ fn ply_vertices(ply: &PlyFile) -> Result<Vec<[f64; 3]>, String> {
         .payload
         .get("vertex")
         .ok_or("the PLY file has no 'vertex' element")?;
+    ply_triplets(vs, ["x", "y", "z"])
+}
+
+/// Three numeric properties of every vertex; errors name the vertex.
+fn ply_triplets(
+    vs: &[ply_rs_bw::ply::DefaultElement],
+    names: [&str; 3],
+) -> Result<Vec<[f64; 3]>, String> {
     vs.iter()
         .enumerate()
         .map(|(k, v)| {
@@ -311,7 +319,7 @@ fn ply_vertices(ply: &PlyFile) -> Result<Vec<[f64; 3]>, String> {
                     .and_then(ply_scalar)
                     .ok_or_else(|| format!("vertex {k} has no numeric '{name}'"))
             };
-            Ok([c("x")?, c("y")?, c("z")?])
+            Ok([c(names[0])?, c(names[1])?, c(names[2])?])
         })
         .collect()
 }
@@ -437,18 +445,7 @@ fn ply_normals(ply: &PlyFile) -> Result<Option<Vec<[f64; 3]>>, String> {
     if vs.first().is_none_or(|v| !v.contains_key("nx")) {
         return Ok(None);
     }
-    vs.iter()
-        .enumerate()
-        .map(|(k, v)| {
-            let c = |name: &str| {
-                v.get(name)
-                    .and_then(ply_scalar)
-                    .ok_or_else(|| format!("vertex {k} has no numeric '{name}'"))
-            };
-            Ok([c("nx")?, c("ny")?, c("nz")?])
-        })
-        .collect::<Result<Vec<_>, String>>()
-        .map(Some)
+    ply_triplets(vs, ["nx", "ny", "nz"]).map(Some)
 }
 
 /// PCD v0.7: header lines, then `DATA ascii` or `DATA binary` (packed records).

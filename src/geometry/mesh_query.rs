@@ -144,14 +144,7 @@ impl ObjectMesh {
         }
         let mesh = PTriMesh::new(vertices.iter().map(pv).collect(), triangles.clone())
             .map_err(|e| format!("parry3d rejected the mesh: {e:?}"))?;
-        let (mut lo, mut hi) = (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(f64::NEG_INFINITY),
-        );
-        for v in &vertices {
-            lo = lo.inf(v);
-            hi = hi.sup(v);
-        }
+        let (lo, hi) = super::bounds(&vertices);
         let half = ((hi - lo) / 2.0).map(|x| x.max(1e-9) + 1e-9);
         let bounds = (
             parry3d_f64::shape::Cuboid::new(pv(&half)),
@@ -182,13 +175,7 @@ impl ObjectMesh {
 
     /// Axis-aligned bounds (m).
     pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let mut lo = Vector3::repeat(f64::INFINITY);
-        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for v in &self.vertices {
-            lo = lo.inf(v);
-            hi = hi.sup(v);
-        }
-        (lo, hi)
+        super::bounds(&self.vertices)
     }
 
     /// A point uniform over the surface (by area) and its outward normal.

@@ -12,7 +12,7 @@ mod mesh_query;
 mod narrow;
 
 pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose};
-pub use hull::{ConvexHull, MIN_HULL_THICKNESS};
+pub use hull::{ConvexHull, MIN_HULL_THICKNESS, bounds};
 pub use mesh::{
     Cloud, MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, MeshResolver, TriMesh, extension, open_buffered,
     read_cloud, read_cloud_normals, read_mesh_vertices, read_trimesh,

@@ -77,28 +77,13 @@ impl Gripper {
     /// joints; `None` finds it (the parent of two prismatic joints whose children are
     /// attached to the chain).
     pub fn from_urdf(urdf: &Path, chain: &Chain, hand: Option<&str>) -> Result<Gripper> {
-        let text = std::fs::read_to_string(urdf).map_err(|cause| Error::Io {
-            path: urdf.to_path_buf(),
-            cause,
-        })?;
-        let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
-            origin: urdf.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_robot(&robot, chain, hand)
+        Self::from_robot(&read_urdf(urdf)?, chain, hand)
     }
 
     /// The robot at `urdf` from its root link to `tcp`, and its gripper (`hand` as in
     /// [`Gripper::from_urdf`]).
     pub fn load(urdf: &Path, tcp: &str, hand: Option<&str>) -> Result<(Chain, Gripper)> {
-        let text = std::fs::read_to_string(urdf).map_err(|cause| Error::Io {
-            path: urdf.to_path_buf(),
-            cause,
-        })?;
-        let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
-            origin: urdf.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let robot = read_urdf(urdf)?;
         let root = robot
             .links
             .iter()
@@ -406,6 +391,18 @@ impl Gripper {
         }
         out
     }
+}
+
+/// The URDF at `urdf`, parsed; errors name the file.
+fn read_urdf(urdf: &Path) -> Result<urdf_rs::Robot> {
+    let text = std::fs::read_to_string(urdf).map_err(|cause| Error::Io {
+        path: urdf.to_path_buf(),
+        cause,
+    })?;
+    urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
+        origin: urdf.display().to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// Whether `link` hangs below `ancestor` in the URDF tree.

@@ -120,13 +120,7 @@ impl ObjectCloud {
 
     /// Axis-aligned bounds (m).
     pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let mut lo = Vector3::repeat(f64::INFINITY);
-        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for v in &self.points {
-            lo = lo.inf(v);
-            hi = hi.sup(v);
-        }
-        (lo, hi)
+        crate::geometry::bounds(&self.points)
     }
 }
 
