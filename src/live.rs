@@ -43,6 +43,10 @@ pub struct FrameResult {
     pub collision_free: Vec<Option<bool>>,
     /// Seconds from the update to the ranked scores.
     pub latency_s: f64,
+    /// The batch row (grasp and branch) of `best`: its joints are
+    /// [`Prepared::row_joints`]. Not in the JSON.
+    #[serde(skip)]
+    pub best_row: Option<usize>,
 }
 
 /// The obstacles a track's name moves: the one of that name, or every piece of the
@@ -344,6 +348,7 @@ impl<'a> Live<'a> {
                 .map(|r| r.map(|r| costs[r].colliding_samples == 0))
                 .collect(),
             latency_s: t0.elapsed().as_secs_f64(),
+            best_row: best.and_then(|b| best_rows[b]),
         })
     }
 }

@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
-# Every test: the Rust tests, then the Python package built from ./python and its
-# tests against the CLI. What the README's test command and .ci/run run.
+# Every test: the Rust tests (the viewer's in Chromium when it is installed), then the
+# Python package built from ./python and its tests against the CLI. What the README's
+# test command and .ci/run run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# playwright-core (pinned in tools/web/package-lock.json) drives Debian's chromium
+if command -v npm >/dev/null 2>&1; then
+  npm ci --prefix tools/web --no-audit --no-fund --silent
+fi
 cargo test --release
 python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61"
 python3 -m pip install -q --no-build-isolation ./python

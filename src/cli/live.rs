@@ -45,6 +45,10 @@ pub struct LiveArgs {
     /// Write the cost of every grasp over time (PNG and SVG) into DIR.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// With --track: write an interactive 3D view of the recorded track (one
+    /// self-contained HTML file): obstacles moving frame by frame, each frame's best grasp.
+    #[arg(long, value_name = "FILE")]
+    html: Option<PathBuf>,
 }
 
 /// Read one line of at most `cap` bytes into `buf`. `Ok(None)` at the end of input;
@@ -77,6 +81,11 @@ fn read_line_capped(r: &mut impl BufRead, buf: &mut Vec<u8>, cap: usize) -> Resu
 }
 
 pub fn run(a: LiveArgs) -> Result<()> {
+    if a.html.is_some() && a.track.is_none() {
+        bail!(
+            "--html records a track: give --track FILE (frames from --stdin are answered, not recorded)"
+        );
+    }
     let scene = Scene::load(&a.scene)?;
     let frames = match (&a.track, a.stdin) {
         (Some(t), false) => Some(read_track(&scene, t)?),
@@ -85,7 +94,11 @@ pub fn run(a: LiveArgs) -> Result<()> {
     };
     let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
     let t = std::time::Instant::now();
-    let mut live = Live::new(&scene, backend.as_mut(), &SweepOptions::default())?;
+    let opts = SweepOptions {
+        emit_joints: a.html.is_some(),
+        ..SweepOptions::default()
+    };
+    let mut live = Live::new(&scene, backend.as_mut(), &opts)?;
     let setup_s = t.elapsed().as_secs_f64();
     for w in &live.prepared().warnings {
         eprintln!("warning: {w}");
@@ -140,6 +153,22 @@ pub fn run(a: LiveArgs) -> Result<()> {
     };
     let rate = results.len() as f64 / total;
     let names: Vec<String> = scene.grasps.iter().map(|g| g.name.clone()).collect();
+    if let Some(path) = &a.html {
+        // the table's columns: the scene as placed in its file
+        let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+        let at_start =
+            postgrasp::sweep::score(&scene, live.prepared(), backend.as_mut(), &planes, &opts)?;
+        let page = report::viewer::live_page(
+            &scene,
+            live.prepared(),
+            &at_start,
+            &frames,
+            &results,
+            &report::viewer::ViewerParams::default(),
+        )?;
+        report::write_atomic(path, page.as_bytes())?;
+        eprintln!("wrote {}", path.display());
+    }
     if let Some(dir) = &a.plot {
         for f in report::plot::live_costs(&results, &names, dir)? {
             eprintln!("wrote {}", f.display());

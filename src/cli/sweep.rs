@@ -69,6 +69,15 @@ pub struct SweepArgs {
     /// the best grasps, top and side views of the scene with the best and worst arm.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Write an interactive 3D view (one self-contained HTML file, offline) to FILE:
+    /// the arm's hulls along the selected grasp's motion, obstacles, grasps, the table.
+    #[arg(long, value_name = "FILE")]
+    html: Option<PathBuf>,
+    /// With --html: how many of the best grasps have their motion embedded at every
+    /// step (the others at 9 evenly spaced steps).
+    #[arg(long, value_name = "N", requires = "html", allow_negative_numbers = true,
+          value_parser = count_at_least("--html-full", 1))]
+    html_full: Option<usize>,
     #[command(flatten)]
     memory: MemoryArgs,
 }
@@ -85,15 +94,33 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let parse_s = t.elapsed().as_secs_f64();
     let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
     let opts = SweepOptions {
-        // the pictures need the profiles and the joints
+        // the pictures need the profiles and the joints; the 3D view the joints
         profile: a.profile || a.plot.is_some(),
-        emit_joints: a.emit_joints || a.plot.is_some(),
+        emit_joints: a.emit_joints || a.plot.is_some() || a.html.is_some(),
         emit_targets: a.emit_targets,
         progress: !a.quiet,
         cpu_fallback: a.backend == "auto",
         max_memory: a.memory.max_memory,
     };
-    let mut report = sweep::run(&scene, backend.as_mut(), &opts)?;
+    let prepared = sweep::prepare(&scene, &opts)?;
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let mut report = sweep::score(&scene, &prepared, backend.as_mut(), &planes, &opts)?;
+    let html = match &a.html {
+        Some(_) => {
+            let mut params = report::viewer::ViewerParams::default();
+            if let Some(n) = a.html_full {
+                params.full_trajectories = n;
+            }
+            Some(report::viewer::sweep_page(
+                &report,
+                &scene,
+                &prepared.trajectory,
+                &params,
+            )?)
+        }
+        None => None,
+    };
+    drop(prepared);
     if let Some(dir) = &a.plot {
         let mut files = report::plot::cost_bars(&report, &scene, dir)?;
         if !report.ranking.is_empty() {
@@ -103,13 +130,13 @@ pub fn run(a: SweepArgs) -> Result<()> {
         for f in files {
             eprintln!("wrote {}", f.display());
         }
-        for g in report.grasps.iter_mut() {
-            if !a.profile {
-                g.profile = None;
-            }
-            if !a.emit_joints {
-                g.joints = None;
-            }
+    }
+    for g in report.grasps.iter_mut() {
+        if !a.profile {
+            g.profile = None;
+        }
+        if !a.emit_joints {
+            g.joints = None;
         }
     }
     if a.no_timing {
@@ -133,12 +160,17 @@ pub fn run(a: SweepArgs) -> Result<()> {
     if matches!(json_sink, Some(Sink::Stdout)) && matches!(csv_sink, Some(Sink::Stdout)) {
         anyhow::bail!("--json - and --csv -: only one of them can go to stdout");
     }
+    if let (Some(path), Some(page)) = (&a.html, &html) {
+        report::write_atomic(path, page.as_bytes())?;
+        eprintln!("wrote {}", path.display());
+    }
     if let Some(Sink::File(path)) = csv_sink {
         report::write_atomic(path, csv.as_bytes())?;
     }
     if let Some(Sink::File(path)) = json_sink {
         report::write_atomic(path, json.as_bytes())?;
     }
+
     if matches!(json_sink, Some(Sink::Stdout)) {
         println!("{json}");
     } else if matches!(csv_sink, Some(Sink::Stdout)) {

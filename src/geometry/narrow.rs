@@ -202,6 +202,44 @@ fn quick_test(hull: &ConvexHull, world_from_link: &Pose, obstacle: &ObstacleShap
     None
 }
 
+/// A polytope's surface for drawing (world frame, m).
+#[derive(Debug, Clone)]
+pub struct Surface {
+    pub vertices: Vec<[f64; 3]>,
+    /// Outward triangles, indices into `vertices`.
+    pub triangles: Vec<[u32; 3]>,
+    /// The clip cube cut it (an unbounded obstacle such as a floor plane).
+    pub clipped: bool,
+}
+
+impl ObstacleShape {
+    /// The polytope's surface for drawing (world frame, m): its vertices and outward
+    /// triangles (parry3d's quickhull over the vertices), and whether the clip cube cut
+    /// it (an unbounded obstacle such as a floor plane). `None` when nothing of it lies
+    /// in the cube or it is flat.
+    pub fn surface(&self) -> Option<Surface> {
+        self.poly.as_ref()?;
+        let pv: Vec<PVec> = self
+            .vertices
+            .iter()
+            .map(|v| PVec::new(v.x, v.y, v.z))
+            .collect();
+        let (verts, tris) = parry3d_f64::transformation::try_convex_hull(&pv).ok()?;
+        let n_real = self.planes.len().saturating_sub(6);
+        let clip = &self.planes[n_real..];
+        let scale = self.vertices.iter().map(|v| v.norm()).fold(1.0, f64::max);
+        let clipped = self.vertices.iter().any(|v| {
+            clip.iter()
+                .any(|h| (h[0] * v.x + h[1] * v.y + h[2] * v.z - h[3]).abs() < 1e-9 * scale)
+        });
+        Some(Surface {
+            vertices: verts.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            triangles: tris,
+            clipped,
+        })
+    }
+}
+
 impl ObstacleShape {
     /// The exact distance (m) from `p` (world) to the obstacle when it is a box; `None`
     /// for other shapes.

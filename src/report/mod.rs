@@ -5,6 +5,7 @@ pub mod grasps;
 pub mod live;
 pub mod numbering;
 pub mod plot;
+pub mod viewer;
 
 use std::io::Write;
 use std::path::Path;
