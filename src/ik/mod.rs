@@ -8,10 +8,12 @@
 //! are kept by projecting every iterate into the box. Errors are in the base frame:
 //! position (m) and the log of the rotation error (rad), each axis weighted.
 
+mod analytic;
 mod search;
 mod solve;
 mod trajectory;
 
+pub use analytic::PandaIk;
 pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{

@@ -15,6 +15,10 @@
 //! When it finds nothing, it searches again from the last sample backwards. Arms
 //! without redundancy (6 dof, full pose) have finitely many families, all tried.
 //! The search changes no verdict the tracker reaches: it runs only where it fails.
+//!
+//! On a chain with a closed form ([`super::PandaIk`]: the Panda, full-pose tasks) the
+//! nodes are its solutions instead of LM's: every family of a grid value at once, a
+//! successor as the solution nearest its parent. Same graph, exact nodes, no restarts.
 
 use std::collections::HashMap;
 
@@ -39,6 +43,9 @@ pub struct SearchParams {
     pub max_nodes: usize,
     /// LM iterations for a successor, warm-started from its parent. Default 12.
     pub warm_iterations: usize,
+    /// Use the chain's closed-form IK where it has one ([`super::PandaIk`]); `false`
+    /// searches with LM nodes on every chain. Default true.
+    pub closed_form: bool,
 }
 
 impl Default for SearchParams {
@@ -49,6 +56,7 @@ impl Default for SearchParams {
             start_seeds: 3,
             max_nodes: 200_000,
             warm_iterations: 12,
+            closed_form: true,
         }
     }
 }
@@ -95,6 +103,10 @@ impl std::fmt::Display for SearchFailure {
 
 /// Most grid values of the free joint.
 const MAX_GRID: usize = 2000;
+
+/// Spacing (rad) of the free joint's values tried before a sample is called out of
+/// reach (closed form): as fine as the independent check's self-motion sampling.
+const FINE_FREE_STEP: f64 = 0.01;
 
 struct Node {
     q: Vec<f64>,
@@ -147,15 +159,17 @@ pub fn search_path(
     hint: &[f64],
     data: &mut IkData,
 ) -> Result<Vec<f64>, SearchFailure> {
-    let forward = search_once(chain, p, sp, targets, hint, data);
-    let Err(failure) = forward else {
-        return forward;
+    let failure = match search_once(chain, p, sp, targets, hint, data) {
+        Ok(path) => return Ok(path),
+        // a sample no value of the free joint reaches: no search from the other end
+        Err((failure, true)) => return Err(failure),
+        Err((failure, false)) => failure,
     };
     let n = chain.dof();
     let reversed: Vec<Pose> = targets.iter().rev().copied().collect();
     match search_once(chain, p, sp, &reversed, hint, data) {
         Ok(back) => Ok(back.chunks(n).rev().flatten().copied().collect()),
-        Err(b) => Err(SearchFailure {
+        Err((b, _)) => Err(SearchFailure {
             nodes: failure.nodes + b.nodes,
             exhausted: failure.exhausted || b.exhausted,
             ..failure
@@ -170,7 +184,7 @@ fn search_once(
     targets: &[Pose],
     hint: &[f64],
     data: &mut IkData,
-) -> Result<Vec<f64>, SearchFailure> {
+) -> Result<Vec<f64>, (SearchFailure, bool)> {
     let n = chain.dof();
     let k_last = targets.len().saturating_sub(1);
     let sw = sqrt_weights(p);
@@ -188,6 +202,10 @@ fn search_once(
         max_iterations: p.max_iterations.min(sp.warm_iterations.max(1)),
         ..p.clone()
     };
+    let one_step = IkParams {
+        max_iterations: 1,
+        ..p.clone()
+    };
     // solve sample k from `seed` with the free joint at grid value i
     let solve_at = |k: usize, i: usize, seed: &[f64], q: &mut [f64], data: &mut IkData| -> bool {
         q.copy_from_slice(seed);
@@ -199,12 +217,53 @@ fn search_once(
         ok && inside(chain, q)
     };
     let same = |a: &[f64], b: &[f64]| max_step(a, b).1 <= sp.same_node;
+    // closed form: every (sample, grid index) solved once
+    let mut solved: HashMap<(u32, u32), super::analytic::Solutions> = HashMap::new();
+    // the closed form, for full-pose tasks with the last joint free
+    let closed = match free {
+        Some(f) if sp.closed_form && f == n - 1 && p.mode.weights().iter().all(|w| *w > 0.0) => {
+            *data
+                .closed_form
+                .get_or_insert_with(|| super::PandaIk::detect(chain))
+        }
+        _ => None,
+    };
+    // its solution nearest `seed` at sample k with the free joint at `free_value`
+    let nearest = |ik: &super::PandaIk, k: usize, free_value: f64, seed: &[f64], q: &mut [f64]| {
+        let (sols, m) = ik.solve(&targets[k], free_value, seed[0]);
+        let best = sols[..m].iter().min_by(|a, b| {
+            max_step(&a[..], seed)
+                .1
+                .total_cmp(&max_step(&b[..], seed).1)
+        });
+        if let Some(b) = best {
+            q.copy_from_slice(b);
+        }
+        best.is_some()
+    };
 
     // the first sample: every family on every grid value
     let mut rng = Rng::new(p.seed ^ 0x5EA2_C4F0_0D11);
     let mut starts: Vec<u32> = Vec::new();
     let mut seeds: Vec<Vec<f64>> = Vec::new();
-    for i in 0..g {
+    for (i, &value) in grid.iter().enumerate() {
+        if let Some(ik) = &closed {
+            // every family of this grid value, exactly
+            let (sols, m) = ik.solve(&targets[0], value, hint[0]);
+            for s in &sols[..m] {
+                let cell = cells.entry((0, i as u32)).or_default();
+                if !cell.iter().any(|&id| same(&nodes[id as usize].q, s)) {
+                    cell.push(nodes.len() as u32);
+                    starts.push(nodes.len() as u32);
+                    nodes.push(Node {
+                        q: s.to_vec(),
+                        parent: u32::MAX,
+                        explored: false,
+                    });
+                }
+            }
+            continue;
+        }
         seeds.clear();
         seeds.push(hint.to_vec());
         if i > 0
@@ -278,6 +337,11 @@ fn search_once(
     };
     let n_candidates = (2 * window + 1) as u32 + free.is_some() as u32;
     let mut deepest = (0usize, Vec::<u32>::new());
+    // nodes per sample, and which samples no free-joint value reaches
+    let mut layer_nodes = vec![0u32; targets.len()];
+    layer_nodes[0] = starts.len() as u32;
+    let mut layer_empty: Vec<Option<bool>> = vec![None; targets.len()];
+    let mut unreachable: Option<usize> = None;
     let mut exhausted = false;
     let mut parent_q = vec![0.0; n];
     while let Some(top) = stack.last_mut() {
@@ -301,6 +365,25 @@ fn search_once(
         }
         if top.next >= n_candidates {
             stack.pop();
+            // a dead end before an empty layer: if no value of the free joint reaches
+            // the next sample at all, no path passes it (closed form, checked finely)
+            if let Some(ik) = &closed
+                && k < k_last
+                && layer_nodes[k + 1] == 0
+                && layer_empty[k + 1].is_none()
+            {
+                let (lo, hi) = chain.dofs[n - 1].range();
+                let steps = ((hi - lo) / FINE_FREE_STEP).ceil() as usize;
+                let empty = (0..=steps).all(|t| {
+                    let v = lo + (hi - lo) * t as f64 / steps as f64;
+                    ik.solve(&targets[k + 1], v, hint[0]).1 == 0
+                });
+                layer_empty[k + 1] = Some(empty);
+                if empty {
+                    unreachable = Some(k + 1);
+                    break;
+                }
+            }
             continue;
         }
         let c = top.next;
@@ -312,11 +395,42 @@ fn search_once(
         parent_q.copy_from_slice(&nodes[id as usize].q);
         let child = match offset_of(c) {
             None => {
-                // the step with the free joint free too (off the grid)
-                data.frozen = None;
-                q.copy_from_slice(&parent_q);
-                let (ok, ..) = attempt(chain, &pw, &sw, &targets[k + 1], &mut q, None, data);
-                data.frozen = free;
+                // the step with the free joint free too (off the grid); in closed form,
+                // the free joint kept where the parent has it
+                let ok = match (&closed, free) {
+                    (Some(ik), Some(f)) => {
+                        // the free joint where one LM step (minimum norm, every joint
+                        // free) from the parent puts it; then exactly
+                        data.frozen = None;
+                        q.copy_from_slice(&parent_q);
+                        attempt(chain, &one_step, &sw, &targets[k + 1], &mut q, None, data);
+                        data.frozen = free;
+                        let (lo, hi) = chain.dofs[f].range();
+                        let value = q[f].clamp(lo, hi);
+                        let ok = nearest(ik, k + 1, value, &parent_q, &mut q);
+                        if ok && max_step(&q, &parent_q).1 <= p.max_joint_step {
+                            true
+                        } else {
+                            // the step that moves no joint far: the free joint's value
+                            // minimising the largest joint step, near the prediction
+                            least_step_free_value(
+                                |v, out: &mut [f64]| nearest(ik, k + 1, v, &parent_q, out),
+                                |x: &[f64]| max_step(x, &parent_q).1,
+                                (value - p.max_joint_step).max(lo),
+                                (value + p.max_joint_step).min(hi),
+                                &mut q,
+                            )
+                        }
+                    }
+                    _ => {
+                        data.frozen = None;
+                        q.copy_from_slice(&parent_q);
+                        let (ok, ..) =
+                            attempt(chain, &pw, &sw, &targets[k + 1], &mut q, None, data);
+                        data.frozen = free;
+                        ok
+                    }
+                };
                 let j = grid_index(&grid, free, &q);
                 if !(ok && inside(chain, &q) && max_step(&q, &parent_q).1 <= p.max_joint_step) {
                     None
@@ -336,6 +450,42 @@ fn search_once(
                 let j = i as i64 + d;
                 if j < 0 || j >= g as i64 {
                     None
+                } else if let Some(ik) = &closed {
+                    // the cell's solutions, solved once for every parent: the nearest
+                    // within reach whose node is new or unexplored
+                    let j = j as u32;
+                    let key = ((k + 1) as u32, j);
+                    let (sols, m) = *solved.entry(key).or_insert_with(|| {
+                        ik.solve(&targets[k + 1], grid[j as usize], parent_q[0])
+                    });
+                    let mut order: [(f64, usize); 8] = [(f64::INFINITY, 0); 8];
+                    for (o, (x, s)) in order.iter_mut().zip(sols[..m].iter().enumerate()) {
+                        *o = (max_step(s, &parent_q).1, x);
+                    }
+                    order[..m].sort_by(|a, b| a.0.total_cmp(&b.0));
+                    let mut pick = None;
+                    for &(_, x) in order[..m].iter().take_while(|o| o.0 <= p.max_joint_step) {
+                        let s = &sols[x];
+                        match cells.get(&key).and_then(|cell| {
+                            cell.iter().copied().find(|&c| {
+                                same(&nodes[c as usize].q, s)
+                                    && max_step(&nodes[c as usize].q, &parent_q).1
+                                        <= p.max_joint_step
+                            })
+                        }) {
+                            Some(c) if nodes[c as usize].explored => continue,
+                            Some(c) => {
+                                pick = Some((c, j));
+                                break;
+                            }
+                            None => {
+                                q.copy_from_slice(s);
+                                pick = Some((u32::MAX, j));
+                                break;
+                            }
+                        }
+                    }
+                    pick
                 } else {
                     let j = j as u32;
                     // existing nodes within reach: an edge each, no solve; explored
@@ -353,9 +503,14 @@ fn search_once(
                     match (open, any) {
                         (Some(c), _) => Some((c, j)),
                         (None, true) => None,
-                        (None, false) => (solve_at(k + 1, j as usize, &parent_q, &mut q, data)
-                            && max_step(&q, &parent_q).1 <= p.max_joint_step)
-                            .then_some((u32::MAX, j)),
+                        (None, false) => {
+                            let ok = match &closed {
+                                Some(ik) => nearest(ik, k + 1, grid[j as usize], &parent_q, &mut q),
+                                None => solve_at(k + 1, j as usize, &parent_q, &mut q, data),
+                            };
+                            (ok && max_step(&q, &parent_q).1 <= p.max_joint_step)
+                                .then_some((u32::MAX, j))
+                        }
                     }
                 }
             }
@@ -366,6 +521,7 @@ fn search_once(
         if c == u32::MAX {
             // a new node (a node like it may be there but out of this parent's reach)
             c = nodes.len() as u32;
+            layer_nodes[k + 1] += 1;
             cells.entry(((k + 1) as u32, j)).or_default().push(c);
             nodes.push(Node {
                 q: q.clone(),
@@ -384,7 +540,30 @@ fn search_once(
     // no path: how close did it come?
     data.frozen = None;
     let mut closest: Option<(String, f64)> = None;
-    if deepest.0 < k_last {
+    if let Some(ik) = &closed
+        && deepest.0 < k_last
+        && unreachable.is_none()
+    {
+        // exactly, over every grid value of the next sample
+        let k1 = (deepest.0 + 1) as u32;
+        for j in 0..g as u32 {
+            solved
+                .entry((k1, j))
+                .or_insert_with(|| ik.solve(&targets[k1 as usize], grid[j as usize], hint[0]));
+        }
+        for &id in deepest.1.iter().take(16) {
+            let from = &nodes[id as usize].q;
+            for j in 0..g as u32 {
+                let (sols, m) = &solved[&(k1, j)];
+                for s in &sols[..*m] {
+                    let (jj, step) = max_step(s, from);
+                    if closest.as_ref().is_none_or(|c| step < c.1) {
+                        closest = Some((chain.dofs[jj].name.clone(), step));
+                    }
+                }
+            }
+        }
+    } else if deepest.0 < k_last && closed.is_none() {
         for &id in &deepest.1 {
             let from = nodes[id as usize].q.clone();
             q.copy_from_slice(&from);
@@ -399,6 +578,7 @@ fn search_once(
     }
     // no solution near any deepest node: the nearest one anywhere (with restarts)
     if closest.is_none()
+        && closed.is_none()
         && deepest.0 < k_last
         && let Some(&id) = deepest.1.first()
     {
@@ -412,13 +592,64 @@ fn search_once(
         }
     }
     data.frozen = saved_frozen;
-    Err(SearchFailure {
-        families,
-        nodes: nodes.len(),
-        deepest: deepest.0,
-        closest,
-        exhausted,
-    })
+    Err((
+        SearchFailure {
+            families,
+            nodes: nodes.len(),
+            deepest: deepest.0,
+            closest,
+            exhausted,
+        },
+        unreachable.is_some(),
+    ))
+}
+
+/// Golden-section search over the free joint's value in `[lo, hi]` for the solution
+/// (from `solve_at`) whose largest joint step (`step_of`) is least; that solution
+/// into `q`. False when no value in the interval has a solution.
+fn least_step_free_value(
+    mut solve_at: impl FnMut(f64, &mut [f64]) -> bool,
+    step_of: impl Fn(&[f64]) -> f64,
+    lo: f64,
+    hi: f64,
+    q: &mut [f64],
+) -> bool {
+    const EVALUATIONS: usize = 16;
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    let mut tmp = q.to_vec();
+    let mut best = f64::INFINITY;
+    let mut f = |v: f64, q: &mut [f64], best: &mut f64| -> f64 {
+        if solve_at(v, &mut tmp) {
+            let s = step_of(&tmp);
+            if s < *best {
+                *best = s;
+                q.copy_from_slice(&tmp);
+            }
+            s
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - phi * (b - a);
+    let mut d = a + phi * (b - a);
+    let (mut fc, mut fd) = (f(c, q, &mut best), f(d, q, &mut best));
+    for _ in 2..EVALUATIONS {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - phi * (b - a);
+            fc = f(c, q, &mut best);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + phi * (b - a);
+            fd = f(d, q, &mut best);
+        }
+    }
+    best.is_finite()
 }
 
 /// The grid value nearest the free joint of `q` (the grid is uniform).

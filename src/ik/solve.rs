@@ -22,6 +22,9 @@ pub struct IkData {
     pub(crate) frozen: Option<usize>,
     /// LM iterations (FK evaluations) run with this scratch so far; a statistic.
     pub iterations: u64,
+    /// The chain's closed-form IK, when it has one ([`super::PandaIk::detect`]); found
+    /// the first time the search needs it.
+    pub(crate) closed_form: Option<Option<super::PandaIk>>,
 }
 
 impl IkData {
@@ -36,6 +39,7 @@ impl IkData {
             accepted: vec![0.0; n],
             frozen: None,
             iterations: 0,
+            closed_form: None,
         }
     }
 }

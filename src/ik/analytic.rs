@@ -1,0 +1,331 @@
+//! Closed-form IK of the Franka Emika Panda with the last joint free: the geometry of
+//! He & Liu, "Analytical Inverse Kinematics for Franka Emika Panda - a Geometrical
+//! Solver for 7-DOF Manipulators with Unconventional Design" (ICCAR 2021), written
+//! here from the paper's construction.
+//!
+//! Given `q7`, the flange pose fixes the wrist point `p6` (joints 5 and 6); the
+//! shoulder `p2` (joints 1 and 2) is fixed on the base. The triangle shoulder, elbow,
+//! wrist gives `q4`; the wrist plane gives two `q6`; each gives two `(q1, q2)`; then
+//! `q3` and `q5` follow. The elbow may lie on either side of the shoulder-wrist line
+//! (the paper's construction takes the bent side; the other reaches the rest of q4's
+//! range): up to eight solutions per `q7`, exact to rounding.
+//!
+//! It is an acceleration, not the only way: [`PandaIk::detect`] accepts a chain only
+//! when the closed form reproduces its own FK (random joint vectors through FK and
+//! back), so another arm, a different tool frame or a modified model falls back to
+//! the numeric solver. The tool may sit anywhere on the joint-7 axis, turned about it.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::rng::Rng;
+use crate::robot::{Chain, DofKind, Pose, trig};
+
+// The Panda's kinematic constants (m), from the maker's URDF (panda_arm.xacro).
+const D1: f64 = 0.333;
+const D3: f64 = 0.316;
+const D5: f64 = 0.384;
+const A4: f64 = 0.0825;
+const A7: f64 = 0.088;
+
+/// The closed-form solver for one chain whose kinematics are the Panda's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PandaIk {
+    /// The tool's offset along the joint-7 axis from the joint-7 frame (m).
+    tool_z: f64,
+    /// The tool's turn about the joint-7 axis (rad).
+    tool_turn: f64,
+    lower: [f64; 7],
+    upper: [f64; 7],
+    angles: Angles,
+}
+
+/// The arm's fixed triangle sides (m) and angles (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Angles {
+    /// Shoulder to elbow, elbow to wrist.
+    l24: f64,
+    l46: f64,
+    theta_h46: f64,
+    theta342: f64,
+    theta46h: f64,
+}
+
+impl Angles {
+    fn new() -> Self {
+        Self {
+            l24: A4.hypot(D3),
+            l46: A4.hypot(D5),
+            theta_h46: (D5 / A4).atan(),
+            theta342: (D3 / A4).atan(),
+            theta46h: (A4 / D5).atan(),
+        }
+    }
+}
+
+/// Up to eight solutions (joint vectors, chain order) for one pose and one `q7`: two
+/// elbow sides, two wrists, two shoulders.
+pub type Solutions = ([[f64; 7]; 8], usize);
+
+impl PandaIk {
+    /// The solver for `chain` when the closed form reproduces the chain's FK: seven
+    /// revolute joints, the tip on joint 7's axis, and 32 random joint vectors inside
+    /// the limits recovered from their FK to 1e-9 rad. `None` otherwise.
+    pub fn detect(chain: &Chain) -> Option<PandaIk> {
+        if chain.dof() != 7 || chain.dofs.iter().any(|d| d.kind != DofKind::Revolute) {
+            return None;
+        }
+        let tip = &chain.links[chain.tip_index()];
+        if tip.moving != Some(6) {
+            return None;
+        }
+        let t = tip.moving_from_link;
+        let r = t.rotation.matrix();
+        let v = t.translation.vector;
+        if (r[(2, 2)] - 1.0).abs() > 1e-12 || v.x.abs() > 1e-12 || v.y.abs() > 1e-12 {
+            return None;
+        }
+        let mut lower = [0.0; 7];
+        let mut upper = [0.0; 7];
+        for (i, d) in chain.dofs.iter().enumerate() {
+            let (lo, hi) = d.range();
+            lower[i] = lo;
+            upper[i] = hi;
+        }
+        let ik = PandaIk {
+            tool_z: v.z,
+            tool_turn: r[(1, 0)].atan2(r[(0, 0)]),
+            lower,
+            upper,
+            angles: Angles::new(),
+        };
+        let mut rng = Rng::new(0x9A7D_A11C);
+        for _ in 0..32 {
+            let q: [f64; 7] = std::array::from_fn(|i| {
+                // away from the limits, where the wrap-around of q1 and q6 is unambiguous
+                rng.uniform(lower[i] + 0.05, upper[i] - 0.05)
+            });
+            let pose = chain.tip_pose(&q);
+            let (sols, n) = ik.solve(&pose, q[6], q[0]);
+            let found = sols[..n]
+                .iter()
+                .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9));
+            if !found {
+                return None;
+            }
+        }
+        Some(ik)
+    }
+
+    /// Every solution inside the joint limits for `base_from_tip` with joint 7 at
+    /// `q7` (rad). `q1_singular` is taken for q1 where the shoulder is singular (the
+    /// wrist straight above it), where q1 is free.
+    pub fn solve(&self, base_from_tip: &Pose, q7: f64, q1_singular: f64) -> Solutions {
+        let mut out = ([[0.0; 7]; 8], 0usize);
+        if !(q7 >= self.lower[6] && q7 <= self.upper[6]) {
+            return out;
+        }
+        let r_ee: Matrix3<f64> = *base_from_tip.rotation.matrix();
+        let p_ee = base_from_tip.translation.vector;
+        let z_ee: Vector3<f64> = r_ee.column(2).into_owned();
+        // joint 7's origin, and joint 6's x axis: known once q7 is
+        let p7 = p_ee - self.tool_z * z_ee;
+        let a = q7 + self.tool_turn;
+        let (sa, ca) = trig::sin_cos(a);
+        let x6 = (r_ee * Vector3::new(ca, -sa, 0.0)).normalize();
+        let p6 = p7 - A7 * x6;
+        // the shoulder-elbow-wrist triangle: q4
+        let p2 = Vector3::new(0.0, 0.0, D1);
+        let v26 = p6 - p2;
+        let l26 = v26.norm();
+        let Angles {
+            l24,
+            l46,
+            theta_h46,
+            theta342,
+            theta46h,
+        } = self.angles;
+        if l24 + l46 < l26 || l24 + l26 < l46 || l26 + l46 < l24 {
+            return out;
+        }
+        let cos_at = |adj1: f64, adj2: f64, opp: f64| {
+            ((adj1 * adj1 + adj2 * adj2 - opp * opp) / (2.0 * adj1 * adj2)).clamp(-1.0, 1.0)
+        };
+        let theta246 = cos_at(l24, l46, l26).acos();
+        let theta462 = cos_at(l26, l46, l24).acos();
+        let pi = std::f64::consts::PI;
+        let tau = 2.0 * pi;
+        // the wrist's frame: x6 known, z6 normal to the flange axis and x6
+        let z6 = z_ee.cross(&x6);
+        let y6 = z6.cross(&x6);
+        let r6 = Matrix3::from_columns(&[x6, y6.normalize(), z6.normalize()]);
+        let v6_62 = r6.transpose() * (-v26);
+        let phi6 = v6_62.y.atan2(v6_62.x);
+        let rho = (v6_62.x * v6_62.x + v6_62.y * v6_62.y).sqrt();
+        // the elbow on either side of the shoulder-wrist line: the triangle's angles
+        // signed (He & Liu's construction covers the bent side, q4 < -0.47 on the Panda;
+        // the other side reaches the rest of q4's range)
+        for side in [1.0, -1.0] {
+            let (t246, t462) = (side * theta246, side * theta462);
+            let q4 = t246 + theta_h46 + theta342 - if side > 0.0 { tau } else { 0.0 };
+            if !(q4 >= self.lower[3] && q4 <= self.upper[3]) || (side < 0.0 && theta246 == 0.0) {
+                continue;
+            }
+            let theta26h = theta46h + t462;
+            let d26 = -l26 * theta26h.cos();
+            if rho < 1e-12 || (d26 / rho).abs() > 1.0 {
+                continue;
+            }
+            let big_theta6 = (d26 / rho).asin();
+            let theta_p26 = 1.5 * pi - t462 - t246 - theta342;
+            let theta_p = pi - theta_p26 - theta26h;
+            let lp6 = l26 * theta_p26.sin() / theta_p.sin();
+            self.wrist_and_shoulder(
+                [big_theta6, phi6, lp6, q4, q7, q1_singular],
+                &r6,
+                &p6,
+                &p2,
+                &v26,
+                &mut out,
+            );
+        }
+        out
+    }
+
+    /// For one elbow side: both q6, and for each both (q1, q2), then q3 and q5.
+    /// `k` = [Theta6, Phi6, LP6, q4, q7, q1 at the singularity].
+    fn wrist_and_shoulder(
+        &self,
+        k: [f64; 6],
+        r6: &Matrix3<f64>,
+        p6: &Vector3<f64>,
+        p2: &Vector3<f64>,
+        v26: &Vector3<f64>,
+        out: &mut Solutions,
+    ) {
+        let [big_theta6, phi6, lp6, q4, q7, q1_singular] = k;
+        let pi = std::f64::consts::PI;
+        let tau = 2.0 * pi;
+        for q6 in [pi - big_theta6 - phi6, big_theta6 - phi6] {
+            let mut q6 = q6;
+            if q6 <= self.lower[5] {
+                q6 += tau;
+            } else if q6 >= self.upper[5] {
+                q6 -= tau;
+            }
+            if !(q6 >= self.lower[5] && q6 <= self.upper[5]) {
+                continue;
+            }
+            // joint 5's axis, and the point P where the elbow's plane meets it: q1, q2
+            let (s6, c6) = trig::sin_cos(q6);
+            let z5 = r6 * Vector3::new(s6, c6, 0.0);
+            let v2p = p6 - lp6 * z5 - p2;
+            let l2p = v2p.norm();
+            // (q1, q2) with their sines and cosines: the upper arm along v2p
+            let hxy = v2p.x.hypot(v2p.y);
+            let pairs: [[f64; 6]; 2];
+            let count;
+            if hxy < 1e-9 * l2p {
+                let (s1, c1) = trig::sin_cos(q1_singular);
+                pairs = [[q1_singular, 0.0, s1, c1, 0.0, 1.0]; 2];
+                count = 1;
+            } else {
+                let q1 = v2p.y.atan2(v2p.x);
+                let (c2, s2) = (v2p.z / l2p, hxy / l2p);
+                let q2 = c2.clamp(-1.0, 1.0).acos();
+                let (s1, c1) = (v2p.y / hxy, v2p.x / hxy);
+                let q1b = if q1 < 0.0 { q1 + pi } else { q1 - pi };
+                pairs = [[q1, q2, s1, c1, s2, c2], [q1b, -q2, -s1, -c1, -s2, c2]];
+                count = 2;
+            }
+            for &[q1, q2, s1, c1, s2, c2] in &pairs[..count] {
+                if !(q1 >= self.lower[0]
+                    && q1 <= self.upper[0]
+                    && q2 >= self.lower[1]
+                    && q2 <= self.upper[1])
+                {
+                    continue;
+                }
+                // q3: the elbow's plane about the upper arm
+                let z3 = v2p / l2p;
+                let y3 = (-v26.cross(&v2p)).normalize();
+                let x3 = y3.cross(&z3);
+                let r1 = Matrix3::new(c1, -s1, 0.0, s1, c1, 0.0, 0.0, 0.0, 1.0);
+                let r12 = Matrix3::new(c2, -s2, 0.0, 0.0, 0.0, 1.0, -s2, -c2, 0.0);
+                let r2 = r1 * r12;
+                let x2_3 = r2.transpose() * x3;
+                let q3 = x2_3.z.atan2(x2_3.x);
+                if !(q3 >= self.lower[2] && q3 <= self.upper[2]) {
+                    continue;
+                }
+                // q5: the forearm about joint 5
+                let vh4 = p2 + D3 * z3 + A4 * x3 - p6 + D5 * z5;
+                let r56 = Matrix3::new(c6, -s6, 0.0, 0.0, 0.0, -1.0, s6, c6, 0.0);
+                let r5 = r6 * r56.transpose();
+                let v5_h4 = r5.transpose() * vh4;
+                let q5 = -v5_h4.y.atan2(v5_h4.x);
+                if !(q5 >= self.lower[4] && q5 <= self.upper[4]) {
+                    continue;
+                }
+                let q = [q1, q2, q3, q4, q5, q6, q7];
+                if q.iter().all(|v| v.is_finite()) && out.1 < 8 {
+                    out.0[out.1] = q;
+                    out.1 += 1;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panda() -> Chain {
+        let urdf =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+        Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap()
+    }
+
+    #[test]
+    fn the_shipped_panda_is_recognised_and_every_solution_reaches_the_pose() {
+        let chain = panda();
+        let ik = PandaIk::detect(&chain).expect("the Panda's closed form");
+        let mut rng = Rng::new(7);
+        let mut total = 0;
+        for _ in 0..2000 {
+            let q: Vec<f64> = chain
+                .dofs
+                .iter()
+                .map(|d| rng.uniform(d.lower, d.upper))
+                .collect();
+            let pose = chain.tip_pose(&q);
+            let (sols, n) = ik.solve(&pose, q[6], q[0]);
+            total += n;
+            assert!(
+                sols[..n]
+                    .iter()
+                    .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-8)),
+                "q = {q:?} is not among its pose's {n} solutions"
+            );
+            for s in &sols[..n] {
+                let p = chain.tip_pose(s);
+                assert!((p.translation.vector - pose.translation.vector).norm() < 1e-10);
+                assert!((p.rotation.matrix() - pose.rotation.matrix()).norm() < 1e-10);
+            }
+        }
+        assert!(total >= 2000, "{total} solutions for 2000 poses");
+    }
+
+    #[test]
+    fn another_tool_or_arm_is_not_taken_for_a_panda() {
+        let urdf =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+        // a tip off the joint-7 axis (a finger): rejected by its frame
+        if let Ok(c) = Chain::from_urdf_file(&urdf, "panda_link0", "panda_leftfinger") {
+            assert_eq!(PandaIk::detect(&c), None);
+        }
+        // a shorter chain
+        let c = Chain::from_urdf_file(&urdf, "panda_link0", "panda_link6").unwrap();
+        assert_eq!(PandaIk::detect(&c), None);
+    }
+}
