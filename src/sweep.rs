@@ -170,6 +170,22 @@ pub struct SweepReport {
     pub timing: IndexMap<String, f64>,
 }
 
+impl SweepReport {
+    /// The report of grasps `start..` of a larger scene ([`Scene::select_grasps`])
+    /// numbered as in the whole scene: indices, `best` and `ranking` shifted by `start`.
+    pub fn renumber_from(&mut self, start: usize) {
+        for g in &mut self.grasps {
+            g.index += start;
+        }
+        for r in &mut self.ranking {
+            *r += start;
+        }
+        if let Some(b) = &mut self.best {
+            *b += start;
+        }
+    }
+}
+
 /// Joint trajectories of every grasp: feasible branches, or the reason none is.
 pub(crate) struct IkOutcome {
     branches: Vec<(usize, Vec<f64>)>,

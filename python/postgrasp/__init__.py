@@ -16,34 +16,94 @@ import numpy as np
 
 from . import _postgrasp
 
-__all__ = ["sweep", "grasps", "fk", "ik", "Grasps", "Live", "Robot", "box", "planes", "mesh", "score", "Result",
+__all__ = ["sweep", "grasp_count", "grasps", "fk", "ik", "Grasps", "Live", "Robot", "box", "planes", "mesh", "score", "Result",
            "wxyz_to_xyzw"]
 
 
-def sweep(scene, backend="cpu", emit_joints=False, profile=False, no_timing=False):
+def sweep(scene, backend="cpu", emit_joints=False, profile=False, no_timing=False, grasps=None):
     """Score and rank every grasp of a scene file: the `postgrasp sweep --json`
     document as Python objects (dicts, lists, floats). `backend`: cpu, reference, gpu,
-    auto. The GIL is released while it runs."""
-    return json.loads(_postgrasp.sweep_json(str(scene), backend, emit_joints, profile, no_timing))
+    auto. `grasps=(start, stop)` (0-based, stop excluded) sweeps only those grasps of
+    the scene, numbered as in the whole scene (a chunk; see
+    `postgrasp.distributed.sweep_many`). The GIL is released while it runs."""
+    if grasps is not None:
+        start, stop = (int(grasps[0]), int(grasps[1]))
+        if start < 0 or stop < start:
+            raise ValueError(f"grasps {grasps!r}: give (start, stop) with 0 <= start <= stop")
+        grasps = (start, stop)
+    return json.loads(_postgrasp.sweep_json(str(scene), backend, emit_joints, profile, no_timing, grasps))
+
+
+def grasp_count(scene):
+    """How many grasps a scene file has (its lists, files and generators together)."""
+    return _postgrasp.grasp_count(str(scene))
 
 
 class Live:
-    """Live re-scoring of a scene file: IK once, then `score(obstacles, t)` per frame
-    with only the obstacles changed. `obstacles`: {name: {"xyz": [...], "quat": [x, y,
-    z, w]} or {"rpy": [...]} or {"planes": [[nx, ny, nz, o], ...]}}. Returns `(costs
-    (N,) nan where infeasible, best (0-based or None), the frame document)`. One thread
-    at a time."""
+    """Live re-scoring: IK once, then `score(obstacles, t)` per frame with only the
+    obstacles changed. Returns `(costs (N,) nan where infeasible, best (0-based or
+    None), the frame document)`. One thread at a time.
 
-    def __init__(self, scene, backend="cpu"):
-        self._live = _postgrasp.Live(str(scene), backend)
+    From a scene file, `Live("scene.toml")`: `obstacles` is {name: {"xyz": [...],
+    "quat": [x, y, z, w]} or {"rpy": [...]} or {"planes": [[nx, ny, nz, o], ...]}}.
+
+    From arrays, `Live(robot, trajectory (K, 4, 4), grasps (N, 4, 4), obstacles)` as
+    `pg.score` takes them: `score()` then also takes a list of obstacles in the same
+    order (`pg.box` with the same size at a new centre and rpy, `pg.planes` with new
+    planes, `pg.mesh` at a new pose)."""
+
+    def __init__(self, scene, trajectory=None, grasps=None, obstacles=(), delta=0.01, backend="cpu",
+                 branches=None):
+        self._obstacles = None
+        if isinstance(scene, Robot):
+            if trajectory is None or grasps is None:
+                raise ValueError("Live(robot, trajectory, grasps, obstacles): give the trajectory and the grasps")
+            self._obstacles = [dict(o, name=_obstacle_name(o, i)) for i, o in enumerate(_obstacle_list(obstacles))]
+            with tempfile.TemporaryDirectory(prefix="postgrasp-") as d:
+                path = _write_scene(d, scene, trajectory, grasps, self._obstacles, delta, branches)
+                # the scene is read whole here (meshes decomposed): the folder may go
+                self._live = _postgrasp.Live(path, backend)
+        else:
+            if trajectory is not None or grasps is not None:
+                raise ValueError("Live(scene_file) takes no trajectory or grasps: they are in the file")
+            self._live = _postgrasp.Live(str(scene), backend)
         self.names = self._live.names()
         self._t = 0.0
 
     def score(self, obstacles, t=None):
+        if isinstance(obstacles, (list, tuple)):
+            obstacles = self._updates(obstacles)
         self._t = self._t + 1.0 if t is None else float(t)
         r = json.loads(self._live.score_json(json.dumps({"t": self._t, "obstacles": obstacles})))
         costs = np.array([np.nan if c is None else c for c in r["costs"]])
         return costs, (None if r["best"] is None else r["best"] - 1), r
+
+    def _updates(self, obstacles):
+        """A list of obstacles (the construction's order) as the frame's updates."""
+        if self._obstacles is None:
+            raise ValueError("a list of obstacles updates a Live made from arrays; from a scene file give "
+                             "{name: pose or planes}")
+        obstacles = _obstacle_list(obstacles)
+        if len(obstacles) != len(self._obstacles):
+            raise ValueError(f"{len(obstacles)} obstacles for the {len(self._obstacles)} this Live was made with")
+        out = {}
+        for i, (new, old) in enumerate(zip(obstacles, self._obstacles)):
+            if new["kind"] != old["kind"]:
+                raise ValueError(f"obstacles[{i}]: a {new['kind']} for the {old['kind']} '{old['name']}'")
+            name = old["name"]
+            if new["kind"] == "box":
+                if not np.allclose(new["size"], old["size"], rtol=0, atol=1e-12):
+                    raise ValueError(f"obstacles[{i}] '{name}': size {new['size']} is not the box's "
+                                     f"{old['size']}: a frame moves an obstacle (pg.planes changes its shape)")
+                # a box's frame is its centre, axes along the rpy
+                out[name] = {"xyz": new["centre"], "rpy": new["rpy"]}
+            elif new["kind"] == "planes":
+                out[name] = {"planes": new["planes"]}
+            else:
+                T = np.eye(4) if new["pose"] is None else np.asarray(new["pose"])
+                x, y, z, qx, qy, qz, qw = _row(T)
+                out[name] = {"xyz": [x, y, z], "quat": [qx, qy, qz, qw]}
+        return out
 
 
 @dataclass
@@ -194,46 +254,63 @@ class Result:
     report: dict
 
 
+def _obstacle_list(obstacles):
+    obstacles = list(obstacles)
+    for i, o in enumerate(obstacles):
+        if not isinstance(o, dict) or "kind" not in o:
+            raise ValueError(f"obstacles[{i}]: make it with pg.box, pg.planes or pg.mesh")
+    return obstacles
+
+
+def _obstacle_name(o, i):
+    return o.get("name") or f"obstacle-{i + 1}"
+
+
+def _write_scene(d, robot, trajectory, grasps, obstacles, delta, branches):
+    """The scene the library reads (TOML, trajectory and grasps as CSV) in folder `d`:
+    every check and message is then the library's. Returns the scene's path."""
+    T = _poses("trajectory", trajectory, 2)
+    G = _poses("grasps", grasps, 1)
+    if not (isinstance(delta, (int, float)) and math.isfinite(delta) and delta > 0):
+        raise ValueError(f"delta {delta!r} must be a finite number > 0")
+    with open(os.path.join(d, "trajectory.csv"), "w") as f:
+        f.write("x,y,z,qx,qy,qz,qw\n")
+        for t in T:
+            f.write(",".join(repr(v) for v in _row(t)) + "\n")
+    with open(os.path.join(d, "grasps.csv"), "w") as f:
+        f.write("name,x,y,z,qx,qy,qz,qw\n")
+        for i, g in enumerate(G):
+            f.write(f"g{i + 1}," + ",".join(repr(v) for v in _row(g)) + "\n")
+    lines = ['grasp_files = ["grasps.csv"]', "", "[robot]", f"urdf = {json.dumps(robot.urdf)}",
+             f"base = {json.dumps(robot.base)}", f"tip = {json.dumps(robot.tip)}",
+             f"base_pose = {_pose_toml(robot.world_from_base)}", "", "[trajectory]",
+             'csv = "trajectory.csv"', "", "[cost]", f"delta = {float(delta)!r}", ""]
+    if branches is not None:
+        lines += ["[ik]", f"branches = {int(branches)}", ""]
+    for i, o in enumerate(_obstacle_list(obstacles)):
+        lines += ["[[obstacles]]", f"name = {json.dumps(_obstacle_name(o, i))}"]
+        if o["kind"] == "box":
+            lines.append(f"box = {{ centre = {o['centre']!r}, size = {o['size']!r}, rpy = {o['rpy']!r} }}")
+        elif o["kind"] == "planes":
+            lines.append(f"planes = {json.dumps(o['planes'])}")
+        else:
+            pose = "" if o["pose"] is None else f", pose = {_pose_toml(o['pose'])}"
+            lines.append(f"mesh = {{ file = {json.dumps(o['file'])}, scale = {o['scale']!r}{pose} }}")
+        lines.append("")
+    path = os.path.join(d, "scene.toml")
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+    return path
+
+
 def score(robot, trajectory, grasps, obstacles=(), delta=0.01, backend="auto", emit_joints=False,
           branches=None):
     """Score grasps (N, 4, 4) object_from_tcp along a trajectory (K, 4, 4)
     world_from_object among obstacles (`box`, `planes`, `mesh`), as `postgrasp sweep`
     does. float32 is accepted and widened."""
-    T = _poses("trajectory", trajectory, 2)
     G = _poses("grasps", grasps, 1)
-    if not (isinstance(delta, (int, float)) and math.isfinite(delta) and delta > 0):
-        raise ValueError(f"delta {delta!r} must be a finite number > 0")
     with tempfile.TemporaryDirectory(prefix="postgrasp-") as d:
-        with open(os.path.join(d, "trajectory.csv"), "w") as f:
-            f.write("x,y,z,qx,qy,qz,qw\n")
-            for t in T:
-                f.write(",".join(repr(v) for v in _row(t)) + "\n")
-        with open(os.path.join(d, "grasps.csv"), "w") as f:
-            f.write("name,x,y,z,qx,qy,qz,qw\n")
-            for i, g in enumerate(G):
-                f.write(f"g{i + 1}," + ",".join(repr(v) for v in _row(g)) + "\n")
-        lines = ['grasp_files = ["grasps.csv"]', "", "[robot]", f"urdf = {json.dumps(robot.urdf)}",
-                 f"base = {json.dumps(robot.base)}", f"tip = {json.dumps(robot.tip)}",
-                 f"base_pose = {_pose_toml(robot.world_from_base)}", "", "[trajectory]",
-                 'csv = "trajectory.csv"', "", "[cost]", f"delta = {float(delta)!r}", ""]
-        if branches is not None:
-            lines += ["[ik]", f"branches = {int(branches)}", ""]
-        for i, o in enumerate(obstacles):
-            if not isinstance(o, dict) or "kind" not in o:
-                raise ValueError(f"obstacles[{i}]: make it with pg.box, pg.planes or pg.mesh")
-            name = o.get("name") or f"obstacle-{i + 1}"
-            lines += ["[[obstacles]]", f"name = {json.dumps(name)}"]
-            if o["kind"] == "box":
-                lines.append(f"box = {{ centre = {o['centre']!r}, size = {o['size']!r}, rpy = {o['rpy']!r} }}")
-            elif o["kind"] == "planes":
-                lines.append(f"planes = {json.dumps(o['planes'])}")
-            else:
-                pose = "" if o["pose"] is None else f", pose = {_pose_toml(o['pose'])}"
-                lines.append(f"mesh = {{ file = {json.dumps(o['file'])}, scale = {o['scale']!r}{pose} }}")
-            lines.append("")
-        path = os.path.join(d, "scene.toml")
-        with open(path, "w") as f:
-            f.write("\n".join(lines))
+        path = _write_scene(d, robot, trajectory, G, obstacles, delta, branches)
         r = sweep(path, backend=backend, emit_joints=emit_joints, no_timing=False)
     n = len(G)
     gs = sorted(r["grasps"], key=lambda g: g["index"])

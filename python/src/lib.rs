@@ -14,7 +14,7 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 
 /// `sweep --json` of a scene file, as a JSON string.
 #[pyfunction]
-#[pyo3(signature = (scene, backend = "cpu", emit_joints = false, profile = false, no_timing = false))]
+#[pyo3(signature = (scene, backend = "cpu", emit_joints = false, profile = false, no_timing = false, grasps = None))]
 fn sweep_json(
     py: Python<'_>,
     scene: PathBuf,
@@ -22,10 +22,14 @@ fn sweep_json(
     emit_joints: bool,
     profile: bool,
     no_timing: bool,
+    grasps: Option<(usize, usize)>,
 ) -> PyResult<String> {
     let backend = backend.to_string();
     py.detach(move || -> Result<String, String> {
-        let s = postgrasp::scene::Scene::load(&scene).map_err(|e| e.to_string())?;
+        let mut s = postgrasp::scene::Scene::load(&scene).map_err(|e| e.to_string())?;
+        if let Some((start, end)) = grasps {
+            s.select_grasps(start, end).map_err(|e| e.to_string())?;
+        }
         let (mut b, _note) =
             postgrasp::cost::backend_named(&backend, None).map_err(|e| e.to_string())?;
         let opts = postgrasp::sweep::SweepOptions {
@@ -38,9 +42,19 @@ fn sweep_json(
         if no_timing {
             r.timing.clear();
         }
+        if let Some((start, _)) = grasps {
+            r.renumber_from(start);
+        }
         serde_json::to_string(&r).map_err(|e| e.to_string())
     })
     .map_err(value_error)
+}
+
+/// How many grasps a scene file has (after its grasp files and generators).
+#[pyfunction]
+fn grasp_count(py: Python<'_>, scene: PathBuf) -> PyResult<usize> {
+    py.detach(move || postgrasp::scene::Scene::load(&scene).map(|s| s.grasps.len()))
+        .map_err(value_error)
 }
 
 /// Antipodal grasps of an object file: `(poses (N, 4, 4) object_from_tcp, width (N,),
@@ -257,5 +271,5 @@ impl Live {
 #[pymodule(name = "_postgrasp")]
 mod module {
     #[pymodule_export]
-    use super::{Live, fk, grasps, ik_json, sweep_json};
+    use super::{Live, fk, grasp_count, grasps, ik_json, sweep_json};
 }

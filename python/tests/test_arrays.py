@@ -112,3 +112,34 @@ def test_live_equals_fresh_sweeps_of_the_moved_scene(tmp_path):
     assert not np.allclose(moved, costs, equal_nan=True)
     with pytest.raises(ValueError, match="no obstacle named"):
         live.score({"no-such": {"xyz": [0, 0, 0]}}, t=2.0)
+
+
+def test_live_from_arrays_equals_score_of_each_placement():
+    robot = pg.Robot(PANDA, "panda_link0", "panda_hand_tcp")
+    T, G = np.array(TRAJ), np.array(GRASPS)
+    wall = pg.box(**WALL, name="wall")
+    live = pg.Live(robot, T, G, [wall], backend="cpu")
+    assert live.names == ["g1", "g2", "g3", "g4", "g5"]
+    costs, best, _ = live.score([wall])
+    ref = pg.score(robot, T, G, [wall], backend="cpu")
+    want = np.where(ref.feasible, ref.cost, np.nan)
+    assert np.allclose(costs, want, rtol=1e-12, equal_nan=True)
+    assert best == ref.best
+    # the wall moved and turned: the same as a fresh score with it there
+    moved = pg.box(centre=[0.42, 0.05, 0.4], size=WALL["size"], rpy=[0.0, 0.0, 0.3])
+    got, best2, _ = live.score([moved])
+    ref2 = pg.score(robot, T, G, [pg.box(moved["centre"], moved["size"], moved["rpy"], name="wall")],
+                    backend="cpu")
+    want2 = np.where(ref2.feasible, ref2.cost, np.nan)
+    assert np.allclose(got, want2, rtol=1e-9, equal_nan=True)
+    assert not np.allclose(got, want, equal_nan=True)  # it did move: the rejecting case
+    assert best2 == ref2.best
+    # planes for a box, another size, a wrong count: clear errors
+    with pytest.raises(ValueError, match="a planes for the box"):
+        live.score([pg.planes([[0, 0, 1, 0.0]])])
+    with pytest.raises(ValueError, match="size"):
+        live.score([pg.box(WALL["centre"], [0.1, 0.1, 0.1])])
+    with pytest.raises(ValueError, match="1 this Live"):
+        live.score([wall, wall])
+    with pytest.raises(ValueError, match="trajectory and the grasps"):
+        pg.Live(robot, T)

@@ -110,6 +110,23 @@ impl std::fmt::Display for Phase {
 }
 
 impl Scene {
+    /// Keep only grasps `start..end` (0-based, in scene order): a chunk of a large
+    /// scene, swept on its own. Every grasp's result is its own (IK, cost and verdict
+    /// of one grasp do not depend on the others); [`crate::sweep::SweepReport::renumber_from`]
+    /// gives the chunk's report the whole scene's numbers.
+    pub fn select_grasps(&mut self, start: usize, end: usize) -> crate::error::Result<()> {
+        let n = self.grasps.len();
+        if start > end || end > n {
+            return Err(crate::error::Error::Invalid(format!(
+                "{}: grasps {start}..{end} (0-based, end excluded): the scene has {n}",
+                self.path.display()
+            )));
+        }
+        self.grasps = self.grasps[start..end].to_vec();
+        self.grasp_widths = self.grasp_widths[start..end].to_vec();
+        Ok(())
+    }
+
     /// Steps of every grasp's motion for a trajectory of `samples` samples: the
     /// approach's, the trajectory's, the retreat's.
     pub fn steps(&self, samples: usize) -> usize {
