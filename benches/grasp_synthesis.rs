@@ -1,11 +1,17 @@
 //! Criterion bench `grasps/blob_10k_1000`: 1,000 antipodal grasps of a 10,224-triangle
-//! blob (a bumpy ellipsoid, 5 x 7 x 10 cm) for the Panda hand, all threads.
+//! blob (a bumpy ellipsoid, 5 x 7 x 10 cm) for the Panda hand, all threads; and
+//! `grasps/learned_blob_5k_1000`: the learned method (eq. 1-5) on the same blob as a
+//! 5,000-point cloud, 1,000 candidates climbed and checked, the model learned once
+//! from the can's demonstration (assets/demos/can_side.toml).
 
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use postgrasp::geometry::{ObjectMesh, TriMesh};
-use postgrasp::grasp::{AntipodalParams, GraspObject, Gripper, synthesize};
+use postgrasp::grasp::{
+    AntipodalParams, GraspObject, Gripper, LearnedParams, generate, learn, read_demonstrations,
+    synthesize,
+};
 
 /// A UV sphere of 72 x 72 cells with radial bumps, scaled to an ellipsoid.
 fn blob() -> TriMesh {
@@ -69,6 +75,26 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("blob_10k_1000", |b| {
         b.iter(|| synthesize(&object, &gripper, &params).expect("grasps"))
+    });
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (on, scale, demos) =
+        read_demonstrations(&root.join("assets/demos/can_side.toml")).expect("the demo");
+    let lp = LearnedParams {
+        count: 100,
+        ..Default::default()
+    };
+    let model = learn(
+        &GraspObject::load(&on, scale).expect("the can"),
+        &gripper,
+        &demos,
+        &lp,
+    )
+    .expect("a model");
+    let cloud = GraspObject::Cloud(
+        postgrasp::grasp::object_cloud(&object, 5000, 1, None).expect("the blob's cloud"),
+    );
+    g.bench_function("learned_blob_5k_1000", |b| {
+        b.iter(|| generate(&model, &cloud, &gripper, &lp, None).expect("grasps"))
     });
     g.finish();
 }

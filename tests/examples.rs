@@ -206,3 +206,37 @@ fn can_slot_synthesized_grasps_most_ruled_out_the_free_ones_from_above() {
     let best = r.best.expect("a best grasp");
     assert_eq!(r.grasps[best].collision_free, Some(true));
 }
+
+#[test]
+fn learned_carton_demonstrated_on_a_can_generated_on_a_carton_carried_through_the_slot() {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/learned_carton.toml");
+    let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        scene.grasps.len(),
+        40,
+        "40 learned grasps from [grasp_synthesis]"
+    );
+    assert!(scene.grasps.iter().all(|g| g.name.starts_with("carton-l")));
+    // every grasp closes across the carton (50 to 70 mm faces, some turned within the
+    // friction cone), contact to contact as the check measured
+    assert!(
+        scene
+            .grasp_widths
+            .iter()
+            .all(|w| w.is_some_and(|w| w > 0.045 && w < 0.09)),
+        "{:?}",
+        scene.grasp_widths
+    );
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let free = r
+        .grasps
+        .iter()
+        .filter(|g| g.collision_free == Some(true))
+        .count();
+    assert!(
+        (5..40).contains(&free),
+        "{free} free of 40: the walls rule some out"
+    );
+    let best = r.best.expect("a best grasp");
+    assert_eq!(r.grasps[best].collision_free, Some(true));
+}

@@ -300,7 +300,7 @@ def write_obj(path, v, f):
             o.write(f"f {a + 1} {b + 1} {c + 1}\n")
 
 
-def suite(d, count, mu, tol, deeper):
+def suite(d, count, mu, tol, deeper, extra=(), view=None):
     d = pathlib.Path(d)
     d.mkdir(parents=True, exist_ok=True)
     objects = {
@@ -329,10 +329,13 @@ def suite(d, count, mu, tol, deeper):
         pts = a[k] * (1 - r1) + b[k] * (r1 * (1 - r2)) + c[k] * (r1 * r2)
         cloud = d / f"{name}.xyz"
         np.savetxt(cloud, pts, fmt="%.6f")
-        for label, src in [(name, obj), (name + " (cloud)", cloud)]:
-            out = d / (src.name + ".json")
-            subprocess.run([str(exe), "grasps", str(src), "--count", str(count), "--friction", str(mu), "--json", str(out)],
-                           check=True, stdout=subprocess.DEVNULL)
+        runs = [(name, obj, []), (name + " (cloud)", cloud, [])]
+        if view:
+            runs.append((name + " (view)", obj, ["--view", view]))
+        for label, src, more in runs:
+            out = d / (src.name + label.replace(" ", "_").replace("(", "").replace(")", "") + ".json")
+            subprocess.run([str(exe), "grasps", str(src), "--count", str(count), "--friction", str(mu), "--json", str(out),
+                            *extra, *more], check=True, stdout=subprocess.DEVNULL)
             s = check_file(obj, out, mu, tol, deeper)
             n = max(s["grasps"], 1)
             share = s["ok"] / n
@@ -350,13 +353,16 @@ def main():
     ap.add_argument("grasps", nargs="?")
     ap.add_argument("--suite")
     ap.add_argument("--count", type=int, default=200)
+    ap.add_argument("--extra", default="", help="more arguments for `postgrasp grasps` in --suite, e.g. "
+                    "'--method learned --demo assets/demos/can_side.toml'")
+    ap.add_argument("--view", help="--suite: also each mesh seen from X,Y,Z only (`grasps --view`)")
     ap.add_argument("--mu", type=float, default=0.4)
     ap.add_argument("--tol", type=float, default=0.0)
     ap.add_argument("--deeper", type=float, default=0.0,
                     help="push every hand this far along its approach (m): wrong grasps, to see the check reject them")
     a = ap.parse_args()
     if a.suite:
-        sys.exit(suite(a.suite, a.count, a.mu, a.tol, a.deeper))
+        sys.exit(suite(a.suite, a.count, a.mu, a.tol, a.deeper, a.extra.split(), a.view))
     if not (a.object and a.grasps):
         ap.error("give OBJECT and GRASPS, or --suite DIR")
     s = check_file(a.object, a.grasps, a.mu, a.tol, a.deeper)

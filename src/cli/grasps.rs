@@ -1,4 +1,5 @@
-//! `postgrasp grasps`: antipodal grasps of an object mesh or point cloud.
+//! `postgrasp grasps`: grasps of an object mesh or point cloud: antipodal, or learned
+//! from a demonstration (the paper's method).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -52,12 +53,57 @@ pub struct GraspsArgs {
     /// Write CSV (`name,x,y,z,qx,qy,qz,qw,width,quality`) to FILE, or stdout with `-`.
     #[arg(long, value_name = "FILE")]
     csv: Option<String>,
+    /// How grasps are made: antipodal (contact pairs in the friction cone) or learned
+    /// (the paper's eq. 1-5: contact models from a demonstration, --demo or --model).
+    #[arg(long, default_value = "antipodal", value_parser = ["antipodal", "learned"])]
+    method: String,
+    /// learned: a demonstration file (TOML: object, [[demonstrations]] pose and width).
+    #[arg(long, value_name = "FILE", conflicts_with = "model")]
+    demo: Option<PathBuf>,
+    /// learned: a model saved by --save-model, instead of --demo.
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    /// learned: write the model learned from --demo to FILE (JSON).
+    #[arg(long, value_name = "FILE", requires = "demo")]
+    save_model: Option<PathBuf>,
+    /// learned: candidates sampled and climbed before the best are checked.
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = count_at_least("--candidates", 1))]
+    candidates: usize,
+    /// Use only the points a depth camera at X,Y,Z (object frame, m) sees (a mesh is
+    /// sampled to 5,000 points first): a partial cloud from one viewpoint.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    view: Option<String>,
 }
 
 pub fn run(a: GraspsArgs) -> Result<()> {
     let urdf = a.robot.clone().unwrap_or_else(|| PathBuf::from(PANDA_URDF));
     let (_, gripper) = Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?;
     let object = GraspObject::load(&a.object, a.scale)?;
+    let view = match &a.view {
+        Some(v) => {
+            let xyz = super::parse_list("--view", v)?;
+            if xyz.len() != 3 {
+                anyhow::bail!("--view: give X,Y,Z (3 numbers), got {}", xyz.len());
+            }
+            Some(nalgebra::Vector3::new(xyz[0], xyz[1], xyz[2]))
+        }
+        None => None,
+    };
+    if a.method != "learned" && (a.demo.is_some() || a.model.is_some()) {
+        anyhow::bail!("--demo and --model are for --method learned");
+    }
+    // a viewpoint: the points it sees, as a cloud (what a depth camera gives: the
+    // generator and its check see nothing else)
+    let object = match view {
+        Some(v) => GraspObject::Cloud(
+            postgrasp::grasp::object_cloud(&object, 5000, a.seed, Some(v))
+                .map_err(|e| anyhow::anyhow!("{}: --view: {e}", a.object.display()))?,
+        ),
+        None => object,
+    };
+    if a.method == "learned" {
+        return run_learned(&a, &gripper, &object, view);
+    }
     let params = AntipodalParams {
         count: a.count,
         friction: a.friction,
@@ -72,9 +118,91 @@ pub fn run(a: GraspsArgs) -> Result<()> {
     let seconds = t.elapsed().as_secs_f64();
     let name = a.object.display().to_string();
     let kind = object.describe();
-    let json =
-        serde_json::to_string_pretty(&report::grasps::json(&name, &kind, &gripper, &params, &s))?;
-    let csv = report::grasps::csv(&s);
+    let doc = report::grasps::json(&name, &kind, &gripper, &params, &s);
+    let summary = report::grasps::summary(&name, &kind, &gripper, &params, &s, seconds);
+    write_outputs(&a, doc, &s, summary)
+}
+
+/// `--method learned`: learn from --demo (or load --model), generate, check.
+fn run_learned(
+    a: &GraspsArgs,
+    gripper: &Gripper,
+    object: &GraspObject,
+    view: Option<nalgebra::Vector3<f64>>,
+) -> Result<()> {
+    use postgrasp::grasp::{LearnedModel, LearnedParams, generate, learn, read_demonstrations};
+    let params = LearnedParams {
+        count: a.count,
+        candidates: a.candidates,
+        seed: a.seed,
+        check: AntipodalParams {
+            friction: a.friction,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let model: LearnedModel = match (&a.demo, &a.model) {
+        (Some(demo), None) => {
+            let (demo_object, scale, demos) = read_demonstrations(demo)?;
+            let on = GraspObject::load(&demo_object, scale)?;
+            let m = learn(&on, gripper, &demos, &params)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", demo.display()))?;
+            if let Some(path) = &a.save_model {
+                report::write_atomic(path, serde_json::to_string_pretty(&m)?.as_bytes())?;
+                eprintln!("wrote {}", path.display());
+            }
+            m
+        }
+        (None, Some(path)) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            serde_json::from_str(&text).map_err(|e| {
+                anyhow::anyhow!("{}: not a learned grasp model: {e}", path.display())
+            })?
+        }
+        _ => anyhow::bail!("--method learned needs --demo FILE or --model FILE"),
+    };
+    // a viewpoint's cloud is already the object
+    let s = generate(&model, object, gripper, &params, None)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.object.display()))?;
+    let seconds = t.elapsed().as_secs_f64();
+    let name = a.object.display().to_string();
+    let kind = object.describe();
+    let mut doc = report::grasps::json(&name, &kind, gripper, &params.check, &s);
+    doc["method"] = serde_json::json!("learned");
+    doc["params"]["count"] = serde_json::json!(params.count);
+    doc["params"]["seed"] = serde_json::json!(params.seed);
+    doc["params"]["candidates"] = serde_json::json!(params.candidates);
+    doc["params"]["demo_width"] = serde_json::json!(model.width);
+    if let Some(v) = view {
+        doc["params"]["view"] = serde_json::json!([v.x, v.y, v.z]);
+    }
+    let st = &s.stats;
+    let summary = format!(
+        "{} learned grasps of {name} ({kind}) for {} (model opening {:.4} m), in {seconds:.3} s\n  of the {} best candidates checked: {} passed, {} open hand hits the object, {} a finger misses, {} touch outside the cone (mu {}), {} near-duplicates\n",
+        s.grasps.len(),
+        gripper.hand,
+        model.width,
+        st.pairs,
+        s.grasps.len(),
+        st.hand_collides,
+        st.finger_misses,
+        st.contact_outside_cone,
+        params.check.friction,
+        st.duplicates
+    );
+    write_outputs(a, doc, &s, summary)
+}
+
+fn write_outputs(
+    a: &GraspsArgs,
+    doc: serde_json::Value,
+    s: &postgrasp::grasp::Synthesis,
+    summary: String,
+) -> Result<()> {
+    let json = serde_json::to_string_pretty(&doc)?;
+    let csv = report::grasps::csv(s);
     let (json_sink, csv_sink) = (
         a.json.as_deref().map(Sink::of),
         a.csv.as_deref().map(Sink::of),
@@ -88,7 +216,6 @@ pub fn run(a: GraspsArgs) -> Result<()> {
     if let Some(Sink::File(p)) = json_sink {
         report::write_atomic(p, json.as_bytes())?;
     }
-    let summary = report::grasps::summary(&name, &kind, &gripper, &params, &s, seconds);
     if matches!(json_sink, Some(Sink::Stdout)) {
         println!("{json}");
         eprint!("{summary}");

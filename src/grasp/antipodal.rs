@@ -162,7 +162,7 @@ enum PairOutcome {
     Placements(Vec<Placement>),
 }
 
-enum Placement {
+pub(super) enum Placement {
     HandCollides,
     FingerMisses,
     ContactOutsideCone,
@@ -171,7 +171,7 @@ enum Placement {
 
 /// The angle of the rotation between `a` and `b` (rad), robust to rounding (nalgebra's
 /// `angle_to` gives NaN for nearly equal rotations).
-fn angle_between(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+pub(super) fn angle_between(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
     let r = a.inverse() * b;
     ((r.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }
@@ -438,7 +438,7 @@ fn cloud_opposite(
 
 /// Check one hand placement: open hand free, each finger closed to its first touch,
 /// both touches inside the friction cone.
-fn place(
+pub(super) fn place(
     object: &GraspObject,
     g: &Gripper,
     p: &AntipodalParams,

@@ -1,12 +1,21 @@
 //! Where grasps come from: candidate generation from the object itself (paper section
 //! II.A). `gripper.rs`: the parallel-jaw hand read from the URDF. `object.rs`: the
 //! object as a mesh or a cloud (normals estimated where missing). `antipodal.rs`: the
-//! antipodal sampler, checked by closing the hand on the object.
+//! antipodal sampler, checked by closing the hand on the object. `features.rs`: surface
+//! frames and curvatures of a cloud. `learned.rs`: the paper's method (eq. 1-5),
+//! contact models from a demonstration, grasps by likelihood, the same check.
 
 mod antipodal;
+mod features;
 mod gripper;
+mod learned;
 mod object;
 
 pub use antipodal::{AntipodalParams, Synthesis, SynthesisStats, SynthesizedGrasp, synthesize};
+pub use features::{CURVATURE_NEIGHBOURS, SurfaceFeatures, object_cloud};
 pub use gripper::{Finger, Gripper};
+pub use learned::{
+    ContactModel, Demonstration, LearnedModel, LearnedParams, ModelEntry, generate, learn,
+    log_rotation_kernel, read_demonstrations,
+};
 pub use object::{GraspObject, NORMAL_NEIGHBOURS, ObjectCloud};

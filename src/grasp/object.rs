@@ -118,6 +118,18 @@ impl ObjectCloud {
             .collect()
     }
 
+    /// Indices of the `k` points nearest `centre` (m), nearest first.
+    pub fn nearest(&self, centre: &Vector3<f64>, k: usize) -> Vec<usize> {
+        let k = NonZero::new(k.max(1)).unwrap_or(NonZero::<usize>::MIN);
+        self.tree
+            .query(&[centre.x, centre.y, centre.z])
+            .nearest_n::<SquaredEuclidean<f64>>(k)
+            .execute()
+            .into_iter()
+            .map(|r| r.item as usize)
+            .collect()
+    }
+
     /// Axis-aligned bounds (m).
     pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
         crate::geometry::bounds(&self.points)

@@ -792,8 +792,59 @@ impl Scene {
                 roll_steps: gs.roll_steps.unwrap_or(d.roll_steps),
                 ..d
             };
-            let s = crate::grasp::synthesize(&object, &gripper, &params)
-                .map_err(|e| ctx.err(key, format!("'{}': {e}", file.display())))?;
+            let s = match gs.method.as_deref().unwrap_or("antipodal") {
+                "antipodal" => {
+                    if gs.demo.is_some() || gs.model.is_some() {
+                        return Err(ctx.err(key, "demo and model are for method = \"learned\""));
+                    }
+                    crate::grasp::synthesize(&object, &gripper, &params)
+                }
+                "learned" => {
+                    let lp = crate::grasp::LearnedParams {
+                        count: params.count,
+                        seed: params.seed,
+                        check: params.clone(),
+                        ..Default::default()
+                    };
+                    let model = match (&gs.demo, &gs.model) {
+                        (Some(demo), None) => {
+                            let path = resolve(demo);
+                            let (on, scale, demos) = crate::grasp::read_demonstrations(&path)
+                                .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?;
+                            let on = crate::grasp::GraspObject::load(&on, scale)
+                                .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?;
+                            crate::grasp::learn(&on, &gripper, &demos, &lp)
+                                .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?
+                        }
+                        (None, Some(model)) => {
+                            let path = resolve(model);
+                            let text = std::fs::read_to_string(&path).map_err(|e| {
+                                ctx.err(format!("{key}.model"), format!("{}: {e}", path.display()))
+                            })?;
+                            serde_json::from_str(&text).map_err(|e| {
+                                ctx.err(
+                                    format!("{key}.model"),
+                                    format!("{}: not a learned grasp model: {e}", path.display()),
+                                )
+                            })?
+                        }
+                        _ => {
+                            return Err(ctx.err(
+                                key,
+                                "method = \"learned\" needs demo or model (one of them)",
+                            ));
+                        }
+                    };
+                    crate::grasp::generate(&model, &object, &gripper, &lp, None)
+                }
+                other => {
+                    return Err(ctx.err(
+                        format!("{key}.method"),
+                        format!("'{other}': give \"antipodal\" or \"learned\""),
+                    ));
+                }
+            }
+            .map_err(|e| ctx.err(key, format!("'{}': {e}", file.display())))?;
             let stem = file
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())

@@ -280,6 +280,12 @@ pub struct GraspSynthesisSpec {
     pub roll_steps: Option<usize>,
     /// The hand link carrying the finger joints (default: found from the URDF).
     pub hand: Option<String>,
+    /// `antipodal` (default) or `learned` (the paper's eq. 1-5, from `demo` or `model`).
+    pub method: Option<String>,
+    /// learned: a demonstration file (relative to the scene file).
+    pub demo: Option<String>,
+    /// learned: a model saved by `postgrasp grasps --save-model` (relative to the scene).
+    pub model: Option<String>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
