@@ -60,7 +60,7 @@ fn grasp_count(py: Python<'_>, scene: PathBuf) -> PyResult<usize> {
 /// Antipodal grasps of an object file: `(poses (N, 4, 4) object_from_tcp, width (N,),
 /// quality (N,), contacts (N, 2, 3), the `postgrasp grasps --json` document)`.
 #[pyfunction]
-#[pyo3(signature = (object, count = 100, friction = 0.4, seed = 1, roll_steps = 8, scale = 1.0, robot = None, tcp = "panda_hand_tcp", hand = None))]
+#[pyo3(signature = (object, count = 100, friction = 0.4, seed = 1, roll_steps = 8, scale = 1.0, robot = None, tcp = "panda_hand_tcp", hand = None, method = "antipodal", demo = None, model = None, view = None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn grasps<'py>(
     py: Python<'py>,
@@ -73,6 +73,10 @@ fn grasps<'py>(
     robot: Option<PathBuf>,
     tcp: &str,
     hand: Option<String>,
+    method: &str,
+    demo: Option<PathBuf>,
+    model: Option<PathBuf>,
+    view: Option<[f64; 3]>,
 ) -> PyResult<(
     Bound<'py, PyArray3<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -89,9 +93,21 @@ fn grasps<'py>(
     });
     let (poses, width, quality, contacts, doc) = py
         .detach(move || -> Result<_, String> {
-            use postgrasp::grasp::{AntipodalParams, GraspObject, Gripper, synthesize};
+            use postgrasp::grasp::{
+                AntipodalParams, GraspObject, Gripper, LearnedModel, LearnedParams, generate,
+                learn, object_cloud, read_demonstrations, synthesize,
+            };
             let (_, g) = Gripper::load(&urdf, &tcp, hand.as_deref()).map_err(|e| e.to_string())?;
             let o = GraspObject::load(&object, scale).map_err(|e| e.to_string())?;
+            let eye = view.map(nalgebra::Vector3::from);
+            // a viewpoint: the points it sees, as the cloud everything works on
+            let o = match eye {
+                Some(e) => GraspObject::Cloud(
+                    object_cloud(&o, 5000, seed, Some(e))
+                        .map_err(|m| format!("{}: view: {m}", object.display()))?,
+                ),
+                None => o,
+            };
             let p = AntipodalParams {
                 count,
                 friction,
@@ -99,7 +115,48 @@ fn grasps<'py>(
                 roll_steps,
                 ..Default::default()
             };
-            let s = synthesize(&o, &g, &p).map_err(|e| format!("{}: {e}", object.display()))?;
+            let s = match (method, &demo, &model) {
+                ("antipodal", None, None) => synthesize(&o, &g, &p),
+                ("antipodal", _, _) => {
+                    return Err("demo and model are for method=\"learned\"".into());
+                }
+                ("learned", d, m) => {
+                    let lp = LearnedParams {
+                        count,
+                        seed,
+                        check: p.clone(),
+                        ..Default::default()
+                    };
+                    let model: LearnedModel = match (d, m) {
+                        (Some(d), None) => {
+                            let (on, sc, demos) =
+                                read_demonstrations(d).map_err(|e| e.to_string())?;
+                            let on = GraspObject::load(&on, sc).map_err(|e| e.to_string())?;
+                            learn(&on, &g, &demos, &lp)
+                                .map_err(|e| format!("{}: {e}", d.display()))?
+                        }
+                        (None, Some(m)) => {
+                            let text = std::fs::read_to_string(m)
+                                .map_err(|e| format!("{}: {e}", m.display()))?;
+                            serde_json::from_str(&text).map_err(|e| {
+                                format!("{}: not a learned grasp model: {e}", m.display())
+                            })?
+                        }
+                        _ => {
+                            return Err(
+                                "method=\"learned\" needs demo or model (one of them)".into()
+                            );
+                        }
+                    };
+                    generate(&model, &o, &g, &lp, eye)
+                }
+                (other, _, _) => {
+                    return Err(format!(
+                        "method '{other}': give \"antipodal\" or \"learned\""
+                    ));
+                }
+            }
+            .map_err(|e| format!("{}: {e}", object.display()))?;
             let mut poses = Vec::with_capacity(s.grasps.len() * 16);
             let mut contacts = Vec::with_capacity(s.grasps.len() * 6);
             for x in &s.grasps {
@@ -111,13 +168,16 @@ fn grasps<'py>(
             }
             let width: Vec<f64> = s.grasps.iter().map(|x| x.width).collect();
             let quality: Vec<f64> = s.grasps.iter().map(|x| x.quality).collect();
-            let doc = postgrasp::report::grasps::json(
+            let mut doc = postgrasp::report::grasps::json(
                 &object.display().to_string(),
                 &o.describe(),
                 &g,
                 &p,
                 &s,
             );
+            if method == "learned" {
+                doc["method"] = serde_json::json!("learned");
+            }
             Ok((poses, width, quality, contacts, doc.to_string()))
         })
         .map_err(value_error)?;

@@ -95,3 +95,16 @@ def test_ik_equals_the_cli():
         pg.ik(PANDA, "panda_link0", "panda_hand_tcp", T, mode="sideways")
     with pytest.raises(ValueError, match="seed"):
         pg.ik(PANDA, "panda_link0", "panda_hand_tcp", T, seed=[0.0])
+
+
+def test_learned_grasps_equal_the_cli():
+    demo = ROOT / "assets" / "demos" / "can_side.toml"
+    carton = ROOT / "assets" / "objects" / "carton.obj"
+    g = pg.grasps(carton, count=10, method="learned", demo=demo)
+    assert g.poses.shape == (10, 4, 4) and g.document["method"] == "learned"
+    cli = cli_json("grasps", carton, "--method", "learned", "--count", "10", "--demo", demo, "--json", "-")
+    assert [x["xyz"] for x in g.document["grasps"]] == [x["xyz"] for x in cli["grasps"]]
+    with pytest.raises(ValueError, match="needs demo or model"):
+        pg.grasps(carton, method="learned")
+    with pytest.raises(ValueError, match="view"):
+        pg.grasps(carton, view=(1.0, 2.0))

@@ -163,8 +163,8 @@ fn run_learned(
         }
         _ => anyhow::bail!("--method learned needs --demo FILE or --model FILE"),
     };
-    // a viewpoint's cloud is already the object
-    let s = generate(&model, object, gripper, &params, None)
+    // a viewpoint's cloud is already the object; the view still turns hands its way
+    let s = generate(&model, object, gripper, &params, view)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.object.display()))?;
     let seconds = t.elapsed().as_secs_f64();
     let name = a.object.display().to_string();

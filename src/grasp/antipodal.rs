@@ -146,6 +146,14 @@ pub struct SynthesisStats {
     pub duplicates: usize,
     /// Narrowest pair seen (m), to say why an object is too wide.
     pub narrowest: f64,
+    /// Learned grasps from one viewpoint: candidates whose hand would come from the
+    /// side the camera does not see (not checked).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub unseen_side: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// The grasps and the counts behind them.

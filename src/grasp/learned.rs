@@ -66,6 +66,10 @@ pub struct LearnedParams {
     pub query_features: usize,
     /// Most kernels of one link's query density (resampled by weight). Default 20,000.
     pub max_query: usize,
+    /// From one viewpoint: the largest angle (rad) between the hand's approach and the
+    /// line of sight to the grasp; hands from further round, where the fingers and the
+    /// palm would meet the unseen back, are not taken. Default 75 degrees.
+    pub view_cone: f64,
     /// The physical check's friction, clearance and duplicate thresholds.
     pub check: AntipodalParams,
 }
@@ -85,6 +89,7 @@ impl Default for LearnedParams {
             max_entries: 200,
             query_features: 1500,
             max_query: 20_000,
+            view_cone: 75f64.to_radians(),
             check: AntipodalParams::default(),
         }
     }
@@ -110,6 +115,7 @@ impl LearnedParams {
             ("position_bandwidth", self.position_bandwidth),
             ("rotation_bandwidth", self.rotation_bandwidth),
             ("curvature_bandwidth", self.curvature_bandwidth),
+            ("view_cone", self.view_cone),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} {v} must be a finite number > 0"));
@@ -489,8 +495,9 @@ fn jitter(s: &Pose, rng: &mut Rng, sigma_t: f64, sigma_r: f64) -> Pose {
 }
 
 /// Grasps of `object` generated from `model` (eq. 3-5), best first, each passed by the
-/// physical check. `view`: only the points a depth camera there would see (object
-/// frame) are the cloud the densities are built on.
+/// physical check. `view`: a depth camera there (object frame) sees the object: only
+/// the points it sees make the densities, and hands must come from its side (within
+/// [`LearnedParams::view_cone`] of the line of sight).
 pub fn generate(
     model: &LearnedModel,
     object: &GraspObject,
@@ -570,6 +577,15 @@ pub fn generate(
     for (_, hand) in &climbed {
         if grasps.len() >= p.count {
             break;
+        }
+        if let Some(eye) = view {
+            let approach = hand.rotation * gripper.approach_axis;
+            let centre = hand * nalgebra::Point3::from(gripper.pad_midpoint);
+            let sight = (centre.coords - eye).normalize();
+            if approach.dot(&sight) < p.view_cone.cos() {
+                stats.unseen_side += 1;
+                continue;
+            }
         }
         stats.pairs += 1;
         match place(object, gripper, &p.check, hand) {
