@@ -380,7 +380,7 @@ fn the_cli_learns_saves_loads_and_says_what_is_missing() {
         assert!(!o.status.success());
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
-    assert!(err(&["--method", "learned"]).contains("--demo FILE or --model FILE"));
+    assert!(err(&["--method", "learned"]).contains("needs --demo FILE"));
     let demo = root().join("assets/demos/can_side.toml");
     assert!(err(&["--demo", demo.to_str().unwrap()]).contains("for --method learned"));
     let bad = dir.join("bad.toml");
@@ -392,4 +392,38 @@ fn the_cli_learns_saves_loads_and_says_what_is_missing() {
     let e = err(&["--method", "learned", "--demo", bad.to_str().unwrap()]);
     assert!(e.contains("bad.toml") && e.contains("widht"), "{e}");
     assert!(err(&["--view", "1,2"]).contains("--view"));
+    assert!(err(&["--save-model", "m.json"]).contains("for --method learned"));
+    // a demonstration on the command line, learned on the object itself
+    let c = dir.join("c.json");
+    let out = exe()
+        .arg("grasps")
+        .arg(root().join("assets/objects/can.obj"))
+        .args([
+            "--method",
+            "learned",
+            "--count",
+            "5",
+            "--demo-pose",
+            "0,0,0,0,-0.7071068,0,0.7071068",
+            "--demo-width",
+            "0.066",
+            "--json",
+        ])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e = err(&[
+        "--method",
+        "learned",
+        "--demo-pose",
+        "0,0,0,0,0,0,0",
+        "--demo-width",
+        "0.05",
+    ]);
+    assert!(e.contains("quaternion"), "{e}");
 }

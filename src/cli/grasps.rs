@@ -61,10 +61,28 @@ pub struct GraspsArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "model")]
     demo: Option<PathBuf>,
     /// learned: a model saved by --save-model, instead of --demo.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "demo_pose")]
     model: Option<PathBuf>,
-    /// learned: write the model learned from --demo to FILE (JSON).
-    #[arg(long, value_name = "FILE", requires = "demo")]
+    /// learned: one demonstration on OBJECT itself, `object_from_tcp` as
+    /// X,Y,Z,QX,QY,QZ,QW (m; quaternion x, y, z, w), instead of --demo.
+    #[arg(
+        long,
+        value_name = "X,Y,Z,QX,QY,QZ,QW",
+        allow_hyphen_values = true,
+        conflicts_with = "demo",
+        requires = "demo_width"
+    )]
+    demo_pose: Option<String>,
+    /// learned: the opening of --demo-pose's grasp (m).
+    #[arg(
+        long,
+        value_name = "M",
+        allow_negative_numbers = true,
+        requires = "demo_pose"
+    )]
+    demo_width: Option<f64>,
+    /// learned: write the model learned from --demo (or --demo-pose) to FILE (JSON).
+    #[arg(long, value_name = "FILE")]
     save_model: Option<PathBuf>,
     /// learned: candidates sampled and climbed before the best are checked.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = count_at_least("--candidates", 1))]
@@ -89,8 +107,13 @@ pub fn run(a: GraspsArgs) -> Result<()> {
         }
         None => None,
     };
-    if a.method != "learned" && (a.demo.is_some() || a.model.is_some()) {
-        anyhow::bail!("--demo and --model are for --method learned");
+    if a.method != "learned"
+        && (a.demo.is_some()
+            || a.model.is_some()
+            || a.demo_pose.is_some()
+            || a.save_model.is_some())
+    {
+        anyhow::bail!("--demo, --demo-pose, --model and --save-model are for --method learned");
     }
     // a viewpoint: the points it sees, as a cloud (what a depth camera gives: the
     // generator and its check see nothing else)
@@ -142,26 +165,56 @@ fn run_learned(
         ..Default::default()
     };
     let t = Instant::now();
-    let model: LearnedModel = match (&a.demo, &a.model) {
-        (Some(demo), None) => {
-            let (demo_object, scale, demos) = read_demonstrations(demo)?;
-            let on = GraspObject::load(&demo_object, scale)?;
-            let m = learn(&on, gripper, &demos, &params)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", demo.display()))?;
+    if a.save_model.is_some() && a.demo.is_none() && a.demo_pose.is_none() {
+        anyhow::bail!("--save-model saves what --demo or --demo-pose teaches");
+    }
+    let model: LearnedModel = match (&a.demo, &a.model, &a.demo_pose) {
+        (Some(_), None, None) | (None, None, Some(_)) => {
+            let m = match (&a.demo, &a.demo_pose) {
+                (Some(demo), _) => {
+                    let (demo_object, scale, demos) = read_demonstrations(demo)?;
+                    let on = GraspObject::load(&demo_object, scale)?;
+                    learn(&on, gripper, &demos, &params)
+                        .map_err(|e| anyhow::anyhow!("{}: {e}", demo.display()))?
+                }
+                (None, Some(pose)) => {
+                    let v = super::parse_list("--demo-pose", pose)?;
+                    if v.len() != 7 {
+                        anyhow::bail!(
+                            "--demo-pose: give X,Y,Z,QX,QY,QZ,QW (7 numbers), got {}",
+                            v.len()
+                        );
+                    }
+                    let rot = postgrasp::robot::quat_rotation([v[3], v[4], v[5], v[6]])
+                        .ok_or_else(|| anyhow::anyhow!("--demo-pose: the quaternion is zero"))?;
+                    let demo = postgrasp::grasp::Demonstration {
+                        object_from_tcp: postgrasp::robot::Pose::from_parts(
+                            nalgebra::Translation3::new(v[0], v[1], v[2]),
+                            rot,
+                        ),
+                        width: a.demo_width.unwrap_or(f64::NAN),
+                    };
+                    learn(object, gripper, &[demo], &params)
+                        .map_err(|e| anyhow::anyhow!("{}: {e}", a.object.display()))?
+                }
+                _ => anyhow::bail!("give --demo FILE or --demo-pose with --demo-width"),
+            };
             if let Some(path) = &a.save_model {
                 report::write_atomic(path, serde_json::to_string_pretty(&m)?.as_bytes())?;
                 eprintln!("wrote {}", path.display());
             }
             m
         }
-        (None, Some(path)) => {
+        (None, Some(path), None) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             serde_json::from_str(&text).map_err(|e| {
                 anyhow::anyhow!("{}: not a learned grasp model: {e}", path.display())
             })?
         }
-        _ => anyhow::bail!("--method learned needs --demo FILE or --model FILE"),
+        _ => anyhow::bail!(
+            "--method learned needs --demo FILE, --demo-pose with --demo-width, or --model FILE"
+        ),
     };
     // a viewpoint's cloud is already the object; the view still turns hands its way
     let s = generate(&model, object, gripper, &params, view)
