@@ -427,3 +427,14 @@ fn the_cli_learns_saves_loads_and_says_what_is_missing() {
     ]);
     assert!(e.contains("quaternion"), "{e}");
 }
+
+#[test]
+fn sizes_beyond_memory_are_refused_before_any_work() {
+    let g = gripper();
+    let p = LearnedParams {
+        candidates: usize::MAX,
+        ..LearnedParams::default()
+    };
+    let e = learn(&can(A), &g, &[demo(&g)], &p).unwrap_err().to_string();
+    assert!(e.contains("candidates") && e.contains("more than"), "{e}");
+}

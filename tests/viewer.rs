@@ -489,3 +489,14 @@ fn a_page_that_cannot_be_written_is_a_clear_error_and_nothing_else_is_lost() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--html-full"));
 }
+
+#[test]
+fn a_page_of_too_many_grasps_is_refused_before_the_sweep() {
+    assert!(
+        postgrasp::report::viewer::check_size(postgrasp::report::viewer::MAX_VIEWER_GRASPS).is_ok()
+    );
+    let e = postgrasp::report::viewer::check_size(postgrasp::report::viewer::MAX_VIEWER_GRASPS + 1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at most 100000 grasps"), "{e}");
+}

@@ -87,6 +87,9 @@ pub fn run(a: LiveArgs) -> Result<()> {
         );
     }
     let scene = Scene::load(&a.scene)?;
+    if a.html.is_some() {
+        report::viewer::check_size(scene.grasps.len())?;
+    }
     let frames = match (&a.track, a.stdin) {
         (Some(t), false) => Some(read_track(&scene, t)?),
         (None, true) => None,

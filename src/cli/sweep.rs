@@ -92,6 +92,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let t = std::time::Instant::now();
     let scene = Scene::load(&scene_path)?;
     let parse_s = t.elapsed().as_secs_f64();
+    if a.html.is_some() {
+        // before the sweep: a page too large for a browser is refused now
+        report::viewer::check_size(scene.grasps.len())?;
+    }
     let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
     let opts = SweepOptions {
         // the pictures need the profiles and the joints; the 3D view the joints

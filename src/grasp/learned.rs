@@ -38,6 +38,15 @@ use crate::error::{Error, Result};
 use crate::rng::Rng;
 use crate::robot::Pose;
 
+/// Most candidates (and grasps) one generation takes: about 100 MB of candidates.
+pub const MAX_CANDIDATES: usize = 1_000_000;
+
+/// Most points a cloud's features are computed for (about 250 MB of features).
+pub const MAX_FEATURE_POINTS: usize = 2_000_000;
+
+/// Most kernels of one query density (and entries of one contact model).
+pub const MAX_QUERY: usize = 5_000_000;
+
 /// Tunables of learning and generation, with defaults and units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnedParams {
@@ -108,6 +117,19 @@ impl LearnedParams {
         ] {
             if v == 0 {
                 return Err(format!("{name} must be at least 1"));
+            }
+        }
+        for (name, v, cap) in [
+            ("candidates", self.candidates, MAX_CANDIDATES),
+            ("count", self.count, MAX_CANDIDATES),
+            ("cloud_points", self.cloud_points, MAX_FEATURE_POINTS),
+            ("query_features", self.query_features, MAX_FEATURE_POINTS),
+            ("max_entries", self.max_entries, MAX_QUERY),
+            ("max_query", self.max_query, MAX_QUERY),
+            ("climb_steps", self.climb_steps, 10_000),
+        ] {
+            if v > cap {
+                return Err(format!("{name} {v} is more than the {cap} this takes"));
             }
         }
         for (name, v) in [

@@ -44,6 +44,19 @@ impl Default for ViewerParams {
     }
 }
 
+/// Most grasps one page takes (about 40 MB of page; a browser opens it in seconds).
+pub const MAX_VIEWER_GRASPS: usize = 100_000;
+
+/// The page refuses more grasps than [`MAX_VIEWER_GRASPS`], before anything is built.
+pub fn check_size(grasps: usize) -> Result<()> {
+    if grasps > MAX_VIEWER_GRASPS {
+        return Err(Error::Invalid(format!(
+            "the 3D view takes at most {MAX_VIEWER_GRASPS} grasps, the scene has {grasps}: view a chunk of it (pg.sweep(scene, grasps=(a, b))) or fewer grasps"
+        )));
+    }
+    Ok(())
+}
+
 const TEMPLATE: &str = include_str!("../../assets/web/viewer.html");
 const THREE: &str = include_str!("../../assets/web/three.bundle.min.js");
 const APP: &str = include_str!("../../assets/web/viewer.js");
@@ -374,6 +387,7 @@ pub fn live_page(
     results: &[FrameResult],
     params: &ViewerParams,
 ) -> Result<String> {
+    check_size(report.grasps.len())?;
     let dof = scene.chain.dof();
     let steps = scene.steps(prepared.trajectory.len());
     let (centre, half) = clip(scene);
