@@ -500,3 +500,29 @@ fn a_page_of_too_many_grasps_is_refused_before_the_sweep() {
         .to_string();
     assert!(e.contains("at most 100000 grasps"), "{e}");
 }
+
+#[test]
+fn the_grasped_object_is_drawn_when_the_scene_made_its_grasps_from_it() {
+    let d = temp("object");
+    let page = d.join("view.html");
+    run_ok(
+        exe()
+            .args(["sweep", "--backend", "cpu", "--quiet", "--html"])
+            .arg(&page)
+            .arg(root().join("assets/scenes/learned_carton.toml")),
+    );
+    let data = page_data(&page);
+    // the carton: 8 corners, 12 triangles, in its own frame
+    assert_eq!(data["object"]["v"].as_array().unwrap().len(), 24);
+    assert_eq!(data["object"]["t"].as_array().unwrap().len(), 36);
+    let (plain, _) = pick_place(&temp("object-plain"), &[]);
+    assert!(
+        page_data(&plain)["object"].is_null(),
+        "pick_place names no object"
+    );
+    let Some(r) = browser(&page, &d, &[]) else {
+        return;
+    };
+    assert_eq!(r["summary_before"]["object"], true);
+    assert_not_blank(&d.join("before.png"));
+}

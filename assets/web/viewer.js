@@ -190,6 +190,20 @@
     ax.matrix.copy(traj[k]);
     frameGroup.add(ax);
   }
+  // the grasped object (when the scene made its grasps from it), carried along the path
+  const objectGroup = new THREE.Group();
+  objectGroup.matrixAutoUpdate = false;
+  if (D.object && D.object.v.length > 0) {
+    if (D.object.t.length > 0) {
+      objectGroup.add(new THREE.Mesh(surfaceGeometry(D.object),
+        new THREE.MeshStandardMaterial({ color: 0xa77bd6, roughness: 0.6, flatShading: true })));
+    } else {
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.Float32BufferAttribute(D.object.v, 3));
+      objectGroup.add(new THREE.Points(g, new THREE.PointsMaterial({ color: 0x7a3db8, size: 0.003 })));
+    }
+  }
+  scene.add(objectGroup);
   const objectAxes = new THREE.AxesHelper(0.08);
   objectAxes.matrixAutoUpdate = false;
   scene.add(objectAxes);
@@ -269,6 +283,8 @@
     const q = g ? jointsAt(state.selected, state.step, state.liveRow) : null;
     const obj = objectAt(state.step);
     objectAxes.matrix.copy(obj);
+    objectGroup.matrix.copy(obj);
+    objectGroup.matrixWorldNeedsUpdate = true;
     armGroup.visible = q !== null && $('showhulls').checked;
     state.drawn = null;
     if (q) {
@@ -515,7 +531,7 @@
   for (const id of ['showhulls', 'showspheres']) $(id).addEventListener('change', pose);
   $('showobstacles').addEventListener('change', (e) => { obstacleGroup.visible = e.target.checked; requestRender(); });
   $('showglyphs').addEventListener('change', (e) => { glyphs.visible = e.target.checked; selGlyph.visible = e.target.checked; requestRender(); });
-  $('showframes').addEventListener('change', (e) => { frameGroup.visible = e.target.checked; path.visible = e.target.checked; objectAxes.visible = e.target.checked; requestRender(); });
+  $('showframes').addEventListener('change', (e) => { frameGroup.visible = e.target.checked; path.visible = e.target.checked; objectAxes.visible = e.target.checked; objectGroup.visible = e.target.checked; requestRender(); });
   if (D.live) {
     $('liverow').hidden = false;
     $('frame').max = Math.max(frames.length - 1, 0);
@@ -543,6 +559,7 @@
       return {
         kind: D.kind, title: D.title, links: drawnLinks, hulls: drawnHulls, link_frames: R.links.length,
         obstacles: obstacles.length, obstacle_meshes: obstacles.filter((o) => o.mesh).length,
+        object: objectGroup.children.length > 0,
         grasps: G.length, feasible: nFeasible, free: nFree, spheres: R.spheres.length,
         selected: G[state.selected] ? G[state.selected].number : null, step: state.step, steps,
         frame: state.frame, frames: frames.length, rows_shown: shown, embedding: embedding(state.selected),

@@ -168,6 +168,11 @@ impl ObjectMesh {
         *self.area_cdf.last().unwrap_or(&0.0)
     }
 
+    /// The vertices (m) and the outward-wound triangles.
+    pub fn surface(&self) -> (&[Vector3<f64>], &[[u32; 3]]) {
+        (&self.vertices, &self.triangles)
+    }
+
     /// Number of triangles.
     pub fn triangles(&self) -> usize {
         self.triangles.len()

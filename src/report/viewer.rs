@@ -287,6 +287,14 @@ fn scene_title(scene: &Scene) -> String {
         .unwrap_or_else(|| scene.path.display().to_string())
 }
 
+/// The grasped object's surface (object frame), when the scene made its grasps from it.
+fn object_json(scene: &Scene) -> Value {
+    match &scene.object_surface {
+        Some((v, t)) => surface_json(v, t),
+        None => Value::Null,
+    }
+}
+
 fn gripper_json(scene: &Scene) -> Value {
     match &scene.gripper {
         Some(g) => json!({ "max_width": r6(g.max_width), "palm_depth": g.palm_depth.map(r6) }),
@@ -364,6 +372,7 @@ pub fn sweep_page(
         "phases": phases(scene, trajectory.len()),
         "robot": robot_json(scene),
         "gripper": gripper_json(scene),
+        "object": object_json(scene),
         "obstacles": obstacles_world(scene, &planes)?,
         "trajectory": trajectory.iter().map(m12).collect::<Vec<_>>(),
         "grasps": grasp_rows(scene, report),
@@ -483,6 +492,7 @@ pub fn live_page(
         "phases": phases(scene, prepared.trajectory.len()),
         "robot": robot_json(scene),
         "gripper": gripper_json(scene),
+        "object": object_json(scene),
         "obstacles": obstacles,
         "trajectory": prepared.trajectory.iter().map(m12).collect::<Vec<_>>(),
         "grasps": grasp_rows(scene, report),

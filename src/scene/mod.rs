@@ -44,6 +44,9 @@ pub struct Grasp {
     pub object_from_grasp: Pose,
 }
 
+/// A surface for drawing (m): vertices and triangles (none for a cloud's points).
+pub type ObjectSurface = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// A validated scene. Built by [`Scene::load`]; everything in it has been checked.
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -82,6 +85,9 @@ pub struct Scene {
     /// Per grasp, its width (m) where its source gives one (synthesis, GraspNet, a
     /// grasp file's `width`): the hand is checked at the grasp open to it.
     pub grasp_widths: Vec<Option<f64>>,
+    /// The `[grasp_synthesis]` object's surface (object frame, m): a mesh's vertices and
+    /// triangles, or a cloud's points (no triangles). For drawing.
+    pub object_surface: Option<ObjectSurface>,
     /// The robot's parallel-jaw gripper, read when some grasp has a width.
     pub gripper: Option<crate::grasp::Gripper>,
     /// `[approach]`: samples before the trajectory, the TCP moving along its z to the
@@ -776,7 +782,8 @@ impl Scene {
                 widths.push(width);
             }
         }
-        // grasps generated from the object (antipodal sampling)
+        // grasps generated from the object (antipodal sampling or learned)
+        let mut object_surface = None;
         if let Some(gs) = &spec.grasp_synthesis {
             let key = "grasp_synthesis";
             let file = resolve(&gs.object);
@@ -849,6 +856,16 @@ impl Scene {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
+            object_surface = Some(match &object {
+                crate::grasp::GraspObject::Mesh(m) => {
+                    let (v, t) = m.surface();
+                    (v.iter().map(|p| [p.x, p.y, p.z]).collect(), t.to_vec())
+                }
+                crate::grasp::GraspObject::Cloud(c) => (
+                    c.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
+                    Vec::new(),
+                ),
+            });
             warnings.push(format!(
                 "grasp synthesis: {} grasps of '{}' ({}) from {} contact pairs",
                 s.grasps.len(),
@@ -1353,6 +1370,7 @@ impl Scene {
             approach,
             retreat,
             grasp_widths: widths,
+            object_surface,
             gripper,
             path: path.to_path_buf(),
             urdf,

@@ -5,6 +5,7 @@ export {
   DoubleSide, Float32BufferAttribute, GridHelper, Group, InstancedMesh, Line,
   LineBasicMaterial, LineSegments, Matrix4, Mesh, MeshBasicMaterial, MeshLambertMaterial,
   MeshStandardMaterial, Object3D, PerspectiveCamera, Quaternion, Raycaster, Scene,
-  SphereGeometry, Vector2, Vector3, WebGLRenderer, EdgesGeometry, REVISION,
+  SphereGeometry, Vector2, Vector3, WebGLRenderer, EdgesGeometry, REVISION, Points,
+  PointsMaterial,
 } from 'three';
 export { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
