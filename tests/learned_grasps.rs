@@ -129,8 +129,13 @@ fn moved_can(world_from_can: &Pose, scale: f64, name: &str) -> GraspObject {
             out += "\n";
         }
     }
+    temp_object(name, &out)
+}
+
+/// An OBJ's text written to a temporary file, loaded.
+fn temp_object(name: &str, obj: &str) -> GraspObject {
     let path = std::env::temp_dir().join(format!("pg-learned-{name}-{}.obj", std::process::id()));
-    std::fs::write(&path, out).unwrap();
+    std::fs::write(&path, obj).unwrap();
     GraspObject::load(&path, 1.0).unwrap()
 }
 
@@ -268,9 +273,7 @@ fn box_object(size: [f64; 3], name: &str) -> GraspObject {
             f[3] + 1
         );
     }
-    let path = std::env::temp_dir().join(format!("pg-learned-{name}-{}.obj", std::process::id()));
-    std::fs::write(&path, text).unwrap();
-    GraspObject::load(&path, 1.0).unwrap()
+    temp_object(name, &text)
 }
 
 #[test]
@@ -317,6 +320,16 @@ fn other_shapes_full_and_seen_from_one_side_get_grasps_that_pass_the_check() {
     }
 }
 
+/// Run and require success (its stderr in the failure).
+fn run_ok(c: &mut std::process::Command) {
+    let out = c.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn exe() -> std::process::Command {
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_postgrasp"));
     c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
@@ -330,36 +343,26 @@ fn the_cli_learns_saves_loads_and_says_what_is_missing() {
     std::fs::create_dir_all(&dir).unwrap();
     let model = dir.join("model.json");
     let a = dir.join("a.json");
-    let out = exe()
-        .arg("grasps")
-        .arg(root().join("assets/objects/carton.obj"))
-        .args(["--method", "learned", "--count", "10", "--demo"])
-        .arg(root().join("assets/demos/can_side.toml"))
-        .arg("--save-model")
-        .arg(&model)
-        .arg("--json")
-        .arg(&a)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        exe()
+            .arg("grasps")
+            .arg(root().join("assets/objects/carton.obj"))
+            .args(["--method", "learned", "--count", "10", "--demo"])
+            .arg(root().join("assets/demos/can_side.toml"))
+            .arg("--save-model")
+            .arg(&model)
+            .arg("--json")
+            .arg(&a),
     );
     let b = dir.join("b.json");
-    let out = exe()
-        .arg("grasps")
-        .arg(root().join("assets/objects/carton.obj"))
-        .args(["--method", "learned", "--count", "10", "--model"])
-        .arg(&model)
-        .arg("--json")
-        .arg(&b)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        exe()
+            .arg("grasps")
+            .arg(root().join("assets/objects/carton.obj"))
+            .args(["--method", "learned", "--count", "10", "--model"])
+            .arg(&model)
+            .arg("--json")
+            .arg(&b),
     );
     let ga: serde_json::Value = serde_json::from_slice(&std::fs::read(&a).unwrap()).unwrap();
     let gb: serde_json::Value = serde_json::from_slice(&std::fs::read(&b).unwrap()).unwrap();
@@ -395,27 +398,22 @@ fn the_cli_learns_saves_loads_and_says_what_is_missing() {
     assert!(err(&["--save-model", "m.json"]).contains("for --method learned"));
     // a demonstration on the command line, learned on the object itself
     let c = dir.join("c.json");
-    let out = exe()
-        .arg("grasps")
-        .arg(root().join("assets/objects/can.obj"))
-        .args([
-            "--method",
-            "learned",
-            "--count",
-            "5",
-            "--demo-pose",
-            "0,0,0,0,-0.7071068,0,0.7071068",
-            "--demo-width",
-            "0.066",
-            "--json",
-        ])
-        .arg(&c)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        exe()
+            .arg("grasps")
+            .arg(root().join("assets/objects/can.obj"))
+            .args([
+                "--method",
+                "learned",
+                "--count",
+                "5",
+                "--demo-pose",
+                "0,0,0,0,-0.7071068,0,0.7071068",
+                "--demo-width",
+                "0.066",
+                "--json",
+            ])
+            .arg(&c),
     );
     let e = err(&[
         "--method",

@@ -232,7 +232,7 @@
   const world0 = traj[0];
   const rankOf = new Array(G.length).fill(null);
   D.ranking.forEach((g, r) => { rankOf[g] = r; });
-  function glyphColourFast(i) {
+  function glyphColour(i) {
     const g = G[i];
     if (!g.feasible) return [0.6, 0.6, 0.6];
     if (g.free !== true) return [0.84, 0.15, 0.16];
@@ -243,7 +243,7 @@
   const v = new THREE.Vector3();
   G.forEach((g, i) => {
     const m = world0.clone().multiply(mat(g.object_from_tcp));
-    const c = glyphColourFast(i);
+    const c = glyphColour(i);
     for (const p of glyphSegments(g)) {
       v.set(p[0], p[1], p[2]).applyMatrix4(m);
       glyphPos.push(v.x, v.y, v.z);

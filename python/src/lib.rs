@@ -95,17 +95,16 @@ fn grasps<'py>(
         .detach(move || -> Result<_, String> {
             use postgrasp::grasp::{
                 AntipodalParams, GraspObject, Gripper, LearnedModel, LearnedParams, generate,
-                learn, object_cloud, read_demonstrations, synthesize,
+                synthesize,
             };
             let (_, g) = Gripper::load(&urdf, &tcp, hand.as_deref()).map_err(|e| e.to_string())?;
             let o = GraspObject::load(&object, scale).map_err(|e| e.to_string())?;
             let eye = view.map(nalgebra::Vector3::from);
             // a viewpoint: the points it sees, as the cloud everything works on
             let o = match eye {
-                Some(e) => GraspObject::Cloud(
-                    object_cloud(&o, 5000, seed, Some(e))
-                        .map_err(|m| format!("{}: view: {m}", object.display()))?,
-                ),
+                Some(e) => o
+                    .seen_from(e, seed)
+                    .map_err(|m| format!("{}: view: {m}", object.display()))?,
                 None => o,
             };
             let p = AntipodalParams {
@@ -129,19 +128,9 @@ fn grasps<'py>(
                     };
                     let model: LearnedModel = match (d, m) {
                         (Some(d), None) => {
-                            let (on, sc, demos) =
-                                read_demonstrations(d).map_err(|e| e.to_string())?;
-                            let on = GraspObject::load(&on, sc).map_err(|e| e.to_string())?;
-                            learn(&on, &g, &demos, &lp)
-                                .map_err(|e| format!("{}: {e}", d.display()))?
+                            LearnedModel::from_demo_file(d, &g, &lp).map_err(|e| e.to_string())?
                         }
-                        (None, Some(m)) => {
-                            let text = std::fs::read_to_string(m)
-                                .map_err(|e| format!("{}: {e}", m.display()))?;
-                            serde_json::from_str(&text).map_err(|e| {
-                                format!("{}: not a learned grasp model: {e}", m.display())
-                            })?
-                        }
+                        (None, Some(m)) => LearnedModel::load(m).map_err(|e| e.to_string())?,
                         _ => {
                             return Err(
                                 "method=\"learned\" needs demo or model (one of them)".into()

@@ -118,10 +118,9 @@ pub fn run(a: GraspsArgs) -> Result<()> {
     // a viewpoint: the points it sees, as a cloud (what a depth camera gives: the
     // generator and its check see nothing else)
     let object = match view {
-        Some(v) => GraspObject::Cloud(
-            postgrasp::grasp::object_cloud(&object, 5000, a.seed, Some(v))
-                .map_err(|e| anyhow::anyhow!("{}: --view: {e}", a.object.display()))?,
-        ),
+        Some(v) => object
+            .seen_from(v, a.seed)
+            .map_err(|e| anyhow::anyhow!("{}: --view: {e}", a.object.display()))?,
         None => object,
     };
     if a.method == "learned" {
@@ -153,7 +152,7 @@ fn run_learned(
     object: &GraspObject,
     view: Option<nalgebra::Vector3<f64>>,
 ) -> Result<()> {
-    use postgrasp::grasp::{LearnedModel, LearnedParams, generate, learn, read_demonstrations};
+    use postgrasp::grasp::{LearnedModel, LearnedParams, generate, learn};
     let params = LearnedParams {
         count: a.count,
         candidates: a.candidates,
@@ -171,12 +170,7 @@ fn run_learned(
     let model: LearnedModel = match (&a.demo, &a.model, &a.demo_pose) {
         (Some(_), None, None) | (None, None, Some(_)) => {
             let m = match (&a.demo, &a.demo_pose) {
-                (Some(demo), _) => {
-                    let (demo_object, scale, demos) = read_demonstrations(demo)?;
-                    let on = GraspObject::load(&demo_object, scale)?;
-                    learn(&on, gripper, &demos, &params)
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", demo.display()))?
-                }
+                (Some(demo), _) => LearnedModel::from_demo_file(demo, gripper, &params)?,
                 (None, Some(pose)) => {
                     let v = super::parse_list("--demo-pose", pose)?;
                     if v.len() != 7 {
@@ -205,13 +199,7 @@ fn run_learned(
             }
             m
         }
-        (None, Some(path), None) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            serde_json::from_str(&text).map_err(|e| {
-                anyhow::anyhow!("{}: not a learned grasp model: {e}", path.display())
-            })?
-        }
+        (None, Some(path), None) => LearnedModel::load(path)?,
         _ => anyhow::bail!(
             "--method learned needs --demo FILE, --demo-pose with --demo-width, or --model FILE"
         ),

@@ -162,6 +162,17 @@ pub fn object_cloud(
     ObjectCloud::new(pts, Some(normals))
 }
 
+/// Points a mesh is sampled to before a viewpoint keeps what it sees.
+pub const VIEW_POINTS: usize = 5000;
+
+impl GraspObject {
+    /// The object as a depth camera at `eye` (object frame, m) sees it: a cloud of the
+    /// visible points ([`object_cloud`]; a mesh sampled to [`VIEW_POINTS`] first).
+    pub fn seen_from(&self, eye: Vector3<f64>, seed: u64) -> Result<GraspObject, String> {
+        object_cloud(self, VIEW_POINTS, seed, Some(eye)).map(GraspObject::Cloud)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -751,3 +751,32 @@ pub fn read_demonstrations(
         .join(&spec.object);
     Ok((object, spec.scale, out))
 }
+
+impl LearnedModel {
+    /// Learn from a demonstration file ([`read_demonstrations`]): its object loaded, its
+    /// demonstrations learned (eq. 2). Errors name the file.
+    pub fn from_demo_file(
+        path: &std::path::Path,
+        gripper: &Gripper,
+        p: &LearnedParams,
+    ) -> Result<LearnedModel> {
+        let (object, scale, demos) = read_demonstrations(path)?;
+        let on = GraspObject::load(&object, scale)?;
+        learn(&on, gripper, &demos, p)
+            .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))
+    }
+
+    /// A model saved as JSON (`postgrasp grasps --save-model`). Errors name the file.
+    pub fn load(path: &std::path::Path) -> Result<LearnedModel> {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+            path: path.to_path_buf(),
+            cause,
+        })?;
+        serde_json::from_str(&text).map_err(|e| {
+            Error::Invalid(format!(
+                "{}: not a learned grasp model: {e}",
+                path.display()
+            ))
+        })
+    }
+}

@@ -12,7 +12,7 @@ mod learned;
 mod object;
 
 pub use antipodal::{AntipodalParams, Synthesis, SynthesisStats, SynthesizedGrasp, synthesize};
-pub use features::{CURVATURE_NEIGHBOURS, SurfaceFeatures, object_cloud};
+pub use features::{CURVATURE_NEIGHBOURS, SurfaceFeatures, VIEW_POINTS, object_cloud};
 pub use gripper::{Finger, Gripper};
 pub use learned::{
     ContactModel, Demonstration, LearnedModel, LearnedParams, ModelEntry, generate, learn,

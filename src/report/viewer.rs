@@ -346,6 +346,24 @@ pub fn sweep_page(
             "the viewer needs the joints of every feasible grasp (emit_joints)".into(),
         ));
     }
+    let planes: Vec<Vec<[f64; 4]>> = report.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let obstacles = obstacles_world(scene, &planes)?;
+    assemble(&page_data(
+        "sweep", scene, report, trajectory, obstacles, params,
+    ))
+}
+
+/// What a sweep page and a live page share: the scene, the robot, the obstacles as
+/// given, the trajectory, the report's rows and the grasps' joints (see
+/// [`ViewerParams`]).
+fn page_data(
+    kind: &str,
+    scene: &Scene,
+    report: &SweepReport,
+    trajectory: &[Pose],
+    obstacles: Vec<Value>,
+    params: &ViewerParams,
+) -> Value {
     let dof = scene.chain.dof();
     let steps = scene.steps(trajectory.len());
     let flat: Vec<Option<Vec<f64>>> = report
@@ -361,9 +379,8 @@ pub fn sweep_page(
         .collect();
     let sampled: Vec<usize> = report.ranking.iter().copied().skip(full.len()).collect();
     let keys = keyframe_steps(steps, params.keyframes);
-    let planes: Vec<Vec<[f64; 4]>> = report.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let data = json!({
-        "kind": "sweep",
+    json!({
+        "kind": kind,
         "title": scene_title(scene),
         "scene": scene.path.display().to_string(),
         "backend": report.backend,
@@ -373,15 +390,14 @@ pub fn sweep_page(
         "robot": robot_json(scene),
         "gripper": gripper_json(scene),
         "object": object_json(scene),
-        "obstacles": obstacles_world(scene, &planes)?,
+        "obstacles": obstacles,
         "trajectory": trajectory.iter().map(m12).collect::<Vec<_>>(),
         "grasps": grasp_rows(scene, report),
         "ranking": report.ranking,
         "best": report.best,
         "joints": joints_json(dof, steps, &full, &sampled, &keys, |g| flat[g].as_deref()),
         "warnings": report.warnings,
-    });
-    assemble(&data)
+    })
 }
 
 /// The page of a live track: the obstacles as the scene places them, each frame's
@@ -397,8 +413,6 @@ pub fn live_page(
     params: &ViewerParams,
 ) -> Result<String> {
     check_size(report.grasps.len())?;
-    let dof = scene.chain.dof();
-    let steps = scene.steps(prepared.trajectory.len());
     let (centre, half) = clip(scene);
     // obstacles in their own frames, posed by the page
     let obstacles: Vec<Value> = scene
@@ -469,43 +483,19 @@ pub fn live_page(
         .iter()
         .map(|&row| b64_f32(prepared.row_joints(row).iter().copied()))
         .collect();
-    let full: Vec<usize> = report
-        .ranking
-        .iter()
-        .copied()
-        .take(params.full_trajectories.max(1))
-        .collect();
-    let flat: Vec<Option<Vec<f64>>> = report
-        .grasps
-        .iter()
-        .map(|g| g.joints.as_ref().map(|j| j.concat()))
-        .collect();
-    let sampled: Vec<usize> = report.ranking.iter().copied().skip(full.len()).collect();
-    let keys = keyframe_steps(steps, params.keyframes);
-    let data = json!({
-        "kind": "live",
-        "title": scene_title(scene),
-        "scene": scene.path.display().to_string(),
-        "backend": report.backend,
-        "delta": report.delta,
-        "steps": steps,
-        "phases": phases(scene, prepared.trajectory.len()),
-        "robot": robot_json(scene),
-        "gripper": gripper_json(scene),
-        "object": object_json(scene),
-        "obstacles": obstacles,
-        "trajectory": prepared.trajectory.iter().map(m12).collect::<Vec<_>>(),
-        "grasps": grasp_rows(scene, report),
-        "ranking": report.ranking,
-        "best": report.best,
-        "joints": joints_json(dof, steps, &full, &sampled, &keys, |g| flat[g].as_deref()),
-        "live": {
-            "frames": frames_json,
-            "rows": rows,
-            "row_grasps": shown_rows.iter().map(|&r| prepared.rows_index[r].0).collect::<Vec<_>>(),
-            "costs_embedded": with_costs,
-        },
-        "warnings": report.warnings,
+    let mut data = page_data(
+        "live",
+        scene,
+        report,
+        &prepared.trajectory,
+        obstacles,
+        params,
+    );
+    data["live"] = json!({
+        "frames": frames_json,
+        "rows": rows,
+        "row_grasps": shown_rows.iter().map(|&r| prepared.rows_index[r].0).collect::<Vec<_>>(),
+        "costs_embedded": with_costs,
     });
     assemble(&data)
 }

@@ -814,27 +814,14 @@ impl Scene {
                         ..Default::default()
                     };
                     let model = match (&gs.demo, &gs.model) {
-                        (Some(demo), None) => {
-                            let path = resolve(demo);
-                            let (on, scale, demos) = crate::grasp::read_demonstrations(&path)
-                                .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?;
-                            let on = crate::grasp::GraspObject::load(&on, scale)
-                                .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?;
-                            crate::grasp::learn(&on, &gripper, &demos, &lp)
-                                .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?
-                        }
-                        (None, Some(model)) => {
-                            let path = resolve(model);
-                            let text = std::fs::read_to_string(&path).map_err(|e| {
-                                ctx.err(format!("{key}.model"), format!("{}: {e}", path.display()))
-                            })?;
-                            serde_json::from_str(&text).map_err(|e| {
-                                ctx.err(
-                                    format!("{key}.model"),
-                                    format!("{}: not a learned grasp model: {e}", path.display()),
-                                )
-                            })?
-                        }
+                        (Some(demo), None) => crate::grasp::LearnedModel::from_demo_file(
+                            &resolve(demo),
+                            &gripper,
+                            &lp,
+                        )
+                        .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?,
+                        (None, Some(model)) => crate::grasp::LearnedModel::load(&resolve(model))
+                            .map_err(|e| ctx.err(format!("{key}.model"), e.to_string()))?,
                         _ => {
                             return Err(ctx.err(
                                 key,
