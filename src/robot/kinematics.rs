@@ -58,7 +58,7 @@ impl Chain {
     pub fn tip_pose(&self, q: &[f64]) -> Pose {
         let mut m = Pose::identity();
         for (d, &qi) in self.dofs.iter().zip(q) {
-            m *= d.pre;
+            d.compose_pre(&mut m);
             apply_dof(&mut m, d.kind, qi);
         }
         m * self.links[self.tip_index()].moving_from_link
@@ -74,7 +74,7 @@ impl Chain {
     pub fn forward_moving_from(&self, start: &Pose, q: &[f64], data: &mut ChainData) {
         let mut m = *start;
         for ((d, &qi), out) in self.dofs.iter().zip(q).zip(data.moving.iter_mut()) {
-            m *= d.pre;
+            d.compose_pre(&mut m);
             apply_dof(&mut m, d.kind, qi);
             *out = m;
         }

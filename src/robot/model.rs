@@ -80,9 +80,60 @@ pub struct Dof {
     /// `prev_moving_from_this_moving` at q = 0: previous moving frame (or the base
     /// link) to this joint's canonical frame, whose z axis is the joint axis.
     pub(crate) pre: Pose,
+    /// Where `pre`'s rotation is a signed permutation (the usual quarter turns of
+    /// URDF joint origins, snapped exactly): column `j` of it is `sign * e_i`, as
+    /// `(i, sign)`, so FK takes a column of the frame instead of a 3x3 product.
+    pub(crate) pre_columns: Option<[(usize, f64); 3]>,
+}
+
+/// Entries within this of 0 or +-1 count as exact in a joint's constant rotation
+/// (the cosine of a quarter turn written in decimal is 6e-17, not 0).
+const SNAP: f64 = 1e-12;
+
+/// If `pose`'s rotation is a signed permutation up to [`SNAP`], make it exactly one
+/// and say which: column `j` is `sign * e_i`, as `(i, sign)`.
+fn signed_permutation(pose: &mut Pose) -> Option<[(usize, f64); 3]> {
+    let r = *pose.rotation.matrix();
+    let mut cols = [(0usize, 0.0f64); 3];
+    for (j, col) in cols.iter_mut().enumerate() {
+        let big: Vec<usize> = (0..3).filter(|&i| r[(i, j)].abs() > SNAP).collect();
+        match big.as_slice() {
+            [i] if (r[(*i, j)].abs() - 1.0).abs() <= SNAP => {
+                *col = (*i, r[(*i, j)].signum());
+            }
+            _ => return None,
+        }
+    }
+    let mut m = nalgebra::Matrix3::zeros();
+    for (j, &(i, sign)) in cols.iter().enumerate() {
+        m[(i, j)] = sign;
+    }
+    if (m.determinant() - 1.0).abs() > 1e-9 {
+        return None;
+    }
+    pose.rotation = nalgebra::Rotation3::from_matrix_unchecked(m);
+    Some(cols)
 }
 
 impl Dof {
+    /// `m * pre` in place (a signed permutation takes columns, the rest multiplies).
+    #[inline(always)]
+    pub(crate) fn compose_pre(&self, m: &mut Pose) {
+        match &self.pre_columns {
+            Some(cols) => {
+                let r = *m.rotation.matrix();
+                m.translation.vector += r * self.pre.translation.vector;
+                let out = m.rotation.matrix_mut_unchecked();
+                for (j, &(i, sign)) in cols.iter().enumerate() {
+                    for row in 0..3 {
+                        out[(row, j)] = sign * r[(row, i)];
+                    }
+                }
+            }
+            None => *m *= self.pre,
+        }
+    }
+
     /// The range to sample or centre on: the limits, with +-pi standing in for an
     /// unlimited (continuous) side.
     pub fn range(&self) -> (f64, f64) {
@@ -461,7 +512,9 @@ impl Chain {
                         });
                     }
                     let align = align_z_to(&axis);
-                    let pre = acc * parent_from_joint * Pose::from_parts(Default::default(), align);
+                    let mut pre =
+                        acc * parent_from_joint * Pose::from_parts(Default::default(), align);
+                    let pre_columns = signed_permutation(&mut pre);
                     dofs.push(Dof {
                         name: j.name.clone(),
                         kind,
@@ -469,6 +522,7 @@ impl Chain {
                         upper,
                         axis,
                         pre,
+                        pre_columns,
                     });
                     moving = Some(dofs.len() - 1);
                     acc = Pose::from_parts(Default::default(), align.inverse());
@@ -682,4 +736,64 @@ fn check_not_xacro(text: &str, origin: &str) -> Result<()> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rpy(r: f64, p: f64, y: f64) -> Pose {
+        pose_xyz_rpy([0.1, -0.2, 0.3], [r, p, y])
+    }
+
+    #[test]
+    fn quarter_turns_snap_to_signed_permutations() {
+        let h = std::f64::consts::FRAC_PI_2;
+        for (r, p, y) in [(h, 0.0, 0.0), (-h, 0.0, 0.0), (0.0, h, h), (h, 0.0, -h)] {
+            let original = rpy(r, p, y);
+            let mut snapped = original;
+            let cols = signed_permutation(&mut snapped).expect("a quarter turn");
+            let diff = (snapped.rotation.matrix() - original.rotation.matrix()).norm();
+            assert!(diff < 1e-15, "snapping moved the rotation by {diff}");
+            for (j, (i, sign)) in cols.iter().enumerate() {
+                assert_eq!(snapped.rotation.matrix()[(*i, j)], *sign);
+            }
+        }
+    }
+
+    #[test]
+    fn general_rotations_are_not_snapped() {
+        let mut p = rpy(0.3, 0.0, 0.0);
+        let before = p;
+        assert!(signed_permutation(&mut p).is_none());
+        assert_eq!(p, before);
+        // a turn 1e-9 rad away from a quarter turn is left as it is
+        let mut q = rpy(std::f64::consts::FRAC_PI_2 + 1e-9, 0.0, 0.0);
+        assert!(signed_permutation(&mut q).is_none());
+    }
+
+    #[test]
+    fn compose_pre_equals_the_product() {
+        let h = std::f64::consts::FRAC_PI_2;
+        let m = pose_xyz_rpy([0.4, 0.5, -0.6], [0.7, -0.2, 1.9]);
+        for pre in [rpy(h, 0.0, 0.0), rpy(0.0, -h, h), rpy(0.3, 0.2, 0.1)] {
+            let mut snapped = pre;
+            let pre_columns = signed_permutation(&mut snapped);
+            let dof = Dof {
+                name: "j".into(),
+                kind: DofKind::Revolute,
+                lower: -1.0,
+                upper: 1.0,
+                axis: Vector3::z_axis(),
+                pre: snapped,
+                pre_columns,
+            };
+            let mut got = m;
+            dof.compose_pre(&mut got);
+            let want = m * pre;
+            let dr = (got.rotation.matrix() - want.rotation.matrix()).norm();
+            let dt = (got.translation.vector - want.translation.vector).norm();
+            assert!(dr < 1e-15 && dt < 1e-15, "{dr} {dt}");
+        }
+    }
 }

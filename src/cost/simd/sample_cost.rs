@@ -11,9 +11,11 @@
 //! frame's bound left undecided, so most spheres take the fused form (one linear
 //! function, a reciprocal). Sphere centres are kept relative to their cluster's centre
 //! and plane offsets are taken there, so every f32 term is a difference of numbers of
-//! a link's size, not of the scene's. Each sphere's term `1 / (d + delta)` is a
-//! reciprocal estimate plus one Newton step; one (frame, obstacle) block's terms are
-//! summed in f32, the blocks in f64.
+//! a link's size, not of the scene's. Where no clearance is tracked a sphere's
+//! `d + delta` is formed directly (doubled radii fold each straddled plane's `max` and
+//! the radius into one operation), and two spheres' terms share one reciprocal
+//! (`1/a + 1/b = (a + b) / (a b)`: an estimate plus one Newton step); one (frame,
+//! obstacle) block's terms are summed in f32, the blocks in f64.
 //!
 //! What it computes is the reference's, term for term: a plane a cluster's bound
 //! decides adds to each sphere exactly what it adds in the reference (its excess when
@@ -37,6 +39,8 @@ pub struct LaneCluster {
     pub reach: f32,
     /// Per sphere: centre minus the cluster's centre, and radius (m).
     pub spheres: Vec<[f32; 4]>,
+    /// As `spheres`, with twice the radius (the fused forms work in `2 d + delta`).
+    pub doubled: Vec<[f32; 4]>,
     /// Per sphere, its body point index.
     pub index: Vec<u32>,
 }
@@ -172,19 +176,23 @@ pub(super) fn kernel<V: Lanes>(
             // SAFETY: lane l reads float (r * steps + k) * n_frames * 12 + f * 12 + i
             // with r < n_rows, k < steps, f < n_frames and i < 12: inside the rows'
             // n_rows * steps * n_frames * 12 floats
-            let r: [V; 12] = std::array::from_fn(|i| unsafe { V::gather(&base[i..], &idx) });
-            let c = fr.centre.map(V::splat);
+            let mut r = [zero; 12];
+            for (i, ri) in r.iter_mut().enumerate() {
+                *ri = unsafe { V::gather(&base[i..], &idx) };
+            }
+            let c = [
+                V::splat(fr.centre[0]),
+                V::splat(fr.centre[1]),
+                V::splat(fr.centre[2]),
+            ];
             // the bound's centre in the world
-            let cw: [V; 3] = std::array::from_fn(|a| {
-                r[a * 4].mul_add(
+            let mut cw = [zero; 3];
+            for (a, w) in cw.iter_mut().enumerate() {
+                *w = r[a * 4].mul_add(
                     c[0],
                     r[a * 4 + 1].mul_add(c[1], r[a * 4 + 2].mul_add(c[2], r[a * 4 + 3])),
-                )
-            });
-            // R^T v: a world direction in the frame
-            let local = |x: V, y: V, z: V| -> [V; 3] {
-                std::array::from_fn(|b| r[b].mul_add(x, r[4 + b].mul_add(y, r[8 + b].mul(z))))
-            };
+                );
+            }
             let reach = V::splat(fr.reach);
             for (i, planes) in obstacles.planes.iter().enumerate() {
                 if obstacles.frame_live[i][f] == 0 {
@@ -211,7 +219,7 @@ pub(super) fn kernel<V: Lanes>(
                     top0 = top0.max_where(act, sh.sub(reach));
                     let und = sh.inside(reach);
                     if V::any(und) {
-                        let nl = local(nx, ny, nz);
+                        let nl = local(&r, nx, ny, nz);
                         s.frame[n_frame] = [
                             V::select(und, nl[0], zero),
                             V::select(und, nl[1], zero),
@@ -221,7 +229,7 @@ pub(super) fn kernel<V: Lanes>(
                         n_frame += 1;
                     }
                 }
-                let al = local(ax, ay, az);
+                let al = local(&r, ax, ay, az);
 
                 let floor0 = top0.max(zero);
                 let mut sum = zero;
@@ -232,7 +240,11 @@ pub(super) fn kernel<V: Lanes>(
                     if live == 0 {
                         continue;
                     }
-                    let cc = cl.centre.map(V::splat);
+                    let cc = [
+                        V::splat(cl.centre[0]),
+                        V::splat(cl.centre[1]),
+                        V::splat(cl.centre[2]),
+                    ];
                     // the linear part at the cluster's centre
                     let (mut bx, mut by, mut bz) = (al[0], al[1], al[2]);
                     let mut e =
@@ -241,6 +253,9 @@ pub(super) fn kernel<V: Lanes>(
                     // a lower bound on each sphere's clearance term
                     let mut floor = floor0;
                     let (mut n_und, mut n_out) = (0, 0);
+                    // the floor only rises: where it already cannot lower any lane's
+                    // minimum, neither the floor nor the outside list is kept
+                    let track = V::any(V::lt(floor0, clear));
                     if n_frame > 0 {
                         let rc = V::splat(cl.reach);
                         for &[nx, ny, nz, sh] in &s.frame[..n_frame] {
@@ -254,14 +269,16 @@ pub(super) fn kernel<V: Lanes>(
                             bz = bz.add_where(act, nz);
                             e = e.add_where(act, shc);
                             kc = kc.add_where(act, one);
-                            floor = floor.max_where(act, shc.sub(rc));
-                            s.outside[n_out] = [
-                                V::select(act, nx, zero),
-                                V::select(act, ny, zero),
-                                V::select(act, nz, zero),
-                                V::select(act, shc, far),
-                            ];
-                            n_out += V::any(act) as usize;
+                            if track {
+                                floor = floor.max_where(act, shc.sub(rc));
+                                s.outside[n_out] = [
+                                    V::select(act, nx, zero),
+                                    V::select(act, ny, zero),
+                                    V::select(act, nz, zero),
+                                    V::select(act, shc, far),
+                                ];
+                                n_out += V::any(act) as usize;
+                            }
                             let und = shc.inside(rc);
                             s.cluster[n_und] = [
                                 V::select(und, nx, zero),
@@ -274,7 +291,7 @@ pub(super) fn kernel<V: Lanes>(
                     }
 
                     // per-sphere clearance only where it can lower a lane's minimum
-                    let need_clear = V::any(V::lt(floor, clear));
+                    let need_clear = track && V::any(V::lt(floor, clear));
                     if !need_clear {
                         n_out = 0;
                     }
@@ -282,15 +299,16 @@ pub(super) fn kernel<V: Lanes>(
                     let can_hit = V::any(kc.le(zero));
                     let live_j =
                         |j: usize| !(any_skip && skip.is_some_and(|sk| sk[cl.index[j] as usize]));
-                    let lin = [bx, by, bz, kc.mul(V::splat(-1.0)), e];
+                    let lin = [bx, by, bz, kc, e];
                     let spheres = (
                         &cl.spheres[..],
+                        &cl.doubled[..],
                         any_skip.then_some(skip).flatten(),
                         &cl.index[..],
                     );
                     if n_und == 0 && n_out == 0 {
                         // 2 h + delta = 2 (b . u + e - k r) + delta, never below delta
-                        sum = sum.add(straddled::<V, 0, false>(lin, [], spheres, delta).0);
+                        sum = sum.add(straddled::<V, 0, false>(lin, [], spheres, dv).0);
                         if can_hit {
                             // lanes inside every plane: every live sphere collides
                             let inside = kc.le(zero);
@@ -305,29 +323,47 @@ pub(super) fn kernel<V: Lanes>(
                     if !need_clear && n_und <= 4 {
                         // the common straddle: up to four planes and no clearance to
                         // track; each sphere in one pass, in registers
-                        let c = &s.cluster;
+                        let delta = dv;
                         let (t, h, f) = match (n_und, can_hit) {
-                            (1, false) => straddled::<V, 1, false>(lin, [c[0]], spheres, delta),
-                            (2, false) => {
-                                straddled::<V, 2, false>(lin, [c[0], c[1]], spheres, delta)
+                            (1, false) => {
+                                straddled::<V, 1, false>(lin, [s.cluster[0]], spheres, delta)
                             }
-                            (3, false) => {
-                                straddled::<V, 3, false>(lin, [c[0], c[1], c[2]], spheres, delta)
-                            }
-                            (_, false) => straddled::<V, 4, false>(
+                            (2, false) => straddled::<V, 2, false>(
                                 lin,
-                                [c[0], c[1], c[2], c[3]],
+                                [s.cluster[0], s.cluster[1]],
                                 spheres,
                                 delta,
                             ),
-                            (1, true) => straddled::<V, 1, true>(lin, [c[0]], spheres, delta),
-                            (2, true) => straddled::<V, 2, true>(lin, [c[0], c[1]], spheres, delta),
-                            (3, true) => {
-                                straddled::<V, 3, true>(lin, [c[0], c[1], c[2]], spheres, delta)
+                            (3, false) => straddled::<V, 3, false>(
+                                lin,
+                                [s.cluster[0], s.cluster[1], s.cluster[2]],
+                                spheres,
+                                delta,
+                            ),
+                            (_, false) => straddled::<V, 4, false>(
+                                lin,
+                                [s.cluster[0], s.cluster[1], s.cluster[2], s.cluster[3]],
+                                spheres,
+                                delta,
+                            ),
+                            (1, true) => {
+                                straddled::<V, 1, true>(lin, [s.cluster[0]], spheres, delta)
                             }
+                            (2, true) => straddled::<V, 2, true>(
+                                lin,
+                                [s.cluster[0], s.cluster[1]],
+                                spheres,
+                                delta,
+                            ),
+                            (3, true) => straddled::<V, 3, true>(
+                                lin,
+                                [s.cluster[0], s.cluster[1], s.cluster[2]],
+                                spheres,
+                                delta,
+                            ),
                             (_, true) => straddled::<V, 4, true>(
                                 lin,
-                                [c[0], c[1], c[2], c[3]],
+                                [s.cluster[0], s.cluster[1], s.cluster[2], s.cluster[3]],
                                 spheres,
                                 delta,
                             ),
@@ -352,15 +388,6 @@ pub(super) fn kernel<V: Lanes>(
                             ),
                         );
                     }
-                    let excess = |p: &[V; 4], u: &[f32; 4]| {
-                        p[0].mul_add(
-                            V::splat(u[0]),
-                            p[1].mul_add(
-                                V::splat(u[1]),
-                                p[2].mul_add(V::splat(u[2]), p[3].sub(V::splat(u[3]))),
-                            ),
-                        )
-                    };
                     for p in &s.cluster[..n_und] {
                         if need_clear {
                             let spheres = hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres);
@@ -426,45 +453,165 @@ pub(super) fn kernel<V: Lanes>(
     }
 }
 
+/// A cluster's spheres, the same with doubled radii, its skip flags (where any is
+/// set) and its body indices.
+type ClusterRecords<'a> = (
+    &'a [[f32; 4]],
+    &'a [[f32; 4]],
+    Option<&'a [bool]>,
+    &'a [u32],
+);
+
 /// The summed terms of a cluster's live spheres with `K` straddled planes and no
-/// clearance to track: `lin = [bx, by, bz, -k, e]` is the linear part, `(spheres,
-/// skip, index)` the cluster's records, the skip flags (where any is set) and body
-/// indices. With `HIT`, also per lane the spheres that collide (`h <= 0`) and the
-/// smallest body index among them (+inf if none).
+/// clearance to track: `lin = [bx, by, bz, k, e]` is the linear part (`k`: planes
+/// wholly outside), `planes` the straddled ones `[nx, ny, nz, e]`, `(spheres, doubled,
+/// skip, index)` the cluster's records (radii as they are, and doubled), the skip flags
+/// (where any is set) and body indices. A sphere's term is `1 / (2 h + delta)`.
+///
+/// Without `HIT` it is worked in the doubled form: with `rho = 2 r`,
+/// `2 h + delta = 2 b . u - (k + K) rho + 2 e + delta + sum_planes max(2 n . u + 2 e, rho)`
+/// (a plane adds `max(2 dh, 0)` as `max(2 dh + rho, rho) - rho`), never below `delta`.
+/// With `HIT` it is worked as the reference does (`h` plane by plane, so a sphere
+/// inside every plane has `h = 0` exactly), and also per lane the spheres that collide
+/// (`h <= 0`) and the smallest body index among them (+inf if none). Live spheres are
+/// taken two at a time, `1/a + 1/b = (a + b) / (a b)`, one reciprocal per pair (`a b`
+/// stays inside f32: `delta >= 1e-6`).
 #[inline(always)]
 fn straddled<V: Lanes, const K: usize, const HIT: bool>(
     lin: [V; 5],
     planes: [[V; 4]; K],
-    (spheres, skip, index): (&[[f32; 4]], Option<&[bool]>, &[u32]),
-    delta: f32,
+    (spheres, doubled, skip, index): ClusterRecords,
+    dv: V,
 ) -> (V, V, V) {
-    let (zero, two, dv) = (V::splat(0.0), V::splat(2.0), V::splat(delta));
-    let (one, inf) = (V::splat(1.0), V::splat(f32::INFINITY));
+    let (zero, one, two, inf) = (
+        V::splat(0.0),
+        V::splat(1.0),
+        V::splat(2.0),
+        V::splat(f32::INFINITY),
+    );
+    // the doubled form's linear part and planes
+    let nk2 = lin[3].add(V::splat(K as f32)).mul(V::splat(-1.0));
+    let lin2 = [
+        lin[0].add(lin[0]),
+        lin[1].add(lin[1]),
+        lin[2].add(lin[2]),
+        nk2,
+        lin[4].mul_add(two, dv),
+    ];
+    let mut planes2 = planes;
+    for p in planes2.iter_mut() {
+        for v in p.iter_mut() {
+            *v = v.add(*v);
+        }
+    }
+    let nk = lin[3].mul(V::splat(-1.0));
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
-    for (j, u) in spheres.iter().enumerate() {
-        if skip.is_some_and(|sk| sk[index[j] as usize]) {
-            continue;
+    // one sphere's 2 h + delta (no closure: a closure would not inherit the
+    // kernel's target features and every lane operation would become a call)
+    macro_rules! term {
+        ($j:expr) => {{
+            let j = $j;
+            if HIT {
+                let h = sphere_h(lin[0], lin[1], lin[2], nk, lin[4], &planes, &spheres[j]);
+                let hit = h.le(zero);
+                hits = hits.add_where(hit, one);
+                first = first.min(V::select(hit, V::splat(index[j] as f32), inf));
+                h.max(zero).mul_add(two, dv)
+            } else {
+                sphere_h2(&lin2, &planes2, &doubled[j]).max(dv)
+            }
+        }};
+    }
+    match skip {
+        Some(sk) => {
+            for j in 0..spheres.len() {
+                if !sk[index[j] as usize] {
+                    acc = acc.add(term!(j).recip());
+                }
+            }
         }
-        let (ux, uy, uz, ur) = (
-            V::splat(u[0]),
-            V::splat(u[1]),
-            V::splat(u[2]),
-            V::splat(u[3]),
-        );
-        let mut h = lin[0].mul_add(
-            ux,
-            lin[1].mul_add(uy, lin[2].mul_add(uz, lin[3].mul_add(ur, lin[4]))),
-        );
-        for p in &planes {
-            let dh = p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3].sub(ur))));
-            h = h.add(dh.max(zero));
+        None => {
+            let pairs = spheres.len() / 2;
+            for j in 0..pairs {
+                let a = term!(2 * j);
+                let b = term!(2 * j + 1);
+                acc = a.add(b).mul_add(a.mul(b).recip(), acc);
+            }
+            if spheres.len() % 2 == 1 {
+                acc = acc.add(term!(spheres.len() - 1).recip());
+            }
         }
-        if HIT {
-            let hit = h.le(zero);
-            hits = hits.add_where(hit, one);
-            first = first.min(V::select(hit, V::splat(index[j] as f32), inf));
-        }
-        acc = acc.add(h.max(zero).mul_add(two, dv).recip());
     }
     (acc, hits, first)
+}
+
+/// `h = b . u - k r + e + sum_planes max(n . u + e_p - r, 0)` for one sphere `u`
+/// (`nk = -k`), as the reference works it.
+#[inline(always)]
+fn sphere_h<V: Lanes, const K: usize>(
+    bx: V,
+    by: V,
+    bz: V,
+    nk: V,
+    e: V,
+    planes: &[[V; 4]; K],
+    u: &[f32; 4],
+) -> V {
+    let (ux, uy, uz, ur) = (
+        V::splat(u[0]),
+        V::splat(u[1]),
+        V::splat(u[2]),
+        V::splat(u[3]),
+    );
+    let mut h = bx.mul_add(ux, by.mul_add(uy, bz.mul_add(uz, nk.mul_add(ur, e))));
+    for p in planes {
+        let dh = p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3].sub(ur))));
+        h = h.add(dh.max(V::splat(0.0)));
+    }
+    h
+}
+
+/// `2 h + delta` for one sphere `u = [ux, uy, uz, 2 r]` in the doubled form (see
+/// [`straddled`]): `lin2 = [2 bx, 2 by, 2 bz, -(k + K), 2 e + delta]`, planes doubled.
+#[inline(always)]
+fn sphere_h2<V: Lanes, const K: usize>(lin2: &[V; 5], planes2: &[[V; 4]; K], u: &[f32; 4]) -> V {
+    let (ux, uy, uz, ur) = (
+        V::splat(u[0]),
+        V::splat(u[1]),
+        V::splat(u[2]),
+        V::splat(u[3]),
+    );
+    let mut h = lin2[0].mul_add(
+        ux,
+        lin2[1].mul_add(uy, lin2[2].mul_add(uz, lin2[3].mul_add(ur, lin2[4]))),
+    );
+    for p in planes2 {
+        h = h.add(
+            p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3])))
+                .max(ur),
+        );
+    }
+    h
+}
+
+/// `R^T v`: a world direction `(x, y, z)` in the frame whose pose rows are `r`.
+#[inline(always)]
+fn local<V: Lanes>(r: &[V; 12], x: V, y: V, z: V) -> [V; 3] {
+    [
+        r[0].mul_add(x, r[4].mul_add(y, r[8].mul(z))),
+        r[1].mul_add(x, r[5].mul_add(y, r[9].mul(z))),
+        r[2].mul_add(x, r[6].mul_add(y, r[10].mul(z))),
+    ]
+}
+
+/// A plane's excess over one sphere: `n . u + e - r` (plane `[nx, ny, nz, e]`).
+#[inline(always)]
+fn excess<V: Lanes>(p: &[V; 4], u: &[f32; 4]) -> V {
+    p[0].mul_add(
+        V::splat(u[0]),
+        p[1].mul_add(
+            V::splat(u[1]),
+            p[2].mul_add(V::splat(u[2]), p[3].sub(V::splat(u[3]))),
+        ),
+    )
 }
