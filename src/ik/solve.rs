@@ -221,7 +221,7 @@ pub(crate) fn attempt(
         for d in 0..6 {
             a[(d, d)] += lambda;
         }
-        let Some(chol) = a.cholesky() else {
+        let Some(chol) = Chol6::factor(&a) else {
             return (false, pe, re, it + 1);
         };
         let y = chol.solve(&e);
@@ -276,6 +276,65 @@ pub(crate) fn attempt(
         return (true, pe, re, p.max_iterations);
     }
     (false, pe, re, p.max_iterations)
+}
+
+/// The Cholesky factor `L` (`A = L L^T`) of a symmetric positive definite 6 x 6
+/// matrix, unrolled (the LM step's normal equations, solved once or twice per
+/// iteration).
+struct Chol6 {
+    l: [[f64; 6]; 6],
+}
+
+impl Chol6 {
+    /// `None` when `a` is not positive definite (or not finite).
+    #[inline]
+    #[allow(clippy::needless_range_loop)] // the textbook recurrence, index for index
+    fn factor(a: &Matrix6<f64>) -> Option<Self> {
+        let mut l = [[0.0f64; 6]; 6];
+        for j in 0..6 {
+            let mut d = a[(j, j)];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let ljj = d.sqrt();
+            l[j][j] = ljj;
+            let inv = 1.0 / ljj;
+            for i in j + 1..6 {
+                let mut v = a[(i, j)];
+                for k in 0..j {
+                    v -= l[i][k] * l[j][k];
+                }
+                l[i][j] = v * inv;
+            }
+        }
+        Some(Chol6 { l })
+    }
+
+    /// `A^-1 b`.
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let l = &self.l;
+        let mut y = [0.0f64; 6];
+        for i in 0..6 {
+            let mut v = b[i];
+            for k in 0..i {
+                v -= l[i][k] * y[k];
+            }
+            y[i] = v / l[i][i];
+        }
+        for i in (0..6).rev() {
+            let mut v = y[i];
+            for k in i + 1..6 {
+                v -= l[k][i] * y[k];
+            }
+            y[i] = v / l[i][i];
+        }
+        Vector6::from(y)
+    }
 }
 
 /// A configuration drawn uniformly within the limits (continuous joints over +-pi).
@@ -357,4 +416,33 @@ pub fn solve(
 pub fn solve_pose(chain: &Chain, p: &IkParams, target: &Pose, seed: &[f64]) -> IkResult {
     let mut data = IkData::new(chain);
     solve(chain, p, target, seed, &mut data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chol6_solves_like_nalgebra_and_rejects_indefinite_matrices() {
+        let mut rng = Rng::new(5);
+        for _ in 0..200 {
+            let j = nalgebra::Matrix6x4::<f64>::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+            let a = j * j.transpose() + Matrix6::identity() * rng.uniform(1e-6, 1.0);
+            let b = Vector6::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+            let ours = Chol6::factor(&a).expect("positive definite").solve(&b);
+            let theirs = a.cholesky().unwrap().solve(&b);
+            let rel = (ours - theirs).norm() / theirs.norm();
+            assert!(rel < 1e-9, "{rel}");
+            assert!((a * ours - b).norm() < 1e-9 * (1.0 + a.norm() * ours.norm()));
+        }
+        let mut bad = Matrix6::<f64>::identity();
+        bad[(3, 3)] = -1.0;
+        assert!(Chol6::factor(&bad).is_none());
+        bad[(3, 3)] = f64::NAN;
+        assert!(Chol6::factor(&bad).is_none());
+        // singular: a rank-5 matrix
+        let mut sing = Matrix6::<f64>::identity();
+        sing[(5, 5)] = 0.0;
+        assert!(Chol6::factor(&sing).is_none());
+    }
 }
