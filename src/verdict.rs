@@ -228,10 +228,16 @@ impl Ctx<'_> {
                     let m = &pose.rows;
                     let mut culled = f64::NEG_INFINITY;
                     undecided.clear();
+                    // after the row's first collision its clearance is 0 for good: the
+                    // first plane the bound clears settles the pair
+                    let settled = v.colliding > 0;
                     for pl in obstacle {
                         let sh = pl[0] * cw[0] + pl[1] * cw[1] + pl[2] * cw[2] - pl[3];
                         if sh >= reach {
                             culled = culled.max(sh - reach);
+                            if settled {
+                                break;
+                            }
                         } else if sh > -reach {
                             let nl = [0, 1, 2].map(|c| {
                                 m[0][c] as f64 * pl[0]
