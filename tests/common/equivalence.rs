@@ -274,7 +274,9 @@ pub fn edge_cases(g: &mut dyn CostBackend) {
     compare(&c, &gg, &n).unwrap();
 }
 
-/// One resident batch scored against a moving box.
+/// One resident batch scored against a moving box, then against sets of 0 to 5 boxes
+/// in turn, with and without the per-step profile (a backend that keeps buffers or
+/// bindings between scores must notice when their sizes change).
 pub fn resident_batch_rescored(g: &mut dyn CostBackend) {
     let mut rng = Rng::new(5);
     let (batch, _) = random_case(&mut rng, 30, 60, 12, 0);
@@ -294,6 +296,41 @@ pub fn resident_batch_rescored(g: &mut dyn CostBackend) {
         let c = cpu.score(&packed, &params).unwrap();
         let gg = g.score(&packed, &params).unwrap();
         compare(&c, &gg, &near_plane(&batch, &obs)).unwrap();
+    }
+    for (k, n) in [1usize, 3, 1, 5, 0, 2, 5].into_iter().enumerate() {
+        let obs: Vec<Vec<[f64; 4]>> = (0..n)
+            .map(|b| {
+                box_planes(
+                    [-0.3 + 0.15 * b as f64, 0.1 * k as f64 - 0.2, 0.45],
+                    [0.15, 0.25, 0.2],
+                    &nalgebra::Rotation3::from_euler_angles(0.0, 0.0, 0.3 * b as f64),
+                )
+            })
+            .collect();
+        let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+        let params = CostParams {
+            profile: k % 2 == 1,
+            ..CostParams::default()
+        };
+        let c = cpu.score(&packed, &params).unwrap();
+        let gg = g.score(&packed, &params).unwrap();
+        compare(&c, &gg, &near_plane(&batch, &obs))
+            .unwrap_or_else(|e| panic!("set {k} ({n} boxes): {e}"));
+        for (r, (a, b)) in c.iter().zip(&gg).enumerate() {
+            match (&a.profile, &b.profile) {
+                (None, None) => assert!(!params.profile),
+                (Some(pa), Some(pb)) => {
+                    assert_eq!(pa.len(), pb.len());
+                    for (x, y) in pa.iter().zip(pb) {
+                        assert!(
+                            (x - y).abs() <= 1e-5 * x.abs().max(1.0),
+                            "set {k} row {r}: step cost {x} against {y}"
+                        );
+                    }
+                }
+                _ => panic!("set {k} row {r}: a profile on one side only"),
+            }
+        }
     }
 }
 

@@ -189,7 +189,8 @@ struct Resident {
     chunks: Vec<Chunk>,
 }
 
-/// A storage buffer that grows (never shrinks) as needed.
+/// A buffer that grows (never shrinks) as needed: to the next power of two, but never
+/// past the adapter's largest buffer.
 struct Grow {
     label: &'static str,
     usage: wgpu::BufferUsages,
@@ -205,18 +206,57 @@ impl Grow {
         }
     }
 
-    fn get(&mut self, device: &wgpu::Device, size: u64) -> &wgpu::Buffer {
+    /// A buffer of at least `size` bytes (rounded up to 16), and whether it is new
+    /// (bind groups that named the old one are stale). `max`: the adapter's largest
+    /// buffer (bytes).
+    fn get(&mut self, device: &wgpu::Device, size: u64, max: u64) -> Result<(&wgpu::Buffer, bool)> {
         let size = size.max(16).next_multiple_of(16);
-        if self.buf.as_ref().is_none_or(|b| b.size() < size) {
+        let fresh = self.buf.as_ref().is_none_or(|b| b.size() < size);
+        if fresh {
+            let grown = grown_size(size, max).map_err(|need| {
+                Error::Backend(format!(
+                    "the {} need {need} B, more than the adapter's largest buffer ({max} B)",
+                    self.label
+                ))
+            })?;
             self.buf = Some(device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(self.label),
-                size: size.next_power_of_two(),
+                size: grown,
                 usage: self.usage,
                 mapped_at_creation: false,
             }));
         }
-        self.buf.as_ref().expect("just created")
+        Ok((self.buf.as_ref().expect("just created"), fresh))
     }
+}
+
+/// The bytes to allocate for a request of `size`: `size` rounded up to 16, then to the
+/// next power of two, but never past `max` (the adapter's largest buffer, so that a
+/// 1.1 GiB request does not ask for 2 GiB of a 2047 MiB limit). `Err(size)` when
+/// even `size` is too big.
+fn grown_size(size: u64, max: u64) -> std::result::Result<u64, u64> {
+    let size = size.max(16).next_multiple_of(16);
+    if size > max {
+        return Err(size);
+    }
+    Ok(size.next_power_of_two().min(max - max % 16).max(size))
+}
+
+/// A binding of the first `bytes` of `buf` (exactly what the dispatch reads).
+fn exact(buf: &wgpu::Buffer, bytes: u64) -> wgpu::BindingResource<'_> {
+    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer: buf,
+        offset: 0,
+        size: std::num::NonZeroU64::new(bytes.max(16).next_multiple_of(16)),
+    })
+}
+
+/// One chunk's bind groups and what they were made for: the generation of the grown
+/// buffers and the bytes bound of each.
+struct BindCache {
+    key: (u64, [u64; 4]),
+    sample: wgpu::BindGroup,
+    reduce: wgpu::BindGroup,
 }
 
 /// The wgpu backend. Make it once; `load` a batch; `score` it as often as needed.
@@ -236,6 +276,12 @@ pub struct GpuBackend {
     results: Grow,
     staging: Grow,
     profile_staging: Grow,
+    /// The adapter's largest buffer (bytes).
+    max_buffer: u64,
+    /// Bumped whenever one of the bound grown buffers is replaced.
+    generation: u64,
+    /// Per chunk of the resident batch: its bind groups, reused while still valid.
+    binds: Vec<Option<BindCache>>,
     errors: Arc<Mutex<Vec<String>>>,
     /// Timing of the last load and score (see `CostBackend::timing`).
     timing: StageTiming,
@@ -377,6 +423,9 @@ impl GpuBackend {
             results: Grow::new("row results", rw_src),
             staging: Grow::new("row results staging", map),
             profile_staging: Grow::new("step costs staging", map),
+            max_buffer: limits.max_buffer_size,
+            generation: 0,
+            binds: Vec::new(),
             errors,
             timing: StageTiming::default(),
         })
@@ -431,6 +480,7 @@ impl CostBackend for GpuBackend {
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
         let t = Instant::now();
         self.resident = None;
+        self.binds.clear();
         super::cpu::check_batch(&batch)?;
         let (rows, steps, points, frames) =
             (batch.rows, batch.steps, batch.points(), batch.frames());
@@ -582,34 +632,38 @@ impl CostBackend for GpuBackend {
             return Ok(vec![empty; res.rows]);
         }
         let t = Instant::now();
+        let max = self.max_buffer;
         let n_seg = res.segments.len() as u64;
         let res_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
-        let planes = self
-            .planes
-            .get(&self.device, (obstacles.planes.len() * 16) as u64)
-            .clone();
-        let ranges = self
-            .ranges
-            .get(
-                &self.device,
-                (obstacles.ranges.len() * std::mem::size_of::<crate::batch::ObstacleRange>())
-                    as u64,
-            )
-            .clone();
+        let plane_bytes = (obstacles.planes.len() * 16) as u64;
+        let range_bytes =
+            (obstacles.ranges.len() * std::mem::size_of::<crate::batch::ObstacleRange>()) as u64;
         // at least one word: a binding is never empty
         let mask_words: &[u32] = if obstacles.masks.is_empty() {
             &[0]
         } else {
             &obstacles.masks
         };
-        let masks = self
-            .masks
-            .get(&self.device, (mask_words.len() * 4) as u64)
-            .clone();
+        let mask_bytes = (mask_words.len() * 4) as u64;
+        let mut fresh = false;
+        let (planes, f) = self.planes.get(&self.device, plane_bytes, max)?;
+        let planes = planes.clone();
+        fresh |= f;
+        let (ranges, f) = self.ranges.get(&self.device, range_bytes, max)?;
+        let ranges = ranges.clone();
+        fresh |= f;
+        let (masks, f) = self.masks.get(&self.device, mask_bytes, max)?;
+        let masks = masks.clone();
+        fresh |= f;
+        let (results, f) = self.results.get(&self.device, res_bytes, max)?;
+        let results = results.clone();
+        fresh |= f;
+        let staging = self.staging.get(&self.device, res_bytes, max)?.0.clone();
+        if fresh {
+            self.generation += 1;
+        }
         self.queue
             .write_buffer(&masks, 0, bytemuck::cast_slice(mask_words));
-        let results = self.results.get(&self.device, res_bytes).clone();
-        let staging = self.staging.get(&self.device, res_bytes).clone();
         if !obstacles.planes.is_empty() {
             self.queue
                 .write_buffer(&planes, 0, bytemuck::cast_slice(&obstacles.planes));
@@ -622,18 +676,27 @@ impl CostBackend for GpuBackend {
             .map(|c| c.segments as u64 * c.steps as u64)
             .sum();
         let profile_bytes = total_steps * std::mem::size_of::<StepCost>() as u64;
-        let profile_staging = params.profile.then(|| {
-            self.profile_staging
-                .get(&self.device, profile_bytes)
-                .clone()
-        });
+        let profile_staging = match params.profile {
+            true => Some(
+                self.profile_staging
+                    .get(&self.device, profile_bytes, max)?
+                    .0
+                    .clone(),
+            ),
+            false => None,
+        };
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("score"),
             });
+        let key = (
+            self.generation,
+            [plane_bytes, range_bytes, mask_bytes, res_bytes],
+        );
+        self.binds.resize_with(res.chunks.len(), || None);
         let mut profile_offset = 0u64;
-        for c in &res.chunks {
+        for (ci, c) in res.chunks.iter().enumerate() {
             let p = Params {
                 segments: c.segments,
                 steps: c.steps,
@@ -646,62 +709,72 @@ impl CostBackend for GpuBackend {
             };
             self.queue
                 .write_buffer(&c.params, 0, bytemuck::bytes_of(&p));
-            let sample_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sample_cost"),
-                layout: &self.sample.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: c.params.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: c.points.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: planes.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: ranges.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: c.step_costs.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: masks.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 6,
-                        resource: res.spheres.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 7,
-                        resource: res.frame_spheres.as_entire_binding(),
-                    },
-                ],
-            });
-            let reduce_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("reduce_rows"),
-                layout: &self.reduce.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: c.params.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: c.step_costs.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: results.as_entire_binding(),
-                    },
-                ],
-            });
+            // bind groups are made once per chunk and kept while the buffers and the
+            // bytes bound stay the same (a live loop's every frame)
+            if self.binds[ci].as_ref().is_none_or(|b| b.key != key) {
+                let sample = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("sample_cost"),
+                    layout: &self.sample.get_bind_group_layout(0),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: c.params.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: c.points.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: exact(&planes, plane_bytes),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: exact(&ranges, range_bytes),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 4,
+                            resource: c.step_costs.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 5,
+                            resource: exact(&masks, mask_bytes),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 6,
+                            resource: res.spheres.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 7,
+                            resource: res.frame_spheres.as_entire_binding(),
+                        },
+                    ],
+                });
+                let reduce = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("reduce_rows"),
+                    layout: &self.reduce.get_bind_group_layout(0),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: c.params.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: c.step_costs.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: exact(&results, res_bytes),
+                        },
+                    ],
+                });
+                self.binds[ci] = Some(BindCache {
+                    key,
+                    sample,
+                    reduce,
+                });
+            }
+            let bind = self.binds[ci].as_ref().expect("just made");
             let invocations = c.segments as u64 * c.steps as u64;
             let (sx, sy) = self.dispatch_dims(invocations.div_ceil(self.sample_wg as u64) as u32);
             let (rx, ry) = self.dispatch_dims(c.segments);
@@ -711,7 +784,7 @@ impl CostBackend for GpuBackend {
                     timestamp_writes: None,
                 });
                 pass.set_pipeline(&self.sample);
-                pass.set_bind_group(0, &sample_bg, &[]);
+                pass.set_bind_group(0, &bind.sample, &[]);
                 pass.dispatch_workgroups(sx, sy, 1);
             }
             {
@@ -720,7 +793,7 @@ impl CostBackend for GpuBackend {
                     timestamp_writes: None,
                 });
                 pass.set_pipeline(&self.reduce);
-                pass.set_bind_group(0, &reduce_bg, &[]);
+                pass.set_bind_group(0, &bind.reduce, &[]);
                 pass.dispatch_workgroups(rx, ry, 1);
             }
             if let Some(ps) = &profile_staging {
@@ -731,79 +804,115 @@ impl CostBackend for GpuBackend {
         }
         enc.copy_buffer_to_buffer(&results, 0, &staging, 0, res_bytes);
         self.queue.submit([enc.finish()]);
-        self.wait()?;
+        // both readbacks are mapped before the one wait
+        let seg_map = map_for_read(&staging, res_bytes);
+        let step_map = profile_staging
+            .as_ref()
+            .map(|ps| map_for_read(ps, profile_bytes));
+        // on any error the maps are dropped too, so the next score can map again
+        let waited = self.wait();
         self.timing.kernel_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let seg_results: Vec<RowResult> = read_back(&self.device, &staging, res_bytes)?;
-        let step_results: Option<Vec<StepCost>> = match &profile_staging {
-            Some(ps) => Some(read_back(&self.device, ps, profile_bytes)?),
-            None => None,
-        };
-        self.take_errors()?;
-        // segments back into rows, in step order
-        let mut out: Vec<RowCost> = (0..res.rows)
-            .map(|_| RowCost {
-                cost: 0.0,
-                colliding_samples: 0,
-                min_clearance: f64::INFINITY,
-                first_collision: None,
-                profile: params.profile.then(|| Vec::with_capacity(res.steps)),
-            })
-            .collect();
-        let mut step_done = vec![0usize; res.rows];
-        let mut cursor = 0usize;
-        for (seg, r) in res.segments.iter().zip(&seg_results) {
-            let o = &mut out[seg.row];
-            o.cost += r.cost as f64;
-            o.colliding_samples += r.colliding as u64;
-            if r.min_clearance < NO_DISTANCE {
-                o.min_clearance = o.min_clearance.min(r.min_clearance as f64);
+        let out = waited.and_then(|()| -> Result<Vec<RowCost>> {
+            let seg_view = mapped(&staging, res_bytes, seg_map)?;
+            let step_view = match (&profile_staging, step_map) {
+                (Some(ps), Some(m)) => Some(mapped(ps, profile_bytes, m)?),
+                _ => None,
+            };
+            self.take_errors()?;
+            let seg_results: &[RowResult] = bytemuck::cast_slice(&seg_view);
+            let step_results: Option<&[StepCost]> =
+                step_view.as_ref().map(|v| bytemuck::cast_slice(v));
+            // segments back into rows, in step order
+            let mut out: Vec<RowCost> = (0..res.rows)
+                .map(|_| RowCost {
+                    cost: 0.0,
+                    colliding_samples: 0,
+                    min_clearance: f64::INFINITY,
+                    first_collision: None,
+                    profile: params.profile.then(|| Vec::with_capacity(res.steps)),
+                })
+                .collect();
+            let mut step_done = vec![0usize; res.rows];
+            let mut cursor = 0usize;
+            for (seg, r) in res.segments.iter().zip(seg_results) {
+                let o = &mut out[seg.row];
+                o.cost += r.cost as f64;
+                o.colliding_samples += r.colliding as u64;
+                if r.min_clearance < NO_DISTANCE {
+                    o.min_clearance = o.min_clearance.min(r.min_clearance as f64);
+                }
+                if o.first_collision.is_none() && r.first_step != NONE {
+                    let m = n_obs.max(1);
+                    o.first_collision = Some(CollisionIndex {
+                        step: (step_done[seg.row] + r.first_step as usize) as u32,
+                        point: r.first_index / m,
+                        obstacle: r.first_index % m,
+                    });
+                }
+                if let (Some(p), Some(steps)) = (o.profile.as_mut(), step_results) {
+                    p.extend(
+                        steps[cursor..cursor + seg.steps]
+                            .iter()
+                            .map(|s| s.cost as f64),
+                    );
+                }
+                cursor += seg.steps;
+                step_done[seg.row] += seg.steps;
             }
-            if o.first_collision.is_none() && r.first_step != NONE {
-                let m = n_obs.max(1);
-                o.first_collision = Some(CollisionIndex {
-                    step: (step_done[seg.row] + r.first_step as usize) as u32,
-                    point: r.first_index / m,
-                    obstacle: r.first_index % m,
-                });
-            }
-            if let (Some(p), Some(steps)) = (o.profile.as_mut(), step_results.as_ref()) {
-                p.extend(
-                    steps[cursor..cursor + seg.steps]
-                        .iter()
-                        .map(|s| s.cost as f64),
-                );
-            }
-            cursor += seg.steps;
-            step_done[seg.row] += seg.steps;
+            Ok(out)
+        });
+        staging.unmap();
+        if let Some(ps) = &profile_staging {
+            ps.unmap();
         }
+        let out = out?;
         self.timing.readback_s = t.elapsed().as_secs_f64();
         Ok(out)
     }
 }
 
-fn read_back<T: bytemuck::Pod>(
-    device: &wgpu::Device,
-    buf: &wgpu::Buffer,
-    bytes: u64,
-) -> Result<Vec<T>> {
-    let slice = buf.slice(..bytes);
+/// What a map request reports once the device is polled.
+type MapDone = std::sync::mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>>;
+
+/// Ask for the first `bytes` of `buf` to be mapped for reading (done at the next poll).
+fn map_for_read(buf: &wgpu::Buffer, bytes: u64) -> MapDone {
     let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
+    buf.slice(..bytes).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Backend(format!("readback: {e}")))?;
-    rx.recv()
+    rx
+}
+
+/// The mapped first `bytes` of `buf`, after the poll that ran the request `done`; read
+/// in place (unmap `buf` after dropping the view).
+fn mapped(buf: &wgpu::Buffer, bytes: u64, done: MapDone) -> Result<wgpu::BufferView> {
+    done.recv()
         .map_err(|_| Error::Backend("readback: the map callback never ran".into()))?
         .map_err(|e| Error::Backend(format!("readback: {e}")))?;
-    let out = {
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| Error::Backend(format!("readback: {e}")))?;
-        bytemuck::cast_slice::<u8, T>(&view).to_vec()
-    };
-    buf.unmap();
-    Ok(out)
+    buf.slice(..bytes)
+        .get_mapped_range()
+        .map_err(|e| Error::Backend(format!("readback: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grown_size;
+
+    #[test]
+    fn buffers_grow_by_powers_of_two_but_never_past_the_adapters_limit() {
+        let mib = 1u64 << 20;
+        let max = 2047 * mib; // lavapipe's
+        assert_eq!(grown_size(1, max), Ok(16));
+        assert_eq!(grown_size(100, max), Ok(128));
+        assert_eq!(grown_size(600 * mib, max), Ok(1024 * mib));
+        // a power of two would be 2048 MiB: the limit instead
+        assert_eq!(grown_size(1100 * mib, max), Ok(2047 * mib));
+        assert_eq!(grown_size(2047 * mib, max), Ok(2047 * mib));
+        assert_eq!(grown_size(2047 * mib + 1, max), Err(2047 * mib + 16));
+        // an odd limit still gives a multiple of 16 that holds the request
+        let odd = 1000 * mib + 7;
+        let got = grown_size(900 * mib, odd).unwrap();
+        assert!(got.is_multiple_of(16) && got >= 900 * mib && got <= odd);
+    }
 }
