@@ -384,6 +384,44 @@ pub struct BackendRun {
     pub live_latency_ms: f64,
 }
 
+/// What this machine can do at most, measured by `bench` (or told with
+/// `--peak-gflops` / `--bandwidth`).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MachineLimits {
+    /// f32 FMA peak on the kernel's instruction set, every thread busy (GFLOP/s).
+    pub fma_peak_gflops: f64,
+    /// Memory read bandwidth, every thread reading (GB/s).
+    pub read_gb_per_s: f64,
+    /// Measured here (false: as told).
+    pub measured: bool,
+}
+
+/// Vector operations a plain kernel spends on one plane evaluation: three FMAs for
+/// `n . b - o - r`, a max and an add.
+pub const OPS_PER_PLANE: f64 = 5.0;
+
+impl MachineLimits {
+    /// Measure both on this machine (about half a second), filling in what is not
+    /// told.
+    pub fn measure(told_gflops: Option<f64>, told_gbs: Option<f64>) -> Self {
+        let isa = crate::cost::simd::Isa::detect();
+        MachineLimits {
+            fma_peak_gflops: told_gflops
+                .unwrap_or_else(|| crate::cost::simd::peak::fma_peak_gflops(isa)),
+            read_gb_per_s: told_gbs
+                .unwrap_or_else(|| crate::cost::simd::peak::read_bandwidth_gbs(256 << 20)),
+            measured: told_gflops.is_none() && told_gbs.is_none(),
+        }
+    }
+
+    /// The plane evaluations per second a plain kernel would reach at the FMA peak
+    /// (one FMA is one lane operation: peak / 2 lane operations per second, over
+    /// [`OPS_PER_PLANE`]).
+    pub fn plain_plane_peak(&self) -> f64 {
+        self.fma_peak_gflops * 1e9 / 2.0 / OPS_PER_PLANE
+    }
+}
+
 /// `bench` results.
 #[derive(Debug, Clone, Serialize)]
 pub struct PipelineReport {
@@ -403,6 +441,10 @@ pub struct PipelineReport {
     pub backends: Vec<BackendRun>,
     /// Cost-only scaling over grasps (1 box) and over obstacles (1,000 grasps).
     pub scaling: Vec<CostBenchRow>,
+    /// The machine's FMA peak and read bandwidth, for the kernel's share of each.
+    pub limits: MachineLimits,
+    /// Bytes of frame poses each score reads.
+    pub pose_bytes: u64,
 }
 
 /// The CPU model (from /proc/cpuinfo) and rayon's threads.
@@ -424,6 +466,7 @@ pub fn pipeline_bench(
     o: &PipelineOptions,
     backends: &mut [&mut dyn crate::cost::CostBackend],
     scaling: bool,
+    limits: MachineLimits,
 ) -> crate::Result<PipelineReport> {
     if o.grasps == 0 || o.samples < 2 || o.boxes == 0 {
         return Err(crate::Error::Invalid(format!(
@@ -536,6 +579,8 @@ pub fn pipeline_bench(
         shared,
         backends: runs,
         scaling: rows,
+        limits,
+        pose_bytes: std::mem::size_of_val(batch.poses.as_slice()) as u64,
     })
 }
 

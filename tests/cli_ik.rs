@@ -159,4 +159,37 @@ fn bench_pipeline_json_small() {
         assert!(backends[0][k].as_f64().is_some(), "{k}");
     }
     assert!(v["machine"].as_str().unwrap().contains("threads"));
+    // the machine's limits, measured: plausible for any CPU (a loop the optimiser
+    // folded away would claim petaflops)
+    let l = &v["limits"];
+    assert_eq!(l["measured"], true);
+    let peak = l["fma_peak_gflops"].as_f64().unwrap();
+    assert!(peak > 0.5 && peak < 1e5, "FMA peak {peak} GFLOP/s");
+    let bw = l["read_gb_per_s"].as_f64().unwrap();
+    assert!(bw > 0.05 && bw < 1e4, "read bandwidth {bw} GB/s");
+    assert!(v["pose_bytes"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn bench_pipeline_takes_the_machine_limits_when_told() {
+    let (rc, out, err) = run(&[
+        "bench",
+        "--grasps",
+        "20",
+        "--steps",
+        "10",
+        "--boxes",
+        "1",
+        "--no-scaling",
+        "--peak-gflops",
+        "414",
+        "--bandwidth",
+        "25",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    assert!(
+        out.contains("machine limits (as told): f32 FMA peak 414 GFLOP/s, memory read 25.0 GB/s"),
+        "{out}"
+    );
+    assert!(out.contains("% of a plain kernel at the FMA peak"), "{out}");
 }

@@ -579,6 +579,18 @@ fn hostile_flags_are_refused_naming_the_flag() {
             vec!["tolerance"],
         ),
         (
+            "bench --bandwidth -1",
+            vec![
+                "bench".into(),
+                "--grasps".into(),
+                "10".into(),
+                "--bandwidth".into(),
+                "-1".into(),
+                "--no-scaling".into(),
+            ],
+            vec!["--bandwidth", "positive"],
+        ),
+        (
             "bench ik --samples 0",
             vec!["bench".into(), "ik".into(), "--samples".into(), "0".into()],
             vec!["--samples", "at least 1"],

@@ -60,6 +60,13 @@ pub struct BenchArgs {
     /// default, 0.01): fewer spheres, faster, looser.
     #[arg(long, allow_negative_numbers = true)]
     tolerance: Option<f64>,
+    /// This machine's f32 FMA peak (pipeline; GFLOP/s, all threads) instead of
+    /// measuring it.
+    #[arg(long, allow_negative_numbers = true)]
+    peak_gflops: Option<f64>,
+    /// This machine's memory read bandwidth (pipeline; GB/s) instead of measuring it.
+    #[arg(long, allow_negative_numbers = true)]
+    bandwidth: Option<f64>,
     /// URDF file (ik; default: the shipped Panda).
     #[arg(long)]
     urdf: Option<PathBuf>,
@@ -144,7 +151,18 @@ fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
     if let Some(g) = gpu.as_mut() {
         list.push(g);
     }
-    let mut r = postgrasp::bench::pipeline_bench(&opts, &mut list, !a.no_scaling)?;
+    for (flag, v) in [
+        ("--peak-gflops", a.peak_gflops),
+        ("--bandwidth", a.bandwidth),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v > 0.0)
+        {
+            bail!("{flag}: {v} is not a positive number");
+        }
+    }
+    let limits = postgrasp::bench::MachineLimits::measure(a.peak_gflops, a.bandwidth);
+    let mut r = postgrasp::bench::pipeline_bench(&opts, &mut list, !a.no_scaling, limits)?;
     r.software_adapter = adapter.as_ref().is_some_and(|a| a.device_type == "Cpu");
     r.adapter = adapter;
     if a.json {

@@ -61,6 +61,26 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
             b.live_hz
         );
     }
+    let l = &r.limits;
+    s += &format!(
+        "  machine limits ({}): f32 FMA peak {:.0} GFLOP/s, memory read {:.1} GB/s\n",
+        if l.measured { "measured" } else { "as told" },
+        l.fma_peak_gflops,
+        l.read_gb_per_s
+    );
+    for b in &r.backends {
+        let gbs = r.pose_bytes as f64 / b.kernel_s.max(1e-12) / 1e9;
+        s += &format!(
+            "  {}: {:.3e} plane evaluations/s = {:.0} % of a plain kernel at the FMA peak ({:.2e}/s at {} operations a plane; bound decisions skip most); poses read at {:.2} GB/s = {:.1} % of the bandwidth\n",
+            b.backend,
+            b.plane_evaluations_per_s,
+            100.0 * b.plane_evaluations_per_s / l.plain_plane_peak(),
+            l.plain_plane_peak(),
+            crate::bench::OPS_PER_PLANE,
+            gbs,
+            100.0 * gbs / l.read_gb_per_s
+        );
+    }
     if !r.scaling.is_empty() {
         s += &format!(
             "  scaling (cost only, {} samples x {} points per grasp):\n",

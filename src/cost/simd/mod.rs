@@ -7,6 +7,7 @@
 //! below [`crate::verdict::NEAR`], so the narrow phase decides them in f64 anyway).
 
 mod lanes;
+pub mod peak;
 mod sample_cost;
 
 use std::sync::Arc;
