@@ -218,3 +218,76 @@ fn the_sampling_rule_bound_in_lanes_bounds_the_f64_one_tightly() {
         }
     }
 }
+
+/// Regression: a row's cost must not depend on the rows scored beside it. Rows share
+/// lane groups (their leftover steps are packed together) and a lane group takes the
+/// slower exact path when any lane needs it; once, that path rounded a term
+/// differently, and a grasp's cost changed in its last digits with the grasps swept
+/// beside it (Python's chunked sweeps then differed from whole ones).
+#[test]
+fn a_rows_cost_does_not_depend_on_the_rows_scored_beside_it() {
+    let dir = tempdir("simd-neighbours");
+    let o = postgrasp::bench::PipelineOptions {
+        grasps: 90,
+        samples: 37,
+        boxes: 10,
+        seed: 11,
+        tolerance: None,
+    };
+    let path = postgrasp::bench::write_synthetic_scene(&dir, &o).unwrap();
+    let scene = Scene::load(&path).unwrap();
+    let prepared = sweep::prepare(&scene, &SweepOptions::default()).unwrap();
+    // a small box in the workspace and a far one: contacts, clearances (rows that
+    // stay free) and far blocks all occur
+    let all: Vec<Vec<[f64; 4]>> = [([0.6, 0.05, 0.4], 0.1), ([0.2, 0.7, 1.1], 0.2)]
+        .iter()
+        .map(|(c, s)| {
+            postgrasp::scene::box_planes(*c, [*s, *s, *s], &nalgebra::Rotation3::identity())
+        })
+        .collect();
+    let packed = PackedObstacles::new(all.iter().map(|p| p.as_slice()));
+    let params = CostParams {
+        delta: scene.delta,
+        profile: false,
+    };
+    let batch = &prepared.batch;
+    let sub = |rows: &[usize]| {
+        let mut b = postgrasp::batch::Batch {
+            rows: rows.len(),
+            steps: batch.steps,
+            table: batch.table.clone(),
+            poses: Vec::with_capacity(rows.len() * batch.row_len()),
+        };
+        for &r in rows {
+            b.poses.extend_from_slice(batch.row(r));
+        }
+        Arc::new(b)
+    };
+    for isa in isas() {
+        let mut g = SimdBackend::with_isa(isa);
+        g.load(batch.clone()).unwrap();
+        let whole = g.score(&packed, &params).unwrap();
+        assert!(whole.iter().any(|r| r.colliding_samples > 0));
+        assert!(whole.iter().any(|r| r.min_clearance > 0.0));
+        let n = batch.rows;
+        for rows in [
+            (1..n).collect::<Vec<_>>(),
+            (0..n).rev().collect(),
+            vec![n / 2],
+            (0..n).step_by(3).collect(),
+        ] {
+            g.load(sub(&rows)).unwrap();
+            let part = g.score(&packed, &params).unwrap();
+            for (p, &r) in part.iter().zip(&rows) {
+                let w = &whole[r];
+                assert!(
+                    p.cost.to_bits() == w.cost.to_bits()
+                        && p.colliding_samples == w.colliding_samples
+                        && p.first_collision == w.first_collision
+                        && p.min_clearance.to_bits() == w.min_clearance.to_bits(),
+                    "{isa:?}: row {r} alone or beside others: {p:?} against {w:?}"
+                );
+            }
+        }
+    }
+}

@@ -156,10 +156,6 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                     LaneCluster {
                         centre: cc,
                         reach: (round_up_radius(r) as f64 + MARGIN) as f32,
-                        doubled: spheres
-                            .iter()
-                            .map(|u| [u[0], u[1], u[2], 2.0 * u[3]])
-                            .collect(),
                         spheres,
                         index: g.iter().map(|x| x.1).collect(),
                     }

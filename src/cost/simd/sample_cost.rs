@@ -11,11 +11,10 @@
 //! frame's bound left undecided, so most spheres take the fused form (one linear
 //! function, a reciprocal). Sphere centres are kept relative to their cluster's centre
 //! and plane offsets are taken there, so every f32 term is a difference of numbers of
-//! a link's size, not of the scene's. Where no clearance is tracked a sphere's
-//! `d + delta` is formed directly (doubled radii fold each straddled plane's `max` and
-//! the radius into one operation), and two spheres' terms share one reciprocal
-//! (`1/a + 1/b = (a + b) / (a b)`: an estimate plus one Newton step); one (frame,
-//! obstacle) block's terms are summed in f32, the blocks in f64.
+//! a link's size, not of the scene's. Two spheres' terms share one reciprocal
+//! (`1/a + 1/b = (a + b) / (a b)`: an estimate plus one Newton step), on every path
+//! alike, so a lane's cost never depends on the path its neighbours needed; one
+//! (frame, obstacle) block's terms are summed in f32, the blocks in f64.
 //!
 //! What it computes is the reference's, term for term: a plane a cluster's bound
 //! decides adds to each sphere exactly what it adds in the reference (its excess when
@@ -39,8 +38,6 @@ pub struct LaneCluster {
     pub reach: f32,
     /// Per sphere: centre minus the cluster's centre, and radius (m).
     pub spheres: Vec<[f32; 4]>,
-    /// As `spheres`, with twice the radius (the fused forms work in `2 d + delta`).
-    pub doubled: Vec<[f32; 4]>,
     /// Per sphere, its body point index.
     pub index: Vec<u32>,
 }
@@ -302,7 +299,6 @@ pub(super) fn kernel<V: Lanes>(
                     let lin = [bx, by, bz, kc, e];
                     let spheres = (
                         &cl.spheres[..],
-                        &cl.doubled[..],
                         any_skip.then_some(skip).flatten(),
                         &cl.index[..],
                     );
@@ -407,7 +403,13 @@ pub(super) fn kernel<V: Lanes>(
                             *t = t.max(excess(p, u));
                         }
                     }
-                    let mut acc = zero;
+                    // the terms exactly as `straddled` forms and sums them (pairs
+                    // sharing a reciprocal), so a lane's cost never depends on which
+                    // path its neighbours needed
+                    let mut terms = [zero; CLUSTER_SPHERES];
+                    for (t, h) in terms[..n].iter_mut().zip(&hv[..n]) {
+                        *t = h.max(zero).mul_add(two, dv);
+                    }
                     for j in 0..n {
                         if !live_j(j) {
                             continue;
@@ -419,9 +421,23 @@ pub(super) fn kernel<V: Lanes>(
                             first_j =
                                 first_j.min(V::select(hit, V::splat(cl.index[j] as f32), inf));
                         }
-                        acc = acc.add(h.max(zero).mul_add(two, dv).recip());
                         if need_clear {
                             clear = clear.min(tv[j].max(zero));
+                        }
+                    }
+                    let mut acc = zero;
+                    if any_skip && skip.is_some() {
+                        for (j, t) in terms[..n].iter().enumerate() {
+                            if live_j(j) {
+                                acc = acc.add(t.recip());
+                            }
+                        }
+                    } else {
+                        for p in terms[..n].chunks_exact(2) {
+                            acc = p[0].add(p[1]).mul_add(p[0].mul(p[1]).recip(), acc);
+                        }
+                        if n % 2 == 1 {
+                            acc = acc.add(terms[n - 1].recip());
                         }
                     }
                     sum = sum.add(acc);
@@ -453,34 +469,24 @@ pub(super) fn kernel<V: Lanes>(
     }
 }
 
-/// A cluster's spheres, the same with doubled radii, its skip flags (where any is
-/// set) and its body indices.
-type ClusterRecords<'a> = (
-    &'a [[f32; 4]],
-    &'a [[f32; 4]],
-    Option<&'a [bool]>,
-    &'a [u32],
-);
+/// A cluster's spheres, its skip flags (where any is set) and its body indices.
+type ClusterRecords<'a> = (&'a [[f32; 4]], Option<&'a [bool]>, &'a [u32]);
 
 /// The summed terms of a cluster's live spheres with `K` straddled planes and no
 /// clearance to track: `lin = [bx, by, bz, k, e]` is the linear part (`k`: planes
-/// wholly outside), `planes` the straddled ones `[nx, ny, nz, e]`, `(spheres, doubled,
-/// skip, index)` the cluster's records (radii as they are, and doubled), the skip flags
-/// (where any is set) and body indices. A sphere's term is `1 / (2 h + delta)`.
-///
-/// Without `HIT` it is worked in the doubled form: with `rho = 2 r`,
-/// `2 h + delta = 2 b . u - (k + K) rho + 2 e + delta + sum_planes max(2 n . u + 2 e, rho)`
-/// (a plane adds `max(2 dh, 0)` as `max(2 dh + rho, rho) - rho`), never below `delta`.
-/// With `HIT` it is worked as the reference does (`h` plane by plane, so a sphere
-/// inside every plane has `h = 0` exactly), and also per lane the spheres that collide
-/// (`h <= 0`) and the smallest body index among them (+inf if none). Live spheres are
-/// taken two at a time, `1/a + 1/b = (a + b) / (a b)`, one reciprocal per pair (`a b`
-/// stays inside f32: `delta >= 1e-6`).
+/// wholly outside), `planes` the straddled ones `[nx, ny, nz, e]`, `(spheres, skip,
+/// index)` the cluster's records, the skip flags (where any is set) and body indices.
+/// Each sphere's `h` is worked as the reference does (plane by plane, so a sphere
+/// inside every plane has `h = 0` exactly) and its term is `1 / (2 max(h, 0) + delta)`.
+/// Live spheres are taken two at a time, `1/a + 1/b = (a + b) / (a b)`, one reciprocal
+/// per pair (`a b` stays inside f32: `delta >= 1e-6`); the general path sums the same
+/// way. With `HIT`, also per lane the spheres that collide (`h <= 0`) and the smallest
+/// body index among them (+inf if none).
 #[inline(always)]
 fn straddled<V: Lanes, const K: usize, const HIT: bool>(
     lin: [V; 5],
     planes: [[V; 4]; K],
-    (spheres, doubled, skip, index): ClusterRecords,
+    (spheres, skip, index): ClusterRecords,
     dv: V,
 ) -> (V, V, V) {
     let (zero, one, two, inf) = (
@@ -489,21 +495,6 @@ fn straddled<V: Lanes, const K: usize, const HIT: bool>(
         V::splat(2.0),
         V::splat(f32::INFINITY),
     );
-    // the doubled form's linear part and planes
-    let nk2 = lin[3].add(V::splat(K as f32)).mul(V::splat(-1.0));
-    let lin2 = [
-        lin[0].add(lin[0]),
-        lin[1].add(lin[1]),
-        lin[2].add(lin[2]),
-        nk2,
-        lin[4].mul_add(two, dv),
-    ];
-    let mut planes2 = planes;
-    for p in planes2.iter_mut() {
-        for v in p.iter_mut() {
-            *v = v.add(*v);
-        }
-    }
     let nk = lin[3].mul(V::splat(-1.0));
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
     // one sphere's 2 h + delta (no closure: a closure would not inherit the
@@ -511,15 +502,13 @@ fn straddled<V: Lanes, const K: usize, const HIT: bool>(
     macro_rules! term {
         ($j:expr) => {{
             let j = $j;
+            let h = sphere_h(lin[0], lin[1], lin[2], nk, lin[4], &planes, &spheres[j]);
             if HIT {
-                let h = sphere_h(lin[0], lin[1], lin[2], nk, lin[4], &planes, &spheres[j]);
                 let hit = h.le(zero);
                 hits = hits.add_where(hit, one);
                 first = first.min(V::select(hit, V::splat(index[j] as f32), inf));
-                h.max(zero).mul_add(two, dv)
-            } else {
-                sphere_h2(&lin2, &planes2, &doubled[j]).max(dv)
             }
+            h.max(zero).mul_add(two, dv)
         }};
     }
     match skip {
@@ -567,29 +556,6 @@ fn sphere_h<V: Lanes, const K: usize>(
     for p in planes {
         let dh = p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3].sub(ur))));
         h = h.add(dh.max(V::splat(0.0)));
-    }
-    h
-}
-
-/// `2 h + delta` for one sphere `u = [ux, uy, uz, 2 r]` in the doubled form (see
-/// [`straddled`]): `lin2 = [2 bx, 2 by, 2 bz, -(k + K), 2 e + delta]`, planes doubled.
-#[inline(always)]
-fn sphere_h2<V: Lanes, const K: usize>(lin2: &[V; 5], planes2: &[[V; 4]; K], u: &[f32; 4]) -> V {
-    let (ux, uy, uz, ur) = (
-        V::splat(u[0]),
-        V::splat(u[1]),
-        V::splat(u[2]),
-        V::splat(u[3]),
-    );
-    let mut h = lin2[0].mul_add(
-        ux,
-        lin2[1].mul_add(uy, lin2[2].mul_add(uz, lin2[3].mul_add(ur, lin2[4]))),
-    );
-    for p in planes2 {
-        h = h.add(
-            p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3])))
-                .max(ur),
-        );
     }
     h
 }
