@@ -251,6 +251,28 @@ fn exact(buf: &wgpu::Buffer, bytes: u64) -> wgpu::BindingResource<'_> {
     })
 }
 
+/// A bind group of `pipeline`'s group 0 with `resources` at bindings 0, 1, 2, ...
+fn bind_group<const N: usize>(
+    device: &wgpu::Device,
+    label: &str,
+    pipeline: &wgpu::ComputePipeline,
+    resources: [wgpu::BindingResource<'_>; N],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = resources
+        .into_iter()
+        .enumerate()
+        .map(|(i, resource)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource,
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    })
+}
+
 /// One chunk's bind groups and what they were made for: the generation of the grown
 /// buffers and the bytes bound of each.
 struct BindCache {
@@ -712,62 +734,31 @@ impl CostBackend for GpuBackend {
             // bind groups are made once per chunk and kept while the buffers and the
             // bytes bound stay the same (a live loop's every frame)
             if self.binds[ci].as_ref().is_none_or(|b| b.key != key) {
-                let sample = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("sample_cost"),
-                    layout: &self.sample.get_bind_group_layout(0),
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: c.params.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: c.points.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: exact(&planes, plane_bytes),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 3,
-                            resource: exact(&ranges, range_bytes),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 4,
-                            resource: c.step_costs.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 5,
-                            resource: exact(&masks, mask_bytes),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 6,
-                            resource: res.spheres.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 7,
-                            resource: res.frame_spheres.as_entire_binding(),
-                        },
+                let sample = bind_group(
+                    &self.device,
+                    "sample_cost",
+                    &self.sample,
+                    [
+                        c.params.as_entire_binding(),
+                        c.points.as_entire_binding(),
+                        exact(&planes, plane_bytes),
+                        exact(&ranges, range_bytes),
+                        c.step_costs.as_entire_binding(),
+                        exact(&masks, mask_bytes),
+                        res.spheres.as_entire_binding(),
+                        res.frame_spheres.as_entire_binding(),
                     ],
-                });
-                let reduce = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("reduce_rows"),
-                    layout: &self.reduce.get_bind_group_layout(0),
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: c.params.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: c.step_costs.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: exact(&results, res_bytes),
-                        },
+                );
+                let reduce = bind_group(
+                    &self.device,
+                    "reduce_rows",
+                    &self.reduce,
+                    [
+                        c.params.as_entire_binding(),
+                        c.step_costs.as_entire_binding(),
+                        exact(&results, res_bytes),
                     ],
-                });
+                );
                 self.binds[ci] = Some(BindCache {
                     key,
                     sample,
