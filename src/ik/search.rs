@@ -108,6 +108,28 @@ const MAX_GRID: usize = 2000;
 /// reach (closed form): as fine as the independent check's self-motion sampling.
 const FINE_FREE_STEP: f64 = 0.01;
 
+/// `q` as a start node in the first sample's grid cell `i`, unless the cell already
+/// holds the same configuration (`same`).
+fn add_start(
+    cells: &mut HashMap<(u32, u32), Vec<u32>>,
+    nodes: &mut Vec<Node>,
+    starts: &mut Vec<u32>,
+    i: usize,
+    q: &[f64],
+    same: &dyn Fn(&[f64], &[f64]) -> bool,
+) {
+    let cell = cells.entry((0, i as u32)).or_default();
+    if !cell.iter().any(|&id| same(&nodes[id as usize].q, q)) {
+        cell.push(nodes.len() as u32);
+        starts.push(nodes.len() as u32);
+        nodes.push(Node {
+            q: q.to_vec(),
+            parent: u32::MAX,
+            explored: false,
+        });
+    }
+}
+
 struct Node {
     q: Vec<f64>,
     parent: u32,
@@ -251,16 +273,7 @@ fn search_once(
             // every family of this grid value, exactly
             let (sols, m) = ik.solve(&targets[0], value, hint[0]);
             for s in &sols[..m] {
-                let cell = cells.entry((0, i as u32)).or_default();
-                if !cell.iter().any(|&id| same(&nodes[id as usize].q, s)) {
-                    cell.push(nodes.len() as u32);
-                    starts.push(nodes.len() as u32);
-                    nodes.push(Node {
-                        q: s.to_vec(),
-                        parent: u32::MAX,
-                        explored: false,
-                    });
-                }
+                add_start(&mut cells, &mut nodes, &mut starts, i, s, &same);
             }
             continue;
         }
@@ -285,16 +298,7 @@ fn search_once(
         }
         for s in &seeds {
             if solve_at(0, i, s, &mut q, data) {
-                let cell = cells.entry((0, i as u32)).or_default();
-                if !cell.iter().any(|&id| same(&nodes[id as usize].q, &q)) {
-                    cell.push(nodes.len() as u32);
-                    starts.push(nodes.len() as u32);
-                    nodes.push(Node {
-                        q: q.clone(),
-                        parent: u32::MAX,
-                        explored: false,
-                    });
-                }
+                add_start(&mut cells, &mut nodes, &mut starts, i, &q, &same);
             }
         }
     }
