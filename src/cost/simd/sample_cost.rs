@@ -173,6 +173,8 @@ pub(super) fn kernel<V: Lanes>(
             // SAFETY: lane l reads float (r * steps + k) * n_frames * 12 + f * 12 + i
             // with r < n_rows, k < steps, f < n_frames and i < 12: inside the rows'
             // n_rows * steps * n_frames * 12 floats
+            // plain loops, not `from_fn`/`map` closures: a closure does not inherit the
+            // kernel's target features and is not always inlined (measured slower)
             let mut r = [zero; 12];
             for (i, ri) in r.iter_mut().enumerate() {
                 *ri = unsafe { V::gather(&base[i..], &idx) };
@@ -296,12 +298,10 @@ pub(super) fn kernel<V: Lanes>(
                     let can_hit = V::any(kc.le(zero));
                     let live_j =
                         |j: usize| !(any_skip && skip.is_some_and(|sk| sk[cl.index[j] as usize]));
-                    let lin = [bx, by, bz, kc, e];
-                    let spheres = (
-                        &cl.spheres[..],
-                        any_skip.then_some(skip).flatten(),
-                        &cl.index[..],
-                    );
+                    let lin = [bx, by, bz, kc.mul(V::splat(-1.0)), e];
+                    // the cluster's skip flags, where any of its spheres is skipped
+                    let cl_skip = any_skip.then_some(skip).flatten();
+                    let spheres = (&cl.spheres[..], cl_skip, &cl.index[..]);
                     if n_und == 0 && n_out == 0 {
                         // 2 h + delta = 2 (b . u + e - k r) + delta, never below delta
                         sum = sum.add(straddled::<V, 0, false>(lin, [], spheres, dv).0);
@@ -319,47 +319,29 @@ pub(super) fn kernel<V: Lanes>(
                     if !need_clear && n_und <= 4 {
                         // the common straddle: up to four planes and no clearance to
                         // track; each sphere in one pass, in registers
-                        let delta = dv;
+                        let (c, delta) = (&s.cluster, dv);
                         let (t, h, f) = match (n_und, can_hit) {
-                            (1, false) => {
-                                straddled::<V, 1, false>(lin, [s.cluster[0]], spheres, delta)
+                            (1, false) => straddled::<V, 1, false>(lin, [c[0]], spheres, delta),
+                            (2, false) => {
+                                straddled::<V, 2, false>(lin, [c[0], c[1]], spheres, delta)
                             }
-                            (2, false) => straddled::<V, 2, false>(
-                                lin,
-                                [s.cluster[0], s.cluster[1]],
-                                spheres,
-                                delta,
-                            ),
-                            (3, false) => straddled::<V, 3, false>(
-                                lin,
-                                [s.cluster[0], s.cluster[1], s.cluster[2]],
-                                spheres,
-                                delta,
-                            ),
+                            (3, false) => {
+                                straddled::<V, 3, false>(lin, [c[0], c[1], c[2]], spheres, delta)
+                            }
                             (_, false) => straddled::<V, 4, false>(
                                 lin,
-                                [s.cluster[0], s.cluster[1], s.cluster[2], s.cluster[3]],
+                                [c[0], c[1], c[2], c[3]],
                                 spheres,
                                 delta,
                             ),
-                            (1, true) => {
-                                straddled::<V, 1, true>(lin, [s.cluster[0]], spheres, delta)
+                            (1, true) => straddled::<V, 1, true>(lin, [c[0]], spheres, delta),
+                            (2, true) => straddled::<V, 2, true>(lin, [c[0], c[1]], spheres, delta),
+                            (3, true) => {
+                                straddled::<V, 3, true>(lin, [c[0], c[1], c[2]], spheres, delta)
                             }
-                            (2, true) => straddled::<V, 2, true>(
-                                lin,
-                                [s.cluster[0], s.cluster[1]],
-                                spheres,
-                                delta,
-                            ),
-                            (3, true) => straddled::<V, 3, true>(
-                                lin,
-                                [s.cluster[0], s.cluster[1], s.cluster[2]],
-                                spheres,
-                                delta,
-                            ),
                             (_, true) => straddled::<V, 4, true>(
                                 lin,
-                                [s.cluster[0], s.cluster[1], s.cluster[2], s.cluster[3]],
+                                [c[0], c[1], c[2], c[3]],
                                 spheres,
                                 delta,
                             ),
@@ -426,7 +408,7 @@ pub(super) fn kernel<V: Lanes>(
                         }
                     }
                     let mut acc = zero;
-                    if any_skip && skip.is_some() {
+                    if cl_skip.is_some() {
                         for (j, t) in terms[..n].iter().enumerate() {
                             if live_j(j) {
                                 acc = acc.add(t.recip());
@@ -434,7 +416,7 @@ pub(super) fn kernel<V: Lanes>(
                         }
                     } else {
                         for p in terms[..n].chunks_exact(2) {
-                            acc = p[0].add(p[1]).mul_add(p[0].mul(p[1]).recip(), acc);
+                            acc = add_pair(acc, p[0], p[1]);
                         }
                         if n % 2 == 1 {
                             acc = acc.add(terms[n - 1].recip());
@@ -473,7 +455,7 @@ pub(super) fn kernel<V: Lanes>(
 type ClusterRecords<'a> = (&'a [[f32; 4]], Option<&'a [bool]>, &'a [u32]);
 
 /// The summed terms of a cluster's live spheres with `K` straddled planes and no
-/// clearance to track: `lin = [bx, by, bz, k, e]` is the linear part (`k`: planes
+/// clearance to track: `lin = [bx, by, bz, -k, e]` is the linear part (`k`: planes
 /// wholly outside), `planes` the straddled ones `[nx, ny, nz, e]`, `(spheres, skip,
 /// index)` the cluster's records, the skip flags (where any is set) and body indices.
 /// Each sphere's `h` is worked as the reference does (plane by plane, so a sphere
@@ -495,14 +477,13 @@ fn straddled<V: Lanes, const K: usize, const HIT: bool>(
         V::splat(2.0),
         V::splat(f32::INFINITY),
     );
-    let nk = lin[3].mul(V::splat(-1.0));
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
     // one sphere's 2 h + delta (no closure: a closure would not inherit the
     // kernel's target features and every lane operation would become a call)
     macro_rules! term {
         ($j:expr) => {{
             let j = $j;
-            let h = sphere_h(lin[0], lin[1], lin[2], nk, lin[4], &planes, &spheres[j]);
+            let h = sphere_h(&lin, &planes, &spheres[j]);
             if HIT {
                 let hit = h.le(zero);
                 hits = hits.add_where(hit, one);
@@ -524,7 +505,7 @@ fn straddled<V: Lanes, const K: usize, const HIT: bool>(
             for j in 0..pairs {
                 let a = term!(2 * j);
                 let b = term!(2 * j + 1);
-                acc = a.add(b).mul_add(a.mul(b).recip(), acc);
+                acc = add_pair(acc, a, b);
             }
             if spheres.len() % 2 == 1 {
                 acc = acc.add(term!(spheres.len() - 1).recip());
@@ -534,25 +515,27 @@ fn straddled<V: Lanes, const K: usize, const HIT: bool>(
     (acc, hits, first)
 }
 
-/// `h = b . u - k r + e + sum_planes max(n . u + e_p - r, 0)` for one sphere `u`
-/// (`nk = -k`), as the reference works it.
+/// `acc + 1/a + 1/b`, as `(a + b) / (a b)`: one reciprocal for two terms. Every path
+/// sums pairs with this, so a lane's cost never depends on the path taken.
 #[inline(always)]
-fn sphere_h<V: Lanes, const K: usize>(
-    bx: V,
-    by: V,
-    bz: V,
-    nk: V,
-    e: V,
-    planes: &[[V; 4]; K],
-    u: &[f32; 4],
-) -> V {
+fn add_pair<V: Lanes>(acc: V, a: V, b: V) -> V {
+    a.add(b).mul_add(a.mul(b).recip(), acc)
+}
+
+/// `h = b . u - k r + e + sum_planes max(n . u + e_p - r, 0)` for one sphere `u`
+/// (`lin = [bx, by, bz, -k, e]`), as the reference works it.
+#[inline(always)]
+fn sphere_h<V: Lanes, const K: usize>(lin: &[V; 5], planes: &[[V; 4]; K], u: &[f32; 4]) -> V {
     let (ux, uy, uz, ur) = (
         V::splat(u[0]),
         V::splat(u[1]),
         V::splat(u[2]),
         V::splat(u[3]),
     );
-    let mut h = bx.mul_add(ux, by.mul_add(uy, bz.mul_add(uz, nk.mul_add(ur, e))));
+    let mut h = lin[0].mul_add(
+        ux,
+        lin[1].mul_add(uy, lin[2].mul_add(uz, lin[3].mul_add(ur, lin[4]))),
+    );
     for p in planes {
         let dh = p[0].mul_add(ux, p[1].mul_add(uy, p[2].mul_add(uz, p[3].sub(ur))));
         h = h.add(dh.max(V::splat(0.0)));
