@@ -206,10 +206,10 @@ impl Grow {
         }
     }
 
-    /// A buffer of at least `size` bytes (rounded up to 16), and whether it is new
-    /// (bind groups that named the old one are stale). `max`: the adapter's largest
-    /// buffer (bytes).
-    fn get(&mut self, device: &wgpu::Device, size: u64, max: u64) -> Result<(&wgpu::Buffer, bool)> {
+    /// A buffer of at least `size` bytes (rounded up to 16; a handle to the kept one),
+    /// and whether it is new (bind groups that named the old one are stale). `max`: the
+    /// adapter's largest buffer (bytes).
+    fn get(&mut self, device: &wgpu::Device, size: u64, max: u64) -> Result<(wgpu::Buffer, bool)> {
         let size = size.max(16).next_multiple_of(16);
         let fresh = self.buf.as_ref().is_none_or(|b| b.size() < size);
         if fresh {
@@ -226,7 +226,7 @@ impl Grow {
                 mapped_at_creation: false,
             }));
         }
-        Ok((self.buf.as_ref().expect("just created"), fresh))
+        Ok((self.buf.clone().expect("just created"), fresh))
     }
 }
 
@@ -667,21 +667,12 @@ impl CostBackend for GpuBackend {
             &obstacles.masks
         };
         let mask_bytes = (mask_words.len() * 4) as u64;
-        let mut fresh = false;
-        let (planes, f) = self.planes.get(&self.device, plane_bytes, max)?;
-        let planes = planes.clone();
-        fresh |= f;
-        let (ranges, f) = self.ranges.get(&self.device, range_bytes, max)?;
-        let ranges = ranges.clone();
-        fresh |= f;
-        let (masks, f) = self.masks.get(&self.device, mask_bytes, max)?;
-        let masks = masks.clone();
-        fresh |= f;
-        let (results, f) = self.results.get(&self.device, res_bytes, max)?;
-        let results = results.clone();
-        fresh |= f;
-        let staging = self.staging.get(&self.device, res_bytes, max)?.0.clone();
-        if fresh {
+        let (planes, new_planes) = self.planes.get(&self.device, plane_bytes, max)?;
+        let (ranges, new_ranges) = self.ranges.get(&self.device, range_bytes, max)?;
+        let (masks, new_masks) = self.masks.get(&self.device, mask_bytes, max)?;
+        let (results, new_results) = self.results.get(&self.device, res_bytes, max)?;
+        let (staging, _) = self.staging.get(&self.device, res_bytes, max)?;
+        if new_planes || new_ranges || new_masks || new_results {
             self.generation += 1;
         }
         self.queue
@@ -702,8 +693,7 @@ impl CostBackend for GpuBackend {
             true => Some(
                 self.profile_staging
                     .get(&self.device, profile_bytes, max)?
-                    .0
-                    .clone(),
+                    .0,
             ),
             false => None,
         };
