@@ -20,7 +20,7 @@ struct Params {
 }
 
 struct StepCost {
-    cost: f32,          // sum_j sum_i 1 / (d_i + delta), Kahan-compensated
+    cost: f32,          // sum_j sum_i 1 / (d_i + delta), summed pairwise (see PAIRWISE)
     colliding: u32,     // samples with d = 0
     min_clearance: f32, // smallest clearance bound max(0, max_h dhat_h) or less; NO_DISTANCE with no obstacles
     first: u32,         // first colliding point * n_obstacles + obstacle, or NONE
@@ -38,6 +38,12 @@ const WORKGROUP: u32 = 64u;
 const NONE: u32 = 0xffffffffu;
 const NO_DISTANCE: f32 = 3.4028235e38;
 const MARGIN: f32 = 1e-6;
+// Levels of the pairwise cascade that sums a step's (frame, obstacle) blocks: 2^24
+// blocks before the top level holds more than one run. Pairwise sums keep their
+// accuracy under fast math (Metal's, say), which may legally drop a Kahan
+// compensation: their bound, (block length + log2 blocks) ulp, needs no rounding
+// quirk to survive reassociation.
+const PAIRWISE: u32 = 24u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> poses: array<vec4<f32>>;    // rows of [R | t], 3 per frame
@@ -55,8 +61,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         return;
     }
     let base = idx * params.frames * 3u;
-    var sum = 0.0;
-    var comp = 0.0;
+    // pairwise cascade: level l holds the sum of 2^l blocks; a block's terms are summed
+    // in order (a few dozen), the blocks pairwise
+    var levels: array<f32, PAIRWISE>;
+    var depth = 0u;
+    var blocks = 0u;
     var colliding = 0u;
     var min_h = NO_DISTANCE;
     var first = NONE;
@@ -102,6 +111,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
             );
             let bl = b - (a.x * r0.w + a.y * r1.w + a.z * r2.w);
             let kf = f32(n_active);
+            var block = 0.0;
             for (var j = fs.first; j < fs.first + fs.count; j++) {
                 if (rg.z != NONE && ((masks[rg.z + j / 32u] >> (j % 32u)) & 1u) == 1u) {
                     continue; // an allowed contact: no cost, no collision
@@ -129,18 +139,30 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
                         }
                     }
                 }
-                let term = 1.0 / (2.0 * h + params.delta);
-                let y = term - comp;
-                let t = sum + y;
-                comp = (t - sum) - y;
-                sum = t;
+                block += 1.0 / (2.0 * h + params.delta);
                 if (h <= 0.0) {
                     colliding += 1u;
                     first = min(first, j * params.n_obstacles + i);
                 }
                 min_h = min(min_h, max(top, 0.0));
             }
+            // push the block: each pair of equal levels merges (a binary counter)
+            var x = block;
+            var c = blocks;
+            while ((c & 1u) == 1u && depth > 0u) {
+                depth -= 1u;
+                x = levels[depth] + x;
+                c = c >> 1u;
+            }
+            levels[min(depth, PAIRWISE - 1u)] = x;
+            depth = min(depth + 1u, PAIRWISE);
+            blocks += 1u;
         }
+    }
+    var sum = 0.0;
+    while (depth > 0u) {
+        depth -= 1u;
+        sum = levels[depth] + sum;
     }
     step_costs[idx] = StepCost(sum, colliding, min_h, first);
 }
