@@ -370,6 +370,9 @@ pub struct BackendRun {
     pub upload_s: f64,
     pub kernel_s: f64,
     pub readback_s: f64,
+    /// The device's own kernel time from GPU timestamps (GPU backends whose adapter
+    /// has timestamp queries), beside the host's `kernel_s`.
+    pub device_kernel_s: Option<f64>,
     /// The narrow phase on the flagged rows (CPU), its rows and hull tests.
     pub narrow_s: f64,
     pub narrow_rows: usize,
@@ -539,6 +542,7 @@ pub fn pipeline_bench(
             upload_s: upload,
             kernel_s: st.kernel_s,
             readback_s: st.readback_s,
+            device_kernel_s: st.device_kernel_s,
             narrow_s: narrow,
             narrow_rows: stats.rows,
             narrow_hull_tests: stats.hull_tests,
@@ -594,8 +598,11 @@ pub struct CostBenchRow {
     pub planes: usize,
     /// Seconds to make the batch resident (the GPU's upload; the CPU keeps a pointer).
     pub upload_s: f64,
-    /// Seconds of the scoring itself (for the GPU: submit to finish).
+    /// Seconds of the scoring itself (for the GPU: submit to finish, on the host).
     pub kernel_s: f64,
+    /// The same best score's kernels in the device's own time (GPU timestamps), where
+    /// the adapter has them.
+    pub device_kernel_s: Option<f64>,
     /// Seconds to read the results back (GPU only).
     pub readback_s: f64,
     /// (grasp, step) samples per second over kernel + readback.
@@ -680,22 +687,24 @@ pub fn time_backend(
     backend.load(batch.clone())?;
     let upload = backend.timing().upload_s;
     backend.score(obstacles, &params)?;
-    let mut best = (f64::INFINITY, 0.0);
+    let mut best = (f64::INFINITY, 0.0, None);
     for _ in 0..3 {
         backend.score(obstacles, &params)?;
         let t = backend.timing();
         if t.kernel_s + t.readback_s < best.0 + best.1 {
-            best = (t.kernel_s, t.readback_s);
+            best = (t.kernel_s, t.readback_s, t.device_kernel_s);
         }
     }
-    Ok(cost_row(
+    let mut row = cost_row(
         backend.name(),
         &batch,
         obstacles.planes.len(),
         upload,
         best.0,
         best.1,
-    ))
+    );
+    row.device_kernel_s = best.2;
+    Ok(row)
 }
 
 /// A `bench cost` row from its timings.
@@ -716,6 +725,7 @@ pub fn cost_row(
         planes,
         upload_s: upload,
         kernel_s: kernel,
+        device_kernel_s: None,
         readback_s: readback,
         samples_per_s: (batch.rows * batch.steps) as f64 / (kernel + readback).max(1e-12),
         plane_evaluations_per_s: evals / kernel.max(1e-12),

@@ -128,3 +128,29 @@ fn batches_larger_than_one_binding_are_split() {
     let e = g.load(Arc::new(batch)).unwrap_err();
     assert!(e.to_string().contains("storage binding limit"), "{e}");
 }
+
+#[test]
+fn gpu_timestamps_give_the_devices_kernel_time() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let (batch, obstacles) = postgrasp::bench::random_cost_case(300, 100, 20, 3, 11);
+    g.load(Arc::new(batch)).unwrap();
+    g.score(&obstacles, &CostParams::default()).unwrap();
+    let t = g.timing();
+    match t.device_kernel_s {
+        // the device's interval lies inside the host's submit-to-finish wait
+        Some(d) => {
+            assert!(g.has_timestamps());
+            assert!(
+                d > 0.0 && d <= t.kernel_s * 1.05 + 1e-4,
+                "{d} s vs host {}",
+                t.kernel_s
+            );
+        }
+        None => assert!(
+            !g.has_timestamps(),
+            "the adapter has timestamp queries but the score gave no device time"
+        ),
+    }
+}

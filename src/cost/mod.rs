@@ -62,6 +62,10 @@ pub struct StageTiming {
     pub upload_s: f64,
     pub kernel_s: f64,
     pub readback_s: f64,
+    /// The device's own time from the first kernel's start to the last one's end (s),
+    /// from GPU timestamp queries, where the adapter has them; `kernel_s` is the host's
+    /// submit-to-finish time.
+    pub device_kernel_s: Option<f64>,
 }
 
 /// A cost backend: load a batch once (it stays resident), then score it against any

@@ -61,6 +61,14 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
             b.live_hz
         );
     }
+    for b in &r.backends {
+        if let Some(d) = b.device_kernel_s {
+            s += &format!(
+                "  {}: kernel {:.4} s in the device's own time (GPU timestamps; {:.4} s on the host)\n",
+                b.backend, d, b.kernel_s
+            );
+        }
+    }
     let l = &r.limits;
     s += &format!(
         "  machine limits ({}): f32 FMA peak {:.0} GFLOP/s, memory read {:.1} GB/s\n",
@@ -139,6 +147,17 @@ pub fn cost_text(
             r.plane_evaluations_per_s,
             r.gb_per_s
         );
+    }
+    for r in rows {
+        if let Some(d) = r.device_kernel_s {
+            s += &format!(
+                "  {} at {} grasps: kernel {:.4} s in the device's own time (GPU timestamps), {:.2} GB/s of poses\n",
+                r.backend,
+                r.grasps,
+                d,
+                r.gb_per_s * r.kernel_s / d.max(1e-12)
+            );
+        }
     }
     s
 }

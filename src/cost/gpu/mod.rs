@@ -307,6 +307,63 @@ pub struct GpuBackend {
     errors: Arc<Mutex<Vec<String>>>,
     /// Timing of the last load and score (see `CostBackend::timing`).
     timing: StageTiming,
+    /// Timestamp queries, where the adapter has them.
+    stamps: Option<Stamps>,
+}
+
+/// Two GPU timestamps per score (the first kernel's start, the last one's end), made
+/// once: the query set, the buffer it resolves into and the one it is read from.
+struct Stamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    /// Nanoseconds per timestamp tick.
+    period_ns: f64,
+}
+
+impl Stamps {
+    /// Bytes of the two resolved timestamps.
+    const BYTES: u64 = 2 * wgpu::QUERY_SIZE as u64;
+
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        Stamps {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("kernel timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("kernel timestamps resolved"),
+                size: Self::BYTES,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            read: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("kernel timestamps staging"),
+                size: Self::BYTES,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            period_ns: queue.get_timestamp_period() as f64,
+        }
+    }
+
+    /// The writes for a pass: the start of the first, the end of the last.
+    fn writes(&self, first: bool, last: bool) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        (first || last).then_some(wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: first.then_some(0),
+            end_of_pass_write_index: last.then_some(1),
+        })
+    }
+
+    /// Seconds between the two stamps, from the mapped staging bytes; `None` when the
+    /// device gave a zero or backwards interval (some drivers do across passes).
+    fn seconds(&self, bytes: &[u8]) -> Option<f64> {
+        let t: &[u64] = bytemuck::cast_slice(bytes);
+        let (a, b) = (*t.first()?, *t.get(1)?);
+        (b > a).then(|| (b - a) as f64 * self.period_ns * 1e-9)
+    }
 }
 
 impl std::fmt::Debug for GpuBackend {
@@ -341,9 +398,11 @@ impl GpuBackend {
         let adapter = select_adapter(adapters_sorted(), opts)?;
         let summary = summary(&adapter);
         let limits = adapter.limits();
+        // timestamps where the adapter has them: `bench` reports the device's own time
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("postgrasp device"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: limits.clone(),
             ..Default::default()
         }))
@@ -429,6 +488,9 @@ impl GpuBackend {
         let rw_src = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
         let ro_dst = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         let map = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+        let stamps = features
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+            .then(|| Stamps::new(&device, &queue));
         Ok(Self {
             summary,
             device,
@@ -450,12 +512,19 @@ impl GpuBackend {
             binds: Vec::new(),
             errors,
             timing: StageTiming::default(),
+            stamps,
         })
     }
 
     /// The adapter in use.
     pub fn adapter(&self) -> &AdapterSummary {
         &self.summary
+    }
+
+    /// Whether scores are timed on the device too (timestamp queries; see
+    /// [`StageTiming::device_kernel_s`]).
+    pub fn has_timestamps(&self) -> bool {
+        self.stamps.is_some()
     }
 
     fn take_errors(&self) -> Result<()> {
@@ -708,6 +777,7 @@ impl CostBackend for GpuBackend {
         );
         self.binds.resize_with(res.chunks.len(), || None);
         let mut profile_offset = 0u64;
+        let n_chunks = res.chunks.len();
         for (ci, c) in res.chunks.iter().enumerate() {
             let p = Params {
                 segments: c.segments,
@@ -762,7 +832,7 @@ impl CostBackend for GpuBackend {
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("sample_cost"),
-                    timestamp_writes: None,
+                    timestamp_writes: self.stamps.as_ref().and_then(|s| s.writes(ci == 0, false)),
                 });
                 pass.set_pipeline(&self.sample);
                 pass.set_bind_group(0, &bind.sample, &[]);
@@ -771,7 +841,10 @@ impl CostBackend for GpuBackend {
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("reduce_rows"),
-                    timestamp_writes: None,
+                    timestamp_writes: self
+                        .stamps
+                        .as_ref()
+                        .and_then(|s| s.writes(false, ci + 1 == n_chunks)),
                 });
                 pass.set_pipeline(&self.reduce);
                 pass.set_bind_group(0, &bind.reduce, &[]);
@@ -784,8 +857,16 @@ impl CostBackend for GpuBackend {
             }
         }
         enc.copy_buffer_to_buffer(&results, 0, &staging, 0, res_bytes);
+        if let Some(s) = &self.stamps {
+            enc.resolve_query_set(&s.set, 0..2, &s.resolve, 0);
+            enc.copy_buffer_to_buffer(&s.resolve, 0, &s.read, 0, Stamps::BYTES);
+        }
         self.queue.submit([enc.finish()]);
-        // both readbacks are mapped before the one wait
+        // every readback is mapped before the one wait
+        let stamp_map = self
+            .stamps
+            .as_ref()
+            .map(|s| map_for_read(&s.read, Stamps::BYTES));
         let seg_map = map_for_read(&staging, res_bytes);
         let step_map = profile_staging
             .as_ref()
@@ -793,6 +874,15 @@ impl CostBackend for GpuBackend {
         // on any error the maps are dropped too, so the next score can map again
         let waited = self.wait();
         self.timing.kernel_s = t.elapsed().as_secs_f64();
+        self.timing.device_kernel_s = None;
+        if let (Some(s), Some(m)) = (&self.stamps, stamp_map) {
+            if waited.is_ok() {
+                self.timing.device_kernel_s = mapped(&s.read, Stamps::BYTES, m)
+                    .ok()
+                    .and_then(|v| s.seconds(&v));
+            }
+            s.read.unmap();
+        }
         let t = Instant::now();
         let out = waited.and_then(|()| -> Result<Vec<RowCost>> {
             let seg_view = mapped(&staging, res_bytes, seg_map)?;
