@@ -116,6 +116,10 @@ pub enum Error {
     /// A cost batch or backend cannot run.
     #[error("cost backend: {0}")]
     Backend(String),
+    /// The GPU device was lost (driver reset, GPU removed, destroyed): nothing it held
+    /// is usable; a new backend must load the batch again.
+    #[error("cost backend: {adapter}: GPU device lost: {reason}")]
+    DeviceLost { adapter: String, reason: String },
     /// A request or argument is invalid.
     #[error("{0}")]
     Invalid(String),

@@ -274,12 +274,28 @@ pub fn parse_json_frame(
     Ok(Frame { t, updates })
 }
 
+/// Where a live session went on after its GPU device was lost.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fallback {
+    /// The lost adapter.
+    pub from: String,
+    /// The backend that scores from then on (the CPU's).
+    pub to: String,
+    /// Why the device was lost, as the driver said.
+    pub reason: String,
+    /// The time of the first frame scored on the fallback (s).
+    pub at_t: f64,
+}
+
 /// A live session: the prepared sweep, the backend holding its batch, the current planes.
+/// A GPU lost mid-session is replaced by the CPU backend (the batch loaded again from
+/// the prepared sweep, the frame scored again): the session goes on, and says so.
 pub struct Live<'a> {
     scene: &'a Scene,
     prepared: Prepared,
     planes: Vec<Vec<[f64; 4]>>,
     params: CostParams,
+    fallback: Option<(Box<dyn CostBackend>, Fallback)>,
 }
 
 impl<'a> Live<'a> {
@@ -299,7 +315,50 @@ impl<'a> Live<'a> {
                 delta: scene.delta,
                 profile: false,
             },
+            fallback: None,
         })
+    }
+
+    /// Where the session went on after losing its GPU, if it did.
+    pub fn fallback(&self) -> Option<&Fallback> {
+        self.fallback.as_ref().map(|(_, f)| f)
+    }
+
+    /// The backend that scores now, once it is not the one given to [`Live::frame`]
+    /// (after a device loss): taken out, for scoring past the session.
+    pub fn take_fallback_backend(&mut self) -> Option<Box<dyn CostBackend>> {
+        self.fallback.take().map(|(b, _)| b)
+    }
+
+    /// Score on `backend`, or on the CPU once `backend`'s device is lost.
+    fn score_on(
+        &mut self,
+        backend: &mut dyn CostBackend,
+        packed: &PackedObstacles,
+        t: f64,
+    ) -> Result<Vec<crate::cost::RowCost>> {
+        if let Some((cpu, _)) = &mut self.fallback {
+            return cpu.score(packed, &self.params);
+        }
+        match backend.score(packed, &self.params) {
+            Err(Error::DeviceLost { adapter, reason }) => {
+                let mut cpu = crate::cost::simd::SimdBackend::new();
+                cpu.load(self.prepared.batch.clone())?;
+                let costs = cpu.score(packed, &self.params)?;
+                let to = cpu.name();
+                self.fallback = Some((
+                    Box::new(cpu),
+                    Fallback {
+                        from: adapter,
+                        to,
+                        reason,
+                        at_t: t,
+                    },
+                ));
+                Ok(costs)
+            }
+            other => other,
+        }
     }
 
     /// The prepared sweep (IK results, batch).
@@ -327,7 +386,7 @@ impl<'a> Live<'a> {
         let mut costs = if self.prepared.batch.rows == 0 {
             Vec::new()
         } else {
-            backend.score(&packed, &self.params)?
+            self.score_on(backend, &packed, frame.t)?
         };
         crate::verdict::refine(
             self.scene,

@@ -283,3 +283,55 @@ fn the_best_grasp_by_a_scan_is_the_first_of_the_ranking() {
     let best = vec![Some(0), Some(1), Some(2), Some(3)];
     assert_eq!(postgrasp::sweep::best_grasp(&best, &other), Some(3));
 }
+
+/// A GPU lost mid-session (destroyed, as a driver reset would): the session goes on on
+/// the CPU, says so, and every later frame equals a CPU-only session's, bit for bit.
+#[test]
+fn a_lost_gpu_hands_the_live_session_to_the_cpu() {
+    let mut gpu = match GpuBackend::new(&GpuOptions::default()) {
+        Ok(g) => g,
+        Err(e) => {
+            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
+            }
+            eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
+            return;
+        }
+    };
+    let scene = scene();
+    let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
+    let mut cpu = postgrasp::cost::simd::SimdBackend::new();
+    let mut on_cpu = Live::new(&scene, &mut cpu, &SweepOptions::default()).unwrap();
+    let mut live = Live::new(&scene, &mut gpu, &SweepOptions::default()).unwrap();
+    let adapter = gpu.adapter().name.clone();
+    for (k, f) in frames.iter().enumerate().take(30) {
+        if k == 10 {
+            gpu.destroy_device();
+            // the lost device refuses work with a clear, typed error
+            let e = gpu
+                .score(
+                    &postgrasp::batch::PackedObstacles::new(std::iter::empty()),
+                    &Default::default(),
+                )
+                .unwrap_err();
+            assert!(
+                matches!(e, postgrasp::Error::DeviceLost { .. }) && e.to_string().contains("lost"),
+                "{e}"
+            );
+        }
+        let r = live.frame(&mut gpu, f).unwrap();
+        let want = on_cpu.frame(&mut cpu, f).unwrap();
+        match live.fallback() {
+            None => assert!(k < 10, "frame {k}: no fallback after the loss"),
+            Some(fb) => {
+                assert!(k >= 10, "frame {k}: a fallback before the loss");
+                assert_eq!(fb.at_t, frames[10].t);
+                assert_eq!(fb.from, adapter);
+                assert!(fb.to.starts_with("cpu"), "{}", fb.to);
+                assert_eq!(r.costs, want.costs, "frame {k}");
+                assert_eq!(r.best, want.best, "frame {k}");
+            }
+        }
+    }
+    assert!(live.take_fallback_backend().is_some());
+}

@@ -114,6 +114,7 @@ pub fn run(a: LiveArgs) -> Result<()> {
         let mut buf = Vec::new();
         let mut previous_t = None;
         let mut n = 0usize;
+        let mut warned = false;
         while let Some(fits) = read_line_capped(&mut input, &mut buf, MAX_LINE_BYTES)? {
             n += 1;
             let answer = if !fits {
@@ -126,6 +127,7 @@ pub fn run(a: LiveArgs) -> Result<()> {
                 match parse_json_frame(&scene, &line, previous_t) {
                     Ok(f) => match live.frame(backend.as_mut(), &f) {
                         Ok(r) => {
+                            warn_fallback(&live, &mut warned);
                             previous_t = Some(f.t);
                             let mut v = serde_json::to_value(&r)?;
                             if a.no_timing
@@ -147,10 +149,17 @@ pub fn run(a: LiveArgs) -> Result<()> {
     };
     let mut results = Vec::with_capacity(frames.len());
     let t_all = std::time::Instant::now();
+    let mut warned = false;
     for f in &frames {
         results.push(live.frame(backend.as_mut(), f)?);
+        warn_fallback(&live, &mut warned);
     }
     let total = t_all.elapsed().as_secs_f64();
+    // after a device loss the CPU backend holds the batch: it scores what follows
+    let fallback = live.fallback().cloned();
+    if let Some(b) = live.take_fallback_backend() {
+        backend = b;
+    }
     let Some(lat) = Latency::of(&results) else {
         bail!("the track holds no frames");
     };
@@ -189,6 +198,7 @@ pub fn run(a: LiveArgs) -> Result<()> {
         let mut out = serde_json::json!({
             "scene": a.scene.display().to_string(),
             "backend": backend.name(),
+            "fallback": fallback,
             "grasps": names,
             "frames": results,
         });
@@ -220,4 +230,15 @@ pub fn run(a: LiveArgs) -> Result<()> {
         lat.p95 * 1e3
     );
     Ok(())
+}
+
+/// Say once, on stderr, that the GPU was lost and the CPU scores from now on.
+fn warn_fallback(live: &Live, warned: &mut bool) {
+    if let (false, Some(f)) = (*warned, live.fallback()) {
+        eprintln!(
+            "warning: live: {} lost its device ({}); frames from t = {} s on are scored on {}",
+            f.from, f.reason, f.at_t, f.to
+        );
+        *warned = true;
+    }
 }

@@ -305,6 +305,8 @@ pub struct GpuBackend {
     /// Per chunk of the resident batch: its bind groups, reused while still valid.
     binds: Vec<Option<BindCache>>,
     errors: Arc<Mutex<Vec<String>>>,
+    /// Why the device was lost, once it is (set by wgpu's device-lost callback).
+    lost: Arc<Mutex<Option<String>>>,
     /// Timing of the last load and score (see `CostBackend::timing`).
     timing: StageTiming,
     /// Timestamp queries, where the adapter has them.
@@ -416,11 +418,12 @@ impl GpuBackend {
                 }
             }));
         }
+        let lost: Arc<Mutex<Option<String>>> = Arc::default();
         {
-            let errors = errors.clone();
+            let lost = lost.clone();
             device.set_device_lost_callback(move |reason, msg| {
-                if let Ok(mut v) = errors.lock() {
-                    v.push(format!("device lost ({reason:?}): {msg}"));
+                if let Ok(mut l) = lost.lock() {
+                    l.get_or_insert(format!("{reason:?}: {msg}"));
                 }
             });
         }
@@ -511,6 +514,7 @@ impl GpuBackend {
             generation: 0,
             binds: Vec::new(),
             errors,
+            lost,
             timing: StageTiming::default(),
             stamps,
         })
@@ -527,7 +531,31 @@ impl GpuBackend {
         self.stamps.is_some()
     }
 
+    /// Destroy the device, as a driver reset or a removed GPU would: every later load
+    /// and score fails with [`Error::DeviceLost`]. For drills of the fallback (live
+    /// re-scoring goes on on the CPU) and their tests.
+    pub fn destroy_device(&mut self) {
+        self.device.destroy();
+        // the callback runs at the next poll; the loss is known from now on
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        if let Ok(mut l) = self.lost.lock() {
+            l.get_or_insert("Destroyed: by destroy_device".into());
+        }
+    }
+
+    /// [`Error::DeviceLost`] once the device is lost.
+    fn check_lost(&self) -> Result<()> {
+        match self.lost.lock().ok().and_then(|l| l.clone()) {
+            Some(reason) => Err(Error::DeviceLost {
+                adapter: self.summary.name.clone(),
+                reason,
+            }),
+            None => Ok(()),
+        }
+    }
+
     fn take_errors(&self) -> Result<()> {
+        self.check_lost()?;
         let mut v = self
             .errors
             .lock()
@@ -541,9 +569,10 @@ impl GpuBackend {
     }
 
     fn wait(&self) -> Result<()> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Backend(format!("{}: {e}", self.summary.name)))?;
+        let polled = self.device.poll(wgpu::PollType::wait_indefinitely());
+        // a loss explains any poll error
+        self.check_lost()?;
+        polled.map_err(|e| Error::Backend(format!("{}: {e}", self.summary.name)))?;
         self.take_errors()
     }
 
@@ -572,6 +601,7 @@ impl CostBackend for GpuBackend {
         let t = Instant::now();
         self.resident = None;
         self.binds.clear();
+        self.check_lost()?;
         super::cpu::check_batch(&batch)?;
         let (rows, steps, points, frames) =
             (batch.rows, batch.steps, batch.points(), batch.frames());
@@ -710,6 +740,7 @@ impl CostBackend for GpuBackend {
             .resident
             .as_ref()
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
+        self.check_lost()?;
         super::cpu::check_obstacles(obstacles, res.points)?;
         let n_obs = obstacles.len() as u32;
         if res.chunks.is_empty() {
