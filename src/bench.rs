@@ -489,7 +489,7 @@ pub fn pipeline_bench(
     let prepared = crate::sweep::prepare(&scene, &crate::sweep::SweepOptions::default())?;
     let mut shared = indexmap::IndexMap::new();
     shared.insert("parse".to_string(), parse);
-    for k in ["ik", "pack", "sampling"] {
+    for k in ["ik", "pack"] {
         shared.insert(
             k.to_string(),
             prepared.timing.get(k).copied().unwrap_or(0.0),

@@ -166,7 +166,8 @@ pub struct SweepReport {
     pub body_points: usize,
     pub delta: f64,
     pub warnings: Vec<String>,
-    /// Seconds per phase: ik, pack, sampling (the rule's check), cost, narrow, rank, total.
+    /// Seconds per phase: ik, pack (with the sampling rule's check), cost, narrow, rank,
+    /// total.
     pub timing: IndexMap<String, f64>,
 }
 
@@ -342,20 +343,24 @@ fn solve_ik(
 }
 
 /// Frame poses of every (grasp, branch) row, world frame, packed: frame 0 the base,
-/// frame `m + 1` moving frame `m`.
-fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
+/// frame `m + 1` moving frame `m`. With `moves`, also the sampling rule's bound (the
+/// largest sphere displacement between consecutive samples, m;
+/// [`crate::cost::simd::max_step_displacement`]), taken from each row while its poses
+/// are still in cache, not by reading the whole batch again.
+fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize, moves: bool) -> (Batch, f64) {
     let n = scene.chain.dof();
     let mut batch = Batch::zeros(rows.len(), steps, scene.body_points.sphere_table(n));
     let frames = batch.frames();
     if steps == 0 || rows.is_empty() {
-        return batch;
+        return (batch, 0.0);
     }
+    let bound = crate::cost::simd::MoveBound::new(&batch.table, crate::cost::simd::Isa::detect());
     let base = PackedPose::from_pose(&scene.world_from_base);
-    batch
+    let moved = batch
         .poses
         .par_chunks_mut(steps * frames)
         .zip(rows.par_iter())
-        .for_each_init(
+        .map_init(
             || scene.chain.data(),
             |data, (chunk, (_, q))| {
                 for k in 0..steps {
@@ -371,9 +376,16 @@ fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize) -> Batch {
                         *o = PackedPose::from_pose(m);
                     }
                 }
+                if moves { bound.row(chunk, steps) } else { 0.0 }
             },
-        );
-    batch
+        )
+        .reduce(|| 0.0, f32::max);
+    let moved = if moves && steps >= 2 && !bound.is_empty() {
+        crate::cost::simd::MoveBound::rounded_up(moved)
+    } else {
+        0.0
+    };
+    (batch, moved)
 }
 
 /// An upper bound on the largest body-sphere displacement between consecutive samples
@@ -499,7 +511,8 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             .enumerate()
             .flat_map(|(g, o)| o.branches.iter().map(move |(_, q)| (g, q.as_slice())))
             .collect();
-        let batch = pack(scene, &rows, scene.steps(traj.len()));
+        let check = scene.sampling_check && smallest.is_finite();
+        let (batch, moved) = pack(scene, &rows, scene.steps(traj.len()), check);
         *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let rows_index: Vec<(usize, usize)> = outcomes
             .iter()
@@ -539,11 +552,8 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
                 }
             ));
         }
-        if scene.sampling_check && smallest.is_finite() && batch.rows > 0 {
-            let t = Instant::now();
-            let m =
-                crate::cost::simd::max_step_displacement(&batch, crate::cost::simd::Isa::detect());
-            *timing.entry("sampling".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
+        if check && batch.rows > 0 {
+            let m = moved;
             if m > smallest {
                 let factor = (m / smallest).floor() as usize + 1;
                 let wanted = (traj.len() - 1) * factor + 1;

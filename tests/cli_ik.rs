@@ -140,7 +140,7 @@ fn bench_pipeline_json_small() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["grasps"], 40);
     assert!(v["feasible"].as_u64().unwrap() >= 30);
-    for phase in ["parse", "ik", "pack", "sampling"] {
+    for phase in ["parse", "ik", "pack"] {
         assert!(v["shared"][phase].as_f64().is_some(), "{phase}");
     }
     let backends = v["backends"].as_array().unwrap();

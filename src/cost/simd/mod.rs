@@ -336,62 +336,99 @@ fn row_moves_avx2(row: &[f32], steps: usize, frames: &[([f32; 3], f32, usize)], 
     row_moves::<lanes::Portable>(row, steps, frames, n)
 }
 
+/// What the displacement bound needs of a sphere table: per frame with spheres, its
+/// bound centre (frame, m), the farthest sphere centre from it (m) and its index.
+#[derive(Debug, Clone)]
+pub struct MoveBound {
+    frames: Vec<([f32; 3], f32, usize)>,
+    n_frames: usize,
+    isa: Isa,
+}
+
+impl MoveBound {
+    pub fn new(table: &crate::batch::SphereTable, isa: Isa) -> Self {
+        let frames = table
+            .frames
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.count > 0)
+            .map(|(i, f)| {
+                let c = [f.bound[0], f.bound[1], f.bound[2]];
+                let spread = table.spheres[f.first as usize..(f.first + f.count) as usize]
+                    .iter()
+                    .map(|s| {
+                        let d = [
+                            s.x as f64 - c[0] as f64,
+                            s.y as f64 - c[1] as f64,
+                            s.z as f64 - c[2] as f64,
+                        ];
+                        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                    })
+                    .fold(0.0f64, f64::max);
+                (c, spread as f32, i)
+            })
+            .collect();
+        MoveBound {
+            frames,
+            n_frames: table.frames(),
+            isa,
+        }
+    }
+
+    /// No frame carries a sphere: nothing moves.
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+
+    /// One row's largest step-to-step sphere displacement, f32, before rounding up
+    /// (`row`: its `steps x frames` poses).
+    pub fn row(&self, row: &[crate::batch::PackedPose], steps: usize) -> f32 {
+        if steps < 2 || self.frames.is_empty() {
+            return 0.0;
+        }
+        let row: &[f32] = bytemuck::cast_slice(row);
+        let (frames, n) = (&self.frames[..], self.n_frames);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked just above).
+                return unsafe { row_moves_avx512(row, steps, frames, n) };
+            }
+            if self.isa == Isa::Avx2
+                && std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                return unsafe { row_moves_avx2(row, steps, frames, n) };
+            }
+        }
+        row_moves::<lanes::Portable>(row, steps, frames, n)
+    }
+
+    /// The bound over rows whose [`MoveBound::row`] maximum is `m` (m): rounded up by
+    /// more than the f32 arithmetic can lose (a few dozen operations on numbers of a
+    /// metre or less).
+    pub fn rounded_up(m: f32) -> f64 {
+        m as f64 * (1.0 + 1e-5) + 1e-6
+    }
+}
+
 /// An upper bound on the largest body-sphere displacement between consecutive steps
 /// over all rows of `batch` (m), in f32 lanes: per frame with spheres, the bound
 /// centre's move `(R_b - R_a) c + (t_b - t_a)` plus the Frobenius norm of `R_b - R_a`
 /// (which bounds its spectral norm) times the farthest sphere centre from `c`; rounded
-/// up by more than the f32 arithmetic can lose.
+/// up by more than the f32 arithmetic can lose. (The sweep takes it while packing,
+/// row by row, with [`MoveBound`].)
 pub fn max_step_displacement(batch: &Batch, isa: Isa) -> f64 {
-    let frames: Vec<([f32; 3], f32, usize)> = batch
-        .table
-        .frames
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| f.count > 0)
-        .map(|(i, f)| {
-            let c = [f.bound[0], f.bound[1], f.bound[2]];
-            let spread = batch.table.spheres[f.first as usize..(f.first + f.count) as usize]
-                .iter()
-                .map(|s| {
-                    let d = [
-                        s.x as f64 - c[0] as f64,
-                        s.y as f64 - c[1] as f64,
-                        s.z as f64 - c[2] as f64,
-                    ];
-                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-                })
-                .fold(0.0f64, f64::max);
-            (c, spread as f32, i)
-        })
-        .collect();
-    if batch.steps < 2 || frames.is_empty() {
+    let bound = MoveBound::new(&batch.table, isa);
+    if batch.steps < 2 || bound.frames.is_empty() {
         return 0.0;
     }
-    let n = batch.frames();
     let m = (0..batch.rows)
         .into_par_iter()
-        .map(|r| {
-            let row: &[f32] = bytemuck::cast_slice(batch.row(r));
-            #[cfg(target_arch = "x86_64")]
-            {
-                if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-                    // SAFETY: the CPU supports AVX-512F (checked just above).
-                    return unsafe { row_moves_avx512(row, batch.steps, &frames, n) };
-                }
-                if isa == Isa::Avx2
-                    && std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
-                {
-                    // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                    return unsafe { row_moves_avx2(row, batch.steps, &frames, n) };
-                }
-            }
-            let _ = isa;
-            row_moves::<lanes::Portable>(row, batch.steps, &frames, n)
-        })
+        .map(|r| bound.row(batch.row(r), batch.steps))
         .reduce(|| 0.0, f32::max);
-    // relative f32 error of a few dozen operations on numbers of a metre or less
-    m as f64 * (1.0 + 1e-5) + 1e-6
+    MoveBound::rounded_up(m)
 }
 
 /// The fast CPU backend.
