@@ -46,7 +46,9 @@ const MARGIN: f32 = 1e-6;
 const PAIRWISE: u32 = 24u;
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> poses: array<vec4<f32>>;    // rows of [R | t], 3 per frame
+// rows of [R | t] as [frame][row][invocation]: consecutive invocations read consecutive
+// vec4s (coalesced); the host transposes the batch's [invocation][frame] once at load
+@group(0) @binding(1) var<storage, read> poses: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> planes: array<vec4<f32>>;   // [nx, ny, nz, o]
 @group(0) @binding(3) var<storage, read> ranges: array<vec4<u32>>;   // [first, count, mask, 0]
 @group(0) @binding(4) var<storage, read_write> step_costs: array<StepCost>;
@@ -60,7 +62,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     if (idx >= params.segments * params.steps) {
         return;
     }
-    let base = idx * params.frames * 3u;
+    let n_inv = params.segments * params.steps;
     // pairwise cascade: level l holds the sum of 2^l blocks; a block's terms are summed
     // in order (a few dozen), the blocks pairwise
     var levels: array<f32, PAIRWISE>;
@@ -74,9 +76,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         if (fs.count == 0u) {
             continue;
         }
-        let r0 = poses[base + 3u * f];
-        let r1 = poses[base + 3u * f + 1u];
-        let r2 = poses[base + 3u * f + 2u];
+        let r0 = poses[(3u * f) * n_inv + idx];
+        let r1 = poses[(3u * f + 1u) * n_inv + idx];
+        let r2 = poses[(3u * f + 2u) * n_inv + idx];
         let c = fs.bound.xyz;
         let cw = vec3<f32>(
             r0.x * c.x + r0.y * c.y + r0.z * c.z + r0.w,

@@ -693,7 +693,8 @@ impl CostBackend for GpuBackend {
         let mut result_offset = 0u32;
         for (first, segs, seg_len) in groups {
             let n_entries = segs * seg_len * frames;
-            let bytes: &[u8] = bytemuck::cast_slice(&batch.poses[first..first + n_entries]);
+            let soa = transpose_poses(&batch.poses[first..first + n_entries], frames);
+            let bytes: &[u8] = bytemuck::cast_slice(&soa);
             let points_buf = self
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -972,6 +973,26 @@ impl CostBackend for GpuBackend {
         self.timing.readback_s = t.elapsed().as_secs_f64();
         Ok(out)
     }
+}
+
+/// A chunk's poses, `[invocation][frame]` of `[R | t]` rows, as the shader reads them:
+/// `[frame][row of R | t][invocation]` of `vec4<f32>`, so consecutive invocations read
+/// consecutive 16 bytes (coalesced) instead of each walking its own `48 * frames` bytes.
+/// The values are the batch's, moved; nothing is computed.
+fn transpose_poses(src: &[crate::batch::PackedPose], frames: usize) -> Vec<[f32; 4]> {
+    use rayon::prelude::*;
+    let n = src.len() / frames.max(1);
+    let mut out = vec![[0.0f32; 4]; src.len() * 3];
+    if n == 0 {
+        return out;
+    }
+    out.par_chunks_mut(n).enumerate().for_each(|(plane, dst)| {
+        let (f, row) = (plane / 3, plane % 3);
+        for (s, d) in dst.iter_mut().enumerate() {
+            *d = src[s * frames + f].rows[row];
+        }
+    });
+    out
 }
 
 /// What a map request reports once the device is polled.
