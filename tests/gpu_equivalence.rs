@@ -154,3 +154,34 @@ fn gpu_timestamps_give_the_devices_kernel_time() {
         ),
     }
 }
+
+/// The device's transposition of the resident poses (transpose_poses.wgsl) against its
+/// CPU twin, chunk by chunk, on a batch split into several chunks; and a wrong order
+/// (the batch's own) is told apart.
+#[test]
+fn resident_poses_are_transposed_as_the_cpu_twin_does() {
+    let Some(mut g) = gpu(&GpuOptions {
+        max_chunk_bytes: Some(48 * 8 * 100 * 7),
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let (batch, _) = postgrasp::bench::random_cost_case(20, 100, 20, 1, 5);
+    let frames = batch.frames();
+    let per_row = batch.steps * frames;
+    let batch = Arc::new(batch);
+    g.load(batch.clone()).unwrap();
+    assert!(g.chunks() >= 3, "{} chunks", g.chunks());
+    let mut row = 0;
+    for c in 0..g.chunks() {
+        let got = g.resident_poses(c).unwrap();
+        let rows = got.len() / 3 / per_row;
+        let src = &batch.poses[row * per_row..(row + rows) * per_row];
+        let want = postgrasp::cost::cpu::transpose_poses(src, frames);
+        assert_eq!(got, want, "chunk {c}");
+        let untransposed: &[[f32; 4]] = bytemuck::cast_slice(src);
+        assert_ne!(got.as_slice(), untransposed, "chunk {c}");
+        row += rows;
+    }
+    assert_eq!(row, batch.rows);
+}

@@ -97,6 +97,7 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
                 ("RowResult", &row, 32),
             ],
         ),
+        (layout::TRANSPOSE_POSES_WGSL, vec![("Params", &params, 32)]),
     ] {
         let (m, _) = module(src);
         for (name, members, size) in structs {

@@ -3,6 +3,7 @@
 
 mod reduce_rows;
 mod sample_cost;
+mod transpose_poses;
 
 use std::sync::Arc;
 
@@ -12,6 +13,7 @@ pub use reduce_rows::reduce_row;
 pub use sample_cost::{
     MARGIN, Scratch, StepCost, WideFrame, WidePlanes, sample_cost_row, widen, widen_table,
 };
+pub use transpose_poses::transpose_poses;
 
 use super::{CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{Batch, PackedObstacles};

@@ -55,6 +55,8 @@ pub const NO_DISTANCE: f32 = f32::MAX;
 pub const SAMPLE_COST_WGSL: &str = include_str!("../../../shaders/sample_cost.wgsl");
 /// See [`SAMPLE_COST_WGSL`].
 pub const REDUCE_ROWS_WGSL: &str = include_str!("../../../shaders/reduce_rows.wgsl");
+/// See [`SAMPLE_COST_WGSL`].
+pub const TRANSPOSE_POSES_WGSL: &str = include_str!("../../../shaders/transpose_poses.wgsl");
 
 /// The `@workgroup_size` x of a shader's `main` entry point, read with naga, so the
 /// constant lives in the WGSL only.

@@ -288,7 +288,9 @@ pub struct GpuBackend {
     queue: wgpu::Queue,
     sample: wgpu::ComputePipeline,
     reduce: wgpu::ComputePipeline,
+    transpose: wgpu::ComputePipeline,
     sample_wg: u32,
+    transpose_wg: u32,
     binding_limit: u64,
     max_dim: u32,
     resident: Option<Resident>,
@@ -428,6 +430,8 @@ impl GpuBackend {
             });
         }
         let sample_wg = layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?;
+        let transpose_wg =
+            layout::workgroup_size(layout::TRANSPOSE_POSES_WGSL).map_err(Error::Backend)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let make = |label: &'static str, src: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -475,6 +479,15 @@ impl GpuBackend {
                 layout_entry(2, RW),
             ],
         );
+        let transpose = make(
+            "transpose_poses",
+            layout::TRANSPOSE_POSES_WGSL,
+            &[
+                layout_entry(0, UNIFORM),
+                layout_entry(1, RO),
+                layout_entry(2, RW),
+            ],
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Backend(format!(
                 "{}: shader pipelines do not build: {e}",
@@ -500,7 +513,9 @@ impl GpuBackend {
             queue,
             sample,
             reduce,
+            transpose,
             sample_wg,
+            transpose_wg,
             binding_limit,
             max_dim: limits.max_compute_workgroups_per_dimension.max(1),
             resident: None,
@@ -541,6 +556,45 @@ impl GpuBackend {
         if let Ok(mut l) = self.lost.lock() {
             l.get_or_insert("Destroyed: by destroy_device".into());
         }
+    }
+
+    /// The resident poses of chunk `chunk` as the device holds them (kernel order, see
+    /// `shaders/transpose_poses.wgsl`), read back: for tests and debugging.
+    pub fn resident_poses(&self, chunk: usize) -> Result<Vec<[f32; 4]>> {
+        let res = self
+            .resident
+            .as_ref()
+            .ok_or_else(|| Error::Backend("resident_poses called before load".into()))?;
+        let c = res.chunks.get(chunk).ok_or_else(|| {
+            Error::Invalid(format!(
+                "chunk {chunk} of a batch in {} chunks",
+                res.chunks.len()
+            ))
+        })?;
+        let bytes = c.points.size();
+        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("resident poses readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("resident poses readback"),
+            });
+        enc.copy_buffer_to_buffer(&c.points, 0, &read, 0, bytes);
+        self.queue.submit([enc.finish()]);
+        let done = map_for_read(&read, bytes);
+        self.wait()?;
+        let out = bytemuck::cast_slice(&mapped(&read, bytes, done)?).to_vec();
+        read.unmap();
+        Ok(out)
+    }
+
+    /// Chunks the resident batch was split into (0 before a load).
+    pub fn chunks(&self) -> usize {
+        self.resident.as_ref().map_or(0, |r| r.chunks.len())
     }
 
     /// [`Error::DeviceLost`] once the device is lost.
@@ -693,15 +747,22 @@ impl CostBackend for GpuBackend {
         let mut result_offset = 0u32;
         for (first, segs, seg_len) in groups {
             let n_entries = segs * seg_len * frames;
-            let soa = transpose_poses(&batch.poses[first..first + n_entries], frames);
-            let bytes: &[u8] = bytemuck::cast_slice(&soa);
-            let points_buf = self
+            let bytes: &[u8] = bytemuck::cast_slice(&batch.poses[first..first + n_entries]);
+            // uploaded in the batch's order, transposed on the device into the order
+            // sample_cost reads (transpose_poses.wgsl)
+            let batch_order = self
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("frame poses"),
+                    label: Some("frame poses, batch order"),
                     contents: bytes,
                     usage: wgpu::BufferUsages::STORAGE,
                 });
+            let points_buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("frame poses"),
+                size: bytes.len() as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
             let step_costs = self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("step costs"),
                 size: (segs * seg_len * std::mem::size_of::<StepCost>()) as u64,
@@ -714,6 +775,47 @@ impl CostBackend for GpuBackend {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
+            let p = Params {
+                segments: segs as u32,
+                steps: seg_len as u32,
+                points: points as u32,
+                n_obstacles: 0,
+                delta: 0.0,
+                result_offset,
+                frames: frames as u32,
+                _pad1: 0,
+            };
+            self.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
+            let bind = bind_group(
+                &self.device,
+                "transpose_poses",
+                &self.transpose,
+                [
+                    params.as_entire_binding(),
+                    batch_order.as_entire_binding(),
+                    points_buf.as_entire_binding(),
+                ],
+            );
+            let mut enc = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("transpose poses"),
+                });
+            {
+                let vecs = (n_entries * 3) as u64;
+                let (x, y) = self.dispatch_dims(vecs.div_ceil(self.transpose_wg as u64) as u32);
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("transpose_poses"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.transpose);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            self.queue.submit([enc.finish()]);
+            // one batch-order copy alive at a time: it is freed once this pass ran
+            drop(batch_order);
+            self.wait()?;
             resident.chunks.push(Chunk {
                 points: points_buf,
                 step_costs,
@@ -973,26 +1075,6 @@ impl CostBackend for GpuBackend {
         self.timing.readback_s = t.elapsed().as_secs_f64();
         Ok(out)
     }
-}
-
-/// A chunk's poses, `[invocation][frame]` of `[R | t]` rows, as the shader reads them:
-/// `[frame][row of R | t][invocation]` of `vec4<f32>`, so consecutive invocations read
-/// consecutive 16 bytes (coalesced) instead of each walking its own `48 * frames` bytes.
-/// The values are the batch's, moved; nothing is computed.
-fn transpose_poses(src: &[crate::batch::PackedPose], frames: usize) -> Vec<[f32; 4]> {
-    use rayon::prelude::*;
-    let n = src.len() / frames.max(1);
-    let mut out = vec![[0.0f32; 4]; src.len() * 3];
-    if n == 0 {
-        return out;
-    }
-    out.par_chunks_mut(n).enumerate().for_each(|(plane, dst)| {
-        let (f, row) = (plane / 3, plane % 3);
-        for (s, d) in dst.iter_mut().enumerate() {
-            *d = src[s * frames + f].rows[row];
-        }
-    });
-    out
 }
 
 /// What a map request reports once the device is polled.
