@@ -38,6 +38,9 @@ const WORKGROUP: u32 = 64u;
 const NONE: u32 = 0xffffffffu;
 const NO_DISTANCE: f32 = 3.4028235e38;
 const MARGIN: f32 = 1e-6;
+// frames with at most this many spheres test each sphere against every plane (no
+// bound decisions); src/batch.rs DIRECT_SPHERES
+const DIRECT_SPHERES: u32 = 4u;
 // Levels of the pairwise cascade that sums a step's (frame, obstacle) blocks: 2^24
 // blocks before the top level holds more than one run. Pairwise sums keep their
 // accuracy under fast math (Metal's, say), which may legally drop a Kahan
@@ -85,7 +88,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
             r1.x * c.x + r1.y * c.y + r1.z * c.z + r1.w,
             r2.x * c.x + r2.y * c.y + r2.z * c.z + r2.w,
         );
-        let reach = fs.bound.w + MARGIN;
+        let reach = select(fs.bound.w + MARGIN, NO_DISTANCE, fs.count <= DIRECT_SPHERES);
         for (var i = 0u; i < params.n_obstacles; i++) {
             let rg = ranges[i];
             var a = vec3<f32>(0.0, 0.0, 0.0);

@@ -105,6 +105,12 @@ pub struct ObstacleRange {
 /// `ObstacleRange::mask` of an obstacle that every body point sees.
 pub const NO_MASK: u32 = u32::MAX;
 
+/// Frames with at most this many spheres skip the bounding-sphere decisions: each
+/// sphere is tested against every plane (its clearance is then its largest excess over
+/// all of them). For so few spheres the decisions cost more than they save. WGSL
+/// `DIRECT_SPHERES`; every backend uses it alike.
+pub const DIRECT_SPHERES: u32 = 4;
+
 const _: () = assert!(std::mem::size_of::<PackedPoint>() == 16);
 const _: () = assert!(std::mem::size_of::<PackedPose>() == 48);
 const _: () = assert!(std::mem::size_of::<FrameSpheres>() == 32);

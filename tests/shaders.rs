@@ -136,3 +136,11 @@ fn workgroup_sizes_are_read_from_the_shaders() {
     assert_eq!(layout::NONE, u32::MAX);
     assert_eq!(layout::NO_DISTANCE, 3.4028235e38_f32);
 }
+
+#[test]
+fn the_direct_frame_size_is_one_constant() {
+    assert!(layout::SAMPLE_COST_WGSL.contains(&format!(
+        "const DIRECT_SPHERES: u32 = {}u;",
+        postgrasp::batch::DIRECT_SPHERES
+    )));
+}

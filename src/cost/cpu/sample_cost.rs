@@ -80,7 +80,12 @@ pub fn widen_table(t: &crate::batch::SphereTable) -> Vec<WideFrame> {
                 z: s.iter().map(|p| p.z as f64).collect(),
                 r: s.iter().map(|p| p.r as f64).collect(),
                 centre: [f.bound[0] as f64, f.bound[1] as f64, f.bound[2] as f64],
-                reach: f.bound[3] as f64 + MARGIN,
+                // a frame of few spheres: no plane is decided by its bound
+                reach: if f.count <= crate::batch::DIRECT_SPHERES {
+                    f64::INFINITY
+                } else {
+                    f.bound[3] as f64 + MARGIN
+                },
             }
         })
         .collect()

@@ -119,6 +119,7 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                     ([d[0], d[1], d[2], p.r], j)
                 })
                 .collect();
+            let direct = rel.clone();
             let mut groups = Vec::new();
             if !rel.is_empty() {
                 split(rel, &mut groups);
@@ -166,6 +167,11 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                 reach: (f.bound[3] as f64 + MARGIN) as f32,
                 first_cluster: next_cluster,
                 clusters,
+                direct: if f.count <= crate::batch::DIRECT_SPHERES {
+                    direct
+                } else {
+                    Vec::new()
+                },
             };
             next_cluster += frame.clusters.len();
             frame

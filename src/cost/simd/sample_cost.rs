@@ -52,6 +52,10 @@ pub struct LaneFrame {
     /// Index of this frame's first cluster among all clusters.
     pub first_cluster: usize,
     pub clusters: Vec<LaneCluster>,
+    /// A frame of at most [`crate::batch::DIRECT_SPHERES`] spheres: each sphere (centre
+    /// relative to the frame's centre, radius; body index), tested against every plane
+    /// with no bound decisions. Empty for larger frames.
+    pub direct: Vec<([f32; 4], u32)>,
 }
 
 /// The obstacles as the kernel reads them.
@@ -198,232 +202,258 @@ pub(super) fn kernel<V: Lanes>(
                     continue;
                 }
                 let skip = obstacles.skip[i].as_deref();
-                // per lane: the planes the frame's bound lies wholly outside summed
-                // (normal, excess at the centre, count), the largest such excess at the
-                // bound; the planes it straddles listed
-                let (mut ax, mut ay, mut az) = (zero, zero, zero);
-                let (mut e0, mut k) = (zero, zero);
-                let mut top0 = V::splat(f32::NEG_INFINITY);
-                let mut n_frame = 0;
-                for p in planes {
-                    let (nx, ny, nz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
-                    let sh =
-                        nx.mul_add(cw[0], ny.mul_add(cw[1], nz.mul_add(cw[2], V::splat(-p[3]))));
-                    let act = sh.ge(reach);
-                    ax = ax.add_where(act, nx);
-                    ay = ay.add_where(act, ny);
-                    az = az.add_where(act, nz);
-                    e0 = e0.add_where(act, sh);
-                    k = k.add_where(act, one);
-                    top0 = top0.max_where(act, sh.sub(reach));
-                    let und = sh.inside(reach);
-                    if V::any(und) {
-                        let nl = local(&r, nx, ny, nz);
-                        s.frame[n_frame] = [
-                            V::select(und, nl[0], zero),
-                            V::select(und, nl[1], zero),
-                            V::select(und, nl[2], zero),
-                            V::select(und, sh, far),
-                        ];
-                        n_frame += 1;
+                let (sum, hits, first_j) = if !fr.direct.is_empty() {
+                    // each sphere against every plane, offsets from the frame's centre
+                    for (slot, p) in s.frame.iter_mut().zip(planes) {
+                        let (nx, ny, nz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
+                        let sh = nx
+                            .mul_add(cw[0], ny.mul_add(cw[1], nz.mul_add(cw[2], V::splat(-p[3]))));
+                        *slot = [nx, ny, nz, sh];
                     }
-                }
-                let al = local(&r, ax, ay, az);
-
-                let floor0 = top0.max(zero);
-                let mut sum = zero;
-                let mut hits = zero;
-                let mut first_j = inf;
-                for (ci, cl) in fr.clusters.iter().enumerate() {
-                    let (live, first_live, any_skip) = obstacles.live[i][fr.first_cluster + ci];
-                    if live == 0 {
-                        continue;
-                    }
-                    let cc = [
-                        V::splat(cl.centre[0]),
-                        V::splat(cl.centre[1]),
-                        V::splat(cl.centre[2]),
-                    ];
-                    // the linear part at the cluster's centre
-                    let (mut bx, mut by, mut bz) = (al[0], al[1], al[2]);
-                    let mut e =
-                        al[0].mul_add(cc[0], al[1].mul_add(cc[1], al[2].mul_add(cc[2], e0)));
-                    let mut kc = k;
-                    // a lower bound on each sphere's clearance term
-                    let mut floor = floor0;
-                    let (mut n_und, mut n_out) = (0, 0);
-                    // the floor only rises: where it already cannot lower any lane's
-                    // minimum, neither the floor nor the outside list is kept
-                    let track = V::any(V::lt(floor0, clear));
-                    if n_frame > 0 {
-                        let rc = V::splat(cl.reach);
-                        for &[nx, ny, nz, sh] in &s.frame[..n_frame] {
-                            let shc = nx.mul_add(cc[0], ny.mul_add(cc[1], nz.mul_add(cc[2], sh)));
-                            // no branches: each list's next slot is written always and
-                            // kept when some lane needs it (a mispredicted branch per
-                            // plane would cost more than the writes)
-                            let act = shc.ge(rc);
-                            bx = bx.add_where(act, nx);
-                            by = by.add_where(act, ny);
-                            bz = bz.add_where(act, nz);
-                            e = e.add_where(act, shc);
-                            kc = kc.add_where(act, one);
-                            if track {
-                                floor = floor.max_where(act, shc.sub(rc));
-                                s.outside[n_out] = [
-                                    V::select(act, nx, zero),
-                                    V::select(act, ny, zero),
-                                    V::select(act, nz, zero),
-                                    V::select(act, shc, far),
-                                ];
-                                n_out += V::any(act) as usize;
-                            }
-                            let und = shc.inside(rc);
-                            s.cluster[n_und] = [
-                                V::select(und, nx, zero),
-                                V::select(und, ny, zero),
-                                V::select(und, nz, zero),
-                                V::select(und, shc, far),
+                    direct(
+                        &r,
+                        &s.frame[..planes.len()],
+                        &fr.direct,
+                        skip,
+                        dv,
+                        &mut clear,
+                    )
+                } else {
+                    // per lane: the planes the frame's bound lies wholly outside summed
+                    // (normal, excess at the centre, count), the largest such excess at the
+                    // bound; the planes it straddles listed
+                    let (mut ax, mut ay, mut az) = (zero, zero, zero);
+                    let (mut e0, mut k) = (zero, zero);
+                    let mut top0 = V::splat(f32::NEG_INFINITY);
+                    let mut n_frame = 0;
+                    for p in planes {
+                        let (nx, ny, nz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
+                        let sh = nx
+                            .mul_add(cw[0], ny.mul_add(cw[1], nz.mul_add(cw[2], V::splat(-p[3]))));
+                        let act = sh.ge(reach);
+                        ax = ax.add_where(act, nx);
+                        ay = ay.add_where(act, ny);
+                        az = az.add_where(act, nz);
+                        e0 = e0.add_where(act, sh);
+                        k = k.add_where(act, one);
+                        top0 = top0.max_where(act, sh.sub(reach));
+                        let und = sh.inside(reach);
+                        if V::any(und) {
+                            let nl = local(&r, nx, ny, nz);
+                            s.frame[n_frame] = [
+                                V::select(und, nl[0], zero),
+                                V::select(und, nl[1], zero),
+                                V::select(und, nl[2], zero),
+                                V::select(und, sh, far),
                             ];
-                            n_und += V::any(und) as usize;
+                            n_frame += 1;
                         }
                     }
+                    let al = local(&r, ax, ay, az);
 
-                    // per-sphere clearance only where it can lower a lane's minimum
-                    let need_clear = track && V::any(V::lt(floor, clear));
-                    if !need_clear {
-                        n_out = 0;
-                    }
-                    // no lane can hit unless some lane has no plane wholly outside
-                    let can_hit = V::any(kc.le(zero));
-                    let live_j =
-                        |j: usize| !(any_skip && skip.is_some_and(|sk| sk[cl.index[j] as usize]));
-                    let lin = [bx, by, bz, kc.mul(V::splat(-1.0)), e];
-                    // the cluster's skip flags, where any of its spheres is skipped
-                    let cl_skip = any_skip.then_some(skip).flatten();
-                    let spheres = (&cl.spheres[..], cl_skip, &cl.index[..]);
-                    if n_und == 0 && n_out == 0 {
-                        // 2 h + delta = 2 (b . u + e - k r) + delta, never below delta
-                        sum = sum.add(straddled::<V, 0, false>(lin, [], spheres, dv).0);
-                        if can_hit {
-                            // lanes inside every plane: every live sphere collides
-                            let inside = kc.le(zero);
-                            hits = hits.add(V::select(inside, V::splat(live as f32), zero));
-                            first_j = first_j.min(V::select(inside, V::splat(first_live), inf));
-                        }
-                        // exact: every plane the frame's bound left open is inside this
-                        // cluster's (or the minimum cannot drop here)
-                        clear = clear.min(floor);
-                        continue;
-                    }
-                    if !need_clear && n_und <= 4 {
-                        // the common straddle: up to four planes and no clearance to
-                        // track; each sphere in one pass, in registers
-                        let (c, delta) = (&s.cluster, dv);
-                        let (t, h, f) = match (n_und, can_hit) {
-                            (1, false) => straddled::<V, 1, false>(lin, [c[0]], spheres, delta),
-                            (2, false) => {
-                                straddled::<V, 2, false>(lin, [c[0], c[1]], spheres, delta)
-                            }
-                            (3, false) => {
-                                straddled::<V, 3, false>(lin, [c[0], c[1], c[2]], spheres, delta)
-                            }
-                            (_, false) => straddled::<V, 4, false>(
-                                lin,
-                                [c[0], c[1], c[2], c[3]],
-                                spheres,
-                                delta,
-                            ),
-                            (1, true) => straddled::<V, 1, true>(lin, [c[0]], spheres, delta),
-                            (2, true) => straddled::<V, 2, true>(lin, [c[0], c[1]], spheres, delta),
-                            (3, true) => {
-                                straddled::<V, 3, true>(lin, [c[0], c[1], c[2]], spheres, delta)
-                            }
-                            (_, true) => straddled::<V, 4, true>(
-                                lin,
-                                [c[0], c[1], c[2], c[3]],
-                                spheres,
-                                delta,
-                            ),
-                        };
-                        sum = sum.add(t);
-                        hits = hits.add(h);
-                        first_j = first_j.min(f);
-                        continue;
-                    }
-                    // plane by plane over the cluster's spheres: every sphere's sum and
-                    // largest excess are independent of the others'
-                    let n = cl.spheres.len();
-                    let mut hv = [zero; CLUSTER_SPHERES];
-                    let mut tv = [top0; CLUSTER_SPHERES];
-                    let nk = kc.mul(V::splat(-1.0));
-                    for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
-                        *h = bx.mul_add(
-                            V::splat(u[0]),
-                            by.mul_add(
-                                V::splat(u[1]),
-                                bz.mul_add(V::splat(u[2]), nk.mul_add(V::splat(u[3]), e)),
-                            ),
-                        );
-                    }
-                    for p in &s.cluster[..n_und] {
-                        if need_clear {
-                            let spheres = hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres);
-                            for ((h, t), u) in spheres {
-                                let dh = excess(p, u);
-                                *h = h.add(dh.max(zero));
-                                *t = t.max(dh);
-                            }
-                        } else {
-                            for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
-                                *h = h.add(excess(p, u).max(zero));
-                            }
-                        }
-                    }
-                    for p in &s.outside[..n_out] {
-                        for (t, u) in tv[..n].iter_mut().zip(&cl.spheres) {
-                            *t = t.max(excess(p, u));
-                        }
-                    }
-                    // the terms exactly as `straddled` forms and sums them (pairs
-                    // sharing a reciprocal), so a lane's cost never depends on which
-                    // path its neighbours needed
-                    let mut terms = [zero; CLUSTER_SPHERES];
-                    for (t, h) in terms[..n].iter_mut().zip(&hv[..n]) {
-                        *t = h.max(zero).mul_add(two, dv);
-                    }
-                    for j in 0..n {
-                        if !live_j(j) {
+                    let floor0 = top0.max(zero);
+                    let mut sum = zero;
+                    let mut hits = zero;
+                    let mut first_j = inf;
+                    for (ci, cl) in fr.clusters.iter().enumerate() {
+                        let (live, first_live, any_skip) = obstacles.live[i][fr.first_cluster + ci];
+                        if live == 0 {
                             continue;
                         }
-                        let h = hv[j];
-                        if can_hit {
-                            let hit = h.le(zero);
-                            hits = hits.add_where(hit, one);
-                            first_j =
-                                first_j.min(V::select(hit, V::splat(cl.index[j] as f32), inf));
-                        }
-                        if need_clear {
-                            clear = clear.min(tv[j].max(zero));
-                        }
-                    }
-                    let mut acc = zero;
-                    if cl_skip.is_some() {
-                        for (j, t) in terms[..n].iter().enumerate() {
-                            if live_j(j) {
-                                acc = acc.add(t.recip());
+                        let cc = [
+                            V::splat(cl.centre[0]),
+                            V::splat(cl.centre[1]),
+                            V::splat(cl.centre[2]),
+                        ];
+                        // the linear part at the cluster's centre
+                        let (mut bx, mut by, mut bz) = (al[0], al[1], al[2]);
+                        let mut e =
+                            al[0].mul_add(cc[0], al[1].mul_add(cc[1], al[2].mul_add(cc[2], e0)));
+                        let mut kc = k;
+                        // a lower bound on each sphere's clearance term
+                        let mut floor = floor0;
+                        let (mut n_und, mut n_out) = (0, 0);
+                        // the floor only rises: where it already cannot lower any lane's
+                        // minimum, neither the floor nor the outside list is kept
+                        let track = V::any(V::lt(floor0, clear));
+                        if n_frame > 0 {
+                            let rc = V::splat(cl.reach);
+                            for &[nx, ny, nz, sh] in &s.frame[..n_frame] {
+                                let shc =
+                                    nx.mul_add(cc[0], ny.mul_add(cc[1], nz.mul_add(cc[2], sh)));
+                                // no branches: each list's next slot is written always and
+                                // kept when some lane needs it (a mispredicted branch per
+                                // plane would cost more than the writes)
+                                let act = shc.ge(rc);
+                                bx = bx.add_where(act, nx);
+                                by = by.add_where(act, ny);
+                                bz = bz.add_where(act, nz);
+                                e = e.add_where(act, shc);
+                                kc = kc.add_where(act, one);
+                                if track {
+                                    floor = floor.max_where(act, shc.sub(rc));
+                                    s.outside[n_out] = [
+                                        V::select(act, nx, zero),
+                                        V::select(act, ny, zero),
+                                        V::select(act, nz, zero),
+                                        V::select(act, shc, far),
+                                    ];
+                                    n_out += V::any(act) as usize;
+                                }
+                                let und = shc.inside(rc);
+                                s.cluster[n_und] = [
+                                    V::select(und, nx, zero),
+                                    V::select(und, ny, zero),
+                                    V::select(und, nz, zero),
+                                    V::select(und, shc, far),
+                                ];
+                                n_und += V::any(und) as usize;
                             }
                         }
-                    } else {
-                        for p in terms[..n].chunks_exact(2) {
-                            acc = add_pair(acc, p[0], p[1]);
+
+                        // per-sphere clearance only where it can lower a lane's minimum
+                        let need_clear = track && V::any(V::lt(floor, clear));
+                        if !need_clear {
+                            n_out = 0;
                         }
-                        if n % 2 == 1 {
-                            acc = acc.add(terms[n - 1].recip());
+                        // no lane can hit unless some lane has no plane wholly outside
+                        let can_hit = V::any(kc.le(zero));
+                        let live_j = |j: usize| {
+                            !(any_skip && skip.is_some_and(|sk| sk[cl.index[j] as usize]))
+                        };
+                        let lin = [bx, by, bz, kc.mul(V::splat(-1.0)), e];
+                        // the cluster's skip flags, where any of its spheres is skipped
+                        let cl_skip = any_skip.then_some(skip).flatten();
+                        let spheres = (&cl.spheres[..], cl_skip, &cl.index[..]);
+                        if n_und == 0 && n_out == 0 {
+                            // 2 h + delta = 2 (b . u + e - k r) + delta, never below delta
+                            sum = sum.add(straddled::<V, 0, false>(lin, [], spheres, dv).0);
+                            if can_hit {
+                                // lanes inside every plane: every live sphere collides
+                                let inside = kc.le(zero);
+                                hits = hits.add(V::select(inside, V::splat(live as f32), zero));
+                                first_j = first_j.min(V::select(inside, V::splat(first_live), inf));
+                            }
+                            // exact: every plane the frame's bound left open is inside this
+                            // cluster's (or the minimum cannot drop here)
+                            clear = clear.min(floor);
+                            continue;
                         }
+                        if !need_clear && n_und <= 4 {
+                            // the common straddle: up to four planes and no clearance to
+                            // track; each sphere in one pass, in registers
+                            let (c, delta) = (&s.cluster, dv);
+                            let (t, h, f) = match (n_und, can_hit) {
+                                (1, false) => straddled::<V, 1, false>(lin, [c[0]], spheres, delta),
+                                (2, false) => {
+                                    straddled::<V, 2, false>(lin, [c[0], c[1]], spheres, delta)
+                                }
+                                (3, false) => straddled::<V, 3, false>(
+                                    lin,
+                                    [c[0], c[1], c[2]],
+                                    spheres,
+                                    delta,
+                                ),
+                                (_, false) => straddled::<V, 4, false>(
+                                    lin,
+                                    [c[0], c[1], c[2], c[3]],
+                                    spheres,
+                                    delta,
+                                ),
+                                (1, true) => straddled::<V, 1, true>(lin, [c[0]], spheres, delta),
+                                (2, true) => {
+                                    straddled::<V, 2, true>(lin, [c[0], c[1]], spheres, delta)
+                                }
+                                (3, true) => {
+                                    straddled::<V, 3, true>(lin, [c[0], c[1], c[2]], spheres, delta)
+                                }
+                                (_, true) => straddled::<V, 4, true>(
+                                    lin,
+                                    [c[0], c[1], c[2], c[3]],
+                                    spheres,
+                                    delta,
+                                ),
+                            };
+                            sum = sum.add(t);
+                            hits = hits.add(h);
+                            first_j = first_j.min(f);
+                            continue;
+                        }
+                        // plane by plane over the cluster's spheres: every sphere's sum and
+                        // largest excess are independent of the others'
+                        let n = cl.spheres.len();
+                        let mut hv = [zero; CLUSTER_SPHERES];
+                        let mut tv = [top0; CLUSTER_SPHERES];
+                        let nk = kc.mul(V::splat(-1.0));
+                        for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
+                            *h = bx.mul_add(
+                                V::splat(u[0]),
+                                by.mul_add(
+                                    V::splat(u[1]),
+                                    bz.mul_add(V::splat(u[2]), nk.mul_add(V::splat(u[3]), e)),
+                                ),
+                            );
+                        }
+                        for p in &s.cluster[..n_und] {
+                            if need_clear {
+                                let spheres = hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres);
+                                for ((h, t), u) in spheres {
+                                    let dh = excess(p, u);
+                                    *h = h.add(dh.max(zero));
+                                    *t = t.max(dh);
+                                }
+                            } else {
+                                for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
+                                    *h = h.add(excess(p, u).max(zero));
+                                }
+                            }
+                        }
+                        for p in &s.outside[..n_out] {
+                            for (t, u) in tv[..n].iter_mut().zip(&cl.spheres) {
+                                *t = t.max(excess(p, u));
+                            }
+                        }
+                        // the terms exactly as `straddled` forms and sums them (pairs
+                        // sharing a reciprocal), so a lane's cost never depends on which
+                        // path its neighbours needed
+                        let mut terms = [zero; CLUSTER_SPHERES];
+                        for (t, h) in terms[..n].iter_mut().zip(&hv[..n]) {
+                            *t = h.max(zero).mul_add(two, dv);
+                        }
+                        for j in 0..n {
+                            if !live_j(j) {
+                                continue;
+                            }
+                            let h = hv[j];
+                            if can_hit {
+                                let hit = h.le(zero);
+                                hits = hits.add_where(hit, one);
+                                first_j =
+                                    first_j.min(V::select(hit, V::splat(cl.index[j] as f32), inf));
+                            }
+                            if need_clear {
+                                clear = clear.min(tv[j].max(zero));
+                            }
+                        }
+                        let mut acc = zero;
+                        if cl_skip.is_some() {
+                            for (j, t) in terms[..n].iter().enumerate() {
+                                if live_j(j) {
+                                    acc = acc.add(t.recip());
+                                }
+                            }
+                        } else {
+                            for p in terms[..n].chunks_exact(2) {
+                                acc = add_pair(acc, p[0], p[1]);
+                            }
+                            if n % 2 == 1 {
+                                acc = acc.add(terms[n - 1].recip());
+                            }
+                        }
+                        sum = sum.add(acc);
                     }
-                    sum = sum.add(acc);
-                }
+                    (sum, hits, first_j)
+                };
                 sum.accumulate(&mut cost);
                 if V::any(hits.ge(one)) {
                     let mut fj = [0.0f32; 16];
@@ -449,6 +479,71 @@ pub(super) fn kernel<V: Lanes>(
             };
         }
     }
+}
+
+/// One direct frame's terms against one obstacle (see [`LaneFrame::direct`]): `r` the
+/// frame's pose rows, `planes` every plane `[nx, ny, nz, e]` with `e` its excess at the
+/// frame's centre. Each sphere's `h` sums its excess over every plane (plane by plane, as
+/// the reference does), its clearance is its largest excess; live spheres' terms are
+/// summed in pairs ([`add_pair`]). Returns the summed terms, the colliding spheres and
+/// the smallest colliding body index per lane (+inf if none); lowers `clear`.
+#[inline(always)]
+fn direct<V: Lanes>(
+    r: &[V; 12],
+    planes: &[[V; 4]],
+    spheres: &[([f32; 4], u32)],
+    skip: Option<&[bool]>,
+    dv: V,
+    clear: &mut V,
+) -> (V, V, V) {
+    let (zero, one, two, inf) = (
+        V::splat(0.0),
+        V::splat(1.0),
+        V::splat(2.0),
+        V::splat(f32::INFINITY),
+    );
+    let (mut acc, mut hits, mut first) = (zero, zero, inf);
+    let mut pending: Option<V> = None;
+    for (u, j) in spheres {
+        if skip.is_some_and(|sk| sk[*j as usize]) {
+            continue;
+        }
+        let (ux, uy, uz, ur) = (
+            V::splat(u[0]),
+            V::splat(u[1]),
+            V::splat(u[2]),
+            V::splat(u[3]),
+        );
+        // the sphere's offset from the frame's centre, in the world
+        let d = [
+            r[0].mul_add(ux, r[1].mul_add(uy, r[2].mul(uz))),
+            r[4].mul_add(ux, r[5].mul_add(uy, r[6].mul(uz))),
+            r[8].mul_add(ux, r[9].mul_add(uy, r[10].mul(uz))),
+        ];
+        let mut h = zero;
+        let mut top = V::splat(f32::NEG_INFINITY);
+        for p in planes {
+            let dh = p[0].mul_add(d[0], p[1].mul_add(d[1], p[2].mul_add(d[2], p[3].sub(ur))));
+            h = h.add(dh.max(zero));
+            top = top.max(dh);
+        }
+        let hit = h.le(zero);
+        hits = hits.add_where(hit, one);
+        first = first.min(V::select(hit, V::splat(*j as f32), inf));
+        *clear = clear.min(top.max(zero));
+        let t = h.max(zero).mul_add(two, dv);
+        pending = match pending {
+            None => Some(t),
+            Some(a) => {
+                acc = add_pair(acc, a, t);
+                None
+            }
+        };
+    }
+    if let Some(a) = pending {
+        acc = acc.add(a.recip());
+    }
+    (acc, hits, first)
 }
 
 /// A cluster's spheres, its skip flags (where any is set) and its body indices.
