@@ -1,12 +1,16 @@
-// sample_cost: the cost of one step of one row (segment), over all body spheres and
-// obstacles (paper eq. 11-13). One invocation per (segment, step).
+// sample_cost: the cost of every step of one row (segment), over all body spheres and
+// obstacles (paper eq. 11-13), and the row's totals. One workgroup per segment: its
+// invocations take steps lid, lid + WORKGROUP, ... (consecutive invocations, consecutive
+// steps: coalesced pose reads), then a fixed-order pairwise tree in workgroup memory
+// reduces them to one RowResult (WGSL has no float atomics). Per-step costs are written
+// only when the profile is asked for.
 // Per (frame, obstacle) the frame's bounding sphere decides each plane first: wholly
 // outside it (by more than MARGIN), every sphere's excess over it is positive and the
 // plane adds to one linear function of the sphere's centre and radius (moved into the
 // frame once); wholly inside, it adds nothing; the planes it straddles are evaluated per
 // sphere, posed in the world.
-// CPU twin: src/cost/cpu/sample_cost.rs. Structs mirror src/cost/gpu/layout.rs and
-// src/batch.rs.
+// CPU twins: src/cost/cpu/sample_cost.rs (a step) and src/cost/cpu/reduce_rows.rs (the
+// row). Structs mirror src/cost/gpu/layout.rs and src/batch.rs.
 
 struct Params {
     segments: u32,      // segments (GPU rows) in this chunk
@@ -16,7 +20,7 @@ struct Params {
     delta: f32,         // 1/delta is the largest cost one sample adds (m)
     result_offset: u32, // where this chunk's segments start in the results buffer
     frames: u32,        // frames per step (poses per step)
-    _pad1: u32,
+    profile: u32,       // 1: write every step's cost to step_costs
 }
 
 struct StepCost {
@@ -32,6 +36,17 @@ struct FrameSpheres {
     _pad0: u32,
     _pad1: u32,
     bound: vec4<f32>,   // a sphere (centre in the frame, radius) holding all of them
+}
+
+struct RowResult {
+    cost: f32,
+    colliding: u32,
+    min_clearance: f32,
+    first_step: u32,    // first step with a collision, or NONE
+    first_index: u32,   // that step's first (point * n_obstacles + obstacle)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 const WORKGROUP: u32 = 64u;
@@ -58,13 +73,70 @@ const PAIRWISE: u32 = 24u;
 @group(0) @binding(5) var<storage, read> masks: array<u32>;          // allowed-contact skip bits
 @group(0) @binding(6) var<storage, read> spheres: array<vec4<f32>>;  // [x, y, z, r] in the frame
 @group(0) @binding(7) var<storage, read> frame_spheres: array<FrameSpheres>;
+@group(0) @binding(8) var<storage, read_write> results: array<RowResult>;
+
+var<workgroup> s_cost: array<f32, WORKGROUP>;
+var<workgroup> s_count: array<u32, WORKGROUP>;
+var<workgroup> s_min: array<f32, WORKGROUP>;
+var<workgroup> s_step: array<u32, WORKGROUP>;
+var<workgroup> s_index: array<u32, WORKGROUP>;
 
 @compute @workgroup_size(WORKGROUP)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let idx = gid.x + gid.y * nwg.x * WORKGROUP;
-    if (idx >= params.segments * params.steps) {
-        return;
+fn main(
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+) {
+    let seg = wid.x + wid.y * nwg.x;
+    if (seg >= params.segments) {
+        return; // the whole workgroup: the barriers below stay uniform
     }
+    let t = lid.x;
+    var c = 0.0;
+    var n = 0u;
+    var m = NO_DISTANCE;
+    var fs = NONE;
+    var fi = NONE;
+    for (var k = t; k < params.steps; k += WORKGROUP) {
+        let idx = seg * params.steps + k;
+        let s = step_cost(idx);
+        if (params.profile != 0u) {
+            step_costs[idx] = s;
+        }
+        c += s.cost;
+        n += s.colliding;
+        m = min(m, s.min_clearance);
+        if (fs == NONE && s.first != NONE) {
+            fs = k; // this invocation's steps rise: its first is its earliest
+            fi = s.first;
+        }
+    }
+    s_cost[t] = c;
+    s_count[t] = n;
+    s_min[t] = m;
+    s_step[t] = fs;
+    s_index[t] = fi;
+    workgroupBarrier();
+    for (var stride = WORKGROUP / 2u; stride > 0u; stride = stride / 2u) {
+        if (t < stride) {
+            s_cost[t] = s_cost[t] + s_cost[t + stride];
+            s_count[t] = s_count[t] + s_count[t + stride];
+            s_min[t] = min(s_min[t], s_min[t + stride]);
+            if (s_step[t + stride] < s_step[t]) {
+                s_step[t] = s_step[t + stride];
+                s_index[t] = s_index[t + stride];
+            }
+        }
+        workgroupBarrier();
+    }
+    if (t == 0u) {
+        results[params.result_offset + seg] =
+            RowResult(s_cost[0], s_count[0], s_min[0], s_step[0], s_index[0], 0u, 0u, 0u);
+    }
+}
+
+// The cost of invocation `idx` (segment * steps + step) of this chunk.
+fn step_cost(idx: u32) -> StepCost {
     let n_inv = params.segments * params.steps;
     // pairwise cascade: level l holds the sum of 2^l blocks; a block's terms are summed
     // in order (a few dozen), the blocks pairwise
@@ -169,5 +241,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         depth -= 1u;
         sum = levels[depth] + sum;
     }
-    step_costs[idx] = StepCost(sum, colliding, min_h, first);
+    return StepCost(sum, colliding, min_h, first);
 }

@@ -13,7 +13,7 @@ struct Params {
     delta: f32,
     result_offset: u32,
     frames: u32,
-    _pad1: u32,
+    profile: u32,
 }
 
 const WORKGROUP: u32 = 256u;

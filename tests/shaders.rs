@@ -58,7 +58,7 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
             "delta",
             "result_offset",
             "frames",
-            "_pad1",
+            "profile",
         ],
         [4; 8],
     );
@@ -87,13 +87,6 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
                 ("Params", &params, 32usize),
                 ("StepCost", &step, 16),
                 ("FrameSpheres", &frame, 32),
-            ],
-        ),
-        (
-            layout::REDUCE_ROWS_WGSL,
-            vec![
-                ("Params", &params, 32),
-                ("StepCost", &step, 16),
                 ("RowResult", &row, 32),
             ],
         ),
@@ -118,21 +111,20 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
 
 #[test]
 fn workgroup_sizes_are_read_from_the_shaders() {
-    assert_eq!(
-        layout::workgroup_size(layout::SAMPLE_COST_WGSL).unwrap(),
-        64
-    );
-    let r = layout::workgroup_size(layout::REDUCE_ROWS_WGSL).unwrap();
+    let w = layout::workgroup_size(layout::SAMPLE_COST_WGSL).unwrap();
     assert!(
-        r.is_power_of_two(),
+        w.is_power_of_two(),
         "the tree reduction needs a power of two"
+    );
+    assert_eq!(
+        layout::workgroup_size(layout::TRANSPOSE_POSES_WGSL).unwrap(),
+        256
     );
     assert!(layout::workgroup_size("fn f() {}").is_err());
     // the sentinels agree
-    for src in [layout::SAMPLE_COST_WGSL, layout::REDUCE_ROWS_WGSL] {
-        assert!(src.contains("const NONE: u32 = 0xffffffffu;"));
-        assert!(src.contains("const NO_DISTANCE: f32 = 3.4028235e38;"));
-    }
+    let src = layout::SAMPLE_COST_WGSL;
+    assert!(src.contains("const NONE: u32 = 0xffffffffu;"));
+    assert!(src.contains("const NO_DISTANCE: f32 = 3.4028235e38;"));
     assert_eq!(layout::NONE, u32::MAX);
     assert_eq!(layout::NO_DISTANCE, 3.4028235e38_f32);
 }

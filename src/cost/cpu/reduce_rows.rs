@@ -1,4 +1,4 @@
-//! CPU twin of `shaders/reduce_rows.wgsl`: a row's steps reduced to its cost.
+//! CPU twin of the row reduction that ends `shaders/sample_cost.wgsl`: a row's steps reduced to its cost.
 
 use super::sample_cost::StepCost;
 use crate::cost::{CollisionIndex, RowCost};

@@ -4,7 +4,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// WGSL `Params` (uniform), shared by both stages.
+/// WGSL `Params` (uniform), shared by both shaders.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct Params {
@@ -15,10 +15,11 @@ pub struct Params {
     pub delta: f32,
     pub result_offset: u32,
     pub frames: u32,
-    pub _pad1: u32,
+    /// 1: `sample_cost` writes every step's cost (the profile), 0: only row totals.
+    pub profile: u32,
 }
 
-/// WGSL `StepCost`: what `sample_cost` writes per (segment, step).
+/// WGSL `StepCost`: what `sample_cost` writes per (segment, step) for a profile.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct StepCost {
@@ -28,7 +29,7 @@ pub struct StepCost {
     pub first: u32,
 }
 
-/// WGSL `RowResult`: what `reduce_rows` writes per segment.
+/// WGSL `RowResult`: what `sample_cost` writes per segment.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct RowResult {
@@ -53,8 +54,6 @@ pub const NO_DISTANCE: f32 = f32::MAX;
 
 /// The shader sources, embedded at build time.
 pub const SAMPLE_COST_WGSL: &str = include_str!("../../../shaders/sample_cost.wgsl");
-/// See [`SAMPLE_COST_WGSL`].
-pub const REDUCE_ROWS_WGSL: &str = include_str!("../../../shaders/reduce_rows.wgsl");
 /// See [`SAMPLE_COST_WGSL`].
 pub const TRANSPOSE_POSES_WGSL: &str = include_str!("../../../shaders/transpose_poses.wgsl");
 

@@ -1,8 +1,10 @@
 //! The GPU cost backend (wgpu 30, WGSL in `shaders/`): the same cost as the CPU
 //! reference, in f32, for thousands of rows at once.
 //!
-//! Two stages per chunk: `sample_cost` (one invocation per (segment, step)) and
-//! `reduce_rows` (one workgroup per segment, a pairwise tree in workgroup memory).
+//! One dispatch per chunk: `sample_cost`, one workgroup per segment (its invocations
+//! take the segment's steps in turn, then a pairwise tree in workgroup memory reduces
+//! them to one row result). At load, `transpose_poses` puts each chunk's poses in the
+//! order `sample_cost` reads (coalesced).
 //! A batch is split into chunks that fit the adapter's storage-binding limit; a row
 //! too long for one binding is split into segments of steps, recombined here. The
 //! device, pipelines and buffers are made once and kept; the batch stays resident, so
@@ -278,7 +280,6 @@ fn bind_group<const N: usize>(
 struct BindCache {
     key: (u64, [u64; 4]),
     sample: wgpu::BindGroup,
-    reduce: wgpu::BindGroup,
 }
 
 /// The wgpu backend. Make it once; `load` a batch; `score` it as often as needed.
@@ -287,9 +288,7 @@ pub struct GpuBackend {
     device: wgpu::Device,
     queue: wgpu::Queue,
     sample: wgpu::ComputePipeline,
-    reduce: wgpu::ComputePipeline,
     transpose: wgpu::ComputePipeline,
-    sample_wg: u32,
     transpose_wg: u32,
     binding_limit: u64,
     max_dim: u32,
@@ -429,7 +428,6 @@ impl GpuBackend {
                 }
             });
         }
-        let sample_wg = layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?;
         let transpose_wg =
             layout::workgroup_size(layout::TRANSPOSE_POSES_WGSL).map_err(Error::Backend)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -468,15 +466,7 @@ impl GpuBackend {
                 layout_entry(5, RO),
                 layout_entry(6, RO),
                 layout_entry(7, RO),
-            ],
-        );
-        let reduce = make(
-            "reduce_rows",
-            layout::REDUCE_ROWS_WGSL,
-            &[
-                layout_entry(0, UNIFORM),
-                layout_entry(1, RO),
-                layout_entry(2, RW),
+                layout_entry(8, RW),
             ],
         );
         let transpose = make(
@@ -512,9 +502,7 @@ impl GpuBackend {
             device,
             queue,
             sample,
-            reduce,
             transpose,
-            sample_wg,
             transpose_wg,
             binding_limit,
             max_dim: limits.max_compute_workgroups_per_dimension.max(1),
@@ -783,7 +771,7 @@ impl CostBackend for GpuBackend {
                 delta: 0.0,
                 result_offset,
                 frames: frames as u32,
-                _pad1: 0,
+                profile: 0,
             };
             self.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
             let bind = bind_group(
@@ -921,7 +909,7 @@ impl CostBackend for GpuBackend {
                 delta: params.delta as f32,
                 result_offset: c.result_offset,
                 frames: res.frames as u32,
-                _pad1: 0,
+                profile: params.profile as u32,
             };
             self.queue
                 .write_buffer(&c.params, 0, bytemuck::bytes_of(&p));
@@ -941,48 +929,26 @@ impl CostBackend for GpuBackend {
                         exact(&masks, mask_bytes),
                         res.spheres.as_entire_binding(),
                         res.frame_spheres.as_entire_binding(),
-                    ],
-                );
-                let reduce = bind_group(
-                    &self.device,
-                    "reduce_rows",
-                    &self.reduce,
-                    [
-                        c.params.as_entire_binding(),
-                        c.step_costs.as_entire_binding(),
                         exact(&results, res_bytes),
                     ],
                 );
-                self.binds[ci] = Some(BindCache {
-                    key,
-                    sample,
-                    reduce,
-                });
+                self.binds[ci] = Some(BindCache { key, sample });
             }
             let bind = self.binds[ci].as_ref().expect("just made");
             let invocations = c.segments as u64 * c.steps as u64;
-            let (sx, sy) = self.dispatch_dims(invocations.div_ceil(self.sample_wg as u64) as u32);
-            let (rx, ry) = self.dispatch_dims(c.segments);
+            // one workgroup per segment
+            let (sx, sy) = self.dispatch_dims(c.segments);
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("sample_cost"),
-                    timestamp_writes: self.stamps.as_ref().and_then(|s| s.writes(ci == 0, false)),
+                    timestamp_writes: self
+                        .stamps
+                        .as_ref()
+                        .and_then(|s| s.writes(ci == 0, ci + 1 == n_chunks)),
                 });
                 pass.set_pipeline(&self.sample);
                 pass.set_bind_group(0, &bind.sample, &[]);
                 pass.dispatch_workgroups(sx, sy, 1);
-            }
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("reduce_rows"),
-                    timestamp_writes: self
-                        .stamps
-                        .as_ref()
-                        .and_then(|s| s.writes(false, ci + 1 == n_chunks)),
-                });
-                pass.set_pipeline(&self.reduce);
-                pass.set_bind_group(0, &bind.reduce, &[]);
-                pass.dispatch_workgroups(rx, ry, 1);
             }
             if let Some(ps) = &profile_staging {
                 let size = invocations * std::mem::size_of::<StepCost>() as u64;
