@@ -190,6 +190,9 @@ impl SweepReport {
 /// Joint trajectories of every grasp: feasible branches, or the reason none is.
 pub(crate) struct IkOutcome {
     branches: Vec<(usize, Vec<f64>)>,
+    /// The grasp's slot of the batch already holds its one row's poses (taken from the
+    /// IK's own FK while tracking).
+    captured: bool,
     failure: Option<String>,
     /// When the failure was a joint jump beyond the continuity bound: how many times
     /// the bound the jump was (a verdict that depends on the sampling).
@@ -229,6 +232,7 @@ fn solve_ik(
     traj: &[crate::robot::Pose],
     opts: &SweepOptions,
     hand_blocked: &[Option<String>],
+    slots: Option<&mut Batch>,
 ) -> Vec<IkOutcome> {
     let base_from_world = scene.world_from_base.inverse();
     let bar = (opts.progress && std::io::stderr().is_terminal() && scene.grasps.len() >= 200).then(
@@ -243,20 +247,32 @@ fn solve_ik(
             b
         },
     );
+    // with one branch a grasp has at most one row: its slot of the batch takes the
+    // world-frame poses from the IK's converged FK, as each sample is solved
+    let base = PackedPose::from_pose(&scene.world_from_base);
+    let frames = scene.body_points.sphere_table(scene.chain.dof()).frames();
+    let mut slot_rows: Vec<Option<&mut [PackedPose]>> = match slots {
+        Some(b) if b.steps > 0 && frames > 0 => {
+            b.poses.chunks_mut(b.steps * frames).map(Some).collect()
+        }
+        _ => (0..scene.grasps.len()).map(|_| None).collect(),
+    };
     let out = scene
         .grasps
         .par_iter()
         .enumerate()
         .zip(hand_blocked)
+        .zip(slot_rows.par_iter_mut())
         .map_init(
             || IkData::new(&scene.chain),
-            |data, ((gi, _), blocked)| {
+            |data, (((gi, _), blocked), slot)| {
                 if let Some(why) = blocked {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }
                     return IkOutcome {
                         branches: vec![],
+                        captured: false,
                         failure: Some(why.clone()),
                         jump: None,
                     };
@@ -266,20 +282,39 @@ fn solve_ik(
                     *t = base_from_world * *t;
                 }
                 let outcome = if scene.branches <= 1 {
-                    match ik::solve_trajectory(
+                    let world = &scene.world_from_base;
+                    let identity = *world == crate::robot::Pose::identity();
+                    let mut sink = |k: usize, moving: &[crate::robot::Pose]| {
+                        if let Some(row) = slot.as_deref_mut() {
+                            let out = &mut row[k * frames..(k + 1) * frames];
+                            out[0] = base;
+                            for (o, m) in out[1..].iter_mut().zip(moving) {
+                                *o = if identity {
+                                    PackedPose::from_pose(m)
+                                } else {
+                                    PackedPose::from_pose(&(world * m))
+                                };
+                            }
+                        }
+                    };
+                    let (result, whole) = ik::solve_trajectory_with(
                         &scene.chain,
                         &scene.ik,
                         &targets,
                         &scene.ik_seed,
                         data,
-                    ) {
+                        &mut sink,
+                    );
+                    match result {
                         Ok(q) => IkOutcome {
                             branches: vec![(0, q)],
+                            captured: whole && slot.is_some(),
                             failure: None,
                             jump: None,
                         },
                         Err(e) => IkOutcome {
                             branches: vec![],
+                            captured: false,
                             failure: Some(failure_text(scene, traj.len(), &e)),
                             jump: jump_ratio(&e),
                         },
@@ -316,6 +351,7 @@ fn solve_ik(
                     IkOutcome {
                         jump: if ok.is_empty() { jump } else { None },
                         branches: ok,
+                        captured: false,
                         failure,
                     }
                 };
@@ -328,6 +364,7 @@ fn solve_ik(
                     .retain(|(_, q)| q.iter().all(|v| v.is_finite()));
                 if outcome.branches.is_empty() && before > 0 {
                     outcome.failure = Some("IK gave non-finite joint values".into());
+                    outcome.captured = false;
                 }
                 if let Some(b) = &bar {
                     b.inc(1);
@@ -342,39 +379,81 @@ fn solve_ik(
     out
 }
 
+/// One world-frame pose per frame at step of `q` (frame 0 the base, frame `m + 1`
+/// moving frame `m`): FK from the base, then `world_from_base` (the same arithmetic as
+/// the poses the IK hands over while tracking).
+fn pose_row(
+    scene: &Scene,
+    q: &[f64],
+    steps: usize,
+    data: &mut crate::robot::ChainData,
+    out: &mut [PackedPose],
+) {
+    let n = scene.chain.dof();
+    let frames = out.len() / steps.max(1);
+    let base = PackedPose::from_pose(&scene.world_from_base);
+    let identity = scene.world_from_base == crate::robot::Pose::identity();
+    for k in 0..steps {
+        scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
+        let o = &mut out[k * frames..(k + 1) * frames];
+        o[0] = base;
+        for (p, m) in o[1..].iter_mut().zip(&data.moving) {
+            *p = if identity {
+                PackedPose::from_pose(m)
+            } else {
+                PackedPose::from_pose(&(scene.world_from_base * m))
+            };
+        }
+    }
+}
+
 /// Frame poses of every (grasp, branch) row, world frame, packed: frame 0 the base,
-/// frame `m + 1` moving frame `m`. With `moves`, also the sampling rule's bound (the
-/// largest sphere displacement between consecutive samples, m;
+/// frame `m + 1` moving frame `m`. `slots`, when given, is a batch of one row per grasp
+/// in which the IK already wrote the rows it `captured`: those rows are moved down into
+/// place (no FK again), the others computed. With `moves`, also the sampling rule's
+/// bound (the largest sphere displacement between consecutive samples, m;
 /// [`crate::cost::simd::max_step_displacement`]), taken from each row while its poses
 /// are still in cache, not by reading the whole batch again.
-fn pack(scene: &Scene, rows: &[(usize, &[f64])], steps: usize, moves: bool) -> (Batch, f64) {
+fn pack(
+    scene: &Scene,
+    rows: &[(usize, &[f64])],
+    captured: &[bool],
+    slots: Option<Batch>,
+    steps: usize,
+    moves: bool,
+) -> (Batch, f64) {
     let n = scene.chain.dof();
-    let mut batch = Batch::zeros(rows.len(), steps, scene.body_points.sphere_table(n));
-    let frames = batch.frames();
+    let table = scene.body_points.sphere_table(n);
+    let frames = table.frames();
+    let row_len = steps * frames;
+    let mut batch = match slots {
+        Some(mut b) if row_len > 0 => {
+            // rows are in grasp order, at most one per grasp: each moves down or stays
+            for (r, (g, _)) in rows.iter().enumerate() {
+                if *g != r && captured[*g] {
+                    b.poses
+                        .copy_within(g * row_len..(g + 1) * row_len, r * row_len);
+                }
+            }
+            b.poses.truncate(rows.len() * row_len);
+            b.rows = rows.len();
+            b
+        }
+        _ => Batch::zeros(rows.len(), steps, table),
+    };
     if steps == 0 || rows.is_empty() {
         return (batch, 0.0);
     }
     let bound = crate::cost::simd::MoveBound::new(&batch.table, crate::cost::simd::Isa::detect());
-    let base = PackedPose::from_pose(&scene.world_from_base);
     let moved = batch
         .poses
-        .par_chunks_mut(steps * frames)
+        .par_chunks_mut(row_len)
         .zip(rows.par_iter())
         .map_init(
             || scene.chain.data(),
-            |data, (chunk, (_, q))| {
-                for k in 0..steps {
-                    // world-frame poses straight from FK started at world_from_base
-                    scene.chain.forward_moving_from(
-                        &scene.world_from_base,
-                        &q[k * n..(k + 1) * n],
-                        data,
-                    );
-                    let out = &mut chunk[k * frames..(k + 1) * frames];
-                    out[0] = base;
-                    for (o, m) in out[1..].iter_mut().zip(&data.moving) {
-                        *o = PackedPose::from_pose(m);
-                    }
+            |data, (chunk, (g, q))| {
+                if !captured.get(*g).copied().unwrap_or(false) {
+                    pose_row(scene, q, steps, data, chunk);
                 }
                 if moves { bound.row(chunk, steps) } else { 0.0 }
             },
@@ -503,7 +582,16 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
     };
     let (outcomes, batch, rows_index) = loop {
         let t = Instant::now();
-        let outcomes = solve_ik(scene, &traj, opts, &hand_blocked);
+        let steps = scene.steps(traj.len());
+        // one branch: a slot per grasp, filled by the IK itself (see `pack`)
+        let mut slots = (scene.branches <= 1).then(|| {
+            Batch::zeros(
+                scene.grasps.len(),
+                steps,
+                scene.body_points.sphere_table(scene.chain.dof()),
+            )
+        });
+        let outcomes = solve_ik(scene, &traj, opts, &hand_blocked, slots.as_mut());
         *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let rows: Vec<(usize, &[f64])> = outcomes
@@ -511,8 +599,9 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             .enumerate()
             .flat_map(|(g, o)| o.branches.iter().map(move |(_, q)| (g, q.as_slice())))
             .collect();
+        let captured: Vec<bool> = outcomes.iter().map(|o| o.captured).collect();
         let check = scene.sampling_check && smallest.is_finite();
-        let (batch, moved) = pack(scene, &rows, scene.steps(traj.len()), check);
+        let (batch, moved) = pack(scene, &rows, &captured, slots, steps, check);
         *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let rows_index: Vec<(usize, usize)> = outcomes
             .iter()

@@ -17,8 +17,8 @@ pub use analytic::PandaIk;
 pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{
-    Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, solve_branches,
-    solve_trajectory,
+    Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, follow_with, solve_branches,
+    solve_trajectory, solve_trajectory_with,
 };
 
 /// Which pose components the task constrains.

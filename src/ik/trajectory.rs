@@ -190,6 +190,40 @@ pub fn solve_trajectory(
     follow(chain, p, targets, &q0, data).or_else(|f| rescue(chain, p, targets, &q0, f, data))
 }
 
+/// As [`solve_trajectory`], handing `sink` the chain's moving frames
+/// (`base_from_moving`, the FK the converged IK step already computed) at every sample
+/// of the path it returns, in step order. Returns `true` beside the path when `sink`
+/// saw the whole of it; `false` when the path came from the global search (`sink` then
+/// saw only the tracker's lost attempt and its calls are to be dropped).
+pub fn solve_trajectory_with(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    seed: &[f64],
+    data: &mut IkData,
+    sink: &mut dyn FnMut(usize, &[Pose]),
+) -> (TrajectoryResult, bool) {
+    let Some(first) = targets.first() else {
+        return (Ok(Vec::new()), true);
+    };
+    let r = solve(chain, p, first, seed, data);
+    if !r.converged {
+        let reason = match at_limit_joint(chain, &r.q) {
+            Some(joint) => StepFailure::JointLimit { joint },
+            None => StepFailure::Unreachable {
+                position_error: r.position_error,
+                rotation_error: r.rotation_error,
+            },
+        };
+        return (Err(TrajectoryFailure { step: 0, reason }), false);
+    }
+    let q0 = r.q;
+    match follow_with(chain, p, targets, &q0, data, sink) {
+        Ok(q) => (Ok(q), true),
+        Err(f) => (rescue(chain, p, targets, &q0, f, data), false),
+    }
+}
+
 /// Where tracking failed: search the whole self-motion (see `search.rs`) for a path,
 /// nearest `hint` first; without one, the tracker's failure with what was searched.
 fn rescue(
@@ -222,7 +256,24 @@ pub fn follow(
     q0: &[f64],
     data: &mut IkData,
 ) -> TrajectoryResult {
+    follow_with(chain, p, targets, q0, data, &mut |_, _| {})
+}
+
+/// As [`follow`], handing `sink` the moving frames (`base_from_moving`) at each sample
+/// once it is solved: the FK of the IK's converged step, not computed again.
+pub fn follow_with(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    q0: &[f64],
+    data: &mut IkData,
+    sink: &mut dyn FnMut(usize, &[Pose]),
+) -> TrajectoryResult {
     let n = chain.dof();
+    if !targets.is_empty() {
+        chain.forward_moving(q0, &mut data.chain);
+        sink(0, &data.chain.moving);
+    }
     let sw = sqrt_weights(p);
     let mut out = Vec::with_capacity(targets.len() * n);
     out.extend_from_slice(q0);
@@ -252,6 +303,8 @@ pub fn follow(
         ) {
             return Err(TrajectoryFailure { step: k, reason });
         }
+        // the last attempt ended on the FK of `q` itself: its frames are the sample's
+        sink(k, &data.chain.moving);
         out.extend_from_slice(&q);
     }
     Ok(out)
