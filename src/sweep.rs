@@ -249,8 +249,7 @@ fn solve_ik(
     );
     // with one branch a grasp has at most one row: its slot of the batch takes the
     // world-frame poses from the IK's converged FK, as each sample is solved
-    let base = PackedPose::from_pose(&scene.world_from_base);
-    let frames = scene.body_points.sphere_table(scene.chain.dof()).frames();
+    let frames = slots.as_ref().map_or(0, |b| b.frames());
     let mut slot_rows: Vec<Option<&mut [PackedPose]>> = match slots {
         Some(b) if b.steps > 0 && frames > 0 => {
             b.poses.chunks_mut(b.steps * frames).map(Some).collect()
@@ -282,19 +281,9 @@ fn solve_ik(
                     *t = base_from_world * *t;
                 }
                 let outcome = if scene.branches <= 1 {
-                    let world = &scene.world_from_base;
-                    let identity = *world == crate::robot::Pose::identity();
                     let mut sink = |k: usize, moving: &[crate::robot::Pose]| {
                         if let Some(row) = slot.as_deref_mut() {
-                            let out = &mut row[k * frames..(k + 1) * frames];
-                            out[0] = base;
-                            for (o, m) in out[1..].iter_mut().zip(moving) {
-                                *o = if identity {
-                                    PackedPose::from_pose(m)
-                                } else {
-                                    PackedPose::from_pose(&(world * m))
-                                };
-                            }
+                            world_poses(scene, moving, &mut row[k * frames..(k + 1) * frames]);
                         }
                     };
                     let (result, whole) = ik::solve_trajectory_with(
@@ -303,7 +292,7 @@ fn solve_ik(
                         &targets,
                         &scene.ik_seed,
                         data,
-                        &mut sink,
+                        Some(&mut sink),
                     );
                     match result {
                         Ok(q) => IkOutcome {
@@ -379,9 +368,23 @@ fn solve_ik(
     out
 }
 
-/// One world-frame pose per frame at step of `q` (frame 0 the base, frame `m + 1`
-/// moving frame `m`): FK from the base, then `world_from_base` (the same arithmetic as
-/// the poses the IK hands over while tracking).
+/// One step's packed world-frame poses from the chain's `base_from_moving` frames:
+/// frame 0 the base, frame `m + 1` moving frame `m` premultiplied by `world_from_base`
+/// (skipped for an identity base). The IK's poses and pack's come from here alike.
+fn world_poses(scene: &Scene, moving: &[crate::robot::Pose], out: &mut [PackedPose]) {
+    let world = &scene.world_from_base;
+    out[0] = PackedPose::from_pose(world);
+    let identity = *world == crate::robot::Pose::identity();
+    for (o, m) in out[1..].iter_mut().zip(moving) {
+        *o = if identity {
+            PackedPose::from_pose(m)
+        } else {
+            PackedPose::from_pose(&(world * m))
+        };
+    }
+}
+
+/// A row's poses (`steps x frames`) from FK of its joints `q`.
 fn pose_row(
     scene: &Scene,
     q: &[f64],
@@ -391,19 +394,9 @@ fn pose_row(
 ) {
     let n = scene.chain.dof();
     let frames = out.len() / steps.max(1);
-    let base = PackedPose::from_pose(&scene.world_from_base);
-    let identity = scene.world_from_base == crate::robot::Pose::identity();
     for k in 0..steps {
         scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
-        let o = &mut out[k * frames..(k + 1) * frames];
-        o[0] = base;
-        for (p, m) in o[1..].iter_mut().zip(&data.moving) {
-            *p = if identity {
-                PackedPose::from_pose(m)
-            } else {
-                PackedPose::from_pose(&(scene.world_from_base * m))
-            };
-        }
+        world_poses(scene, &data.moving, &mut out[k * frames..(k + 1) * frames]);
     }
 }
 
@@ -422,13 +415,10 @@ fn pack(
     steps: usize,
     moves: bool,
 ) -> (Batch, f64) {
-    let n = scene.chain.dof();
-    let table = scene.body_points.sphere_table(n);
-    let frames = table.frames();
-    let row_len = steps * frames;
     let mut batch = match slots {
-        Some(mut b) if row_len > 0 => {
+        Some(mut b) => {
             // rows are in grasp order, at most one per grasp: each moves down or stays
+            let row_len = steps * b.frames();
             for (r, (g, _)) in rows.iter().enumerate() {
                 if *g != r && captured[*g] {
                     b.poses
@@ -439,9 +429,14 @@ fn pack(
             b.rows = rows.len();
             b
         }
-        _ => Batch::zeros(rows.len(), steps, table),
+        None => Batch::zeros(
+            rows.len(),
+            steps,
+            scene.body_points.sphere_table(scene.chain.dof()),
+        ),
     };
-    if steps == 0 || rows.is_empty() {
+    let row_len = steps * batch.frames();
+    if row_len == 0 || rows.is_empty() {
         return (batch, 0.0);
     }
     let bound = crate::cost::simd::MoveBound::new(&batch.table, crate::cost::simd::Isa::detect());

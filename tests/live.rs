@@ -74,19 +74,25 @@ fn live_cpu_equals_fresh_sweeps_frame_by_frame() {
     check(&mut CpuBackend::new(), &mut CpuBackend::new(), true);
 }
 
-#[test]
-fn live_gpu_equals_fresh_sweeps_frame_by_frame() {
-    let g = |()| GpuBackend::new(&GpuOptions::default());
-    let (mut a, mut b) = match (g(()), g(())) {
-        (Ok(a), Ok(b)) => (a, b),
-        (Err(e), _) | (_, Err(e)) => {
+/// A GPU backend, or `None` after a loud skip message (a failure under
+/// POSTGRASP_REQUIRE_GPU=1, as CI sets it).
+fn gpu() -> Option<GpuBackend> {
+    match GpuBackend::new(&GpuOptions::default()) {
+        Ok(g) => Some(g),
+        Err(e) => {
             if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
                 panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
             }
             eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
-            return;
+            None
         }
-    };
+    }
+}
+
+#[test]
+fn live_gpu_equals_fresh_sweeps_frame_by_frame() {
+    let Some(mut a) = gpu() else { return };
+    let Some(mut b) = gpu() else { return };
     // GPU live against fresh GPU sweeps (the same kernel: the same numbers) ...
     check(&mut a, &mut b, true);
     // ... and against fresh CPU sweeps, within the equivalence tolerance
@@ -288,16 +294,7 @@ fn the_best_grasp_by_a_scan_is_the_first_of_the_ranking() {
 /// the CPU, says so, and every later frame equals a CPU-only session's, bit for bit.
 #[test]
 fn a_lost_gpu_hands_the_live_session_to_the_cpu() {
-    let mut gpu = match GpuBackend::new(&GpuOptions::default()) {
-        Ok(g) => g,
-        Err(e) => {
-            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
-            }
-            eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
-            return;
-        }
-    };
+    let Some(mut gpu) = gpu() else { return };
     let scene = scene();
     let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
     let mut cpu = postgrasp::cost::simd::SimdBackend::new();

@@ -172,25 +172,10 @@ pub fn solve_trajectory(
     seed: &[f64],
     data: &mut IkData,
 ) -> TrajectoryResult {
-    let Some(first) = targets.first() else {
-        return Ok(Vec::new());
-    };
-    let r = solve(chain, p, first, seed, data);
-    if !r.converged {
-        let reason = match at_limit_joint(chain, &r.q) {
-            Some(joint) => StepFailure::JointLimit { joint },
-            None => StepFailure::Unreachable {
-                position_error: r.position_error,
-                rotation_error: r.rotation_error,
-            },
-        };
-        return Err(TrajectoryFailure { step: 0, reason });
-    }
-    let q0 = r.q;
-    follow(chain, p, targets, &q0, data).or_else(|f| rescue(chain, p, targets, &q0, f, data))
+    solve_trajectory_with(chain, p, targets, seed, data, None).0
 }
 
-/// As [`solve_trajectory`], handing `sink` the chain's moving frames
+/// As [`solve_trajectory`], handing `sink` (when given) the chain's moving frames
 /// (`base_from_moving`, the FK the converged IK step already computed) at every sample
 /// of the path it returns, in step order. Returns `true` beside the path when `sink`
 /// saw the whole of it; `false` when the path came from the global search (`sink` then
@@ -201,7 +186,7 @@ pub fn solve_trajectory_with(
     targets: &[Pose],
     seed: &[f64],
     data: &mut IkData,
-    sink: &mut dyn FnMut(usize, &[Pose]),
+    sink: Option<FrameSink>,
 ) -> (TrajectoryResult, bool) {
     let Some(first) = targets.first() else {
         return (Ok(Vec::new()), true);
@@ -223,6 +208,9 @@ pub fn solve_trajectory_with(
         Err(f) => (rescue(chain, p, targets, &q0, f, data), false),
     }
 }
+
+/// Takes sample `k`'s moving frames (`base_from_moving`) once the sample is solved.
+pub type FrameSink<'a> = &'a mut dyn FnMut(usize, &[Pose]);
 
 /// Where tracking failed: search the whole self-motion (see `search.rs`) for a path,
 /// nearest `hint` first; without one, the tracker's failure with what was searched.
@@ -256,21 +244,24 @@ pub fn follow(
     q0: &[f64],
     data: &mut IkData,
 ) -> TrajectoryResult {
-    follow_with(chain, p, targets, q0, data, &mut |_, _| {})
+    follow_with(chain, p, targets, q0, data, None)
 }
 
-/// As [`follow`], handing `sink` the moving frames (`base_from_moving`) at each sample
-/// once it is solved: the FK of the IK's converged step, not computed again.
+/// As [`follow`], handing `sink` (when given) the moving frames (`base_from_moving`)
+/// at each sample once it is solved: the FK of the IK's converged step, not computed
+/// again (sample 0's is computed once, for the sink only).
 pub fn follow_with(
     chain: &Chain,
     p: &IkParams,
     targets: &[Pose],
     q0: &[f64],
     data: &mut IkData,
-    sink: &mut dyn FnMut(usize, &[Pose]),
+    mut sink: Option<FrameSink>,
 ) -> TrajectoryResult {
     let n = chain.dof();
-    if !targets.is_empty() {
+    if let Some(sink) = sink.as_deref_mut()
+        && !targets.is_empty()
+    {
         chain.forward_moving(q0, &mut data.chain);
         sink(0, &data.chain.moving);
     }
@@ -304,7 +295,9 @@ pub fn follow_with(
             return Err(TrajectoryFailure { step: k, reason });
         }
         // the last attempt ended on the FK of `q` itself: its frames are the sample's
-        sink(k, &data.chain.moving);
+        if let Some(sink) = sink.as_deref_mut() {
+            sink(k, &data.chain.moving);
+        }
         out.extend_from_slice(&q);
     }
     Ok(out)

@@ -119,7 +119,11 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                     ([d[0], d[1], d[2], p.r], j)
                 })
                 .collect();
-            let direct = rel.clone();
+            let direct = if f.count <= crate::batch::DIRECT_SPHERES {
+                rel.clone()
+            } else {
+                Vec::new()
+            };
             let mut groups = Vec::new();
             if !rel.is_empty() {
                 split(rel, &mut groups);
@@ -167,11 +171,7 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                 reach: (f.bound[3] as f64 + MARGIN) as f32,
                 first_cluster: next_cluster,
                 clusters,
-                direct: if f.count <= crate::batch::DIRECT_SPHERES {
-                    direct
-                } else {
-                    Vec::new()
-                },
+                direct,
             };
             next_cluster += frame.clusters.len();
             frame
