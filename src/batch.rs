@@ -160,6 +160,15 @@ pub fn sphere_bound(s: &[PackedPoint]) -> [f32; 4] {
 }
 
 impl SphereTable {
+    /// Spheres in frames of at most [`DIRECT_SPHERES`] spheres.
+    pub fn direct_spheres(&self) -> usize {
+        self.frames
+            .iter()
+            .filter(|f| f.count <= DIRECT_SPHERES)
+            .map(|f| f.count as usize)
+            .sum()
+    }
+
     /// From the spheres of each frame, in frame order; the bounds are computed here
     /// (centre: the middle of the centres' box; radius: the farthest sphere surface,
     /// rounded up so the f32 bound holds every f32 sphere).

@@ -385,6 +385,8 @@ pub struct BackendRun {
     /// Live re-scoring against one box (frames/s) and the mean latency per frame (ms).
     pub live_hz: f64,
     pub live_latency_ms: f64,
+    /// Resident bytes one score reads ([`read_bytes`]).
+    pub read_bytes: u64,
 }
 
 /// What this machine can do at most, measured by `bench` (or told with
@@ -552,6 +554,7 @@ pub fn pipeline_bench(
             plane_evaluations_per_s: evals / st.kernel_s.max(1e-12),
             live_hz: 1.0 / live,
             live_latency_ms: live * 1e3,
+            read_bytes: read_bytes(&**b, &batch),
         });
     }
     let mut rows = Vec::new();
@@ -609,7 +612,8 @@ pub struct CostBenchRow {
     pub samples_per_s: f64,
     /// Plane evaluations (point x plane) per second over the kernel.
     pub plane_evaluations_per_s: f64,
-    /// Frame-pose bytes read per second over the kernel (GB/s).
+    /// Resident bytes read per second over the kernel (GB/s): frame poses, or what the
+    /// backend keeps instead ([`crate::cost::CostBackend::read_bytes`]).
     pub gb_per_s: f64,
 }
 
@@ -698,6 +702,7 @@ pub fn time_backend(
     let mut row = cost_row(
         backend.name(),
         &batch,
+        read_bytes(backend, &batch),
         obstacles.planes.len(),
         upload,
         best.0,
@@ -711,6 +716,7 @@ pub fn time_backend(
 pub fn cost_row(
     backend: String,
     batch: &crate::batch::Batch,
+    read_bytes: u64,
     planes: usize,
     upload: f64,
     kernel: f64,
@@ -729,8 +735,16 @@ pub fn cost_row(
         readback_s: readback,
         samples_per_s: (batch.rows * batch.steps) as f64 / (kernel + readback).max(1e-12),
         plane_evaluations_per_s: evals / kernel.max(1e-12),
-        gb_per_s: std::mem::size_of_val(batch.poses.as_slice()) as f64 / kernel.max(1e-12) / 1e9,
+        gb_per_s: read_bytes as f64 / kernel.max(1e-12) / 1e9,
     }
+}
+
+/// The bytes one score of `backend` reads of its resident `batch` (see
+/// [`crate::cost::CostBackend::read_bytes`]).
+pub fn read_bytes(backend: &dyn crate::cost::CostBackend, batch: &crate::batch::Batch) -> u64 {
+    backend
+        .read_bytes()
+        .unwrap_or(std::mem::size_of_val(batch.poses.as_slice()) as u64)
 }
 
 /// A temporary folder under the system's, removed when dropped (errors and panics

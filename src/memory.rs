@@ -102,14 +102,17 @@ impl MemoryEstimate {
 }
 
 /// The memory of a sweep of `grasps x branches` rows of `samples` samples: the packed
-/// frame poses (48 B per frame per sample), the joint trajectories, the per-row
-/// results, and the optional profiles and joints in the report.
+/// frame poses (48 B per frame per sample), the CPU kernel's world centres of the
+/// `direct` spheres (those in frames of at most [`crate::batch::DIRECT_SPHERES`]; 12 B
+/// per sphere per sample), the joint trajectories, the per-row results, and the
+/// optional profiles and joints in the report.
 #[allow(clippy::too_many_arguments)]
 pub fn sweep_estimate(
     grasps: usize,
     branches: usize,
     samples: usize,
     frames: usize,
+    direct: usize,
     dof: usize,
     obstacles: usize,
     profile: bool,
@@ -124,6 +127,11 @@ pub fn sweep_estimate(
             format!(
                 "{grasps} grasps x {branches} branches x {samples} samples x {frames} frames x 48 B"
             ),
+        ),
+        (
+            "direct sphere centres".into(),
+            rows * k * direct as f64 * 12.0,
+            format!("x {direct} spheres in frames of at most 4 x 12 B"),
         ),
         (
             "joint trajectories".into(),
@@ -150,4 +158,72 @@ pub fn sweep_estimate(
         parts,
         "trajectory.samples, the number of grasps or ik.branches",
     )
+}
+
+/// A large f32 buffer whose values start on a 64-byte line, filled in parallel chunk
+/// by chunk: each chunk is first touched (zeroed, then filled) by the thread that
+/// fills it, so no thread zeroes the whole buffer first. (Transparent huge pages were
+/// tried: with this VM's `defrag = madvise` a fill of 240 MB took 0.06 s or, when
+/// the kernel compacted memory first, 0.35-0.46 s, against 0.11-0.14 s without.)
+#[derive(Debug, Default)]
+pub struct LineBuffer {
+    buf: Vec<f32>,
+    at: usize,
+    len: usize,
+}
+
+impl LineBuffer {
+    /// `len` floats, chunk `i` of `chunk` floats (the last may be shorter) filled by
+    /// `fill(i, chunk)` after it was zeroed. `what` names the buffer in the error when
+    /// the memory cannot be had.
+    pub fn par_filled(
+        len: usize,
+        chunk: usize,
+        what: &str,
+        fill: impl Fn(usize, &mut [f32]) + Sync,
+    ) -> Result<Self> {
+        use rayon::prelude::*;
+        use std::mem::MaybeUninit;
+        const PAD: usize = 16;
+        let total = len
+            .checked_add(PAD)
+            .ok_or_else(|| Error::TooLarge(format!("{what}: {len} floats overflow")))?;
+        let mut buf: Vec<f32> = Vec::new();
+        buf.try_reserve_exact(total).map_err(|_| {
+            Error::TooLarge(format!(
+                "{what}: cannot allocate {}",
+                human(total as f64 * 4.0)
+            ))
+        })?;
+        let spare = &mut buf.spare_capacity_mut()[..total];
+        let at = spare.as_ptr().align_offset(64).min(PAD);
+        let (head, rest) = spare.split_at_mut(at);
+        let (body, tail) = rest.split_at_mut(len);
+        for v in head.iter_mut().chain(tail.iter_mut()) {
+            v.write(0.0);
+        }
+        body.par_chunks_mut(chunk.max(1))
+            .enumerate()
+            .for_each(|(i, c)| {
+                for v in c.iter_mut() {
+                    v.write(0.0);
+                }
+                // SAFETY: every value of `c` was just written
+                let c = unsafe { &mut *(c as *mut [MaybeUninit<f32>] as *mut [f32]) };
+                fill(i, c);
+            });
+        // SAFETY: all `total` values were written (head, every chunk of body, tail)
+        unsafe { buf.set_len(total) };
+        Ok(Self { buf, at, len })
+    }
+
+    /// The values.
+    pub fn as_slice(&self) -> &[f32] {
+        &self.buf[self.at..self.at + self.len]
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.buf.capacity() * 4
+    }
 }

@@ -43,11 +43,13 @@ impl Scene {
         samples: usize,
     ) -> crate::memory::MemoryEstimate {
         let dof = self.chain.dof();
+        let table = self.body_points.sphere_table(dof);
         crate::memory::sweep_estimate(
             self.grasps.len(),
             self.branches,
             self.steps(samples),
-            self.body_points.sphere_table(dof).frames(),
+            table.frames(),
+            table.direct_spheres(),
             dof,
             self.obstacles.len(),
             opts.profile,

@@ -83,6 +83,11 @@ pub trait CostBackend {
     fn timing(&self) -> StageTiming {
         StageTiming::default()
     }
+    /// Bytes of resident data one score reads, where the backend keeps something else
+    /// than the batch's frame poses (`None`: those poses, all of them).
+    fn read_bytes(&self) -> Option<u64> {
+        None
+    }
     /// `load` then `score`.
     fn evaluate(
         &mut self,

@@ -77,9 +77,9 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
         l.read_gb_per_s
     );
     for b in &r.backends {
-        let gbs = r.pose_bytes as f64 / b.kernel_s.max(1e-12) / 1e9;
+        let gbs = b.read_bytes as f64 / b.kernel_s.max(1e-12) / 1e9;
         s += &format!(
-            "  {}: {:.3e} plane evaluations/s = {:.0} % of a plain kernel at the FMA peak ({:.2e}/s at {} operations a plane; bound decisions skip most); poses read at {:.2} GB/s = {:.1} % of the bandwidth\n",
+            "  {}: {:.3e} plane evaluations/s = {:.0} % of a plain kernel at the FMA peak ({:.2e}/s at {} operations a plane; bound decisions skip most); resident data read at {:.2} GB/s = {:.1} % of the bandwidth\n",
             b.backend,
             b.plane_evaluations_per_s,
             100.0 * b.plane_evaluations_per_s / l.plain_plane_peak(),

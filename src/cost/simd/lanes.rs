@@ -17,6 +17,8 @@ pub trait Lanes: Copy {
     /// # Safety
     /// Every index must lie in `0..a.len()`.
     unsafe fn gather(a: &[f32], idx: &[i32; 16]) -> Self;
+    /// The first `W` values of `a`.
+    fn load(a: &[f32]) -> Self;
     /// Into the first `W` values of `out`.
     fn store(self, out: &mut [f32]);
     fn add(self, b: Self) -> Self;
@@ -78,6 +80,12 @@ impl Lanes for Portable {
     #[inline(always)]
     unsafe fn gather(a: &[f32], idx: &[i32; 16]) -> Self {
         Portable(std::array::from_fn(|l| a[idx[l] as usize]))
+    }
+    #[inline(always)]
+    fn load(a: &[f32]) -> Self {
+        let mut o = [0.0f32; 8];
+        o.copy_from_slice(&a[..8]);
+        Portable(o)
     }
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
@@ -200,6 +208,11 @@ mod avx512 {
                 let v = _mm512_loadu_si512(idx.as_ptr() as *const _);
                 Avx512(_mm512_i32gather_ps::<4>(v, a.as_ptr()))
             }
+        }
+        #[inline(always)]
+        fn load(a: &[f32]) -> Self {
+            let a = &a[..16];
+            Avx512(unsafe { _mm512_loadu_ps(a.as_ptr()) })
         }
         #[inline(always)]
         fn store(self, out: &mut [f32]) {

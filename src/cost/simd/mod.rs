@@ -14,12 +14,14 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-pub use sample_cost::{CLUSTER_SPHERES, LaneCluster, LaneFrame, LaneObstacles};
+pub use sample_cost::{
+    CLUSTER_SPHERES, LaneCluster, LaneFrame, LaneObstacles, direct_spheres, lane_group_count,
+};
 
 use super::cpu::{MARGIN, StepCost, check_batch, check_obstacles, reduce_row};
 use super::{CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{
-    Batch, PackedObstacles, PackedPoint, SphereTable, round_up_radius, sphere_bound,
+    Batch, PackedObstacles, PackedPoint, PackedPose, SphereTable, round_up_radius, sphere_bound,
 };
 use crate::error::{Error, Result};
 
@@ -101,7 +103,7 @@ fn split(mut s: Vec<([f32; 4], u32)>, out: &mut Vec<Vec<([f32; 4], u32)>>) {
 
 /// The sphere table in clusters, centres relative to each cluster's bound, f32.
 pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
-    let mut next_cluster = 0;
+    let (mut next_cluster, mut next_direct) = (0, 0);
     t.frames
         .iter()
         .map(|f| {
@@ -120,7 +122,12 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                 })
                 .collect();
             let direct = if f.count <= crate::batch::DIRECT_SPHERES {
-                rel.clone()
+                (f.first..f.first + f.count)
+                    .map(|j| {
+                        let p = &t.spheres[j as usize];
+                        ([p.x, p.y, p.z, p.r], j)
+                    })
+                    .collect()
             } else {
                 Vec::new()
             };
@@ -171,9 +178,11 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                 reach: (f.bound[3] as f64 + MARGIN) as f32,
                 first_cluster: next_cluster,
                 clusters,
+                direct_first: next_direct,
                 direct,
             };
             next_cluster += frame.clusters.len();
+            next_direct += frame.direct.len();
             frame
         })
         .collect()
@@ -216,12 +225,26 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
                 .collect()
         })
         .collect();
+    let direct: Vec<f32> = frames
+        .iter()
+        .flat_map(|f| &f.direct)
+        .map(|(p, _)| p[3])
+        .collect();
     LaneObstacles {
         planes: (0..o.len())
             .map(|i| {
                 o.plane_list(i)
                     .iter()
                     .map(|p| [p.nx, p.ny, p.nz, p.o])
+                    .collect()
+            })
+            .collect(),
+        direct_off: (0..o.len())
+            .map(|i| {
+                let planes = o.plane_list(i);
+                direct
+                    .iter()
+                    .flat_map(|&r| planes.iter().map(move |p| -(p.o as f64 + r as f64) as f32))
                     .collect()
             })
             .collect(),
@@ -235,34 +258,39 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
 #[target_feature(enable = "avx512f")]
 fn kernel_avx512(
     rows: &[crate::batch::PackedPose],
+    centres: &[f32],
     steps: usize,
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
     outs: &mut [Vec<StepCost>],
 ) {
-    sample_cost::kernel::<lanes::Avx512>(rows, steps, frames, o, delta, outs)
+    sample_cost::kernel::<lanes::Avx512>(rows, centres, steps, frames, o, delta, outs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn kernel_avx2(
     rows: &[crate::batch::PackedPose],
+    centres: &[f32],
     steps: usize,
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
     outs: &mut [Vec<StepCost>],
 ) {
-    sample_cost::kernel::<lanes::Portable>(rows, steps, frames, o, delta, outs)
+    sample_cost::kernel::<lanes::Portable>(rows, centres, steps, frames, o, delta, outs)
 }
 
 /// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
-/// `steps x frames`; at most `i32::MAX` floats in all) on `isa` (which the caller
-/// checked is [`Isa::available`]; portable code where it is not).
+/// `steps x frames`; at most `i32::MAX` floats in all; `centres`: their
+/// [`direct_centres_rows`] on the same `isa`) on `isa` (which the caller checked is
+/// [`Isa::available`]; portable code where it is not).
+#[allow(clippy::too_many_arguments)]
 pub fn sample_cost_rows(
     isa: Isa,
     rows: &[crate::batch::PackedPose],
+    centres: &[f32],
     steps: usize,
     frames: &[LaneFrame],
     o: &LaneObstacles,
@@ -273,22 +301,94 @@ pub fn sample_cost_rows(
     {
         if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { kernel_avx512(rows, steps, frames, o, delta, outs) };
+            return unsafe { kernel_avx512(rows, centres, steps, frames, o, delta, outs) };
         }
         if isa == Isa::Avx2
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { kernel_avx2(rows, steps, frames, o, delta, outs) };
+            return unsafe { kernel_avx2(rows, centres, steps, frames, o, delta, outs) };
         }
     }
     let _ = isa;
-    sample_cost::kernel::<lanes::Portable>(rows, steps, frames, o, delta, outs)
+    sample_cost::kernel::<lanes::Portable>(rows, centres, steps, frames, o, delta, outs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn centres_avx512(
+    rows: &[crate::batch::PackedPose],
+    n_rows: usize,
+    steps: usize,
+    frames: &[LaneFrame],
+    out: &mut [f32],
+) {
+    sample_cost::direct_centres::<lanes::Avx512>(rows, n_rows, steps, frames, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn centres_avx2(
+    rows: &[crate::batch::PackedPose],
+    n_rows: usize,
+    steps: usize,
+    frames: &[LaneFrame],
+    out: &mut [f32],
+) {
+    sample_cost::direct_centres::<lanes::Portable>(rows, n_rows, steps, frames, out)
+}
+
+/// The lanes `isa` runs (16 for AVX-512, else 8).
+fn lane_width(isa: Isa) -> usize {
+    match isa {
+        Isa::Avx512 => 16,
+        Isa::Avx2 | Isa::Portable => 8,
+    }
+}
+
+/// The world centres of the direct frames' spheres for the lane groups of `n_rows`
+/// consecutive rows (`rows`: their poses), as the kernel on `isa` reads them (see
+/// `sample_cost::direct_centres`), into `out`: [`lane_group_count`] groups of
+/// [`direct_spheres`] `x 3 x` [`lane_width`] floats.
+pub fn direct_centres_rows(
+    isa: Isa,
+    rows: &[crate::batch::PackedPose],
+    n_rows: usize,
+    steps: usize,
+    frames: &[LaneFrame],
+    out: &mut [f32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { centres_avx512(rows, n_rows, steps, frames, out) };
+        }
+        if isa == Isa::Avx2
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            return unsafe { centres_avx2(rows, n_rows, steps, frames, out) };
+        }
+    }
+    let _ = isa;
+    sample_cost::direct_centres::<lanes::Portable>(rows, n_rows, steps, frames, out)
 }
 
 /// Rows scored together, so their leftover steps fill whole lane groups.
 const ROWS_PER_TASK: usize = 4;
+
+/// Rows per task for rows of `row_len` poses: [`ROWS_PER_TASK`], or 1 where a task's
+/// poses would pass the kernel's 32-bit lane indices.
+fn rows_per_task(row_len: usize) -> usize {
+    if ROWS_PER_TASK * row_len * 12 < i32::MAX as usize {
+        ROWS_PER_TASK
+    } else {
+        1
+    }
+}
 
 /// Per lane group: the largest sphere displacement between consecutive steps of one
 /// row (see [`crate::sweep::max_step_displacement`]), f32 in lanes across steps.
@@ -443,6 +543,9 @@ pub struct SimdBackend {
     isa: Isa,
     batch: Option<Arc<Batch>>,
     frames: Vec<LaneFrame>,
+    /// The loaded batch's direct sphere centres (see `sample_cost::direct_centres`),
+    /// task after task; empty where no frame is direct.
+    centres: crate::memory::LineBuffer,
     timing: StageTiming,
 }
 
@@ -464,6 +567,7 @@ impl SimdBackend {
             isa: if isa.available() { isa } else { Isa::Portable },
             batch: None,
             frames: Vec::new(),
+            centres: Default::default(),
             timing: StageTiming::default(),
         }
     }
@@ -471,6 +575,48 @@ impl SimdBackend {
     /// The instruction set in use.
     pub fn isa(&self) -> Isa {
         self.isa
+    }
+}
+
+impl SimdBackend {
+    /// Floats of direct centres per task of [`rows_per_task`] rows.
+    fn task_floats(&self, batch: &Batch) -> usize {
+        let w = lane_width(self.isa);
+        let per_task = rows_per_task(batch.row_len());
+        lane_group_count(per_task, batch.steps, w) * direct_spheres(&self.frames) * 3 * w
+    }
+
+    /// The direct centres of `batch` (see `sample_cost::direct_centres`), task after
+    /// task, each task's first touched by the thread that writes it.
+    fn direct_centres(&self, batch: &Batch) -> Result<crate::memory::LineBuffer> {
+        let row_len = batch.row_len();
+        // lane indices are i32: a task's poses must stay below i32::MAX floats
+        if row_len * 12 >= i32::MAX as usize {
+            return Err(Error::Backend(format!(
+                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
+                row_len
+            )));
+        }
+        let task_floats = self.task_floats(batch);
+        if task_floats == 0 || batch.rows == 0 {
+            return Ok(Default::default());
+        }
+        let per_task = rows_per_task(row_len);
+        let tasks = batch.rows.div_ceil(per_task);
+        let floats = tasks.checked_mul(task_floats).ok_or_else(|| {
+            Error::TooLarge(format!("direct sphere centres of {} rows", batch.rows))
+        })?;
+        let (isa, frames) = (self.isa, &self.frames[..]);
+        crate::memory::LineBuffer::par_filled(
+            floats,
+            task_floats,
+            "the CPU kernel's direct sphere centres",
+            |t, chunk| {
+                let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
+                let poses = &batch.poses[a * row_len..b * row_len];
+                direct_centres_rows(isa, poses, b - a, batch.steps, frames, chunk);
+            },
+        )
     }
 }
 
@@ -487,10 +633,26 @@ impl CostBackend for SimdBackend {
         self.timing
     }
 
+    /// The poses of the frames the kernel gathers (those with spheres, not direct) and
+    /// the direct centres.
+    fn read_bytes(&self) -> Option<u64> {
+        let batch = self.batch.as_ref()?;
+        let gathered = self
+            .frames
+            .iter()
+            .filter(|f| !f.clusters.is_empty() && f.direct.is_empty())
+            .count();
+        let poses = batch.rows * batch.steps * gathered * std::mem::size_of::<PackedPose>();
+        Some((poses + self.centres.as_slice().len() * 4) as u64)
+    }
+
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
         let t = std::time::Instant::now();
         check_batch(&batch)?;
+        self.batch = None;
+        self.centres = Default::default();
         self.frames = lane_frames(&batch.table);
+        self.centres = self.direct_centres(&batch)?;
         self.batch = Some(batch);
         self.timing.upload_s = t.elapsed().as_secs_f64();
         Ok(())
@@ -506,18 +668,9 @@ impl CostBackend for SimdBackend {
         let o = lane_obstacles(obstacles, &self.frames, batch.points());
         let (isa, frames, delta) = (self.isa, &self.frames, params.delta as f32);
         let row_len = batch.row_len();
-        // lane indices are i32: a task's poses must stay below i32::MAX floats
-        let per_task = if ROWS_PER_TASK * row_len * 12 < i32::MAX as usize {
-            ROWS_PER_TASK
-        } else {
-            1
-        };
-        if row_len * 12 >= i32::MAX as usize {
-            return Err(Error::Backend(format!(
-                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
-                row_len
-            )));
-        }
+        let per_task = rows_per_task(row_len);
+        let task_floats = self.task_floats(batch);
+        let centres = self.centres.as_slice();
         let tasks = batch.rows.div_ceil(per_task);
         let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()
@@ -527,7 +680,8 @@ impl CostBackend for SimdBackend {
                     let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
                     let outs = &mut outs[..b - a];
                     let poses = &batch.poses[a * row_len..b * row_len];
-                    sample_cost_rows(isa, poses, batch.steps, frames, &o, delta, outs);
+                    let cen = &centres[(t * task_floats).min(centres.len())..];
+                    sample_cost_rows(isa, poses, cen, batch.steps, frames, &o, delta, outs);
                     outs.iter()
                         .map(|steps| reduce_row(steps, o.planes.len() as u32, params.profile))
                         .collect::<Vec<_>>()

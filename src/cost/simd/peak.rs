@@ -67,10 +67,7 @@ fn fma_on(isa: Isa, iterations: u64) -> f32 {
 
 /// Lanes of one vector on `isa`.
 fn width(isa: Isa) -> u64 {
-    match isa {
-        Isa::Avx512 => lanes::Avx512::W as u64,
-        _ => lanes::Portable::W as u64,
-    }
+    super::lane_width(isa) as u64
 }
 
 /// The f32 FMA peak on `isa` with every rayon thread busy (GFLOP/s, an FMA counted as
@@ -100,11 +97,61 @@ pub fn fma_peak_gflops(isa: Isa) -> f64 {
     best
 }
 
+/// Reads `a` (whole blocks of four vectors; a shorter tail is not read) into four
+/// independent `V` accumulators of full-width loads, so the loads, not the adds, set
+/// the pace; returns the largest lane of their sum, so the reads cannot be dropped.
+#[inline(always)]
+fn sum_blocks<V: Lanes>(a: &[f32]) -> f32 {
+    let w = V::W;
+    let mut acc = [V::splat(0.0); 4];
+    for block in a.chunks_exact(4 * w) {
+        for (k, v) in acc.iter_mut().enumerate() {
+            *v = v.add(V::load(&block[k * w..]));
+        }
+    }
+    acc[0].add(acc[1]).add(acc[2].add(acc[3])).reduce_max()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn sum_avx512(a: &[f32]) -> f32 {
+    sum_blocks::<lanes::Avx512>(a)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn sum_avx2(a: &[f32]) -> f32 {
+    sum_blocks::<lanes::Portable>(a)
+}
+
+fn sum_on(isa: Isa, a: &[f32]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (checked just above)
+            return unsafe { sum_avx512(a) };
+        }
+        if isa == Isa::Avx2
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above)
+            return unsafe { sum_avx2(a) };
+        }
+    }
+    let _ = isa;
+    sum_blocks::<lanes::Portable>(a)
+}
+
 /// The memory read bandwidth with every rayon thread reading (GB/s): the best of
-/// three sums over a `bytes` buffer (rounded down to whole 64-byte lines; at least
-/// 64 MB, so caches do not count).
+/// five sums over a `bytes` buffer (rounded down to whole 256-byte blocks; at least
+/// 64 MB, so caches do not count), in full-width vector loads on the best
+/// instruction set this CPU has, four independent accumulators per thread. (A scalar
+/// sum of one accumulator per lane measured a third of this on the dev VM: 7-9
+/// against 19-25 GB/s, the figure a C loop of AVX-512 loads gets.)
 pub fn read_bandwidth_gbs(bytes: usize) -> f64 {
-    let n = (bytes.max(64 << 20) / 64) * 16;
+    let isa = Isa::detect();
+    let n = (bytes.max(64 << 20) / 256) * 64;
     // filled in parallel, so its pages land where the readers run
     let mut buf = vec![0.0f32; n];
     buf.par_chunks_mut(1 << 16).enumerate().for_each(|(i, c)| {
@@ -113,20 +160,9 @@ pub fn read_bandwidth_gbs(bytes: usize) -> f64 {
         }
     });
     let mut best = 0.0f64;
-    for _ in 0..3 {
+    for _ in 0..5 {
         let t = Instant::now();
-        let s: f32 = buf
-            .par_chunks(1 << 16)
-            .map(|c| {
-                let mut acc = [0.0f32; 16];
-                for line in c.chunks_exact(16) {
-                    for (a, v) in acc.iter_mut().zip(line) {
-                        *a += v;
-                    }
-                }
-                acc.iter().sum::<f32>()
-            })
-            .sum();
+        let s: f32 = buf.par_chunks(1 << 16).map(|c| sum_on(isa, c)).sum();
         std::hint::black_box(s);
         best = best.max((n * 4) as f64 / t.elapsed().as_secs_f64() / 1e9);
     }

@@ -53,9 +53,17 @@ pub struct LaneFrame {
     pub first_cluster: usize,
     pub clusters: Vec<LaneCluster>,
     /// A frame of at most [`crate::batch::DIRECT_SPHERES`] spheres: each sphere (centre
-    /// relative to the frame's centre, radius; body index), tested against every plane
-    /// with no bound decisions. Empty for larger frames.
+    /// in the frame, radius; body index), tested against every plane with no bound
+    /// decisions, from its world centre in the backend's [`direct_centres`]. Empty for
+    /// larger frames.
     pub direct: Vec<([f32; 4], u32)>,
+    /// Index of this frame's first direct sphere among all frames' direct spheres.
+    pub direct_first: usize,
+}
+
+/// All frames' direct spheres (see [`LaneFrame::direct`]).
+pub fn direct_spheres(frames: &[LaneFrame]) -> usize {
+    frames.iter().map(|f| f.direct.len()).sum()
 }
 
 /// The obstacles as the kernel reads them.
@@ -70,6 +78,9 @@ pub struct LaneObstacles {
     pub live: Vec<Vec<(u32, f32, bool)>>,
     /// Per obstacle, per frame: spheres not skipped.
     pub frame_live: Vec<Vec<u32>>,
+    /// Per obstacle, per direct sphere (all frames', in order), per plane: minus the
+    /// plane's offset and the sphere's radius, `-(o + r)` rounded once from f64 (m).
+    pub direct_off: Vec<Vec<f32>>,
 }
 
 /// Planes of one block, per lane: normal in the frame, excess at a bound's centre;
@@ -120,11 +131,72 @@ fn lane_groups(rows: usize, steps: usize, w: usize) -> Vec<([(u32, u32); 16], us
     groups
 }
 
+/// Lane groups of a task of `rows` rows (see [`lane_groups`]).
+pub fn lane_group_count(rows: usize, steps: usize, w: usize) -> usize {
+    rows * (steps / w) + (rows * (steps % w)).div_ceil(w)
+}
+
+/// The world centres of the direct frames' spheres ([`LaneFrame::direct`]) for the
+/// lane groups of `n_rows` consecutive rows (`rows`: their poses, each `steps x
+/// frames`), in `out`: per lane group, per direct sphere (all frames' in order), its
+/// `x`, `y`, `z`, `W` lanes each (`c = R p + t`, f32 with FMA). Lanes past a group's
+/// real ones repeat its last. Written once when a batch is loaded, so the kernel reads
+/// each direct sphere's centre as three contiguous vectors instead of gathering the
+/// frame's pose at every score.
+#[inline(always)]
+pub(super) fn direct_centres<V: Lanes>(
+    rows: &[PackedPose],
+    n_rows: usize,
+    steps: usize,
+    frames: &[LaneFrame],
+    out: &mut [f32],
+) {
+    let w = V::W;
+    let nd = direct_spheres(frames);
+    let n_frames = frames.len();
+    if nd == 0 || steps == 0 {
+        return;
+    }
+    let stride = nd * 3 * w;
+    let floats: &[f32] = bytemuck::cast_slice(rows);
+    for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
+        let idx: [i32; 16] = std::array::from_fn(|l| {
+            let (r, k) = lanes[l.min(valid - 1)];
+            ((r as usize * steps + k as usize) * n_frames * 12) as i32
+        });
+        let group = &mut out[g * stride..(g + 1) * stride];
+        for (f, fr) in frames.iter().enumerate() {
+            if fr.direct.is_empty() {
+                continue;
+            }
+            let base = &floats[f * 12..];
+            let mut r = [V::splat(0.0); 12];
+            for (i, ri) in r.iter_mut().enumerate() {
+                // SAFETY: as in `kernel`: every lane's pose lies inside the rows
+                *ri = unsafe { V::gather(&base[i..], &idx) };
+            }
+            for (k, (p, _)) in fr.direct.iter().enumerate() {
+                let (px, py, pz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
+                let at = (fr.direct_first + k) * 3 * w;
+                for a in 0..3 {
+                    let c = r[a * 4].mul_add(
+                        px,
+                        r[a * 4 + 1].mul_add(py, r[a * 4 + 2].mul_add(pz, r[a * 4 + 3])),
+                    );
+                    c.store(&mut group[at + a * w..]);
+                }
+            }
+        }
+    }
+}
+
 /// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
-/// `steps x frames`), one [`StepCost`] per step into each row's `out`.
+/// `steps x frames`; `centres`: their [`direct_centres`]), one [`StepCost`] per step
+/// into each row's `out`.
 #[inline(always)]
 pub(super) fn kernel<V: Lanes>(
     rows: &[PackedPose],
+    centres: &[f32],
     steps: usize,
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
@@ -158,7 +230,8 @@ pub(super) fn kernel<V: Lanes>(
     let dv = V::splat(delta);
     let mut tmp = [0.0f32; 16];
     let floats: &[f32] = bytemuck::cast_slice(rows);
-    for (lanes, valid) in lane_groups(n_rows, steps, w) {
+    let stride = direct_spheres(frames) * 3 * w;
+    for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
         let idx: [i32; 16] = std::array::from_fn(|l| {
             let (r, k) = lanes[l.min(valid - 1)];
             ((r as usize * steps + k as usize) * n_frames * 12) as i32
@@ -169,6 +242,27 @@ pub(super) fn kernel<V: Lanes>(
         let mut clear = inf;
         for (f, fr) in frames.iter().enumerate() {
             if fr.clusters.is_empty() {
+                continue;
+            }
+            if !fr.direct.is_empty() {
+                // each sphere's world centre against every plane
+                let cen = &centres[g * stride + fr.direct_first * 3 * w..];
+                for (i, planes) in obstacles.planes.iter().enumerate() {
+                    if obstacles.frame_live[i][f] == 0 {
+                        continue;
+                    }
+                    let off = &obstacles.direct_off[i][fr.direct_first * planes.len()..];
+                    let skip = obstacles.skip[i].as_deref();
+                    let (sum, hits, first_j) =
+                        direct(cen, planes, off, &fr.direct, skip, dv, &mut clear);
+                    record(
+                        (sum, hits, first_j, i as u32),
+                        n_obs,
+                        &mut cost,
+                        &mut colliding,
+                        &mut first,
+                    );
+                }
                 continue;
             }
             // this frame's pose at each lane's (row, step) (lanes past the real ones
@@ -202,23 +296,7 @@ pub(super) fn kernel<V: Lanes>(
                     continue;
                 }
                 let skip = obstacles.skip[i].as_deref();
-                let (sum, hits, first_j) = if !fr.direct.is_empty() {
-                    // each sphere against every plane, offsets from the frame's centre
-                    for (slot, p) in s.frame.iter_mut().zip(planes) {
-                        let (nx, ny, nz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
-                        let sh = nx
-                            .mul_add(cw[0], ny.mul_add(cw[1], nz.mul_add(cw[2], V::splat(-p[3]))));
-                        *slot = [nx, ny, nz, sh];
-                    }
-                    direct(
-                        &r,
-                        &s.frame[..planes.len()],
-                        &fr.direct,
-                        skip,
-                        dv,
-                        &mut clear,
-                    )
-                } else {
+                let (sum, hits, first_j) = {
                     // per lane: the planes the frame's bound lies wholly outside summed
                     // (normal, excess at the centre, count), the largest such excess at the
                     // bound; the planes it straddles listed
@@ -454,18 +532,13 @@ pub(super) fn kernel<V: Lanes>(
                     }
                     (sum, hits, first_j)
                 };
-                sum.accumulate(&mut cost);
-                if V::any(hits.ge(one)) {
-                    let mut fj = [0.0f32; 16];
-                    first_j.store(&mut fj);
-                    hits.store(&mut tmp);
-                    for l in 0..w {
-                        if tmp[l] >= 1.0 {
-                            colliding[l] += tmp[l] as u32;
-                            first[l] = first[l].min(fj[l] as u32 * n_obs + i as u32);
-                        }
-                    }
-                }
+                record(
+                    (sum, hits, first_j, i as u32),
+                    n_obs,
+                    &mut cost,
+                    &mut colliding,
+                    &mut first,
+                );
             }
         }
         clear.store(&mut tmp);
@@ -481,16 +554,44 @@ pub(super) fn kernel<V: Lanes>(
     }
 }
 
-/// One direct frame's terms against one obstacle (see [`LaneFrame::direct`]): `r` the
-/// frame's pose rows, `planes` every plane `[nx, ny, nz, e]` with `e` its excess at the
-/// frame's centre. Each sphere's `h` sums its excess over every plane (plane by plane, as
-/// the reference does), its clearance is its largest excess; live spheres' terms are
-/// summed in pairs ([`add_pair`]). Returns the summed terms, the colliding spheres and
-/// the smallest colliding body index per lane (+inf if none); lowers `clear`.
+/// One (frame, obstacle) block's results into its lanes' totals: `sum` its terms,
+/// `hits` its colliding spheres and `first_j` the smallest colliding body index per
+/// lane, `i` the obstacle (of `n_obs`).
+#[inline(always)]
+fn record<V: Lanes>(
+    (sum, hits, first_j, i): (V, V, V, u32),
+    n_obs: u32,
+    cost: &mut [f64; 16],
+    colliding: &mut [u32; 16],
+    first: &mut [u32; 16],
+) {
+    sum.accumulate(cost);
+    if V::any(hits.ge(V::splat(1.0))) {
+        let (mut fj, mut n) = ([0.0f32; 16], [0.0f32; 16]);
+        first_j.store(&mut fj);
+        hits.store(&mut n);
+        for l in 0..V::W {
+            if n[l] >= 1.0 {
+                colliding[l] += n[l] as u32;
+                first[l] = first[l].min(fj[l] as u32 * n_obs + i);
+            }
+        }
+    }
+}
+
+/// One direct frame's terms against one obstacle (see [`LaneFrame::direct`]): `cen` the
+/// frame's sphere centres in this lane group (from [`direct_centres`]: `x`, `y`, `z`,
+/// `W` lanes each, per sphere), `planes` the obstacle's planes `[nx, ny, nz, o]` and
+/// `off` per sphere, per plane `-(o + r)`. Each sphere's `h` sums its excess over
+/// every plane (plane by plane, as the reference does), its clearance is its largest
+/// excess; live spheres' terms are summed in pairs ([`add_pair`]). Returns the summed
+/// terms, the colliding spheres and the smallest colliding body index per lane (+inf
+/// if none); lowers `clear`.
 #[inline(always)]
 fn direct<V: Lanes>(
-    r: &[V; 12],
-    planes: &[[V; 4]],
+    cen: &[f32],
+    planes: &[[f32; 4]],
+    off: &[f32],
     spheres: &[([f32; 4], u32)],
     skip: Option<&[bool]>,
     dv: V,
@@ -502,28 +603,23 @@ fn direct<V: Lanes>(
         V::splat(2.0),
         V::splat(f32::INFINITY),
     );
+    let w = V::W;
+    let np = planes.len();
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
     let mut pending: Option<V> = None;
-    for (u, j) in spheres {
+    for (k, (_, j)) in spheres.iter().enumerate() {
         if skip.is_some_and(|sk| sk[*j as usize]) {
             continue;
         }
-        let (ux, uy, uz, ur) = (
-            V::splat(u[0]),
-            V::splat(u[1]),
-            V::splat(u[2]),
-            V::splat(u[3]),
-        );
-        // the sphere's offset from the frame's centre, in the world
-        let d = [
-            r[0].mul_add(ux, r[1].mul_add(uy, r[2].mul(uz))),
-            r[4].mul_add(ux, r[5].mul_add(uy, r[6].mul(uz))),
-            r[8].mul_add(ux, r[9].mul_add(uy, r[10].mul(uz))),
-        ];
+        let c = &cen[k * 3 * w..];
+        let (cx, cy, cz) = (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]));
         let mut h = zero;
         let mut top = V::splat(f32::NEG_INFINITY);
-        for p in planes {
-            let dh = p[0].mul_add(d[0], p[1].mul_add(d[1], p[2].mul_add(d[2], p[3].sub(ur))));
+        for (p, o) in planes.iter().zip(&off[k * np..(k + 1) * np]) {
+            let dh = V::splat(p[0]).mul_add(
+                cx,
+                V::splat(p[1]).mul_add(cy, V::splat(p[2]).mul_add(cz, V::splat(*o))),
+            );
             h = h.add(dh.max(zero));
             top = top.max(dh);
         }
