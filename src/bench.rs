@@ -523,20 +523,36 @@ pub fn pipeline_bench(
         std::hint::black_box(crate::sweep::ranking(&best, &costs));
         let rank = t.elapsed().as_secs_f64();
         let end = shared_s + upload + st.kernel_s + st.readback_s + narrow + rank;
-        // live: one box crossing the workspace, 20 frames
+        // live: one box crossing the workspace, 20 frames; where the backend holds
+        // scores in flight (the GPU), the next frame is submitted before this one is
+        // read back and ranked
         let frames = 20;
-        let t = Instant::now();
-        for f in 0..frames {
+        let box_at = |f: usize| {
             let x = 0.2 + 0.5 * f as f64 / frames as f64;
             let planes = crate::scene::box_planes(
                 [x, 0.0, 0.35],
                 [0.12, 0.12, 0.3],
                 &nalgebra::Rotation3::identity(),
             );
-            let one = crate::batch::PackedObstacles::new([planes.as_slice()]);
-            let c = b.score(&one, &params)?;
-            let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &c);
-            std::hint::black_box(crate::sweep::best_grasp(&best, &c));
+            crate::batch::PackedObstacles::new([planes.as_slice()])
+        };
+        let rank_frame = |c: &[crate::cost::RowCost]| {
+            let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, c);
+            std::hint::black_box(crate::sweep::best_grasp(&best, c));
+        };
+        let t = Instant::now();
+        if b.max_in_flight() >= 2 {
+            b.submit(&box_at(0), &params)?;
+            for f in 0..frames {
+                if f + 1 < frames {
+                    b.submit(&box_at(f + 1), &params)?;
+                }
+                rank_frame(&b.finish()?);
+            }
+        } else {
+            for f in 0..frames {
+                rank_frame(&b.score(&box_at(f), &params)?);
+            }
         }
         let live = t.elapsed().as_secs_f64() / frames as f64;
         runs.push(BackendRun {

@@ -371,34 +371,34 @@ impl<'a> Live<'a> {
         &self.planes
     }
 
-    /// Apply a frame's updates, score every grasp, rank.
-    pub fn frame(&mut self, backend: &mut dyn CostBackend, frame: &Frame) -> Result<FrameResult> {
-        let t0 = Instant::now();
+    /// Apply a frame's updates to the session's planes; the obstacles packed.
+    fn apply(&mut self, frame: &Frame) -> PackedObstacles {
         for (i, u) in &frame.updates {
             self.planes[*i] = match u {
                 ObstacleUpdate::Pose(p) => self.scene.obstacles[*i].planes_at(p),
                 ObstacleUpdate::Planes(p) => p.clone(),
             };
         }
-        let packed = PackedObstacles::new(self.planes.iter().map(|p| p.as_slice()))
-            .with_skips(&self.scene.point_skips);
+        PackedObstacles::new(self.planes.iter().map(|p| p.as_slice()))
+            .with_skips(&self.scene.point_skips)
+    }
+
+    /// A frame's result from its scores: the narrow phase on the flagged rows (against
+    /// the frame's own `planes`), then the ranking. `t0`: when its update came.
+    fn result(
+        &self,
+        t: f64,
+        planes: &[Vec<[f64; 4]>],
+        packed: &PackedObstacles,
+        mut costs: Vec<crate::cost::RowCost>,
+        t0: Instant,
+    ) -> Result<FrameResult> {
+        crate::verdict::refine(self.scene, &self.prepared, planes, packed, &mut costs)?;
         let n = self.scene.grasps.len();
-        let mut costs = if self.prepared.batch.rows == 0 {
-            Vec::new()
-        } else {
-            self.score_on(backend, &packed, frame.t)?
-        };
-        crate::verdict::refine(
-            self.scene,
-            &self.prepared,
-            &self.planes,
-            &packed,
-            &mut costs,
-        )?;
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let best = sweep::best_grasp(&best_rows, &costs);
         Ok(FrameResult {
-            t: frame.t,
+            t,
             best,
             best_name: best.map(|b| self.scene.grasps[b].name.clone()),
             costs: best_rows.iter().map(|r| r.map(|r| costs[r].cost)).collect(),
@@ -409,5 +409,85 @@ impl<'a> Live<'a> {
             latency_s: t0.elapsed().as_secs_f64(),
             best_row: best.and_then(|b| best_rows[b]),
         })
+    }
+
+    /// Apply a frame's updates, score every grasp, rank.
+    pub fn frame(&mut self, backend: &mut dyn CostBackend, frame: &Frame) -> Result<FrameResult> {
+        let t0 = Instant::now();
+        let packed = self.apply(frame);
+        let costs = if self.prepared.batch.rows == 0 {
+            Vec::new()
+        } else {
+            self.score_on(backend, &packed, frame.t)?
+        };
+        self.result(frame.t, &self.planes, &packed, costs, t0)
+    }
+
+    /// Every frame of a known track, in order, each result handed to `each` as it is
+    /// ready. Where `backend` holds scores in flight ([`CostBackend::max_in_flight`],
+    /// the GPU's two), the next frame is submitted before the one before it is read
+    /// back, refined and ranked, so the host's part of a frame overlaps the device's
+    /// part of the next; the results are those of [`Live::frame`], frame for frame. A
+    /// device lost mid-track hands the frames in flight, and the rest, to the CPU.
+    pub fn track(
+        &mut self,
+        backend: &mut dyn CostBackend,
+        frames: &[Frame],
+        mut each: impl FnMut(&Self, FrameResult) -> Result<()>,
+    ) -> Result<()> {
+        type Pending = (f64, Vec<Vec<[f64; 4]>>, PackedObstacles, Instant);
+        let depth = backend.max_in_flight();
+        let mut pending: std::collections::VecDeque<Pending> = Default::default();
+        for (i, f) in frames.iter().enumerate() {
+            if depth < 2 || self.fallback.is_some() || self.prepared.batch.rows == 0 {
+                let r = self.frame(backend, f)?;
+                each(self, r)?;
+                continue;
+            }
+            let t0 = Instant::now();
+            let packed = self.apply(f);
+            let mut lost = match backend.submit(&packed, &self.params) {
+                Ok(()) => None,
+                Err(Error::DeviceLost { adapter, reason }) => Some((adapter, reason)),
+                Err(e) => return Err(e),
+            };
+            pending.push_back((f.t, self.planes.clone(), packed, t0));
+            let last = i + 1 == frames.len();
+            // read back what is due: all but the newest, or everything at the end
+            while lost.is_none() && (pending.len() >= depth || last && !pending.is_empty()) {
+                let costs = match backend.finish() {
+                    Ok(c) => c,
+                    Err(Error::DeviceLost { adapter, reason }) => {
+                        lost = Some((adapter, reason));
+                        break;
+                    }
+                    Err(e) => return Err(e),
+                };
+                let (t, planes, packed, t0) = pending.pop_front().expect("one is pending");
+                let r = self.result(t, &planes, &packed, costs, t0)?;
+                each(self, r)?;
+            }
+            if let Some((adapter, reason)) = lost {
+                // the frames in flight again, on the CPU, in order
+                let mut cpu = crate::cost::simd::SimdBackend::new();
+                cpu.load(self.prepared.batch.clone())?;
+                let fb = Fallback {
+                    from: adapter,
+                    to: cpu.name(),
+                    reason,
+                    at_t: pending.front().map(|p| p.0).unwrap_or(f.t),
+                };
+                self.fallback = Some((Box::new(cpu), fb));
+                for (t, planes, packed, t0) in std::mem::take(&mut pending) {
+                    let costs = match &mut self.fallback {
+                        Some((cpu, _)) => cpu.score(&packed, &self.params)?,
+                        None => return Err(Error::Backend("live: no CPU fallback".into())),
+                    };
+                    let r = self.result(t, &planes, &packed, costs, t0)?;
+                    each(self, r)?;
+                }
+            }
+        }
+        Ok(())
     }
 }

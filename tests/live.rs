@@ -332,3 +332,182 @@ fn a_lost_gpu_hands_the_live_session_to_the_cpu() {
     }
     assert!(live.take_fallback_backend().is_some());
 }
+
+/// Frames scored with two in flight on the GPU (`Live::track`: the next frame on the
+/// device while this one is refined and ranked) equal frames scored one at a time, bit
+/// for bit; a mix-up of which readback belongs to which frame would not.
+#[test]
+fn a_gpu_track_with_two_frames_in_flight_equals_frame_by_frame() {
+    let Some(mut a) = gpu() else { return };
+    let Some(mut b) = gpu() else { return };
+    assert_eq!(a.max_in_flight(), 2);
+    let scene = scene();
+    let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
+    let mut one = Live::new(&scene, &mut b, &SweepOptions::default()).unwrap();
+    let want: Vec<_> = frames
+        .iter()
+        .map(|f| one.frame(&mut b, f).unwrap())
+        .collect();
+    let mut live = Live::new(&scene, &mut a, &SweepOptions::default()).unwrap();
+    let mut got = Vec::new();
+    live.track(&mut a, &frames, |_, r| {
+        got.push(r);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(got.len(), want.len());
+    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert_eq!(g.t, w.t, "frame {k}");
+        assert_eq!(g.costs, w.costs, "frame {k}");
+        assert_eq!(g.collision_free, w.collision_free, "frame {k}");
+        assert_eq!(g.best, w.best, "frame {k}");
+    }
+    // the frames do differ (the box moves), so a shifted readback would be caught
+    assert!(want.windows(2).any(|p| p[0].costs != p[1].costs));
+    assert_ne!(want[1].costs, want[2].costs);
+}
+
+/// The GPU backend's scores in flight: at most two, in order, a profile alone, and a
+/// plain `score` refused while any is pending; clear errors, no panic.
+#[test]
+fn gpu_scores_in_flight_are_bounded_and_come_back_in_order() {
+    let Some(mut g) = gpu() else { return };
+    let scene = scene();
+    let prepared = sweep::prepare(&scene, &SweepOptions::default()).unwrap();
+    g.load(prepared.batch.clone()).unwrap();
+    let params = postgrasp::cost::CostParams {
+        delta: scene.delta,
+        profile: false,
+    };
+    let at = |x: f64| {
+        let p = postgrasp::scene::box_planes([x, 0.0, 0.3], [0.1, 0.1, 0.3], &Default::default());
+        postgrasp::batch::PackedObstacles::new([p.as_slice()])
+    };
+    let (o1, o2, o3) = (at(0.3), at(0.45), at(0.6));
+    let want1 = g.score(&o1, &params).unwrap();
+    let want2 = g.score(&o2, &params).unwrap();
+    let want3 = g.score(&o3, &params).unwrap();
+    assert_ne!(want1[0].cost, want2[0].cost);
+    assert!(
+        g.finish()
+            .unwrap_err()
+            .to_string()
+            .contains("no score is in flight")
+    );
+    g.submit(&o1, &params).unwrap();
+    g.submit(&o2, &params).unwrap();
+    let e = g.submit(&o3, &params).unwrap_err().to_string();
+    assert!(e.contains("already in flight"), "{e}");
+    let e = g.score(&o3, &params).unwrap_err().to_string();
+    assert!(e.contains("in flight"), "{e}");
+    let got1 = g.finish().unwrap();
+    g.submit(&o3, &params).unwrap();
+    let got2 = g.finish().unwrap();
+    let got3 = g.finish().unwrap();
+    let costs = |v: &[postgrasp::cost::RowCost]| v.iter().map(|r| r.cost).collect::<Vec<_>>();
+    assert_eq!(costs(&got1), costs(&want1));
+    assert_eq!(costs(&got2), costs(&want2));
+    assert_eq!(costs(&got3), costs(&want3));
+    // a profile is scored alone
+    let profiled = postgrasp::cost::CostParams {
+        profile: true,
+        ..params
+    };
+    g.submit(&o1, &params).unwrap();
+    let e = g.submit(&o2, &profiled).unwrap_err().to_string();
+    assert!(e.contains("profile"), "{e}");
+    g.finish().unwrap();
+    g.submit(&o2, &profiled).unwrap();
+    assert!(g.submit(&o3, &params).is_err());
+    let p = g.finish().unwrap();
+    assert!(p[0].profile.is_some());
+    // loading again drops whatever is in flight
+    g.submit(&o1, &params).unwrap();
+    g.load(prepared.batch.clone()).unwrap();
+    assert!(g.finish().is_err());
+    assert_eq!(costs(&g.score(&o1, &params).unwrap()), costs(&want1));
+}
+
+/// A backend that loses its GPU at its `at`-th submit, for the pipelined drill.
+struct LoseAt {
+    inner: GpuBackend,
+    at: usize,
+    submits: usize,
+}
+
+impl CostBackend for LoseAt {
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+    fn load(&mut self, batch: std::sync::Arc<postgrasp::batch::Batch>) -> postgrasp::Result<()> {
+        self.inner.load(batch)
+    }
+    fn score(
+        &mut self,
+        o: &postgrasp::batch::PackedObstacles,
+        p: &postgrasp::cost::CostParams,
+    ) -> postgrasp::Result<Vec<postgrasp::cost::RowCost>> {
+        self.inner.score(o, p)
+    }
+    fn max_in_flight(&self) -> usize {
+        self.inner.max_in_flight()
+    }
+    fn submit(
+        &mut self,
+        o: &postgrasp::batch::PackedObstacles,
+        p: &postgrasp::cost::CostParams,
+    ) -> postgrasp::Result<()> {
+        self.submits += 1;
+        if self.submits == self.at {
+            self.inner.destroy_device();
+        }
+        self.inner.submit(o, p)
+    }
+    fn finish(&mut self) -> postgrasp::Result<Vec<postgrasp::cost::RowCost>> {
+        self.inner.finish()
+    }
+}
+
+/// The device lost with frames in flight: those frames and the rest are scored on the
+/// CPU, in order, each equal to a CPU-only session's, and the fallback says so.
+#[test]
+fn a_gpu_lost_with_frames_in_flight_hands_them_to_the_cpu() {
+    let Some(inner) = gpu() else { return };
+    let adapter = inner.adapter().name.clone();
+    let mut g = LoseAt {
+        inner,
+        at: 12,
+        submits: 0,
+    };
+    let scene = scene();
+    let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
+    let frames = &frames[..30];
+    let mut cpu = postgrasp::cost::simd::SimdBackend::new();
+    let mut on_cpu = Live::new(&scene, &mut cpu, &SweepOptions::default()).unwrap();
+    let want: Vec<_> = frames
+        .iter()
+        .map(|f| on_cpu.frame(&mut cpu, f).unwrap())
+        .collect();
+    let mut live = Live::new(&scene, &mut g, &SweepOptions::default()).unwrap();
+    let mut got = Vec::new();
+    live.track(&mut g, frames, |l, r| {
+        got.push((r, l.fallback().is_some()));
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(got.len(), frames.len());
+    let fb = live.fallback().expect("the loss was noticed");
+    assert_eq!(fb.from, adapter);
+    assert!(fb.to.starts_with("cpu"), "{}", fb.to);
+    // the frame that was on the device when it was lost is the first one redone
+    let first = got.iter().position(|(_, f)| *f).unwrap();
+    assert!((9..=11).contains(&first), "fallback from frame {first}");
+    assert_eq!(fb.at_t, frames[first].t);
+    for (k, ((r, _), w)) in got.iter().zip(&want).enumerate() {
+        assert_eq!(r.t, w.t, "frame {k}");
+        if k >= first {
+            assert_eq!(r.costs, w.costs, "frame {k}");
+            assert_eq!(r.best, w.best, "frame {k}");
+        }
+    }
+}

@@ -150,10 +150,13 @@ pub fn run(a: LiveArgs) -> Result<()> {
     let mut results = Vec::with_capacity(frames.len());
     let t_all = std::time::Instant::now();
     let mut warned = false;
-    for f in &frames {
-        results.push(live.frame(backend.as_mut(), f)?);
-        warn_fallback(&live, &mut warned);
-    }
+    // a GPU holds two frames in flight: the next is on the device while this one is
+    // refined and ranked
+    live.track(backend.as_mut(), &frames, |live, r| {
+        results.push(r);
+        warn_fallback(live, &mut warned);
+        Ok(())
+    })?;
     let total = t_all.elapsed().as_secs_f64();
     // after a device loss the CPU backend holds the batch: it scores what follows
     let fallback = live.fallback().cloned();

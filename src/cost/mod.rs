@@ -83,6 +83,27 @@ pub trait CostBackend {
     fn timing(&self) -> StageTiming {
         StageTiming::default()
     }
+    /// Scores this backend can hold in flight at once ([`CostBackend::submit`]); 1: it
+    /// scores synchronously, and `submit` / `finish` are not offered.
+    fn max_in_flight(&self) -> usize {
+        1
+    }
+    /// Start scoring the resident batch against `obstacles` without waiting for it
+    /// (at most [`CostBackend::max_in_flight`] at once); [`CostBackend::finish`] gives
+    /// the results, oldest first. What is computed is what `score` computes.
+    fn submit(&mut self, _obstacles: &PackedObstacles, _params: &CostParams) -> Result<()> {
+        Err(crate::Error::Backend(format!(
+            "{} scores synchronously: use score",
+            self.name()
+        )))
+    }
+    /// The results of the oldest score [`CostBackend::submit`] started.
+    fn finish(&mut self) -> Result<Vec<RowCost>> {
+        Err(crate::Error::Backend(format!(
+            "{} scores synchronously: nothing is in flight",
+            self.name()
+        )))
+    }
     /// Bytes of resident data one score reads, where the backend keeps something else
     /// than the batch's frame poses (`None`: those poses, all of them).
     fn read_bytes(&self) -> Option<u64> {

@@ -297,7 +297,14 @@ pub struct GpuBackend {
     ranges: Grow,
     masks: Grow,
     results: Grow,
-    staging: Grow,
+    /// One readback buffer per score that may be in flight.
+    staging: [Grow; MAX_IN_FLIGHT],
+    /// The staging buffer the next score reads back into.
+    next_slot: usize,
+    /// Scores submitted and not yet read back, oldest first.
+    in_flight: std::collections::VecDeque<InFlight>,
+    /// Results of scores submitted on a batch with nothing for the device to do.
+    in_flight_empty: std::collections::VecDeque<Vec<RowCost>>,
     profile_staging: Grow,
     /// The adapter's largest buffer (bytes).
     max_buffer: u64,
@@ -314,12 +321,32 @@ pub struct GpuBackend {
     stamps: Option<Stamps>,
 }
 
+/// Scores the GPU backend holds in flight at most ([`GpuBackend::submit`]): while the
+/// device runs one, the host reads back, refines and ranks the one before.
+pub const MAX_IN_FLIGHT: usize = 2;
+
+/// A score on the device, not yet read back.
+struct InFlight {
+    submission: wgpu::SubmissionIndex,
+    slot: usize,
+    staging: wgpu::Buffer,
+    res_bytes: u64,
+    n_obs: u32,
+    /// The step costs' staging buffer and its bytes, when a profile was asked for.
+    profile: Option<(wgpu::Buffer, u64)>,
+    seg_map: MapDone,
+    step_map: Option<MapDone>,
+    stamp_map: Option<MapDone>,
+    started: Instant,
+}
+
 /// Two GPU timestamps per score (the first kernel's start, the last one's end), made
-/// once: the query set, the buffer it resolves into and the one it is read from.
+/// once: the query set, the buffer it resolves into and one per score in flight to
+/// read it from.
 struct Stamps {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
-    read: wgpu::Buffer,
+    read: [wgpu::Buffer; MAX_IN_FLIGHT],
     /// Nanoseconds per timestamp tick.
     period_ns: f64,
 }
@@ -341,11 +368,13 @@ impl Stamps {
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
-            read: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("kernel timestamps staging"),
-                size: Self::BYTES,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
+            read: ["kernel timestamps staging A", "kernel timestamps staging B"].map(|label| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: Self::BYTES,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
             }),
             period_ns: queue.get_timestamp_period() as f64,
         }
@@ -511,7 +540,13 @@ impl GpuBackend {
             ranges: Grow::new("obstacle ranges", ro_dst),
             masks: Grow::new("allowed-contact masks", ro_dst),
             results: Grow::new("row results", rw_src),
-            staging: Grow::new("row results staging", map),
+            staging: [
+                Grow::new("row results staging A", map),
+                Grow::new("row results staging B", map),
+            ],
+            next_slot: 0,
+            in_flight: std::collections::VecDeque::new(),
+            in_flight_empty: std::collections::VecDeque::new(),
             profile_staging: Grow::new("step costs staging", map),
             max_buffer: limits.max_buffer_size,
             generation: 0,
@@ -610,6 +645,37 @@ impl GpuBackend {
         Err(Error::Backend(format!("{}: {msg}", self.summary.name)))
     }
 
+    /// Wait for the device to finish `submission` (and run the map callbacks).
+    fn wait_for(&self, submission: wgpu::SubmissionIndex) -> Result<()> {
+        let polled = self.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: None,
+        });
+        // a loss explains any poll error
+        self.check_lost()?;
+        polled.map_err(|e| Error::Backend(format!("{}: {e}", self.summary.name)))?;
+        self.take_errors()
+    }
+
+    /// Forget every score in flight: wait for the device, unmap their buffers.
+    fn drop_in_flight(&mut self) {
+        self.in_flight_empty.clear();
+        if self.in_flight.is_empty() {
+            return;
+        }
+        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+        for f in self.in_flight.drain(..) {
+            let _ = f.seg_map.try_recv();
+            f.staging.unmap();
+            if let Some((b, _)) = &f.profile {
+                b.unmap();
+            }
+            if let (Some(s), Some(_)) = (&self.stamps, &f.stamp_map) {
+                s.read[f.slot].unmap();
+            }
+        }
+    }
+
     fn wait(&self) -> Result<()> {
         let polled = self.device.poll(wgpu::PollType::wait_indefinitely());
         // a loss explains any poll error
@@ -641,6 +707,7 @@ impl CostBackend for GpuBackend {
 
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
         let t = Instant::now();
+        self.drop_in_flight();
         self.resident = None;
         self.binds.clear();
         self.check_lost()?;
@@ -827,6 +894,62 @@ impl CostBackend for GpuBackend {
     }
 
     fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>> {
+        if !self.in_flight.is_empty() {
+            return Err(Error::Backend(format!(
+                "score: {} scores are in flight; finish them first",
+                self.in_flight.len()
+            )));
+        }
+        if let Some(empty) = self.submit_or_empty(obstacles, params)? {
+            return Ok(empty);
+        }
+        self.finish()
+    }
+
+    fn max_in_flight(&self) -> usize {
+        MAX_IN_FLIGHT
+    }
+
+    fn submit(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<()> {
+        if let Some(empty) = self.submit_or_empty(obstacles, params)? {
+            self.in_flight_empty.push_back(empty);
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<Vec<RowCost>> {
+        if let Some(empty) = self.in_flight_empty.pop_front() {
+            return Ok(empty);
+        }
+        let f = self
+            .in_flight
+            .pop_front()
+            .ok_or_else(|| Error::Backend("finish: no score is in flight".into()))?;
+        self.read_back(f)
+    }
+}
+
+impl GpuBackend {
+    /// Encode and submit one score (its readback mapped, not waited for) and queue it
+    /// in flight; `Some` instead, with the results at once, when the batch has no
+    /// chunks (nothing for the device to do).
+    fn submit_or_empty(
+        &mut self,
+        obstacles: &PackedObstacles,
+        params: &CostParams,
+    ) -> Result<Option<Vec<RowCost>>> {
+        if self.in_flight.len() >= MAX_IN_FLIGHT {
+            return Err(Error::Backend(format!(
+                "submit: {MAX_IN_FLIGHT} scores are already in flight; finish one first"
+            )));
+        }
+        if params.profile && !self.in_flight.is_empty()
+            || self.in_flight.iter().any(|f| f.profile.is_some())
+        {
+            return Err(Error::Backend(
+                "submit: a score with a profile is scored alone (finish the others first)".into(),
+            ));
+        }
         let res = self
             .resident
             .as_ref()
@@ -842,9 +965,10 @@ impl CostBackend for GpuBackend {
                 first_collision: None,
                 profile: params.profile.then(|| vec![0.0; res.steps]),
             };
-            return Ok(vec![empty; res.rows]);
+            return Ok(Some(vec![empty; res.rows]));
         }
         let t = Instant::now();
+        let slot = self.next_slot;
         let max = self.max_buffer;
         let n_seg = res.segments.len() as u64;
         let res_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
@@ -862,7 +986,7 @@ impl CostBackend for GpuBackend {
         let (ranges, new_ranges) = self.ranges.get(&self.device, range_bytes, max)?;
         let (masks, new_masks) = self.masks.get(&self.device, mask_bytes, max)?;
         let (results, new_results) = self.results.get(&self.device, res_bytes, max)?;
-        let (staging, _) = self.staging.get(&self.device, res_bytes, max)?;
+        let (staging, _) = self.staging[slot].get(&self.device, res_bytes, max)?;
         if new_planes || new_ranges || new_masks || new_results {
             self.generation += 1;
         }
@@ -959,29 +1083,69 @@ impl CostBackend for GpuBackend {
         enc.copy_buffer_to_buffer(&results, 0, &staging, 0, res_bytes);
         if let Some(s) = &self.stamps {
             enc.resolve_query_set(&s.set, 0..2, &s.resolve, 0);
-            enc.copy_buffer_to_buffer(&s.resolve, 0, &s.read, 0, Stamps::BYTES);
+            enc.copy_buffer_to_buffer(&s.resolve, 0, &s.read[slot], 0, Stamps::BYTES);
         }
-        self.queue.submit([enc.finish()]);
+        let submission = self.queue.submit([enc.finish()]);
         // every readback is mapped before the one wait
         let stamp_map = self
             .stamps
             .as_ref()
-            .map(|s| map_for_read(&s.read, Stamps::BYTES));
+            .map(|s| map_for_read(&s.read[slot], Stamps::BYTES));
         let seg_map = map_for_read(&staging, res_bytes);
         let step_map = profile_staging
             .as_ref()
             .map(|ps| map_for_read(ps, profile_bytes));
+        self.next_slot = (slot + 1) % MAX_IN_FLIGHT;
+        self.in_flight.push_back(InFlight {
+            submission,
+            slot,
+            staging,
+            res_bytes,
+            n_obs,
+            profile: profile_staging.map(|ps| (ps, profile_bytes)),
+            seg_map,
+            step_map,
+            stamp_map,
+            started: t,
+        });
+        Ok(None)
+    }
+
+    /// Wait for the score `f` and read its results back (its staging buffers are
+    /// unmapped on every path, errors included, so they can be mapped again).
+    fn read_back(&mut self, f: InFlight) -> Result<Vec<RowCost>> {
+        let res = self
+            .resident
+            .as_ref()
+            .ok_or_else(|| Error::Backend("finish: no batch is loaded".into()))?;
+        let InFlight {
+            submission,
+            slot,
+            staging,
+            res_bytes,
+            n_obs,
+            profile,
+            seg_map,
+            step_map,
+            stamp_map,
+            started,
+        } = f;
+        let (profile_staging, profile_bytes) = match profile {
+            Some((b, n)) => (Some(b), n),
+            None => (None, 0),
+        };
+        let params_profile = profile_staging.is_some();
         // on any error the maps are dropped too, so the next score can map again
-        let waited = self.wait();
-        self.timing.kernel_s = t.elapsed().as_secs_f64();
+        let waited = self.wait_for(submission);
+        self.timing.kernel_s = started.elapsed().as_secs_f64();
         self.timing.device_kernel_s = None;
         if let (Some(s), Some(m)) = (&self.stamps, stamp_map) {
             if waited.is_ok() {
-                self.timing.device_kernel_s = mapped(&s.read, Stamps::BYTES, m)
+                self.timing.device_kernel_s = mapped(&s.read[slot], Stamps::BYTES, m)
                     .ok()
                     .and_then(|v| s.seconds(&v));
             }
-            s.read.unmap();
+            s.read[slot].unmap();
         }
         let t = Instant::now();
         let out = waited.and_then(|()| -> Result<Vec<RowCost>> {
@@ -1001,7 +1165,7 @@ impl CostBackend for GpuBackend {
                     colliding_samples: 0,
                     min_clearance: f64::INFINITY,
                     first_collision: None,
-                    profile: params.profile.then(|| Vec::with_capacity(res.steps)),
+                    profile: params_profile.then(|| Vec::with_capacity(res.steps)),
                 })
                 .collect();
             let mut step_done = vec![0usize; res.rows];
