@@ -540,6 +540,8 @@ pub fn pipeline_bench(
             let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, c);
             std::hint::black_box(crate::sweep::best_grasp(&best, c));
         };
+        // a live session builds what re-scoring keeps once, before its first frame
+        b.prepare_rescoring()?;
         let t = Instant::now();
         if b.max_in_flight() >= 2 {
             b.submit(&box_at(0), &params)?;
@@ -705,6 +707,8 @@ pub fn time_backend(
 ) -> crate::Result<CostBenchRow> {
     let params = crate::cost::CostParams::default();
     backend.load(batch.clone())?;
+    // scored again and again: what a live session keeps is built (and timed) here
+    backend.prepare_rescoring()?;
     let upload = backend.timing().upload_s;
     backend.score(obstacles, &params)?;
     let mut best = (f64::INFINITY, 0.0, None);

@@ -307,6 +307,7 @@ impl<'a> Live<'a> {
     ) -> Result<Self> {
         let prepared = sweep::prepare(scene, opts)?;
         backend.load(prepared.batch.clone())?;
+        backend.prepare_rescoring()?;
         Ok(Self {
             scene,
             planes: scene.obstacles.iter().map(|o| o.planes.clone()).collect(),
@@ -344,6 +345,7 @@ impl<'a> Live<'a> {
             Err(Error::DeviceLost { adapter, reason }) => {
                 let mut cpu = crate::cost::simd::SimdBackend::new();
                 cpu.load(self.prepared.batch.clone())?;
+                cpu.prepare_rescoring()?;
                 let costs = cpu.score(packed, &self.params)?;
                 let to = cpu.name();
                 self.fallback = Some((
@@ -471,6 +473,7 @@ impl<'a> Live<'a> {
                 // the frames in flight again, on the CPU, in order
                 let mut cpu = crate::cost::simd::SimdBackend::new();
                 cpu.load(self.prepared.batch.clone())?;
+                cpu.prepare_rescoring()?;
                 let fb = Fallback {
                     from: adapter,
                     to: cpu.name(),

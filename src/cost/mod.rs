@@ -83,6 +83,13 @@ pub trait CostBackend {
     fn timing(&self) -> StageTiming {
         StageTiming::default()
     }
+    /// The resident batch will be scored many times (a live session): build now what
+    /// makes each later score faster, if anything (the CPU backend: the world centres of
+    /// its small frames' spheres); its seconds are added to `timing().upload_s`. What is
+    /// computed does not change.
+    fn prepare_rescoring(&mut self) -> Result<()> {
+        Ok(())
+    }
     /// Scores this backend can hold in flight at once ([`CostBackend::submit`]); 1: it
     /// scores synchronously, and `submit` / `finish` are not offered.
     fn max_in_flight(&self) -> usize {

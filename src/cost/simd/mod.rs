@@ -544,7 +544,8 @@ pub struct SimdBackend {
     batch: Option<Arc<Batch>>,
     frames: Vec<LaneFrame>,
     /// The loaded batch's direct sphere centres (see `sample_cost::direct_centres`),
-    /// task after task; empty where no frame is direct.
+    /// task after task, once [`CostBackend::prepare_rescoring`] asked for them; empty
+    /// before, or where no frame is direct (scores then take them from the poses).
     centres: crate::memory::LineBuffer,
     timing: StageTiming,
 }
@@ -590,13 +591,6 @@ impl SimdBackend {
     /// task, each task's first touched by the thread that writes it.
     fn direct_centres(&self, batch: &Batch) -> Result<crate::memory::LineBuffer> {
         let row_len = batch.row_len();
-        // lane indices are i32: a task's poses must stay below i32::MAX floats
-        if row_len * 12 >= i32::MAX as usize {
-            return Err(Error::Backend(format!(
-                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
-                row_len
-            )));
-        }
         let task_floats = self.task_floats(batch);
         if task_floats == 0 || batch.rows == 0 {
             return Ok(Default::default());
@@ -633,17 +627,29 @@ impl CostBackend for SimdBackend {
         self.timing
     }
 
-    /// The poses of the frames the kernel gathers (those with spheres, not direct) and
-    /// the direct centres.
+    /// The poses of the frames the kernel gathers (those with spheres, but not the
+    /// direct ones once their centres are kept) and the kept centres.
     fn read_bytes(&self) -> Option<u64> {
         let batch = self.batch.as_ref()?;
+        let kept = !self.centres.as_slice().is_empty();
         let gathered = self
             .frames
             .iter()
-            .filter(|f| !f.clusters.is_empty() && f.direct.is_empty())
+            .filter(|f| !f.clusters.is_empty() && (!kept || f.direct.is_empty()))
             .count();
         let poses = batch.rows * batch.steps * gathered * std::mem::size_of::<PackedPose>();
         Some((poses + self.centres.as_slice().len() * 4) as u64)
+    }
+
+    fn prepare_rescoring(&mut self) -> Result<()> {
+        let t = std::time::Instant::now();
+        if let Some(batch) = &self.batch
+            && self.centres.as_slice().is_empty()
+        {
+            self.centres = self.direct_centres(batch)?;
+        }
+        self.timing.upload_s += t.elapsed().as_secs_f64();
+        Ok(())
     }
 
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
@@ -652,7 +658,12 @@ impl CostBackend for SimdBackend {
         self.batch = None;
         self.centres = Default::default();
         self.frames = lane_frames(&batch.table);
-        self.centres = self.direct_centres(&batch)?;
+        if batch.row_len() * 12 >= i32::MAX as usize {
+            return Err(Error::Backend(format!(
+                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
+                batch.row_len()
+            )));
+        }
         self.batch = Some(batch);
         self.timing.upload_s = t.elapsed().as_secs_f64();
         Ok(())
@@ -671,6 +682,8 @@ impl CostBackend for SimdBackend {
         let per_task = rows_per_task(row_len);
         let task_floats = self.task_floats(batch);
         let centres = self.centres.as_slice();
+        // per task: its part of the kept centres, or none (from the poses)
+        let task_floats = if centres.is_empty() { 0 } else { task_floats };
         let tasks = batch.rows.div_ceil(per_task);
         let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()

@@ -136,6 +136,28 @@ pub fn lane_group_count(rows: usize, steps: usize, w: usize) -> usize {
     rows * (steps / w) + (rows * (steps % w)).div_ceil(w)
 }
 
+/// Most spheres of a direct frame.
+const DIRECT_MAX: usize = crate::batch::DIRECT_SPHERES as usize;
+
+/// A direct frame's sphere centres in the world, `c = R p + t` per lane (f32 with
+/// FMA), from the frame's pose rows `r`: the first `direct.len()` entries. The one
+/// formula of [`direct_centres`] and of a score without them, so both give the same
+/// bits.
+#[inline(always)]
+fn frame_centres<V: Lanes>(r: &[V; 12], direct: &[([f32; 4], u32)]) -> [[V; 3]; DIRECT_MAX] {
+    let mut c = [[V::splat(0.0); 3]; DIRECT_MAX];
+    for (ck, (p, _)) in c.iter_mut().zip(direct) {
+        let (px, py, pz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
+        for (a, v) in ck.iter_mut().enumerate() {
+            *v = r[a * 4].mul_add(
+                px,
+                r[a * 4 + 1].mul_add(py, r[a * 4 + 2].mul_add(pz, r[a * 4 + 3])),
+            );
+        }
+    }
+    c
+}
+
 /// The world centres of the direct frames' spheres ([`LaneFrame::direct`]) for the
 /// lane groups of `n_rows` consecutive rows (`rows`: their poses, each `steps x
 /// frames`), in `out`: per lane group, per direct sphere (all frames' in order), its
@@ -175,15 +197,11 @@ pub(super) fn direct_centres<V: Lanes>(
                 // SAFETY: as in `kernel`: every lane's pose lies inside the rows
                 *ri = unsafe { V::gather(&base[i..], &idx) };
             }
-            for (k, (p, _)) in fr.direct.iter().enumerate() {
-                let (px, py, pz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
+            let c = frame_centres(&r, &fr.direct);
+            for (k, ck) in c[..fr.direct.len()].iter().enumerate() {
                 let at = (fr.direct_first + k) * 3 * w;
-                for a in 0..3 {
-                    let c = r[a * 4].mul_add(
-                        px,
-                        r[a * 4 + 1].mul_add(py, r[a * 4 + 2].mul_add(pz, r[a * 4 + 3])),
-                    );
-                    c.store(&mut group[at + a * w..]);
+                for (a, v) in ck.iter().enumerate() {
+                    v.store(&mut group[at + a * w..]);
                 }
             }
         }
@@ -191,10 +209,30 @@ pub(super) fn direct_centres<V: Lanes>(
 }
 
 /// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
-/// `steps x frames`; `centres`: their [`direct_centres`]), one [`StepCost`] per step
-/// into each row's `out`.
+/// `steps x frames`; `centres`: their [`direct_centres`], or empty: then the direct
+/// frames' centres are computed from their poses, by the same formula), one
+/// [`StepCost`] per step into each row's `out`.
 #[inline(always)]
 pub(super) fn kernel<V: Lanes>(
+    rows: &[PackedPose],
+    centres: &[f32],
+    steps: usize,
+    frames: &[LaneFrame],
+    obstacles: &LaneObstacles,
+    delta: f32,
+    outs: &mut [Vec<StepCost>],
+) {
+    // one instance each, so the kept path carries nothing of the other
+    if centres.is_empty() {
+        kernel_with::<V, false>(rows, centres, steps, frames, obstacles, delta, outs)
+    } else {
+        kernel_with::<V, true>(rows, centres, steps, frames, obstacles, delta, outs)
+    }
+}
+
+/// [`kernel`] with the direct centres kept (`KEPT`) or computed from the poses.
+#[inline(always)]
+fn kernel_with<V: Lanes, const KEPT: bool>(
     rows: &[PackedPose],
     centres: &[f32],
     steps: usize,
@@ -231,22 +269,43 @@ pub(super) fn kernel<V: Lanes>(
     let mut tmp = [0.0f32; 16];
     let floats: &[f32] = bytemuck::cast_slice(rows);
     let stride = direct_spheres(frames) * 3 * w;
+    // one direct frame's centres, computed from its pose (when none are kept)
+    let mut here = [0.0f32; DIRECT_MAX * 3 * 16];
     for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
         let idx: [i32; 16] = std::array::from_fn(|l| {
             let (r, k) = lanes[l.min(valid - 1)];
             ((r as usize * steps + k as usize) * n_frames * 12) as i32
         });
-        let mut cost = [0.0f64; 16];
-        let mut colliding = [0u32; 16];
-        let mut first = [u32::MAX; 16];
+        let mut totals = LaneTotals {
+            cost: [0.0; 16],
+            colliding: [0; 16],
+            first: [u32::MAX; 16],
+        };
         let mut clear = inf;
         for (f, fr) in frames.iter().enumerate() {
             if fr.clusters.is_empty() {
                 continue;
             }
             if !fr.direct.is_empty() {
-                // each sphere's world centre against every plane
-                let cen = &centres[g * stride + fr.direct_first * 3 * w..];
+                // each sphere's world centre (kept, or from the pose into `here`, laid out
+                // alike) against every plane
+                let cen: &[f32] = if !KEPT {
+                    let base = &floats[f * 12..];
+                    let mut r = [zero; 12];
+                    for (i, ri) in r.iter_mut().enumerate() {
+                        // SAFETY: as for the frames below
+                        *ri = unsafe { V::gather(&base[i..], &idx) };
+                    }
+                    let c = frame_centres(&r, &fr.direct);
+                    for (k, ck) in c[..fr.direct.len()].iter().enumerate() {
+                        for (a, v) in ck.iter().enumerate() {
+                            v.store(&mut here[(k * 3 + a) * w..]);
+                        }
+                    }
+                    &here
+                } else {
+                    &centres[g * stride + fr.direct_first * 3 * w..]
+                };
                 for (i, planes) in obstacles.planes.iter().enumerate() {
                     if obstacles.frame_live[i][f] == 0 {
                         continue;
@@ -255,13 +314,7 @@ pub(super) fn kernel<V: Lanes>(
                     let skip = obstacles.skip[i].as_deref();
                     let (sum, hits, first_j) =
                         direct(cen, planes, off, &fr.direct, skip, dv, &mut clear);
-                    record(
-                        (sum, hits, first_j, i as u32),
-                        n_obs,
-                        &mut cost,
-                        &mut colliding,
-                        &mut first,
-                    );
+                    totals.record((sum, hits, first_j, i as u32), n_obs);
                 }
                 continue;
             }
@@ -532,56 +585,54 @@ pub(super) fn kernel<V: Lanes>(
                     }
                     (sum, hits, first_j)
                 };
-                record(
-                    (sum, hits, first_j, i as u32),
-                    n_obs,
-                    &mut cost,
-                    &mut colliding,
-                    &mut first,
-                );
+                totals.record((sum, hits, first_j, i as u32), n_obs);
             }
         }
         clear.store(&mut tmp);
         for l in 0..valid {
             let (r, k) = lanes[l];
             outs[r as usize][k as usize] = StepCost {
-                cost: cost[l],
-                colliding: colliding[l],
+                cost: totals.cost[l],
+                colliding: totals.colliding[l],
                 min_clearance: tmp[l] as f64,
-                first: first[l],
+                first: totals.first[l],
             };
         }
     }
 }
 
-/// One (frame, obstacle) block's results into its lanes' totals: `sum` its terms,
-/// `hits` its colliding spheres and `first_j` the smallest colliding body index per
-/// lane, `i` the obstacle (of `n_obs`).
-#[inline(always)]
-fn record<V: Lanes>(
-    (sum, hits, first_j, i): (V, V, V, u32),
-    n_obs: u32,
-    cost: &mut [f64; 16],
-    colliding: &mut [u32; 16],
-    first: &mut [u32; 16],
-) {
-    sum.accumulate(cost);
-    if V::any(hits.ge(V::splat(1.0))) {
-        let (mut fj, mut n) = ([0.0f32; 16], [0.0f32; 16]);
-        first_j.store(&mut fj);
-        hits.store(&mut n);
-        for l in 0..V::W {
-            if n[l] >= 1.0 {
-                colliding[l] += n[l] as u32;
-                first[l] = first[l].min(fj[l] as u32 * n_obs + i);
+/// A lane group's totals per lane: cost (f64), colliding spheres, first collision
+/// (`body index * obstacles + obstacle`).
+struct LaneTotals {
+    cost: [f64; 16],
+    colliding: [u32; 16],
+    first: [u32; 16],
+}
+
+impl LaneTotals {
+    /// One (frame, obstacle) block's results: `sum` its terms, `hits` its colliding
+    /// spheres and `first_j` the smallest colliding body index per lane, `i` the
+    /// obstacle (of `n_obs`).
+    #[inline(always)]
+    fn record<V: Lanes>(&mut self, (sum, hits, first_j, i): (V, V, V, u32), n_obs: u32) {
+        sum.accumulate(&mut self.cost);
+        if V::any(hits.ge(V::splat(1.0))) {
+            let (mut fj, mut n) = ([0.0f32; 16], [0.0f32; 16]);
+            first_j.store(&mut fj);
+            hits.store(&mut n);
+            for l in 0..V::W {
+                if n[l] >= 1.0 {
+                    self.colliding[l] += n[l] as u32;
+                    self.first[l] = self.first[l].min(fj[l] as u32 * n_obs + i);
+                }
             }
         }
     }
 }
 
 /// One direct frame's terms against one obstacle (see [`LaneFrame::direct`]): `cen` the
-/// frame's sphere centres in this lane group (from [`direct_centres`]: `x`, `y`, `z`,
-/// `W` lanes each, per sphere), `planes` the obstacle's planes `[nx, ny, nz, o]` and
+/// frame's sphere centres in this lane group (as [`direct_centres`] lays them out:
+/// `x`, `y`, `z`, `W` lanes each, per sphere), `planes` the obstacle's planes `[nx, ny, nz, o]` and
 /// `off` per sphere, per plane `-(o + r)`. Each sphere's `h` sums its excess over
 /// every plane (plane by plane, as the reference does), its clearance is its largest
 /// excess; live spheres' terms are summed in pairs ([`add_pair`]). Returns the summed
@@ -603,7 +654,6 @@ fn direct<V: Lanes>(
         V::splat(2.0),
         V::splat(f32::INFINITY),
     );
-    let w = V::W;
     let np = planes.len();
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
     let mut pending: Option<V> = None;
@@ -611,6 +661,7 @@ fn direct<V: Lanes>(
         if skip.is_some_and(|sk| sk[*j as usize]) {
             continue;
         }
+        let w = V::W;
         let c = &cen[k * 3 * w..];
         let (cx, cy, cz) = (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]));
         let mut h = zero;
