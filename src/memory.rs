@@ -104,7 +104,8 @@ impl MemoryEstimate {
 /// The memory of a sweep of `grasps x branches` rows of `samples` samples: the packed
 /// frame poses (48 B per frame per sample), the CPU kernel's world centres of the
 /// `direct` spheres (those in frames of at most [`crate::batch::DIRECT_SPHERES`]; 12 B
-/// per sphere per sample), the joint trajectories, the per-row results, and the
+/// per sphere per sample, kept when the batch is re-scored, counted always), the joint
+/// trajectories, the per-row results, and the
 /// optional profiles and joints in the report.
 #[allow(clippy::too_many_arguments)]
 pub fn sweep_estimate(
