@@ -617,7 +617,8 @@ pub struct CostBenchRow {
     pub samples: usize,
     pub points: usize,
     pub planes: usize,
-    /// Seconds to make the batch resident (the GPU's upload; the CPU keeps a pointer).
+    /// Seconds to make the batch resident for re-scoring (the GPU's upload; the CPU keeps
+    /// a pointer and the centres of its small frames' spheres).
     pub upload_s: f64,
     /// Seconds of the scoring itself (for the GPU: submit to finish, on the host).
     pub kernel_s: f64,
