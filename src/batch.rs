@@ -147,16 +147,19 @@ pub fn sphere_bound(s: &[PackedPoint]) -> [f32; 4] {
     let c = [0, 1, 2].map(|a| (0.5 * (lo[a] + hi[a])) as f32);
     let r = s
         .iter()
-        .map(|p| {
-            let d = [
-                p.x as f64 - c[0] as f64,
-                p.y as f64 - c[1] as f64,
-                p.z as f64 - c[2] as f64,
-            ];
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + p.r as f64
-        })
+        .map(|p| centre_distance(p, c) + p.r as f64)
         .fold(0.0f64, f64::max);
     [c[0], c[1], c[2], round_up_radius(r)]
+}
+
+/// The distance (m, in f64) from a sphere's centre to the point `c` of its frame.
+pub fn centre_distance(p: &PackedPoint, c: [f32; 3]) -> f64 {
+    let d = [
+        p.x as f64 - c[0] as f64,
+        p.y as f64 - c[1] as f64,
+        p.z as f64 - c[2] as f64,
+    ];
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
 impl SphereTable {

@@ -338,28 +338,39 @@ impl<'a> Live<'a> {
         packed: &PackedObstacles,
         t: f64,
     ) -> Result<Vec<crate::cost::RowCost>> {
-        if let Some((cpu, _)) = &mut self.fallback {
-            return cpu.score(packed, &self.params);
+        if self.fallback.is_some() {
+            return self.fallback_score(packed);
         }
         match backend.score(packed, &self.params) {
             Err(Error::DeviceLost { adapter, reason }) => {
-                let mut cpu = crate::cost::simd::SimdBackend::new();
-                cpu.load(self.prepared.batch.clone())?;
-                cpu.prepare_rescoring()?;
-                let costs = cpu.score(packed, &self.params)?;
-                let to = cpu.name();
-                self.fallback = Some((
-                    Box::new(cpu),
-                    Fallback {
-                        from: adapter,
-                        to,
-                        reason,
-                        at_t: t,
-                    },
-                ));
-                Ok(costs)
+                self.fall_back(adapter, reason, t)?;
+                self.fallback_score(packed)
             }
             other => other,
+        }
+    }
+
+    /// Hand the session to the CPU backend after `adapter` was lost (`reason`), from
+    /// the frame at `at_t` on: the batch loaded from the IK already done.
+    fn fall_back(&mut self, adapter: String, reason: String, at_t: f64) -> Result<()> {
+        let mut cpu = crate::cost::simd::SimdBackend::new();
+        cpu.load(self.prepared.batch.clone())?;
+        cpu.prepare_rescoring()?;
+        let fb = Fallback {
+            from: adapter,
+            to: cpu.name(),
+            reason,
+            at_t,
+        };
+        self.fallback = Some((Box::new(cpu), fb));
+        Ok(())
+    }
+
+    /// Score on the CPU backend that took over ([`Live::fall_back`]).
+    fn fallback_score(&mut self, packed: &PackedObstacles) -> Result<Vec<crate::cost::RowCost>> {
+        match &mut self.fallback {
+            Some((cpu, _)) => cpu.score(packed, &self.params),
+            None => Err(Error::Backend("live: no CPU fallback".into())),
         }
     }
 
@@ -471,21 +482,10 @@ impl<'a> Live<'a> {
             }
             if let Some((adapter, reason)) = lost {
                 // the frames in flight again, on the CPU, in order
-                let mut cpu = crate::cost::simd::SimdBackend::new();
-                cpu.load(self.prepared.batch.clone())?;
-                cpu.prepare_rescoring()?;
-                let fb = Fallback {
-                    from: adapter,
-                    to: cpu.name(),
-                    reason,
-                    at_t: pending.front().map(|p| p.0).unwrap_or(f.t),
-                };
-                self.fallback = Some((Box::new(cpu), fb));
+                let at_t = pending.front().map(|p| p.0).unwrap_or(f.t);
+                self.fall_back(adapter, reason, at_t)?;
                 for (t, planes, packed, t0) in std::mem::take(&mut pending) {
-                    let costs = match &mut self.fallback {
-                        Some((cpu, _)) => cpu.score(&packed, &self.params)?,
-                        None => return Err(Error::Backend("live: no CPU fallback".into())),
-                    };
+                    let costs = self.fallback_score(&packed)?;
                     let r = self.result(t, &planes, &packed, costs, t0)?;
                     each(self, r)?;
                 }

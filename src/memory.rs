@@ -222,9 +222,4 @@ impl LineBuffer {
     pub fn as_slice(&self) -> &[f32] {
         &self.buf[self.at..self.at + self.len]
     }
-
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        self.buf.capacity() * 4
-    }
 }

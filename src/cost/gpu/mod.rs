@@ -302,9 +302,7 @@ pub struct GpuBackend {
     /// The staging buffer the next score reads back into.
     next_slot: usize,
     /// Scores submitted and not yet read back, oldest first.
-    in_flight: std::collections::VecDeque<InFlight>,
-    /// Results of scores submitted on a batch with nothing for the device to do.
-    in_flight_empty: std::collections::VecDeque<Vec<RowCost>>,
+    in_flight: std::collections::VecDeque<Pending>,
     profile_staging: Grow,
     /// The adapter's largest buffer (bytes).
     max_buffer: u64,
@@ -324,6 +322,14 @@ pub struct GpuBackend {
 /// Scores the GPU backend holds in flight at most ([`GpuBackend::submit`]): while the
 /// device runs one, the host reads back, refines and ranks the one before.
 pub const MAX_IN_FLIGHT: usize = 2;
+
+/// A score submitted and not yet finished.
+enum Pending {
+    /// On a batch with nothing for the device to do: its results at once.
+    Ready(Vec<RowCost>),
+    /// On the device.
+    Device(InFlight),
+}
 
 /// A score on the device, not yet read back.
 struct InFlight {
@@ -546,7 +552,6 @@ impl GpuBackend {
             ],
             next_slot: 0,
             in_flight: std::collections::VecDeque::new(),
-            in_flight_empty: std::collections::VecDeque::new(),
             profile_staging: Grow::new("step costs staging", map),
             max_buffer: limits.max_buffer_size,
             generation: 0,
@@ -659,13 +664,17 @@ impl GpuBackend {
 
     /// Forget every score in flight: wait for the device, unmap their buffers.
     fn drop_in_flight(&mut self) {
-        self.in_flight_empty.clear();
-        if self.in_flight.is_empty() {
+        if !self
+            .in_flight
+            .iter()
+            .any(|p| matches!(p, Pending::Device(_)))
+        {
+            self.in_flight.clear();
             return;
         }
         let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
-        for f in self.in_flight.drain(..) {
-            let _ = f.seg_map.try_recv();
+        for p in self.in_flight.drain(..) {
+            let Pending::Device(f) = p else { continue };
             f.staging.unmap();
             if let Some((b, _)) = &f.profile {
                 b.unmap();
@@ -912,20 +921,17 @@ impl CostBackend for GpuBackend {
 
     fn submit(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<()> {
         if let Some(empty) = self.submit_or_empty(obstacles, params)? {
-            self.in_flight_empty.push_back(empty);
+            self.in_flight.push_back(Pending::Ready(empty));
         }
         Ok(())
     }
 
     fn finish(&mut self) -> Result<Vec<RowCost>> {
-        if let Some(empty) = self.in_flight_empty.pop_front() {
-            return Ok(empty);
+        match self.in_flight.pop_front() {
+            Some(Pending::Ready(results)) => Ok(results),
+            Some(Pending::Device(f)) => self.read_back(f),
+            None => Err(Error::Backend("finish: no score is in flight".into())),
         }
-        let f = self
-            .in_flight
-            .pop_front()
-            .ok_or_else(|| Error::Backend("finish: no score is in flight".into()))?;
-        self.read_back(f)
     }
 }
 
@@ -944,7 +950,10 @@ impl GpuBackend {
             )));
         }
         if params.profile && !self.in_flight.is_empty()
-            || self.in_flight.iter().any(|f| f.profile.is_some())
+            || self
+                .in_flight
+                .iter()
+                .any(|p| matches!(p, Pending::Device(f) if f.profile.is_some()))
         {
             return Err(Error::Backend(
                 "submit: a score with a profile is scored alone (finish the others first)".into(),
@@ -1096,7 +1105,7 @@ impl GpuBackend {
             .as_ref()
             .map(|ps| map_for_read(ps, profile_bytes));
         self.next_slot = (slot + 1) % MAX_IN_FLIGHT;
-        self.in_flight.push_back(InFlight {
+        self.in_flight.push_back(Pending::Device(InFlight {
             submission,
             slot,
             staging,
@@ -1107,7 +1116,7 @@ impl GpuBackend {
             step_map,
             stamp_map,
             started: t,
-        });
+        }));
         Ok(None)
     }
 

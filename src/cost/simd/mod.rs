@@ -462,14 +462,7 @@ impl MoveBound {
                 let c = [f.bound[0], f.bound[1], f.bound[2]];
                 let spread = table.spheres[f.first as usize..(f.first + f.count) as usize]
                     .iter()
-                    .map(|s| {
-                        let d = [
-                            s.x as f64 - c[0] as f64,
-                            s.y as f64 - c[1] as f64,
-                            s.z as f64 - c[2] as f64,
-                        ];
-                        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-                    })
+                    .map(|s| crate::batch::centre_distance(s, c))
                     .fold(0.0f64, f64::max);
                 (c, spread as f32, i)
             })
@@ -680,10 +673,13 @@ impl CostBackend for SimdBackend {
         let (isa, frames, delta) = (self.isa, &self.frames, params.delta as f32);
         let row_len = batch.row_len();
         let per_task = rows_per_task(row_len);
-        let task_floats = self.task_floats(batch);
         let centres = self.centres.as_slice();
         // per task: its part of the kept centres, or none (from the poses)
-        let task_floats = if centres.is_empty() { 0 } else { task_floats };
+        let task_floats = if centres.is_empty() {
+            0
+        } else {
+            self.task_floats(batch)
+        };
         let tasks = batch.rows.div_ceil(per_task);
         let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()
@@ -693,7 +689,7 @@ impl CostBackend for SimdBackend {
                     let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
                     let outs = &mut outs[..b - a];
                     let poses = &batch.poses[a * row_len..b * row_len];
-                    let cen = &centres[(t * task_floats).min(centres.len())..];
+                    let cen = &centres[t * task_floats..];
                     sample_cost_rows(isa, poses, cen, batch.steps, frames, &o, delta, outs);
                     outs.iter()
                         .map(|steps| reduce_row(steps, o.planes.len() as u32, params.profile))
