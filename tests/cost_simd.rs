@@ -123,3 +123,126 @@ fn kept_sphere_centres_score_as_centres_from_the_poses() {
     assert!(ran >= 1);
     assert!(with_small >= 4 * ran, "most cases have small frames");
 }
+
+/// Convex obstacles that are not boxes, against frames of at most four spheres (which
+/// take a box's opposite faces as slabs and other planes one by one): a box cut by an
+/// oblique plane (three slabs and one plane), a half-space (one plane), a tetrahedron
+/// (four), on every instruction set, with and without allowed contacts, kept centres
+/// and centres from the poses alike; all meet the reference, and the same obstacles
+/// with one plane moved by 1 mm are told apart.
+#[test]
+fn small_frames_against_slabs_and_single_planes_match_the_reference() {
+    use postgrasp::batch::PackedObstacles;
+    use postgrasp::cost::CostBackend;
+    use postgrasp::rng::Rng;
+    use std::sync::Arc;
+    let mut rng = Rng::new(4242);
+    let mut ran = 0;
+    for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
+        if !isa.available() {
+            continue;
+        }
+        for case in 0..4 {
+            let (rows, steps, points) = (5 + case, 37 + 13 * case, [3, 4, 2, 4][case]);
+            let (batch, boxes) = equivalence::random_case(&mut rng, rows, steps, points, 1);
+            assert!(batch.table.direct_spheres() > 0);
+            let mut cut = boxes[0].clone();
+            let n = nalgebra::Vector3::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            )
+            .normalize();
+            // through the box, near its middle: every plane of the box still counts
+            let mid = nalgebra::Vector3::new(
+                rng.uniform(-0.1, 0.1),
+                rng.uniform(-0.1, 0.1),
+                rng.uniform(0.4, 0.6),
+            );
+            cut.push([n.x, n.y, n.z, n.dot(&mid) + 0.05]);
+            let table = vec![[0.0, 0.0, 1.0, rng.uniform(0.1, 0.3)]];
+            let corners = [
+                [-0.3, -0.2, 0.2],
+                [0.3, -0.2, 0.2],
+                [0.0, 0.35, 0.25],
+                [0.0, 0.0, 0.8],
+            ];
+            let tetra: Vec<[f64; 4]> = (0..4)
+                .map(|skip| {
+                    let p: Vec<nalgebra::Vector3<f64>> = (0..4)
+                        .filter(|&i| i != skip)
+                        .map(|i| nalgebra::Vector3::from(corners[i]))
+                        .collect();
+                    let mut n = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
+                    let away = nalgebra::Vector3::from(corners[skip]);
+                    if n.dot(&(away - p[0])) > 0.0 {
+                        n = -n;
+                    }
+                    [n.x, n.y, n.z, n.dot(&p[0])]
+                })
+                .collect();
+            let obs = vec![cut, table, tetra];
+            let near = equivalence::near_plane(&batch, &obs);
+            let mut packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+            if case % 2 == 1 {
+                let mut skip = vec![false; points];
+                skip[1] = true;
+                packed = packed.with_skips(&[Some(skip), None, None]);
+            }
+            let batch = Arc::new(batch);
+            let params = postgrasp::cost::CostParams::default();
+            let reference = postgrasp::cost::cpu::CpuBackend::new()
+                .evaluate(batch.clone(), &packed, &params)
+                .unwrap();
+            let mut b = SimdBackend::with_isa(isa);
+            b.load(batch.clone()).unwrap();
+            let from_poses = b.score(&packed, &params).unwrap();
+            equivalence::compare(&reference, &from_poses, &near)
+                .unwrap_or_else(|e| panic!("{isa:?} case {case}, from the poses: {e}"));
+            b.prepare_rescoring().unwrap();
+            let kept = b.score(&packed, &params).unwrap();
+            equivalence::compare(&reference, &kept, &near)
+                .unwrap_or_else(|e| panic!("{isa:?} case {case}, kept: {e}"));
+            // one plane of each obstacle moved by 1 mm: told apart from the reference
+            for i in 0..obs.len() {
+                let mut moved = obs.clone();
+                moved[i][0][3] += 1e-3;
+                let packed = PackedObstacles::new(moved.iter().map(|o| o.as_slice()));
+                let wrong = b.score(&packed, &params).unwrap();
+                assert!(
+                    equivalence::compare(&reference, &wrong, &near).is_err(),
+                    "{isa:?} case {case}: obstacle {i} moved by 1 mm passed"
+                );
+            }
+        }
+        ran += 1;
+    }
+    assert!(ran >= 1);
+}
+
+/// Opposite planes pair into slabs only where they bound something (`o1 + o2 >= 0`);
+/// the rest stay single planes.
+#[test]
+fn opposite_planes_pair_into_slabs_only_when_they_bound_something() {
+    use postgrasp::cost::simd::DirectPlanes;
+    let boxed = [
+        [1.0, 0.0, 0.0, 0.5],
+        [0.0, 1.0, 0.0, 0.2],
+        [-1.0, 0.0, 0.0, -0.1],
+        [0.0, -1.0, 0.0, 0.3],
+        [0.0, 0.0, 1.0, 0.9],
+    ];
+    let d = DirectPlanes::new(&boxed, &[0.05, 0.0], None);
+    assert_eq!((d.slabs.len(), d.singles.len()), (2, 1));
+    // x in [0.1, 0.5]: m = 0.3, w = 0.2; y in [-0.3, 0.2]: m = -0.05, w = 0.25
+    let close = |a: [f32; 4], b: [f32; 4]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-7);
+    assert!(close(d.slabs[0], [1.0, 0.0, 0.0, -0.3]), "{:?}", d.slabs[0]);
+    assert!(close(d.slabs[1], [0.0, 1.0, 0.0, 0.05]), "{:?}", d.slabs[1]);
+    assert_eq!(d.off.len(), 2 * 3);
+    assert!((d.off[0] + 0.25).abs() < 1e-7 && (d.off[2] + 0.95).abs() < 1e-7);
+    assert_eq!(d.live, 2);
+    // x <= 0.1 and x >= 0.2 bound nothing: two single planes
+    let empty = [[1.0, 0.0, 0.0, 0.1], [-1.0, 0.0, 0.0, -0.2]];
+    let d = DirectPlanes::new(&empty, &[0.01], Some(vec![true]));
+    assert_eq!((d.slabs.len(), d.singles.len(), d.live), (0, 2, 0));
+}

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-pub use reduce_rows::reduce_row;
+pub use reduce_rows::{RowReduce, reduce_row};
 pub use sample_cost::{
     MARGIN, Scratch, StepCost, WideFrame, WidePlanes, sample_cost_row, widen, widen_table,
 };

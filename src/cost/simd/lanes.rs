@@ -29,8 +29,12 @@ pub trait Lanes: Copy {
     fn max(self, b: Self) -> Self;
     fn min(self, b: Self) -> Self;
     fn sqrt(self) -> Self;
+    /// `|self|`.
+    fn abs(self) -> Self;
     /// Lane `l` added to `acc[l]` in f64.
     fn accumulate(self, acc: &mut [f64; 16]);
+    /// `acc[l] = min(acc[l], lane l * scale + add)` in f64.
+    fn min_key(self, scale: f64, add: f64, acc: &mut [f64; 16]);
     /// The largest lane.
     fn reduce_max(self) -> f32;
     /// `1 / self` to within 2 ulp (a reciprocal estimate and one Newton step, or a
@@ -124,9 +128,19 @@ impl Lanes for Portable {
         Portable(self.0.map(f32::sqrt))
     }
     #[inline(always)]
+    fn abs(self) -> Self {
+        Portable(self.0.map(f32::abs))
+    }
+    #[inline(always)]
     fn accumulate(self, acc: &mut [f64; 16]) {
         for (a, v) in acc.iter_mut().zip(self.0) {
             *a += v as f64;
+        }
+    }
+    #[inline(always)]
+    fn min_key(self, scale: f64, add: f64, acc: &mut [f64; 16]) {
+        for (a, v) in acc.iter_mut().zip(self.0) {
+            *a = a.min((v as f64).mul_add(scale, add));
         }
     }
     #[inline(always)]
@@ -248,6 +262,10 @@ mod avx512 {
             Avx512(unsafe { _mm512_sqrt_ps(self.0) })
         }
         #[inline(always)]
+        fn abs(self) -> Self {
+            Avx512(unsafe { _mm512_abs_ps(self.0) })
+        }
+        #[inline(always)]
         fn reduce_max(self) -> f32 {
             unsafe { _mm512_reduce_max_ps(self.0) }
         }
@@ -261,6 +279,21 @@ mod avx512 {
                 let p = acc.as_mut_ptr();
                 _mm512_storeu_pd(p, _mm512_add_pd(_mm512_loadu_pd(p), lo));
                 _mm512_storeu_pd(p.add(8), _mm512_add_pd(_mm512_loadu_pd(p.add(8)), hi));
+            }
+        }
+        #[inline(always)]
+        fn min_key(self, scale: f64, add: f64, acc: &mut [f64; 16]) {
+            unsafe {
+                let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(self.0));
+                let hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
+                    _mm512_castps_pd(self.0),
+                )));
+                let (s, a) = (_mm512_set1_pd(scale), _mm512_set1_pd(add));
+                let p = acc.as_mut_ptr();
+                let lo = _mm512_fmadd_pd(lo, s, a);
+                let hi = _mm512_fmadd_pd(hi, s, a);
+                _mm512_storeu_pd(p, _mm512_min_pd(_mm512_loadu_pd(p), lo));
+                _mm512_storeu_pd(p.add(8), _mm512_min_pd(_mm512_loadu_pd(p.add(8)), hi));
             }
         }
         #[inline(always)]
@@ -308,4 +341,17 @@ mod avx512 {
             m != 0
         }
     }
+}
+
+/// Ask for the cache line holding `p` to be brought into L1 (a hint: nothing is read,
+/// nothing faults, any address will do). A no-op where the target has no such hint.
+#[inline(always)]
+pub fn prefetch(p: *const f32) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing and cannot fault, whatever the address
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }

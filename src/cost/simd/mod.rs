@@ -15,10 +15,11 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 pub use sample_cost::{
-    CLUSTER_SPHERES, LaneCluster, LaneFrame, LaneObstacles, direct_spheres, lane_group_count,
+    CLUSTER_SPHERES, DirectPlanes, LaneCluster, LaneFrame, LaneObstacles, direct_spheres,
+    lane_group_count,
 };
 
-use super::cpu::{MARGIN, StepCost, check_batch, check_obstacles, reduce_row};
+use super::cpu::{MARGIN, RowReduce, check_batch, check_obstacles};
 use super::{CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{
     Batch, PackedObstacles, PackedPoint, PackedPose, SphereTable, round_up_radius, sphere_bound,
@@ -225,29 +226,29 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
                 .collect()
         })
         .collect();
-    let direct: Vec<f32> = frames
-        .iter()
-        .flat_map(|f| &f.direct)
-        .map(|(p, _)| p[3])
+    let direct: Vec<&([f32; 4], u32)> = frames.iter().flat_map(|f| &f.direct).collect();
+    let radii: Vec<f32> = direct.iter().map(|(p, _)| p[3]).collect();
+    let planes: Vec<Vec<[f32; 4]>> = (0..o.len())
+        .map(|i| {
+            o.plane_list(i)
+                .iter()
+                .map(|p| [p.nx, p.ny, p.nz, p.o])
+                .collect()
+        })
         .collect();
     LaneObstacles {
-        planes: (0..o.len())
-            .map(|i| {
-                o.plane_list(i)
-                    .iter()
-                    .map(|p| [p.nx, p.ny, p.nz, p.o])
-                    .collect()
+        direct: planes
+            .iter()
+            .zip(&skip)
+            .map(|(planes, sk)| {
+                let flags = sk
+                    .as_ref()
+                    .map(|sk| direct.iter().map(|(_, j)| sk[*j as usize]).collect());
+                DirectPlanes::new(planes, &radii, flags)
             })
             .collect(),
-        direct_off: (0..o.len())
-            .map(|i| {
-                let planes = o.plane_list(i);
-                direct
-                    .iter()
-                    .flat_map(|&r| planes.iter().map(move |p| -(p.o as f64 + r as f64) as f32))
-                    .collect()
-            })
-            .collect(),
+        direct_index: direct.iter().map(|(_, j)| *j as f32).collect(),
+        planes,
         skip,
         live,
         frame_live,
@@ -263,7 +264,7 @@ fn kernel_avx512(
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    outs: &mut [Vec<StepCost>],
+    outs: &mut [RowReduce],
 ) {
     sample_cost::kernel::<lanes::Avx512>(rows, centres, steps, frames, o, delta, outs)
 }
@@ -277,7 +278,7 @@ fn kernel_avx2(
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    outs: &mut [Vec<StepCost>],
+    outs: &mut [RowReduce],
 ) {
     sample_cost::kernel::<lanes::Portable>(rows, centres, steps, frames, o, delta, outs)
 }
@@ -295,7 +296,7 @@ pub fn sample_cost_rows(
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
-    outs: &mut [Vec<StepCost>],
+    outs: &mut [RowReduce],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -681,21 +682,19 @@ impl CostBackend for SimdBackend {
             self.task_floats(batch)
         };
         let tasks = batch.rows.div_ceil(per_task);
+        let n_obs = o.planes.len() as u32;
         let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()
-            .map_init(
-                || vec![Vec::with_capacity(batch.steps); per_task],
-                |outs: &mut Vec<Vec<StepCost>>, t| {
-                    let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
-                    let outs = &mut outs[..b - a];
-                    let poses = &batch.poses[a * row_len..b * row_len];
-                    let cen = &centres[t * task_floats..];
-                    sample_cost_rows(isa, poses, cen, batch.steps, frames, &o, delta, outs);
-                    outs.iter()
-                        .map(|steps| reduce_row(steps, o.planes.len() as u32, params.profile))
-                        .collect::<Vec<_>>()
-                },
-            )
+            .map(|t| {
+                let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
+                let mut outs: Vec<RowReduce> = (a..b)
+                    .map(|_| RowReduce::new(n_obs, params.profile, batch.steps))
+                    .collect();
+                let poses = &batch.poses[a * row_len..b * row_len];
+                let cen = &centres[t * task_floats..];
+                sample_cost_rows(isa, poses, cen, batch.steps, frames, &o, delta, &mut outs);
+                outs.into_iter().map(RowReduce::finish).collect::<Vec<_>>()
+            })
             .flatten_iter()
             .collect();
         self.timing.kernel_s = t.elapsed().as_secs_f64();

@@ -16,6 +16,15 @@
 //! alike, so a lane's cost never depends on the path its neighbours needed; one
 //! (frame, obstacle) block's terms are summed in f32, the blocks in f64.
 //!
+//! Frames of at most [`crate::batch::DIRECT_SPHERES`] spheres skip the bounds: all such
+//! frames' spheres together form one block per obstacle, each sphere's world centre
+//! against the obstacle's planes, a box's opposite faces taken as one slab
+//! ([`DirectPlanes`]). A batch scored again and again keeps those centres in lane-group
+//! order and the kernel asks for the next groups' lines while it works on this one's
+//! ([`PREFETCH_GROUPS`]). Per lane the totals are kept in f64 without branches
+//! ([`LaneTotals`]) and each step goes straight into its row's reduction
+//! ([`RowReduce`]), in step order, as the reference reduces a row.
+//!
 //! What it computes is the reference's, term for term: a plane a cluster's bound
 //! decides adds to each sphere exactly what it adds in the reference (its excess when
 //! outside, nothing when inside). The clearance is the reference's too (each sphere's
@@ -24,7 +33,7 @@
 
 use super::lanes::Lanes;
 use crate::batch::PackedPose;
-use crate::cost::cpu::StepCost;
+use crate::cost::cpu::{RowReduce, StepCost};
 
 /// Most spheres in one cluster.
 pub const CLUSTER_SPHERES: usize = 24;
@@ -78,9 +87,93 @@ pub struct LaneObstacles {
     pub live: Vec<Vec<(u32, f32, bool)>>,
     /// Per obstacle, per frame: spheres not skipped.
     pub frame_live: Vec<Vec<u32>>,
-    /// Per obstacle, per direct sphere (all frames', in order), per plane: minus the
-    /// plane's offset and the sphere's radius, `-(o + r)` rounded once from f64 (m).
-    pub direct_off: Vec<Vec<f32>>,
+    /// Per obstacle, its planes as the direct frames take them.
+    pub direct: Vec<DirectPlanes>,
+    /// Per direct sphere (all frames', in order), its body index (f32; exact below
+    /// 2^24).
+    pub direct_index: Vec<f32>,
+}
+
+/// One obstacle's planes as the direct frames' spheres take them: opposite planes
+/// paired into slabs (`n . x <= o1` and `-n . x <= o2` with `o1 + o2 >= 0`, as a box's
+/// faces are), the rest one by one. A slab's two excesses over a sphere of radius `r`
+/// are `s - w - r` and `-s - w - r` with `s = n . c - m`, `m = (o1 - o2) / 2`, `w =
+/// (o1 + o2) / 2 >= 0`: at most one is positive, so the slab adds `max(|s| - w - r, 0)`
+/// to the sphere's excess and `|s| - w - r` is the larger of its two plane excesses,
+/// exactly (one dot product for two planes).
+#[derive(Debug, Clone, Default)]
+pub struct DirectPlanes {
+    /// Per slab `[nx, ny, nz, -m]` (world frame, m).
+    pub slabs: Vec<[f32; 4]>,
+    /// The unpaired planes' normals `[nx, ny, nz, 0]`.
+    pub singles: Vec<[f32; 4]>,
+    /// Per direct sphere: per slab `-(w + r)`, then per single plane `-(o + r)`, each
+    /// rounded once from f64 (m).
+    pub off: Vec<f32>,
+    /// Per direct sphere, skipped for this obstacle; `None`: none is.
+    pub skip: Option<Vec<bool>>,
+    /// Direct spheres not skipped.
+    pub live: usize,
+}
+
+impl DirectPlanes {
+    /// `planes` (`[nx, ny, nz, o]`, `n . x <= o` inside) for direct spheres of radii
+    /// `radii` and skip flags `skip` (`None`: none skipped).
+    pub fn new(planes: &[[f32; 4]], radii: &[f32], skip: Option<Vec<bool>>) -> Self {
+        let mut used = vec![false; planes.len()];
+        // (slab: normal, o1, o2) or (single: normal, o)
+        let mut slabs: Vec<([f32; 3], f64, f64)> = Vec::new();
+        let mut singles: Vec<([f32; 3], f64)> = Vec::new();
+        for (a, p) in planes.iter().enumerate() {
+            if used[a] {
+                continue;
+            }
+            used[a] = true;
+            let twin = (a + 1..planes.len()).find(|&b| {
+                let q = &planes[b];
+                !used[b]
+                    && q[0] == -p[0]
+                    && q[1] == -p[1]
+                    && q[2] == -p[2]
+                    && p[3] as f64 + q[3] as f64 >= 0.0
+            });
+            match twin {
+                Some(b) => {
+                    used[b] = true;
+                    slabs.push(([p[0], p[1], p[2]], p[3] as f64, planes[b][3] as f64));
+                }
+                None => singles.push(([p[0], p[1], p[2]], p[3] as f64)),
+            }
+        }
+        let off = radii
+            .iter()
+            .flat_map(|&r| {
+                let r = r as f64;
+                let slab = slabs
+                    .iter()
+                    .map(move |&(_, o1, o2)| -((o1 + o2) / 2.0 + r) as f32);
+                let single = singles.iter().map(move |&(_, o)| -(o + r) as f32);
+                slab.chain(single).collect::<Vec<_>>()
+            })
+            .collect();
+        let live = match &skip {
+            Some(sk) => sk.iter().filter(|&&x| !x).count(),
+            None => radii.len(),
+        };
+        Self {
+            slabs: slabs
+                .iter()
+                .map(|&(n, o1, o2)| [n[0], n[1], n[2], (-(o1 - o2) / 2.0) as f32])
+                .collect(),
+            singles: singles
+                .iter()
+                .map(|&(n, _)| [n[0], n[1], n[2], 0.0])
+                .collect(),
+            off,
+            skip,
+            live,
+        }
+    }
 }
 
 /// Planes of one block, per lane: normal in the frame, excess at a bound's centre;
@@ -220,7 +313,7 @@ pub(super) fn kernel<V: Lanes>(
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
     delta: f32,
-    outs: &mut [Vec<StepCost>],
+    outs: &mut [RowReduce],
 ) {
     // one instance each, so the kept path carries nothing of the other
     if centres.is_empty() {
@@ -239,7 +332,7 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
     delta: f32,
-    outs: &mut [Vec<StepCost>],
+    outs: &mut [RowReduce],
 ) {
     let w = V::W;
     let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
@@ -251,11 +344,12 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
     };
     let n_frames = frames.len();
     let n_rows = outs.len();
-    for out in outs.iter_mut() {
-        out.clear();
-        out.resize(steps, EMPTY);
-    }
     if obstacles.planes.is_empty() || steps == 0 || n_frames == 0 {
+        for out in outs.iter_mut() {
+            for k in 0..steps {
+                out.push(k as u32, &EMPTY);
+            }
+        }
         return;
     }
     debug_assert_eq!(rows.len(), n_rows * steps * n_frames);
@@ -268,28 +362,34 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
     let dv = V::splat(delta);
     let mut tmp = [0.0f32; 16];
     let floats: &[f32] = bytemuck::cast_slice(rows);
-    let stride = direct_spheres(frames) * 3 * w;
-    // one direct frame's centres, computed from its pose (when none are kept)
-    let mut here = [0.0f32; DIRECT_MAX * 3 * 16];
+    let nd = direct_spheres(frames);
+    let stride = nd * 3 * w;
+    // kept centres are read one group ahead of their use
+    let ahead = if KEPT { stride * PREFETCH_GROUPS } else { 0 };
+    // the direct frames' centres in this group, computed from their poses (when none
+    // are kept), laid out as kept ones
+    let mut here = if KEPT {
+        Vec::new()
+    } else {
+        vec![0.0f32; stride]
+    };
     for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
         let idx: [i32; 16] = std::array::from_fn(|l| {
             let (r, k) = lanes[l.min(valid - 1)];
             ((r as usize * steps + k as usize) * n_frames * 12) as i32
         });
-        let mut totals = LaneTotals {
-            cost: [0.0; 16],
-            colliding: [0; 16],
-            first: [u32::MAX; 16],
-        };
+        let mut totals = LaneTotals::EMPTY;
         let mut clear = inf;
-        for (f, fr) in frames.iter().enumerate() {
-            if fr.clusters.is_empty() {
-                continue;
-            }
-            if !fr.direct.is_empty() {
-                // each sphere's world centre (kept, or from the pose into `here`, laid out
-                // alike) against every plane
-                let cen: &[f32] = if !KEPT {
+        if nd > 0 {
+            // every direct sphere's world centre (kept, or from its frame's pose) against
+            // every obstacle, all frames' spheres in one pass
+            let cen: &[f32] = if KEPT {
+                &centres[g * stride..(g + 1) * stride]
+            } else {
+                for (f, fr) in frames.iter().enumerate() {
+                    if fr.direct.is_empty() {
+                        continue;
+                    }
                     let base = &floats[f * 12..];
                     let mut r = [zero; 12];
                     for (i, ri) in r.iter_mut().enumerate() {
@@ -299,23 +399,30 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     let c = frame_centres(&r, &fr.direct);
                     for (k, ck) in c[..fr.direct.len()].iter().enumerate() {
                         for (a, v) in ck.iter().enumerate() {
-                            v.store(&mut here[(k * 3 + a) * w..]);
+                            v.store(&mut here[((fr.direct_first + k) * 3 + a) * w..]);
                         }
                     }
-                    &here
-                } else {
-                    &centres[g * stride + fr.direct_first * 3 * w..]
-                };
-                for (i, planes) in obstacles.planes.iter().enumerate() {
-                    if obstacles.frame_live[i][f] == 0 {
-                        continue;
-                    }
-                    let off = &obstacles.direct_off[i][fr.direct_first * planes.len()..];
-                    let skip = obstacles.skip[i].as_deref();
-                    let (sum, hits, first_j) =
-                        direct(cen, planes, off, &fr.direct, skip, dv, &mut clear);
-                    totals.record((sum, hits, first_j, i as u32), n_obs);
                 }
+                &here
+            };
+            // the smallest of the spheres' largest excesses
+            let mut top = inf;
+            for (i, d) in obstacles.direct.iter().enumerate() {
+                if d.live == 0 {
+                    continue;
+                }
+                let index = &obstacles.direct_index;
+                let block = match (d.slabs.len(), d.singles.len(), &d.skip) {
+                    // a box, nothing skipped: the planes in registers, the loops unrolled
+                    (3, 0, None) => direct_fixed::<V, 3>(cen, ahead, d, index, dv, &mut top),
+                    _ => direct(cen, ahead, d, index, dv, &mut top),
+                };
+                totals.record((block.0, block.1, block.2, i as u32), n_obs);
+            }
+            clear = clear.min(top.max(zero));
+        }
+        for (f, fr) in frames.iter().enumerate() {
+            if fr.clusters.is_empty() || !fr.direct.is_empty() {
                 continue;
             }
             // this frame's pose at each lane's (row, step) (lanes past the real ones
@@ -591,62 +698,69 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
         clear.store(&mut tmp);
         for l in 0..valid {
             let (r, k) = lanes[l];
-            outs[r as usize][k as usize] = StepCost {
-                cost: totals.cost[l],
-                colliding: totals.colliding[l],
-                min_clearance: tmp[l] as f64,
-                first: totals.first[l],
-            };
+            outs[r as usize].push(k, &totals.step(l, tmp[l]));
         }
     }
 }
 
-/// A lane group's totals per lane: cost (f64), colliding spheres, first collision
-/// (`body index * obstacles + obstacle`).
+/// A lane group's totals per lane, in f64 (exact for counts and keys below 2^53):
+/// cost, colliding spheres, first collision (`body index * obstacles + obstacle`; +inf
+/// if none).
 struct LaneTotals {
     cost: [f64; 16],
-    colliding: [u32; 16],
-    first: [u32; 16],
+    colliding: [f64; 16],
+    first: [f64; 16],
 }
 
 impl LaneTotals {
+    const EMPTY: Self = Self {
+        cost: [0.0; 16],
+        colliding: [0.0; 16],
+        first: [f64::INFINITY; 16],
+    };
+
     /// One (frame, obstacle) block's results: `sum` its terms, `hits` its colliding
-    /// spheres and `first_j` the smallest colliding body index per lane, `i` the
-    /// obstacle (of `n_obs`).
+    /// spheres and `first_j` the smallest colliding body index per lane (+inf if none),
+    /// `i` the obstacle (of `n_obs`). No branches: which lanes collide is data.
     #[inline(always)]
     fn record<V: Lanes>(&mut self, (sum, hits, first_j, i): (V, V, V, u32), n_obs: u32) {
         sum.accumulate(&mut self.cost);
-        if V::any(hits.ge(V::splat(1.0))) {
-            let (mut fj, mut n) = ([0.0f32; 16], [0.0f32; 16]);
-            first_j.store(&mut fj);
-            hits.store(&mut n);
-            for l in 0..V::W {
-                if n[l] >= 1.0 {
-                    self.colliding[l] += n[l] as u32;
-                    self.first[l] = self.first[l].min(fj[l] as u32 * n_obs + i);
-                }
-            }
+        hits.accumulate(&mut self.colliding);
+        first_j.min_key(n_obs as f64, i as f64, &mut self.first);
+    }
+
+    /// Lane `l`'s step result, its clearance `clear`.
+    #[inline(always)]
+    fn step(&self, l: usize, clear: f32) -> StepCost {
+        let f = self.first[l];
+        StepCost {
+            cost: self.cost[l],
+            colliding: self.colliding[l] as u32,
+            min_clearance: clear as f64,
+            first: if f.is_finite() { f as u32 } else { u32::MAX },
         }
     }
 }
 
-/// One direct frame's terms against one obstacle (see [`LaneFrame::direct`]): `cen` the
-/// frame's sphere centres in this lane group (as [`direct_centres`] lays them out:
-/// `x`, `y`, `z`, `W` lanes each, per sphere), `planes` the obstacle's planes `[nx, ny, nz, o]` and
-/// `off` per sphere, per plane `-(o + r)`. Each sphere's `h` sums its excess over
-/// every plane (plane by plane, as the reference does), its clearance is its largest
-/// excess; live spheres' terms are summed in pairs ([`add_pair`]). Returns the summed
-/// terms, the colliding spheres and the smallest colliding body index per lane (+inf
-/// if none); lowers `clear`.
+/// Kept direct centres are read this many lane groups ahead of their use.
+const PREFETCH_GROUPS: usize = 2;
+
+/// One obstacle's terms over every direct sphere (see [`LaneFrame::direct`] and
+/// [`DirectPlanes`]): `cen` the spheres' centres in this lane group (as
+/// [`direct_centres`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; the next
+/// group's lie `ahead` floats on, 0: none to fetch), `index` their body indices. Each
+/// sphere's `h` sums its slabs' then its single planes' excesses, its clearance term is
+/// the largest excess (which lowers `top`); live spheres' terms are summed in pairs
+/// ([`add_pair`]). Returns the summed terms, the colliding spheres and the smallest
+/// colliding body index per lane (+inf if none).
 #[inline(always)]
 fn direct<V: Lanes>(
     cen: &[f32],
-    planes: &[[f32; 4]],
-    off: &[f32],
-    spheres: &[([f32; 4], u32)],
-    skip: Option<&[bool]>,
+    ahead: usize,
+    d: &DirectPlanes,
+    index: &[f32],
     dv: V,
-    clear: &mut V,
+    top: &mut V,
 ) -> (V, V, V) {
     let (zero, one, two, inf) = (
         V::splat(0.0),
@@ -654,35 +768,45 @@ fn direct<V: Lanes>(
         V::splat(2.0),
         V::splat(f32::INFINITY),
     );
-    let np = planes.len();
+    let np = d.slabs.len() + d.singles.len();
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
     let mut pending: Option<V> = None;
-    for (k, (_, j)) in spheres.iter().enumerate() {
-        if skip.is_some_and(|sk| sk[*j as usize]) {
+    for (k, &j) in index.iter().enumerate() {
+        if d.skip.as_ref().is_some_and(|sk| sk[k]) {
             continue;
         }
-        let w = V::W;
-        let c = &cen[k * 3 * w..];
-        let (cx, cy, cz) = (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]));
-        let mut h = zero;
-        let mut top = V::splat(f32::NEG_INFINITY);
-        for (p, o) in planes.iter().zip(&off[k * np..(k + 1) * np]) {
-            let dh = V::splat(p[0]).mul_add(
+        let (cx, cy, cz) = centre(cen, ahead, k);
+        let off = &d.off[k * np..(k + 1) * np];
+        let (mut h, mut t) = (zero, V::splat(f32::NEG_INFINITY));
+        for (p, o) in d.slabs.iter().zip(off) {
+            let p = [
+                V::splat(p[0]),
+                V::splat(p[1]),
+                V::splat(p[2]),
+                V::splat(p[3]),
+            ];
+            let e = slab_excess(p, cx, cy, cz, *o);
+            h = h.add(e.max(zero));
+            t = t.max(e);
+        }
+        for (p, o) in d.singles.iter().zip(&off[d.slabs.len()..]) {
+            let e = V::splat(p[0]).mul_add(
                 cx,
                 V::splat(p[1]).mul_add(cy, V::splat(p[2]).mul_add(cz, V::splat(*o))),
             );
-            h = h.add(dh.max(zero));
-            top = top.max(dh);
+            h = h.add(e.max(zero));
+            t = t.max(e);
         }
         let hit = h.le(zero);
         hits = hits.add_where(hit, one);
-        first = first.min(V::select(hit, V::splat(*j as f32), inf));
-        *clear = clear.min(top.max(zero));
-        let t = h.max(zero).mul_add(two, dv);
+        first = first.min(V::select(hit, V::splat(j), inf));
+        *top = top.min(t);
+        // h >= 0: a sum of terms max(e, 0)
+        let term = h.mul_add(two, dv);
         pending = match pending {
-            None => Some(t),
+            None => Some(term),
             Some(a) => {
-                acc = add_pair(acc, a, t);
+                acc = add_pair(acc, a, term);
                 None
             }
         };
@@ -691,6 +815,88 @@ fn direct<V: Lanes>(
         acc = acc.add(a.recip());
     }
     (acc, hits, first)
+}
+
+/// [`direct`] for an obstacle of `S` slabs, no single planes and no sphere skipped (a
+/// box): the slabs held in registers and the loops unrolled; the same operations in
+/// the same order, so the same bits.
+#[inline(always)]
+fn direct_fixed<V: Lanes, const S: usize>(
+    cen: &[f32],
+    ahead: usize,
+    d: &DirectPlanes,
+    index: &[f32],
+    dv: V,
+    top: &mut V,
+) -> (V, V, V) {
+    let (zero, one, two, inf) = (
+        V::splat(0.0),
+        V::splat(1.0),
+        V::splat(2.0),
+        V::splat(f32::INFINITY),
+    );
+    let mut slabs = [[zero; 4]; S];
+    for (v, p) in slabs.iter_mut().zip(&d.slabs) {
+        *v = [
+            V::splat(p[0]),
+            V::splat(p[1]),
+            V::splat(p[2]),
+            V::splat(p[3]),
+        ];
+    }
+    let (mut acc, mut hits, mut first) = (zero, zero, inf);
+    macro_rules! term {
+        ($k:expr) => {{
+            let k = $k;
+            let (cx, cy, cz) = centre(cen, ahead, k);
+            let off = &d.off[k * S..(k + 1) * S];
+            let (mut h, mut t) = (zero, V::splat(f32::NEG_INFINITY));
+            for (p, o) in slabs.iter().zip(off) {
+                let e = slab_excess(*p, cx, cy, cz, *o);
+                h = h.add(e.max(zero));
+                t = t.max(e);
+            }
+            let hit = h.le(zero);
+            hits = hits.add_where(hit, one);
+            first = first.min(V::select(hit, V::splat(index[k]), inf));
+            *top = top.min(t);
+            h.mul_add(two, dv)
+        }};
+    }
+    let n = index.len();
+    for j in 0..n / 2 {
+        let a = term!(2 * j);
+        let b = term!(2 * j + 1);
+        acc = add_pair(acc, a, b);
+    }
+    if n % 2 == 1 {
+        acc = acc.add(term!(n - 1).recip());
+    }
+    (acc, hits, first)
+}
+
+/// Direct sphere `k`'s centre in this lane group (`x`, `y`, `z`), its next group's
+/// asked for `ahead` floats on (0: not).
+#[inline(always)]
+fn centre<V: Lanes>(cen: &[f32], ahead: usize, k: usize) -> (V, V, V) {
+    let w = V::W;
+    let c = &cen[k * 3 * w..(k + 1) * 3 * w];
+    if ahead > 0 {
+        let p = c.as_ptr().wrapping_add(ahead);
+        for a in 0..3 {
+            super::lanes::prefetch(p.wrapping_add(a * w));
+        }
+    }
+    (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]))
+}
+
+/// A slab's excess over a sphere at `(cx, cy, cz)`: `|n . c - m| - (w + r)` (slab
+/// `[nx, ny, nz, -m]`, `off = -(w + r)`; see [`DirectPlanes`]).
+#[inline(always)]
+fn slab_excess<V: Lanes>(p: [V; 4], cx: V, cy: V, cz: V, off: f32) -> V {
+    p[0].mul_add(cx, p[1].mul_add(cy, p[2].mul_add(cz, p[3])))
+        .abs()
+        .add(V::splat(off))
 }
 
 /// A cluster's spheres, its skip flags (where any is set) and its body indices.
