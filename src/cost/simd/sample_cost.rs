@@ -845,32 +845,44 @@ fn direct_fixed<V: Lanes, const S: usize>(
         ];
     }
     let (mut acc, mut hits, mut first) = (zero, zero, inf);
-    macro_rules! term {
-        ($k:expr) => {{
-            let k = $k;
-            let (cx, cy, cz) = centre(cen, ahead, k);
-            let off = &d.off[k * S..(k + 1) * S];
-            let (mut h, mut t) = (zero, V::splat(f32::NEG_INFINITY));
-            for (p, o) in slabs.iter().zip(off) {
-                let e = slab_excess(*p, cx, cy, cz, *o);
-                h = h.add(e.max(zero));
-                t = t.max(e);
-            }
-            let hit = h.le(zero);
-            hits = hits.add_where(hit, one);
-            first = first.min(V::select(hit, V::splat(index[k]), inf));
-            *top = top.min(t);
-            h.mul_add(two, dv)
-        }};
-    }
+    let w = V::W;
+    let (offs, _) = d.off.as_chunks::<S>();
     let n = index.len();
-    for j in 0..n / 2 {
-        let a = term!(2 * j);
-        let b = term!(2 * j + 1);
-        acc = add_pair(acc, a, b);
+    let (cen, offs) = (&cen[..n * 3 * w], &offs[..n]);
+    let mut pending: Option<V> = None;
+    for ((c, off), &j) in cen.chunks_exact(3 * w).zip(offs).zip(index) {
+        if ahead > 0 {
+            let p = c.as_ptr().wrapping_add(ahead);
+            for a in 0..3 {
+                super::lanes::prefetch(p.wrapping_add(a * w));
+            }
+        }
+        let (cx, cy, cz) = (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]));
+        let mut e = [zero; S];
+        for s in 0..S {
+            e[s] = slab_excess(slabs[s], cx, cy, cz, off[s]);
+        }
+        // as `direct` sums them: 0 + max(e, 0) is max(e, 0) and max(-inf, e) is e
+        let (mut h, mut t) = (e[0].max(zero), e[0]);
+        for v in &e[1..] {
+            h = h.add(v.max(zero));
+            t = t.max(*v);
+        }
+        let hit = h.le(zero);
+        hits = hits.add_where(hit, one);
+        first = first.min(V::select(hit, V::splat(j), inf));
+        *top = top.min(t);
+        let term = h.mul_add(two, dv);
+        pending = match pending {
+            None => Some(term),
+            Some(a) => {
+                acc = add_pair(acc, a, term);
+                None
+            }
+        };
     }
-    if n % 2 == 1 {
-        acc = acc.add(term!(n - 1).recip());
+    if let Some(a) = pending {
+        acc = acc.add(a.recip());
     }
     (acc, hits, first)
 }
