@@ -364,8 +364,8 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
     let floats: &[f32] = bytemuck::cast_slice(rows);
     let nd = direct_spheres(frames);
     let stride = nd * 3 * w;
-    // kept centres are read one group ahead of their use
-    let ahead = if KEPT { stride * PREFETCH_GROUPS } else { 0 };
+    // kept centres are asked for groups ahead of their use (see `fetch_ahead`)
+    let group = if KEPT { stride } else { 0 };
     // the direct frames' centres in this group, computed from their poses (when none
     // are kept), laid out as kept ones
     let mut here = if KEPT {
@@ -414,8 +414,8 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                 let index = &obstacles.direct_index;
                 let block = match (d.slabs.len(), d.singles.len(), &d.skip) {
                     // a box, nothing skipped: the planes in registers, the loops unrolled
-                    (3, 0, None) => direct_fixed::<V, 3>(cen, ahead, d, index, dv, &mut top),
-                    _ => direct(cen, ahead, d, index, dv, &mut top),
+                    (3, 0, None) => direct_fixed::<V, 3>(cen, group, d, index, dv, &mut top),
+                    _ => direct(cen, group, d, index, dv, &mut top),
                 };
                 totals.record((block.0, block.1, block.2, i as u32), n_obs);
             }
@@ -744,11 +744,14 @@ impl LaneTotals {
 
 /// Kept direct centres are read this many lane groups ahead of their use.
 const PREFETCH_GROUPS: usize = 2;
+/// ... and into L2 this many ahead, so the lines L1 waits for come from L2, not memory
+/// (on the 2-core dev VM, `bench cost` at 20 points: about 14.5 -> 13 ms a frame).
+const PREFETCH_L2_GROUPS: usize = 16;
 
 /// One obstacle's terms over every direct sphere (see [`LaneFrame::direct`] and
 /// [`DirectPlanes`]): `cen` the spheres' centres in this lane group (as
 /// [`direct_centres`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; the next
-/// group's lie `ahead` floats on, 0: none to fetch), `index` their body indices. Each
+/// group's lie `group` floats on, 0: none to fetch), `index` their body indices. Each
 /// sphere's `h` sums its slabs' then its single planes' excesses, its clearance term is
 /// the largest excess (which lowers `top`); live spheres' terms are summed in pairs
 /// ([`add_pair`]). Returns the summed terms, the colliding spheres and the smallest
@@ -756,7 +759,7 @@ const PREFETCH_GROUPS: usize = 2;
 #[inline(always)]
 fn direct<V: Lanes>(
     cen: &[f32],
-    ahead: usize,
+    group: usize,
     d: &DirectPlanes,
     index: &[f32],
     dv: V,
@@ -775,7 +778,7 @@ fn direct<V: Lanes>(
         if d.skip.as_ref().is_some_and(|sk| sk[k]) {
             continue;
         }
-        let (cx, cy, cz) = centre(cen, ahead, k);
+        let (cx, cy, cz) = centre(cen, group, k);
         let off = &d.off[k * np..(k + 1) * np];
         let (mut h, mut t) = (zero, V::splat(f32::NEG_INFINITY));
         for (p, o) in d.slabs.iter().zip(off) {
@@ -823,7 +826,7 @@ fn direct<V: Lanes>(
 #[inline(always)]
 fn direct_fixed<V: Lanes, const S: usize>(
     cen: &[f32],
-    ahead: usize,
+    group: usize,
     d: &DirectPlanes,
     index: &[f32],
     dv: V,
@@ -851,12 +854,7 @@ fn direct_fixed<V: Lanes, const S: usize>(
     let (cen, offs) = (&cen[..n * 3 * w], &offs[..n]);
     let mut pending: Option<V> = None;
     for ((c, off), &j) in cen.chunks_exact(3 * w).zip(offs).zip(index) {
-        if ahead > 0 {
-            let p = c.as_ptr().wrapping_add(ahead);
-            for a in 0..3 {
-                super::lanes::prefetch(p.wrapping_add(a * w));
-            }
-        }
+        fetch_ahead(c, group, w);
         let (cx, cy, cz) = (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]));
         let mut e = [zero; S];
         for s in 0..S {
@@ -887,19 +885,29 @@ fn direct_fixed<V: Lanes, const S: usize>(
     (acc, hits, first)
 }
 
-/// Direct sphere `k`'s centre in this lane group (`x`, `y`, `z`), its next group's
-/// asked for `ahead` floats on (0: not).
+/// Direct sphere `k`'s centre in this lane group (`x`, `y`, `z`), the same sphere's
+/// lines in later groups asked for ([`fetch_ahead`]; `group`: floats a lane group, 0: none).
 #[inline(always)]
-fn centre<V: Lanes>(cen: &[f32], ahead: usize, k: usize) -> (V, V, V) {
+fn centre<V: Lanes>(cen: &[f32], group: usize, k: usize) -> (V, V, V) {
     let w = V::W;
     let c = &cen[k * 3 * w..(k + 1) * 3 * w];
-    if ahead > 0 {
-        let p = c.as_ptr().wrapping_add(ahead);
+    fetch_ahead(c, group, w);
+    (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]))
+}
+
+/// Ask for the lines of one kept sphere centre (`c`: its `x`, `y`, `z`, `w` lanes
+/// each) [`PREFETCH_GROUPS`] lane groups of `group` floats on into L1 and
+/// [`PREFETCH_L2_GROUPS`] on into L2; nothing when `group` is 0.
+#[inline(always)]
+fn fetch_ahead(c: &[f32], group: usize, w: usize) {
+    if group > 0 {
+        let near = c.as_ptr().wrapping_add(group * PREFETCH_GROUPS);
+        let far = c.as_ptr().wrapping_add(group * PREFETCH_L2_GROUPS);
         for a in 0..3 {
-            super::lanes::prefetch(p.wrapping_add(a * w));
+            super::lanes::prefetch(near.wrapping_add(a * w));
+            super::lanes::prefetch_l2(far.wrapping_add(a * w));
         }
     }
-    (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]))
 }
 
 /// A slab's excess over a sphere at `(cx, cy, cz)`: `|n . c - m| - (w + r)` (slab
