@@ -343,26 +343,20 @@ mod avx512 {
     }
 }
 
-/// Ask for the cache line holding `p` to be brought into L1 (a hint: nothing is read,
-/// nothing faults, any address will do). A no-op where the target has no such hint.
+/// Ask for the cache line holding `p` to be brought into cache level `LEVEL` (1 or 2):
+/// a hint, nothing is read, nothing faults, any address will do. A no-op where the
+/// target has no such hint.
 #[inline(always)]
-pub fn prefetch(p: *const f32) {
+pub fn prefetch<const LEVEL: u8>(p: *const f32) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch reads nothing and cannot fault, whatever the address
     unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
-}
-
-/// As [`prefetch`], into L2.
-#[inline(always)]
-pub fn prefetch_l2(p: *const f32) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch reads nothing and cannot fault, whatever the address
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T2 }>(p as *const i8)
+        use std::arch::x86_64::{_MM_HINT_T0, _MM_HINT_T2, _mm_prefetch};
+        if LEVEL == 1 {
+            _mm_prefetch::<_MM_HINT_T0>(p as *const i8)
+        } else {
+            _mm_prefetch::<_MM_HINT_T2>(p as *const i8)
+        }
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;

@@ -750,8 +750,9 @@ const PREFETCH_L2_GROUPS: usize = 16;
 
 /// One obstacle's terms over every direct sphere (see [`LaneFrame::direct`] and
 /// [`DirectPlanes`]): `cen` the spheres' centres in this lane group (as
-/// [`direct_centres`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; the next
-/// group's lie `group` floats on, 0: none to fetch), `index` their body indices. Each
+/// [`direct_centres`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; `group`
+/// the floats of one lane group, 0: nothing asked for ahead), `index` their body
+/// indices. Each
 /// sphere's `h` sums its slabs' then its single planes' excesses, its clearance term is
 /// the largest excess (which lowers `top`); live spheres' terms are summed in pairs
 /// ([`add_pair`]). Returns the summed terms, the colliding spheres and the smallest
@@ -765,15 +766,9 @@ fn direct<V: Lanes>(
     dv: V,
     top: &mut V,
 ) -> (V, V, V) {
-    let (zero, one, two, inf) = (
-        V::splat(0.0),
-        V::splat(1.0),
-        V::splat(2.0),
-        V::splat(f32::INFINITY),
-    );
+    let zero = V::splat(0.0);
     let np = d.slabs.len() + d.singles.len();
-    let (mut acc, mut hits, mut first) = (zero, zero, inf);
-    let mut pending: Option<V> = None;
+    let mut sums = DirectSums::new();
     for (k, &j) in index.iter().enumerate() {
         if d.skip.as_ref().is_some_and(|sk| sk[k]) {
             continue;
@@ -800,24 +795,61 @@ fn direct<V: Lanes>(
             h = h.add(e.max(zero));
             t = t.max(e);
         }
-        let hit = h.le(zero);
-        hits = hits.add_where(hit, one);
-        first = first.min(V::select(hit, V::splat(j), inf));
+        sums.sphere(h, t, j, dv, top);
+    }
+    sums.finish()
+}
+
+/// A direct block's running sums: the live spheres' terms in pairs sharing a
+/// reciprocal ([`add_pair`]), the colliding spheres and the smallest colliding body
+/// index per lane (+inf if none).
+struct DirectSums<V> {
+    acc: V,
+    hits: V,
+    first: V,
+    /// The term waiting for its pair.
+    pending: Option<V>,
+}
+
+impl<V: Lanes> DirectSums<V> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            acc: V::splat(0.0),
+            hits: V::splat(0.0),
+            first: V::splat(f32::INFINITY),
+            pending: None,
+        }
+    }
+
+    /// One live sphere: `h` the sum of its excesses (never below 0: a sum of terms
+    /// `max(e, 0)`), `t` its largest excess (lowers `top`), `j` its body index.
+    #[inline(always)]
+    fn sphere(&mut self, h: V, t: V, j: f32, dv: V, top: &mut V) {
+        let hit = h.le(V::splat(0.0));
+        self.hits = self.hits.add_where(hit, V::splat(1.0));
+        self.first = self
+            .first
+            .min(V::select(hit, V::splat(j), V::splat(f32::INFINITY)));
         *top = top.min(t);
-        // h >= 0: a sum of terms max(e, 0)
-        let term = h.mul_add(two, dv);
-        pending = match pending {
+        let term = h.mul_add(V::splat(2.0), dv);
+        self.pending = match self.pending {
             None => Some(term),
             Some(a) => {
-                acc = add_pair(acc, a, term);
+                self.acc = add_pair(self.acc, a, term);
                 None
             }
         };
     }
-    if let Some(a) = pending {
-        acc = acc.add(a.recip());
+
+    /// The summed terms, the colliding spheres, the smallest colliding body index.
+    #[inline(always)]
+    fn finish(self) -> (V, V, V) {
+        match self.pending {
+            Some(a) => (self.acc.add(a.recip()), self.hits, self.first),
+            None => (self.acc, self.hits, self.first),
+        }
     }
-    (acc, hits, first)
 }
 
 /// [`direct`] for an obstacle of `S` slabs, no single planes and no sphere skipped (a
@@ -832,12 +864,7 @@ fn direct_fixed<V: Lanes, const S: usize>(
     dv: V,
     top: &mut V,
 ) -> (V, V, V) {
-    let (zero, one, two, inf) = (
-        V::splat(0.0),
-        V::splat(1.0),
-        V::splat(2.0),
-        V::splat(f32::INFINITY),
-    );
+    let zero = V::splat(0.0);
     let mut slabs = [[zero; 4]; S];
     for (v, p) in slabs.iter_mut().zip(&d.slabs) {
         *v = [
@@ -847,12 +874,11 @@ fn direct_fixed<V: Lanes, const S: usize>(
             V::splat(p[3]),
         ];
     }
-    let (mut acc, mut hits, mut first) = (zero, zero, inf);
     let w = V::W;
     let (offs, _) = d.off.as_chunks::<S>();
     let n = index.len();
     let (cen, offs) = (&cen[..n * 3 * w], &offs[..n]);
-    let mut pending: Option<V> = None;
+    let mut sums = DirectSums::new();
     for ((c, off), &j) in cen.chunks_exact(3 * w).zip(offs).zip(index) {
         fetch_ahead(c, group, w);
         let (cx, cy, cz) = (V::load(c), V::load(&c[w..]), V::load(&c[2 * w..]));
@@ -866,23 +892,9 @@ fn direct_fixed<V: Lanes, const S: usize>(
             h = h.add(v.max(zero));
             t = t.max(*v);
         }
-        let hit = h.le(zero);
-        hits = hits.add_where(hit, one);
-        first = first.min(V::select(hit, V::splat(j), inf));
-        *top = top.min(t);
-        let term = h.mul_add(two, dv);
-        pending = match pending {
-            None => Some(term),
-            Some(a) => {
-                acc = add_pair(acc, a, term);
-                None
-            }
-        };
+        sums.sphere(h, t, j, dv, top);
     }
-    if let Some(a) = pending {
-        acc = acc.add(a.recip());
-    }
-    (acc, hits, first)
+    sums.finish()
 }
 
 /// Direct sphere `k`'s centre in this lane group (`x`, `y`, `z`), the same sphere's
@@ -904,8 +916,8 @@ fn fetch_ahead(c: &[f32], group: usize, w: usize) {
         let near = c.as_ptr().wrapping_add(group * PREFETCH_GROUPS);
         let far = c.as_ptr().wrapping_add(group * PREFETCH_L2_GROUPS);
         for a in 0..3 {
-            super::lanes::prefetch(near.wrapping_add(a * w));
-            super::lanes::prefetch_l2(far.wrapping_add(a * w));
+            super::lanes::prefetch::<1>(near.wrapping_add(a * w));
+            super::lanes::prefetch::<2>(far.wrapping_add(a * w));
         }
     }
 }
