@@ -203,6 +203,21 @@ mod avx512 {
     #[derive(Debug, Clone, Copy)]
     pub struct Avx512(__m512);
 
+    impl Avx512 {
+        /// Lanes 0-7 and 8-15 widened to f64.
+        #[inline(always)]
+        fn widen(self) -> (__m512d, __m512d) {
+            // SAFETY: as for the methods below
+            unsafe {
+                let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(self.0));
+                let hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
+                    _mm512_castps_pd(self.0),
+                )));
+                (lo, hi)
+            }
+        }
+    }
+
     // SAFETY (every block below): these methods run only inside the kernel's
     // `#[target_feature(enable = "avx512f")]` instance, which is called only after
     // `is_x86_feature_detected!("avx512f")`; loads and stores take slices of at least
@@ -272,10 +287,7 @@ mod avx512 {
         #[inline(always)]
         fn accumulate(self, acc: &mut [f64; 16]) {
             unsafe {
-                let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(self.0));
-                let hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
-                    _mm512_castps_pd(self.0),
-                )));
+                let (lo, hi) = self.widen();
                 let p = acc.as_mut_ptr();
                 _mm512_storeu_pd(p, _mm512_add_pd(_mm512_loadu_pd(p), lo));
                 _mm512_storeu_pd(p.add(8), _mm512_add_pd(_mm512_loadu_pd(p.add(8)), hi));
@@ -284,10 +296,7 @@ mod avx512 {
         #[inline(always)]
         fn min_key(self, scale: f64, add: f64, acc: &mut [f64; 16]) {
             unsafe {
-                let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(self.0));
-                let hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
-                    _mm512_castps_pd(self.0),
-                )));
+                let (lo, hi) = self.widen();
                 let (s, a) = (_mm512_set1_pd(scale), _mm512_set1_pd(add));
                 let p = acc.as_mut_ptr();
                 let lo = _mm512_fmadd_pd(lo, s, a);
@@ -343,9 +352,10 @@ mod avx512 {
     }
 }
 
-/// Ask for the cache line holding `p` to be brought into cache level `LEVEL` (1 or 2):
-/// a hint, nothing is read, nothing faults, any address will do. A no-op where the
-/// target has no such hint.
+/// Ask for the cache line holding `p` to be brought closer: `LEVEL` 1 into L1 (x86's
+/// `T0` hint), 2 only into the outer caches (`T2`: L2 on current x86 cores). A hint:
+/// nothing is read, nothing faults, any address will do. A no-op where the target has
+/// no such hint.
 #[inline(always)]
 pub fn prefetch<const LEVEL: u8>(p: *const f32) {
     #[cfg(target_arch = "x86_64")]

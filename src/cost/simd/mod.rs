@@ -283,10 +283,11 @@ fn kernel_avx2(
     sample_cost::kernel::<lanes::Portable>(rows, centres, steps, frames, o, delta, outs)
 }
 
-/// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
-/// `steps x frames`; at most `i32::MAX` floats in all; `centres`: their
-/// [`direct_centres_rows`] on the same `isa`) on `isa` (which the caller checked is
-/// [`Isa::available`]; portable code where it is not).
+/// The cost of every step of `outs.len()` consecutive rows, each step pushed into its
+/// row's [`RowReduce`] (`rows`: their poses, each `steps x frames`; at most `i32::MAX`
+/// floats in all; `centres`: their [`direct_centres_rows`] on the same `isa`, or empty:
+/// computed from the poses) on `isa` (which the caller checked is [`Isa::available`];
+/// portable code where it is not).
 #[allow(clippy::too_many_arguments)]
 pub fn sample_cost_rows(
     isa: Isa,

@@ -303,8 +303,8 @@ pub(super) fn direct_centres<V: Lanes>(
 
 /// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
 /// `steps x frames`; `centres`: their [`direct_centres`], or empty: then the direct
-/// frames' centres are computed from their poses, by the same formula), one
-/// [`StepCost`] per step into each row's `out`.
+/// frames' centres are computed from their poses, by the same formula), each step's
+/// [`StepCost`] pushed into its row's [`RowReduce`] in `outs`, in step order.
 #[inline(always)]
 pub(super) fn kernel<V: Lanes>(
     rows: &[PackedPose],
@@ -412,12 +412,12 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     continue;
                 }
                 let index = &obstacles.direct_index;
-                let block = match (d.slabs.len(), d.singles.len(), &d.skip) {
+                let (sum, hits, first_j) = match (d.slabs.len(), d.singles.len(), &d.skip) {
                     // a box, nothing skipped: the planes in registers, the loops unrolled
                     (3, 0, None) => direct_fixed::<V, 3>(cen, group, d, index, dv, &mut top),
                     _ => direct(cen, group, d, index, dv, &mut top),
                 };
-                totals.record((block.0, block.1, block.2, i as u32), n_obs);
+                totals.record((sum, hits, first_j, i as u32), n_obs);
             }
             clear = clear.min(top.max(zero));
         }
