@@ -12,6 +12,7 @@ pub mod batch;
 pub mod bench;
 pub mod cost;
 pub mod ik;
+pub mod lanes;
 pub mod live;
 pub mod memory;
 pub mod report;

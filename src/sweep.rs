@@ -258,116 +258,177 @@ fn solve_ik(
         }
         _ => (0..scene.grasps.len()).map(|_| None).collect(),
     };
-    let out = scene
-        .grasps
-        .par_iter()
-        .enumerate()
-        .zip(hand_blocked)
-        .zip(slot_rows.par_iter_mut())
+    // grasps go in groups of `LANES`: a group's trajectories are tracked side by side
+    // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone
+    let lanes = crate::lanes::LANES;
+    let indices: Vec<usize> = (0..scene.grasps.len()).collect();
+    let groups: Vec<Vec<IkOutcome>> = indices
+        .par_chunks(lanes)
+        .zip(hand_blocked.par_chunks(lanes))
+        .zip(slot_rows.par_chunks_mut(lanes))
         .map_init(
             || IkData::new(&scene.chain),
-            |data, (((gi, _), blocked), slot)| {
-                if let Some(why) = blocked {
-                    if let Some(b) = &bar {
-                        b.inc(1);
-                    }
-                    return IkOutcome {
-                        branches: vec![],
-                        captured: false,
-                        failure: Some(why.clone()),
-                        jump: None,
-                    };
-                }
-                let mut targets = scene.tcp_targets(traj, gi);
-                for t in &mut targets {
-                    *t = base_from_world * *t;
-                }
-                let outcome = if scene.branches <= 1 {
-                    let mut sink = |k: usize, moving: &[crate::robot::Pose]| {
-                        if let Some(row) = slot.as_deref_mut() {
-                            world_poses(scene, moving, &mut row[k * frames..(k + 1) * frames]);
+            |data, ((group, blocked), slots)| {
+                let targets: Vec<Vec<crate::robot::Pose>> = group
+                    .iter()
+                    .zip(blocked)
+                    .map(|(&gi, why)| {
+                        if why.is_some() {
+                            return Vec::new();
                         }
-                    };
-                    let (result, whole) = ik::solve_trajectory_with(
-                        &scene.chain,
-                        &scene.ik,
-                        &targets,
-                        &scene.ik_seed,
-                        data,
-                        Some(&mut sink),
-                    );
-                    match result {
-                        Ok(q) => IkOutcome {
-                            branches: vec![(0, q)],
-                            captured: whole && slot.is_some(),
-                            failure: None,
-                            jump: None,
-                        },
-                        Err(e) => IkOutcome {
-                            branches: vec![],
-                            captured: false,
-                            failure: Some(failure_text(scene, traj.len(), &e)),
-                            jump: jump_ratio(&e),
-                        },
-                    }
+                        let mut targets = scene.tcp_targets(traj, gi);
+                        for t in &mut targets {
+                            *t = base_from_world * *t;
+                        }
+                        targets
+                    })
+                    .collect();
+                let outcomes = if scene.branches <= 1 {
+                    one_branch(scene, traj, &targets, blocked, slots, frames, data)
                 } else {
-                    let bs = ik::solve_branches(
-                        &scene.chain,
-                        &scene.ik,
-                        &targets,
-                        &scene.ik_seed,
-                        scene.branches,
-                        data,
-                    );
-                    let mut ok = Vec::new();
-                    let mut first_err = None;
-                    let mut jump = None;
-                    for (i, b) in bs.into_iter().enumerate() {
-                        match b.trajectory {
-                            Ok(q) => ok.push((i, q)),
-                            Err(e) => {
-                                if first_err.is_none() {
-                                    jump = jump_ratio(&e);
-                                    first_err = Some(format!(
-                                        "branch {i}: {}",
-                                        failure_text(scene, traj.len(), &e)
-                                    ));
-                                }
-                            }
-                        }
-                    }
-                    let failure = ok
-                        .is_empty()
-                        .then(|| first_err.unwrap_or_else(|| "no IK branch".into()));
-                    IkOutcome {
-                        jump: if ok.is_empty() { jump } else { None },
-                        branches: ok,
-                        captured: false,
-                        failure,
-                    }
+                    targets
+                        .iter()
+                        .zip(blocked)
+                        .map(|(t, why)| match why {
+                            Some(why) => blocked_outcome(why),
+                            None => branches(scene, traj, t, data),
+                        })
+                        .collect::<Vec<_>>()
                 };
-                // a joint trajectory with a non-finite value never reaches the cost:
-                // a feasible grasp always gets a finite cost
-                let mut outcome = outcome;
-                let before = outcome.branches.len();
-                outcome
-                    .branches
-                    .retain(|(_, q)| q.iter().all(|v| v.is_finite()));
-                if outcome.branches.is_empty() && before > 0 {
-                    outcome.failure = Some("IK gave non-finite joint values".into());
-                    outcome.captured = false;
-                }
                 if let Some(b) = &bar {
-                    b.inc(1);
+                    b.inc(group.len() as u64);
                 }
-                outcome
+                outcomes.into_iter().map(finite_only).collect()
             },
         )
         .collect();
+    let out = groups.into_iter().flatten().collect();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     out
+}
+
+/// The outcome of a grasp the hand alone already rules out.
+fn blocked_outcome(why: &str) -> IkOutcome {
+    IkOutcome {
+        branches: vec![],
+        captured: false,
+        failure: Some(why.to_string()),
+        jump: None,
+    }
+}
+
+/// One branch per grasp, a group of grasps at once (blocked ones have no targets):
+/// each slot of the batch (`frames` poses a step) takes its grasp's world-frame poses
+/// from the IK's converged FK, as each sample is solved.
+fn one_branch(
+    scene: &Scene,
+    traj: &[crate::robot::Pose],
+    targets: &[Vec<crate::robot::Pose>],
+    blocked: &[Option<String>],
+    slots: &mut [Option<&mut [PackedPose]>],
+    frames: usize,
+    data: &mut IkData,
+) -> Vec<IkOutcome> {
+    let open: Vec<usize> = (0..targets.len())
+        .filter(|&l| blocked[l].is_none())
+        .collect();
+    let lane_targets: Vec<&[crate::robot::Pose]> =
+        open.iter().map(|&l| targets[l].as_slice()).collect();
+    let mut sink = |lane: usize, k: usize, moving: &[crate::robot::Pose]| {
+        if let Some(row) = slots[open[lane]].as_deref_mut() {
+            world_poses(scene, moving, &mut row[k * frames..(k + 1) * frames]);
+        }
+    };
+    let results = ik::solve_trajectories_with(
+        &scene.chain,
+        &scene.ik,
+        &lane_targets,
+        &scene.ik_seed,
+        data,
+        Some(&mut sink),
+    );
+    let mut results = results.into_iter();
+    (0..targets.len())
+        .map(|l| {
+            if let Some(why) = &blocked[l] {
+                return blocked_outcome(why);
+            }
+            let (result, whole) = results.next().expect("a result per open grasp");
+            match result {
+                Ok(q) => IkOutcome {
+                    branches: vec![(0, q)],
+                    captured: whole && slots[l].is_some(),
+                    failure: None,
+                    jump: None,
+                },
+                Err(e) => IkOutcome {
+                    branches: vec![],
+                    captured: false,
+                    failure: Some(failure_text(scene, traj.len(), &e)),
+                    jump: jump_ratio(&e),
+                },
+            }
+        })
+        .collect()
+}
+
+/// Several IK branches of one grasp, scored by the best.
+fn branches(
+    scene: &Scene,
+    traj: &[crate::robot::Pose],
+    targets: &[crate::robot::Pose],
+    data: &mut IkData,
+) -> IkOutcome {
+    let bs = ik::solve_branches(
+        &scene.chain,
+        &scene.ik,
+        targets,
+        &scene.ik_seed,
+        scene.branches,
+        data,
+    );
+    let mut ok = Vec::new();
+    let mut first_err = None;
+    let mut jump = None;
+    for (i, b) in bs.into_iter().enumerate() {
+        match b.trajectory {
+            Ok(q) => ok.push((i, q)),
+            Err(e) => {
+                if first_err.is_none() {
+                    jump = jump_ratio(&e);
+                    first_err = Some(format!(
+                        "branch {i}: {}",
+                        failure_text(scene, traj.len(), &e)
+                    ));
+                }
+            }
+        }
+    }
+    let failure = ok
+        .is_empty()
+        .then(|| first_err.unwrap_or_else(|| "no IK branch".into()));
+    IkOutcome {
+        jump: if ok.is_empty() { jump } else { None },
+        branches: ok,
+        captured: false,
+        failure,
+    }
+}
+
+/// A joint trajectory with a non-finite value never reaches the cost: a feasible
+/// grasp always gets a finite cost.
+fn finite_only(mut outcome: IkOutcome) -> IkOutcome {
+    let before = outcome.branches.len();
+    outcome
+        .branches
+        .retain(|(_, q)| q.iter().all(|v| v.is_finite()));
+    if outcome.branches.is_empty() && before > 0 {
+        outcome.failure = Some("IK gave non-finite joint values".into());
+        outcome.captured = false;
+    }
+    outcome
 }
 
 /// One step's packed world-frame poses from the chain's `base_from_moving` frames:

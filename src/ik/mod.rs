@@ -9,16 +9,19 @@
 //! position (m) and the log of the rotation error (rad), each axis weighted.
 
 mod analytic;
+mod lanes;
+mod lm;
 mod search;
 mod solve;
 mod trajectory;
 
 pub use analytic::PandaIk;
+pub use lanes::{LaneSink, follow_lanes, follow_lanes_on};
 pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{
     Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, follow_with, solve_branches,
-    solve_trajectory, solve_trajectory_with,
+    solve_trajectories_with, solve_trajectory, solve_trajectory_with,
 };
 
 /// Which pose components the task constrains.

@@ -3,20 +3,20 @@
 
 use std::time::Instant;
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::Vector6;
 
 use super::IkParams;
 use crate::rng::Rng;
-use crate::robot::{Chain, ChainData, DofKind, Pose};
+use crate::robot::{Chain, ChainData, Frame, Pose};
 
 /// Per-thread IK scratch for one chain.
 #[derive(Debug, Clone)]
 pub struct IkData {
     pub(crate) chain: ChainData,
-    pub(crate) dq: Vec<f64>,
-    pub(crate) z: Vec<f64>,
+    pub(crate) lm: super::lm::LmScratch<f64>,
+    /// The lane tracker's scratch, made the first time it runs.
+    pub(crate) lanes: Option<Box<super::lm::LmScratch<crate::lanes::F64x8>>>,
     pub(crate) best: Vec<f64>,
-    pub(crate) accepted: Vec<f64>,
     /// A joint the LM must not move (the search fixes the redundant joint); `None`
     /// outside the search.
     pub(crate) frozen: Option<usize>,
@@ -33,10 +33,9 @@ impl IkData {
         let n = chain.dof();
         Self {
             chain: chain.data(),
-            dq: vec![0.0; n],
-            z: vec![0.0; n],
+            lm: super::lm::LmScratch::new(chain),
+            lanes: None,
             best: vec![0.0; n],
-            accepted: vec![0.0; n],
             frozen: None,
             iterations: 0,
             closed_form: None,
@@ -63,44 +62,12 @@ pub struct IkResult {
     pub at_limit: bool,
 }
 
-/// The log of a rotation matrix (rotation vector, rad), accurate near 0.
-pub(crate) fn rot_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let v = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    ) * 0.5;
-    let s = v.norm();
-    let c = 0.5 * (r.trace() - 1.0);
-    if s < 1e-7 {
-        if c > 0.0 {
-            return v; // theta / sin(theta) = 1 + O(theta^2)
-        }
-        return nalgebra::Rotation3::from_matrix_unchecked(*r).scaled_axis();
-    }
-    v * (s.atan2(c) / s)
-}
-
 /// Task error `target - current` in the base frame, weighted by `sw` (square roots of
 /// the weights), with the unweighted position and rotation error norms on the
-/// constrained axes.
-#[inline]
+/// constrained axes (the LM step's own, [`super::lm::task_error`]).
 pub(crate) fn task_error(target: &Pose, cur: &Pose, sw: &[f64; 6]) -> (Vector6<f64>, f64, f64) {
-    let ep = target.translation.vector - cur.translation.vector;
-    let er = rot_log(&(target.rotation.matrix() * cur.rotation.matrix().transpose()));
-    let mut e = Vector6::zeros();
-    let (mut pe, mut re) = (0.0, 0.0);
-    for i in 0..3 {
-        if sw[i] > 0.0 {
-            pe += ep[i] * ep[i];
-            e[i] = sw[i] * ep[i];
-        }
-        if sw[i + 3] > 0.0 {
-            re += er[i] * er[i];
-            e[i + 3] = sw[i + 3] * er[i];
-        }
-    }
-    (e, pe.sqrt(), re.sqrt())
+    let (e, pe, re, _) = super::lm::task_error(&Frame::splat(target), &Frame::splat(cur), sw);
+    (Vector6::from(e), pe, re)
 }
 
 pub(crate) fn sqrt_weights(p: &IkParams) -> [f64; 6] {
@@ -122,7 +89,9 @@ pub(crate) struct Nullspace {
     pub limit_gain: f64,
 }
 
-/// One LM attempt from `q` (in place). Returns (converged, position error, rotation error, iterations).
+/// One LM attempt from `q` (in place), in f64 ([`super::lm::attempt`]). Returns
+/// (converged, position error, rotation error, iterations); `data.chain.moving` holds
+/// the FK of the final `q`.
 pub(crate) fn attempt(
     chain: &Chain,
     p: &IkParams,
@@ -132,209 +101,22 @@ pub(crate) fn attempt(
     ns: Option<Nullspace>,
     data: &mut IkData,
 ) -> (bool, f64, f64, usize) {
-    // Tracking (with a null-space objective) uses strict Levenberg–Marquardt
-    // acceptance: a step that raises the error is taken back and the damping
-    // multiplier `mu` grows tenfold; accepted steps shrink it again. That keeps a
-    // trajectory on its branch near singularities. Single-pose solves take every step
-    // (mu = 1) and stop when the error stalls: a restart explores better than a
-    // cautious descent into a local minimum.
-    let strict = ns.is_some();
-    let mut mu = 1.0f64;
-    let mut stalls = 0;
-    let mut accepted_e = f64::INFINITY;
-    data.accepted.copy_from_slice(q);
-    for it in 0..p.max_iterations {
-        data.iterations += 1;
-        chain.forward_moving(q, &mut data.chain);
-        let mut tip = chain.tip_from_data(&data.chain);
-        let (mut e, mut pe, mut re) = task_error(target, &tip, sw);
-        if within(pe, re, p) {
-            return (true, pe, re, it);
-        }
-        let mut big_e = 0.5 * e.norm_squared();
-        if !strict {
-            if big_e > 0.999 * accepted_e {
-                stalls += 1;
-                if stalls >= 3 {
-                    return (false, pe, re, it + 1);
-                }
-            } else {
-                stalls = 0;
-            }
-            accepted_e = big_e;
-        } else if big_e > accepted_e {
-            mu *= 10.0;
-            if mu > 1e6 {
-                q.copy_from_slice(&data.accepted);
-                chain.forward_moving(q, &mut data.chain);
-                let (_, pe, re) = task_error(target, &chain.tip_from_data(&data.chain), sw);
-                return (false, pe, re, it + 1);
-            }
-            q.copy_from_slice(&data.accepted);
-            chain.forward_moving(q, &mut data.chain);
-            tip = chain.tip_from_data(&data.chain);
-            (e, pe, re) = task_error(target, &tip, sw);
-            big_e = 0.5 * e.norm_squared();
-        } else {
-            accepted_e = big_e;
-            data.accepted.copy_from_slice(q);
-            mu = (mu * 0.1).max(1.0);
-        }
-        // geometric Jacobian of the tip, rows scaled by the weights, column-major 6 x n
-        let tip_moving = chain.links[chain.tip_index()].moving;
-        let jac = data.chain.jacobian.as_mut_slice();
-        let pt = tip.translation.vector;
-        for (i, col) in jac.chunks_exact_mut(6).enumerate() {
-            if tip_moving.is_none_or(|last| i > last) || data.frozen == Some(i) {
-                col.fill(0.0);
-                continue;
-            }
-            let m = &data.chain.moving[i];
-            let r = m.rotation.matrix();
-            let z = Vector3::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]);
-            let (v, w) = match chain.dofs[i].kind {
-                DofKind::Revolute => (z.cross(&(pt - m.translation.vector)), z),
-                DofKind::Prismatic => (z, Vector3::zeros()),
-            };
-            col[0] = sw[0] * v.x;
-            col[1] = sw[1] * v.y;
-            col[2] = sw[2] * v.z;
-            col[3] = sw[3] * w.x;
-            col[4] = sw[4] * w.y;
-            col[5] = sw[5] * w.z;
-        }
-        let mut a = Matrix6::<f64>::zeros();
-        for col in jac.chunks_exact(6) {
-            for r in 0..6 {
-                let cr = col[r];
-                for c in r..6 {
-                    a[(r, c)] += cr * col[c];
-                }
-            }
-        }
-        for r in 0..6 {
-            for c in 0..r {
-                a[(r, c)] = a[(c, r)];
-            }
-        }
-        let lambda = mu * (big_e + p.damping);
-        for d in 0..6 {
-            a[(d, d)] += lambda;
-        }
-        let Some(chol) = Chol6::factor(&a) else {
-            return (false, pe, re, it + 1);
-        };
-        let y = chol.solve(&e);
-        for (col, dq) in jac.chunks_exact(6).zip(data.dq.iter_mut()) {
-            *dq = (0..6).map(|r| col[r] * y[r]).sum();
-        }
-        // redundancy: only in the first steps of an attempt, so that the damped
-        // projector's small leak into the task cannot keep it from converging
-        let mut active = false;
-        if let Some(ns) = ns.filter(|_| it == 0) {
-            for (i, (z, d)) in data.z.iter_mut().zip(&chain.dofs).enumerate() {
-                *z = 0.0;
-                if d.lower.is_finite() && d.upper.is_finite() && d.upper > d.lower {
-                    let mid = 0.5 * (d.lower + d.upper);
-                    let half = 0.5 * (d.upper - d.lower);
-                    let u = (q[i] - mid) / half; // -1..1
-                    let excess = u.abs() - 0.8;
-                    if excess > 0.0 {
-                        *z = -ns.limit_gain * 5.0 * excess * u.signum() * half;
-                        active = true;
-                    }
-                }
-            }
-        }
-        if active {
-            let mut jz = Vector6::zeros();
-            for (col, z) in jac.chunks_exact(6).zip(&data.z) {
-                for r in 0..6 {
-                    jz[r] += col[r] * z;
-                }
-            }
-            let y2 = chol.solve(&jz);
-            for ((col, dq), z) in jac.chunks_exact(6).zip(data.dq.iter_mut()).zip(&data.z) {
-                let back: f64 = (0..6).map(|r| col[r] * y2[r]).sum();
-                *dq += z - back;
-            }
-        }
-        let m = data.dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let scale = if m > p.max_iteration_step {
-            p.max_iteration_step / m
-        } else {
-            1.0
-        };
-        for (qi, dq) in q.iter_mut().zip(&data.dq) {
-            *qi += scale * dq;
-        }
-        clamp_into(chain, q);
+    let r = super::lm::attempt::<f64>(
+        chain,
+        p,
+        sw,
+        &Frame::splat(target),
+        q,
+        ns,
+        data.frozen,
+        &mut data.lm,
+        true,
+    );
+    data.iterations += r.iterations as u64;
+    for (o, f) in data.chain.moving.iter_mut().zip(&data.lm.frames) {
+        *o = f.lane(0);
     }
-    chain.forward_moving(q, &mut data.chain);
-    let (_, pe, re) = task_error(target, &chain.tip_from_data(&data.chain), sw);
-    if within(pe, re, p) {
-        return (true, pe, re, p.max_iterations);
-    }
-    (false, pe, re, p.max_iterations)
-}
-
-/// The Cholesky factor `L` (`A = L L^T`) of a symmetric positive definite 6 x 6
-/// matrix, unrolled (the LM step's normal equations, solved once or twice per
-/// iteration).
-struct Chol6 {
-    l: [[f64; 6]; 6],
-}
-
-impl Chol6 {
-    /// `None` when `a` is not positive definite (or not finite).
-    #[inline]
-    #[allow(clippy::needless_range_loop)] // the textbook recurrence, index for index
-    fn factor(a: &Matrix6<f64>) -> Option<Self> {
-        let mut l = [[0.0f64; 6]; 6];
-        for j in 0..6 {
-            let mut d = a[(j, j)];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            if !(d > 0.0 && d.is_finite()) {
-                return None;
-            }
-            let ljj = d.sqrt();
-            l[j][j] = ljj;
-            let inv = 1.0 / ljj;
-            for i in j + 1..6 {
-                let mut v = a[(i, j)];
-                for k in 0..j {
-                    v -= l[i][k] * l[j][k];
-                }
-                l[i][j] = v * inv;
-            }
-        }
-        Some(Chol6 { l })
-    }
-
-    /// `A^-1 b`.
-    #[inline]
-    #[allow(clippy::needless_range_loop)]
-    fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
-        let l = &self.l;
-        let mut y = [0.0f64; 6];
-        for i in 0..6 {
-            let mut v = b[i];
-            for k in 0..i {
-                v -= l[i][k] * y[k];
-            }
-            y[i] = v / l[i][i];
-        }
-        for i in (0..6).rev() {
-            let mut v = y[i];
-            for k in i + 1..6 {
-                v -= l[k][i] * y[k];
-            }
-            y[i] = v / l[i][i];
-        }
-        Vector6::from(y)
-    }
+    (r.converged, r.pe, r.re, r.reported as usize)
 }
 
 /// A configuration drawn uniformly within the limits (continuous joints over +-pi).
@@ -416,33 +198,4 @@ pub fn solve(
 pub fn solve_pose(chain: &Chain, p: &IkParams, target: &Pose, seed: &[f64]) -> IkResult {
     let mut data = IkData::new(chain);
     solve(chain, p, target, seed, &mut data)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn chol6_solves_like_nalgebra_and_rejects_indefinite_matrices() {
-        let mut rng = Rng::new(5);
-        for _ in 0..200 {
-            let j = nalgebra::Matrix6x4::<f64>::from_fn(|_, _| rng.uniform(-1.0, 1.0));
-            let a = j * j.transpose() + Matrix6::identity() * rng.uniform(1e-6, 1.0);
-            let b = Vector6::from_fn(|_, _| rng.uniform(-1.0, 1.0));
-            let ours = Chol6::factor(&a).expect("positive definite").solve(&b);
-            let theirs = a.cholesky().unwrap().solve(&b);
-            let rel = (ours - theirs).norm() / theirs.norm();
-            assert!(rel < 1e-9, "{rel}");
-            assert!((a * ours - b).norm() < 1e-9 * (1.0 + a.norm() * ours.norm()));
-        }
-        let mut bad = Matrix6::<f64>::identity();
-        bad[(3, 3)] = -1.0;
-        assert!(Chol6::factor(&bad).is_none());
-        bad[(3, 3)] = f64::NAN;
-        assert!(Chol6::factor(&bad).is_none());
-        // singular: a rank-5 matrix
-        let mut sing = Matrix6::<f64>::identity();
-        sing[(5, 5)] = 0.0;
-        assert!(Chol6::factor(&sing).is_none());
-    }
 }

@@ -103,7 +103,7 @@ fn at_limit_joint(chain: &Chain, q: &[f64]) -> Option<String> {
 /// (a first-order extrapolation of the last two samples), then in sub-steps from
 /// `q_prev`. Returns the failure reason, if any.
 #[allow(clippy::too_many_arguments)]
-fn track(
+pub(super) fn track(
     chain: &Chain,
     p: &IkParams,
     sw: &[f64; 6],
@@ -191,22 +191,84 @@ pub fn solve_trajectory_with(
     let Some(first) = targets.first() else {
         return (Ok(Vec::new()), true);
     };
-    let r = solve(chain, p, first, seed, data);
-    if !r.converged {
-        let reason = match at_limit_joint(chain, &r.q) {
-            Some(joint) => StepFailure::JointLimit { joint },
-            None => StepFailure::Unreachable {
-                position_error: r.position_error,
-                rotation_error: r.rotation_error,
-            },
-        };
-        return (Err(TrajectoryFailure { step: 0, reason }), false);
-    }
-    let q0 = r.q;
+    let q0 = match first_pose(chain, p, first, seed, data) {
+        Ok(q0) => q0,
+        Err(f) => return (Err(f), false),
+    };
     match follow_with(chain, p, targets, &q0, data, sink) {
         Ok(q) => (Ok(q), true),
         Err(f) => (rescue(chain, p, targets, &q0, f, data), false),
     }
+}
+
+/// Sample 0 solved from `seed` with restarts, or why not.
+fn first_pose(
+    chain: &Chain,
+    p: &IkParams,
+    first: &Pose,
+    seed: &[f64],
+    data: &mut IkData,
+) -> Result<Vec<f64>, TrajectoryFailure> {
+    let r = solve(chain, p, first, seed, data);
+    if r.converged {
+        return Ok(r.q);
+    }
+    let reason = match at_limit_joint(chain, &r.q) {
+        Some(joint) => StepFailure::JointLimit { joint },
+        None => StepFailure::Unreachable {
+            position_error: r.position_error,
+            rotation_error: r.rotation_error,
+        },
+    };
+    Err(TrajectoryFailure { step: 0, reason })
+}
+
+/// [`solve_trajectory_with`] for several grasps at once (`targets[l]` for lane `l`),
+/// tracked side by side in vector lanes ([`super::follow_lanes`], at most
+/// [`crate::lanes::LANES`] a call); each result, and what the sink sees of it, is
+/// the one `solve_trajectory_with` gives for that grasp alone.
+pub fn solve_trajectories_with(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    seed: &[f64],
+    data: &mut IkData,
+    sink: Option<super::LaneSink>,
+) -> Vec<(TrajectoryResult, bool)> {
+    let mut out: Vec<Option<(TrajectoryResult, bool)>> = vec![None; targets.len()];
+    let mut group = Vec::new();
+    let mut starts = Vec::new();
+    for (l, t) in targets.iter().enumerate() {
+        let Some(first) = t.first() else {
+            out[l] = Some((Ok(Vec::new()), true));
+            continue;
+        };
+        match first_pose(chain, p, first, seed, data) {
+            Ok(q0) => {
+                group.push(l);
+                starts.push(q0);
+            }
+            Err(f) => out[l] = Some((Err(f), false)),
+        }
+    }
+    let lane_targets: Vec<&[Pose]> = group.iter().map(|&l| targets[l]).collect();
+    let lane_q0: Vec<&[f64]> = starts.iter().map(|q| q.as_slice()).collect();
+    let results = match sink {
+        Some(sink) => {
+            let mut inner = |g: usize, k: usize, m: &[Pose]| sink(group[g], k, m);
+            super::follow_lanes(chain, p, &lane_targets, &lane_q0, data, Some(&mut inner))
+        }
+        None => super::follow_lanes(chain, p, &lane_targets, &lane_q0, data, None),
+    };
+    for ((&l, q0), r) in group.iter().zip(&starts).zip(results) {
+        out[l] = Some(match r {
+            Ok(q) => (Ok(q), true),
+            Err(f) => (rescue(chain, p, targets[l], q0, f, data), false),
+        });
+    }
+    out.into_iter()
+        .map(|r| r.expect("every lane has a result"))
+        .collect()
 }
 
 /// Takes sample `k`'s moving frames (`base_from_moving`) once the sample is solved.
@@ -273,14 +335,7 @@ pub fn follow_with(
     let mut q_pred = q0.to_vec();
     for k in 1..targets.len() {
         q_prev.copy_from_slice(&out[(k - 1) * n..k * n]);
-        if k >= 2 {
-            let before = &out[(k - 2) * n..(k - 1) * n];
-            for (i, d) in chain.dofs.iter().enumerate() {
-                q_pred[i] = (2.0 * q_prev[i] - before[i]).clamp(d.lower, d.upper);
-            }
-        } else {
-            q_pred.copy_from_slice(&q_prev);
-        }
+        predict(chain, &out, k, &mut q_pred);
         if let Some(reason) = track(
             chain,
             p,
@@ -301,6 +356,23 @@ pub fn follow_with(
         out.extend_from_slice(&q);
     }
     Ok(out)
+}
+
+/// Sample `k`'s start from the path so far (`path`: samples `0..k`, sample-major): a
+/// first-order extrapolation of the last two within the limits, the last one at
+/// `k = 1` (as [`follow_with`] predicts).
+#[inline(always)]
+pub(super) fn predict(chain: &Chain, path: &[f64], k: usize, out: &mut [f64]) {
+    let n = chain.dof();
+    let prev = &path[(k - 1) * n..k * n];
+    if k >= 2 {
+        let before = &path[(k - 2) * n..(k - 1) * n];
+        for (i, d) in chain.dofs.iter().enumerate() {
+            out[i] = (2.0 * prev[i] - before[i]).clamp(d.lower, d.upper);
+        }
+    } else {
+        out.copy_from_slice(prev);
+    }
 }
 
 /// Up to `n` distinct IK branches for `targets[0]` (different elbow / redundancy
@@ -355,13 +427,17 @@ pub fn solve_branches(
             trajectory: solve_trajectory(chain, p, targets, seed, data),
         }];
     }
-    let mut branches: Vec<Branch> = starts
-        .into_iter()
-        .map(|q0| {
-            let trajectory = follow(chain, p, targets, &q0, data);
-            Branch { q0, trajectory }
-        })
-        .collect();
+    // the branches of a grasp side by side in vector lanes, each as `follow` gives it
+    let mut branches: Vec<Branch> = Vec::with_capacity(starts.len());
+    for group in starts.chunks(crate::lanes::LANES) {
+        let lane_targets = vec![targets; group.len()];
+        let q0: Vec<&[f64]> = group.iter().map(|q| q.as_slice()).collect();
+        let results = super::follow_lanes(chain, p, &lane_targets, &q0, data, None);
+        branches.extend(group.iter().zip(results).map(|(q0, trajectory)| Branch {
+            q0: q0.clone(),
+            trajectory,
+        }));
+    }
     // every branch lost: the search decides, once for the grasp
     if branches.iter().all(|b| b.trajectory.is_err())
         && let Some(Err(f)) = branches.first().map(|b| b.trajectory.clone())

@@ -15,7 +15,7 @@ pub use body_points::{
     BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, LinkFit, PointRule, RadiusRule,
 };
 pub use geometry::{Shape, ShapeKind};
-pub use kinematics::{ChainData, Jacobian};
+pub use kinematics::{ChainData, Frame, Jacobian};
 pub use model::{Chain, Dof, DofKind, LinkFrame, LinkHull, MissingMeshes, UrdfOptions};
 pub use pose::{
     MAX_COORDINATE, Pose, check_coordinates, pose_from_matrix, pose_to_matrix, pose_xyz_rpy,

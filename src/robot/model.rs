@@ -116,24 +116,6 @@ fn signed_permutation(pose: &mut Pose) -> Option<[(usize, f64); 3]> {
 }
 
 impl Dof {
-    /// `m * pre` in place (a signed permutation takes columns, the rest multiplies).
-    #[inline(always)]
-    pub(crate) fn compose_pre(&self, m: &mut Pose) {
-        match &self.pre_columns {
-            Some(cols) => {
-                let r = *m.rotation.matrix();
-                m.translation.vector += r * self.pre.translation.vector;
-                let out = m.rotation.matrix_mut_unchecked();
-                for (j, &(i, sign)) in cols.iter().enumerate() {
-                    for row in 0..3 {
-                        out[(row, j)] = sign * r[(row, i)];
-                    }
-                }
-            }
-            None => *m *= self.pre,
-        }
-    }
-
     /// The range to sample or centre on: the limits, with +-pi standing in for an
     /// unlimited (continuous) side.
     pub fn range(&self) -> (f64, f64) {
@@ -773,7 +755,7 @@ mod tests {
     }
 
     #[test]
-    fn compose_pre_equals_the_product() {
+    fn advancing_by_a_constant_frame_equals_the_product() {
         let h = std::f64::consts::FRAC_PI_2;
         let m = pose_xyz_rpy([0.4, 0.5, -0.6], [0.7, -0.2, 1.9]);
         for pre in [rpy(h, 0.0, 0.0), rpy(0.0, -h, h), rpy(0.3, 0.2, 0.1)] {
@@ -788,8 +770,9 @@ mod tests {
                 pre: snapped,
                 pre_columns,
             };
-            let mut got = m;
-            dof.compose_pre(&mut got);
+            let mut frame = crate::robot::Frame::<f64>::splat(&m);
+            dof.advance(&mut frame, 0.0);
+            let got = frame.lane(0);
             let want = m * pre;
             let dr = (got.rotation.matrix() - want.rotation.matrix()).norm();
             let dt = (got.translation.vector - want.translation.vector).norm();

@@ -1,0 +1,229 @@
+//! Trajectory tracking for up to [`LANES`] grasps at once, side by side in f64 vector
+//! lanes (AVX-512, AVX2 or portable code, chosen at run time).
+//!
+//! Every sample of every lane starts as the scalar tracker's first try does (the
+//! prediction from the last two samples, one strict LM attempt with joint-limit
+//! avoidance), in one [`super::lm::attempt`] over all lanes. A lane whose try
+//! converged within the continuity bound takes it; any other lane (not converged, a
+//! jump, a rotation error near a half turn) gives that sample to the scalar tracker,
+//! which tries it again from the start and then in sub-steps, exactly as
+//! [`super::follow`] does. The lane attempt computes the scalar one's bits, so each
+//! lane's path is the path [`super::follow`] gives, bit for bit.
+
+use super::IkParams;
+use super::lm::{self, LmScratch};
+use super::solve::{IkData, Nullspace, sqrt_weights};
+use super::trajectory::{TrajectoryFailure, TrajectoryResult, predict, track};
+use crate::cost::simd::Isa;
+use crate::lanes::{F64x8, LANES, M8, Mask, Real};
+use crate::robot::{Chain, Frame, Pose};
+
+/// Takes lane `l`'s moving frames (`base_from_moving`) at sample `k` once solved:
+/// `(l, k, frames)`.
+pub type LaneSink<'a> = &'a mut dyn FnMut(usize, usize, &[Pose]);
+
+/// [`super::follow_with`] for each lane `l`: the trajectory `targets[l]` from the
+/// first-pose solution `q0[l]`, at most [`LANES`] lanes, all of one length (other
+/// groups are followed one by one). The sink sees each lane's samples in order.
+pub fn follow_lanes(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    q0: &[&[f64]],
+    data: &mut IkData,
+    sink: Option<LaneSink>,
+) -> Vec<TrajectoryResult> {
+    follow_lanes_on(Isa::detect(), chain, p, targets, q0, data, sink)
+}
+
+/// [`follow_lanes`] on instruction set `isa` (portable code where the CPU lacks it):
+/// every one computes the same bits.
+pub fn follow_lanes_on(
+    isa: Isa,
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    q0: &[&[f64]],
+    data: &mut IkData,
+    mut sink: Option<LaneSink>,
+) -> Vec<TrajectoryResult> {
+    let steps = targets.first().map_or(0, |t| t.len());
+    let uniform = targets.len() == q0.len()
+        && targets.len() <= LANES
+        && targets.iter().all(|t| t.len() == steps);
+    if !uniform || targets.len() < 2 {
+        return targets
+            .iter()
+            .zip(q0)
+            .enumerate()
+            .map(|(l, (t, q))| match sink.as_deref_mut() {
+                Some(sink) => {
+                    let mut one = |k: usize, m: &[Pose]| sink(l, k, m);
+                    super::follow_with(chain, p, t, q, data, Some(&mut one))
+                }
+                None => super::follow_with(chain, p, t, q, data, None),
+            })
+            .collect();
+    }
+    let isa = if isa.available() { isa } else { Isa::Portable };
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX-512F (checked above)
+        Isa::Avx512 => unsafe { follow_avx512(chain, p, targets, q0, data, sink) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 and FMA (checked above)
+        Isa::Avx2 => unsafe { follow_avx2(chain, p, targets, q0, data, sink) },
+        _ => follow_impl(chain, p, targets, q0, data, sink),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn follow_avx512(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    q0: &[&[f64]],
+    data: &mut IkData,
+    sink: Option<LaneSink>,
+) -> Vec<TrajectoryResult> {
+    follow_impl(chain, p, targets, q0, data, sink)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn follow_avx2(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    q0: &[&[f64]],
+    data: &mut IkData,
+    sink: Option<LaneSink>,
+) -> Vec<TrajectoryResult> {
+    follow_impl(chain, p, targets, q0, data, sink)
+}
+
+#[inline(always)]
+fn follow_impl(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    q0: &[&[f64]],
+    data: &mut IkData,
+    mut sink: Option<LaneSink>,
+) -> Vec<TrajectoryResult> {
+    let n = chain.dof();
+    let lanes = targets.len();
+    let steps = targets[0].len();
+    let sw = sqrt_weights(p);
+    let mut outs: Vec<Vec<f64>> = q0
+        .iter()
+        .map(|q| {
+            let mut v = Vec::with_capacity(steps * n);
+            v.extend_from_slice(q);
+            v
+        })
+        .collect();
+    let mut failed: Vec<Option<TrajectoryFailure>> = vec![None; lanes];
+    if let Some(sink) = sink.as_deref_mut()
+        && steps > 0
+    {
+        for (l, q) in q0.iter().enumerate() {
+            chain.forward_moving(q, &mut data.chain);
+            sink(l, 0, &data.chain.moving);
+        }
+    }
+    let mut s = data
+        .lanes
+        .take()
+        .unwrap_or_else(|| Box::new(LmScratch::new(chain)));
+    let mut q = vec![F64x8::splat(0.0); n];
+    let mut q_prev = vec![0.0; n];
+    let mut q_pred = vec![0.0; n];
+    let mut q_one = vec![0.0; n];
+    let ns = Nullspace {
+        limit_gain: p.nullspace_limit_gain,
+    };
+    for k in 1..steps {
+        let mut live = [false; LANES];
+        let Some(first) = (0..lanes).find(|&l| failed[l].is_none()) else {
+            break;
+        };
+        // idle lanes repeat the first live one's problem (computed, not used)
+        let mut target = Frame::<F64x8>::splat(&targets[first][k]);
+        for l in 0..LANES {
+            let src = if l < lanes && failed[l].is_none() {
+                live[l] = true;
+                l
+            } else {
+                first
+            };
+            if src != first {
+                target.set_lane(l, &targets[src][k]);
+            }
+            predict(chain, &outs[src], k, &mut q_pred);
+            for (qi, v) in q.iter_mut().zip(&q_pred) {
+                qi.set_lane(l, *v);
+            }
+        }
+        let r = lm::attempt::<F64x8>(
+            chain,
+            p,
+            &sw,
+            &target,
+            &mut q,
+            Some(ns),
+            data.frozen,
+            &mut s,
+            M8::from_bools(live),
+        );
+        for l in (0..lanes).filter(|&l| live[l]) {
+            data.iterations += r.iterations.lane(l) as u64;
+            let prev = &outs[l][(k - 1) * n..k * n];
+            let step = q
+                .iter()
+                .zip(prev)
+                .map(|(a, b)| (a.lane(l) - b).abs())
+                .fold(0.0, |m, x| if x > m { x } else { m });
+            let taken = r.converged.lane(l) && !r.bail.lane(l) && step <= p.max_joint_step;
+            if taken {
+                if sink.is_some() {
+                    for (o, f) in data.chain.moving.iter_mut().zip(&s.frames) {
+                        *o = f.lane(l);
+                    }
+                }
+                outs[l].extend(q.iter().map(|v| v.lane(l)));
+            } else {
+                // the scalar tracker takes this sample from its start
+                q_prev.copy_from_slice(prev);
+                predict(chain, &outs[l], k, &mut q_pred);
+                if let Some(reason) = track(
+                    chain,
+                    p,
+                    &sw,
+                    &targets[l][k - 1],
+                    &targets[l][k],
+                    &q_prev,
+                    &q_pred,
+                    &mut q_one,
+                    data,
+                ) {
+                    failed[l] = Some(TrajectoryFailure { step: k, reason });
+                    continue;
+                }
+                outs[l].extend_from_slice(&q_one);
+            }
+            if let Some(sink) = sink.as_deref_mut() {
+                sink(l, k, &data.chain.moving);
+            }
+        }
+    }
+    data.lanes = Some(s);
+    outs.into_iter()
+        .zip(failed)
+        .map(|(q, f)| match f {
+            Some(f) => Err(f),
+            None => Ok(q),
+        })
+        .collect()
+}
