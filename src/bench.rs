@@ -62,7 +62,11 @@ pub struct IkBenchReport {
     pub trajectory_samples: usize,
     pub trajectory_success_percent: f64,
     pub trajectory_one_core: Timing,
+    /// One trajectory at a time, one core (the latency of one).
     pub ik_samples_per_s_one_core: f64,
+    /// Eight trajectories side by side in vector lanes, one core (as the sweep tracks).
+    pub ik_samples_per_s_one_core_lanes: f64,
+    /// Eight at a time in lanes, every core.
     pub ik_samples_per_s_all_cores: f64,
     pub threads: usize,
     /// Hard trajectories: 60-sample Cartesian lines with large turns, solved from the
@@ -247,17 +251,30 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
         tok += r.is_ok() as usize;
     }
     let one = summarize(times);
+    // as the sweep tracks: eight trajectories side by side in vector lanes
+    let lanes = |d: &mut IkData, group: &[(Vec<f64>, Vec<crate::robot::Pose>)]| {
+        let targets: Vec<&[crate::robot::Pose]> = group.iter().map(|(_, t)| t.as_slice()).collect();
+        let q0: Vec<&[f64]> = group.iter().map(|(a, _)| a.as_slice()).collect();
+        ik::follow_lanes(chain, &tp, &targets, &q0, d, None)
+            .iter()
+            .filter(|r| r.is_ok())
+            .count()
+    };
+    let s = Instant::now();
+    let solved: usize = trajs
+        .chunks(crate::lanes::LANES)
+        .map(|g| lanes(&mut data, g))
+        .sum();
+    let lanes_one_s = s.elapsed().as_secs_f64();
     let threads = rayon::current_num_threads();
     let reps = 4;
     let s = Instant::now();
-    let solved: usize = (0..reps)
-        .into_par_iter()
-        .flat_map_iter(|_| trajs.iter())
-        .map_init(
-            || IkData::new(chain),
-            |d, (a, poses)| ik::follow(chain, &tp, poses, a, d).is_ok() as usize,
-        )
-        .sum();
+    let solved = solved
+        + (0..reps)
+            .into_par_iter()
+            .flat_map_iter(|_| trajs.chunks(crate::lanes::LANES))
+            .map_init(|| IkData::new(chain), lanes)
+            .sum::<usize>();
     let all_s = s.elapsed().as_secs_f64();
     std::hint::black_box(solved);
     let hard = hard_bench(chain, opts.trajectories.min(400), opts.seed, &mut data);
@@ -272,6 +289,7 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
         trajectory_samples: k,
         trajectory_success_percent: 100.0 * tok as f64 / trajs.len().max(1) as f64,
         ik_samples_per_s_one_core: k as f64 / (one.mean_us * 1e-6),
+        ik_samples_per_s_one_core_lanes: (trajs.len() * k) as f64 / lanes_one_s,
         trajectory_one_core: one,
         ik_samples_per_s_all_cores: (reps * trajs.len() * k) as f64 / all_s,
         threads,

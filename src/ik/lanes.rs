@@ -227,3 +227,106 @@ fn follow_impl(
         })
         .collect()
 }
+
+/// Single-pose LM attempts towards `target` from each of `starts` (sample-major, one
+/// start of `chain.dof()` joints each, at most [`LANES`]) side by side, as
+/// [`super::solve`]'s restarts take them (no null-space step, every step taken):
+/// each start's `q` is replaced by its attempt's end, and its (converged, position
+/// error, rotation error, reported iterations) is the scalar attempt's, bit for bit.
+pub(crate) fn attempts(
+    chain: &Chain,
+    p: &IkParams,
+    sw: &[f64; 6],
+    target: &Pose,
+    starts: &mut [f64],
+    data: &mut IkData,
+) -> Vec<(bool, f64, f64, usize)> {
+    match Isa::detect() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX-512F (detected)
+        Isa::Avx512 => unsafe { attempts_avx512(chain, p, sw, target, starts, data) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 and FMA (detected)
+        Isa::Avx2 => unsafe { attempts_avx2(chain, p, sw, target, starts, data) },
+        _ => attempts_impl(chain, p, sw, target, starts, data),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn attempts_avx512(
+    chain: &Chain,
+    p: &IkParams,
+    sw: &[f64; 6],
+    target: &Pose,
+    starts: &mut [f64],
+    data: &mut IkData,
+) -> Vec<(bool, f64, f64, usize)> {
+    attempts_impl(chain, p, sw, target, starts, data)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn attempts_avx2(
+    chain: &Chain,
+    p: &IkParams,
+    sw: &[f64; 6],
+    target: &Pose,
+    starts: &mut [f64],
+    data: &mut IkData,
+) -> Vec<(bool, f64, f64, usize)> {
+    attempts_impl(chain, p, sw, target, starts, data)
+}
+
+#[inline(always)]
+fn attempts_impl(
+    chain: &Chain,
+    p: &IkParams,
+    sw: &[f64; 6],
+    target: &Pose,
+    starts: &mut [f64],
+    data: &mut IkData,
+) -> Vec<(bool, f64, f64, usize)> {
+    let n = chain.dof().max(1);
+    let count = starts.len() / n;
+    let mut s = data
+        .lanes
+        .take()
+        .unwrap_or_else(|| Box::new(LmScratch::new(chain)));
+    // idle lanes repeat the first start (computed, not used)
+    let mut q: Vec<F64x8> = (0..chain.dof())
+        .map(|i| F64x8(std::array::from_fn(|l| starts[l.min(count - 1) * n + i])))
+        .collect();
+    let live: [bool; LANES] = std::array::from_fn(|l| l < count);
+    let r = lm::attempt::<F64x8>(
+        chain,
+        p,
+        sw,
+        &Frame::splat(target),
+        &mut q,
+        None,
+        data.frozen,
+        &mut s,
+        M8::from_bools(live),
+    );
+    data.lanes = Some(s);
+    (0..count)
+        .map(|l| {
+            let q_l = &mut starts[l * n..l * n + chain.dof()];
+            if r.bail.lane(l) {
+                // a rotation error near a half turn: the scalar attempt, from the start
+                return super::solve::attempt(chain, p, sw, target, q_l, None, data);
+            }
+            data.iterations += r.iterations.lane(l) as u64;
+            for (v, lane) in q_l.iter_mut().zip(&q) {
+                *v = lane.lane(l);
+            }
+            (
+                r.converged.lane(l),
+                r.pe.lane(l),
+                r.re.lane(l),
+                r.reported.lane(l) as usize,
+            )
+        })
+        .collect()
+}

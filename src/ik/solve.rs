@@ -157,26 +157,55 @@ pub fn solve(
     let beyond = (target.translation.vector - centre).norm() > radius + p.tol_position
         && p.mode != super::IkMode::Planar;
     let max_restarts = if beyond { 0 } else { p.max_restarts };
-    loop {
-        let (ok, pe, re, it) = attempt(chain, p, &sw, target, &mut q, None, data);
-        iterations += it;
-        let score = pe + re;
-        if ok || score < best.0 {
-            best = (score, pe, re);
-            data.best.copy_from_slice(&q);
-        }
-        if ok {
-            break;
-        }
+    // the first attempt from the seed alone, then the first restart alone (most solves
+    // need at most one), then restarts eight at a time side by side in vector lanes
+    // (`lanes::attempts`), taken in order as one by one: the first that converges ends
+    // the solve, and the result is the one-by-one result bit for bit
+    let (ok, pe, re, it) = attempt(chain, p, &sw, target, &mut q, None, data);
+    iterations += it;
+    if ok || pe + re < best.0 {
+        best = (pe + re, pe, re);
+        data.best.copy_from_slice(&q);
+    }
+    let mut done = ok;
+    let mut starts = Vec::new();
+    let n = chain.dof();
+    while !done && restarts < max_restarts {
         let over_time = match (start, p.time_budget) {
             (Some(s), Some(b)) => s.elapsed().as_secs_f64() >= b,
             _ => false,
         };
-        if restarts >= max_restarts || over_time {
+        if over_time {
             break;
         }
-        restarts += 1;
-        random_within_limits(chain, &mut rng, &mut q);
+        let group = if restarts == 0 {
+            1
+        } else {
+            crate::lanes::LANES
+        };
+        let count = (max_restarts - restarts).min(group);
+        starts.resize(count * n, 0.0);
+        for q in starts.chunks_exact_mut(n.max(1)) {
+            random_within_limits(chain, &mut rng, q);
+        }
+        let results = if count >= 2 && n > 0 {
+            super::lanes::attempts(chain, p, &sw, target, &mut starts, data)
+        } else {
+            vec![attempt(chain, p, &sw, target, &mut starts, None, data)]
+        };
+        for (j, (ok, pe, re, it)) in results.into_iter().enumerate() {
+            restarts += 1;
+            iterations += it;
+            let score = pe + re;
+            if ok || score < best.0 {
+                best = (score, pe, re);
+                data.best.copy_from_slice(&starts[j * n..(j + 1) * n]);
+            }
+            if ok {
+                done = true;
+                break;
+            }
+        }
     }
     let q = data.best.clone();
     let at_limit = q
@@ -198,4 +227,108 @@ pub fn solve(
 pub fn solve_pose(chain: &Chain, p: &IkParams, target: &Pose, seed: &[f64]) -> IkResult {
     let mut data = IkData::new(chain);
     solve(chain, p, target, seed, &mut data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The solve as it was before its restarts went into lanes: one attempt at a time.
+    fn one_by_one(
+        chain: &Chain,
+        p: &IkParams,
+        target: &Pose,
+        seed: &[f64],
+        data: &mut IkData,
+    ) -> IkResult {
+        let sw = sqrt_weights(p);
+        let mut rng = Rng::new(p.seed);
+        let mut q = seed.to_vec();
+        clamp_into(chain, &mut q);
+        let mut best = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let (mut iterations, mut restarts) = (0, 0);
+        let (centre, radius) = chain.tip_reach();
+        let beyond = (target.translation.vector - centre).norm() > radius + p.tol_position;
+        let max_restarts = if beyond { 0 } else { p.max_restarts };
+        loop {
+            let (ok, pe, re, it) = attempt(chain, p, &sw, target, &mut q, None, data);
+            iterations += it;
+            if ok || pe + re < best.0 {
+                best = (pe + re, pe, re);
+                data.best.copy_from_slice(&q);
+            }
+            if ok || restarts >= max_restarts {
+                break;
+            }
+            restarts += 1;
+            random_within_limits(chain, &mut rng, &mut q);
+        }
+        let q = data.best.clone();
+        IkResult {
+            converged: within(best.1, best.2, p) && q.iter().all(|v| v.is_finite()),
+            at_limit: q
+                .iter()
+                .zip(&chain.dofs)
+                .any(|(v, d)| (*v - d.lower).abs() < 1e-9 || (*v - d.upper).abs() < 1e-9),
+            q,
+            position_error: best.1,
+            rotation_error: best.2,
+            iterations,
+            restarts,
+        }
+    }
+
+    #[test]
+    fn restarts_in_lanes_give_the_one_by_one_result_bit_for_bit() {
+        let urdf =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+        let chain = Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap();
+        let mut rng = Rng::new(9);
+        let mut data = IkData::new(&chain);
+        let mut q = vec![0.0; chain.dof()];
+        let p = IkParams {
+            max_restarts: 37, // four full groups of eight and a group of five
+            ..IkParams::default()
+        };
+        let (mut restarted, mut failed) = (0, 0);
+        for i in 0..120 {
+            random_within_limits(&chain, &mut rng, &mut q);
+            let mut target = chain.tip_pose(&q);
+            if i % 4 == 3 {
+                // inside the reach ball, out of reach with this orientation: every restart
+                target.translation.vector = nalgebra::Vector3::new(0.0, 0.05, -0.3);
+            }
+            let seed = if i % 2 == 0 {
+                chain.mid_configuration()
+            } else {
+                vec![2.5, 1.5, -2.5, -0.2, 2.5, 0.5, -2.5]
+            };
+            let want = one_by_one(&chain, &p, &target, &seed, &mut data);
+            let got = solve(&chain, &p, &target, &seed, &mut data);
+            let bits = |r: &IkResult| {
+                let mut v: Vec<u64> = r.q.iter().map(|x| x.to_bits()).collect();
+                v.extend([r.position_error.to_bits(), r.rotation_error.to_bits()]);
+                v.extend([r.iterations as u64, r.restarts as u64, r.converged as u64]);
+                v
+            };
+            assert_eq!(bits(&got), bits(&want), "case {i}");
+            restarted += (want.restarts > 0) as usize;
+            failed += (!want.converged) as usize;
+        }
+        // both kinds were there: solves that restarted, and ones that spent every restart
+        assert!(
+            restarted >= 10 && failed >= 10,
+            "{restarted} restarted, {failed} failed"
+        );
+        // and the comparison tells a different restart sequence apart
+        let target = chain.tip_pose(&[2.0, 1.2, -2.0, -0.5, 2.0, 1.0, -2.0]);
+        let seed = chain.mid_configuration();
+        let other = IkParams {
+            seed: 2,
+            ..p.clone()
+        };
+        let a = solve(&chain, &p, &target, &seed, &mut data);
+        let b = one_by_one(&chain, &other, &target, &seed, &mut data);
+        assert!(a.restarts > 0 && (a.q != b.q || a.iterations != b.iterations));
+    }
 }

@@ -191,8 +191,10 @@ pub fn ik_text(r: &IkBenchReport, seed: u64) -> String {
     );
     s += &timing_line("trajectory, one core", &r.trajectory_one_core);
     s += &format!(
-        "  IK samples/s: one core {:.0}, all cores {:.0}\n",
-        r.ik_samples_per_s_one_core, r.ik_samples_per_s_all_cores
+        "  IK samples/s: one core {:.0} (one trajectory at a time), {:.0} (eight side by side in vector lanes); all cores, in lanes {:.0}\n",
+        r.ik_samples_per_s_one_core,
+        r.ik_samples_per_s_one_core_lanes,
+        r.ik_samples_per_s_all_cores
     );
     let h = &r.hard;
     s += &format!(
