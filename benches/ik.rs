@@ -77,6 +77,36 @@ fn benches(c: &mut Criterion) {
             ))
         })
     });
+    // eight trajectories side by side in vector lanes (as the sweep tracks), per call
+    let lanes: Vec<Vec<Pose>> = (0..8)
+        .map(|l| {
+            let shift = Vector3::new(0.0, 0.004 * l as f64, 0.0);
+            poses
+                .iter()
+                .map(|p| {
+                    Pose::from_parts(Translation3::from(p.translation.vector + shift), p.rotation)
+                })
+                .collect()
+        })
+        .collect();
+    let starts: Vec<Vec<f64>> = lanes
+        .iter()
+        .map(|t| ik::solve(&chain, &tp, &t[0], &truth, &mut data).q)
+        .collect();
+    let targets: Vec<&[Pose]> = lanes.iter().map(|t| t.as_slice()).collect();
+    let q0: Vec<&[f64]> = starts.iter().map(|q| q.as_slice()).collect();
+    c.bench_function("ik/trajectory100_x8_lanes", |b| {
+        b.iter(|| {
+            black_box(ik::follow_lanes(
+                &chain,
+                &tp,
+                black_box(&targets),
+                &q0,
+                &mut data,
+                None,
+            ))
+        })
+    });
 }
 
 criterion_group!(ik_benches, benches);
