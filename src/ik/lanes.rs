@@ -22,6 +22,34 @@ use crate::robot::{Chain, Frame, Pose};
 /// `(l, k, frames)`.
 pub type LaneSink<'a> = &'a mut dyn FnMut(usize, usize, &[Pose]);
 
+/// Run `$f(args)` (an `#[inline(always)]` function) compiled for the instruction set
+/// `$isa` names (portable code where the CPU lacks it): the same code, so the same
+/// bits, on each.
+macro_rules! on_isa {
+    ($isa:expr, $f:ident($($a:ident: $t:ty),* $(,)?) -> $r:ty) => {{
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f")]
+        fn avx512($($a: $t),*) -> $r {
+            $f($($a),*)
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2($($a: $t),*) -> $r {
+            $f($($a),*)
+        }
+        let isa: Isa = $isa;
+        match if isa.available() { isa } else { Isa::Portable } {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX-512F (checked just above)
+            Isa::Avx512 => unsafe { avx512($($a),*) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2 and FMA (checked just above)
+            Isa::Avx2 => unsafe { avx2($($a),*) },
+            _ => $f($($a),*),
+        }
+    }};
+}
+
 /// [`super::follow_with`] for each lane `l`: the trajectory `targets[l]` from the
 /// first-pose solution `q0[l]`, at most [`LANES`] lanes, all of one length (other
 /// groups are followed one by one). The sink sees each lane's samples in order.
@@ -65,42 +93,14 @@ pub fn follow_lanes_on(
             })
             .collect();
     }
-    let isa = if isa.available() { isa } else { Isa::Portable };
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX-512F (checked above)
-        Isa::Avx512 => unsafe { follow_avx512(chain, p, targets, q0, data, sink) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX2 and FMA (checked above)
-        Isa::Avx2 => unsafe { follow_avx2(chain, p, targets, q0, data, sink) },
-        _ => follow_impl(chain, p, targets, q0, data, sink),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn follow_avx512(
-    chain: &Chain,
-    p: &IkParams,
-    targets: &[&[Pose]],
-    q0: &[&[f64]],
-    data: &mut IkData,
-    sink: Option<LaneSink>,
-) -> Vec<TrajectoryResult> {
-    follow_impl(chain, p, targets, q0, data, sink)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn follow_avx2(
-    chain: &Chain,
-    p: &IkParams,
-    targets: &[&[Pose]],
-    q0: &[&[f64]],
-    data: &mut IkData,
-    sink: Option<LaneSink>,
-) -> Vec<TrajectoryResult> {
-    follow_impl(chain, p, targets, q0, data, sink)
+    on_isa!(isa, follow_impl(
+        chain: &Chain,
+        p: &IkParams,
+        targets: &[&[Pose]],
+        q0: &[&[f64]],
+        data: &mut IkData,
+        sink: Option<LaneSink>,
+    ) -> Vec<TrajectoryResult>)
 }
 
 #[inline(always)]
@@ -241,41 +241,14 @@ pub(crate) fn attempts(
     starts: &mut [f64],
     data: &mut IkData,
 ) -> Vec<(bool, f64, f64, usize)> {
-    match Isa::detect() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX-512F (detected)
-        Isa::Avx512 => unsafe { attempts_avx512(chain, p, sw, target, starts, data) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX2 and FMA (detected)
-        Isa::Avx2 => unsafe { attempts_avx2(chain, p, sw, target, starts, data) },
-        _ => attempts_impl(chain, p, sw, target, starts, data),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn attempts_avx512(
-    chain: &Chain,
-    p: &IkParams,
-    sw: &[f64; 6],
-    target: &Pose,
-    starts: &mut [f64],
-    data: &mut IkData,
-) -> Vec<(bool, f64, f64, usize)> {
-    attempts_impl(chain, p, sw, target, starts, data)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn attempts_avx2(
-    chain: &Chain,
-    p: &IkParams,
-    sw: &[f64; 6],
-    target: &Pose,
-    starts: &mut [f64],
-    data: &mut IkData,
-) -> Vec<(bool, f64, f64, usize)> {
-    attempts_impl(chain, p, sw, target, starts, data)
+    on_isa!(Isa::detect(), attempts_impl(
+        chain: &Chain,
+        p: &IkParams,
+        sw: &[f64; 6],
+        target: &Pose,
+        starts: &mut [f64],
+        data: &mut IkData,
+    ) -> Vec<(bool, f64, f64, usize)>)
 }
 
 #[inline(always)]
