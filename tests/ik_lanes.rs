@@ -197,3 +197,76 @@ fn solving_grasps_together_gives_what_each_gives_alone() {
     }
     assert!(together[3].0.as_ref().is_err_and(|f| f.step == 0));
 }
+
+/// Paths made by FK of straight joint-space lines (reachable), a few pushed away from
+/// the arm halfway (lost there), first poses from the start of each line.
+fn joint_line_cases(chain: &Chain, n: usize, samples: usize) -> Vec<(Vec<Pose>, Vec<f64>)> {
+    let mut rng = postgrasp::rng::Rng::new(17);
+    (0..n)
+        .map(|i| {
+            let a: Vec<f64> = chain
+                .dofs
+                .iter()
+                .map(|d| {
+                    let (lo, hi) = d.range();
+                    rng.uniform(0.8 * lo + 0.2 * hi, 0.2 * lo + 0.8 * hi)
+                })
+                .collect();
+            let b: Vec<f64> = a.iter().map(|v| v + rng.uniform(-0.4, 0.4)).collect();
+            let mut t: Vec<Pose> = (0..samples)
+                .map(|k| {
+                    let s = k as f64 / (samples - 1) as f64;
+                    let q: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + s * (y - x)).collect();
+                    chain.tip_pose(&q)
+                })
+                .collect();
+            if i % 5 == 4 {
+                for p in &mut t[samples / 2..] {
+                    p.translation.vector.x += 5.0;
+                }
+            }
+            (t, a)
+        })
+        .collect()
+}
+
+#[test]
+fn lanes_track_other_chains_as_the_scalar_tracker_does() {
+    // a planar 3-link arm in planar mode, and an arm with a prismatic joint and joint
+    // origins that are not quarter turns (FK's general product) in position mode
+    let urdf = r#"<robot name="rpr">
+      <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+        <origin xyz="0 0 0.3" rpy="0.3 -0.2 0.1"/><axis xyz="0 0 1"/>
+        <limit lower="-2.5" upper="2.5" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+        <origin xyz="0.2 0 0" rpy="0 0.4 0"/><axis xyz="1 0 0"/>
+        <limit lower="0.05" upper="0.6" effort="1" velocity="1"/></joint>
+      <joint name="j3" type="revolute"><parent link="l2"/><child link="tool"/>
+        <origin xyz="0.1 0 0.05" rpy="0.7 0 0"/><axis xyz="0 1 0"/>
+        <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+    </robot>"#;
+    let rpr = Chain::from_urdf_str(urdf, "inline.urdf", "base", "tool").expect("rpr loads");
+    let planar = IkParams {
+        mode: IkMode::Planar,
+        ..IkParams::default()
+    };
+    let position = IkParams {
+        mode: IkMode::Position,
+        ..IkParams::default()
+    };
+    for (chain, p) in [(common::planar3(), planar), (rpr, position)] {
+        let cases = joint_line_cases(&chain, 20, 40);
+        let want = scalar(&chain, &p, &cases);
+        let lost = want.iter().filter(|r| r.is_err()).count();
+        assert!(
+            lost >= 2 && lost + 8 <= want.len(),
+            "{lost} of {} lost",
+            want.len()
+        );
+        each_isa(|isa| {
+            let got = through_lanes(&chain, &p, &cases, isa);
+            same_bits(&want, &got).unwrap_or_else(|e| panic!("{} {isa:?}: {e}", chain.origin));
+        });
+    }
+}
