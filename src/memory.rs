@@ -27,6 +27,39 @@ pub fn physical_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// Back `buf`'s fresh pages with memory now, every thread taking a share (Linux's
+/// `MADV_POPULATE_WRITE`), before the threads that fill it write: the kernel then
+/// populates the pages in a loop instead of taking one fault per 4 KiB page as the
+/// writes reach them (384 MB here: 70 ms of faults on 2 threads against 50 ms). A
+/// hint: elsewhere, or on a kernel without it, nothing happens; the contents are left
+/// as they are.
+pub fn populate<T: Send>(buf: &mut [T]) {
+    #[cfg(target_os = "linux")]
+    {
+        use rayon::prelude::*;
+        const PAGE: usize = 4096;
+        let bytes = std::mem::size_of_val(buf);
+        if bytes < (4 << 20) {
+            return;
+        }
+        let per = (8usize << 20) / std::mem::size_of::<T>().max(1);
+        buf.par_chunks_mut(per.max(1)).for_each(|c| {
+            let start = c.as_mut_ptr() as usize;
+            let end = start + std::mem::size_of_val(c);
+            let (lo, hi) = (start.div_ceil(PAGE) * PAGE, end / PAGE * PAGE);
+            if hi > lo {
+                // SAFETY: [lo, hi) lies within `c`, memory this call borrows mutably;
+                // MADV_POPULATE_WRITE only faults the pages in (their contents stay)
+                unsafe {
+                    libc::madvise(lo as *mut libc::c_void, hi - lo, libc::MADV_POPULATE_WRITE);
+                }
+            }
+        });
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = buf;
+}
+
 /// Parse a size: bytes, or a number with K, M, G or T (binary: 1K = 1024 B), e.g.
 /// `512M`, `4G`, `1.5G`.
 pub fn parse_size(s: &str) -> std::result::Result<u64, String> {

@@ -643,11 +643,13 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
         let steps = scene.steps(traj.len());
         // one branch: a slot per grasp, filled by the IK itself (see `pack`)
         let mut slots = (scene.branches <= 1).then(|| {
-            Batch::zeros(
+            let mut b = Batch::zeros(
                 scene.grasps.len(),
                 steps,
                 scene.body_points.sphere_table(scene.chain.dof()),
-            )
+            );
+            crate::memory::populate(&mut b.poses);
+            b
         });
         let outcomes = solve_ik(scene, &traj, opts, &hand_blocked, slots.as_mut());
         *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
