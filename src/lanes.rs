@@ -35,8 +35,6 @@ pub trait Real:
 {
     /// Its mask.
     type Mask: Mask;
-    /// Lanes in it.
-    const LANES: usize;
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
     /// Lane `i`.
@@ -80,7 +78,6 @@ impl Mask for bool {
 
 impl Real for f64 {
     type Mask = bool;
-    const LANES: usize = 1;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         v
@@ -222,7 +219,6 @@ impl Neg for F64x8 {
 
 impl Real for F64x8 {
     type Mask = M8;
-    const LANES: usize = LANES;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         F64x8([v; LANES])

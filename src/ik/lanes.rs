@@ -229,7 +229,7 @@ fn follow_impl(
 }
 
 /// Single-pose LM attempts towards `target` from each of `starts` (sample-major, one
-/// start of `chain.dof()` joints each, at most [`LANES`]) side by side, as
+/// start of `chain.dof() > 0` joints each, at most [`LANES`]) side by side, as
 /// [`super::solve`]'s restarts take them (no null-space step, every step taken):
 /// each start's `q` is replaced by its attempt's end, and its (converged, position
 /// error, rotation error, reported iterations) is the scalar attempt's, bit for bit.
@@ -260,7 +260,7 @@ fn attempts_impl(
     starts: &mut [f64],
     data: &mut IkData,
 ) -> Vec<(bool, f64, f64, usize)> {
-    let n = chain.dof().max(1);
+    let n = chain.dof();
     let count = starts.len() / n;
     let mut s = data
         .lanes
@@ -285,7 +285,7 @@ fn attempts_impl(
     data.lanes = Some(s);
     (0..count)
         .map(|l| {
-            let q_l = &mut starts[l * n..l * n + chain.dof()];
+            let q_l = &mut starts[l * n..(l + 1) * n];
             if r.bail.lane(l) {
                 // a rotation error near a half turn: the scalar attempt, from the start
                 return super::solve::attempt(chain, p, sw, target, q_l, None, data);

@@ -146,8 +146,16 @@ pub fn solve(
     let sw = sqrt_weights(p);
     let start = p.time_budget.map(|_| Instant::now());
     let mut rng = Rng::new(p.seed);
-    let mut q = seed.to_vec();
-    clamp_into(chain, &mut q);
+    let n = chain.dof();
+    // `starts` holds the attempts of one round (`count` of them, `n` joints each): the
+    // seed alone, then the first restart alone (most solves need at most one), then
+    // restarts eight at a time side by side in vector lanes (`lanes::attempts`), taken
+    // in order as one by one: the first that converges ends the solve, and the result
+    // is the one-by-one result bit for bit
+    let mut starts = seed.to_vec();
+    clamp_into(chain, &mut starts);
+    let mut count = 1;
+    let mut seeded = true;
     let mut best = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut iterations = 0;
     let mut restarts = 0;
@@ -157,44 +165,15 @@ pub fn solve(
     let beyond = (target.translation.vector - centre).norm() > radius + p.tol_position
         && p.mode != super::IkMode::Planar;
     let max_restarts = if beyond { 0 } else { p.max_restarts };
-    // the first attempt from the seed alone, then the first restart alone (most solves
-    // need at most one), then restarts eight at a time side by side in vector lanes
-    // (`lanes::attempts`), taken in order as one by one: the first that converges ends
-    // the solve, and the result is the one-by-one result bit for bit
-    let (ok, pe, re, it) = attempt(chain, p, &sw, target, &mut q, None, data);
-    iterations += it;
-    if ok || pe + re < best.0 {
-        best = (pe + re, pe, re);
-        data.best.copy_from_slice(&q);
-    }
-    let mut done = ok;
-    let mut starts = Vec::new();
-    let n = chain.dof();
-    while !done && restarts < max_restarts {
-        let over_time = match (start, p.time_budget) {
-            (Some(s), Some(b)) => s.elapsed().as_secs_f64() >= b,
-            _ => false,
-        };
-        if over_time {
-            break;
-        }
-        let group = if restarts == 0 {
-            1
-        } else {
-            crate::lanes::LANES
-        };
-        let count = (max_restarts - restarts).min(group);
-        starts.resize(count * n, 0.0);
-        for q in starts.chunks_exact_mut(n.max(1)) {
-            random_within_limits(chain, &mut rng, q);
-        }
+    loop {
         let results = if count >= 2 && n > 0 {
             super::lanes::attempts(chain, p, &sw, target, &mut starts, data)
         } else {
             vec![attempt(chain, p, &sw, target, &mut starts, None, data)]
         };
+        let mut done = false;
         for (j, (ok, pe, re, it)) in results.into_iter().enumerate() {
-            restarts += 1;
+            restarts += usize::from(!seeded);
             iterations += it;
             let score = pe + re;
             if ok || score < best.0 {
@@ -205,6 +184,24 @@ pub fn solve(
                 done = true;
                 break;
             }
+        }
+        let over_time = match (start, p.time_budget) {
+            (Some(s), Some(b)) => s.elapsed().as_secs_f64() >= b,
+            _ => false,
+        };
+        if done || restarts >= max_restarts || over_time {
+            break;
+        }
+        seeded = false;
+        let group = if restarts == 0 {
+            1
+        } else {
+            crate::lanes::LANES
+        };
+        count = (max_restarts - restarts).min(group);
+        starts.resize(count * n, 0.0);
+        for q in starts.chunks_exact_mut(n.max(1)) {
+            random_within_limits(chain, &mut rng, q);
         }
     }
     let q = data.best.clone();
