@@ -74,6 +74,29 @@ pub struct IkBenchReport {
     /// search over the self-motion saves, and the time per lost trajectory (one core,
     /// search included) against a tracked one.
     pub hard: HardIkReport,
+    /// Single poses anywhere near the arm, many out of reach: what a reachable one,
+    /// one the reach bound proves out of reach, and one out of reach that it does not
+    /// prove cost (200 restarts, as a trajectory's first pose).
+    pub reach: ReachReport,
+}
+
+/// `bench ik`'s poses near and out of reach (see [`IkBenchReport::reach`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReachReport {
+    pub poses: usize,
+    pub reachable: usize,
+    /// Out of reach, proved so by the closed form's bound (no restarts).
+    pub proved: usize,
+    /// Not solved and not proved: every restart spent.
+    pub unproved: usize,
+    /// Mean time (µs, one core) of a solved pose.
+    pub reachable_mean_us: f64,
+    /// Mean time (µs) of a proved one.
+    pub proved_mean_us: f64,
+    /// Mean time (µs) of an unsolved, unproved one.
+    pub unproved_mean_us: f64,
+    /// Mean time (µs) of the proved ones with the bound off (`reach_bound = false`).
+    pub proved_without_bound_mean_us: f64,
 }
 
 /// `bench ik`'s hard trajectories (see [`IkBenchReport::hard`]).
@@ -162,6 +185,69 @@ fn hard_bench(chain: &Chain, n: usize, seed: u64, data: &mut IkData) -> HardIkRe
         lost_mean_ms: 1e3 * lost_s / lost.max(1) as f64,
         search_mean_ms: 1e3 * search_s / lost.max(1) as f64,
         tracked_mean_ms: 1e3 * tracked_s / tracked.max(1) as f64,
+    }
+}
+
+/// Poses with the tip uniform in a ball of 1 m about the shoulder (above the floor) at
+/// random orientations, each solved from the middle of the limits with the default
+/// 200 restarts, and the proved ones again with the bound off.
+fn reach_bench(chain: &Chain, n: usize, seed: u64, data: &mut IkData) -> ReachReport {
+    let mut rng = Rng::new(seed ^ 0x2EAC_4B0D);
+    let mid = chain.mid_configuration();
+    let on = IkParams::default();
+    let off = IkParams {
+        reach_bound: false,
+        ..IkParams::default()
+    };
+    let (mut reachable, mut proved, mut unproved) = (0usize, 0usize, 0usize);
+    let (mut t_ok, mut t_proved, mut t_unproved, mut t_off) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..n {
+        let t = loop {
+            let v = [
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            ];
+            if v[0] * v[0] + v[1] * v[1] + v[2] * v[2] <= 1.0 && v[2] > -0.3 {
+                break nalgebra::Vector3::new(v[0], v[1], 0.333 + v[2]);
+            }
+        };
+        let axis = nalgebra::Vector3::new(
+            rng.uniform(-3.1, 3.1),
+            rng.uniform(-3.1, 3.1),
+            rng.uniform(-3.1, 3.1),
+        );
+        let target = crate::robot::Pose::from_parts(
+            nalgebra::Translation3::from(t),
+            nalgebra::Rotation3::new(axis),
+        );
+        let s = Instant::now();
+        let r = ik::solve(chain, &on, &target, &mid, data);
+        let dt = s.elapsed().as_secs_f64() * 1e6;
+        if r.converged {
+            reachable += 1;
+            t_ok += dt;
+        } else if r.out_of_reach.is_some() {
+            proved += 1;
+            t_proved += dt;
+            let s = Instant::now();
+            std::hint::black_box(ik::solve(chain, &off, &target, &mid, data));
+            t_off += s.elapsed().as_secs_f64() * 1e6;
+        } else {
+            unproved += 1;
+            t_unproved += dt;
+        }
+    }
+    let mean = |t: f64, k: usize| t / k.max(1) as f64;
+    ReachReport {
+        poses: n,
+        reachable,
+        proved,
+        unproved,
+        reachable_mean_us: mean(t_ok, reachable),
+        proved_mean_us: mean(t_proved, proved),
+        unproved_mean_us: mean(t_unproved, unproved),
+        proved_without_bound_mean_us: mean(t_off, proved),
     }
 }
 
@@ -278,8 +364,10 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
     let all_s = s.elapsed().as_secs_f64();
     std::hint::black_box(solved);
     let hard = hard_bench(chain, opts.trajectories.min(400), opts.seed, &mut data);
+    let reach = reach_bench(chain, opts.trajectories.min(400), opts.seed, &mut data);
     IkBenchReport {
         hard,
+        reach,
         chain: format!("{} -> {} ({} dof)", chain.base, chain.tip, chain.dof()),
         cold_success_percent: 100.0 * ok as f64 / opts.samples.max(1) as f64,
         cold,

@@ -262,12 +262,13 @@ fn solve_ik(
     // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone
     let lanes = crate::lanes::LANES;
     let indices: Vec<usize> = (0..scene.grasps.len()).collect();
+    let scratch = IkData::with_closed_form(&scene.chain);
     let groups: Vec<Vec<IkOutcome>> = indices
         .par_chunks(lanes)
         .zip(hand_blocked.par_chunks(lanes))
         .zip(slot_rows.par_chunks_mut(lanes))
         .map_init(
-            || IkData::new(&scene.chain),
+            || scratch.clone(),
             |data, ((group, blocked), slots)| {
                 let targets: Vec<Vec<crate::robot::Pose>> = group
                     .iter()

@@ -143,8 +143,9 @@ def fk(urdf, base, tip, q):
 
 def ik(urdf, base, tip, pose, seed=None, mode="full", tolerance=1e-6, restarts=200, rng_seed=1):
     """Solve one tip pose, (4, 4) base_from_tip, as `postgrasp ik`: the document
-    {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"},
-    with `q` an array. `mode`: full, position, planar."""
+    {"converged", "q", "position_error", "rotation_error", "iterations", "restarts",
+    "out_of_reach"}, with `q` an array; `out_of_reach` the wrist's gap (m) where the
+    Panda's reach bound proves the pose out of reach, else None. `mode`: full, position, planar."""
     T = _poses("pose", pose)[0]
     s = None if seed is None else [float(v) for v in np.asarray(seed, dtype=float).ravel()]
     r = json.loads(_postgrasp.ik_json(str(urdf), base, tip, _row(T), s, mode, float(tolerance),

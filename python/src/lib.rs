@@ -259,6 +259,7 @@ fn ik_json(
         "rotation_error": r.rotation_error,
         "iterations": r.iterations,
         "restarts": r.restarts,
+        "out_of_reach": r.out_of_reach,
     })
     .to_string())
 }

@@ -33,7 +33,7 @@ pub struct IkArgs {
     /// Seed of the restart generator.
     #[arg(long, default_value_t = 1)]
     rng_seed: u64,
-    /// Print JSON: {"converged", "q", "position_error", "rotation_error", "iterations", "restarts"}.
+    /// Print JSON: {"converged", "q", "position_error", "rotation_error", "iterations", "restarts", "out_of_reach"}.
     #[arg(long)]
     json: bool,
 }
@@ -94,6 +94,7 @@ pub fn run(a: IkArgs) -> Result<()> {
             "rotation_error": r.rotation_error,
             "iterations": r.iterations,
             "restarts": r.restarts,
+            "out_of_reach": r.out_of_reach,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -104,6 +105,11 @@ pub fn run(a: IkArgs) -> Result<()> {
         println!("rotation error  {:.3e} rad", r.rotation_error);
         println!("iterations      {}", r.iterations);
         println!("restarts        {}", r.restarts);
+        if let Some(gap) = r.out_of_reach {
+            println!(
+                "out of reach    proved: the wrist would be {gap:.3e} m beyond the arm's reach"
+            );
+        }
     }
     Ok(())
 }

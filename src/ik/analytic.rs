@@ -37,6 +37,10 @@ pub struct PandaIk {
     lower: [f64; 7],
     upper: [f64; 7],
     angles: Angles,
+    /// The least and greatest shoulder-wrist distance (m) over q4's range.
+    elbow: (f64, f64),
+    /// (sin, cos) of the tool's turn with q7 in the middle of its range.
+    mid_turn: (f64, f64),
 }
 
 /// The arm's fixed triangle sides (m) and angles (rad).
@@ -59,6 +63,21 @@ impl Angles {
             theta342: (D3 / A4).atan(),
             theta46h: (A4 / D5).atan(),
         }
+    }
+}
+
+impl Angles {
+    /// The least and greatest shoulder-wrist distance (m) for q4 in `[lo, hi]` (rad):
+    /// `|p6 - p2|^2 = l24^2 + l46^2 - 2 l24 l46 cos(q4 - theta_h46 - theta342)`.
+    fn shoulder_wrist(&self, lo: f64, hi: f64) -> (f64, f64) {
+        let c = self.theta_h46 + self.theta342;
+        let (e_lo, e_hi) = cos_range(lo - c, hi - c);
+        let arm = self.l24 * self.l24 + self.l46 * self.l46;
+        let cross = 2.0 * self.l24 * self.l46;
+        (
+            (arm - cross * e_hi).max(0.0).sqrt(),
+            (arm - cross * e_lo).max(0.0).sqrt(),
+        )
     }
 }
 
@@ -91,12 +110,16 @@ impl PandaIk {
             lower[i] = lo;
             upper[i] = hi;
         }
+        let angles = Angles::new();
+        let tool_turn = r[(1, 0)].atan2(r[(0, 0)]);
         let ik = PandaIk {
             tool_z: v.z,
-            tool_turn: r[(1, 0)].atan2(r[(0, 0)]),
+            tool_turn,
             lower,
             upper,
-            angles: Angles::new(),
+            angles,
+            elbow: angles.shoulder_wrist(lower[3], upper[3]),
+            mid_turn: (0.5 * (lower[6] + upper[6]) + tool_turn).sin_cos(),
         };
         let mut rng = Rng::new(0x9A7D_A11C);
         for _ in 0..32 {
@@ -191,6 +214,59 @@ impl PandaIk {
         out
     }
 
+    /// How far (m) the wrist misses the arm's reach for `base_from_tip`, where it does
+    /// by more than `slack_position` (m) and `slack_rotation` (rad) allow: `Some`
+    /// proves that no joint vector inside the limits reaches the pose, nor any pose
+    /// within the slack of it (exact geometry, no sampling). The wrist point (joints 5
+    /// and 6) lies on a circle of radius [`A7`] about joint 7's axis as q7 turns, and
+    /// its distance from the shoulder (joints 1 and 2) depends on q4 alone; the gap is
+    /// how far apart the two ranges of that distance are. `None` proves nothing.
+    pub fn reach_gap(
+        &self,
+        base_from_tip: &Pose,
+        slack_position: f64,
+        slack_rotation: f64,
+    ) -> Option<f64> {
+        let r_ee: Matrix3<f64> = *base_from_tip.rotation.matrix();
+        let p_ee = base_from_tip.translation.vector;
+        let p7 = p_ee - self.tool_z * r_ee.column(2);
+        let w = p7 - Vector3::new(0.0, 0.0, D1);
+        // a pose within the slack moves the wrist point by at most this (m), plus
+        // rounding
+        let slack = slack_position + (self.tool_z.abs() + A7) * slack_rotation + 1e-9;
+        let (elbow_near, elbow_far) = self.elbow;
+        // |p6 - p2|^2 = |w|^2 + A7^2 - 2 A7 (u cos a - v sin a), a = q7 + tool turn
+        let (u, v) = (w.dot(&r_ee.column(0)), w.dot(&r_ee.column(1)));
+        let base = w.norm_squared() + A7 * A7;
+        // most poses: the wrist with q7 in the middle of its range is within reach
+        let (s_mid, c_mid) = self.mid_turn;
+        let mid = base - 2.0 * A7 * (u * c_mid - v * s_mid);
+        let near = (elbow_near - slack).max(0.0);
+        if mid >= near * near && mid <= (elbow_far + slack) * (elbow_far + slack) {
+            return None;
+        }
+        // the whole arc of q7: u cos a - v sin a = rho cos(a + phi)
+        let (rho, phi) = (u.hypot(v), v.atan2(u));
+        let a = self.lower[6] + self.tool_turn + phi;
+        let b = self.upper[6] + self.tool_turn + phi;
+        let (c_lo, c_hi) = cos_range(a, b);
+        let wrist_near = (base - 2.0 * A7 * rho * c_hi).max(0.0).sqrt();
+        let wrist_far = (base - 2.0 * A7 * rho * c_lo).max(0.0).sqrt();
+        let gap = (wrist_near - elbow_far).max(elbow_near - wrist_far) - slack;
+        (gap > 0.0).then_some(gap)
+    }
+
+    /// Whether [`Self::reach_gap`] proves `base_from_tip` out of reach.
+    pub fn out_of_reach(
+        &self,
+        base_from_tip: &Pose,
+        slack_position: f64,
+        slack_rotation: f64,
+    ) -> bool {
+        self.reach_gap(base_from_tip, slack_position, slack_rotation)
+            .is_some()
+    }
+
     /// For one elbow side: both q6, and for each both (q1, q2), then q3 and q5.
     /// `k` = [Theta6, Phi6, LP6, q4, q7, q1 at the singularity].
     fn wrist_and_shoulder(
@@ -276,6 +352,21 @@ impl PandaIk {
     }
 }
 
+/// The least and greatest of cos(x) for x in [a, b] (rad, a <= b).
+fn cos_range(a: f64, b: f64) -> (f64, f64) {
+    let tau = std::f64::consts::TAU;
+    let (ca, cb) = (a.cos(), b.cos());
+    // a multiple of 2 pi (cos = 1), or an odd multiple of pi (cos = -1), inside
+    let has = |offset: f64| ((a - offset) / tau).ceil() * tau + offset <= b;
+    let hi = if has(0.0) { 1.0 } else { ca.max(cb) };
+    let lo = if has(std::f64::consts::PI) {
+        -1.0
+    } else {
+        ca.min(cb)
+    };
+    (lo, hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -314,6 +405,106 @@ mod tests {
             }
         }
         assert!(total >= 2000, "{total} solutions for 2000 poses");
+    }
+
+    /// A random rotation of `angle` (rad) and a random displacement of `length` (m).
+    fn nudge(pose: &Pose, rng: &mut Rng, length: f64, angle: f64) -> Pose {
+        let mut dir = || {
+            let v = Vector3::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            );
+            v / v.norm().max(1e-12)
+        };
+        let (d, axis) = (dir() * length, dir() * angle);
+        Pose::from_parts(
+            nalgebra::Translation3::from(pose.translation.vector + d),
+            nalgebra::Rotation3::new(axis) * pose.rotation,
+        )
+    }
+
+    #[test]
+    fn the_reach_bound_never_excludes_a_reachable_pose() {
+        let chain = panda();
+        let ik = PandaIk::detect(&chain).unwrap();
+        let mut rng = Rng::new(11);
+        for i in 0..20_000 {
+            // inside the limits, and often on them (where the bound's ranges end)
+            let q: Vec<f64> = chain
+                .dofs
+                .iter()
+                .map(|d| {
+                    let (lo, hi) = d.range();
+                    match rng.next_u64() % 5 {
+                        0 => lo,
+                        1 => hi,
+                        _ => rng.uniform(lo, hi),
+                    }
+                })
+                .collect();
+            let pose = chain.tip_pose(&q);
+            assert!(!ik.out_of_reach(&pose, 0.0, 0.0), "case {i}: q = {q:?}");
+            // a target within the tolerances of a reachable pose is reachable too
+            let (tp, tr) = (10f64.powi(-(1 + i % 6)), 10f64.powi(-(1 + (i / 6) % 6)));
+            let near = nudge(&pose, &mut rng, tp, tr);
+            assert!(
+                !ik.out_of_reach(&near, tp, tr),
+                "case {i}: q = {q:?}, {tp}, {tr}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_reach_bound_excludes_a_wrist_beyond_the_arm() {
+        let chain = panda();
+        let ik = PandaIk::detect(&chain).unwrap();
+        // the tip 0.7 m out from the shoulder, inside the tip's reach ball, the tool
+        // pointing back at the shoulder: the wrist would be 0.91 m out, the arm
+        // reaches 0.79 m
+        let shoulder = Vector3::new(0.0, 0.0, D1);
+        let out = Vector3::new(0.6, 0.2, 0.1).normalize();
+        let z = -out;
+        let x = z.cross(&Vector3::z()).normalize();
+        let r =
+            nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, z.cross(&x), z]));
+        let pose = Pose::from_parts(nalgebra::Translation3::from(shoulder + 0.7 * out), r);
+        assert!(ik.out_of_reach(&pose, 1e-6, 1e-6));
+        // and a wrist too close to the shoulder: the tool pointing away from it
+        let r_away = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+            -x,
+            (-z).cross(&-x),
+            -z,
+        ]));
+        let near = Pose::from_parts(
+            nalgebra::Translation3::from(shoulder + (ik.tool_z + 0.02) * out),
+            r_away,
+        );
+        assert!(ik.out_of_reach(&near, 1e-6, 1e-6));
+        // the same wrist well inside the arm's shell is not excluded
+        let inside = Pose::from_parts(
+            nalgebra::Translation3::from(shoulder + (ik.tool_z + 0.5) * out),
+            r_away,
+        );
+        assert!(!ik.out_of_reach(&inside, 1e-6, 1e-6));
+    }
+
+    #[test]
+    fn cos_range_holds_the_extremes_of_cos_on_the_interval() {
+        let mut rng = Rng::new(3);
+        for _ in 0..2000 {
+            let a = rng.uniform(-10.0, 10.0);
+            let b = a + rng.uniform(0.0, 8.0);
+            let (lo, hi) = cos_range(a, b);
+            let (mut slo, mut shi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for k in 0..=4000 {
+                let c = (a + (b - a) * k as f64 / 4000.0).cos();
+                slo = slo.min(c);
+                shi = shi.max(c);
+            }
+            assert!(lo <= slo + 1e-12 && hi >= shi - 1e-12, "[{a}, {b}]");
+            assert!(slo - lo < 1e-5 && hi - shi < 1e-5, "[{a}, {b}]: loose");
+        }
     }
 
     #[test]

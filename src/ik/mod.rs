@@ -81,6 +81,11 @@ pub struct IkParams {
     /// continuous path before calling the grasp infeasible (`None`: tracking only).
     /// Default on.
     pub search: Option<SearchParams>,
+    /// Fail fast: where the chain has a closed form (the Panda, see [`PandaIk`]) and
+    /// the task is the full pose, a target its exact reach bound excludes
+    /// ([`PandaIk::out_of_reach`]) gets the seed's attempt only, no restarts. The
+    /// bound is a proof, not a guess: it never excludes a reachable target. Default on.
+    pub reach_bound: bool,
 }
 
 impl Default for IkParams {
@@ -99,6 +104,7 @@ impl Default for IkParams {
             nullspace_limit_gain: 0.05,
             max_substeps: 4,
             search: Some(SearchParams::default()),
+            reach_bound: true,
         }
     }
 }

@@ -23,7 +23,7 @@ pub struct IkData {
     /// LM iterations (FK evaluations) run with this scratch so far; a statistic.
     pub iterations: u64,
     /// The chain's closed-form IK, when it has one ([`super::PandaIk::detect`]); found
-    /// the first time the search needs it.
+    /// the first time the search or the reach bound needs it.
     pub(crate) closed_form: Option<Option<super::PandaIk>>,
 }
 
@@ -40,6 +40,14 @@ impl IkData {
             iterations: 0,
             closed_form: None,
         }
+    }
+
+    /// Scratch with the chain's closed form looked for up front (about 80 µs on the
+    /// Panda): clones of it, one per thread, then never look again.
+    pub fn with_closed_form(chain: &Chain) -> Self {
+        let mut data = Self::new(chain);
+        data.closed_form = Some(super::PandaIk::detect(chain));
+        data
     }
 }
 
@@ -60,6 +68,10 @@ pub struct IkResult {
     pub restarts: usize,
     /// Whether some joint sits on a limit at the end.
     pub at_limit: bool,
+    /// When the chain's closed form proved the target out of reach (see
+    /// [`super::IkParams::reach_bound`]): by how far the wrist misses the arm (m, > 0).
+    /// No restarts were taken then.
+    pub out_of_reach: Option<f64>,
 }
 
 /// Task error `target - current` in the base frame, weighted by `sw` (square roots of
@@ -164,7 +176,8 @@ pub fn solve(
     let (centre, radius) = chain.tip_reach();
     let beyond = (target.translation.vector - centre).norm() > radius + p.tol_position
         && p.mode != super::IkMode::Planar;
-    let max_restarts = if beyond { 0 } else { p.max_restarts };
+    let mut max_restarts = if beyond { 0 } else { p.max_restarts };
+    let mut out_of_reach = None;
     loop {
         let results = if count >= 2 && n > 0 {
             super::lanes::attempts(chain, p, &sw, target, &mut starts, data)
@@ -189,6 +202,14 @@ pub fn solve(
             (Some(s), Some(b)) => s.elapsed().as_secs_f64() >= b,
             _ => false,
         };
+        if seeded && !done && max_restarts > 0 {
+            out_of_reach = reach_gap(chain, p, target, data);
+            if out_of_reach.is_some() {
+                // the closed form proves no joint vector within the limits reaches the
+                // target: the seed's attempt (its closest configuration and error) stands
+                max_restarts = 0;
+            }
+        }
         if done || restarts >= max_restarts || over_time {
             break;
         }
@@ -217,7 +238,28 @@ pub fn solve(
         iterations,
         restarts,
         at_limit,
+        out_of_reach,
     }
+}
+
+/// How far the wrist misses the arm (m) where the chain's closed form
+/// ([`super::PandaIk::reach_gap`], found once per scratch, the first time it is asked)
+/// proves `target` out of reach within the tolerances; `None` where it proves nothing
+/// or does not apply (no closed form, not a full-pose task, [`IkParams::reach_bound`]
+/// off).
+pub(crate) fn reach_gap(
+    chain: &Chain,
+    p: &IkParams,
+    target: &Pose,
+    data: &mut IkData,
+) -> Option<f64> {
+    if !p.reach_bound || p.mode.weights().iter().any(|w| *w <= 0.0) {
+        return None;
+    }
+    let closed = (*data
+        .closed_form
+        .get_or_insert_with(|| super::PandaIk::detect(chain)))?;
+    closed.reach_gap(target, p.tol_position, p.tol_rotation)
 }
 
 /// Convenience: [`solve`] with fresh scratch.
@@ -272,7 +314,54 @@ mod tests {
             rotation_error: best.2,
             iterations,
             restarts,
+            out_of_reach: None,
         }
+    }
+
+    #[test]
+    fn a_target_the_reach_bound_excludes_takes_no_restarts() {
+        let urdf =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+        let chain = Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap();
+        let mut data = IkData::new(&chain);
+        let seed = chain.mid_configuration();
+        // inside the tip's reach ball, the tool pointing back at the shoulder: the
+        // wrist beyond the arm
+        let out = nalgebra::Vector3::new(0.6, 0.2, 0.1).normalize();
+        let z = -out;
+        let x = z.cross(&nalgebra::Vector3::z()).normalize();
+        let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[
+            x,
+            z.cross(&x),
+            z,
+        ]));
+        let t = nalgebra::Vector3::new(0.0, 0.0, 0.333) + 0.7 * out;
+        let target = Pose::from_parts(nalgebra::Translation3::from(t), r);
+        let (centre, radius) = chain.tip_reach();
+        assert!((t - centre).norm() < radius, "inside the ball");
+        let p = IkParams::default();
+        let fast = solve(&chain, &p, &target, &seed, &mut data);
+        assert!(!fast.converged && fast.out_of_reach.is_some_and(|g| g > 0.1));
+        assert_eq!(fast.restarts, 0);
+        // without the bound: every restart, and still no solution
+        let off = IkParams {
+            reach_bound: false,
+            ..p.clone()
+        };
+        let slow = solve(&chain, &off, &target, &seed, &mut data);
+        assert!(!slow.converged && slow.out_of_reach.is_none());
+        assert_eq!(slow.restarts, p.max_restarts);
+        // the seed's attempt is the first of both: the restarts end as close or closer
+        assert!(
+            slow.position_error + slow.rotation_error <= fast.position_error + fast.rotation_error
+        );
+        // a reachable target is solved as before, the bound or not
+        let q: Vec<f64> = seed.iter().map(|v| v + 0.3).collect();
+        let reachable = chain.tip_pose(&q);
+        let a = solve(&chain, &p, &reachable, &q, &mut data);
+        let b = solve(&chain, &off, &reachable, &q, &mut data);
+        assert!(a.converged);
+        assert_eq!((a.q, a.restarts), (b.q, b.restarts));
     }
 
     #[test]
@@ -284,7 +373,8 @@ mod tests {
         let mut data = IkData::new(&chain);
         let mut q = vec![0.0; chain.dof()];
         let p = IkParams {
-            max_restarts: 37, // four full groups of eight and a group of five
+            max_restarts: 37,   // four full groups of eight and a group of five
+            reach_bound: false, // the poses out of reach spend every restart
             ..IkParams::default()
         };
         let (mut restarted, mut failed) = (0, 0);

@@ -23,6 +23,10 @@ pub enum StepFailure {
         position_error: f64,
         rotation_error: f64,
     },
+    /// Proved out of reach: no joint vector within the limits places the tip there
+    /// (the chain's closed-form bound, [`super::PandaIk::reach_gap`]); `gap`: how far
+    /// the wrist misses the arm (m).
+    OutOfReach { gap: f64 },
     /// The closest configuration found presses on a joint limit.
     JointLimit { joint: String },
     /// A solution exists only beyond the continuity bound (a branch would flip).
@@ -48,6 +52,9 @@ impl StepFailure {
                 rotation_error,
             } => format!(
                 "unreachable (position error {position_error:.3e} m, rotation error {rotation_error:.3e} rad)"
+            ),
+            StepFailure::OutOfReach { gap } => format!(
+                "out of reach within the joint limits (proved: the wrist would be {gap:.3e} m beyond the arm's reach)"
             ),
             StepFailure::JointLimit { joint } => format!("joint limit of '{joint}'"),
             StepFailure::Jump { joint, step, bound } => {
@@ -191,6 +198,9 @@ pub fn solve_trajectory_with(
     let Some(first) = targets.first() else {
         return (Ok(Vec::new()), true);
     };
+    if let Some(f) = proved_out_of_reach(chain, p, targets, PROBE_STRIDE, data) {
+        return (Err(f), false);
+    }
     let q0 = match first_pose(chain, p, first, seed, data) {
         Ok(q0) => q0,
         Err(f) => return (Err(f), false),
@@ -213,14 +223,22 @@ fn first_pose(
     if r.converged {
         return Ok(r.q);
     }
+    Err(first_pose_failure(chain, &r))
+}
+
+/// Why sample 0 failed, from its solve (not converged).
+fn first_pose_failure(chain: &Chain, r: &super::IkResult) -> TrajectoryFailure {
     let reason = match at_limit_joint(chain, &r.q) {
+        _ if r.out_of_reach.is_some() => StepFailure::OutOfReach {
+            gap: r.out_of_reach.unwrap_or(0.0),
+        },
         Some(joint) => StepFailure::JointLimit { joint },
         None => StepFailure::Unreachable {
             position_error: r.position_error,
             rotation_error: r.rotation_error,
         },
     };
-    Err(TrajectoryFailure { step: 0, reason })
+    TrajectoryFailure { step: 0, reason }
 }
 
 /// [`solve_trajectory_with`] for several grasps at once (`targets[l]` for lane `l`),
@@ -243,6 +261,10 @@ pub fn solve_trajectories_with(
             out[l] = Some((Ok(Vec::new()), true));
             continue;
         };
+        if let Some(f) = proved_out_of_reach(chain, p, t, PROBE_STRIDE, data) {
+            out[l] = Some((Err(f), false));
+            continue;
+        }
         match first_pose(chain, p, first, seed, data) {
             Ok(q0) => {
                 group.push(l);
@@ -271,6 +293,39 @@ pub fn solve_trajectories_with(
         .collect()
 }
 
+/// Every how many samples a trajectory is probed with the reach bound before it is
+/// solved (and its last sample): a few proofs a grasp, against the whole budget of a
+/// search for a trajectory that has none. Every sample is checked once tracking fails.
+const PROBE_STRIDE: usize = 8;
+
+/// The first sample that the chain's closed form proves out of reach
+/// ([`super::solve::reach_gap`]) as the trajectory's failure, when one of the samples
+/// probed (every `stride`-th and the last) is: then every sample is checked, so the
+/// failure is the first proved sample whatever the stride.
+fn proved_out_of_reach(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    stride: usize,
+    data: &mut IkData,
+) -> Option<TrajectoryFailure> {
+    if !p.reach_bound || targets.is_empty() {
+        return None;
+    }
+    let last = targets.len() - 1;
+    let probed = (0..targets.len()).step_by(stride.max(1)).chain([last]);
+    let gap = |k: usize, data: &mut IkData| super::solve::reach_gap(chain, p, &targets[k], data);
+    if !probed.into_iter().any(|k| gap(k, data).is_some()) {
+        return None;
+    }
+    (0..targets.len()).find_map(|k| {
+        gap(k, data).map(|gap| TrajectoryFailure {
+            step: k,
+            reason: StepFailure::OutOfReach { gap },
+        })
+    })
+}
+
 /// Takes sample `k`'s moving frames (`base_from_moving`) once the sample is solved.
 pub type FrameSink<'a> = &'a mut dyn FnMut(usize, &[Pose]);
 
@@ -284,6 +339,10 @@ fn rescue(
     failure: TrajectoryFailure,
     data: &mut IkData,
 ) -> TrajectoryResult {
+    // a sample the closed form proves out of reach: no path exists, no search
+    if let Some(f) = proved_out_of_reach(chain, p, targets, 1, data) {
+        return Err(f);
+    }
     let Some(sp) = &p.search else {
         return Err(failure);
     };
@@ -390,6 +449,12 @@ pub fn solve_branches(
     let Some(first) = targets.first() else {
         return Vec::new();
     };
+    if let Some(f) = proved_out_of_reach(chain, p, targets, PROBE_STRIDE, data) {
+        return vec![Branch {
+            q0: seed.to_vec(),
+            trajectory: Err(f),
+        }];
+    }
     let mut starts: Vec<Vec<f64>> = Vec::new();
     let mut rng = Rng::new(p.seed ^ 0x5EED_B4A4_C4E5);
     let tries = 8 * n.max(1);

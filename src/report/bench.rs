@@ -205,5 +205,14 @@ pub fn ik_text(r: &IkBenchReport, seed: u64) -> String {
         "  one core: a lost trajectory {:.2} ms (search {:.2} ms), a tracked one {:.3} ms\n",
         h.lost_mean_ms, h.search_mean_ms, h.tracked_mean_ms
     );
+    let c = &r.reach;
+    s += &format!(
+        "  poses within 1 m of the shoulder ({} at random orientations, 200 restarts): {} solved, {} proved out of reach, {} failed unproved\n",
+        c.poses, c.reachable, c.proved, c.unproved
+    );
+    s += &format!(
+        "  one core: a solved pose {:.1} µs, a proved one {:.1} µs ({:.1} µs with the bound off), an unproved failure {:.1} µs\n",
+        c.reachable_mean_us, c.proved_mean_us, c.proved_without_bound_mean_us, c.unproved_mean_us
+    );
     s
 }

@@ -1308,6 +1308,7 @@ impl Scene {
                 .search
                 .unwrap_or(true)
                 .then(crate::ik::SearchParams::default),
+            reach_bound: ik.reach_bound.unwrap_or(true),
             ..IkParams::default()
         };
         if let Some(r) = ik.restarts

@@ -385,6 +385,9 @@ pub struct IkSpec {
     /// Where tracking fails, search the whole self-motion for a path before calling a
     /// grasp infeasible. Default true.
     pub search: Option<bool>,
+    /// Fail fast where the chain's closed form (the Panda) proves a sample out of
+    /// reach: no restarts, no search. Default true.
+    pub reach_bound: Option<bool>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
