@@ -64,9 +64,7 @@ impl Angles {
             theta46h: (A4 / D5).atan(),
         }
     }
-}
 
-impl Angles {
     /// The least and greatest shoulder-wrist distance (m) for q4 in `[lo, hi]` (rad):
     /// `|p6 - p2|^2 = l24^2 + l46^2 - 2 l24 l46 cos(q4 - theta_h46 - theta342)`.
     fn shoulder_wrist(&self, lo: f64, hi: f64) -> (f64, f64) {

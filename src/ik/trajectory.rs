@@ -223,22 +223,14 @@ fn first_pose(
     if r.converged {
         return Ok(r.q);
     }
-    Err(first_pose_failure(chain, &r))
-}
-
-/// Why sample 0 failed, from its solve (not converged).
-fn first_pose_failure(chain: &Chain, r: &super::IkResult) -> TrajectoryFailure {
     let reason = match at_limit_joint(chain, &r.q) {
-        _ if r.out_of_reach.is_some() => StepFailure::OutOfReach {
-            gap: r.out_of_reach.unwrap_or(0.0),
-        },
         Some(joint) => StepFailure::JointLimit { joint },
         None => StepFailure::Unreachable {
             position_error: r.position_error,
             rotation_error: r.rotation_error,
         },
     };
-    TrajectoryFailure { step: 0, reason }
+    Err(TrajectoryFailure { step: 0, reason })
 }
 
 /// [`solve_trajectory_with`] for several grasps at once (`targets[l]` for lane `l`),
@@ -313,9 +305,9 @@ fn proved_out_of_reach(
         return None;
     }
     let last = targets.len() - 1;
-    let probed = (0..targets.len()).step_by(stride.max(1)).chain([last]);
+    let mut probed = (0..targets.len()).step_by(stride.max(1)).chain([last]);
     let gap = |k: usize, data: &mut IkData| super::solve::reach_gap(chain, p, &targets[k], data);
-    if !probed.into_iter().any(|k| gap(k, data).is_some()) {
+    if !probed.any(|k| gap(k, data).is_some()) {
         return None;
     }
     (0..targets.len()).find_map(|k| {
