@@ -96,7 +96,7 @@ pub struct GraspResult {
     pub feasible: bool,
     pub infeasible_reason: Option<String>,
     pub collision_free: Option<bool>,
-    /// (step, link, obstacle) triples whose link hulls touch the obstacle (narrow phase).
+    /// Samples (steps) at which some link hull touches some obstacle (narrow phase).
     pub colliding_samples: Option<u64>,
     /// A lower bound (m) on the smallest distance between the robot's collision hulls
     /// and any obstacle over the motion; 0 in contact; null when infeasible or without

@@ -8,8 +8,10 @@
 //! [`crate::geometry`]), and the row's `colliding_samples` (the samples, i.e. steps,
 //! at which some link hull touches some obstacle), `first_collision` and
 //! `min_clearance` are replaced by exact ones. A step is decided at its first contact
-//! in (body point, obstacle) order, so that contact is the first collision. `cost` (the paper's `J`) is left as
-//! the backend computed it over the spheres.
+//! in (body point, obstacle) order, so that contact is the first collision. Once a row
+//! is in contact, a later step first asks the [`Witness`] that proved the step before;
+//! when it still holds, the step is in contact and is not scanned. `cost` (the paper's
+//! `J`) is left as the backend computed it over the spheres.
 
 use std::time::Instant;
 
@@ -18,7 +20,9 @@ use rayon::prelude::*;
 use crate::batch::PackedObstacles;
 use crate::cost::{CollisionIndex, RowCost};
 use crate::error::{Error, Result};
-use crate::geometry::{ObstacleShape, hull_distance, hull_intersects};
+use crate::geometry::{
+    ContactWitness, ObstacleShape, contact_witness, hull_distance, hull_intersects,
+};
 use crate::scene::Scene;
 use crate::sweep::Prepared;
 
@@ -145,6 +149,26 @@ pub fn refine(
     Ok(stats)
 }
 
+/// What proved a step of a colliding row in contact, tried first at its next step (a
+/// contact usually lasts several steps): when it holds, that step is in contact and
+/// the scan is skipped. It is exact, not a guess: it is the same test that found it.
+#[derive(Debug, Clone, Copy)]
+enum Witness {
+    /// Body sphere `j` of frame `f` (its centre inside its link's hull) has its centre
+    /// inside obstacle `i`, or the obstacle (a box) within its inner ball.
+    Centre { j: usize, f: usize, i: usize },
+    /// Link `li`'s hulls touch obstacle `i`; `point`: a point of one of them that last
+    /// lay inside the obstacle, tried before the full test.
+    Hull {
+        li: usize,
+        i: usize,
+        point: Option<ContactWitness>,
+    },
+}
+
+/// A step's flagged (first body point, obstacle, link, certain sphere and its frame).
+type Flagged = (usize, usize, usize, Option<(usize, usize)>);
+
 struct RowVerdict {
     colliding: u64,
     first: Option<CollisionIndex>,
@@ -172,6 +196,59 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// Does `w` still prove a contact at the step whose frame poses are `poses` and
+    /// joints `q`? A hull witness's vertex is updated when another vertex proves it.
+    fn witness_holds(
+        &self,
+        w: &mut Witness,
+        poses: &[crate::batch::PackedPose],
+        q: &[f64],
+        data: &mut crate::robot::ChainData,
+    ) -> bool {
+        match *w {
+            Witness::Centre { j, f, i } => {
+                let s = &self.prepared.batch.table.spheres[j];
+                let c = poses[f].apply([s.x as f64, s.y as f64, s.z as f64]);
+                let inside = self.wide[i]
+                    .iter()
+                    .all(|pl| pl[0] * c[0] + pl[1] * c[1] + pl[2] * c[2] - pl[3] <= 0.0);
+                inside
+                    || self.shapes[i]
+                        .box_distance(c)
+                        .is_some_and(|d| d <= self.inner[j])
+            }
+            Witness::Hull { li, i, point } => {
+                let scene = self.scene;
+                let l = &scene.chain.links[li];
+                // only the moving frames up to the link's (the same bits as all of them)
+                let base_from_link = match l.moving {
+                    Some(m) => {
+                        scene.chain.forward_moving(&q[..=m], data);
+                        data.moving[m] * l.moving_from_link
+                    }
+                    None => l.moving_from_link,
+                };
+                let world_from_link = scene.world_from_base * base_from_link;
+                let shape = &self.shapes[i];
+                if point.is_some_and(|p| p.holds(&world_from_link, shape)) {
+                    return true;
+                }
+                let hit = l
+                    .hulls
+                    .iter()
+                    .any(|h| hull_intersects(&h.hull, &world_from_link, shape));
+                if hit {
+                    let point = l
+                        .hulls
+                        .iter()
+                        .find_map(|h| contact_witness(&h.hull, &world_from_link, shape));
+                    *w = Witness::Hull { li, i, point };
+                }
+                hit
+            }
+        }
+    }
+
     fn examine(&self, r: usize, data: &mut crate::robot::ChainData) -> RowVerdict {
         let Ctx {
             scene,
@@ -197,9 +274,9 @@ impl Ctx<'_> {
             hull_tests: 0,
         };
         // per step: flagged (first point, obstacle, link, certain) over all obstacles,
-        // where `certain` says a flagged sphere's centre (inside its hull) is inside
-        // the obstacle
-        let mut flagged: Vec<(usize, usize, usize, bool)> = Vec::new();
+        // where `certain` names a flagged sphere (and its frame) whose centre (inside
+        // its hull) is inside the obstacle
+        let mut flagged: Vec<Flagged> = Vec::new();
         // flagged pairs that do not touch, for the clearance of a row that stays free
         let mut near: Vec<(crate::robot::Pose, usize, usize)> = Vec::new();
         let mut undecided: Vec<[f64; 4]> = Vec::new();
@@ -207,10 +284,19 @@ impl Ctx<'_> {
         // where the last one was found (a contact usually lasts several steps)
         let mut obstacle_order: Vec<usize> = (0..wide.len()).collect();
         let mut frame_order: Vec<usize> = (0..frames).collect();
+        let mut witness: Option<Witness> = None;
         for k in 0..steps {
             flagged.clear();
             // once the row has its first collision, a later step needs only one contact
             let any_contact = v.first.is_some();
+            if any_contact && let Some(w) = witness.as_mut() {
+                let q_k = &q[k * n_dof..(k + 1) * n_dof];
+                if self.witness_holds(w, &row[k * frames..(k + 1) * frames], q_k, data) {
+                    v.colliding += 1;
+                    continue;
+                }
+                witness = None;
+            }
             'scan: for &i in &obstacle_order {
                 let obstacle = &wide[i];
                 for &f in &frame_order {
@@ -277,11 +363,13 @@ impl Ctx<'_> {
                                         .box_distance(pose.apply([x, y, z]))
                                         .is_some_and(|d| d <= inner[j]));
                             let li = point_link[j];
+                            let sphere = centre_in.then_some((j, f));
                             match flagged.iter_mut().find(|x| x.1 == i && x.2 == li) {
-                                Some(x) => x.3 |= centre_in,
-                                None => flagged.push((j, i, li, centre_in)),
+                                Some(x) => x.3 = x.3.or(sphere),
+                                None => flagged.push((j, i, li, sphere)),
                             }
                             if any_contact && centre_in {
+                                witness = Some(Witness::Centre { j, f, i });
                                 if let Some(p) = obstacle_order.iter().position(|&x| x == i) {
                                     obstacle_order[..=p].rotate_right(1);
                                 }
@@ -306,24 +394,28 @@ impl Ctx<'_> {
             // still gives the first collision
             let certain_first = flagged
                 .iter()
-                .find(|x| x.3 || no_hulls(scene, x.2))
+                .find(|x| x.3.is_some() || no_hulls(scene, x.2))
                 .copied();
             let mut posed = false;
             let mut hit_at: Option<(usize, usize)> = None;
             // a later step with a certain contact is decided: no hull test
             let decided = any_contact && certain_first.is_some();
+            let certain_witness = |c: Flagged| c.3.map(|(j, f)| Witness::Centre { j, f, i: c.1 });
             if decided {
                 hit_at = certain_first.map(|c| (c.0, c.1));
+                witness = certain_first.and_then(certain_witness);
             }
             for &(j, i, li, certain) in flagged.iter().filter(|_| !decided) {
                 if let Some(c) = certain_first
                     && (j, i) > (c.0, c.1)
                 {
                     hit_at = Some((c.0, c.1));
+                    witness = certain_witness(c);
                     break;
                 }
                 v.pairs += 1;
-                let hit = if certain || no_hulls(scene, li) {
+                let hit = if certain.is_some() || no_hulls(scene, li) {
+                    witness = certain.map(|(j, f)| Witness::Centre { j, f, i });
                     true
                 } else {
                     v.hull_tests += 1;
@@ -345,6 +437,13 @@ impl Ctx<'_> {
                         .any(|h| hull_intersects(&h.hull, &world_from_link, &shapes[i]));
                     if !hit && v.colliding == 0 {
                         near.push((world_from_link, li, i));
+                    }
+                    if hit {
+                        let point = l
+                            .hulls
+                            .iter()
+                            .find_map(|h| contact_witness(&h.hull, &world_from_link, &shapes[i]));
+                        witness = Some(Witness::Hull { li, i, point });
                     }
                     hit
                 };

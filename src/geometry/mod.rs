@@ -18,4 +18,7 @@ pub use mesh::{
     read_cloud, read_cloud_normals, read_mesh_vertices, read_trimesh,
 };
 pub use mesh_query::{ObjectMesh, SurfaceHit};
-pub use narrow::{MAX_NARROW_PLANES, ObstacleShape, Surface, hull_distance, hull_intersects};
+pub use narrow::{
+    ContactWitness, MAX_NARROW_PLANES, ObstacleShape, Surface, contact_witness, hull_distance,
+    hull_intersects,
+};

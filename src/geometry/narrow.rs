@@ -266,6 +266,81 @@ pub(super) fn to_parry(p: &Pose) -> PPose {
     )
 }
 
+/// A point of a link's hull (link frame, m) that lies inside an obstacle: it proves the
+/// two in contact. Found once by [`contact_witness`] and fixed to the link, it stays
+/// in the hull however the link moves, so asking again whether it proves contact
+/// ([`ContactWitness::holds`]) costs one point against the obstacle's planes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactWitness {
+    /// The point (link frame, m); in the hull by construction.
+    pub link_point: Vector3<f64>,
+}
+
+impl ContactWitness {
+    /// Does the witness still prove contact, the link at `world_from_link`?
+    pub fn holds(&self, world_from_link: &Pose, obstacle: &ObstacleShape) -> bool {
+        obstacle.poly.is_some()
+            && obstacle
+                .contains(&(world_from_link * nalgebra::Point3::from(self.link_point)).coords)
+    }
+}
+
+/// `p` (link frame, m) lies inside or on every face plane of `hull`.
+fn hull_contains(hull: &ConvexHull, p: &Vector3<f64>) -> bool {
+    hull.planes
+        .iter()
+        .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z <= h[3])
+}
+
+/// A point common to `hull` (the link at `world_from_link`) and the obstacle, as deep in
+/// the obstacle as a few tries find (so that it lasts as the link moves): a vertex of
+/// either inside the other, moved towards the obstacle's centre while it stays in the
+/// hull. `None` when no vertex of either lies in the other (they may still touch edge
+/// to edge).
+pub fn contact_witness(
+    hull: &ConvexHull,
+    world_from_link: &Pose,
+    obstacle: &ObstacleShape,
+) -> Option<ContactWitness> {
+    obstacle.poly.as_ref()?;
+    let to_link = |w: &Vector3<f64>| {
+        world_from_link.inverse_transform_vector(&(w - world_from_link.translation.vector))
+    };
+    let to_world = |l: &Vector3<f64>| (world_from_link * nalgebra::Point3::from(*l)).coords;
+    let start = hull
+        .vertices
+        .iter()
+        .find(|v| obstacle.contains(&to_world(v)))
+        .copied()
+        .or_else(|| {
+            obstacle
+                .vertices
+                .iter()
+                .map(to_link)
+                .find(|p| hull_contains(hull, p))
+        })?;
+    // the obstacle's centre (of its vertices, clipped): the segment to it stays inside
+    // the obstacle, so each try asks only the hull
+    let n = obstacle.vertices.len() as f64;
+    let centre = to_link(&(obstacle.vertices.iter().sum::<Vector3<f64>>() / n));
+    let link_point = [0.5, 0.25, 0.125, 0.0625]
+        .iter()
+        .map(|t| start + (centre - start) * *t)
+        .find(|p| hull_contains(hull, p) && obstacle.contains(&to_world(p)))
+        .unwrap_or(start);
+    Some(ContactWitness { link_point })
+}
+
+impl ObstacleShape {
+    /// `p` (world, m) lies inside or on every one of the obstacle's own planes (the
+    /// clip cube's, which hold everything the robot reaches, are not asked).
+    fn contains(&self, p: &Vector3<f64>) -> bool {
+        let real = &self.planes[..self.planes.len().saturating_sub(6)];
+        real.iter()
+            .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z <= h[3])
+    }
+}
+
 /// Does `hull` (in the link frame, the link at `world_from_link`) touch or overlap
 /// the obstacle?
 pub fn hull_intersects(
