@@ -20,7 +20,7 @@
 //! nodes are its solutions instead of LM's: every family of a grid value at once, a
 //! successor as the solution nearest its parent. Same graph, exact nodes, no restarts.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use super::IkParams;
 use super::solve::{IkData, attempt, random_within_limits, sqrt_weights};
@@ -214,7 +214,7 @@ fn search_once(
     let g = grid.len();
     let mut nodes: Vec<Node> = Vec::new();
     // (sample, grid index) -> nodes
-    let mut cells: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    let mut cells: HashMap<(u32, u32), Vec<u32>> = HashMap::default();
     let saved_frozen = data.frozen;
     data.frozen = free;
     let mut q = vec![0.0; n];
@@ -240,7 +240,7 @@ fn search_once(
     };
     let same = |a: &[f64], b: &[f64]| max_step(a, b).1 <= sp.same_node;
     // closed form: every (sample, grid index) solved once
-    let mut solved: HashMap<(u32, u32), super::analytic::Solutions> = HashMap::new();
+    let mut solved: HashMap<(u32, u32), super::analytic::Solutions> = HashMap::default();
     // the closed form, for full-pose tasks with the last joint free
     let closed = match free {
         Some(f) if sp.closed_form && f == n - 1 && p.mode.weights().iter().all(|w| *w > 0.0) => {
@@ -459,7 +459,8 @@ fn search_once(
                     // within reach whose node is new or unexplored
                     let j = j as u32;
                     let key = ((k + 1) as u32, j);
-                    let (sols, m) = *solved.entry(key).or_insert_with(|| {
+                    // by reference: a cell's solutions are 456 bytes
+                    let &mut (ref sols, m) = solved.entry(key).or_insert_with(|| {
                         ik.solve(&targets[k + 1], grid[j as usize], parent_q[0])
                     });
                     let mut order: [(f64, usize); 8] = [(f64::INFINITY, 0); 8];
