@@ -285,6 +285,7 @@ impl Ctx<'_> {
         let mut obstacle_order: Vec<usize> = (0..wide.len()).collect();
         let mut frame_order: Vec<usize> = (0..frames).collect();
         let mut witness: Option<Witness> = None;
+        let mut bound_world: Vec<[f64; 3]> = vec![[0.0; 3]; frames];
         for k in 0..steps {
             flagged.clear();
             // once the row has its first collision, a later step needs only one contact
@@ -297,6 +298,13 @@ impl Ctx<'_> {
                 }
                 witness = None;
             }
+            // each frame's bound centre in the world, once for every obstacle
+            for (f, fr) in batch.table.frames.iter().enumerate() {
+                if fr.count > 0 {
+                    let b = [fr.bound[0] as f64, fr.bound[1] as f64, fr.bound[2] as f64];
+                    bound_world[f] = row[k * frames + f].apply(b);
+                }
+            }
             'scan: for &i in &obstacle_order {
                 let obstacle = &wide[i];
                 for &f in &frame_order {
@@ -305,8 +313,7 @@ impl Ctx<'_> {
                         continue;
                     }
                     let pose = &row[k * frames + f];
-                    let cw =
-                        pose.apply([fr.bound[0] as f64, fr.bound[1] as f64, fr.bound[2] as f64]);
+                    let cw = bound_world[f];
                     let reach = fr.bound[3] as f64 + crate::cost::cpu::MARGIN;
                     // a plane the frame's bound clears: no sphere of it touches; planes
                     // it lies inside hold every sphere; the rest are checked per sphere,
