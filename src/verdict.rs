@@ -166,6 +166,23 @@ enum Witness {
     },
 }
 
+/// Whether link `l`'s hulls (the link at `world_from_link`) touch `shape`: `Some` with a
+/// point of them inside it when one is found ([`contact_witness`]), `None` when apart.
+fn link_contact(
+    l: &crate::robot::LinkFrame,
+    world_from_link: &crate::robot::Pose,
+    shape: &ObstacleShape,
+) -> Option<Option<ContactWitness>> {
+    l.hulls
+        .iter()
+        .any(|h| hull_intersects(&h.hull, world_from_link, shape))
+        .then(|| {
+            l.hulls
+                .iter()
+                .find_map(|h| contact_witness(&h.hull, world_from_link, shape))
+        })
+}
+
 /// A step's flagged (first body point, obstacle, link, certain sphere and its frame).
 type Flagged = (usize, usize, usize, Option<(usize, usize)>);
 
@@ -233,18 +250,13 @@ impl Ctx<'_> {
                 if point.is_some_and(|p| p.holds(&world_from_link, shape)) {
                     return true;
                 }
-                let hit = l
-                    .hulls
-                    .iter()
-                    .any(|h| hull_intersects(&h.hull, &world_from_link, shape));
-                if hit {
-                    let point = l
-                        .hulls
-                        .iter()
-                        .find_map(|h| contact_witness(&h.hull, &world_from_link, shape));
-                    *w = Witness::Hull { li, i, point };
+                match link_contact(l, &world_from_link, shape) {
+                    Some(point) => {
+                        *w = Witness::Hull { li, i, point };
+                        true
+                    }
+                    None => false,
                 }
-                hit
             }
         }
     }
@@ -438,21 +450,14 @@ impl Ctx<'_> {
                         None => l.moving_from_link,
                     };
                     let world_from_link = scene.world_from_base * base_from_link;
-                    let hit = l
-                        .hulls
-                        .iter()
-                        .any(|h| hull_intersects(&h.hull, &world_from_link, &shapes[i]));
-                    if !hit && v.colliding == 0 {
+                    let contact = link_contact(l, &world_from_link, &shapes[i]);
+                    if contact.is_none() && v.colliding == 0 {
                         near.push((world_from_link, li, i));
                     }
-                    if hit {
-                        let point = l
-                            .hulls
-                            .iter()
-                            .find_map(|h| contact_witness(&h.hull, &world_from_link, &shapes[i]));
+                    if let Some(point) = contact {
                         witness = Some(Witness::Hull { li, i, point });
                     }
-                    hit
+                    contact.is_some()
                 };
                 if hit {
                     hit_at = Some((j, i));

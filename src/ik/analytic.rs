@@ -254,17 +254,6 @@ impl PandaIk {
         (gap > 0.0).then_some(gap)
     }
 
-    /// Whether [`Self::reach_gap`] proves `base_from_tip` out of reach.
-    pub fn out_of_reach(
-        &self,
-        base_from_tip: &Pose,
-        slack_position: f64,
-        slack_rotation: f64,
-    ) -> bool {
-        self.reach_gap(base_from_tip, slack_position, slack_rotation)
-            .is_some()
-    }
-
     /// For one elbow side: both q6, and for each both (q1, q2), then q3 and q5.
     /// `k` = [Theta6, Phi6, LP6, q4, q7, q1 at the singularity].
     fn wrist_and_shoulder(
@@ -442,12 +431,15 @@ mod tests {
                 })
                 .collect();
             let pose = chain.tip_pose(&q);
-            assert!(!ik.out_of_reach(&pose, 0.0, 0.0), "case {i}: q = {q:?}");
+            assert!(
+                ik.reach_gap(&pose, 0.0, 0.0).is_none(),
+                "case {i}: q = {q:?}"
+            );
             // a target within the tolerances of a reachable pose is reachable too
             let (tp, tr) = (10f64.powi(-(1 + i % 6)), 10f64.powi(-(1 + (i / 6) % 6)));
             let near = nudge(&pose, &mut rng, tp, tr);
             assert!(
-                !ik.out_of_reach(&near, tp, tr),
+                ik.reach_gap(&near, tp, tr).is_none(),
                 "case {i}: q = {q:?}, {tp}, {tr}"
             );
         }
@@ -467,7 +459,7 @@ mod tests {
         let r =
             nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, z.cross(&x), z]));
         let pose = Pose::from_parts(nalgebra::Translation3::from(shoulder + 0.7 * out), r);
-        assert!(ik.out_of_reach(&pose, 1e-6, 1e-6));
+        assert!(ik.reach_gap(&pose, 1e-6, 1e-6).is_some());
         // and a wrist too close to the shoulder: the tool pointing away from it
         let r_away = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
             -x,
@@ -478,13 +470,13 @@ mod tests {
             nalgebra::Translation3::from(shoulder + (ik.tool_z + 0.02) * out),
             r_away,
         );
-        assert!(ik.out_of_reach(&near, 1e-6, 1e-6));
+        assert!(ik.reach_gap(&near, 1e-6, 1e-6).is_some());
         // the same wrist well inside the arm's shell is not excluded
         let inside = Pose::from_parts(
             nalgebra::Translation3::from(shoulder + (ik.tool_z + 0.5) * out),
             r_away,
         );
-        assert!(!ik.out_of_reach(&inside, 1e-6, 1e-6));
+        assert!(ik.reach_gap(&inside, 1e-6, 1e-6).is_none());
     }
 
     #[test]
