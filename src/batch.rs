@@ -172,6 +172,15 @@ impl SphereTable {
             .sum()
     }
 
+    /// Frames of more than [`DIRECT_SPHERES`] spheres (whose poses a batch scored again
+    /// and again keeps in the CPU kernel's order).
+    pub fn clustered_frames(&self) -> usize {
+        self.frames
+            .iter()
+            .filter(|f| f.count > DIRECT_SPHERES)
+            .count()
+    }
+
     /// From the spheres of each frame, in frame order; the bounds are computed here
     /// (centre: the middle of the centres' box; radius: the farthest sphere surface,
     /// rounded up so the f32 bound holds every f32 sphere).

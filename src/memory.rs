@@ -135,11 +135,12 @@ impl MemoryEstimate {
 }
 
 /// The memory of a sweep of `grasps x branches` rows of `samples` samples: the packed
-/// frame poses (48 B per frame per sample), the CPU kernel's world centres of the
-/// `direct` spheres (those in frames of at most [`crate::batch::DIRECT_SPHERES`]; 12 B
-/// per sphere per sample, kept when the batch is re-scored, counted always), the joint
-/// trajectories, the per-row results, and the
-/// optional profiles and joints in the report.
+/// frame poses (48 B per frame per sample), what the CPU kernel keeps when the batch is
+/// re-scored (counted always): the world centres of the `direct` spheres (those in
+/// frames of at most [`crate::batch::DIRECT_SPHERES`]; 12 B per sphere per sample) and
+/// the poses of the `clustered` frames (those of more; 48 B per frame per sample), the
+/// joint trajectories, the per-row results, and the optional profiles and joints in
+/// the report.
 #[allow(clippy::too_many_arguments)]
 pub fn sweep_estimate(
     grasps: usize,
@@ -147,6 +148,7 @@ pub fn sweep_estimate(
     samples: usize,
     frames: usize,
     direct: usize,
+    clustered: usize,
     dof: usize,
     obstacles: usize,
     profile: bool,
@@ -166,6 +168,11 @@ pub fn sweep_estimate(
             "direct sphere centres".into(),
             rows * k * direct as f64 * 12.0,
             format!("x {direct} spheres in frames of at most 4 x 12 B"),
+        ),
+        (
+            "kept poses of clustered frames".into(),
+            rows * k * clustered as f64 * 48.0,
+            format!("x {clustered} frames of more than 4 spheres x 48 B"),
         ),
         (
             "joint trajectories".into(),

@@ -50,6 +50,7 @@ impl Scene {
             self.steps(samples),
             table.frames(),
             table.direct_spheres(),
+            table.clustered_frames(),
             dof,
             self.obstacles.len(),
             opts.profile,

@@ -47,13 +47,13 @@ fn allowed_contact_masks_match_the_reference() {
     each_isa(equivalence::allowed_contact_masks);
 }
 
-/// Small frames' sphere centres kept for re-scoring (`prepare_rescoring`, as a live
-/// session asks) give the bits the scores computing them from the poses give, on
-/// every instruction set, with allowed contacts and rows whose leftover steps share
-/// lane groups; and both meet the reference. A kept copy from another batch is told
-/// apart.
+/// Small frames' sphere centres and larger frames' poses kept for re-scoring
+/// (`prepare_rescoring`, as a live session asks) give the bits the scores reading the
+/// poses give, on every instruction set, with allowed contacts and rows whose leftover
+/// steps share lane groups; and both meet the reference. A kept copy from another
+/// batch is told apart, whether only its small frames or only its larger frames moved.
 #[test]
-fn kept_sphere_centres_score_as_centres_from_the_poses() {
+fn kept_centres_and_poses_score_as_the_poses() {
     use postgrasp::batch::PackedObstacles;
     use postgrasp::cost::CostBackend;
     use postgrasp::rng::Rng;
@@ -70,19 +70,27 @@ fn kept_sphere_centres_score_as_centres_from_the_poses() {
             })
             .collect::<Vec<_>>()
     };
-    let (mut ran, mut with_small) = (0, 0);
+    let (mut ran, mut with_small, mut with_large) = (0, 0, 0);
     for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
         if !isa.available() {
             continue;
         }
         let mut rng = Rng::new(808);
-        for case in 0..6 {
+        for case in 0..8 {
             let rows = 3 + case * 5;
             let steps = 7 + case * 29;
-            let points = [2, 3, 4, 9, 14, 4][case];
+            let points = [2, 3, 4, 9, 14, 4, 30, 26][case];
             let (batch, obs) =
                 equivalence::random_case(&mut rng, rows, steps, points, 1 + case % 3);
             with_small += (batch.table.direct_spheres() > 0) as usize;
+            // frames of more spheres than a direct frame: their poses are kept
+            let large: Vec<bool> = batch
+                .table
+                .frames
+                .iter()
+                .map(|f| f.count > postgrasp::batch::DIRECT_SPHERES)
+                .collect();
+            with_large += large.contains(&true) as usize;
             let near = equivalence::near_plane(&batch, &obs);
             let mut packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
             if case % 2 == 1 {
@@ -104,24 +112,38 @@ fn kept_sphere_centres_score_as_centres_from_the_poses() {
                 .unwrap();
             equivalence::compare(&reference, &kept, &near)
                 .unwrap_or_else(|e| panic!("{isa:?} case {case}: {e}"));
-            // centres kept from other poses are wrong here: rows moved by 5 cm in x do
-            // not pass for these
-            if case == 0 {
+            // values kept from other poses are wrong here: the small frames' poses, or
+            // the large frames', moved by 5 cm in x do not pass for these
+            for moved_large in [false, true] {
+                let frames = batch.frames();
+                let moved_any =
+                    (0..frames).any(|f| large[f] == moved_large && batch.table.frames[f].count > 0);
+                if !moved_any {
+                    continue;
+                }
                 let mut moved = (*batch).clone();
-                for p in moved.poses.iter_mut() {
-                    p.rows[0][3] += 0.05;
+                for (i, p) in moved.poses.iter_mut().enumerate() {
+                    let f = i % frames;
+                    if large[f] == moved_large && batch.table.frames[f].count > 0 {
+                        p.rows[0][3] += 0.05;
+                    }
                 }
                 let mut other = SimdBackend::with_isa(isa);
                 other.load(Arc::new(moved)).unwrap();
                 other.prepare_rescoring().unwrap();
                 let shifted = other.score(&packed, &params).unwrap();
-                assert!(equivalence::compare(&reference, &shifted, &near).is_err());
+                assert!(
+                    equivalence::compare(&reference, &shifted, &near).is_err(),
+                    "{isa:?} case {case}: kept values of moved {} frames passed",
+                    if moved_large { "large" } else { "small" }
+                );
             }
         }
         ran += 1;
     }
     assert!(ran >= 1);
     assert!(with_small >= 4 * ran, "most cases have small frames");
+    assert!(with_large >= 2 * ran, "some cases have large frames");
 }
 
 /// Convex obstacles that are not boxes, against frames of at most four spheres (which

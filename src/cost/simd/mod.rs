@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 pub use sample_cost::{
     CLUSTER_SPHERES, DirectPlanes, LaneCluster, LaneFrame, LaneObstacles, direct_spheres,
-    lane_group_count,
+    kept_frames, kept_group_floats, lane_group_count,
 };
 
 use super::cpu::{MARGIN, RowReduce, check_batch, check_obstacles};
@@ -285,7 +285,7 @@ fn kernel_avx2(
 
 /// The cost of every step of `outs.len()` consecutive rows, each step pushed into its
 /// row's [`RowReduce`] (`rows`: their poses, each `steps x frames`; at most `i32::MAX`
-/// floats in all; `centres`: their [`direct_centres_rows`] on the same `isa`, or empty:
+/// floats in all; `centres`: their [`kept_values_rows`] on the same `isa`, or empty:
 /// computed from the poses) on `isa` (which the caller checked is [`Isa::available`];
 /// portable code where it is not).
 #[allow(clippy::too_many_arguments)]
@@ -319,26 +319,26 @@ pub fn sample_cost_rows(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn centres_avx512(
+fn kept_avx512(
     rows: &[crate::batch::PackedPose],
     n_rows: usize,
     steps: usize,
     frames: &[LaneFrame],
     out: &mut [f32],
 ) {
-    sample_cost::direct_centres::<lanes::Avx512>(rows, n_rows, steps, frames, out)
+    sample_cost::kept_values::<lanes::Avx512>(rows, n_rows, steps, frames, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn centres_avx2(
+fn kept_avx2(
     rows: &[crate::batch::PackedPose],
     n_rows: usize,
     steps: usize,
     frames: &[LaneFrame],
     out: &mut [f32],
 ) {
-    sample_cost::direct_centres::<lanes::Portable>(rows, n_rows, steps, frames, out)
+    sample_cost::kept_values::<lanes::Portable>(rows, n_rows, steps, frames, out)
 }
 
 /// The lanes `isa` runs (16 for AVX-512, else 8).
@@ -349,11 +349,12 @@ fn lane_width(isa: Isa) -> usize {
     }
 }
 
-/// The world centres of the direct frames' spheres for the lane groups of `n_rows`
-/// consecutive rows (`rows`: their poses), as the kernel on `isa` reads them (see
-/// `sample_cost::direct_centres`), into `out`: [`lane_group_count`] groups of
-/// [`direct_spheres`] `x 3 x` [`lane_width`] floats.
-pub fn direct_centres_rows(
+/// What a batch scored again and again keeps for the lane groups of `n_rows`
+/// consecutive rows (`rows`: their poses): the direct frames' sphere centres in the
+/// world and the clustered frames' poses, as the kernel on `isa` reads them (see
+/// `sample_cost::kept_values`), into `out`: [`lane_group_count`] groups of
+/// [`kept_group_floats`] floats at [`lane_width`] lanes.
+pub fn kept_values_rows(
     isa: Isa,
     rows: &[crate::batch::PackedPose],
     n_rows: usize,
@@ -365,18 +366,18 @@ pub fn direct_centres_rows(
     {
         if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { centres_avx512(rows, n_rows, steps, frames, out) };
+            return unsafe { kept_avx512(rows, n_rows, steps, frames, out) };
         }
         if isa == Isa::Avx2
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { centres_avx2(rows, n_rows, steps, frames, out) };
+            return unsafe { kept_avx2(rows, n_rows, steps, frames, out) };
         }
     }
     let _ = isa;
-    sample_cost::direct_centres::<lanes::Portable>(rows, n_rows, steps, frames, out)
+    sample_cost::kept_values::<lanes::Portable>(rows, n_rows, steps, frames, out)
 }
 
 /// Rows scored together, so their leftover steps fill whole lane groups.
@@ -538,7 +539,8 @@ pub struct SimdBackend {
     isa: Isa,
     batch: Option<Arc<Batch>>,
     frames: Vec<LaneFrame>,
-    /// The loaded batch's direct sphere centres (see `sample_cost::direct_centres`),
+    /// What the loaded batch keeps to be scored again and again: its direct sphere
+    /// centres and clustered frames' poses (see `sample_cost::kept_values`),
     /// task after task, once [`CostBackend::prepare_rescoring`] asked for them; empty
     /// before, or where no frame is direct (scores then take them from the poses).
     centres: crate::memory::LineBuffer,
@@ -575,16 +577,16 @@ impl SimdBackend {
 }
 
 impl SimdBackend {
-    /// Floats of direct centres per task of [`rows_per_task`] rows.
+    /// Floats of kept values per task of [`rows_per_task`] rows.
     fn task_floats(&self, batch: &Batch) -> usize {
         let w = lane_width(self.isa);
         let per_task = rows_per_task(batch.row_len());
-        lane_group_count(per_task, batch.steps, w) * direct_spheres(&self.frames) * 3 * w
+        lane_group_count(per_task, batch.steps, w) * kept_group_floats(&self.frames, w)
     }
 
-    /// The direct centres of `batch` (see `sample_cost::direct_centres`), task after
-    /// task, each task's first touched by the thread that writes it.
-    fn direct_centres(&self, batch: &Batch) -> Result<crate::memory::LineBuffer> {
+    /// The kept values of `batch` (see `sample_cost::kept_values`), task after task,
+    /// each task's first touched by the thread that writes it.
+    fn kept_values(&self, batch: &Batch) -> Result<crate::memory::LineBuffer> {
         let row_len = batch.row_len();
         let task_floats = self.task_floats(batch);
         if task_floats == 0 || batch.rows == 0 {
@@ -593,17 +595,20 @@ impl SimdBackend {
         let per_task = rows_per_task(row_len);
         let tasks = batch.rows.div_ceil(per_task);
         let floats = tasks.checked_mul(task_floats).ok_or_else(|| {
-            Error::TooLarge(format!("direct sphere centres of {} rows", batch.rows))
+            Error::TooLarge(format!(
+                "kept sphere centres and poses of {} rows",
+                batch.rows
+            ))
         })?;
         let (isa, frames) = (self.isa, &self.frames[..]);
         crate::memory::LineBuffer::par_filled(
             floats,
             task_floats,
-            "the CPU kernel's direct sphere centres",
+            "the CPU kernel's kept sphere centres and poses",
             |t, chunk| {
                 let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
                 let poses = &batch.poses[a * row_len..b * row_len];
-                direct_centres_rows(isa, poses, b - a, batch.steps, frames, chunk);
+                kept_values_rows(isa, poses, b - a, batch.steps, frames, chunk);
             },
         )
     }
@@ -622,18 +627,20 @@ impl CostBackend for SimdBackend {
         self.timing
     }
 
-    /// The poses of the frames the kernel gathers (those with spheres, but not the
-    /// direct ones once their centres are kept) and the kept centres.
+    /// The poses of the frames the kernel gathers (those with spheres), or, once they
+    /// are kept, the kept centres and poses instead.
     fn read_bytes(&self) -> Option<u64> {
         let batch = self.batch.as_ref()?;
-        let kept = !self.centres.as_slice().is_empty();
+        if !self.centres.as_slice().is_empty() {
+            return Some(self.centres.as_slice().len() as u64 * 4);
+        }
         let gathered = self
             .frames
             .iter()
-            .filter(|f| !f.clusters.is_empty() && (!kept || f.direct.is_empty()))
+            .filter(|f| !f.clusters.is_empty())
             .count();
         let poses = batch.rows * batch.steps * gathered * std::mem::size_of::<PackedPose>();
-        Some((poses + self.centres.as_slice().len() * 4) as u64)
+        Some(poses as u64)
     }
 
     fn prepare_rescoring(&mut self) -> Result<()> {
@@ -641,7 +648,7 @@ impl CostBackend for SimdBackend {
         if let Some(batch) = &self.batch
             && self.centres.as_slice().is_empty()
         {
-            self.centres = self.direct_centres(batch)?;
+            self.centres = self.kept_values(batch)?;
         }
         self.timing.upload_s += t.elapsed().as_secs_f64();
         Ok(())

@@ -75,6 +75,25 @@ pub fn direct_spheres(frames: &[LaneFrame]) -> usize {
     frames.iter().map(|f| f.direct.len()).sum()
 }
 
+/// Frames whose poses the kernel reads to place their clusters (spheres, but more than
+/// a direct frame has): kept in lane-group order with the direct centres.
+pub fn kept_frames(frames: &[LaneFrame]) -> usize {
+    frames.iter().filter(|f| gathers(f)).count()
+}
+
+/// Does the kernel read this frame's pose for its clusters?
+#[inline(always)]
+fn gathers(f: &LaneFrame) -> bool {
+    !f.clusters.is_empty() && f.direct.is_empty()
+}
+
+/// Floats of one lane group of `w` lanes in what a batch scored again and again keeps
+/// ([`kept_values`]): each direct sphere's world centre (`x`, `y`, `z`), then each
+/// [`kept_frames`] frame's pose (12 rows), `w` lanes each.
+pub fn kept_group_floats(frames: &[LaneFrame], w: usize) -> usize {
+    (direct_spheres(frames) * 3 + kept_frames(frames) * 12) * w
+}
+
 /// The obstacles as the kernel reads them.
 #[derive(Debug, Clone, Default)]
 pub struct LaneObstacles {
@@ -251,15 +270,18 @@ fn frame_centres<V: Lanes>(r: &[V; 12], direct: &[([f32; 4], u32)]) -> [[V; 3]; 
     c
 }
 
-/// The world centres of the direct frames' spheres ([`LaneFrame::direct`]) for the
-/// lane groups of `n_rows` consecutive rows (`rows`: their poses, each `steps x
-/// frames`), in `out`: per lane group, per direct sphere (all frames' in order), its
-/// `x`, `y`, `z`, `W` lanes each (`c = R p + t`, f32 with FMA). Lanes past a group's
-/// real ones repeat its last. Written once when a batch is loaded, so the kernel reads
-/// each direct sphere's centre as three contiguous vectors instead of gathering the
-/// frame's pose at every score.
+/// What a batch scored again and again keeps, for the lane groups of `n_rows`
+/// consecutive rows (`rows`: their poses, each `steps x frames`), in `out`: per lane
+/// group ([`kept_group_floats`] floats), per direct sphere (all frames' in order) its
+/// world centre `x`, `y`, `z` (`c = R p + t`, f32 with FMA), then per
+/// [`kept_frames`] frame its pose's 12 rows, `W` lanes each. Lanes past a group's real
+/// ones repeat its last. Written once before the first re-score, so the kernel reads
+/// each direct sphere's centre as three contiguous vectors and each clustered frame's
+/// pose as twelve, instead of gathering poses at every score (a gather of lanes 384 B
+/// apart costs far more than a load: on the 2-core dev VM, the clustered hand's
+/// gathers were a third of a live frame's kernel).
 #[inline(always)]
-pub(super) fn direct_centres<V: Lanes>(
+pub(super) fn kept_values<V: Lanes>(
     rows: &[PackedPose],
     n_rows: usize,
     steps: usize,
@@ -267,12 +289,12 @@ pub(super) fn direct_centres<V: Lanes>(
     out: &mut [f32],
 ) {
     let w = V::W;
-    let nd = direct_spheres(frames);
+    let stride = kept_group_floats(frames, w);
     let n_frames = frames.len();
-    if nd == 0 || steps == 0 {
+    if stride == 0 || steps == 0 {
         return;
     }
-    let stride = nd * 3 * w;
+    let poses_at = direct_spheres(frames) * 3 * w;
     let floats: &[f32] = bytemuck::cast_slice(rows);
     for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
         let idx: [i32; 16] = std::array::from_fn(|l| {
@@ -280,8 +302,10 @@ pub(super) fn direct_centres<V: Lanes>(
             ((r as usize * steps + k as usize) * n_frames * 12) as i32
         });
         let group = &mut out[g * stride..(g + 1) * stride];
+        let mut kept = 0;
         for (f, fr) in frames.iter().enumerate() {
-            if fr.direct.is_empty() {
+            let kept_pose = gathers(fr);
+            if fr.direct.is_empty() && !kept_pose {
                 continue;
             }
             let base = &floats[f * 12..];
@@ -289,6 +313,13 @@ pub(super) fn direct_centres<V: Lanes>(
             for (i, ri) in r.iter_mut().enumerate() {
                 // SAFETY: as in `kernel`: every lane's pose lies inside the rows
                 *ri = unsafe { V::gather(&base[i..], &idx) };
+            }
+            if kept_pose {
+                for (i, ri) in r.iter().enumerate() {
+                    ri.store(&mut group[poses_at + (kept * 12 + i) * w..]);
+                }
+                kept += 1;
+                continue;
             }
             let c = frame_centres(&r, &fr.direct);
             for (k, ck) in c[..fr.direct.len()].iter().enumerate() {
@@ -302,7 +333,7 @@ pub(super) fn direct_centres<V: Lanes>(
 }
 
 /// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
-/// `steps x frames`; `centres`: their [`direct_centres`], or empty: then the direct
+/// `steps x frames`; `centres`: their [`kept_values`], or empty: then the direct
 /// frames' centres are computed from their poses, by the same formula), each step's
 /// [`StepCost`] pushed into its row's [`RowReduce`] in `outs`, in step order.
 #[inline(always)]
@@ -363,15 +394,16 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
     let mut tmp = [0.0f32; 16];
     let floats: &[f32] = bytemuck::cast_slice(rows);
     let nd = direct_spheres(frames);
-    let stride = nd * 3 * w;
-    // kept centres are asked for groups ahead of their use (see `fetch_ahead`)
+    let direct_floats = nd * 3 * w;
+    let stride = kept_group_floats(frames, w);
+    // kept values are asked for groups ahead of their use (see `fetch_ahead`)
     let group = if KEPT { stride } else { 0 };
     // the direct frames' centres in this group, computed from their poses (when none
     // are kept), laid out as kept ones
     let mut here = if KEPT {
         Vec::new()
     } else {
-        vec![0.0f32; stride]
+        vec![0.0f32; direct_floats]
     };
     for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
         let idx: [i32; 16] = std::array::from_fn(|l| {
@@ -384,7 +416,7 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
             // every direct sphere's world centre (kept, or from its frame's pose) against
             // every obstacle, all frames' spheres in one pass
             let cen: &[f32] = if KEPT {
-                &centres[g * stride..(g + 1) * stride]
+                &centres[g * stride..g * stride + direct_floats]
             } else {
                 for (f, fr) in frames.iter().enumerate() {
                     if fr.direct.is_empty() {
@@ -421,21 +453,33 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
             }
             clear = clear.min(top.max(zero));
         }
+        let mut kept = 0;
         for (f, fr) in frames.iter().enumerate() {
-            if fr.clusters.is_empty() || !fr.direct.is_empty() {
+            if !gathers(fr) {
                 continue;
             }
             // this frame's pose at each lane's (row, step) (lanes past the real ones
-            // repeat the last; their results are dropped)
-            let base = &floats[f * 12..];
-            // SAFETY: lane l reads float (r * steps + k) * n_frames * 12 + f * 12 + i
-            // with r < n_rows, k < steps, f < n_frames and i < 12: inside the rows'
-            // n_rows * steps * n_frames * 12 floats
+            // repeat the last; their results are dropped): kept, or gathered
             // plain loops, not `from_fn`/`map` closures: a closure does not inherit the
             // kernel's target features and is not always inlined (measured slower)
             let mut r = [zero; 12];
-            for (i, ri) in r.iter_mut().enumerate() {
-                *ri = unsafe { V::gather(&base[i..], &idx) };
+            if KEPT {
+                let at = g * stride + direct_floats + kept * 12 * w;
+                let kept_pose = &centres[at..at + 12 * w];
+                for (i, ri) in r.iter_mut().enumerate() {
+                    let v = &kept_pose[i * w..];
+                    fetch_line_ahead(v, group);
+                    *ri = V::load(v);
+                }
+                kept += 1;
+            } else {
+                let base = &floats[f * 12..];
+                for (i, ri) in r.iter_mut().enumerate() {
+                    // SAFETY: lane l reads float (r * steps + k) * n_frames * 12 + f *
+                    // 12 + i with r < n_rows, k < steps, f < n_frames and i < 12:
+                    // inside the rows' n_rows * steps * n_frames * 12 floats
+                    *ri = unsafe { V::gather(&base[i..], &idx) };
+                }
             }
             let c = [
                 V::splat(fr.centre[0]),
@@ -617,52 +661,41 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                             first_j = first_j.min(f);
                             continue;
                         }
-                        // plane by plane over the cluster's spheres: every sphere's sum and
-                        // largest excess are independent of the others'
-                        let n = cl.spheres.len();
-                        let mut hv = [zero; CLUSTER_SPHERES];
-                        let mut tv = [top0; CLUSTER_SPHERES];
+                        // sphere by sphere, each one's sum and largest excess in
+                        // registers through the planes (the planes' order per sphere is
+                        // the reference's), its term summed as `straddled` sums them
+                        // (pairs sharing a reciprocal), so a lane's cost never depends
+                        // on which path its neighbours needed
                         let nk = kc.mul(V::splat(-1.0));
-                        for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
-                            *h = bx.mul_add(
+                        let (und, out) = (&s.cluster[..n_und], &s.outside[..n_out]);
+                        let mut acc = zero;
+                        let mut pending: Option<V> = None;
+                        for (j, u) in cl.spheres.iter().enumerate() {
+                            let mut h = bx.mul_add(
                                 V::splat(u[0]),
                                 by.mul_add(
                                     V::splat(u[1]),
                                     bz.mul_add(V::splat(u[2]), nk.mul_add(V::splat(u[3]), e)),
                                 ),
                             );
-                        }
-                        for p in &s.cluster[..n_und] {
+                            let mut t = top0;
                             if need_clear {
-                                let spheres = hv[..n].iter_mut().zip(&mut tv[..n]).zip(&cl.spheres);
-                                for ((h, t), u) in spheres {
+                                for p in und {
                                     let dh = excess(p, u);
-                                    *h = h.add(dh.max(zero));
-                                    *t = t.max(dh);
+                                    h = h.add(dh.max(zero));
+                                    t = t.max(dh);
+                                }
+                                for p in out {
+                                    t = t.max(excess(p, u));
                                 }
                             } else {
-                                for (h, u) in hv[..n].iter_mut().zip(&cl.spheres) {
-                                    *h = h.add(excess(p, u).max(zero));
+                                for p in und {
+                                    h = h.add(excess(p, u).max(zero));
                                 }
                             }
-                        }
-                        for p in &s.outside[..n_out] {
-                            for (t, u) in tv[..n].iter_mut().zip(&cl.spheres) {
-                                *t = t.max(excess(p, u));
-                            }
-                        }
-                        // the terms exactly as `straddled` forms and sums them (pairs
-                        // sharing a reciprocal), so a lane's cost never depends on which
-                        // path its neighbours needed
-                        let mut terms = [zero; CLUSTER_SPHERES];
-                        for (t, h) in terms[..n].iter_mut().zip(&hv[..n]) {
-                            *t = h.max(zero).mul_add(two, dv);
-                        }
-                        for j in 0..n {
                             if !live_j(j) {
                                 continue;
                             }
-                            let h = hv[j];
                             if can_hit {
                                 let hit = h.le(zero);
                                 hits = hits.add_where(hit, one);
@@ -670,23 +703,23 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                                     first_j.min(V::select(hit, V::splat(cl.index[j] as f32), inf));
                             }
                             if need_clear {
-                                clear = clear.min(tv[j].max(zero));
+                                clear = clear.min(t.max(zero));
+                            }
+                            let term = h.max(zero).mul_add(two, dv);
+                            if cl_skip.is_some() {
+                                acc = acc.add(term.recip());
+                            } else {
+                                pending = match pending {
+                                    None => Some(term),
+                                    Some(a) => {
+                                        acc = add_pair(acc, a, term);
+                                        None
+                                    }
+                                };
                             }
                         }
-                        let mut acc = zero;
-                        if cl_skip.is_some() {
-                            for (j, t) in terms[..n].iter().enumerate() {
-                                if live_j(j) {
-                                    acc = acc.add(t.recip());
-                                }
-                            }
-                        } else {
-                            for p in terms[..n].chunks_exact(2) {
-                                acc = add_pair(acc, p[0], p[1]);
-                            }
-                            if n % 2 == 1 {
-                                acc = acc.add(terms[n - 1].recip());
-                            }
+                        if let Some(a) = pending {
+                            acc = acc.add(a.recip());
                         }
                         sum = sum.add(acc);
                     }
@@ -919,6 +952,16 @@ fn fetch_ahead(c: &[f32], group: usize, w: usize) {
             super::lanes::prefetch::<1>(near.wrapping_add(a * w));
             super::lanes::prefetch::<2>(far.wrapping_add(a * w));
         }
+    }
+}
+
+/// [`fetch_ahead`] for one vector's line (`v`: its lanes).
+#[inline(always)]
+fn fetch_line_ahead(v: &[f32], group: usize) {
+    if group > 0 {
+        let p = v.as_ptr();
+        super::lanes::prefetch::<1>(p.wrapping_add(group * PREFETCH_GROUPS));
+        super::lanes::prefetch::<2>(p.wrapping_add(group * PREFETCH_L2_GROUPS));
     }
 }
 
