@@ -56,6 +56,42 @@ impl RowReduce {
         }
     }
 
+    /// Steps `k0, k0 + 1, ...` at once, one per entry of `cost` (each step's cost),
+    /// `colliding` (its colliding samples, whole numbers), `clear` (its clearance) and
+    /// `first` (its first collision key as [`StepCost::first`] holds it, +inf if none):
+    /// what pushing them one by one does, the same bits (the costs summed in step order).
+    #[inline]
+    pub fn push_run(
+        &mut self,
+        k0: u32,
+        cost: &[f64],
+        colliding: &[f64],
+        clear: &[f32],
+        first: &[f64],
+    ) {
+        let out = &mut self.out;
+        for c in cost {
+            out.cost += c;
+        }
+        out.colliding_samples += colliding.iter().sum::<f64>() as u64;
+        let low = clear.iter().fold(f32::INFINITY, |m, &c| m.min(c));
+        out.min_clearance = out.min_clearance.min(low as f64);
+        if out.first_collision.is_none()
+            && let Some(l) = first.iter().position(|f| f.is_finite())
+        {
+            let f = first[l] as u32;
+            out.first_collision = Some(CollisionIndex {
+                step: k0 + l as u32,
+                point: f / self.n_obstacles,
+                obstacle: f % self.n_obstacles,
+            });
+        }
+        if let Some(p) = &mut out.profile {
+            debug_assert_eq!(p.len(), k0 as usize, "steps out of order");
+            p.extend_from_slice(cost);
+        }
+    }
+
     /// The row's result.
     pub fn finish(self) -> RowCost {
         self.out

@@ -729,9 +729,22 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
             }
         }
         clear.store(&mut tmp);
-        for l in 0..valid {
-            let (r, k) = lanes[l];
-            outs[r as usize].push(k, &totals.step(l, tmp[l]));
+        let (r0, k0) = lanes[0];
+        if valid == w && lanes[w - 1] == (r0, k0 + w as u32 - 1) {
+            // a full group: one row's consecutive steps
+            let t = &totals;
+            outs[r0 as usize].push_run(
+                k0,
+                &t.cost[..w],
+                &t.colliding[..w],
+                &tmp[..w],
+                &t.first[..w],
+            );
+        } else {
+            for l in 0..valid {
+                let (r, k) = lanes[l];
+                outs[r as usize].push(k, &totals.step(l, tmp[l]));
+            }
         }
     }
 }
