@@ -257,43 +257,49 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
 fn kernel_avx512(
     rows: &[crate::batch::PackedPose],
     centres: &[f32],
     steps: usize,
+    groups: &[sample_cost::LaneGroup],
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
     outs: &mut [RowReduce],
 ) {
-    sample_cost::kernel::<lanes::Avx512>(rows, centres, steps, frames, o, delta, outs)
+    sample_cost::kernel::<lanes::Avx512>(rows, centres, steps, groups, frames, o, delta, outs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
 fn kernel_avx2(
     rows: &[crate::batch::PackedPose],
     centres: &[f32],
     steps: usize,
+    groups: &[sample_cost::LaneGroup],
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
     outs: &mut [RowReduce],
 ) {
-    sample_cost::kernel::<lanes::Portable>(rows, centres, steps, frames, o, delta, outs)
+    sample_cost::kernel::<lanes::Portable>(rows, centres, steps, groups, frames, o, delta, outs)
 }
 
 /// The cost of every step of `outs.len()` consecutive rows, each step pushed into its
 /// row's [`RowReduce`] (`rows`: their poses, each `steps x frames`; at most `i32::MAX`
 /// floats in all; `centres`: their [`kept_values_rows`] on the same `isa`, or empty:
-/// computed from the poses) on `isa` (which the caller checked is [`Isa::available`];
-/// portable code where it is not).
+/// computed from the poses; `groups`: their lane groups at [`lane_width`] lanes, as
+/// [`task_lane_groups`] gives them) on `isa` (which the caller checked is
+/// [`Isa::available`]; portable code where it is not).
 #[allow(clippy::too_many_arguments)]
 pub fn sample_cost_rows(
     isa: Isa,
     rows: &[crate::batch::PackedPose],
     centres: &[f32],
     steps: usize,
+    groups: &[sample_cost::LaneGroup],
     frames: &[LaneFrame],
     o: &LaneObstacles,
     delta: f32,
@@ -303,18 +309,18 @@ pub fn sample_cost_rows(
     {
         if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { kernel_avx512(rows, centres, steps, frames, o, delta, outs) };
+            return unsafe { kernel_avx512(rows, centres, steps, groups, frames, o, delta, outs) };
         }
         if isa == Isa::Avx2
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { kernel_avx2(rows, centres, steps, frames, o, delta, outs) };
+            return unsafe { kernel_avx2(rows, centres, steps, groups, frames, o, delta, outs) };
         }
     }
     let _ = isa;
-    sample_cost::kernel::<lanes::Portable>(rows, centres, steps, frames, o, delta, outs)
+    sample_cost::kernel::<lanes::Portable>(rows, centres, steps, groups, frames, o, delta, outs)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -378,6 +384,12 @@ pub fn kept_values_rows(
     }
     let _ = isa;
     sample_cost::kept_values::<lanes::Portable>(rows, n_rows, steps, frames, out)
+}
+
+/// The lane groups of `rows` consecutive rows of `steps` steps on `isa` (the same for
+/// every task of as many rows: a score works them out once per task size).
+pub fn task_lane_groups(isa: Isa, rows: usize, steps: usize) -> Vec<sample_cost::LaneGroup> {
+    sample_cost::lane_groups(rows, steps, lane_width(isa))
 }
 
 /// Rows scored together, so their leftover steps fill whole lane groups.
@@ -691,6 +703,8 @@ impl CostBackend for SimdBackend {
         };
         let tasks = batch.rows.div_ceil(per_task);
         let n_obs = o.planes.len() as u32;
+        // every task but the last has `per_task` rows, so the same lane groups
+        let full = task_lane_groups(isa, per_task, batch.steps);
         let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()
             .map(|t| {
@@ -700,7 +714,24 @@ impl CostBackend for SimdBackend {
                     .collect();
                 let poses = &batch.poses[a * row_len..b * row_len];
                 let cen = &centres[t * task_floats..];
-                sample_cost_rows(isa, poses, cen, batch.steps, frames, &o, delta, &mut outs);
+                let own;
+                let groups = if b - a == per_task {
+                    &full[..]
+                } else {
+                    own = task_lane_groups(isa, b - a, batch.steps);
+                    &own[..]
+                };
+                sample_cost_rows(
+                    isa,
+                    poses,
+                    cen,
+                    batch.steps,
+                    groups,
+                    frames,
+                    &o,
+                    delta,
+                    &mut outs,
+                );
                 outs.into_iter().map(RowReduce::finish).collect::<Vec<_>>()
             })
             .flatten_iter()

@@ -223,7 +223,7 @@ const FAR_BELOW: f32 = -1e30;
 /// consecutive steps, then the rows' leftover steps packed together, so a group's
 /// lanes may come from different rows. Each group: its lanes' (row, step) and how
 /// many are real (the rest repeat the last real one).
-fn lane_groups(rows: usize, steps: usize, w: usize) -> Vec<([(u32, u32); 16], usize)> {
+pub(super) fn lane_groups(rows: usize, steps: usize, w: usize) -> Vec<LaneGroup> {
     let mut groups = Vec::with_capacity(rows * steps.div_ceil(w));
     let full = steps / w * w;
     for r in 0..rows {
@@ -242,6 +242,9 @@ fn lane_groups(rows: usize, steps: usize, w: usize) -> Vec<([(u32, u32); 16], us
     }
     groups
 }
+
+/// One lane group: its lanes' (row, step) and how many are real.
+pub type LaneGroup = ([(u32, u32); 16], usize);
 
 /// Lane groups of a task of `rows` rows (see [`lane_groups`]).
 pub fn lane_group_count(rows: usize, steps: usize, w: usize) -> usize {
@@ -335,12 +338,15 @@ pub(super) fn kept_values<V: Lanes>(
 /// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
 /// `steps x frames`; `centres`: their [`kept_values`], or empty: then the direct
 /// frames' centres are computed from their poses, by the same formula), each step's
-/// [`StepCost`] pushed into its row's [`RowReduce`] in `outs`, in step order.
+/// [`StepCost`] pushed into its row's [`RowReduce`] in `outs`, in step order; `groups`:
+/// their [`lane_groups`] at `V::W` lanes.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn kernel<V: Lanes>(
     rows: &[PackedPose],
     centres: &[f32],
     steps: usize,
+    groups: &[LaneGroup],
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
     delta: f32,
@@ -348,18 +354,20 @@ pub(super) fn kernel<V: Lanes>(
 ) {
     // one instance each, so the kept path carries nothing of the other
     if centres.is_empty() {
-        kernel_with::<V, false>(rows, centres, steps, frames, obstacles, delta, outs)
+        kernel_with::<V, false>(rows, centres, steps, groups, frames, obstacles, delta, outs)
     } else {
-        kernel_with::<V, true>(rows, centres, steps, frames, obstacles, delta, outs)
+        kernel_with::<V, true>(rows, centres, steps, groups, frames, obstacles, delta, outs)
     }
 }
 
 /// [`kernel`] with the direct centres kept (`KEPT`) or computed from the poses.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn kernel_with<V: Lanes, const KEPT: bool>(
     rows: &[PackedPose],
     centres: &[f32],
     steps: usize,
+    groups: &[LaneGroup],
     frames: &[LaneFrame],
     obstacles: &LaneObstacles,
     delta: f32,
@@ -405,7 +413,8 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
     } else {
         vec![0.0f32; direct_floats]
     };
-    for (g, (lanes, valid)) in lane_groups(n_rows, steps, w).into_iter().enumerate() {
+    debug_assert_eq!(groups.len(), lane_group_count(n_rows, steps, w));
+    for (g, &(lanes, valid)) in groups.iter().enumerate() {
         let idx: [i32; 16] = std::array::from_fn(|l| {
             let (r, k) = lanes[l.min(valid - 1)];
             ((r as usize * steps + k as usize) * n_frames * 12) as i32
