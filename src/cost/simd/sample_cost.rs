@@ -63,7 +63,7 @@ pub struct LaneFrame {
     pub clusters: Vec<LaneCluster>,
     /// A frame of at most [`crate::batch::DIRECT_SPHERES`] spheres: each sphere (centre
     /// in the frame, radius; body index), tested against every plane with no bound
-    /// decisions, from its world centre in the backend's [`direct_centres`]. Empty for
+    /// decisions, from its world centre in the backend's [`kept_values`]. Empty for
     /// larger frames.
     pub direct: Vec<([f32; 4], u32)>,
     /// Index of this frame's first direct sphere among all frames' direct spheres.
@@ -256,7 +256,7 @@ const DIRECT_MAX: usize = crate::batch::DIRECT_SPHERES as usize;
 
 /// A direct frame's sphere centres in the world, `c = R p + t` per lane (f32 with
 /// FMA), from the frame's pose rows `r`: the first `direct.len()` entries. The one
-/// formula of [`direct_centres`] and of a score without them, so both give the same
+/// formula of [`kept_values`] and of a score without them, so both give the same
 /// bits.
 #[inline(always)]
 fn frame_centres<V: Lanes>(r: &[V; 12], direct: &[([f32; 4], u32)]) -> [[V; 3]; DIRECT_MAX] {
@@ -477,7 +477,7 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                 let kept_pose = &centres[at..at + 12 * w];
                 for (i, ri) in r.iter_mut().enumerate() {
                     let v = &kept_pose[i * w..];
-                    fetch_line_ahead(v, group);
+                    fetch_line_ahead(v.as_ptr(), group);
                     *ri = V::load(v);
                 }
                 kept += 1;
@@ -677,8 +677,7 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                         // on which path its neighbours needed
                         let nk = kc.mul(V::splat(-1.0));
                         let (und, out) = (&s.cluster[..n_und], &s.outside[..n_out]);
-                        let mut acc = zero;
-                        let mut pending: Option<V> = None;
+                        let mut terms = PairedSum::new();
                         for (j, u) in cl.spheres.iter().enumerate() {
                             let mut h = bx.mul_add(
                                 V::splat(u[0]),
@@ -716,21 +715,12 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                             }
                             let term = h.max(zero).mul_add(two, dv);
                             if cl_skip.is_some() {
-                                acc = acc.add(term.recip());
+                                terms.alone(term);
                             } else {
-                                pending = match pending {
-                                    None => Some(term),
-                                    Some(a) => {
-                                        acc = add_pair(acc, a, term);
-                                        None
-                                    }
-                                };
+                                terms.pair(term);
                             }
                         }
-                        if let Some(a) = pending {
-                            acc = acc.add(a.recip());
-                        }
-                        sum = sum.add(acc);
+                        sum = sum.add(terms.finish());
                     }
                     (sum, hits, first_j)
                 };
@@ -805,7 +795,7 @@ const PREFETCH_L2_GROUPS: usize = 16;
 
 /// One obstacle's terms over every direct sphere (see [`LaneFrame::direct`] and
 /// [`DirectPlanes`]): `cen` the spheres' centres in this lane group (as
-/// [`direct_centres`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; `group`
+/// [`kept_values`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; `group`
 /// the floats of one lane group, 0: nothing asked for ahead), `index` their body
 /// indices. Each
 /// sphere's `h` sums its slabs' then its single planes' excesses, its clearance term is
@@ -855,25 +845,68 @@ fn direct<V: Lanes>(
     sums.finish()
 }
 
-/// A direct block's running sums: the live spheres' terms in pairs sharing a
-/// reciprocal ([`add_pair`]), the colliding spheres and the smallest colliding body
-/// index per lane (+inf if none).
-struct DirectSums<V> {
+/// Terms `2 h + delta` summed as reciprocals, two at a time sharing one ([`add_pair`]),
+/// in the order they come.
+struct PairedSum<V> {
     acc: V,
-    hits: V,
-    first: V,
     /// The term waiting for its pair.
     pending: Option<V>,
+}
+
+impl<V: Lanes> PairedSum<V> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            acc: V::splat(0.0),
+            pending: None,
+        }
+    }
+
+    /// The next term, paired with the one before it if that one waits.
+    #[inline(always)]
+    fn pair(&mut self, term: V) {
+        self.pending = match self.pending {
+            None => Some(term),
+            Some(a) => {
+                self.acc = add_pair(self.acc, a, term);
+                None
+            }
+        };
+    }
+
+    /// A term summed on its own (no pair), where none waits.
+    #[inline(always)]
+    fn alone(&mut self, term: V) {
+        debug_assert!(self.pending.is_none());
+        self.acc = self.acc.add(term.recip());
+    }
+
+    /// The sum, a term still waiting taken on its own.
+    #[inline(always)]
+    fn finish(self) -> V {
+        match self.pending {
+            Some(a) => self.acc.add(a.recip()),
+            None => self.acc,
+        }
+    }
+}
+
+/// A direct block's running sums: the live spheres' terms in pairs sharing a
+/// reciprocal ([`PairedSum`]), the colliding spheres and the smallest colliding body
+/// index per lane (+inf if none).
+struct DirectSums<V> {
+    terms: PairedSum<V>,
+    hits: V,
+    first: V,
 }
 
 impl<V: Lanes> DirectSums<V> {
     #[inline(always)]
     fn new() -> Self {
         Self {
-            acc: V::splat(0.0),
+            terms: PairedSum::new(),
             hits: V::splat(0.0),
             first: V::splat(f32::INFINITY),
-            pending: None,
         }
     }
 
@@ -887,23 +920,13 @@ impl<V: Lanes> DirectSums<V> {
             .first
             .min(V::select(hit, V::splat(j), V::splat(f32::INFINITY)));
         *top = top.min(t);
-        let term = h.mul_add(V::splat(2.0), dv);
-        self.pending = match self.pending {
-            None => Some(term),
-            Some(a) => {
-                self.acc = add_pair(self.acc, a, term);
-                None
-            }
-        };
+        self.terms.pair(h.mul_add(V::splat(2.0), dv));
     }
 
     /// The summed terms, the colliding spheres, the smallest colliding body index.
     #[inline(always)]
     fn finish(self) -> (V, V, V) {
-        match self.pending {
-            Some(a) => (self.acc.add(a.recip()), self.hits, self.first),
-            None => (self.acc, self.hits, self.first),
-        }
+        (self.terms.finish(), self.hits, self.first)
     }
 }
 
@@ -967,21 +990,15 @@ fn centre<V: Lanes>(cen: &[f32], group: usize, k: usize) -> (V, V, V) {
 /// [`PREFETCH_L2_GROUPS`] on into L2; nothing when `group` is 0.
 #[inline(always)]
 fn fetch_ahead(c: &[f32], group: usize, w: usize) {
-    if group > 0 {
-        let near = c.as_ptr().wrapping_add(group * PREFETCH_GROUPS);
-        let far = c.as_ptr().wrapping_add(group * PREFETCH_L2_GROUPS);
-        for a in 0..3 {
-            super::lanes::prefetch::<1>(near.wrapping_add(a * w));
-            super::lanes::prefetch::<2>(far.wrapping_add(a * w));
-        }
+    for a in 0..3 {
+        fetch_line_ahead(c.as_ptr().wrapping_add(a * w), group);
     }
 }
 
-/// [`fetch_ahead`] for one vector's line (`v`: its lanes).
+/// [`fetch_ahead`] for one vector's line (`p`: its first lane).
 #[inline(always)]
-fn fetch_line_ahead(v: &[f32], group: usize) {
+fn fetch_line_ahead(p: *const f32, group: usize) {
     if group > 0 {
-        let p = v.as_ptr();
         super::lanes::prefetch::<1>(p.wrapping_add(group * PREFETCH_GROUPS));
         super::lanes::prefetch::<2>(p.wrapping_add(group * PREFETCH_L2_GROUPS));
     }
