@@ -200,6 +200,10 @@ pub(crate) struct IkOutcome {
     /// When the failure was a joint jump beyond the continuity bound: how many times
     /// the bound the jump was (a verdict that depends on the sampling).
     jump: Option<f64>,
+    /// For a captured row, when the sampling rule is checked: its largest sphere
+    /// displacement between samples ([`crate::cost::simd::MoveBound::row`], m, before
+    /// rounding up), taken right after its group's IK while the poses are in cache.
+    moved: f32,
 }
 
 /// How many times the continuity bound a failure's jump is, when it is one.
@@ -236,6 +240,7 @@ fn solve_ik(
     opts: &SweepOptions,
     hand_blocked: &[Option<String>],
     slots: Option<&mut Batch>,
+    moves: bool,
 ) -> Vec<IkOutcome> {
     let base_from_world = scene.world_from_base.inverse();
     let bar = (opts.progress && std::io::stderr().is_terminal() && scene.grasps.len() >= 200).then(
@@ -253,6 +258,14 @@ fn solve_ik(
     // with one branch a grasp has at most one row: its slot of the batch takes the
     // world-frame poses from the IK's converged FK, as each sample is solved
     let frames = slots.as_ref().map_or(0, |b| b.frames());
+    let steps = slots.as_ref().map_or(0, |b| b.steps);
+    // the sampling rule's bound of each captured row, while its group's rows are in
+    // cache (a group's rows: LANES x steps x frames poses, 300 KB for the Panda at
+    // 100 samples), not by reading the whole batch again in pack
+    let bound = slots
+        .as_ref()
+        .filter(|_| moves)
+        .map(|b| crate::cost::simd::MoveBound::new(&b.table, crate::cost::simd::Isa::detect()));
     let mut slot_rows: Vec<Option<&mut [PackedPose]>> = match slots {
         Some(b) if b.steps > 0 && frames > 0 => {
             b.poses.chunks_mut(b.steps * frames).map(Some).collect()
@@ -300,7 +313,15 @@ fn solve_ik(
                 if let Some(b) = &bar {
                     b.inc(group.len() as u64);
                 }
-                outcomes.into_iter().map(finite_only).collect()
+                let mut outcomes: Vec<IkOutcome> = outcomes.into_iter().map(finite_only).collect();
+                if let Some(bound) = &bound {
+                    for (o, row) in outcomes.iter_mut().zip(slots.iter()) {
+                        if let (true, Some(row)) = (o.captured, row) {
+                            o.moved = bound.row(row, steps);
+                        }
+                    }
+                }
+                outcomes
             },
         )
         .collect();
@@ -318,6 +339,7 @@ fn blocked_outcome(why: &str) -> IkOutcome {
         captured: false,
         failure: Some(why.to_string()),
         jump: None,
+        moved: 0.0,
     }
 }
 
@@ -364,12 +386,14 @@ fn one_branch(
                     captured: whole && slots[l].is_some(),
                     failure: None,
                     jump: None,
+                    moved: 0.0,
                 },
                 Err(e) => IkOutcome {
                     branches: vec![],
                     captured: false,
                     failure: Some(failure_text(scene, traj.len(), &e)),
                     jump: jump_ratio(&e),
+                    moved: 0.0,
                 },
             }
         })
@@ -416,6 +440,7 @@ fn branches(
         branches: ok,
         captured: false,
         failure,
+        moved: 0.0,
     }
 }
 
@@ -467,15 +492,16 @@ fn pose_row(
 
 /// Frame poses of every (grasp, branch) row, world frame, packed: frame 0 the base,
 /// frame `m + 1` moving frame `m`. `slots`, when given, is a batch of one row per grasp
-/// in which the IK already wrote the rows it `captured`: those rows are moved down into
-/// place (no FK again), the others computed. With `moves`, also the sampling rule's
-/// bound (the largest sphere displacement between consecutive samples, m;
-/// [`crate::cost::simd::max_step_displacement`]), taken from each row while its poses
-/// are still in cache, not by reading the whole batch again.
+/// in which the IK already wrote the rows it captured (`captured[g]`: `Some` with the
+/// row's sampling bound, which the IK took too): those rows are moved down into place
+/// (no FK again), the others computed. With `moves`, also the sampling rule's bound
+/// (the largest sphere displacement between consecutive samples, m;
+/// [`crate::cost::simd::max_step_displacement`]), each row's taken while its poses are
+/// still in cache, not by reading the whole batch again.
 fn pack(
     scene: &Scene,
     rows: &[(usize, &[f64])],
-    captured: &[bool],
+    captured: &[Option<f32>],
     slots: Option<Batch>,
     steps: usize,
     moves: bool,
@@ -485,7 +511,7 @@ fn pack(
             // rows are in grasp order, at most one per grasp: each moves down or stays
             let row_len = steps * b.frames();
             for (r, (g, _)) in rows.iter().enumerate() {
-                if *g != r && captured[*g] {
+                if *g != r && captured[*g].is_some() {
                     b.poses
                         .copy_within(g * row_len..(g + 1) * row_len, r * row_len);
                 }
@@ -511,11 +537,12 @@ fn pack(
         .zip(rows.par_iter())
         .map_init(
             || scene.chain.data(),
-            |data, (chunk, (g, q))| {
-                if !captured.get(*g).copied().unwrap_or(false) {
+            |data, (chunk, (g, q))| match captured.get(*g).copied().flatten() {
+                Some(moved) => moved,
+                None => {
                     pose_row(scene, q, steps, data, chunk);
+                    if moves { bound.row(chunk, steps) } else { 0.0 }
                 }
-                if moves { bound.row(chunk, steps) } else { 0.0 }
             },
         )
         .reduce(|| 0.0, f32::max);
@@ -653,7 +680,8 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             crate::memory::populate(&mut b.poses);
             b
         });
-        let outcomes = solve_ik(scene, &traj, opts, &hand_blocked, slots.as_mut());
+        let check = scene.sampling_check && smallest.is_finite();
+        let outcomes = solve_ik(scene, &traj, opts, &hand_blocked, slots.as_mut(), check);
         *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let rows: Vec<(usize, &[f64])> = outcomes
@@ -661,8 +689,10 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             .enumerate()
             .flat_map(|(g, o)| o.branches.iter().map(move |(_, q)| (g, q.as_slice())))
             .collect();
-        let captured: Vec<bool> = outcomes.iter().map(|o| o.captured).collect();
-        let check = scene.sampling_check && smallest.is_finite();
+        let captured: Vec<Option<f32>> = outcomes
+            .iter()
+            .map(|o| o.captured.then_some(o.moved))
+            .collect();
         let (batch, moved) = pack(scene, &rows, &captured, slots, steps, check);
         *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let rows_index: Vec<(usize, usize)> = outcomes

@@ -30,6 +30,16 @@ use crate::sweep::Prepared;
 /// flag, so f32 rounding in a backend cannot hide a touching sphere.
 pub const NEAR: f64 = 1e-5;
 
+/// How far (m) a point moved by a packed (f32) frame pose can lie from the same point
+/// moved by FK of the row's joints in f64: the poses are within 2e-6 of FK
+/// (`tests/pack.rs`; f32 rounding alone is about 1e-7 m), so for a point within a few
+/// metres of its frame, 1e-4 m holds it many times over. A hull witness point deeper
+/// than this inside an obstacle, by the packed pose, is inside by FK too.
+pub const PACKED_POSE_SLACK: f64 = 1e-4;
+
+/// Steps ahead that a row in contact asks for its witness's pose.
+const WITNESS_AHEAD: usize = 12;
+
 /// What the narrow phase did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct NarrowStats {
@@ -237,6 +247,16 @@ impl Ctx<'_> {
             Witness::Hull { li, i, point } => {
                 let scene = self.scene;
                 let l = &scene.chain.links[li];
+                // first from the packed pose of the link's frame (no FK): a witness point
+                // deeper than those poses can be off holds for certain
+                if let Some(p) = point {
+                    let f = l.moving.map_or(0, |m| m + 1);
+                    let c = l.moving_from_link * nalgebra::Point3::from(p.link_point);
+                    let w = poses[f].apply([c.x, c.y, c.z]);
+                    if self.shapes[i].contains_deep(&w.into(), PACKED_POSE_SLACK) {
+                        return true;
+                    }
+                }
                 // only the moving frames up to the link's (the same bits as all of them)
                 let base_from_link = match l.moving {
                     Some(m) => {
@@ -303,6 +323,16 @@ impl Ctx<'_> {
             // once the row has its first collision, a later step needs only one contact
             let any_contact = v.first.is_some();
             if any_contact && let Some(w) = witness.as_mut() {
+                // the witness's pose a few steps on, asked for now: a step that holds
+                // reads one pose, and would otherwise wait for it
+                let f = match *w {
+                    Witness::Centre { f, .. } => f,
+                    Witness::Hull { li, .. } => scene.chain.links[li].moving.map_or(0, |m| m + 1),
+                };
+                let ahead =
+                    row.as_ptr().wrapping_add((k + WITNESS_AHEAD) * frames + f) as *const f32;
+                crate::cost::simd::prefetch::<1>(ahead);
+                crate::cost::simd::prefetch::<1>(ahead.wrapping_add(11));
                 let q_k = &q[k * n_dof..(k + 1) * n_dof];
                 if self.witness_holds(w, &row[k * frames..(k + 1) * frames], q_k, data) {
                     v.colliding += 1;

@@ -339,6 +339,18 @@ impl ObstacleShape {
         real.iter()
             .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z <= h[3])
     }
+
+    /// `p` (world, m) lies at least `depth` (m) inside every one of the obstacle's own
+    /// planes, and the obstacle reaches into the clip cube (so that a
+    /// [`ContactWitness`] of it can hold): a point known only within `depth` of where
+    /// it is lies inside for certain.
+    pub fn contains_deep(&self, p: &Vector3<f64>, depth: f64) -> bool {
+        let real = &self.planes[..self.planes.len().saturating_sub(6)];
+        self.poly.is_some()
+            && real
+                .iter()
+                .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z - h[3] <= -depth)
+    }
 }
 
 /// Does `hull` (in the link frame, the link at `world_from_link`) touch or overlap
@@ -378,4 +390,42 @@ pub fn hull_distance(hull: &ConvexHull, world_from_link: &Pose, obstacle: &Obsta
     )
     .map(|r| r.distance.max(0.0))
     .unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 0.2 m cube at (0.5, 0, 0.3), clipped to a 2 m cube at the origin.
+    fn cube() -> ObstacleShape {
+        let planes = crate::scene::box_planes(
+            [0.5, 0.0, 0.3],
+            [0.2, 0.2, 0.2],
+            &nalgebra::Rotation3::identity(),
+        );
+        ObstacleShape::from_planes(&planes, Vector3::zeros(), 2.0).unwrap()
+    }
+
+    #[test]
+    fn a_point_is_deep_inside_only_past_the_depth_asked() {
+        let c = cube();
+        let depth = 1e-4;
+        // 0.05 m inside every face: deep; on a face, or 0.5 * depth inside it: not
+        assert!(c.contains_deep(&Vector3::new(0.5, 0.0, 0.3), depth));
+        assert!(c.contains_deep(&Vector3::new(0.55, 0.05, 0.25), depth));
+        assert!(c.contains(&Vector3::new(0.6, 0.0, 0.3)));
+        assert!(!c.contains_deep(&Vector3::new(0.6, 0.0, 0.3), depth));
+        assert!(!c.contains_deep(&Vector3::new(0.6 - 0.5 * depth, 0.0, 0.3), depth));
+        assert!(c.contains_deep(&Vector3::new(0.6 - 2.0 * depth, 0.0, 0.3), depth));
+        // outside: never
+        assert!(!c.contains_deep(&Vector3::new(0.7, 0.0, 0.3), 0.0));
+        // an obstacle wholly outside the clip cube has no polytope: nothing holds
+        let far = ObstacleShape::from_planes(
+            &crate::scene::box_planes([9.0, 0.0, 0.0], [0.2; 3], &nalgebra::Rotation3::identity()),
+            Vector3::zeros(),
+            2.0,
+        )
+        .unwrap();
+        assert!(!far.contains_deep(&Vector3::new(9.0, 0.0, 0.0), 0.0));
+    }
 }

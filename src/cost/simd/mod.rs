@@ -7,6 +7,7 @@
 //! below [`crate::verdict::NEAR`], so the narrow phase decides them in f64 anyway).
 
 mod lanes;
+mod moves;
 pub mod peak;
 mod sample_cost;
 
@@ -14,6 +15,8 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+pub(crate) use lanes::prefetch;
+pub use moves::{MoveBound, max_step_displacement};
 pub use sample_cost::{
     CLUSTER_SPHERES, DirectPlanes, LaneCluster, LaneFrame, LaneObstacles, direct_spheres,
     kept_frames, kept_group_floats, lane_group_count,
@@ -403,146 +406,6 @@ fn rows_per_task(row_len: usize) -> usize {
     } else {
         1
     }
-}
-
-/// Per lane group: the largest sphere displacement between consecutive steps of one
-/// row (see [`crate::sweep::max_step_displacement`]), f32 in lanes across steps.
-#[inline(always)]
-fn row_moves<V: lanes::Lanes>(
-    row: &[f32],
-    steps: usize,
-    frames: &[([f32; 3], f32, usize)],
-    n_frames: usize,
-) -> f32 {
-    let w = V::W;
-    let mut m = V::splat(0.0);
-    // pairs (k - 1, k) for k = 1..steps, W at a time; lanes past the end repeat the last
-    for g0 in (1..steps).step_by(w) {
-        let valid = w.min(steps - g0);
-        let at = |back: usize| -> [i32; 16] {
-            std::array::from_fn(|l| ((g0 + l.min(valid - 1) - back) * n_frames * 12) as i32)
-        };
-        let (now, before) = (at(0), at(1));
-        for &(c, spread, f) in frames {
-            let base = &row[f * 12..];
-            let (mut moved2, mut dr) = (V::splat(0.0), V::splat(0.0));
-            for i in 0..3 {
-                // SAFETY: every index is (step * n_frames + f) * 12 + i * 4 + j of a step
-                // below `steps`, with f < n_frames and i * 4 + j < 12: inside the row
-                let d: [V; 4] = std::array::from_fn(|j| unsafe {
-                    V::gather(&base[i * 4 + j..], &now).sub(V::gather(&base[i * 4 + j..], &before))
-                });
-                let e = d[0].mul_add(
-                    V::splat(c[0]),
-                    d[1].mul_add(V::splat(c[1]), d[2].mul_add(V::splat(c[2]), d[3])),
-                );
-                moved2 = e.mul_add(e, moved2);
-                dr = d[0].mul_add(d[0], d[1].mul_add(d[1], d[2].mul_add(d[2], dr)));
-            }
-            m = m.max(dr.sqrt().mul_add(V::splat(spread), moved2.sqrt()));
-        }
-    }
-    m.reduce_max()
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn row_moves_avx512(row: &[f32], steps: usize, frames: &[([f32; 3], f32, usize)], n: usize) -> f32 {
-    row_moves::<lanes::Avx512>(row, steps, frames, n)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn row_moves_avx2(row: &[f32], steps: usize, frames: &[([f32; 3], f32, usize)], n: usize) -> f32 {
-    row_moves::<lanes::Portable>(row, steps, frames, n)
-}
-
-/// What the displacement bound needs of a sphere table: per frame with spheres, its
-/// bound centre (frame, m), the farthest sphere centre from it (m) and its index.
-#[derive(Debug, Clone)]
-pub struct MoveBound {
-    frames: Vec<([f32; 3], f32, usize)>,
-    n_frames: usize,
-    isa: Isa,
-}
-
-impl MoveBound {
-    pub fn new(table: &crate::batch::SphereTable, isa: Isa) -> Self {
-        let frames = table
-            .frames
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.count > 0)
-            .map(|(i, f)| {
-                let c = [f.bound[0], f.bound[1], f.bound[2]];
-                let spread = table.spheres[f.first as usize..(f.first + f.count) as usize]
-                    .iter()
-                    .map(|s| crate::batch::centre_distance(s, c))
-                    .fold(0.0f64, f64::max);
-                (c, spread as f32, i)
-            })
-            .collect();
-        MoveBound {
-            frames,
-            n_frames: table.frames(),
-            isa,
-        }
-    }
-
-    /// No frame carries a sphere: nothing moves.
-    pub fn is_empty(&self) -> bool {
-        self.frames.is_empty()
-    }
-
-    /// One row's largest step-to-step sphere displacement, f32, before rounding up
-    /// (`row`: its `steps x frames` poses).
-    pub fn row(&self, row: &[crate::batch::PackedPose], steps: usize) -> f32 {
-        if steps < 2 || self.frames.is_empty() {
-            return 0.0;
-        }
-        let row: &[f32] = bytemuck::cast_slice(row);
-        let (frames, n) = (&self.frames[..], self.n_frames);
-        #[cfg(target_arch = "x86_64")]
-        {
-            if self.isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked just above).
-                return unsafe { row_moves_avx512(row, steps, frames, n) };
-            }
-            if self.isa == Isa::Avx2
-                && std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                return unsafe { row_moves_avx2(row, steps, frames, n) };
-            }
-        }
-        row_moves::<lanes::Portable>(row, steps, frames, n)
-    }
-
-    /// The bound over rows whose [`MoveBound::row`] maximum is `m` (m): rounded up by
-    /// more than the f32 arithmetic can lose (a few dozen operations on numbers of a
-    /// metre or less).
-    pub fn rounded_up(m: f32) -> f64 {
-        m as f64 * (1.0 + 1e-5) + 1e-6
-    }
-}
-
-/// An upper bound on the largest body-sphere displacement between consecutive steps
-/// over all rows of `batch` (m), in f32 lanes: per frame with spheres, the bound
-/// centre's move `(R_b - R_a) c + (t_b - t_a)` plus the Frobenius norm of `R_b - R_a`
-/// (which bounds its spectral norm) times the farthest sphere centre from `c`; rounded
-/// up by more than the f32 arithmetic can lose. (The sweep takes it while packing,
-/// row by row, with [`MoveBound`].)
-pub fn max_step_displacement(batch: &Batch, isa: Isa) -> f64 {
-    let bound = MoveBound::new(&batch.table, isa);
-    if batch.steps < 2 || bound.frames.is_empty() {
-        return 0.0;
-    }
-    let m = (0..batch.rows)
-        .into_par_iter()
-        .map(|r| bound.row(batch.row(r), batch.steps))
-        .reduce(|| 0.0, f32::max);
-    MoveBound::rounded_up(m)
 }
 
 /// The fast CPU backend.
