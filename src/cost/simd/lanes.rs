@@ -21,6 +21,13 @@ pub trait Lanes: Copy {
     fn load(a: &[f32]) -> Self;
     /// Into the first `W` values of `out`.
     fn store(self, out: &mut [f32]);
+    /// `W` rows of `n <= 16` floats, row `l` at `a[l * stride..]`, as `n` vectors:
+    /// lane `l` of `out[j]` is `a[l * stride + j]` (the values gathers of those indices
+    /// would give; on AVX-512 transposed in registers, without gathers).
+    ///
+    /// # Safety
+    /// `(W - 1) * stride + n <= a.len()` and `n <= out.len().min(16)`.
+    unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]);
     fn add(self, b: Self) -> Self;
     fn sub(self, b: Self) -> Self;
     fn mul(self, b: Self) -> Self;
@@ -94,6 +101,12 @@ impl Lanes for Portable {
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
         out[..8].copy_from_slice(&self.0);
+    }
+    #[inline(always)]
+    unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]) {
+        for (j, o) in out[..n].iter_mut().enumerate() {
+            *o = Portable(std::array::from_fn(|l| a[l * stride + j]));
+        }
     }
     #[inline(always)]
     fn add(self, b: Self) -> Self {
@@ -218,6 +231,45 @@ mod avx512 {
         }
     }
 
+    /// Transpose 16 x 16 floats in place: lane `j` of `r[i]` becomes lane `i` of `r[j]`.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    #[inline(always)]
+    pub unsafe fn transpose16(r: &mut [__m512; 16]) {
+        // SAFETY: register shuffles only, on a CPU with AVX-512F (the caller's promise)
+        unsafe {
+            // pairs of rows interleaved, then pairs of pairs: 128-bit lane q of
+            // u[4 h + j] holds column 4 q + j of rows 4 h .. 4 h + 4
+            let mut t = [_mm512_setzero_ps(); 16];
+            for i in 0..8 {
+                t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+                t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+            }
+            let mut u = [_mm512_setzero_ps(); 16];
+            for h in 0..4 {
+                let (a, b) = (_mm512_castps_pd(t[4 * h]), _mm512_castps_pd(t[4 * h + 2]));
+                let (c, d) = (_mm512_castps_pd(t[4 * h + 1]), _mm512_castps_pd(t[4 * h + 3]));
+                u[4 * h] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, b));
+                u[4 * h + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, b));
+                u[4 * h + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(c, d));
+                u[4 * h + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(c, d));
+            }
+            // then the 128-bit lanes: column 4 q + j takes lane q of u[j], u[4 + j],
+            // u[8 + j], u[12 + j]
+            for j in 0..4 {
+                let v = _mm512_shuffle_f32x4::<0x88>(u[j], u[4 + j]);
+                let w = _mm512_shuffle_f32x4::<0xDD>(u[j], u[4 + j]);
+                let v2 = _mm512_shuffle_f32x4::<0x88>(u[8 + j], u[12 + j]);
+                let w2 = _mm512_shuffle_f32x4::<0xDD>(u[8 + j], u[12 + j]);
+                r[j] = _mm512_shuffle_f32x4::<0x88>(v, v2);
+                r[4 + j] = _mm512_shuffle_f32x4::<0x88>(w, w2);
+                r[8 + j] = _mm512_shuffle_f32x4::<0xDD>(v, v2);
+                r[12 + j] = _mm512_shuffle_f32x4::<0xDD>(w, w2);
+            }
+        }
+    }
+
     // SAFETY (every block below): these methods run only inside the kernel's
     // `#[target_feature(enable = "avx512f")]` instance, which is called only after
     // `is_x86_feature_detected!("avx512f")`; loads and stores take slices of at least
@@ -247,6 +299,21 @@ mod avx512 {
         fn store(self, out: &mut [f32]) {
             let out = &mut out[..16];
             unsafe { _mm512_storeu_ps(out.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]) {
+            debug_assert!(n <= 16 && n <= out.len() && 15 * stride + n <= a.len());
+            let mask: __mmask16 = if n >= 16 { !0 } else { (1u16 << n) - 1 };
+            let mut r = [unsafe { _mm512_setzero_ps() }; 16];
+            for (l, r) in r.iter_mut().enumerate() {
+                // SAFETY: the lanes `mask` keeps are a[l * stride..l * stride + n], inside
+                // `a` (the caller's promise); the others are not read
+                *r = unsafe { _mm512_maskz_loadu_ps(mask, a.as_ptr().add(l * stride)) };
+            }
+            unsafe { transpose16(&mut r) };
+            for (o, v) in out[..n].iter_mut().zip(r) {
+                *o = Avx512(v);
+            }
         }
         #[inline(always)]
         fn add(self, b: Self) -> Self {

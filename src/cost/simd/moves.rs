@@ -74,7 +74,6 @@ fn row_moves_avx512(
     frames: &[([f32; 3], f32, usize)],
     n_frames: usize,
 ) -> f32 {
-    use std::arch::x86_64::*;
     let width = n_frames * 12;
     let blocks = width.div_ceil(16);
     assert!(
@@ -88,21 +87,26 @@ fn row_moves_avx512(
     let mut m = lanes::Avx512::splat(0.0);
     for g0 in (1..steps).step_by(16) {
         let last = steps - 1;
+        let mut r = [lanes::Avx512::splat(0.0); 16];
         for b in 0..blocks {
             let n = (width - b * 16).min(16);
-            let mask: __mmask16 = if n == 16 { !0 } else { (1u16 << n) - 1 };
-            let mut r = [_mm512_setzero_ps(); 16];
-            for (l, r) in r.iter_mut().enumerate() {
-                let k = (g0 + l).min(last);
-                // SAFETY: the lanes `mask` keeps are floats b * 16 .. b * 16 + n of step
-                // k < steps, inside the row (asserted above); the others are not read
-                *r = unsafe { _mm512_maskz_loadu_ps(mask, row.as_ptr().add(k * width + b * 16)) };
+            if g0 + 15 <= last {
+                // SAFETY: rows g0..g0 + 16 of `width` floats, each read from float
+                // b * 16 for n <= width - b * 16: inside the row (asserted above)
+                unsafe { lanes::Avx512::load_columns(&row[g0 * width + b * 16..], width, n, &mut r) };
+            } else {
+                // the last group: steps past the end repeat the last
+                let mut block = [0.0f32; 16 * 16];
+                for l in 0..16 {
+                    let k = (g0 + l).min(last);
+                    block[l * 16..l * 16 + n].copy_from_slice(&row[k * width + b * 16..][..n]);
+                }
+                // SAFETY: 16 rows of 16 floats, n <= 16
+                unsafe { lanes::Avx512::load_columns(&block, 16, n, &mut r) };
             }
-            transpose16(&mut r);
             for (t, v) in r.iter().take(n).enumerate() {
                 let at = (b * 16 + t) * COLUMN + 1;
-                // SAFETY: at + 16 <= blocks * 16 * COLUMN, inside `cols`
-                unsafe { _mm512_storeu_ps(cols[at..at + 16].as_mut_ptr(), *v) };
+                v.store(&mut cols[at..at + 16]);
             }
         }
         for &(c, spread, f) in frames {
@@ -117,44 +121,6 @@ fn row_moves_avx512(
         }
     }
     m.reduce_max()
-}
-
-/// Transpose 16 x 16 floats in place: lane `j` of `r[i]` becomes lane `i` of `r[j]`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn transpose16(r: &mut [std::arch::x86_64::__m512; 16]) {
-    use std::arch::x86_64::*;
-    // pairs of rows interleaved, then pairs of pairs: 128-bit lane q of u[4 h + j]
-    // holds column 4 q + j of rows 4 h .. 4 h + 4
-    let mut t = [_mm512_setzero_ps(); 16];
-    for i in 0..8 {
-        t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
-        t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
-    }
-    let mut u = [_mm512_setzero_ps(); 16];
-    for h in 0..4 {
-        let (a, b) = (_mm512_castps_pd(t[4 * h]), _mm512_castps_pd(t[4 * h + 2]));
-        let (c, d) = (
-            _mm512_castps_pd(t[4 * h + 1]),
-            _mm512_castps_pd(t[4 * h + 3]),
-        );
-        u[4 * h] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, b));
-        u[4 * h + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, b));
-        u[4 * h + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(c, d));
-        u[4 * h + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(c, d));
-    }
-    // then the 128-bit lanes: column 4 q + j takes lane q of u[j], u[4 + j], u[8 + j],
-    // u[12 + j]
-    for j in 0..4 {
-        let v = _mm512_shuffle_f32x4::<0x88>(u[j], u[4 + j]);
-        let w = _mm512_shuffle_f32x4::<0xDD>(u[j], u[4 + j]);
-        let v2 = _mm512_shuffle_f32x4::<0x88>(u[8 + j], u[12 + j]);
-        let w2 = _mm512_shuffle_f32x4::<0xDD>(u[8 + j], u[12 + j]);
-        r[j] = _mm512_shuffle_f32x4::<0x88>(v, v2);
-        r[4 + j] = _mm512_shuffle_f32x4::<0x88>(w, w2);
-        r[8 + j] = _mm512_shuffle_f32x4::<0xDD>(v, v2);
-        r[12 + j] = _mm512_shuffle_f32x4::<0xDD>(w, w2);
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
