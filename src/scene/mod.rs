@@ -253,79 +253,103 @@ pub(crate) type PoseRow = (Option<String>, Pose, Option<f64>);
 /// is allowed). With names, a row may also end in `width,quality` (what `postgrasp
 /// grasps --csv` writes). Returns (name, pose, width) per row.
 pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result<Vec<PoseRow>> {
-    let mut out = Vec::new();
-    let mut first = true;
-    for (ln, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+    use rayon::prelude::*;
+    let lines: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .map(|(ln, line)| (ln, line.trim()))
+        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
+        .collect();
+    // rows parse apart (in parallel: grasp files run to many thousands of rows); the
+    // first row in the file that fails is the one reported
+    let rows: Vec<Result<Option<PoseRow>>> = lines
+        .par_iter()
+        .enumerate()
+        .map(|(i, &(ln, line))| {
+            pose_row(
+                ctx,
+                line,
+                i == 0,
+                &|| format!("{key} row {}", ln + 1),
+                names,
+            )
+        })
+        .collect();
+    rows.into_iter().filter_map(Result::transpose).collect()
+}
+
+/// One row of [`pose_rows`] (trimmed, not empty, not a comment; `at`: its key and row
+/// for errors): `None` for a header (`first`: the file's first row, and no cell of it a
+/// number).
+fn pose_row(
+    ctx: &Ctx,
+    line: &str,
+    first: bool,
+    at: &dyn Fn() -> String,
+    names: bool,
+) -> Result<Option<PoseRow>> {
+    let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
+    let (name, nums) = if names && (cells.len() == 8 || cells.len() == 10) {
+        (Some(cells[0].to_string()), &cells[1..])
+    } else {
+        (None, &cells[..])
+    };
+    let parsed: std::result::Result<Vec<f64>, _> = nums.iter().map(|c| c.parse::<f64>()).collect();
+    let Ok(v) = parsed else {
+        if first && nums.iter().all(|c| c.parse::<f64>().is_err()) {
+            return Ok(None);
         }
-        let is_first = std::mem::replace(&mut first, false);
-        let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
-        let (name, nums) = if names && (cells.len() == 8 || cells.len() == 10) {
-            (Some(cells[0].to_string()), &cells[1..])
-        } else {
-            (None, &cells[..])
-        };
-        let parsed: std::result::Result<Vec<f64>, _> =
-            nums.iter().map(|c| c.parse::<f64>()).collect();
-        let Ok(v) = parsed else {
-            // a header row: the first row, and no cell of it a number
-            if is_first && nums.iter().all(|c| c.parse::<f64>().is_err()) {
-                continue;
-            }
-            let bad = nums
-                .iter()
-                .position(|c| c.parse::<f64>().is_err())
-                .unwrap_or(0);
+        let bad = nums
+            .iter()
+            .position(|c| c.parse::<f64>().is_err())
+            .unwrap_or(0);
+        return Err(ctx.err(
+            at(),
+            format!(
+                "column {} ('{}') is not a number",
+                bad + 1 + name.is_some() as usize,
+                nums[bad]
+            ),
+        ));
+    };
+    let width = if name.is_some() && v.len() == 9 {
+        let w = v[7];
+        if !(w.is_finite() && w >= 0.0) {
             return Err(ctx.err(
-                format!("{key} row {}", ln + 1),
-                format!(
-                    "column {} ('{}') is not a number",
-                    bad + 1 + name.is_some() as usize,
-                    nums[bad]
-                ),
-            ));
-        };
-        let width = if name.is_some() && v.len() == 9 {
-            let w = v[7];
-            if !(w.is_finite() && w >= 0.0) {
-                return Err(ctx.err(
-                    format!("{key} row {}", ln + 1),
-                    format!("width {w} is not a width (a finite number >= 0, m)"),
-                ));
-            }
-            Some(w)
-        } else {
-            None
-        };
-        let v = if width.is_some() { &v[..7] } else { &v[..] };
-        if v.len() != 7 {
-            return Err(ctx.err(
-                format!("{key} row {}", ln + 1),
-                format!(
-                    "expected 7 numbers x,y,z,qx,qy,qz,qw{}, got {}",
-                    if names {
-                        " (after an optional name)"
-                    } else {
-                        ""
-                    },
-                    v.len()
-                ),
+                at(),
+                format!("width {w} is not a width (a finite number >= 0, m)"),
             ));
         }
-        ctx.finite(&format!("{key} row {}", ln + 1), v)?;
-        crate::robot::check_coordinates(&[v[0], v[1], v[2]])
-            .map_err(|m| ctx.err(format!("{key} row {}", ln + 1), m))?;
-        let rot = quat_rotation([v[3], v[4], v[5], v[6]])
-            .ok_or_else(|| ctx.err(format!("{key} row {}", ln + 1), "zero-length quaternion"))?;
-        out.push((
-            name,
-            Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
-            width,
+        Some(w)
+    } else {
+        None
+    };
+    let v = if width.is_some() { &v[..7] } else { &v[..] };
+    if v.len() != 7 {
+        return Err(ctx.err(
+            at(),
+            format!(
+                "expected 7 numbers x,y,z,qx,qy,qz,qw{}, got {}",
+                if names {
+                    " (after an optional name)"
+                } else {
+                    ""
+                },
+                v.len()
+            ),
         ));
     }
-    Ok(out)
+    if v.iter().any(|x| !x.is_finite()) {
+        ctx.finite(&at(), v)?;
+    }
+    crate::robot::check_coordinates(&[v[0], v[1], v[2]]).map_err(|m| ctx.err(at(), m))?;
+    let rot = quat_rotation([v[3], v[4], v[5], v[6]])
+        .ok_or_else(|| ctx.err(at(), "zero-length quaternion"))?;
+    Ok(Some((
+        name,
+        Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
+        width,
+    )))
 }
 
 /// Samples spaced evenly along waypoints: length `|dp| + w * angle`, translation
@@ -1587,4 +1611,53 @@ fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Result<Vec<Gr
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression for parsing rows in parallel: the first bad row in the file is the
+    /// one named, a header only counts as the first row, and rows keep their order.
+    #[test]
+    fn pose_rows_in_parallel_report_the_first_bad_row() {
+        let file = Path::new("grasps.csv");
+        let ctx = Ctx { file };
+        let good = "0.1,0,0,0,0,0,1";
+        let mut text = String::from("# grasps\nx,y,z,qx,qy,qz,qw\n");
+        for i in 0..500 {
+            text.push_str(&format!("{},0,0,0,0,0,1\n", i as f64 * 0.001));
+        }
+        let rows = pose_rows(&ctx, &text, "grasps", false).unwrap();
+        assert_eq!(rows.len(), 500);
+        assert!(
+            rows.iter()
+                .enumerate()
+                .all(|(i, r)| (r.1.translation.x - i as f64 * 0.001).abs() < 1e-12)
+        );
+        // line 4 has a bad cell, line 6 a NaN, line 400 too few numbers: line 4 is named
+        let mut bad: Vec<String> = (0..500).map(|_| good.to_string()).collect();
+        bad[3] = "0.1,zero,0,0,0,0,1".into();
+        bad[5] = "NaN,0,0,0,0,0,1".into();
+        bad[399] = "0.1,0,0".into();
+        let e = pose_rows(&ctx, &bad.join("\n"), "grasps", false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("grasps row 4") && e.contains("'zero'"), "{e}");
+        bad[3] = good.into();
+        let e = pose_rows(&ctx, &bad.join("\n"), "grasps", false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("grasps row 6") && e.contains("finite"), "{e}");
+        // a header anywhere but first is a bad row
+        let e = pose_rows(
+            &ctx,
+            &format!("{good}\nx,y,z,qx,qy,qz,qw\n"),
+            "grasps",
+            false,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("grasps row 2"), "{e}");
+    }
 }

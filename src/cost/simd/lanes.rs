@@ -249,7 +249,10 @@ mod avx512 {
             let mut u = [_mm512_setzero_ps(); 16];
             for h in 0..4 {
                 let (a, b) = (_mm512_castps_pd(t[4 * h]), _mm512_castps_pd(t[4 * h + 2]));
-                let (c, d) = (_mm512_castps_pd(t[4 * h + 1]), _mm512_castps_pd(t[4 * h + 3]));
+                let (c, d) = (
+                    _mm512_castps_pd(t[4 * h + 1]),
+                    _mm512_castps_pd(t[4 * h + 3]),
+                );
                 u[4 * h] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, b));
                 u[4 * h + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, b));
                 u[4 * h + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(c, d));

@@ -93,7 +93,9 @@ fn row_moves_avx512(
             if g0 + 15 <= last {
                 // SAFETY: rows g0..g0 + 16 of `width` floats, each read from float
                 // b * 16 for n <= width - b * 16: inside the row (asserted above)
-                unsafe { lanes::Avx512::load_columns(&row[g0 * width + b * 16..], width, n, &mut r) };
+                unsafe {
+                    lanes::Avx512::load_columns(&row[g0 * width + b * 16..], width, n, &mut r)
+                };
             } else {
                 // the last group: steps past the end repeat the last
                 let mut block = [0.0f32; 16 * 16];
