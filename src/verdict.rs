@@ -176,6 +176,17 @@ enum Witness {
     },
 }
 
+impl Witness {
+    /// The batch frame whose pose the witness reads: the sphere's, or the one of the
+    /// link's moving frame (frame `m + 1` for moving frame `m`, 0 for the base).
+    fn frame(&self, scene: &Scene) -> usize {
+        match *self {
+            Witness::Centre { f, .. } => f,
+            Witness::Hull { li, .. } => scene.chain.links[li].moving.map_or(0, |m| m + 1),
+        }
+    }
+}
+
 /// Whether link `l`'s hulls (the link at `world_from_link`) touch `shape`: `Some` with a
 /// point of them inside it when one is found ([`contact_witness`]), `None` when apart.
 fn link_contact(
@@ -250,7 +261,7 @@ impl Ctx<'_> {
                 // first from the packed pose of the link's frame (no FK): a witness point
                 // deeper than those poses can be off holds for certain
                 if let Some(p) = point {
-                    let f = l.moving.map_or(0, |m| m + 1);
+                    let f = w.frame(scene);
                     let c = l.moving_from_link * nalgebra::Point3::from(p.link_point);
                     let w = poses[f].apply([c.x, c.y, c.z]);
                     if self.shapes[i].contains_deep(&w.into(), PACKED_POSE_SLACK) {
@@ -325,10 +336,7 @@ impl Ctx<'_> {
             if any_contact && let Some(w) = witness.as_mut() {
                 // the witness's pose a few steps on, asked for now: a step that holds
                 // reads one pose, and would otherwise wait for it
-                let f = match *w {
-                    Witness::Centre { f, .. } => f,
-                    Witness::Hull { li, .. } => scene.chain.links[li].moving.map_or(0, |m| m + 1),
-                };
+                let f = w.frame(scene);
                 let ahead =
                     row.as_ptr().wrapping_add((k + WITNESS_AHEAD) * frames + f) as *const f32;
                 crate::cost::simd::prefetch::<1>(ahead);

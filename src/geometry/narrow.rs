@@ -335,9 +335,7 @@ impl ObstacleShape {
     /// `p` (world, m) lies inside or on every one of the obstacle's own planes (the
     /// clip cube's, which hold everything the robot reaches, are not asked).
     fn contains(&self, p: &Vector3<f64>) -> bool {
-        let real = &self.planes[..self.planes.len().saturating_sub(6)];
-        real.iter()
-            .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z <= h[3])
+        self.inside_by(p, 0.0)
     }
 
     /// `p` (world, m) lies at least `depth` (m) inside every one of the obstacle's own
@@ -345,11 +343,15 @@ impl ObstacleShape {
     /// [`ContactWitness`] of it can hold): a point known only within `depth` of where
     /// it is lies inside for certain.
     pub fn contains_deep(&self, p: &Vector3<f64>, depth: f64) -> bool {
+        self.poly.is_some() && self.inside_by(p, depth)
+    }
+
+    /// `p` lies at least `depth` (m; 0: on or inside) inside every one of the
+    /// obstacle's own planes (the clip cube's are not asked).
+    fn inside_by(&self, p: &Vector3<f64>, depth: f64) -> bool {
         let real = &self.planes[..self.planes.len().saturating_sub(6)];
-        self.poly.is_some()
-            && real
-                .iter()
-                .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z - h[3] <= -depth)
+        real.iter()
+            .all(|h| h[0] * p.x + h[1] * p.y + h[2] * p.z - h[3] <= -depth)
     }
 }
 

@@ -265,29 +265,24 @@ pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result
     let rows: Vec<Result<Option<PoseRow>>> = lines
         .par_iter()
         .enumerate()
-        .map(|(i, &(ln, line))| {
-            pose_row(
-                ctx,
-                line,
-                i == 0,
-                &|| format!("{key} row {}", ln + 1),
-                names,
-            )
-        })
+        .map(|(i, &(ln, line))| pose_row(ctx, key, ln, line, i == 0, names))
         .collect();
     rows.into_iter().filter_map(Result::transpose).collect()
 }
 
-/// One row of [`pose_rows`] (trimmed, not empty, not a comment; `at`: its key and row
-/// for errors): `None` for a header (`first`: the file's first row, and no cell of it a
-/// number).
+/// One row of [`pose_rows`] (`line`: trimmed, not empty, not a comment, at 0-based
+/// line `ln` of `key`'s file): `None` for a header (`first`: the file's first row, and
+/// no cell of it a number).
 fn pose_row(
     ctx: &Ctx,
+    key: &str,
+    ln: usize,
     line: &str,
     first: bool,
-    at: &dyn Fn() -> String,
     names: bool,
 ) -> Result<Option<PoseRow>> {
+    // formatted only for an error
+    let at = || format!("{key} row {}", ln + 1);
     let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
     let (name, nums) = if names && (cells.len() == 8 || cells.len() == 10) {
         (Some(cells[0].to_string()), &cells[1..])

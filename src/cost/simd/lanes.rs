@@ -21,13 +21,6 @@ pub trait Lanes: Copy {
     fn load(a: &[f32]) -> Self;
     /// Into the first `W` values of `out`.
     fn store(self, out: &mut [f32]);
-    /// `W` rows of `n <= 16` floats, row `l` at `a[l * stride..]`, as `n` vectors:
-    /// lane `l` of `out[j]` is `a[l * stride + j]` (the values gathers of those indices
-    /// would give; on AVX-512 transposed in registers, without gathers).
-    ///
-    /// # Safety
-    /// `(W - 1) * stride + n <= a.len()` and `n <= out.len().min(16)`.
-    unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]);
     fn add(self, b: Self) -> Self;
     fn sub(self, b: Self) -> Self;
     fn mul(self, b: Self) -> Self;
@@ -101,12 +94,6 @@ impl Lanes for Portable {
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
         out[..8].copy_from_slice(&self.0);
-    }
-    #[inline(always)]
-    unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]) {
-        for (j, o) in out[..n].iter_mut().enumerate() {
-            *o = Portable(std::array::from_fn(|l| a[l * stride + j]));
-        }
     }
     #[inline(always)]
     fn add(self, b: Self) -> Self {
@@ -229,6 +216,29 @@ mod avx512 {
                 (lo, hi)
             }
         }
+
+        /// 16 rows of `n <= 16` floats, row `l` at `a[l * stride..]`, as `n` vectors:
+        /// lane `l` of `out[j]` is `a[l * stride + j]` (the values gathers of those
+        /// indices would give), transposed in registers instead.
+        ///
+        /// # Safety
+        /// The CPU must have AVX-512F; `15 * stride + n <= a.len()` and
+        /// `n <= out.len().min(16)`.
+        #[inline(always)]
+        pub unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]) {
+            debug_assert!(n <= 16 && n <= out.len() && 15 * stride + n <= a.len());
+            let mask: __mmask16 = if n >= 16 { !0 } else { (1u16 << n) - 1 };
+            let mut r = [unsafe { _mm512_setzero_ps() }; 16];
+            for (l, r) in r.iter_mut().enumerate() {
+                // SAFETY: the lanes `mask` keeps are a[l * stride..l * stride + n], inside
+                // `a` (the caller's promise); the others are not read
+                *r = unsafe { _mm512_maskz_loadu_ps(mask, a.as_ptr().add(l * stride)) };
+            }
+            unsafe { transpose16(&mut r) };
+            for (o, v) in out[..n].iter_mut().zip(r) {
+                *o = Avx512(v);
+            }
+        }
     }
 
     /// Transpose 16 x 16 floats in place: lane `j` of `r[i]` becomes lane `i` of `r[j]`.
@@ -236,7 +246,7 @@ mod avx512 {
     /// # Safety
     /// The CPU must have AVX-512F.
     #[inline(always)]
-    pub unsafe fn transpose16(r: &mut [__m512; 16]) {
+    unsafe fn transpose16(r: &mut [__m512; 16]) {
         // SAFETY: register shuffles only, on a CPU with AVX-512F (the caller's promise)
         unsafe {
             // pairs of rows interleaved, then pairs of pairs: 128-bit lane q of
@@ -302,21 +312,6 @@ mod avx512 {
         fn store(self, out: &mut [f32]) {
             let out = &mut out[..16];
             unsafe { _mm512_storeu_ps(out.as_mut_ptr(), self.0) }
-        }
-        #[inline(always)]
-        unsafe fn load_columns(a: &[f32], stride: usize, n: usize, out: &mut [Self]) {
-            debug_assert!(n <= 16 && n <= out.len() && 15 * stride + n <= a.len());
-            let mask: __mmask16 = if n >= 16 { !0 } else { (1u16 << n) - 1 };
-            let mut r = [unsafe { _mm512_setzero_ps() }; 16];
-            for (l, r) in r.iter_mut().enumerate() {
-                // SAFETY: the lanes `mask` keeps are a[l * stride..l * stride + n], inside
-                // `a` (the caller's promise); the others are not read
-                *r = unsafe { _mm512_maskz_loadu_ps(mask, a.as_ptr().add(l * stride)) };
-            }
-            unsafe { transpose16(&mut r) };
-            for (o, v) in out[..n].iter_mut().zip(r) {
-                *o = Avx512(v);
-            }
         }
         #[inline(always)]
         fn add(self, b: Self) -> Self {

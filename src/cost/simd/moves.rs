@@ -205,8 +205,8 @@ impl MoveBound {
 /// over all rows of `batch` (m), in f32 lanes: per frame with spheres, the bound
 /// centre's move `(R_b - R_a) c + (t_b - t_a)` plus the Frobenius norm of `R_b - R_a`
 /// (which bounds its spectral norm) times the farthest sphere centre from `c`; rounded
-/// up by more than the f32 arithmetic can lose. (The sweep takes it while packing,
-/// row by row, with [`MoveBound`].)
+/// up by more than the f32 arithmetic can lose. (The sweep takes it row by row with
+/// [`MoveBound`]: the IK for the rows it wrote, pack for the rows it computes.)
 pub fn max_step_displacement(batch: &Batch, isa: Isa) -> f64 {
     let bound = MoveBound::new(&batch.table, isa);
     if batch.steps < 2 || bound.frames.is_empty() {

@@ -78,12 +78,12 @@ pub fn direct_spheres(frames: &[LaneFrame]) -> usize {
 /// Frames whose poses the kernel reads to place their clusters (spheres, but more than
 /// a direct frame has): kept in lane-group order with the direct centres.
 pub fn kept_frames(frames: &[LaneFrame]) -> usize {
-    frames.iter().filter(|f| gathers(f)).count()
+    frames.iter().filter(|f| reads_pose(f)).count()
 }
 
 /// Does the kernel read this frame's pose for its clusters?
 #[inline(always)]
-fn gathers(f: &LaneFrame) -> bool {
+fn reads_pose(f: &LaneFrame) -> bool {
     !f.clusters.is_empty() && f.direct.is_empty()
 }
 
@@ -307,7 +307,7 @@ pub(super) fn kept_values<V: Lanes>(
         let group = &mut out[g * stride..(g + 1) * stride];
         let mut kept = 0;
         for (f, fr) in frames.iter().enumerate() {
-            let kept_pose = gathers(fr);
+            let kept_pose = reads_pose(fr);
             if fr.direct.is_empty() && !kept_pose {
                 continue;
             }
@@ -464,7 +464,7 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
         }
         let mut kept = 0;
         for (f, fr) in frames.iter().enumerate() {
-            if !gathers(fr) {
+            if !reads_pose(fr) {
                 continue;
             }
             // this frame's pose at each lane's (row, step) (lanes past the real ones
