@@ -486,6 +486,11 @@ pub struct BackendRun {
     pub rank_s: f64,
     /// parse + IK + pack + sampling check + upload + kernel + readback + narrow + rank.
     pub end_to_end_s: f64,
+    /// Where the backend scores a one-shot sweep group by group (the fast CPU backend,
+    /// [`crate::cost::CostBackend::scores_in_groups`]): that sweep end to end, as
+    /// `postgrasp sweep` runs it (parse, then IK with each group scored and its flagged
+    /// rows decided right after, then rank; no batch of every row's poses).
+    pub sweep_in_groups_s: Option<f64>,
     pub grasps_per_s: f64,
     pub plane_evaluations_per_s: f64,
     /// Live re-scoring against one box (frames/s) and the mean latency per frame (ms).
@@ -663,6 +668,14 @@ pub fn pipeline_bench(
             }
         }
         let live = t.elapsed().as_secs_f64() / frames as f64;
+        let sweep_in_groups_s = match b.scores_in_groups() {
+            Some(_) => {
+                let r =
+                    crate::sweep::run(&scene, &mut **b, &crate::sweep::SweepOptions::default())?;
+                Some(parse + r.timing.get("total").copied().unwrap_or(0.0))
+            }
+            None => None,
+        };
         runs.push(BackendRun {
             backend: b.name(),
             upload_s: upload,
@@ -674,6 +687,7 @@ pub fn pipeline_bench(
             narrow_hull_tests: stats.hull_tests,
             rank_s: rank,
             end_to_end_s: end,
+            sweep_in_groups_s,
             grasps_per_s: o.grasps as f64 / end,
             plane_evaluations_per_s: evals / st.kernel_s.max(1e-12),
             live_hz: 1.0 / live,

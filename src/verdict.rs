@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::batch::PackedObstacles;
+use crate::batch::{PackedObstacles, PackedPose, SphereTable};
 use crate::cost::{CollisionIndex, RowCost};
 use crate::error::{Error, Result};
 use crate::geometry::{
@@ -102,6 +102,11 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
     None
 }
 
+/// Does the narrow phase examine this row? A flag, or a sphere within [`NEAR`].
+pub(crate) fn flagged(c: &RowCost) -> bool {
+    c.colliding_samples > 0 || c.min_clearance < NEAR
+}
+
 /// Replace the broad-phase verdict of every flagged row of `costs` by the exact one.
 pub fn refine(
     scene: &Scene,
@@ -111,52 +116,87 @@ pub fn refine(
     costs: &mut [RowCost],
 ) -> Result<NarrowStats> {
     let t = Instant::now();
-    let rows: Vec<usize> = (0..costs.len())
-        .filter(|&r| costs[r].colliding_samples > 0 || costs[r].min_clearance < NEAR)
-        .collect();
+    let rows: Vec<usize> = (0..costs.len()).filter(|&r| flagged(&costs[r])).collect();
     if rows.is_empty() {
         return Ok(NarrowStats::default());
     }
-    let shapes = obstacle_shapes(scene, planes)?;
-    let point_link: Vec<usize> = scene
-        .body_points
-        .points
-        .iter()
-        .map(|p| scene.chain.link_index(&p.link).unwrap_or(usize::MAX))
-        .collect();
-    // the planes exactly as the backends saw them: the packed f32 values, widened
-    let wide = crate::cost::cpu::widen(packed, 0).planes;
-    let points = &scene.body_points.points;
-    let inside_hull: Vec<bool> = points.iter().map(|p| p.inside_hull).collect();
-    let inner: Vec<f64> = points.iter().map(|p| p.inner_radius).collect();
-    let ctx = Ctx {
-        scene,
-        prepared,
-        wide: &wide,
-        packed,
-        shapes: &shapes,
-        point_link: &point_link,
-        inside_hull: &inside_hull,
-        inner: &inner,
-    };
+    let narrow = Narrow::new(scene, planes, packed)?;
+    let batch = &prepared.batch;
     let results: Vec<(usize, RowVerdict)> = rows
         .par_iter()
-        .map_init(|| scene.chain.data(), |data, &r| (r, ctx.examine(r, data)))
+        .map_init(
+            || scene.chain.data(),
+            |data, &r| {
+                let v = narrow.examine(&batch.table, batch.row(r), prepared.row_joints(r), data);
+                (r, v)
+            },
+        )
         .collect();
-    let mut stats = NarrowStats {
-        rows: rows.len(),
-        ..Default::default()
-    };
+    let mut stats = NarrowStats::default();
     for (r, v) in results {
-        let c = &mut costs[r];
-        c.colliding_samples = v.colliding;
-        c.first_collision = v.first;
-        c.min_clearance = v.min_clearance;
-        stats.pairs += v.pairs;
-        stats.hull_tests += v.hull_tests;
+        v.apply(&mut costs[r], &mut stats);
     }
     stats.seconds = t.elapsed().as_secs_f64();
     Ok(stats)
+}
+
+/// What the narrow phase reads for every row of one score, built once.
+pub(crate) struct Narrow<'a> {
+    scene: &'a Scene,
+    packed: &'a PackedObstacles,
+    /// The planes exactly as the backends saw them: the packed f32 values, widened.
+    wide: Vec<Vec<[f64; 4]>>,
+    shapes: Vec<ObstacleShape>,
+    point_link: Vec<usize>,
+    /// Per body point: inside its hull, and its inner ball's radius (m).
+    inside_hull: Vec<bool>,
+    inner: Vec<f64>,
+}
+
+impl<'a> Narrow<'a> {
+    /// For `scene`'s obstacles at `planes` (world frame, one list per obstacle), packed
+    /// for the backends as `packed`.
+    pub(crate) fn new(
+        scene: &'a Scene,
+        planes: &[Vec<[f64; 4]>],
+        packed: &'a PackedObstacles,
+    ) -> Result<Self> {
+        let points = &scene.body_points.points;
+        Ok(Self {
+            scene,
+            packed,
+            wide: crate::cost::cpu::widen(packed, 0).planes,
+            shapes: obstacle_shapes(scene, planes)?,
+            point_link: points
+                .iter()
+                .map(|p| scene.chain.link_index(&p.link).unwrap_or(usize::MAX))
+                .collect(),
+            inside_hull: points.iter().map(|p| p.inside_hull).collect(),
+            inner: points.iter().map(|p| p.inner_radius).collect(),
+        })
+    }
+
+    /// The exact verdict of one row: `row` its packed poses (`steps x frames` of
+    /// `table`'s frames), `q` its joints (`steps x dof`).
+    pub(crate) fn examine(
+        &self,
+        table: &SphereTable,
+        row: &[PackedPose],
+        q: &[f64],
+        data: &mut crate::robot::ChainData,
+    ) -> RowVerdict {
+        Ctx {
+            scene: self.scene,
+            table,
+            wide: &self.wide,
+            packed: self.packed,
+            shapes: &self.shapes,
+            point_link: &self.point_link,
+            inside_hull: &self.inside_hull,
+            inner: &self.inner,
+        }
+        .examine(row, q, data)
+    }
 }
 
 /// What proved a step of a colliding row in contact, tried first at its next step (a
@@ -207,12 +247,25 @@ fn link_contact(
 /// A step's flagged (first body point, obstacle, link, certain sphere and its frame).
 type Flagged = (usize, usize, usize, Option<(usize, usize)>);
 
-struct RowVerdict {
+/// One row's exact verdict.
+pub(crate) struct RowVerdict {
     colliding: u64,
     first: Option<CollisionIndex>,
     min_clearance: f64,
     pairs: u64,
     hull_tests: u64,
+}
+
+impl RowVerdict {
+    /// Put it in place of the row's broad-phase verdict, and count it in `stats`.
+    pub(crate) fn apply(self, c: &mut RowCost, stats: &mut NarrowStats) {
+        c.colliding_samples = self.colliding;
+        c.first_collision = self.first;
+        c.min_clearance = self.min_clearance;
+        stats.rows += 1;
+        stats.pairs += self.pairs;
+        stats.hull_tests += self.hull_tests;
+    }
 }
 
 /// A link without collision hulls: its sphere's flag stands.
@@ -223,7 +276,7 @@ fn no_hulls(scene: &Scene, li: usize) -> bool {
 /// What every row's examination reads.
 struct Ctx<'a> {
     scene: &'a Scene,
-    prepared: &'a Prepared,
+    table: &'a SphereTable,
     wide: &'a [Vec<[f64; 4]>],
     packed: &'a PackedObstacles,
     shapes: &'a [ObstacleShape],
@@ -245,7 +298,7 @@ impl Ctx<'_> {
     ) -> bool {
         match *w {
             Witness::Centre { j, f, i } => {
-                let s = &self.prepared.batch.table.spheres[j];
+                let s = &self.table.spheres[j];
                 let c = poses[f].apply([s.x as f64, s.y as f64, s.z as f64]);
                 let inside = self.wide[i]
                     .iter()
@@ -292,10 +345,15 @@ impl Ctx<'_> {
         }
     }
 
-    fn examine(&self, r: usize, data: &mut crate::robot::ChainData) -> RowVerdict {
+    fn examine(
+        &self,
+        row: &[PackedPose],
+        q: &[f64],
+        data: &mut crate::robot::ChainData,
+    ) -> RowVerdict {
         let Ctx {
             scene,
-            prepared,
+            table,
             wide,
             packed,
             shapes,
@@ -303,12 +361,9 @@ impl Ctx<'_> {
             inside_hull,
             inner,
         } = *self;
-        let batch = &prepared.batch;
-        let steps = batch.steps;
-        let frames = batch.frames();
-        let row = batch.row(r);
+        let frames = table.frames();
+        let steps = row.len() / frames.max(1);
         let n_dof = scene.chain.dof();
-        let q = prepared.row_joints(r);
         let mut v = RowVerdict {
             colliding: 0,
             first: None,
@@ -349,7 +404,7 @@ impl Ctx<'_> {
                 witness = None;
             }
             // each frame's bound centre in the world, once for every obstacle
-            for (f, fr) in batch.table.frames.iter().enumerate() {
+            for (f, fr) in table.frames.iter().enumerate() {
                 if fr.count > 0 {
                     let b = [fr.bound[0] as f64, fr.bound[1] as f64, fr.bound[2] as f64];
                     bound_world[f] = row[k * frames + f].apply(b);
@@ -358,7 +413,7 @@ impl Ctx<'_> {
             'scan: for &i in &obstacle_order {
                 let obstacle = &wide[i];
                 for &f in &frame_order {
-                    let fr = &batch.table.frames[f];
+                    let fr = &table.frames[f];
                     if fr.count == 0 {
                         continue;
                     }
@@ -402,7 +457,7 @@ impl Ctx<'_> {
                         if packed.skips(i, j) {
                             continue;
                         }
-                        let s = &batch.table.spheres[j];
+                        let s = &table.spheres[j];
                         let (x, y, z, rr) = (s.x as f64, s.y as f64, s.z as f64, s.r as f64);
                         let mut h = 0.0f64;
                         let mut top = f64::NEG_INFINITY;

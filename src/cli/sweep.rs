@@ -106,9 +106,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         cpu_fallback: a.backend == "auto",
         max_memory: a.memory.max_memory,
     };
-    let prepared = sweep::prepare(&scene, &opts)?;
-    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let mut report = sweep::score(&scene, &prepared, backend.as_mut(), &planes, &opts)?;
+    let (mut report, trajectory) = sweep::run_with_trajectory(&scene, backend.as_mut(), &opts)?;
     let html = match &a.html {
         Some(_) => {
             let mut params = report::viewer::ViewerParams::default();
@@ -118,13 +116,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
             Some(report::viewer::sweep_page(
                 &report,
                 &scene,
-                &prepared.trajectory,
+                &trajectory,
                 &params,
             )?)
         }
         None => None,
     };
-    drop(prepared);
     if let Some(dir) = &a.plot {
         let mut files = report::plot::cost_bars(&report, &scene, dir)?;
         if !report.ranking.is_empty() {

@@ -62,6 +62,14 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
         );
     }
     for b in &r.backends {
+        if let Some(t) = b.sweep_in_groups_s {
+            s += &format!(
+                "  {}: the sweep end to end as `postgrasp sweep` runs it, each group of grasps scored right after its IK: {:.3} s\n",
+                b.backend, t
+            );
+        }
+    }
+    for b in &r.backends {
         if let Some(d) = b.device_kernel_s {
             s += &format!(
                 "  {}: kernel {:.4} s in the device's own time (GPU timestamps; {:.4} s on the host)\n",

@@ -408,6 +408,119 @@ fn rows_per_task(row_len: usize) -> usize {
     }
 }
 
+/// The kernel set up for one score of rows of one shape against one set of obstacles
+/// (lane frames and obstacles, the lane groups of a whole task): what
+/// [`SimdBackend::score`] runs on each task of its batch, and what a sweep that scores
+/// each group of rows right after its IK runs on that group (`crate::sweep`), so both
+/// compute the same bits.
+#[derive(Debug)]
+pub struct RowScorer {
+    isa: Isa,
+    frames: Vec<LaneFrame>,
+    obstacles: LaneObstacles,
+    n_obstacles: u32,
+    delta: f32,
+    profile: bool,
+    steps: usize,
+    /// The lane groups of a task of [`rows_per_task`] rows.
+    full: Vec<sample_cost::LaneGroup>,
+    per_task: usize,
+}
+
+impl RowScorer {
+    /// For rows shaped as `batch`'s (its sphere table and steps; its poses are not read)
+    /// against `obstacles` (checked against the table here), on `isa` (portable code
+    /// where this CPU lacks it).
+    pub fn new(
+        isa: Isa,
+        obstacles: &PackedObstacles,
+        batch: &Batch,
+        params: &CostParams,
+    ) -> Result<Self> {
+        let isa = if isa.available() { isa } else { Isa::Portable };
+        check_obstacles(obstacles, batch.points())?;
+        if batch.row_len() * 12 >= i32::MAX as usize {
+            return Err(Error::Backend(format!(
+                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
+                batch.row_len()
+            )));
+        }
+        Ok(Self::with_frames(
+            isa,
+            lane_frames(&batch.table),
+            obstacles,
+            batch,
+            params,
+        ))
+    }
+
+    fn with_frames(
+        isa: Isa,
+        frames: Vec<LaneFrame>,
+        obstacles: &PackedObstacles,
+        batch: &Batch,
+        params: &CostParams,
+    ) -> Self {
+        let o = lane_obstacles(obstacles, &frames, batch.points());
+        let per_task = rows_per_task(batch.row_len());
+        Self {
+            isa,
+            n_obstacles: o.planes.len() as u32,
+            obstacles: o,
+            frames,
+            delta: params.delta as f32,
+            profile: params.profile,
+            steps: batch.steps,
+            full: task_lane_groups(isa, per_task, batch.steps),
+            per_task,
+        }
+    }
+
+    /// Rows scored together in one task (their leftover steps share lane groups).
+    pub fn rows_per_task(&self) -> usize {
+        self.per_task
+    }
+
+    /// The costs of `n` consecutive rows (`poses`: theirs, `n x steps x frames`),
+    /// at most [`RowScorer::rows_per_task`]; `centres`: their kept values, or empty.
+    pub fn task(&self, poses: &[PackedPose], centres: &[f32], n: usize) -> Vec<RowCost> {
+        let mut outs: Vec<RowReduce> = (0..n)
+            .map(|_| RowReduce::new(self.n_obstacles, self.profile, self.steps))
+            .collect();
+        let own;
+        let groups = if n == self.per_task {
+            &self.full[..]
+        } else {
+            own = task_lane_groups(self.isa, n, self.steps);
+            &own[..]
+        };
+        sample_cost_rows(
+            self.isa,
+            poses,
+            centres,
+            self.steps,
+            groups,
+            &self.frames,
+            &self.obstacles,
+            self.delta,
+            &mut outs,
+        );
+        outs.into_iter().map(RowReduce::finish).collect()
+    }
+
+    /// The costs of `n` consecutive rows (`poses`: theirs), task after task, on this
+    /// thread.
+    pub fn rows(&self, poses: &[PackedPose], n: usize) -> Vec<RowCost> {
+        let row_len = poses.len() / n.max(1);
+        let mut out = Vec::with_capacity(n);
+        for a in (0..n).step_by(self.per_task) {
+            let b = (a + self.per_task).min(n);
+            out.extend(self.task(&poses[a * row_len..b * row_len], &[], b - a));
+        }
+        out
+    }
+}
+
 /// The fast CPU backend.
 #[derive(Debug)]
 pub struct SimdBackend {
@@ -502,6 +615,10 @@ impl CostBackend for SimdBackend {
         self.timing
     }
 
+    fn scores_in_groups(&self) -> Option<Isa> {
+        Some(self.isa)
+    }
+
     /// The poses of the frames the kernel gathers (those with spheres), or, once they
     /// are kept, the kept centres and poses instead.
     fn read_bytes(&self) -> Option<u64> {
@@ -553,8 +670,8 @@ impl CostBackend for SimdBackend {
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
         check_obstacles(obstacles, batch.points())?;
         let t = std::time::Instant::now();
-        let o = lane_obstacles(obstacles, &self.frames, batch.points());
-        let (isa, frames, delta) = (self.isa, &self.frames, params.delta as f32);
+        let scorer =
+            RowScorer::with_frames(self.isa, self.frames.clone(), obstacles, batch, params);
         let row_len = batch.row_len();
         let per_task = rows_per_task(row_len);
         let centres = self.centres.as_slice();
@@ -565,37 +682,12 @@ impl CostBackend for SimdBackend {
             self.task_floats(batch)
         };
         let tasks = batch.rows.div_ceil(per_task);
-        let n_obs = o.planes.len() as u32;
-        // every task but the last has `per_task` rows, so the same lane groups
-        let full = task_lane_groups(isa, per_task, batch.steps);
         let out: Vec<RowCost> = (0..tasks)
             .into_par_iter()
             .map(|t| {
                 let (a, b) = (t * per_task, ((t + 1) * per_task).min(batch.rows));
-                let mut outs: Vec<RowReduce> = (a..b)
-                    .map(|_| RowReduce::new(n_obs, params.profile, batch.steps))
-                    .collect();
                 let poses = &batch.poses[a * row_len..b * row_len];
-                let cen = &centres[t * task_floats..];
-                let own;
-                let groups = if b - a == per_task {
-                    &full[..]
-                } else {
-                    own = task_lane_groups(isa, b - a, batch.steps);
-                    &own[..]
-                };
-                sample_cost_rows(
-                    isa,
-                    poses,
-                    cen,
-                    batch.steps,
-                    groups,
-                    frames,
-                    &o,
-                    delta,
-                    &mut outs,
-                );
-                outs.into_iter().map(RowReduce::finish).collect::<Vec<_>>()
+                scorer.task(poses, &centres[t * task_floats..], b - a)
             })
             .flatten_iter()
             .collect();

@@ -15,6 +15,8 @@ use crate::ik::{self, IkData};
 use crate::robot::pose_to_matrix;
 use crate::scene::{Scene, refine};
 
+mod in_groups;
+
 /// Sweep options.
 #[derive(Debug, Clone, Default)]
 pub struct SweepOptions {
@@ -204,6 +206,9 @@ pub(crate) struct IkOutcome {
     /// displacement between samples ([`crate::cost::simd::MoveBound::row`], m, before
     /// rounding up), taken right after its group's IK while the poses are in cache.
     moved: f32,
+    /// In a sweep scored group by group ([`in_groups`]): its rows' costs and exact
+    /// verdicts (one per branch), taken right after its group's IK.
+    scored: Vec<RowCost>,
 }
 
 /// How many times the continuity bound a failure's jump is, when it is one.
@@ -234,12 +239,18 @@ fn failure_text(scene: &Scene, samples: usize, f: &ik::TrajectoryFailure) -> Str
     }
 }
 
+/// IK of every grasp, in groups of [`crate::lanes::LANES`]. `slots`: a batch of one
+/// row per grasp that the IK fills as it tracks (one branch). `pass`: instead, each
+/// group's rows go to its thread's scratch and are scored there, right after the IK
+/// (one branch, the fast CPU backend: [`in_groups`]). With `moves`, each row's
+/// sampling bound too.
 fn solve_ik(
     scene: &Scene,
     traj: &[crate::robot::Pose],
     opts: &SweepOptions,
     hand_blocked: &[Option<String>],
     slots: Option<&mut Batch>,
+    pass: Option<&in_groups::GroupPass>,
     moves: bool,
 ) -> Vec<IkOutcome> {
     let base_from_world = scene.world_from_base.inverse();
@@ -255,23 +266,28 @@ fn solve_ik(
             b
         },
     );
-    // with one branch a grasp has at most one row: its slot of the batch takes the
-    // world-frame poses from the IK's converged FK, as each sample is solved
-    let frames = slots.as_ref().map_or(0, |b| b.frames());
-    let steps = slots.as_ref().map_or(0, |b| b.steps);
+    // with one branch a grasp has at most one row: its slot of the batch (or of its
+    // thread's scratch) takes the world-frame poses from the IK's converged FK, as
+    // each sample is solved
+    let table = slots.as_ref().map(|b| &b.table).or(pass.map(|p| p.table()));
+    let frames = table.map_or(0, |t| t.frames());
+    let steps = slots
+        .as_ref()
+        .map(|b| b.steps)
+        .or(pass.map(|p| p.steps()))
+        .unwrap_or(0);
+    let row_len = steps * frames;
     // the sampling rule's bound of each captured row, while its group's rows are in
     // cache (a group's rows: LANES x steps x frames poses, 300 KB for the Panda at
     // 100 samples), not by reading the whole batch again in pack
-    let bound = slots
-        .as_ref()
+    let bound = table
         .filter(|_| moves)
-        .map(|b| crate::cost::simd::MoveBound::new(&b.table, crate::cost::simd::Isa::detect()));
+        .map(|t| crate::cost::simd::MoveBound::new(t, crate::cost::simd::Isa::detect()));
     let mut slot_rows: Vec<Option<&mut [PackedPose]>> = match slots {
-        Some(b) if b.steps > 0 && frames > 0 => {
-            b.poses.chunks_mut(b.steps * frames).map(Some).collect()
-        }
+        Some(b) if row_len > 0 => b.poses.chunks_mut(row_len).map(Some).collect(),
         _ => (0..scene.grasps.len()).map(|_| None).collect(),
     };
+    let pass = pass.filter(|_| row_len > 0);
     // grasps go in groups of `LANES`: a group's trajectories are tracked side by side
     // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone
     let lanes = crate::lanes::LANES;
@@ -282,8 +298,9 @@ fn solve_ik(
         .zip(hand_blocked.par_chunks(lanes))
         .zip(slot_rows.par_chunks_mut(lanes))
         .map_init(
-            || scratch.clone(),
-            |data, ((group, blocked), slots)| {
+            || (scratch.clone(), Vec::new(), scene.chain.data()),
+            |(data, rows, chain), ((group, blocked), slots)| {
+                let started = Instant::now();
                 let targets: Vec<Vec<crate::robot::Pose>> = group
                     .iter()
                     .zip(blocked)
@@ -298,28 +315,45 @@ fn solve_ik(
                         targets
                     })
                     .collect();
-                let outcomes = if scene.branches <= 1 {
-                    one_branch(scene, traj, &targets, blocked, slots, frames, data)
-                } else {
-                    targets
-                        .iter()
-                        .zip(blocked)
-                        .map(|(t, why)| match why {
-                            Some(why) => blocked_outcome(why),
-                            None => branches(scene, traj, t, data),
-                        })
-                        .collect::<Vec<_>>()
+                let solve = |slots: &mut [Option<&mut [PackedPose]>], data: &mut IkData| {
+                    let outcomes = if scene.branches <= 1 {
+                        one_branch(scene, traj, &targets, blocked, slots, frames, data)
+                    } else {
+                        targets
+                            .iter()
+                            .zip(blocked)
+                            .map(|(t, why)| match why {
+                                Some(why) => blocked_outcome(why),
+                                None => branches(scene, traj, t, data),
+                            })
+                            .collect::<Vec<_>>()
+                    };
+                    let mut outcomes: Vec<IkOutcome> =
+                        outcomes.into_iter().map(finite_only).collect();
+                    if let Some(bound) = &bound {
+                        for (o, row) in outcomes.iter_mut().zip(slots.iter()) {
+                            if let (true, Some(row)) = (o.captured, row) {
+                                o.moved = bound.row(row, steps);
+                            }
+                        }
+                    }
+                    outcomes
+                };
+                let mut outcomes = match pass {
+                    // scored in groups: the group's slots are rows of this thread's scratch
+                    Some(_) => {
+                        rows.resize(group.len() * row_len, PackedPose::translation([0.0; 3]));
+                        let mut own: Vec<Option<&mut [PackedPose]>> =
+                            rows.chunks_mut(row_len).map(Some).collect();
+                        solve(&mut own, data)
+                    }
+                    None => solve(slots, data),
                 };
                 if let Some(b) = &bar {
                     b.inc(group.len() as u64);
                 }
-                let mut outcomes: Vec<IkOutcome> = outcomes.into_iter().map(finite_only).collect();
-                if let Some(bound) = &bound {
-                    for (o, row) in outcomes.iter_mut().zip(slots.iter()) {
-                        if let (true, Some(row)) = (o.captured, row) {
-                            o.moved = bound.row(row, steps);
-                        }
-                    }
+                if let Some(pass) = pass {
+                    pass.score_group(scene, &mut outcomes, rows, bound.as_ref(), chain, started);
                 }
                 outcomes
             },
@@ -340,6 +374,7 @@ fn blocked_outcome(why: &str) -> IkOutcome {
         failure: Some(why.to_string()),
         jump: None,
         moved: 0.0,
+        scored: Vec::new(),
     }
 }
 
@@ -387,6 +422,7 @@ fn one_branch(
                     failure: None,
                     jump: None,
                     moved: 0.0,
+                    scored: Vec::new(),
                 },
                 Err(e) => IkOutcome {
                     branches: vec![],
@@ -394,6 +430,7 @@ fn one_branch(
                     failure: Some(failure_text(scene, traj.len(), &e)),
                     jump: jump_ratio(&e),
                     moved: 0.0,
+                    scored: Vec::new(),
                 },
             }
         })
@@ -441,6 +478,7 @@ fn branches(
         captured: false,
         failure,
         moved: 0.0,
+        scored: Vec::new(),
     }
 }
 
@@ -475,7 +513,7 @@ fn world_poses(scene: &Scene, moving: &[crate::robot::Pose], out: &mut [PackedPo
 }
 
 /// A row's poses (`steps x frames`) from FK of its joints `q`.
-fn pose_row(
+pub(crate) fn pose_row(
     scene: &Scene,
     q: &[f64],
     steps: usize,
@@ -640,6 +678,16 @@ impl Prepared {
 /// Run IK and pack the batch (resampling when the scene asks and the rule fails).
 /// Refuses, before any of it, a run whose memory estimate is above the budget.
 pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
+    prepare_with(scene, opts, None)
+}
+
+/// [`prepare`], or with `groups` each group of grasps scored right after its IK
+/// ([`in_groups`]): its batch then has no poses.
+fn prepare_with(
+    scene: &Scene,
+    opts: &SweepOptions,
+    groups: Option<&in_groups::InGroups>,
+) -> Result<Prepared> {
     let budget = crate::memory::budget(opts.max_memory);
     scene
         .memory_estimate(opts, scene.trajectory.len())
@@ -670,8 +718,12 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
     let (outcomes, batch, rows_index) = loop {
         let t = Instant::now();
         let steps = scene.steps(traj.len());
+        let pass = match groups {
+            Some(g) => Some(g.pass(scene, steps)?),
+            None => None,
+        };
         // one branch: a slot per grasp, filled by the IK itself (see `pack`)
-        let mut slots = (scene.branches <= 1).then(|| {
+        let mut slots = (scene.branches <= 1 && pass.is_none()).then(|| {
             let mut b = Batch::zeros(
                 scene.grasps.len(),
                 steps,
@@ -681,7 +733,15 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             b
         });
         let check = scene.sampling_check && smallest.is_finite();
-        let outcomes = solve_ik(scene, &traj, opts, &hand_blocked, slots.as_mut(), check);
+        let outcomes = solve_ik(
+            scene,
+            &traj,
+            opts,
+            &hand_blocked,
+            slots.as_mut(),
+            pass.as_ref(),
+            check,
+        );
         *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let rows: Vec<(usize, &[f64])> = outcomes
@@ -693,7 +753,10 @@ pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
             .iter()
             .map(|o| o.captured.then_some(o.moved))
             .collect();
-        let (batch, moved) = pack(scene, &rows, &captured, slots, steps, check);
+        let (batch, moved) = match &pass {
+            Some(p) => p.finish(&outcomes, rows.len(), check),
+            None => pack(scene, &rows, &captured, slots, steps, check),
+        };
         *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let rows_index: Vec<(usize, usize)> = outcomes
             .iter()
@@ -839,9 +902,38 @@ pub fn run(
     backend: &mut dyn CostBackend,
     opts: &SweepOptions,
 ) -> Result<SweepReport> {
-    let prepared = prepare(scene, opts)?;
+    run_with_trajectory(scene, backend, opts).map(|(report, _)| report)
+}
+
+/// [`run`], and the trajectory (`world_from_object` at every sample) as used, after
+/// any resampling. On the fast CPU backend with one IK branch, each group of grasps is
+/// scored right after its IK ([`in_groups`]); elsewhere the batch is packed, then
+/// scored: the same results either way.
+pub fn run_with_trajectory(
+    scene: &Scene,
+    backend: &mut dyn CostBackend,
+    opts: &SweepOptions,
+) -> Result<(SweepReport, Vec<crate::robot::Pose>)> {
     let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    score(scene, &prepared, backend, &planes, opts)
+    if let Some(isa) = backend.scores_in_groups() {
+        return in_groups::run(scene, isa, backend.name(), &planes, opts);
+    }
+    let prepared = prepare(scene, opts)?;
+    let report = score(scene, &prepared, backend, &planes, opts)?;
+    Ok((report, prepared.trajectory))
+}
+
+/// The scene's obstacles at `planes` (one list per scene obstacle, in scene order),
+/// packed for the backends with their allowed contacts' skips.
+fn packed_obstacles(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Result<PackedObstacles> {
+    if planes.len() != scene.obstacles.len() {
+        return Err(crate::Error::Invalid(format!(
+            "{} plane lists for the scene's {} obstacles",
+            planes.len(),
+            scene.obstacles.len()
+        )));
+    }
+    Ok(PackedObstacles::new(planes.iter().map(|p| p.as_slice())).with_skips(&scene.point_skips))
 }
 
 /// Score a prepared sweep against obstacle planes (world frame, one list per scene
@@ -853,20 +945,10 @@ pub fn score(
     planes: &[Vec<[f64; 4]>],
     opts: &SweepOptions,
 ) -> Result<SweepReport> {
-    if planes.len() != scene.obstacles.len() {
-        return Err(crate::Error::Invalid(format!(
-            "{} plane lists for the scene's {} obstacles",
-            planes.len(),
-            scene.obstacles.len()
-        )));
-    }
-    let packed =
-        PackedObstacles::new(planes.iter().map(|p| p.as_slice())).with_skips(&scene.point_skips);
+    let packed = packed_obstacles(scene, planes)?;
     let obstacles = &packed;
     let mut timing = prepared.timing.clone();
     let mut warnings = prepared.warnings.clone();
-    let outcomes = &prepared.outcomes;
-    let rows_index = &prepared.rows_index;
     let batch = prepared.batch.clone();
     let t = Instant::now();
 
@@ -875,7 +957,6 @@ pub fn score(
         profile: opts.profile,
     };
     let n_rows = batch.rows;
-    let steps = batch.steps;
     let mut backend_name = backend.name();
     let mut costs: Vec<RowCost> = if n_rows == 0 {
         Vec::new()
@@ -898,19 +979,57 @@ pub fn score(
             costs.len()
         )));
     }
-    if let Some(r) = costs.iter().position(|c| !c.cost.is_finite()) {
-        return Err(crate::Error::Backend(format!(
-            "{backend_name} gave a non-finite cost ({}) for grasp {} '{}'; nothing was written",
-            costs[r].cost,
-            crate::report::numbering::number(rows_index[r].0),
-            scene.grasps[rows_index[r].0].name
-        )));
-    }
+    check_finite(scene, prepared, &costs, &backend_name)?;
     timing.insert("cost".into(), t.elapsed().as_secs_f64());
     let t = Instant::now();
     crate::verdict::refine(scene, prepared, planes, obstacles, &mut costs)?;
     timing.insert("narrow".into(), t.elapsed().as_secs_f64());
+    report(
+        scene,
+        prepared,
+        planes,
+        costs,
+        backend_name,
+        timing,
+        warnings,
+        opts,
+    )
+}
 
+/// A feasible grasp always gets a finite cost: a backend that gave another is an error.
+fn check_finite(
+    scene: &Scene,
+    prepared: &Prepared,
+    costs: &[RowCost],
+    backend_name: &str,
+) -> Result<()> {
+    match costs.iter().position(|c| !c.cost.is_finite()) {
+        Some(r) => Err(crate::Error::Backend(format!(
+            "{backend_name} gave a non-finite cost ({}) for grasp {} '{}'; nothing was written",
+            costs[r].cost,
+            crate::report::numbering::number(prepared.rows_index[r].0),
+            scene.grasps[prepared.rows_index[r].0].name
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// The report of a prepared sweep whose rows have their exact verdicts (`costs`, one
+/// per batch row), scored by `backend_name`.
+#[allow(clippy::too_many_arguments)]
+fn report(
+    scene: &Scene,
+    prepared: &Prepared,
+    planes: &[Vec<[f64; 4]>],
+    costs: Vec<RowCost>,
+    backend_name: String,
+    mut timing: IndexMap<String, f64>,
+    warnings: Vec<String>,
+    opts: &SweepOptions,
+) -> Result<SweepReport> {
+    let outcomes = &prepared.outcomes;
+    let rows_index = &prepared.rows_index;
+    let steps = prepared.batch.steps;
     let t = Instant::now();
     let n_dof = scene.chain.dof();
     let best_row = best_rows(scene.grasps.len(), rows_index, &costs);

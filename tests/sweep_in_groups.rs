@@ -1,0 +1,167 @@
+//! A one-shot sweep on the fast CPU backend scores each group of grasps right after
+//! its IK (no batch of every row's poses). It must give what packing the batch, then
+//! scoring it with the same backend gives, bit for bit: on scenes with unreachable
+//! grasps between reachable ones, hands blocked at the grasp, allowed contacts,
+//! approach and retreat, IK branches or one (whose rows the IK itself captures), and a
+//! resampled trajectory.
+
+use std::path::PathBuf;
+
+use postgrasp::cost::CostBackend;
+use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::simd::{Isa, SimdBackend};
+use postgrasp::scene::Scene;
+use postgrasp::sweep::{self, SweepOptions, SweepReport};
+
+fn dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes")
+}
+
+fn opts() -> SweepOptions {
+    SweepOptions {
+        profile: true,
+        emit_joints: true,
+        ..Default::default()
+    }
+}
+
+/// The report without its timing, as JSON (every number, verdict and reason).
+fn results(r: &SweepReport) -> serde_json::Value {
+    let mut v = serde_json::to_value(r).unwrap();
+    v.as_object_mut().unwrap().remove("timing");
+    v
+}
+
+/// Packed as a batch, then scored by `backend` against `planes`.
+fn as_a_batch(
+    scene: &Scene,
+    backend: &mut dyn CostBackend,
+    planes: &[Vec<[f64; 4]>],
+) -> SweepReport {
+    let prepared = sweep::prepare(scene, &opts()).unwrap();
+    sweep::score(scene, &prepared, backend, planes, &opts()).unwrap()
+}
+
+fn planes_of(scene: &Scene) -> Vec<Vec<[f64; 4]>> {
+    scene.obstacles.iter().map(|o| o.planes.clone()).collect()
+}
+
+/// The scene text with `branches = N` (under `[ik]`) set to `n`.
+fn with_branches(text: &str, n: usize) -> String {
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("branches") {
+                format!("branches = {n}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    lines.join("\n")
+}
+
+fn isas() -> Vec<Isa> {
+    [Isa::Avx512, Isa::Avx2, Isa::Portable]
+        .into_iter()
+        .filter(|i| i.available())
+        .collect()
+}
+
+#[test]
+fn scored_in_groups_equals_scored_as_a_batch() {
+    // can_slot: 200 synthesised grasps, 54 lost to IK or the hand between the others,
+    // and resampled; shelf_mesh: unreachable grasps; table_mount: approach and retreat
+    for name in [
+        "can_slot.toml",
+        "shelf_mesh.toml",
+        "pick_place.toml",
+        "table_mount.toml",
+        "planar_fig3.toml",
+        "workcell_urdf.toml",
+    ] {
+        let p = dir().join(name);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let one = with_branches(&text, 1);
+        for (what, text) in [("as given", text.clone()), ("one branch", one)] {
+            let scene = Scene::from_toml(&text, &p).unwrap();
+            let planes = planes_of(&scene);
+            for isa in isas() {
+                let mut backend = SimdBackend::with_isa(isa);
+                assert_eq!(backend.scores_in_groups(), Some(backend.isa()));
+                let in_groups = sweep::run(&scene, &mut backend, &opts()).unwrap();
+                let batch = as_a_batch(&scene, &mut SimdBackend::with_isa(isa), &planes);
+                assert!(
+                    in_groups.grasps.iter().any(|g| g.feasible),
+                    "{name}: nothing feasible to compare"
+                );
+                assert_eq!(
+                    results(&in_groups),
+                    results(&batch),
+                    "{name} {what} {isa:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_comparison_rejects_a_batch_scored_against_moved_obstacles() {
+    // the same equality, against a batch scored with every obstacle 2 mm lower: it
+    // must see the difference, or it could not see a wrong score in groups
+    let scene = Scene::load(&dir().join("pick_place.toml")).unwrap();
+    let in_groups = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let moved: Vec<Vec<[f64; 4]>> = planes_of(&scene)
+        .into_iter()
+        .map(|ps| {
+            ps.into_iter()
+                .map(|p| [p[0], p[1], p[2], p[3] - 0.002 * p[2]])
+                .collect()
+        })
+        .collect();
+    let batch = as_a_batch(&scene, &mut SimdBackend::new(), &moved);
+    assert_ne!(results(&in_groups), results(&batch));
+}
+
+#[test]
+fn a_resampled_sweep_in_groups_equals_one_as_a_batch() {
+    // a thin sheet far away makes the smallest obstacle dimension 1 cm: 40 samples
+    // break the sampling rule and the trajectory is resampled, so the first pass's
+    // scores are dropped and the second pass scored in its groups
+    let p = dir().join("planar_fig3.toml");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("samples = 100", "samples = 40")
+        + "\n[[obstacles]]\nname = \"sheet\"\nbox = { centre = [-1.5, -1.5, 0.0], size = [0.01, 0.5, 0.5] }\n[sampling]\nresample = true\n";
+    let scene = Scene::from_toml(&text, &p).unwrap();
+    let in_groups = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    assert!(in_groups.samples > 40, "{}", in_groups.samples);
+    assert!(in_groups.warnings[0].contains("resampled 40 ->"));
+    let batch = as_a_batch(&scene, &mut SimdBackend::new(), &planes_of(&scene));
+    assert_eq!(results(&in_groups), results(&batch));
+}
+
+#[test]
+fn a_sweep_in_groups_reports_every_stage() {
+    let scene = Scene::load(&dir().join("pick_place.toml")).unwrap();
+    let r = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let t = &r.timing;
+    let keys: Vec<&str> = t.keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["ik", "pack", "cost", "narrow", "rank", "total"]);
+    assert!(t["ik"] > 0.0 && t["cost"] > 0.0, "{t:?}");
+    let stages: f64 = ["ik", "pack", "cost", "narrow", "rank"]
+        .iter()
+        .map(|k| t[*k])
+        .sum();
+    assert!(stages <= t["total"] * 1.001 + 1e-6, "{t:?}");
+}
+
+#[test]
+fn the_reference_backend_is_scored_as_a_batch() {
+    // the reference backend keeps the batch path: its report equals prepare + score
+    let scene = Scene::load(&dir().join("peg_push.toml")).unwrap();
+    assert_eq!(CpuBackend::new().scores_in_groups(), None);
+    let a = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
+    let b = as_a_batch(&scene, &mut CpuBackend::new(), &planes_of(&scene));
+    assert_eq!(results(&a), results(&b));
+}
