@@ -140,7 +140,9 @@ impl MemoryEstimate {
 /// frames of at most [`crate::batch::DIRECT_SPHERES`]; 12 B per sphere per sample) and
 /// the poses of the `clustered` frames (those of more; 48 B per frame per sample), the
 /// joint trajectories, the per-row results, and the optional profiles and joints in
-/// the report.
+/// the report. With `in_groups` (a one-shot sweep on the fast CPU backend, scored
+/// group by group: `crate::sweep::run`) no batch is kept: the poses are a scratch of
+/// one group per thread instead of the three batch parts.
 #[allow(clippy::too_many_arguments)]
 pub fn sweep_estimate(
     grasps: usize,
@@ -153,9 +155,42 @@ pub fn sweep_estimate(
     obstacles: usize,
     profile: bool,
     emit_joints: bool,
+    in_groups: bool,
 ) -> MemoryEstimate {
     let rows = grasps as f64 * branches as f64;
     let k = samples as f64;
+    if in_groups {
+        // a thread holds one group of rows at a time; no more threads than groups
+        let lanes = crate::lanes::LANES;
+        let threads = rayon::current_num_threads().min(grasps.div_ceil(lanes)) as f64;
+        let group = (lanes.min(grasps) * branches) as f64;
+        let mut parts = vec![
+            (
+                "frame poses of a group per thread".to_string(),
+                threads * group * k * frames as f64 * 48.0,
+                format!(
+                    "{threads} threads x {group} rows x {samples} samples x {frames} frames x 48 B"
+                ),
+            ),
+            (
+                "joint trajectories".into(),
+                rows * k * dof as f64 * 8.0,
+                format!(
+                    "{grasps} grasps x {branches} branches x {samples} samples x {dof} joints x 8 B"
+                ),
+            ),
+            (
+                "results".into(),
+                rows * (160.0 + 8.0 * obstacles as f64) + grasps as f64 * 400.0,
+                "per row and grasp".into(),
+            ),
+        ];
+        optional_parts(&mut parts, rows, grasps, k, dof, profile, emit_joints);
+        return MemoryEstimate::new(
+            parts,
+            "trajectory.samples, the number of grasps or ik.branches",
+        );
+    }
     let mut parts = vec![
         (
             "frame poses".to_string(),
@@ -185,6 +220,23 @@ pub fn sweep_estimate(
             "per row and grasp".into(),
         ),
     ];
+    optional_parts(&mut parts, rows, grasps, k, dof, profile, emit_joints);
+    MemoryEstimate::new(
+        parts,
+        "trajectory.samples, the number of grasps or ik.branches",
+    )
+}
+
+/// The profiles and the joints in the report, when asked for.
+fn optional_parts(
+    parts: &mut Vec<(String, f64, String)>,
+    rows: f64,
+    grasps: usize,
+    k: f64,
+    dof: usize,
+    profile: bool,
+    emit_joints: bool,
+) {
     if profile {
         parts.push(("profiles".into(), rows * k * 8.0 * 4.0, "--profile".into()));
     }
@@ -195,10 +247,6 @@ pub fn sweep_estimate(
             "--emit-joints (and its JSON text)".into(),
         ));
     }
-    MemoryEstimate::new(
-        parts,
-        "trajectory.samples, the number of grasps or ik.branches",
-    )
 }
 
 /// A large f32 buffer whose values start on a 64-byte line, filled in parallel chunk

@@ -165,3 +165,29 @@ fn the_reference_backend_is_scored_as_a_batch() {
     let b = as_a_batch(&scene, &mut CpuBackend::new(), &planes_of(&scene));
     assert_eq!(results(&a), results(&b));
 }
+
+#[test]
+fn a_sweep_in_groups_needs_no_batch_in_its_memory_budget() {
+    // can_slot: 200 grasps x 4 branches, resampled 100 -> 199 samples; the batch's
+    // poses and kept values alone are tens of MB, a group per thread a few MB
+    let scene = Scene::load(&dir().join("can_slot.toml")).unwrap();
+    let roomy = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    assert!(roomy.samples > scene.trajectory.len(), "{}", roomy.samples);
+    let batch = scene
+        .memory_estimate(&opts(), scene.trajectory.len())
+        .total_bytes;
+    let groups = scene
+        .memory_estimate_in_groups(&opts(), roomy.samples)
+        .total_bytes;
+    assert!(groups < 0.5 * batch, "{groups} vs {batch}");
+    let tight = SweepOptions {
+        max_memory: Some(((groups + batch) / 2.0) as u64),
+        ..opts()
+    };
+    // packed as a batch it is refused before IK, naming the budget ...
+    let err = sweep::prepare(&scene, &tight).err().expect("refused");
+    assert!(err.to_string().contains("memory budget"), "{err}");
+    // ... scored in groups it runs (resampled too), to the same results
+    let r = sweep::run(&scene, &mut SimdBackend::new(), &tight).unwrap();
+    assert_eq!(results(&r), results(&roomy));
+}

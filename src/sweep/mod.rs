@@ -38,11 +38,30 @@ pub struct SweepOptions {
 
 impl Scene {
     /// The memory a sweep of this scene needs, estimated from its sizes, at `samples`
-    /// samples per trajectory.
+    /// samples per trajectory, with the batch kept (packed, then scored; what `live` and
+    /// the GPU and reference backends need).
     pub fn memory_estimate(
         &self,
         opts: &SweepOptions,
         samples: usize,
+    ) -> crate::memory::MemoryEstimate {
+        self.memory_estimate_with(opts, samples, false)
+    }
+
+    /// The same, for a sweep scored group by group (the fast CPU backend: no batch).
+    pub fn memory_estimate_in_groups(
+        &self,
+        opts: &SweepOptions,
+        samples: usize,
+    ) -> crate::memory::MemoryEstimate {
+        self.memory_estimate_with(opts, samples, true)
+    }
+
+    fn memory_estimate_with(
+        &self,
+        opts: &SweepOptions,
+        samples: usize,
+        in_groups: bool,
     ) -> crate::memory::MemoryEstimate {
         let dof = self.chain.dof();
         let table = self.body_points.sphere_table(dof);
@@ -57,6 +76,7 @@ impl Scene {
             self.obstacles.len(),
             opts.profile,
             opts.emit_joints,
+            in_groups,
         )
     }
 }
@@ -689,9 +709,11 @@ fn prepare_with(
     groups: Option<&in_groups::InGroups>,
 ) -> Result<Prepared> {
     let budget = crate::memory::budget(opts.max_memory);
-    scene
-        .memory_estimate(opts, scene.trajectory.len())
-        .check(budget)?;
+    let estimate = |samples: usize| match groups {
+        Some(_) => scene.memory_estimate_in_groups(opts, samples),
+        None => scene.memory_estimate(opts, samples),
+    };
+    estimate(scene.trajectory.len()).check(budget)?;
     let started = Instant::now();
     let mut timing = IndexMap::new();
     let mut warnings = scene.warnings.clone();
@@ -775,8 +797,8 @@ fn prepare_with(
         {
             let factor = (r.ceil() as usize).clamp(2, crate::scene::MAX_RESAMPLE);
             let wanted = (traj.len() - 1) * factor + 1;
-            let fits = scene.memory_estimate(opts, wanted).check(budget).is_ok()
-                && wanted <= crate::scene::MAX_SAMPLES;
+            let fits =
+                estimate(wanted).check(budget).is_ok() && wanted <= crate::scene::MAX_SAMPLES;
             if scene.resample && first_pass && fits {
                 warnings.push(format!(
                     "sampling: every grasp failed IK, some by joint jumps between samples (up to {r:.1}x the bound), which coarse sampling can cause; resampled {} -> {wanted} samples ({factor}x, [sampling] resample = true) and solved again",
@@ -801,11 +823,7 @@ fn prepare_with(
             if m > smallest {
                 let factor = (m / smallest).floor() as usize + 1;
                 let wanted = (traj.len() - 1) * factor + 1;
-                let fits = scene
-                    .memory_estimate(opts, wanted)
-                    .check(budget)
-                    .err()
-                    .map(|e| e.to_string());
+                let fits = estimate(wanted).check(budget).err().map(|e| e.to_string());
                 let cap = crate::scene::MAX_RESAMPLE;
                 if scene.resample
                     && first_pass
