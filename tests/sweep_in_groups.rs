@@ -11,16 +11,18 @@ use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::simd::{Isa, SimdBackend};
 use postgrasp::scene::Scene;
-use postgrasp::sweep::{self, SweepOptions, SweepReport};
+use postgrasp::sweep::{self, Scoring, SweepOptions, SweepReport};
 
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes")
 }
 
+/// In groups however few the grasps (the example scenes have few).
 fn opts() -> SweepOptions {
     SweepOptions {
         profile: true,
         emit_joints: true,
+        scoring: Scoring::InGroups,
         ..Default::default()
     }
 }
@@ -190,4 +192,38 @@ fn a_sweep_in_groups_needs_no_batch_in_its_memory_budget() {
     // ... scored in groups it runs (resampled too), to the same results
     let r = sweep::run(&scene, &mut SimdBackend::new(), &tight).unwrap();
     assert_eq!(results(&r), results(&roomy));
+    // left to choose, a sweep whose batch would not fit is scored in groups, however
+    // many threads there are; told to pack a batch, it is refused
+    let auto = SweepOptions {
+        scoring: Scoring::Auto,
+        ..tight.clone()
+    };
+    assert!(sweep::scores_in_groups(&scene, &auto));
+    let r = sweep::run(&scene, &mut SimdBackend::new(), &auto).unwrap();
+    assert_eq!(results(&r), results(&roomy));
+    let batch_only = SweepOptions {
+        scoring: Scoring::Batch,
+        ..tight
+    };
+    assert!(!sweep::scores_in_groups(&scene, &batch_only));
+    let Err(err) = sweep::run(&scene, &mut SimdBackend::new(), &batch_only) else {
+        panic!("a batch over the budget was not refused");
+    };
+    assert!(err.to_string().contains("memory budget"), "{err}");
+}
+
+#[test]
+fn a_few_grasps_on_many_threads_are_scored_as_a_batch() {
+    // six grasps are one group: by default they are scored as a batch, whose kernel
+    // and narrow phase spread over every thread; the report is the same either way
+    let scene = Scene::load(&dir().join("pick_place.toml")).unwrap();
+    let auto = SweepOptions {
+        scoring: Scoring::Auto,
+        ..opts()
+    };
+    assert!(!sweep::scores_in_groups(&scene, &auto));
+    assert!(sweep::scores_in_groups(&scene, &opts()));
+    let a = sweep::run(&scene, &mut SimdBackend::new(), &auto).unwrap();
+    let g = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    assert_eq!(results(&a), results(&g));
 }

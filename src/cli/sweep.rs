@@ -105,6 +105,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         progress: !a.quiet,
         cpu_fallback: a.backend == "auto",
         max_memory: a.memory.max_memory,
+        ..Default::default()
     };
     let (mut report, trajectory) = sweep::run_with_trajectory(&scene, backend.as_mut(), &opts)?;
     let html = match &a.html {
@@ -219,6 +220,7 @@ fn run_manifest(a: &SweepArgs, manifest: &std::path::Path) -> Result<()> {
         progress: false,
         cpu_fallback: a.backend == "auto",
         max_memory: a.memory.max_memory,
+        ..Default::default()
     };
     let (mut done, mut skipped, mut failed) = (0usize, 0usize, Vec::new());
     for scene_path in &mine {

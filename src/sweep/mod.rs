@@ -34,7 +34,31 @@ pub struct SweepOptions {
     /// Memory budget (bytes); `None`: half of the machine's memory
     /// ([`crate::memory::budget`]). A run estimated above it is refused before IK.
     pub max_memory: Option<u64>,
+    /// Who holds the poses in a one-shot sweep ([`run`]) on a backend that can score
+    /// in groups; what is computed is the same.
+    pub scoring: Scoring,
 }
+
+/// How a one-shot sweep on a backend that can score group by group
+/// ([`CostBackend::scores_in_groups`]: the fast CPU backend) is run. Either way the
+/// report is the same bits; only who holds the poses, and when, changes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Scoring {
+    /// In groups when the sweep has at least [`GROUPS_PER_THREAD`] groups of grasps per
+    /// thread, or when its batch would not fit the memory budget; else as a batch,
+    /// whose kernel and narrow phase spread over every thread (a few groups on many
+    /// threads would leave threads idle).
+    #[default]
+    Auto,
+    /// Each group of grasps scored right after its IK ([`in_groups`]), no batch.
+    InGroups,
+    /// Packed as a batch, then scored.
+    Batch,
+}
+
+/// Groups of [`crate::lanes::LANES`] grasps per thread from which [`Scoring::Auto`]
+/// scores in groups.
+pub const GROUPS_PER_THREAD: usize = 4;
 
 impl Scene {
     /// The memory a sweep of this scene needs, estimated from its sizes, at `samples`
@@ -924,21 +948,41 @@ pub fn run(
 }
 
 /// [`run`], and the trajectory (`world_from_object` at every sample) as used, after
-/// any resampling. On the fast CPU backend with one IK branch, each group of grasps is
-/// scored right after its IK ([`in_groups`]); elsewhere the batch is packed, then
-/// scored: the same results either way.
+/// any resampling. On the fast CPU backend each group of grasps is scored right after
+/// its IK ([`in_groups`]; see [`Scoring`]); elsewhere the batch is packed, then scored:
+/// the same results either way.
 pub fn run_with_trajectory(
     scene: &Scene,
     backend: &mut dyn CostBackend,
     opts: &SweepOptions,
 ) -> Result<(SweepReport, Vec<crate::robot::Pose>)> {
     let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    if let Some(isa) = backend.scores_in_groups() {
+    if let Some(isa) = backend.scores_in_groups()
+        && scores_in_groups(scene, opts)
+    {
         return in_groups::run(scene, isa, backend.name(), &planes, opts);
     }
     let prepared = prepare(scene, opts)?;
     let report = score(scene, &prepared, backend, &planes, opts)?;
     Ok((report, prepared.trajectory))
+}
+
+/// Whether a sweep of `scene` with `opts`, on a backend that can, is scored in groups
+/// ([`Scoring`]).
+pub fn scores_in_groups(scene: &Scene, opts: &SweepOptions) -> bool {
+    match opts.scoring {
+        Scoring::InGroups => true,
+        Scoring::Batch => false,
+        Scoring::Auto => {
+            let groups = scene.grasps.len().div_ceil(crate::lanes::LANES);
+            let samples = scene.trajectory.len();
+            groups >= GROUPS_PER_THREAD * rayon::current_num_threads()
+                || scene
+                    .memory_estimate(opts, samples)
+                    .check(crate::memory::budget(opts.max_memory))
+                    .is_err()
+        }
+    }
 }
 
 /// The scene's obstacles at `planes` (one list per scene obstacle, in scene order),
