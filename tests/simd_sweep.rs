@@ -8,19 +8,13 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use common::equivalence::{compare, near_plane};
+use common::isas;
 use postgrasp::batch::PackedObstacles;
 use postgrasp::cost::cpu::CpuBackend;
-use postgrasp::cost::simd::{Isa, SimdBackend, lane_frames};
+use postgrasp::cost::simd::{SimdBackend, lane_frames};
 use postgrasp::cost::{CostBackend, CostParams};
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
-
-fn isas() -> Vec<Isa> {
-    [Isa::Avx512, Isa::Avx2, Isa::Portable]
-        .into_iter()
-        .filter(|i| i.available())
-        .collect()
-}
 
 #[test]
 fn simd_sweeps_equal_reference_sweeps_on_the_example_scenes() {

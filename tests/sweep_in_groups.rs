@@ -5,11 +5,15 @@
 //! approach and retreat, IK branches or one (whose rows the IK itself captures), and a
 //! resampled trajectory.
 
+mod common;
+
 use std::path::PathBuf;
+
+use common::isas;
 
 use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
-use postgrasp::cost::simd::{Isa, SimdBackend};
+use postgrasp::cost::simd::SimdBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, Scoring, SweepOptions, SweepReport};
 
@@ -61,13 +65,6 @@ fn with_branches(text: &str, n: usize) -> String {
         })
         .collect();
     lines.join("\n")
-}
-
-fn isas() -> Vec<Isa> {
-    [Isa::Avx512, Isa::Avx2, Isa::Portable]
-        .into_iter()
-        .filter(|i| i.available())
-        .collect()
 }
 
 #[test]

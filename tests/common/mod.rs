@@ -5,6 +5,15 @@ use std::path::PathBuf;
 
 use postgrasp::robot::Chain;
 
+/// The SIMD kernel's instruction sets this CPU has.
+pub fn isas() -> Vec<postgrasp::cost::simd::Isa> {
+    use postgrasp::cost::simd::Isa;
+    [Isa::Avx512, Isa::Avx2, Isa::Portable]
+        .into_iter()
+        .filter(|i| i.available())
+        .collect()
+}
+
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
