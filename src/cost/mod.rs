@@ -111,10 +111,11 @@ pub trait CostBackend {
             self.name()
         )))
     }
-    /// Where this is the fast CPU backend, its instruction set: a one-shot sweep then
-    /// runs its kernel ([`crate::cost::simd::RowScorer`]) on each group of rows right
-    /// after the group's IK, while the poses are in cache, instead of keeping every
-    /// row's poses for one `score`. The same kernel on the same rows: the same bits.
+    /// Where this is the fast CPU backend, its instruction set: a one-shot sweep can
+    /// then run its kernel ([`crate::cost::simd::RowScorer`]) on each group of rows
+    /// right after the group's IK, while the poses are in cache, instead of keeping
+    /// every row's poses for one `score` (see [`crate::sweep::Scoring`]). The same
+    /// kernel on the same rows: the same bits.
     fn scores_in_groups(&self) -> Option<crate::cost::simd::Isa> {
         None
     }

@@ -132,10 +132,13 @@ impl GroupPass<'_> {
             }
         }
         let t_ik = Instant::now();
-        let mut costs = self.scorer.rows(&rows[..n * row_len], n);
+        let mut costs = self
+            .scorer
+            .rows(&rows[..n * row_len], n)
+            .into_iter()
+            .enumerate();
         let t_cost = Instant::now();
         let mut stats = NarrowStats::default();
-        let mut costs = costs.drain(..).enumerate();
         for o in outcomes.iter_mut() {
             for ((_, q), (r, mut c)) in o.branches.iter().zip(costs.by_ref()) {
                 if flagged(&c) {
