@@ -303,3 +303,138 @@ fn attempts_impl(
         })
         .collect()
 }
+
+/// The first LM attempt of [`super::solve`] from `seed` towards each of `targets` (at
+/// most [`LANES`], one per lane), side by side: per target, its joints when that
+/// attempt converged (the scalar attempt's bits, so the solve would end there with
+/// them), else `None` (the caller then runs the whole solve, restarts and all).
+pub(crate) fn seed_attempts(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&Pose],
+    seed: &[f64],
+    data: &mut IkData,
+) -> Vec<Option<Vec<f64>>> {
+    on_isa!(Isa::detect(), seed_attempts_impl(
+        chain: &Chain,
+        p: &IkParams,
+        targets: &[&Pose],
+        seed: &[f64],
+        data: &mut IkData,
+    ) -> Vec<Option<Vec<f64>>>)
+}
+
+#[inline(always)]
+fn seed_attempts_impl(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&Pose],
+    seed: &[f64],
+    data: &mut IkData,
+) -> Vec<Option<Vec<f64>>> {
+    let count = targets.len().min(LANES);
+    if count == 0 || chain.dof() == 0 {
+        return vec![None; targets.len()];
+    }
+    let sw = sqrt_weights(p);
+    let mut s = data
+        .lanes
+        .take()
+        .unwrap_or_else(|| Box::new(LmScratch::new(chain)));
+    // the seed clamped into the limits, as `solve` starts from it
+    let mut q: Vec<F64x8> = seed
+        .iter()
+        .zip(&chain.dofs)
+        .map(|(v, d)| F64x8::splat(v.clamp(d.lower, d.upper)))
+        .collect();
+    // idle lanes repeat the first target (computed, not used)
+    let mut target = Frame::<F64x8>::splat(targets[0]);
+    for (l, t) in targets.iter().enumerate().take(count).skip(1) {
+        target.set_lane(l, t);
+    }
+    let live: [bool; LANES] = std::array::from_fn(|l| l < count);
+    let r = lm::attempt::<F64x8>(
+        chain,
+        p,
+        &sw,
+        &target,
+        &mut q,
+        None,
+        data.frozen,
+        &mut s,
+        M8::from_bools(live),
+    );
+    data.lanes = Some(s);
+    (0..targets.len())
+        .map(|l| {
+            // a rotation error near a half turn, or not converged: the whole solve
+            let done = l < count && r.converged.lane(l) && !r.bail.lane(l);
+            done.then(|| {
+                data.iterations += r.iterations.lane(l) as u64;
+                q.iter().map(|v| v.lane(l)).collect()
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panda() -> Chain {
+        let urdf =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+        Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap()
+    }
+
+    #[test]
+    fn seed_attempts_settle_what_the_scalar_first_attempt_settles_bit_for_bit() {
+        let chain = panda();
+        let p = IkParams::default();
+        let sw = sqrt_weights(&p);
+        let seed = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785];
+        let mut data = IkData::new(&chain);
+        // reachable poses near the seed and far from it (some need restarts), one out
+        // of reach, one a half turn from the seed's hand (the lanes bail there)
+        let mut rng = crate::rng::Rng::new(3);
+        let mut targets: Vec<Pose> = (0..6)
+            .map(|i| {
+                let spread = if i < 3 { 0.2 } else { 2.5 };
+                let q: Vec<f64> = seed
+                    .iter()
+                    .zip(&chain.dofs)
+                    .map(|(s, d)| (s + rng.uniform(-spread, spread)).clamp(d.lower, d.upper))
+                    .collect();
+                chain.tip_pose(&q)
+            })
+            .collect();
+        targets.push(Pose::translation(2.0, 0.0, 0.5));
+        let mut flipped = chain.tip_pose(&seed);
+        flipped.rotation *= nalgebra::Rotation3::from_euler_angles(0.0, 0.0, 3.1);
+        targets.push(flipped);
+        let refs: Vec<&Pose> = targets.iter().collect();
+        let lanes = seed_attempts(&chain, &p, &refs, &seed, &mut data);
+        let (mut settled, mut left) = (0, 0);
+        for (t, got) in targets.iter().zip(&lanes) {
+            let mut q = seed.to_vec();
+            let (ok, ..) =
+                super::super::solve::attempt(&chain, &p, &sw, t, &mut q, None, &mut data);
+            match got {
+                Some(g) => {
+                    assert!(ok, "settled in lanes, not alone");
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(g), bits(&q));
+                    settled += 1;
+                }
+                None => left += 1,
+            }
+        }
+        assert!(settled >= 3 && left >= 2, "{settled} settled, {left} left");
+        // and a lane whose joints were one bit off would be seen
+        let mut q = seed.to_vec();
+        super::super::solve::attempt(&chain, &p, &sw, &targets[0], &mut q, None, &mut data);
+        let mut off = lanes[0].clone().unwrap();
+        off[2] = f64::from_bits(off[2].to_bits() + 1);
+        assert_ne!(off, q);
+    }
+}

@@ -246,18 +246,32 @@ pub fn solve_trajectories_with(
     sink: Option<super::LaneSink>,
 ) -> Vec<(TrajectoryResult, bool)> {
     let mut out: Vec<Option<(TrajectoryResult, bool)>> = vec![None; targets.len()];
-    let mut group = Vec::new();
-    let mut starts = Vec::new();
+    let mut open = Vec::new();
     for (l, t) in targets.iter().enumerate() {
-        let Some(first) = t.first() else {
+        if t.is_empty() {
             out[l] = Some((Ok(Vec::new()), true));
             continue;
-        };
+        }
         if let Some(f) = proved_out_of_reach(chain, p, t, PROBE_STRIDE, data) {
             out[l] = Some((Err(f), false));
             continue;
         }
-        match first_pose(chain, p, first, seed, data) {
+        open.push(l);
+    }
+    // the first poses' attempts from the seed side by side; a pose that attempt does
+    // not settle is solved alone, restarts and all (the same result either way)
+    let firsts: Vec<&Pose> = open.iter().map(|&l| &targets[l][0]).collect();
+    let seeded: Vec<Option<Vec<f64>>> = firsts
+        .chunks(crate::lanes::LANES)
+        .flat_map(|c| match c.len() {
+            1 => vec![None],
+            _ => super::lanes::seed_attempts(chain, p, c, seed, data),
+        })
+        .collect();
+    let mut group = Vec::new();
+    let mut starts = Vec::new();
+    for ((&l, first), q0) in open.iter().zip(&firsts).zip(seeded) {
+        match q0.map_or_else(|| first_pose(chain, p, first, seed, data), Ok) {
             Ok(q0) => {
                 group.push(l);
                 starts.push(q0);
