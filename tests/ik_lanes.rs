@@ -59,9 +59,14 @@ fn through_lanes(
         let targets: Vec<&[Pose]> = group.iter().map(|(t, _)| t.as_slice()).collect();
         let q0: Vec<&[f64]> = group.iter().map(|(_, q)| q.as_slice()).collect();
         let mut seen: Vec<Vec<Vec<Pose>>> = vec![Vec::new(); group.len()];
-        let mut sink = |l: usize, k: usize, m: &[Pose]| {
+        let mut sink = |l: usize, k: usize, m: ik::Moving<'_>| {
             assert_eq!(seen[l].len(), k, "lane {l} saw sample {k} out of order");
-            seen[l].push(m.to_vec());
+            // packed straight from a lane or from its pose: the same f32 values
+            for f in 0..m.len() {
+                let from_pose = postgrasp::batch::PackedPose::from_pose(&m.pose(f));
+                assert_eq!(m.packed(f), from_pose, "lane {l} sample {k} frame {f}");
+            }
+            seen[l].push(m.to_poses());
         };
         let results = ik::follow_lanes_on(isa, chain, p, &targets, &q0, &mut data, Some(&mut sink));
         let n = chain.dof();

@@ -20,7 +20,69 @@ use crate::robot::{Chain, Frame, Pose};
 
 /// Takes lane `l`'s moving frames (`base_from_moving`) at sample `k` once solved:
 /// `(l, k, frames)`.
-pub type LaneSink<'a> = &'a mut dyn FnMut(usize, usize, &[Pose]);
+pub type LaneSink<'a> = &'a mut dyn FnMut(usize, usize, Moving<'_>);
+
+/// A lane's moving frames (`base_from_moving`) at one sample, as a [`LaneSink`] gets
+/// them: as poses (the first sample, and samples the scalar tracker took), or as lane
+/// `l` of the frames the lanes computed side by side (not copied out first). Either
+/// way frame `m` is the same numbers.
+#[derive(Debug, Clone, Copy)]
+pub enum Moving<'a> {
+    Poses(&'a [Pose]),
+    Lane(&'a [Frame<F64x8>], usize),
+}
+
+impl Moving<'_> {
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        match self {
+            Moving::Poses(p) => p.len(),
+            Moving::Lane(f, _) => f.len(),
+        }
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Frame `m` as a pose.
+    #[inline]
+    pub fn pose(&self, m: usize) -> Pose {
+        match self {
+            Moving::Poses(p) => p[m],
+            Moving::Lane(f, l) => f[m].lane(*l),
+        }
+    }
+
+    /// Frame `m` packed in f32: what [`crate::batch::PackedPose::from_pose`] gives for
+    /// [`Moving::pose`], read straight from the lane.
+    #[inline]
+    pub fn packed(&self, m: usize) -> crate::batch::PackedPose {
+        match self {
+            Moving::Poses(p) => crate::batch::PackedPose::from_pose(&p[m]),
+            Moving::Lane(f, l) => {
+                let (f, l) = (&f[m], *l);
+                let row = |i: usize| {
+                    [
+                        f.r[i][0].0[l] as f32,
+                        f.r[i][1].0[l] as f32,
+                        f.r[i][2].0[l] as f32,
+                        f.t[i].0[l] as f32,
+                    ]
+                };
+                crate::batch::PackedPose {
+                    rows: [row(0), row(1), row(2)],
+                }
+            }
+        }
+    }
+
+    /// Every frame as a pose.
+    pub fn to_poses(&self) -> Vec<Pose> {
+        (0..self.len()).map(|m| self.pose(m)).collect()
+    }
+}
 
 /// Run `$f(args)` (an `#[inline(always)]` function) compiled for the instruction set
 /// `$isa` names (portable code where the CPU lacks it): the same code, so the same
@@ -86,7 +148,7 @@ pub fn follow_lanes_on(
             .enumerate()
             .map(|(l, (t, q))| match sink.as_deref_mut() {
                 Some(sink) => {
-                    let mut one = |k: usize, m: &[Pose]| sink(l, k, m);
+                    let mut one = |k: usize, m: &[Pose]| sink(l, k, Moving::Poses(m));
                     super::follow_with(chain, p, t, q, data, Some(&mut one))
                 }
                 None => super::follow_with(chain, p, t, q, data, None),
@@ -130,7 +192,7 @@ fn follow_impl(
     {
         for (l, q) in q0.iter().enumerate() {
             chain.forward_moving(q, &mut data.chain);
-            sink(l, 0, &data.chain.moving);
+            sink(l, 0, Moving::Poses(&data.chain.moving));
         }
     }
     let mut s = data
@@ -187,12 +249,10 @@ fn follow_impl(
                 .fold(0.0, |m, x| if x > m { x } else { m });
             let taken = r.converged.lane(l) && !r.bail.lane(l) && step <= p.max_joint_step;
             if taken {
-                if sink.is_some() {
-                    for (o, f) in data.chain.moving.iter_mut().zip(&s.frames) {
-                        *o = f.lane(l);
-                    }
-                }
                 outs[l].extend(q.iter().map(|v| v.lane(l)));
+                if let Some(sink) = sink.as_deref_mut() {
+                    sink(l, k, Moving::Lane(&s.frames, l));
+                }
             } else {
                 // the scalar tracker takes this sample from its start
                 q_prev.copy_from_slice(prev);
@@ -212,9 +272,9 @@ fn follow_impl(
                     continue;
                 }
                 outs[l].extend_from_slice(&q_one);
-            }
-            if let Some(sink) = sink.as_deref_mut() {
-                sink(l, k, &data.chain.moving);
+                if let Some(sink) = sink.as_deref_mut() {
+                    sink(l, k, Moving::Poses(&data.chain.moving));
+                }
             }
         }
     }

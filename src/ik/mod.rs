@@ -16,7 +16,7 @@ mod solve;
 mod trajectory;
 
 pub use analytic::PandaIk;
-pub use lanes::{LaneSink, follow_lanes, follow_lanes_on};
+pub use lanes::{LaneSink, Moving, follow_lanes, follow_lanes_on};
 pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{

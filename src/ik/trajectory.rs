@@ -283,7 +283,7 @@ pub fn solve_trajectories_with(
     let lane_q0: Vec<&[f64]> = starts.iter().map(|q| q.as_slice()).collect();
     let results = match sink {
         Some(sink) => {
-            let mut inner = |g: usize, k: usize, m: &[Pose]| sink(group[g], k, m);
+            let mut inner = |g: usize, k: usize, m: super::Moving<'_>| sink(group[g], k, m);
             super::follow_lanes(chain, p, &lane_targets, &lane_q0, data, Some(&mut inner))
         }
         None => super::follow_lanes(chain, p, &lane_targets, &lane_q0, data, None),

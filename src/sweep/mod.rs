@@ -439,7 +439,7 @@ fn one_branch(
         .collect();
     let lane_targets: Vec<&[crate::robot::Pose]> =
         open.iter().map(|&l| targets[l].as_slice()).collect();
-    let mut sink = |lane: usize, k: usize, moving: &[crate::robot::Pose]| {
+    let mut sink = |lane: usize, k: usize, moving: ik::Moving<'_>| {
         if let Some(row) = slots[open[lane]].as_deref_mut() {
             world_poses(scene, moving, &mut row[k * frames..(k + 1) * frames]);
         }
@@ -543,15 +543,15 @@ fn finite_only(mut outcome: IkOutcome) -> IkOutcome {
 /// One step's packed world-frame poses from the chain's `base_from_moving` frames:
 /// frame 0 the base, frame `m + 1` moving frame `m` premultiplied by `world_from_base`
 /// (skipped for an identity base). The IK's poses and pack's come from here alike.
-fn world_poses(scene: &Scene, moving: &[crate::robot::Pose], out: &mut [PackedPose]) {
+fn world_poses(scene: &Scene, moving: ik::Moving<'_>, out: &mut [PackedPose]) {
     let world = &scene.world_from_base;
     out[0] = PackedPose::from_pose(world);
     let identity = *world == crate::robot::Pose::identity();
-    for (o, m) in out[1..].iter_mut().zip(moving) {
+    for (m, o) in out[1..].iter_mut().enumerate().take(moving.len()) {
         *o = if identity {
-            PackedPose::from_pose(m)
+            moving.packed(m)
         } else {
-            PackedPose::from_pose(&(world * m))
+            PackedPose::from_pose(&(world * moving.pose(m)))
         };
     }
 }
@@ -568,7 +568,11 @@ pub(crate) fn pose_row(
     let frames = out.len() / steps.max(1);
     for k in 0..steps {
         scene.chain.forward_moving(&q[k * n..(k + 1) * n], data);
-        world_poses(scene, &data.moving, &mut out[k * frames..(k + 1) * frames]);
+        world_poses(
+            scene,
+            ik::Moving::Poses(&data.moving),
+            &mut out[k * frames..(k + 1) * frames],
+        );
     }
 }
 
