@@ -355,10 +355,11 @@ fn cos_range(a: f64, b: f64) -> (f64, f64) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn panda() -> Chain {
+    /// The shipped Panda, base to TCP (for the IK's unit tests).
+    pub(crate) fn panda() -> Chain {
         let urdf =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
         Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap()

@@ -322,27 +322,11 @@ fn attempts_impl(
 ) -> Vec<(bool, f64, f64, usize)> {
     let n = chain.dof();
     let count = starts.len() / n;
-    let mut s = data
-        .lanes
-        .take()
-        .unwrap_or_else(|| Box::new(LmScratch::new(chain)));
     // idle lanes repeat the first start (computed, not used)
     let mut q: Vec<F64x8> = (0..chain.dof())
         .map(|i| F64x8(std::array::from_fn(|l| starts[l.min(count - 1) * n + i])))
         .collect();
-    let live: [bool; LANES] = std::array::from_fn(|l| l < count);
-    let r = lm::attempt::<F64x8>(
-        chain,
-        p,
-        sw,
-        &Frame::splat(target),
-        &mut q,
-        None,
-        data.frozen,
-        &mut s,
-        M8::from_bools(live),
-    );
-    data.lanes = Some(s);
+    let r = single_pose_attempt(chain, p, sw, &Frame::splat(target), &mut q, count, data);
     (0..count)
         .map(|l| {
             let q_l = &mut starts[l * n..(l + 1) * n];
@@ -362,6 +346,39 @@ fn attempts_impl(
             )
         })
         .collect()
+}
+
+/// One single-pose LM attempt (no null-space step, as [`super::solve`] takes them)
+/// towards `target` from `q` (in place) in lanes `0..count`, on the lane scratch
+/// `data` keeps.
+#[inline(always)]
+fn single_pose_attempt(
+    chain: &Chain,
+    p: &IkParams,
+    sw: &[f64; 6],
+    target: &Frame<F64x8>,
+    q: &mut [F64x8],
+    count: usize,
+    data: &mut IkData,
+) -> lm::Attempt<F64x8> {
+    let mut s = data
+        .lanes
+        .take()
+        .unwrap_or_else(|| Box::new(LmScratch::new(chain)));
+    let live: [bool; LANES] = std::array::from_fn(|l| l < count);
+    let r = lm::attempt::<F64x8>(
+        chain,
+        p,
+        sw,
+        target,
+        q,
+        None,
+        data.frozen,
+        &mut s,
+        M8::from_bools(live),
+    );
+    data.lanes = Some(s);
+    r
 }
 
 /// The first LM attempt of [`super::solve`] from `seed` towards each of `targets` (at
@@ -397,10 +414,6 @@ fn seed_attempts_impl(
         return vec![None; targets.len()];
     }
     let sw = sqrt_weights(p);
-    let mut s = data
-        .lanes
-        .take()
-        .unwrap_or_else(|| Box::new(LmScratch::new(chain)));
     // the seed clamped into the limits, as `solve` starts from it
     let mut q: Vec<F64x8> = seed
         .iter()
@@ -412,19 +425,7 @@ fn seed_attempts_impl(
     for (l, t) in targets.iter().enumerate().take(count).skip(1) {
         target.set_lane(l, t);
     }
-    let live: [bool; LANES] = std::array::from_fn(|l| l < count);
-    let r = lm::attempt::<F64x8>(
-        chain,
-        p,
-        &sw,
-        &target,
-        &mut q,
-        None,
-        data.frozen,
-        &mut s,
-        M8::from_bools(live),
-    );
-    data.lanes = Some(s);
+    let r = single_pose_attempt(chain, p, &sw, &target, &mut q, count, data);
     (0..targets.len())
         .map(|l| {
             // a rotation error near a half turn, or not converged: the whole solve
@@ -441,11 +442,7 @@ fn seed_attempts_impl(
 mod tests {
     use super::*;
 
-    fn panda() -> Chain {
-        let urdf =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
-        Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap()
-    }
+    use crate::ik::analytic::tests::panda;
 
     #[test]
     fn seed_attempts_settle_what_the_scalar_first_attempt_settles_bit_for_bit() {

@@ -36,10 +36,9 @@ pub(crate) struct InGroups<'a> {
 /// One pass (one sampling of the trajectory): the kernel set up for its rows' shape.
 pub(crate) struct GroupPass<'a> {
     groups: &'a InGroups<'a>,
-    scorer: RowScorer,
+    scorer: RowScorer<'static>,
     /// A batch of no rows: the shape (sphere table, steps) each row has.
     shape: Batch,
-    moves: MoveBound,
 }
 
 impl<'a> InGroups<'a> {
@@ -70,7 +69,6 @@ impl<'a> InGroups<'a> {
         Ok(GroupPass {
             groups: self,
             scorer: RowScorer::new(self.isa, self.packed, &shape, &self.params)?,
-            moves: MoveBound::new(&shape.table, self.isa),
             shape,
         })
     }
@@ -170,7 +168,9 @@ impl GroupPass<'_> {
             .map(|o| o.moved)
             .fold(0.0, f32::max);
         let steps = self.shape.steps;
-        let moved = if moves && steps >= 2 && rows > 0 && !self.moves.is_empty() {
+        // as `pack`: no sphere on any frame, nothing moves
+        let spheres = self.shape.table.points() > 0;
+        let moved = if moves && steps >= 2 && rows > 0 && spheres {
             MoveBound::rounded_up(moved)
         } else {
             0.0

@@ -414,9 +414,10 @@ fn rows_per_task(row_len: usize) -> usize {
 /// each group of rows right after its IK runs on that group (`crate::sweep`), so both
 /// compute the same bits.
 #[derive(Debug)]
-pub struct RowScorer {
+pub struct RowScorer<'a> {
     isa: Isa,
-    frames: Vec<LaneFrame>,
+    /// The table's lane frames: the scorer's own, or the backend's it was made from.
+    frames: std::borrow::Cow<'a, [LaneFrame]>,
     obstacles: LaneObstacles,
     n_obstacles: u32,
     delta: f32,
@@ -427,7 +428,7 @@ pub struct RowScorer {
     per_task: usize,
 }
 
-impl RowScorer {
+impl<'a> RowScorer<'a> {
     /// For rows shaped as `batch`'s (its sphere table and steps; its poses are not read)
     /// against `obstacles` (checked against the table here), on `isa` (portable code
     /// where this CPU lacks it).
@@ -439,15 +440,10 @@ impl RowScorer {
     ) -> Result<Self> {
         let isa = if isa.available() { isa } else { Isa::Portable };
         check_obstacles(obstacles, batch.points())?;
-        if batch.row_len() * 12 >= i32::MAX as usize {
-            return Err(Error::Backend(format!(
-                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
-                batch.row_len()
-            )));
-        }
+        check_row_len(batch)?;
         Ok(Self::with_frames(
             isa,
-            lane_frames(&batch.table),
+            lane_frames(&batch.table).into(),
             obstacles,
             batch,
             params,
@@ -456,7 +452,7 @@ impl RowScorer {
 
     fn with_frames(
         isa: Isa,
-        frames: Vec<LaneFrame>,
+        frames: std::borrow::Cow<'a, [LaneFrame]>,
         obstacles: &PackedObstacles,
         batch: &Batch,
         params: &CostParams,
@@ -519,6 +515,17 @@ impl RowScorer {
         }
         out
     }
+}
+
+/// A row of `batch`'s shape must fit the kernel's 32-bit lane indices.
+fn check_row_len(batch: &Batch) -> Result<()> {
+    if batch.row_len() * 12 >= i32::MAX as usize {
+        return Err(Error::Backend(format!(
+            "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
+            batch.row_len()
+        )));
+    }
+    Ok(())
 }
 
 /// The fast CPU backend.
@@ -652,12 +659,7 @@ impl CostBackend for SimdBackend {
         self.batch = None;
         self.centres = Default::default();
         self.frames = lane_frames(&batch.table);
-        if batch.row_len() * 12 >= i32::MAX as usize {
-            return Err(Error::Backend(format!(
-                "a row of {} poses is too long for the SIMD kernel's 32-bit lane indices; use --backend reference",
-                batch.row_len()
-            )));
-        }
+        check_row_len(&batch)?;
         self.batch = Some(batch);
         self.timing.upload_s = t.elapsed().as_secs_f64();
         Ok(())
@@ -671,7 +673,7 @@ impl CostBackend for SimdBackend {
         check_obstacles(obstacles, batch.points())?;
         let t = std::time::Instant::now();
         let scorer =
-            RowScorer::with_frames(self.isa, self.frames.clone(), obstacles, batch, params);
+            RowScorer::with_frames(self.isa, self.frames[..].into(), obstacles, batch, params);
         let row_len = batch.row_len();
         let per_task = rows_per_task(row_len);
         let centres = self.centres.as_slice();
