@@ -55,7 +55,7 @@ const NO_DISTANCE: f32 = 3.4028235e38;
 const MARGIN: f32 = 1e-6;
 // frames with at most this many spheres test each sphere against every plane (no
 // bound decisions); src/batch.rs DIRECT_SPHERES
-const DIRECT_SPHERES: u32 = 4u;
+const DIRECT_SPHERES: u32 = 12u;
 // Levels of the pairwise cascade that sums a step's (frame, obstacle) blocks: 2^24
 // blocks before the top level holds more than one run. Pairwise sums keep their
 // accuracy under fast math (Metal's, say), which may legally drop a Kahan

@@ -109,7 +109,7 @@ pub const NO_MASK: u32 = u32::MAX;
 /// sphere is tested against every plane (its clearance is then its largest excess over
 /// all of them). For so few spheres the decisions cost more than they save. WGSL
 /// `DIRECT_SPHERES`; every backend uses it alike.
-pub const DIRECT_SPHERES: u32 = 4;
+pub const DIRECT_SPHERES: u32 = 12;
 
 const _: () = assert!(std::mem::size_of::<PackedPoint>() == 16);
 const _: () = assert!(std::mem::size_of::<PackedPose>() == 48);

@@ -492,7 +492,16 @@ pub struct BackendRun {
     /// rows decided right after, then rank; no batch of every row's poses).
     pub sweep_in_groups_s: Option<f64>,
     pub grasps_per_s: f64,
+    /// Plane evaluations (rows x samples x body points x planes) per second of
+    /// `kernel_s`.
     pub plane_evaluations_per_s: f64,
+    /// The same batch re-scored against every obstacle once what re-scoring keeps is
+    /// built (the CPU backend's kept sphere centres in lane order; as live re-scores):
+    /// the kernel on resident body points, its plane evaluations per second and the
+    /// bytes it reads.
+    pub rescore_kernel_s: f64,
+    pub rescore_plane_evaluations_per_s: f64,
+    pub rescore_read_bytes: u64,
     /// Live re-scoring against one box (frames/s) and the mean latency per frame (ms).
     pub live_hz: f64,
     pub live_latency_ms: f64,
@@ -668,6 +677,14 @@ pub fn pipeline_bench(
             }
         }
         let live = t.elapsed().as_secs_f64() / frames as f64;
+        // re-scored against every obstacle from what re-scoring keeps: the kernel on
+        // resident sphere centres (the fastest of three)
+        let mut rescore = f64::INFINITY;
+        for _ in 0..3 {
+            b.score(&packed, &params)?;
+            rescore = rescore.min(b.timing().kernel_s);
+        }
+        let rescore_read_bytes = read_bytes(&**b, &batch);
         let sweep_in_groups_s = match b.scores_in_groups() {
             Some(_) => {
                 let r =
@@ -690,6 +707,9 @@ pub fn pipeline_bench(
             sweep_in_groups_s,
             grasps_per_s: o.grasps as f64 / end,
             plane_evaluations_per_s: evals / st.kernel_s.max(1e-12),
+            rescore_kernel_s: rescore,
+            rescore_plane_evaluations_per_s: evals / rescore.max(1e-12),
+            rescore_read_bytes,
             live_hz: 1.0 / live,
             live_latency_ms: live * 1e3,
             read_bytes: read_bytes(&**b, &batch),

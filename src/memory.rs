@@ -202,12 +202,18 @@ pub fn sweep_estimate(
         (
             "direct sphere centres".into(),
             rows * k * direct as f64 * 12.0,
-            format!("x {direct} spheres in frames of at most 4 x 12 B"),
+            format!(
+                "x {direct} spheres in frames of at most {} x 12 B",
+                crate::batch::DIRECT_SPHERES
+            ),
         ),
         (
             "kept poses of clustered frames".into(),
             rows * k * clustered as f64 * 48.0,
-            format!("x {clustered} frames of more than 4 spheres x 48 B"),
+            format!(
+                "x {clustered} frames of more than {} spheres x 48 B",
+                crate::batch::DIRECT_SPHERES
+            ),
         ),
         (
             "joint trajectories".into(),

@@ -154,6 +154,8 @@ fn bench_pipeline_json_small() {
         "end_to_end_s",
         "grasps_per_s",
         "plane_evaluations_per_s",
+        "rescore_kernel_s",
+        "rescore_plane_evaluations_per_s",
         "live_hz",
     ] {
         assert!(backends[0][k].as_f64().is_some(), "{k}");
@@ -191,5 +193,8 @@ fn bench_pipeline_takes_the_machine_limits_when_told() {
         out.contains("machine limits (as told): f32 FMA peak 414 GFLOP/s, memory read 25.0 GB/s"),
         "{out}"
     );
-    assert!(out.contains("% of a plain kernel at the FMA peak"), "{out}");
+    assert!(out.contains("a plain kernel at the FMA peak: "), "{out}");
+    for what in ["scored once", "re-scored"] {
+        assert!(out.contains(&format!("{what} (from ")), "{out}");
+    }
 }

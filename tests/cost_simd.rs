@@ -79,7 +79,7 @@ fn kept_centres_and_poses_score_as_the_poses() {
         for case in 0..8 {
             let rows = 3 + case * 5;
             let steps = 7 + case * 29;
-            let points = [2, 3, 4, 9, 14, 4, 30, 26][case];
+            let points = [2, 3, 4, 9, 14, 4, 90, 78][case];
             let (batch, obs) =
                 equivalence::random_case(&mut rng, rows, steps, points, 1 + case % 3);
             with_small += (batch.table.direct_spheres() > 0) as usize;

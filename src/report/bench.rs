@@ -84,18 +84,34 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
         l.fma_peak_gflops,
         l.read_gb_per_s
     );
+    s += &format!(
+        "  a plain kernel at the FMA peak: {:.2e} plane evaluations/s ({} operations a plane; bound decisions skip most)\n",
+        l.plain_plane_peak(),
+        crate::bench::OPS_PER_PLANE
+    );
     for b in &r.backends {
-        let gbs = b.read_bytes as f64 / b.kernel_s.max(1e-12) / 1e9;
-        s += &format!(
-            "  {}: {:.3e} plane evaluations/s = {:.0} % of a plain kernel at the FMA peak ({:.2e}/s at {} operations a plane; bound decisions skip most); resident data read at {:.2} GB/s = {:.1} % of the bandwidth\n",
-            b.backend,
-            b.plane_evaluations_per_s,
-            100.0 * b.plane_evaluations_per_s / l.plain_plane_peak(),
-            l.plain_plane_peak(),
-            crate::bench::OPS_PER_PLANE,
-            gbs,
-            100.0 * gbs / l.read_gb_per_s
-        );
+        for (what, evals, kernel, bytes) in [
+            (
+                "scored once (from the batch's poses)",
+                b.plane_evaluations_per_s,
+                b.kernel_s,
+                b.read_bytes,
+            ),
+            (
+                "re-scored (from what re-scoring keeps, as live)",
+                b.rescore_plane_evaluations_per_s,
+                b.rescore_kernel_s,
+                b.rescore_read_bytes,
+            ),
+        ] {
+            let gbs = bytes as f64 / kernel.max(1e-12) / 1e9;
+            s += &format!(
+                "  {}, {what}: kernel {kernel:.4} s, {evals:.3e} plane evaluations/s = {:.0} % of that; resident data read at {gbs:.2} GB/s = {:.1} % of the bandwidth\n",
+                b.backend,
+                100.0 * evals / l.plain_plane_peak(),
+                100.0 * gbs / l.read_gb_per_s
+            );
+        }
     }
     if !r.scaling.is_empty() {
         s += &format!(

@@ -165,16 +165,21 @@ pub fn both(
     (c, gg, near)
 }
 
-/// Twelve seeded random batches (collisions among them) agree with the reference.
+/// Twelve seeded random batches (collisions among them; frames of at most
+/// `DIRECT_SPHERES` spheres and larger ones among them) agree with the reference.
 pub fn seeded_random_batches(g: &mut dyn CostBackend) {
     let mut rng = Rng::new(2024);
-    let mut collided = 0;
+    let (mut collided, mut direct, mut clustered) = (0, 0, 0);
+    // up to six frames: up to six times a direct frame's spheres makes both kinds
+    let most = 6 * postgrasp::batch::DIRECT_SPHERES as u64;
     for case in 0..12 {
         let rows = 1 + (rng.next_u64() % 40) as usize;
         let steps = 1 + (rng.next_u64() % 300) as usize;
-        let points = 1 + (rng.next_u64() % 24) as usize;
+        let points = 1 + (rng.next_u64() % most) as usize;
         let boxes = (rng.next_u64() % 6) as usize;
         let (batch, obs) = random_case(&mut rng, rows, steps, points, boxes);
+        direct += (batch.table.direct_spheres() > 0) as usize;
+        clustered += (batch.table.clustered_frames() > 0) as usize;
         let params = CostParams {
             delta: rng.uniform(0.002, 0.05),
             profile: case % 3 == 0,
@@ -186,6 +191,10 @@ pub fn seeded_random_batches(g: &mut dyn CostBackend) {
         });
     }
     assert!(collided > 0, "the cases include collisions");
+    assert!(
+        direct >= 3 && clustered >= 3,
+        "{direct} direct, {clustered} clustered"
+    );
 }
 
 /// Obstacles shifted by 1 mm or a wrong delta are rejected by [`compare`]; the right
