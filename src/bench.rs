@@ -505,7 +505,8 @@ pub struct BackendRun {
     /// Live re-scoring against one box (frames/s) and the mean latency per frame (ms).
     pub live_hz: f64,
     pub live_latency_ms: f64,
-    /// Resident bytes one score reads ([`read_bytes`]).
+    /// Resident bytes the score of `kernel_s` reads ([`read_bytes`]; from the batch,
+    /// before anything is kept for re-scoring).
     pub read_bytes: u64,
 }
 
@@ -635,6 +636,8 @@ pub fn pipeline_bench(
         b.score(&packed, &params)?; // warm-up (shader compilation, first touch)
         let mut costs = b.score(&packed, &params)?;
         let st = b.timing();
+        // what that score read, before anything is kept for re-scoring
+        let once_read_bytes = read_bytes(&**b, &batch);
         let t = Instant::now();
         let stats = crate::verdict::refine(&scene, &prepared, &scene_planes, &packed, &mut costs)?;
         let narrow = t.elapsed().as_secs_f64();
@@ -712,7 +715,7 @@ pub fn pipeline_bench(
             rescore_read_bytes,
             live_hz: 1.0 / live,
             live_latency_ms: live * 1e3,
-            read_bytes: read_bytes(&**b, &batch),
+            read_bytes: once_read_bytes,
         });
     }
     let mut rows = Vec::new();
