@@ -3,7 +3,7 @@
 //!
 //! The cost backend (CPU or GPU) is the broad phase: it flags every (step, body sphere,
 //! obstacle) whose sphere touches the obstacle. Here, for each row with a flag (or a
-//! sphere within [`NEAR`] of an obstacle), every flagged (step, link, obstacle) is
+//! sphere within [`NEAR`] of an obstacle) that is its grasp's best IK branch, every flagged (step, link, obstacle) is
 //! decided on the link's convex collision hulls against the obstacle polytope (GJK,
 //! [`crate::geometry`]), and the row's `colliding_samples` (the samples, i.e. steps,
 //! at which some link hull touches some obstacle), `first_collision` and
@@ -107,7 +107,10 @@ pub(crate) fn flagged(c: &RowCost) -> bool {
     c.colliding_samples > 0 || c.min_clearance < NEAR
 }
 
-/// Replace the broad-phase verdict of every flagged row of `costs` by the exact one.
+/// Replace the broad-phase verdict of every flagged row of `costs` that is its grasp's
+/// best branch ([`crate::sweep::best_rows`]: the verdict never changes which that is)
+/// by the exact one. A grasp's other branches keep the broad-phase verdict: nothing
+/// reports them, so with `branches = 4` the narrow phase does one grasp's work, not four.
 pub fn refine(
     scene: &Scene,
     prepared: &Prepared,
@@ -116,7 +119,12 @@ pub fn refine(
     costs: &mut [RowCost],
 ) -> Result<NarrowStats> {
     let t = Instant::now();
-    let rows: Vec<usize> = (0..costs.len()).filter(|&r| flagged(&costs[r])).collect();
+    let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, costs);
+    let rows: Vec<usize> = best
+        .into_iter()
+        .flatten()
+        .filter(|&r| flagged(&costs[r]))
+        .collect();
     if rows.is_empty() {
         return Ok(NarrowStats::default());
     }
@@ -582,5 +590,86 @@ impl Ctx<'_> {
             }
         }
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cost::{CostBackend, CostParams};
+    use crate::sweep::{Scoring, SweepOptions, best_rows};
+
+    /// The part of a row's cost the narrow phase decides, bit for bit.
+    fn verdict(c: &RowCost) -> (u64, Option<CollisionIndex>, u64) {
+        (
+            c.colliding_samples,
+            c.first_collision,
+            c.min_clearance.to_bits(),
+        )
+    }
+
+    #[test]
+    fn only_best_branches_are_narrowed_and_theirs_is_the_exact_verdict() {
+        // pick_place has four IK branches a grasp and four grasps through the walls:
+        // flagged rows that are not their grasp's best branch
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/pick_place.toml");
+        let scene = Scene::load(&path).expect("example scene");
+        assert!(scene.branches > 1);
+        let opts = SweepOptions {
+            scoring: Scoring::Batch,
+            ..Default::default()
+        };
+        let prepared = crate::sweep::prepare(&scene, &opts).expect("prepared");
+        let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+        let packed = PackedObstacles::new(planes.iter().map(|p| p.as_slice()))
+            .with_skips(&scene.point_skips);
+        let params = CostParams {
+            delta: scene.delta,
+            profile: false,
+        };
+        let broad = crate::cost::simd::SimdBackend::new()
+            .evaluate(prepared.batch.clone(), &packed, &params)
+            .expect("scored");
+        // every flagged row narrowed, as the narrow phase did before
+        let narrow = Narrow::new(&scene, &planes, &packed).expect("narrow phase");
+        let mut data = scene.chain.data();
+        let mut every = broad.clone();
+        let mut every_stats = NarrowStats::default();
+        for (r, c) in every.iter_mut().enumerate().filter(|(_, c)| flagged(c)) {
+            let batch = &prepared.batch;
+            narrow
+                .examine(
+                    &batch.table,
+                    batch.row(r),
+                    prepared.row_joints(r),
+                    &mut data,
+                )
+                .apply(c, &mut every_stats);
+        }
+        let mut costs = broad.clone();
+        let stats = refine(&scene, &prepared, &planes, &packed, &mut costs).expect("refined");
+        let best = best_rows(scene.grasps.len(), &prepared.rows_index, &costs);
+        assert_eq!(
+            best,
+            best_rows(scene.grasps.len(), &prepared.rows_index, &every)
+        );
+        for (g, r) in best.iter().enumerate() {
+            if let Some(r) = *r {
+                assert_eq!(verdict(&costs[r]), verdict(&every[r]), "grasp {g}, row {r}");
+            }
+        }
+        assert!(
+            stats.rows < every_stats.rows,
+            "{} rows examined against {}",
+            stats.rows,
+            every_stats.rows
+        );
+        // a flagged row that is not its grasp's best keeps the broad phase's verdict,
+        // and the comparison above would have told it from the exact one
+        assert!((0..costs.len()).any(|r| !best.contains(&Some(r))
+            && flagged(&broad[r])
+            && verdict(&costs[r]) == verdict(&broad[r])
+            && verdict(&costs[r]) != verdict(&every[r])));
     }
 }

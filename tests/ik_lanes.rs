@@ -203,6 +203,65 @@ fn solving_grasps_together_gives_what_each_gives_alone() {
     assert!(together[3].0.as_ref().is_err_and(|f| f.step == 0));
 }
 
+#[test]
+fn branches_of_grasps_together_are_each_grasps_branches_alone() {
+    // `solve_branches_of` follows every grasp's branches in shared lanes (a grasp's
+    // branches can span two groups); each grasp's branches must be the ones
+    // `solve_branches` gives it alone: the same first poses, paths and failures, bit for
+    // bit, one grasp out of reach (no branches followed) and one pushed off its path
+    // halfway (branches lost there, then the search)
+    let chain = common::panda();
+    let p = IkParams::default();
+    let seed = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785];
+    let mut all: Vec<Vec<Pose>> = postgrasp::bench::hard_trajectories(7, 5);
+    all[2] = all[2]
+        .iter()
+        .map(|t| Pose::from_parts(nalgebra::Translation3::new(2.0, 0.0, 0.5), t.rotation))
+        .collect();
+    for t in &mut all[5][30..] {
+        t.translation.vector.x += 0.3;
+    }
+    let targets: Vec<&[Pose]> = all.iter().map(|t| t.as_slice()).collect();
+    let mut data = IkData::new(&chain);
+    let together = ik::solve_branches_of(&chain, &p, &targets, &seed, 4, &mut data);
+    assert_eq!(together.len(), targets.len());
+    fn bits(b: &ik::Branch) -> (Vec<u64>, Result<Vec<u64>, ik::TrajectoryFailure>) {
+        let words = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        (
+            words(&b.q0),
+            b.trajectory
+                .as_ref()
+                .map(|q| words(q))
+                .map_err(|f| f.clone()),
+        )
+    }
+    let mut followed = 0;
+    for (g, t) in targets.iter().enumerate() {
+        let alone = ik::solve_branches(&chain, &p, t, &seed, 4, &mut IkData::new(&chain));
+        assert_eq!(together[g].len(), alone.len(), "grasp {g}: branch count");
+        for (i, (a, b)) in alone.iter().zip(&together[g]).enumerate() {
+            assert_eq!(bits(a), bits(b), "grasp {g}, branch {i}");
+        }
+        followed += alone.len();
+    }
+    assert!(
+        followed > 8,
+        "{followed} branches: more than one group of lanes"
+    );
+    assert!(matches!(
+        &together[2][..],
+        [ik::Branch { trajectory: Err(f), .. }] if f.step == 0
+    ));
+    assert!(
+        together[5].iter().any(|b| b.trajectory.is_err()),
+        "branches lost"
+    );
+    // and a branch one bit off would be told apart
+    let mut off = together[0][0].clone();
+    off.q0[1] = f64::from_bits(off.q0[1].to_bits() ^ 1);
+    assert_ne!(bits(&off), bits(&together[0][0]));
+}
+
 /// Paths made by FK of straight joint-space lines (reachable), a few pushed away from
 /// the arm halfway (lost there), first poses from the start of each line.
 fn joint_line_cases(chain: &Chain, n: usize, samples: usize) -> Vec<(Vec<Pose>, Vec<f64>)> {

@@ -21,7 +21,7 @@ pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{
     Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, follow_with, solve_branches,
-    solve_trajectories_with, solve_trajectory, solve_trajectory_with,
+    solve_branches_of, solve_trajectories_with, solve_trajectory, solve_trajectory_with,
 };
 
 /// Which pose components the task constrains.

@@ -452,14 +452,87 @@ pub fn solve_branches(
     n: usize,
     data: &mut IkData,
 ) -> Vec<Branch> {
+    solve_branches_of(chain, p, &[targets], seed, n, data)
+        .pop()
+        .unwrap_or_default()
+}
+
+/// [`solve_branches`] of several grasps at once (`targets`: one trajectory each, all of
+/// the same length): the branches of all of them are followed side by side in vector
+/// lanes, full groups of [`crate::lanes::LANES`] rather than one grasp's few, each
+/// branch as [`solve_branches`] of its grasp alone gives it.
+pub fn solve_branches_of(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[&[Pose]],
+    seed: &[f64],
+    n: usize,
+    data: &mut IkData,
+) -> Vec<Vec<Branch>> {
+    // each grasp's first-pose solutions, or its whole answer when it has none
+    let starts: Vec<Result<Vec<Vec<f64>>, Vec<Branch>>> = targets
+        .iter()
+        .map(|t| branch_starts(chain, p, t, seed, n, data))
+        .collect();
+    let mut out: Vec<Vec<Branch>> = starts
+        .iter()
+        .map(|s| s.as_ref().err().cloned().unwrap_or_default())
+        .collect();
+    // every grasp's branches side by side in vector lanes, each as `follow` gives it
+    let jobs: Vec<(usize, &[f64])> = starts
+        .iter()
+        .enumerate()
+        .filter_map(|(g, s)| s.as_ref().ok().map(|s| (g, s)))
+        .flat_map(|(g, s)| s.iter().map(move |q| (g, q.as_slice())))
+        .collect();
+    for group in jobs.chunks(crate::lanes::LANES) {
+        let lane_targets: Vec<&[Pose]> = group.iter().map(|(g, _)| targets[*g]).collect();
+        let q0: Vec<&[f64]> = group.iter().map(|(_, q)| *q).collect();
+        let results = super::follow_lanes(chain, p, &lane_targets, &q0, data, None);
+        for ((g, q0), trajectory) in group.iter().zip(results) {
+            out[*g].push(Branch {
+                q0: q0.to_vec(),
+                trajectory,
+            });
+        }
+    }
+    // a grasp whose every branch lost: the search decides, once for the grasp
+    for (g, branches) in out.iter_mut().enumerate() {
+        if starts[g].is_ok()
+            && branches.iter().all(|b| b.trajectory.is_err())
+            && let Some(Err(f)) = branches.first().map(|b| b.trajectory.clone())
+        {
+            let hint = branches[0].q0.clone();
+            match rescue(chain, p, targets[g], &hint, f, data) {
+                Ok(q) => branches.push(Branch {
+                    q0: q[..chain.dof()].to_vec(),
+                    trajectory: Ok(q),
+                }),
+                Err(e) => branches[0].trajectory = Err(e),
+            }
+        }
+    }
+    out
+}
+
+/// The distinct first-pose solutions [`solve_branches`] follows (at least one), or,
+/// when there are none, its whole answer: the first pose's failure.
+fn branch_starts(
+    chain: &Chain,
+    p: &IkParams,
+    targets: &[Pose],
+    seed: &[f64],
+    n: usize,
+    data: &mut IkData,
+) -> Result<Vec<Vec<f64>>, Vec<Branch>> {
     let Some(first) = targets.first() else {
-        return Vec::new();
+        return Err(Vec::new());
     };
     if let Some(f) = proved_out_of_reach(chain, p, targets, PROBE_STRIDE, data) {
-        return vec![Branch {
+        return Err(vec![Branch {
             q0: seed.to_vec(),
             trajectory: Err(f),
-        }];
+        }]);
     }
     let mut starts: Vec<Vec<f64>> = Vec::new();
     let mut rng = Rng::new(p.seed ^ 0x5EED_B4A4_C4E5);
@@ -493,34 +566,10 @@ pub fn solve_branches(
     }
     if starts.is_empty() {
         // report the failure of the first pose through the normal path
-        return vec![Branch {
+        return Err(vec![Branch {
             q0: seed.to_vec(),
             trajectory: solve_trajectory(chain, p, targets, seed, data),
-        }];
+        }]);
     }
-    // the branches of a grasp side by side in vector lanes, each as `follow` gives it
-    let mut branches: Vec<Branch> = Vec::with_capacity(starts.len());
-    for group in starts.chunks(crate::lanes::LANES) {
-        let lane_targets = vec![targets; group.len()];
-        let q0: Vec<&[f64]> = group.iter().map(|q| q.as_slice()).collect();
-        let results = super::follow_lanes(chain, p, &lane_targets, &q0, data, None);
-        branches.extend(group.iter().zip(results).map(|(q0, trajectory)| Branch {
-            q0: q0.clone(),
-            trajectory,
-        }));
-    }
-    // every branch lost: the search decides, once for the grasp
-    if branches.iter().all(|b| b.trajectory.is_err())
-        && let Some(Err(f)) = branches.first().map(|b| b.trajectory.clone())
-    {
-        let hint = branches[0].q0.clone();
-        match rescue(chain, p, targets, &hint, f, data) {
-            Ok(q) => branches.push(Branch {
-                q0: q[..chain.dof()].to_vec(),
-                trajectory: Ok(q),
-            }),
-            Err(e) => branches[0].trajectory = Err(e),
-        }
-    }
-    branches
+    Ok(starts)
 }

@@ -94,7 +94,8 @@ impl GroupPass<'_> {
     /// thread's scratch, holding at `l` the row the IK captured for grasp `l` of the
     /// group (one branch); every other row (not captured, or IK branches) is computed
     /// here from its joints, with its sampling bound when `bound` is given. Each row's
-    /// cost and exact verdict go to its outcome, branch by branch.
+    /// cost goes to its outcome, branch by branch, and the best branch's (lowest cost)
+    /// exact verdict, as [`crate::verdict::refine`] gives it.
     pub(crate) fn score_group(
         &self,
         scene: &Scene,
@@ -130,24 +131,35 @@ impl GroupPass<'_> {
             }
         }
         let t_ik = Instant::now();
-        let mut costs = self
-            .scorer
-            .rows(&rows[..n * row_len], n)
-            .into_iter()
-            .enumerate();
+        let mut costs = self.scorer.rows(&rows[..n * row_len], n).into_iter();
         let t_cost = Instant::now();
         let mut stats = NarrowStats::default();
+        let mut first_row = 0;
         for o in outcomes.iter_mut() {
-            for ((_, q), (r, mut c)) in o.branches.iter().zip(costs.by_ref()) {
-                if flagged(&c) {
-                    let row = &rows[r * row_len..(r + 1) * row_len];
-                    self.groups
-                        .narrow
-                        .examine(&self.shape.table, row, q, chain)
-                        .apply(&mut c, &mut stats);
+            let n_branches = o.branches.len();
+            let first = o.scored.len();
+            o.scored.extend(costs.by_ref().take(n_branches));
+            let scored = &mut o.scored[first..];
+            // the exact verdict of the best branch only (lowest cost, ties the lower),
+            // as `verdict::refine` gives it
+            let best = (0..n_branches).reduce(|a, b| {
+                if scored[b].cost < scored[a].cost {
+                    b
+                } else {
+                    a
                 }
-                o.scored.push(c);
+            });
+            if let Some(b) = best
+                && flagged(&scored[b])
+            {
+                let r = first_row + b;
+                let row = &rows[r * row_len..(r + 1) * row_len];
+                self.groups
+                    .narrow
+                    .examine(&self.shape.table, row, &o.branches[b].1, chain)
+                    .apply(&mut scored[b], &mut stats);
             }
+            first_row += n_branches;
         }
         let t_narrow = Instant::now();
         let clock = &self.groups.clock;

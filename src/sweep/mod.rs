@@ -363,14 +363,7 @@ fn solve_ik(
                     let outcomes = if scene.branches <= 1 {
                         one_branch(scene, traj, &targets, blocked, slots, frames, data)
                     } else {
-                        targets
-                            .iter()
-                            .zip(blocked)
-                            .map(|(t, why)| match why {
-                                Some(why) => blocked_outcome(why),
-                                None => branches(scene, traj, t, data),
-                            })
-                            .collect::<Vec<_>>()
+                        branches(scene, traj, &targets, blocked, data)
                     };
                     let mut outcomes: Vec<IkOutcome> =
                         outcomes.into_iter().map(finite_only).collect();
@@ -481,21 +474,45 @@ fn one_branch(
         .collect()
 }
 
-/// Several IK branches of one grasp, scored by the best.
+/// Several IK branches of each grasp of a group (blocked ones have no targets), scored
+/// by the best; the group's branches are followed side by side in vector lanes.
 fn branches(
     scene: &Scene,
     traj: &[crate::robot::Pose],
-    targets: &[crate::robot::Pose],
+    targets: &[Vec<crate::robot::Pose>],
+    blocked: &[Option<String>],
     data: &mut IkData,
-) -> IkOutcome {
-    let bs = ik::solve_branches(
+) -> Vec<IkOutcome> {
+    let open: Vec<&[crate::robot::Pose]> = targets
+        .iter()
+        .zip(blocked)
+        .filter(|(_, why)| why.is_none())
+        .map(|(t, _)| t.as_slice())
+        .collect();
+    let mut solved = ik::solve_branches_of(
         &scene.chain,
         &scene.ik,
-        targets,
+        &open,
         &scene.ik_seed,
         scene.branches,
         data,
-    );
+    )
+    .into_iter();
+    blocked
+        .iter()
+        .map(|why| match why {
+            Some(why) => blocked_outcome(why),
+            None => branch_outcome(
+                scene,
+                traj,
+                solved.next().expect("branches for every open grasp"),
+            ),
+        })
+        .collect()
+}
+
+/// A grasp's outcome from its IK branches.
+fn branch_outcome(scene: &Scene, traj: &[crate::robot::Pose], bs: Vec<ik::Branch>) -> IkOutcome {
     let mut ok = Vec::new();
     let mut first_err = None;
     let mut jump = None;
