@@ -333,8 +333,10 @@ fn solve_ik(
     };
     let pass = pass.filter(|_| row_len > 0);
     // grasps go in groups of `LANES`: a group's trajectories are tracked side by side
-    // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone
-    let lanes = crate::lanes::LANES;
+    // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone; with
+    // IK branches, `LANES / branches` grasps a group fill the lanes with their branches
+    // (`ik::solve_branches_of`) and make more, smaller tasks for the threads
+    let lanes = crate::lanes::LANES.div_ceil(scene.branches.max(1)).max(1);
     let indices: Vec<usize> = (0..scene.grasps.len()).collect();
     let scratch = IkData::with_closed_form(&scene.chain);
     let groups: Vec<Vec<IkOutcome>> = indices
