@@ -14,6 +14,13 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 /// Lanes of [`F64x8`].
 pub const LANES: usize = 8;
 
+/// Grasps a group of the sweep's IK holds with `branches` IK branches each: [`LANES`]
+/// with one (their trajectories side by side), `LANES / branches` rounded up with more
+/// (their branches side by side), so that the threads get more, smaller tasks.
+pub fn grasps_per_group(branches: usize) -> usize {
+    LANES.div_ceil(branches.max(1))
+}
+
 /// A lane mask: `bool` for one value, [`M8`] for eight.
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// Every lane `b`.

@@ -1,5 +1,5 @@
 //! A one-shot sweep on the fast CPU backend, scored group by group: each group of
-//! [`crate::lanes::LANES`] grasps is scored by the CPU kernel
+//! grasps ([`crate::lanes::grasps_per_group`]) is scored by the CPU kernel
 //! ([`crate::cost::simd::RowScorer`]) and its flagged rows decided by the narrow phase
 //! ([`crate::verdict`]) right after the group's IK, while the group's poses (300 KB
 //! for the Panda at 100 samples) are in its thread's cache. No batch of every row's

@@ -283,7 +283,7 @@ fn failure_text(scene: &Scene, samples: usize, f: &ik::TrajectoryFailure) -> Str
     }
 }
 
-/// IK of every grasp, in groups of [`crate::lanes::LANES`]. `slots`: a batch of one
+/// IK of every grasp, in groups of [`crate::lanes::grasps_per_group`]. `slots`: a batch of one
 /// row per grasp that the IK fills as it tracks (one branch). `pass`: instead, each
 /// group's rows go to its thread's scratch and are scored there, right after the IK
 /// (one branch, the fast CPU backend: [`in_groups`]). With `moves`, each row's
@@ -336,7 +336,7 @@ fn solve_ik(
     // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone; with
     // IK branches, `LANES / branches` grasps a group fill the lanes with their branches
     // (`ik::solve_branches_of`) and make more, smaller tasks for the threads
-    let lanes = crate::lanes::LANES.div_ceil(scene.branches.max(1)).max(1);
+    let lanes = crate::lanes::grasps_per_group(scene.branches);
     let indices: Vec<usize> = (0..scene.grasps.len()).collect();
     let scratch = IkData::with_closed_form(&scene.chain);
     let groups: Vec<Vec<IkOutcome>> = indices
