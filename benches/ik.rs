@@ -1,4 +1,5 @@
-//! Criterion benches for IK on the Panda: `ik/cold`, `ik/warm`, `ik/trajectory100`.
+//! Criterion benches for IK on the Panda: `ik/cold`, `ik/warm`, `ik/trajectory100`,
+//! eight in lanes, and four IK branches of two grasps, together and one grasp at a time.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -105,6 +106,35 @@ fn benches(c: &mut Criterion) {
                 &mut data,
                 None,
             ))
+        })
+    });
+    // four IK branches of each of two grasps, as a sweep's group with `branches = 4`
+    // solves them (every branch of both side by side in lanes), and one grasp at a time
+    let two: Vec<&[Pose]> = vec![targets[0], targets[4]];
+    c.bench_function("ik/branches4_x2_together", |b| {
+        b.iter(|| {
+            black_box(ik::solve_branches_of(
+                &chain,
+                &tp,
+                black_box(&two),
+                &truth,
+                4,
+                &mut data,
+            ))
+        })
+    });
+    c.bench_function("ik/branches4_x2_one_by_one", |b| {
+        b.iter(|| {
+            for t in &two {
+                black_box(ik::solve_branches(
+                    &chain,
+                    &tp,
+                    black_box(t),
+                    &truth,
+                    4,
+                    &mut data,
+                ));
+            }
         })
     });
 }
