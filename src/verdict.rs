@@ -3,11 +3,11 @@
 //!
 //! The cost backend (CPU or GPU) is the broad phase: it flags every (step, body sphere,
 //! obstacle) whose sphere touches the obstacle. Here, for each row with a flag (or a
-//! sphere within [`NEAR`] of an obstacle) that is its grasp's best IK branch, every flagged (step, link, obstacle) is
-//! decided on the link's convex collision hulls against the obstacle polytope (GJK,
-//! [`crate::geometry`]), and the row's `colliding_samples` (the samples, i.e. steps,
-//! at which some link hull touches some obstacle), `first_collision` and
-//! `min_clearance` are replaced by exact ones. A step is decided at its first contact
+//! sphere within [`NEAR`] of an obstacle) that is its grasp's best IK branch, every
+//! flagged (step, link, obstacle) is decided on the link's convex collision hulls
+//! against the obstacle polytope (GJK, [`crate::geometry`]), and the row's
+//! `colliding_samples` (the samples, i.e. steps, at which some link hull touches some
+//! obstacle), `first_collision` and `min_clearance` are replaced by exact ones. A step is decided at its first contact
 //! in (body point, obstacle) order, so that contact is the first collision. Once a row
 //! is in contact, a later step first asks the [`Witness`] that proved the step before;
 //! when it still holds, the step is in contact and is not scanned. `cost` (the paper's

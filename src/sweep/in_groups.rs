@@ -140,16 +140,8 @@ impl GroupPass<'_> {
             let first = o.scored.len();
             o.scored.extend(costs.by_ref().take(n_branches));
             let scored = &mut o.scored[first..];
-            // the exact verdict of the best branch only (lowest cost, ties the lower),
-            // as `verdict::refine` gives it
-            let best = (0..n_branches).reduce(|a, b| {
-                if scored[b].cost < scored[a].cost {
-                    b
-                } else {
-                    a
-                }
-            });
-            if let Some(b) = best
+            // the exact verdict of the best branch only, as `verdict::refine` gives it
+            if let Some(b) = super::best_branch(scored)
                 && flagged(&scored[b])
             {
                 let r = first_row + b;

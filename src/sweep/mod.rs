@@ -283,8 +283,8 @@ fn failure_text(scene: &Scene, samples: usize, f: &ik::TrajectoryFailure) -> Str
     }
 }
 
-/// IK of every grasp, in groups of [`crate::lanes::grasps_per_group`]. `slots`: a batch of one
-/// row per grasp that the IK fills as it tracks (one branch). `pass`: instead, each
+/// IK of every grasp, in groups of [`crate::lanes::grasps_per_group`]. `slots`: a batch
+/// of one row per grasp that the IK fills as it tracks (one branch). `pass`: instead, each
 /// group's rows go to its thread's scratch and are scored there, right after the IK
 /// (one branch, the fast CPU backend: [`in_groups`]). With `moves`, each row's
 /// sampling bound too.
@@ -923,6 +923,17 @@ fn prepare_with(
     })
 }
 
+/// Whether branch row `a` beats `b`, the best of its grasp so far in branch order:
+/// a lower cost (so ties keep the lower branch). The one rule for the best branch.
+fn beats(a: &RowCost, b: &RowCost) -> bool {
+    a.cost < b.cost
+}
+
+/// The best of one grasp's branch rows `costs`, in branch order ([`best_rows`]'s rule).
+pub(crate) fn best_branch(costs: &[RowCost]) -> Option<usize> {
+    (0..costs.len()).reduce(|b, r| if beats(&costs[r], &costs[b]) { r } else { b })
+}
+
 /// For each grasp, the batch row of its best branch (lowest cost; ties: lower branch).
 pub fn best_rows(
     n_grasps: usize,
@@ -931,7 +942,7 @@ pub fn best_rows(
 ) -> Vec<Option<usize>> {
     let mut best: Vec<Option<usize>> = vec![None; n_grasps];
     for (r, (g, _)) in rows_index.iter().enumerate() {
-        if best[*g].is_none_or(|b| costs[r].cost < costs[b].cost) {
+        if best[*g].is_none_or(|b| beats(&costs[r], &costs[b])) {
             best[*g] = Some(r);
         }
     }
