@@ -17,6 +17,20 @@ pub trait Lanes: Copy {
     /// # Safety
     /// Every index must lie in `0..a.len()`.
     unsafe fn gather(a: &[f32], idx: &[i32; 16]) -> Self;
+    /// Twelve consecutive values per lane: lane `l` of `out[i]` from `a[idx[l] + i]`
+    /// (a pose's 12 rows), what twelve [`Lanes::gather`]s give.
+    ///
+    /// # Safety
+    /// Every `idx[l] + 12` must be at most `a.len()`.
+    #[inline(always)]
+    unsafe fn gather12(a: &[f32], idx: &[i32; 16]) -> [Self; 12] {
+        let mut out = [Self::splat(0.0); 12];
+        for (i, o) in out.iter_mut().enumerate() {
+            // SAFETY: idx[l] + i < idx[l] + 12 <= a.len() (the caller's promise)
+            *o = unsafe { Self::gather(&a[i..], idx) };
+        }
+        out
+    }
     /// The first `W` values of `a`.
     fn load(a: &[f32]) -> Self;
     /// Into the first `W` values of `out`.
@@ -303,6 +317,22 @@ mod avx512 {
                 Avx512(_mm512_i32gather_ps::<4>(v, a.as_ptr()))
             }
         }
+        /// Each lane's 12 values by one masked load, then transposed in registers: on
+        /// the 2-core dev VM a gather of 16 lanes costs far more than 16 loads and a
+        /// transpose (gathers took a seventh of a one-shot score's time). The same
+        /// values: the same bits.
+        #[inline(always)]
+        unsafe fn gather12(a: &[f32], idx: &[i32; 16]) -> [Self; 12] {
+            debug_assert!(idx.iter().all(|&i| i >= 0 && i as usize + 12 <= a.len()));
+            let mut r = [unsafe { _mm512_setzero_ps() }; 16];
+            for (r, &i) in r.iter_mut().zip(idx) {
+                // SAFETY: the 12 lanes the mask keeps are a[i..i + 12], inside `a` (the
+                // caller's promise); masked-off lanes are not read and cannot fault
+                *r = unsafe { _mm512_maskz_loadu_ps(0x0fff, a.as_ptr().add(i as usize)) };
+            }
+            unsafe { transpose16(&mut r) };
+            std::array::from_fn(|i| Avx512(r[i]))
+        }
         #[inline(always)]
         fn load(a: &[f32]) -> Self {
             let a = &a[..16];
@@ -435,4 +465,55 @@ pub fn prefetch<const LEVEL: u8>(p: *const f32) {
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `gather12` on AVX-512 (loads and a transpose) against twelve gathers, on lanes
+    /// at scattered offsets, repeated ones and the last 12 floats of the slice among
+    /// them; an index one float off is told apart.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn transposed_poses_equal_twelve_gathers_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            return;
+        }
+        #[target_feature(enable = "avx512f")]
+        fn both(a: &[f32], idx: &[i32; 16]) -> ([[f32; 16]; 12], [[f32; 16]; 12]) {
+            let mut t = [[0.0f32; 16]; 12];
+            let mut g = [[0.0f32; 16]; 12];
+            // SAFETY: every idx[l] + 12 <= a.len() (the indices below)
+            let r = unsafe { avx512::Avx512::gather12(a, idx) };
+            for (i, v) in r.iter().enumerate() {
+                v.store(&mut t[i]);
+                // SAFETY: as above
+                unsafe { avx512::Avx512::gather(&a[i..], idx) }.store(&mut g[i]);
+            }
+            (t, g)
+        }
+        let mut rng = crate::rng::Rng::new(11);
+        let a: Vec<f32> = (0..2000).map(|_| rng.uniform(-2.0, 2.0) as f32).collect();
+        let last = (a.len() - 12) as i32;
+        let idx: [i32; 16] = std::array::from_fn(|l| match l {
+            0 => 0,
+            5 | 6 => 397,
+            15 => last,
+            _ => (l as i32 * 113 + 7) % last,
+        });
+        // SAFETY: avx512f was detected above
+        let (t, g) = unsafe { both(&a, &idx) };
+        for i in 0..12 {
+            for l in 0..16 {
+                assert_eq!(t[i][l].to_bits(), g[i][l].to_bits(), "value {i}, lane {l}");
+                assert_eq!(t[i][l], a[idx[l] as usize + i]);
+            }
+        }
+        let mut off = idx;
+        off[3] += 1;
+        // SAFETY: as above, off[3] + 12 <= a.len()
+        let (t_off, _) = unsafe { both(&a, &off) };
+        assert!((0..12).any(|i| t_off[i][3].to_bits() != g[i][3].to_bits()));
+    }
 }

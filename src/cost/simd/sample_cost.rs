@@ -21,7 +21,9 @@
 //! against the obstacle's planes, a box's opposite faces taken as one slab
 //! ([`DirectPlanes`]). A batch scored again and again keeps those centres in lane-group
 //! order and the kernel asks for the next groups' lines while it works on this one's
-//! ([`PREFETCH_GROUPS`]). Per lane the totals are kept in f64 without branches
+//! ([`PREFETCH_GROUPS`]); a score from the poses reads each lane's pose by one load
+//! and a transpose ([`Lanes::gather12`]) and asks for a later group's poses a few
+//! lines at a time ([`PosesAhead`]). Per lane the totals are kept in f64 without branches
 //! ([`LaneTotals`]) and each step goes straight into its row's reduction
 //! ([`RowReduce`]), in step order, as the reference reduces a row.
 //!
@@ -251,26 +253,32 @@ pub fn lane_group_count(rows: usize, steps: usize, w: usize) -> usize {
     rows * (steps / w) + (rows * (steps % w)).div_ceil(w)
 }
 
-/// Most spheres of a direct frame.
-const DIRECT_MAX: usize = crate::batch::DIRECT_SPHERES as usize;
-
 /// A direct frame's sphere centres in the world, `c = R p + t` per lane (f32 with
-/// FMA), from the frame's pose rows `r`: the first `direct.len()` entries. The one
-/// formula of [`kept_values`] and of a score without them, so both give the same
-/// bits.
+/// FMA), from the frame's pose rows `r`, stored as [`kept_values`] lays them out: for
+/// its `k`-th sphere, `x`, `y`, `z` at `out[(first + k) * 3 * W..]`, `W` lanes each
+/// (`first`: the frame's first direct sphere). The one formula of [`kept_values`] and
+/// of a score without them, so both give the same bits; stored straight from
+/// registers (returning the centres as an array cost a 2.3 KB fill and copy per frame
+/// and lane group: 9 % of a one-shot score's time).
 #[inline(always)]
-fn frame_centres<V: Lanes>(r: &[V; 12], direct: &[([f32; 4], u32)]) -> [[V; 3]; DIRECT_MAX] {
-    let mut c = [[V::splat(0.0); 3]; DIRECT_MAX];
-    for (ck, (p, _)) in c.iter_mut().zip(direct) {
+fn store_frame_centres<V: Lanes>(
+    r: &[V; 12],
+    direct: &[([f32; 4], u32)],
+    first: usize,
+    out: &mut [f32],
+) {
+    let w = V::W;
+    for (k, (p, _)) in direct.iter().enumerate() {
         let (px, py, pz) = (V::splat(p[0]), V::splat(p[1]), V::splat(p[2]));
-        for (a, v) in ck.iter_mut().enumerate() {
-            *v = r[a * 4].mul_add(
+        let at = (first + k) * 3 * w;
+        for a in 0..3 {
+            let v = r[a * 4].mul_add(
                 px,
                 r[a * 4 + 1].mul_add(py, r[a * 4 + 2].mul_add(pz, r[a * 4 + 3])),
             );
+            v.store(&mut out[at + a * w..]);
         }
     }
-    c
 }
 
 /// What a batch scored again and again keeps, for the lane groups of `n_rows`
@@ -311,12 +319,8 @@ pub(super) fn kept_values<V: Lanes>(
             if fr.direct.is_empty() && !kept_pose {
                 continue;
             }
-            let base = &floats[f * 12..];
-            let mut r = [V::splat(0.0); 12];
-            for (i, ri) in r.iter_mut().enumerate() {
-                // SAFETY: as in `kernel`: every lane's pose lies inside the rows
-                *ri = unsafe { V::gather(&base[i..], &idx) };
-            }
+            // SAFETY: as in `kernel`: every lane's pose lies inside the rows
+            let r = unsafe { V::gather12(&floats[f * 12..], &idx) };
             if kept_pose {
                 for (i, ri) in r.iter().enumerate() {
                     ri.store(&mut group[poses_at + (kept * 12 + i) * w..]);
@@ -324,13 +328,7 @@ pub(super) fn kept_values<V: Lanes>(
                 kept += 1;
                 continue;
             }
-            let c = frame_centres(&r, &fr.direct);
-            for (k, ck) in c[..fr.direct.len()].iter().enumerate() {
-                let at = (fr.direct_first + k) * 3 * w;
-                for (a, v) in ck.iter().enumerate() {
-                    v.store(&mut group[at + a * w..]);
-                }
-            }
+            store_frame_centres(&r, &fr.direct, fr.direct_first, group);
         }
     }
 }
@@ -419,6 +417,11 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
             let (r, k) = lanes[l.min(valid - 1)];
             ((r as usize * steps + k as usize) * n_frames * 12) as i32
         });
+        // the poses of a group ahead, asked for a few lines at a time as this one goes
+        let mut ahead = match groups.get(g + PREFETCH_GROUPS) {
+            Some(&(lanes, n)) if !KEPT => PosesAhead::new(floats, &lanes[..n], steps, n_frames),
+            _ => PosesAhead::NONE,
+        };
         let mut totals = LaneTotals::EMPTY;
         let mut clear = inf;
         if nd > 0 {
@@ -431,18 +434,9 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     if fr.direct.is_empty() {
                         continue;
                     }
-                    let base = &floats[f * 12..];
-                    let mut r = [zero; 12];
-                    for (i, ri) in r.iter_mut().enumerate() {
-                        // SAFETY: as for the frames below
-                        *ri = unsafe { V::gather(&base[i..], &idx) };
-                    }
-                    let c = frame_centres(&r, &fr.direct);
-                    for (k, ck) in c[..fr.direct.len()].iter().enumerate() {
-                        for (a, v) in ck.iter().enumerate() {
-                            v.store(&mut here[((fr.direct_first + k) * 3 + a) * w..]);
-                        }
-                    }
+                    // SAFETY: as for the frames below
+                    let r = unsafe { V::gather12(&floats[f * 12..], &idx) };
+                    store_frame_centres(&r, &fr.direct, fr.direct_first, &mut here);
                 }
                 &here
             };
@@ -459,6 +453,7 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     _ => direct(cen, group, d, index, dv, &mut top),
                 };
                 totals.record((sum, hits, first_j, i as u32), n_obs);
+                ahead.issue(AHEAD_LINES);
             }
             clear = clear.min(top.max(zero));
         }
@@ -482,13 +477,10 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                 }
                 kept += 1;
             } else {
-                let base = &floats[f * 12..];
-                for (i, ri) in r.iter_mut().enumerate() {
-                    // SAFETY: lane l reads float (r * steps + k) * n_frames * 12 + f *
-                    // 12 + i with r < n_rows, k < steps, f < n_frames and i < 12:
-                    // inside the rows' n_rows * steps * n_frames * 12 floats
-                    *ri = unsafe { V::gather(&base[i..], &idx) };
-                }
+                // SAFETY: lane l reads floats (r * steps + k) * n_frames * 12 + f * 12
+                // + i, i < 12, with r < n_rows, k < steps and f < n_frames: inside the
+                // rows' n_rows * steps * n_frames * 12 floats
+                r = unsafe { V::gather12(&floats[f * 12..], &idx) };
             }
             let c = [
                 V::splat(fr.centre[0]),
@@ -725,8 +717,10 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     (sum, hits, first_j)
                 };
                 totals.record((sum, hits, first_j, i as u32), n_obs);
+                ahead.issue(AHEAD_LINES);
             }
         }
+        ahead.issue(usize::MAX);
         clear.store(&mut tmp);
         let (r0, k0) = lanes[0];
         if valid == w && lanes[w - 1] == (r0, k0 + w as u32 - 1) {
@@ -992,6 +986,76 @@ fn centre<V: Lanes>(cen: &[f32], group: usize, k: usize) -> (V, V, V) {
 fn fetch_ahead(c: &[f32], group: usize, w: usize) {
     for a in 0..3 {
         fetch_line_ahead(c.as_ptr().wrapping_add(a * w), group);
+    }
+}
+
+/// Lines of a later lane group's poses asked for into L1, [`AHEAD_LINES`] at a time
+/// as the current group is scored (per obstacle), the rest at its end. A score from
+/// the poses gathers them lane by lane, and a gather that misses waits on memory for
+/// each of its lines: on the 2-core dev VM the first gather of each group was a sixth
+/// of a one-shot score's time. Asking for a group's 96 lines at once stalls as long,
+/// once the core's few outstanding misses are taken, so they are spread out.
+struct PosesAhead {
+    /// Spans of consecutive steps' poses: the address of the first line, one past the last.
+    spans: [(usize, usize); 16],
+    n: usize,
+    /// The span being asked for, and its next line.
+    at: usize,
+    line: usize,
+}
+
+/// Lines a [`PosesAhead`] asks for per obstacle scored.
+const AHEAD_LINES: usize = 12;
+
+impl PosesAhead {
+    const NONE: Self = Self {
+        spans: [(0, 0); 16],
+        n: 0,
+        at: 0,
+        line: 0,
+    };
+
+    /// The poses of the steps `lanes` (each `(row, step)`, every frame's pose).
+    #[inline(always)]
+    fn new(floats: &[f32], lanes: &[(u32, u32)], steps: usize, n_frames: usize) -> Self {
+        let record = n_frames * 12;
+        let at = |(r, k): (u32, u32)| (r as usize * steps + k as usize) * record;
+        let base = floats.as_ptr() as usize;
+        let mut me = Self::NONE;
+        let mut i = 0;
+        while i < lanes.len() {
+            // the run of lanes whose records follow one another
+            let start = at(lanes[i]);
+            let mut end = start + record;
+            i += 1;
+            while i < lanes.len() && at(lanes[i]) == end {
+                end += record;
+                i += 1;
+            }
+            me.spans[me.n] = ((base + start * 4) & !63, base + end * 4);
+            me.n += 1;
+        }
+        me.line = me.spans[0].0;
+        me
+    }
+
+    /// Ask for up to `lines` more lines.
+    #[inline(always)]
+    fn issue(&mut self, mut lines: usize) {
+        while lines > 0 && self.at < self.n {
+            let end = self.spans[self.at].1;
+            while lines > 0 && self.line < end {
+                super::lanes::prefetch::<1>(self.line as *const f32);
+                self.line += 64;
+                lines -= 1;
+            }
+            if self.line >= end {
+                self.at += 1;
+                if self.at < self.n {
+                    self.line = self.spans[self.at].0;
+                }
+            }
+        }
     }
 }
 
