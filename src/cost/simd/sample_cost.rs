@@ -453,7 +453,9 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     _ => direct(cen, group, d, index, dv, &mut top),
                 };
                 totals.record((sum, hits, first_j, i as u32), n_obs);
-                ahead.issue(AHEAD_LINES);
+                if !KEPT {
+                    ahead.issue(AHEAD_LINES);
+                }
             }
             clear = clear.min(top.max(zero));
         }
@@ -717,10 +719,14 @@ fn kernel_with<V: Lanes, const KEPT: bool>(
                     (sum, hits, first_j)
                 };
                 totals.record((sum, hits, first_j, i as u32), n_obs);
-                ahead.issue(AHEAD_LINES);
+                if !KEPT {
+                    ahead.issue(AHEAD_LINES);
+                }
             }
         }
-        ahead.issue(usize::MAX);
+        if !KEPT {
+            ahead.issue(usize::MAX);
+        }
         clear.store(&mut tmp);
         let (r0, k0) = lanes[0];
         if valid == w && lanes[w - 1] == (r0, k0 + w as u32 - 1) {
