@@ -23,8 +23,8 @@
 //! order and the kernel asks for the next groups' lines while it works on this one's
 //! ([`PREFETCH_GROUPS`]); a score from the poses reads each lane's pose by one load
 //! and a transpose ([`Lanes::gather12`]) and asks for a later group's poses a few
-//! lines at a time ([`PosesAhead`]). Per lane the totals are kept in f64 without branches
-//! ([`LaneTotals`]) and each step goes straight into its row's reduction
+//! lines at a time ([`PosesAhead`]). Per lane the totals are kept in f64 without
+//! branches ([`LaneTotals`]) and each step goes straight into its row's reduction
 //! ([`RowReduce`]), in step order, as the reference reduces a row.
 //!
 //! What it computes is the reference's, term for term: a plane a cluster's bound
@@ -997,9 +997,9 @@ fn fetch_ahead(c: &[f32], group: usize, w: usize) {
 
 /// Lines of a later lane group's poses asked for into L1, [`AHEAD_LINES`] at a time
 /// as the current group is scored (per obstacle), the rest at its end. A score from
-/// the poses gathers them lane by lane, and a gather that misses waits on memory for
-/// each of its lines: on the 2-core dev VM the first gather of each group was a sixth
-/// of a one-shot score's time. Asking for a group's 96 lines at once stalls as long,
+/// the poses reads them lane by lane ([`Lanes::gather12`]), and a read that misses
+/// waits on memory for its lines: on the 2-core dev VM, before this, the first gather
+/// of each group was a sixth of a one-shot score's time. Asking for a group's 96 lines at once stalls as long,
 /// once the core's few outstanding misses are taken, so they are spread out.
 struct PosesAhead {
     /// Spans of consecutive steps' poses: the address of the first line, one past the last.
