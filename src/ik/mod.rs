@@ -11,12 +11,14 @@
 mod analytic;
 mod lanes;
 mod lm;
+mod planar;
 mod search;
 mod solve;
 mod trajectory;
 
 pub use analytic::PandaIk;
 pub use lanes::{LaneSink, Moving, follow_lanes, follow_lanes_on};
+pub use planar::PlanarIk;
 pub use search::{SearchFailure, SearchParams, search_path, verify_path};
 pub use solve::{IkData, IkResult, solve, solve_pose};
 pub use trajectory::{

@@ -25,6 +25,9 @@ pub struct IkData {
     /// The chain's closed-form IK, when it has one ([`super::PandaIk::detect`]); found
     /// the first time the search or the reach bound needs it.
     pub(crate) closed_form: Option<Option<super::PandaIk>>,
+    /// The chain as a planar 3-joint arm, when it is one ([`super::PlanarIk::detect`]);
+    /// found the first time the branch search asks.
+    pub(crate) planar: Option<Option<super::PlanarIk>>,
 }
 
 impl IkData {
@@ -39,14 +42,16 @@ impl IkData {
             frozen: None,
             iterations: 0,
             closed_form: None,
+            planar: None,
         }
     }
 
-    /// Scratch with the chain's closed form looked for up front (about 80 µs on the
+    /// Scratch with the chain's closed forms looked for up front (about 80 µs on the
     /// Panda): clones of it, one per thread, then never look again.
     pub fn with_closed_form(chain: &Chain) -> Self {
         let mut data = Self::new(chain);
         data.closed_form = Some(super::PandaIk::detect(chain));
+        data.planar = Some(super::PlanarIk::detect(chain));
         data
     }
 }

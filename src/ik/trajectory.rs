@@ -537,9 +537,12 @@ fn branch_starts(
     let mut starts: Vec<Vec<f64>> = Vec::new();
     let mut rng = Rng::new(p.seed ^ 0x5EED_B4A4_C4E5);
     let tries = 8 * n.max(1);
+    // a planar arm's pose has at most so many solutions: once the search holds them
+    // all, no further try can add one
+    let most = super::planar::solution_bound(chain, p, first, data).unwrap_or(usize::MAX);
     let mut cold = p.clone();
     for t in 0..tries {
-        if starts.len() >= n {
+        if starts.len() >= n.min(most) {
             break;
         }
         let s: Vec<f64> = if t == 0 {
