@@ -153,3 +153,34 @@ fn a_later_sample_out_of_reach_fails_the_trajectory_at_that_sample() {
     assert_eq!(branches.len(), 1);
     assert_eq!(branches[0].trajectory.as_ref().unwrap_err(), &err);
 }
+
+#[test]
+fn a_planar_arm_carried_out_of_reach_fails_proved_and_no_verdict_changes() {
+    // planar_fig3 with the box carried on to x = -0.75 m: every grasp's wrist ends
+    // beyond the arm's 0.9 m (its two links), proved by the planar arm's closed form
+    let far = |tag: &str, extra: &str| {
+        let path = scene_copy("planar_fig3.toml", tag, extra);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let moved = text.replace(
+            "{ xyz = [-0.15, 0.45, 0.0] }",
+            "{ xyz = [-0.75, 0.45, 0.0] }",
+        );
+        assert_ne!(moved, text);
+        std::fs::write(&path, moved).unwrap();
+        path
+    };
+    let on = sweep(&far("far-on", ""));
+    let off = sweep(&far("far-off", "reach_bound = false"));
+    same_verdicts(&on, &off).unwrap();
+    let with_bound = proved(&on);
+    assert_eq!(with_bound.len(), 9, "{with_bound:?}");
+    assert!(with_bound.iter().all(|r| !r.contains("sample 0:")));
+    assert!(proved(&off).is_empty());
+    assert!(
+        on["grasps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|g| g["feasible"] == false)
+    );
+}

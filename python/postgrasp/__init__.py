@@ -145,7 +145,8 @@ def ik(urdf, base, tip, pose, seed=None, mode="full", tolerance=1e-6, restarts=2
     """Solve one tip pose, (4, 4) base_from_tip, as `postgrasp ik`: the document
     {"converged", "q", "position_error", "rotation_error", "iterations", "restarts",
     "out_of_reach"}, with `q` an array; `out_of_reach` the wrist's gap (m) where the
-    Panda's reach bound proves the pose out of reach, else None. `mode`: full, position, planar."""
+    arm's reach bound (the Panda's, or a planar 3-joint arm's in planar mode) proves the
+    pose out of reach, else None. `mode`: full, position, planar."""
     T = _poses("pose", pose)[0]
     s = None if seed is None else [float(v) for v in np.asarray(seed, dtype=float).ravel()]
     r = json.loads(_postgrasp.ik_json(str(urdf), base, tip, _row(T), s, mode, float(tolerance),

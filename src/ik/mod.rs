@@ -83,10 +83,11 @@ pub struct IkParams {
     /// continuous path before calling the grasp infeasible (`None`: tracking only).
     /// Default on.
     pub search: Option<SearchParams>,
-    /// Fail fast: where the chain has a closed form (the Panda, see [`PandaIk`]) and
-    /// the task is the full pose, a target its exact reach bound excludes
-    /// ([`PandaIk::out_of_reach`]) gets the seed's attempt only, no restarts. The
-    /// bound is a proof, not a guess: it never excludes a reachable target. Default on.
+    /// Fail fast: where the chain has a closed form for the task (the Panda's in the
+    /// full pose, see [`PandaIk`]; a planar 3-joint arm's in the planar task, see
+    /// [`PlanarIk`]), a target its exact reach bound excludes ([`PandaIk::reach_gap`],
+    /// [`PlanarIk::reach_gap`]) gets the seed's attempt only, no restarts. The bound is
+    /// a proof, not a guess: it never excludes a reachable target. Default on.
     pub reach_bound: bool,
 }
 

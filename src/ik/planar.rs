@@ -182,6 +182,30 @@ impl PlanarIk {
         Some(most_apart(&exact))
     }
 
+    /// How far (m) joint 3's axis misses the reach of the first two links for the
+    /// planar task at `base_from_tip`, where it does by more than `slack_position` (m)
+    /// and `slack_rotation` (rad) allow: `Some` proves that no joint vector reaches the
+    /// pose, nor any pose within the slack of it (the limits only take reach away).
+    /// The yaw fixes where joint 3 must be; links 1 and 2 reach the annulus between
+    /// the difference and the sum of their lengths about joint 1. `None` proves
+    /// nothing (a target that tilts z among them).
+    pub fn reach_gap(
+        &self,
+        base_from_tip: &Pose,
+        slack_position: f64,
+        slack_rotation: f64,
+    ) -> Option<f64> {
+        let yaw = yaw_of(base_from_tip)?;
+        let [a1, a2, a3] = self.links;
+        let (l1, l2) = (a1.norm(), a2.norm());
+        let w = base_from_tip.translation.vector.xy() - self.origin - turn(yaw - self.yaw0, a3);
+        // a pose within the slack moves joint 3's place by at most this (m), plus rounding
+        let slack = slack_position + a3.norm() * slack_rotation + 1e-9;
+        let r = w.norm();
+        let gap = (r - (l1 + l2)).max((l1 - l2).abs() - r) - slack;
+        (gap > 0.0).then_some(gap)
+    }
+
     /// `q + 2 pi k` (rad) for every whole `k` that keeps joint `i` within
     /// [`LIMIT_MARGIN`] of its limits.
     fn turns(&self, i: usize, q: f64) -> impl Iterator<Item = f64> + Clone {
@@ -218,6 +242,12 @@ fn most_apart(exact: &[[f64; 3]]) -> usize {
         .unwrap_or(0)
 }
 
+/// Whether `p`'s task is the planar one: x, y and yaw constrained, the rest free.
+pub(crate) fn is_planar_task(p: &IkParams) -> bool {
+    let w = p.mode.weights();
+    w[0] > 0.0 && w[1] > 0.0 && w[2] == 0.0 && w[3] == 0.0 && w[4] == 0.0 && w[5] > 0.0
+}
+
 /// [`PlanarIk::solution_bound`] for `target` where the task is planar (x, y and yaw
 /// constrained, the rest free) and the chain such an arm (found once per scratch);
 /// `None` otherwise.
@@ -227,8 +257,7 @@ pub(crate) fn solution_bound(
     target: &Pose,
     data: &mut super::IkData,
 ) -> Option<usize> {
-    let w = p.mode.weights();
-    if !(w[0] > 0.0 && w[1] > 0.0 && w[2] == 0.0 && w[3] == 0.0 && w[4] == 0.0 && w[5] > 0.0) {
+    if !is_planar_task(p) {
         return None;
     }
     let planar = (*data.planar.get_or_insert_with(|| PlanarIk::detect(chain)))?;
@@ -394,7 +423,7 @@ mod tests {
         let targets: Vec<Pose> = (0..40)
             .map(|k| {
                 let s = k as f64 / 39.0;
-                pose(0.6 - 0.5 * s, -0.3 + 0.6 * s, 0.4)
+                pose(0.7 - 0.3 * s, -0.2 + 0.5 * s, 0.4)
             })
             .collect();
         let seed = [-0.8, 1.6, 0.8];
@@ -411,5 +440,72 @@ mod tests {
             with.iterations,
             without.iterations
         );
+    }
+
+    #[test]
+    fn the_reach_gap_never_excludes_a_reachable_pose_and_proves_the_rest() {
+        let chain = chain_of(&planar3_text());
+        let ik = PlanarIk::detect(&chain).unwrap();
+        let p = planar();
+        let mut rng = Rng::new(5);
+        for _ in 0..2000 {
+            let q: [f64; 3] = std::array::from_fn(|i| rng.uniform(ik.lower[i], ik.upper[i]));
+            let pose = chain.tip_pose(&q);
+            assert_eq!(ik.reach_gap(&pose, 0.0, 0.0), None, "{q:?}");
+        }
+        // links of 0.5 and 0.4 m reach joint 3 between 0.1 and 0.9 m from joint 1; the
+        // tool is 0.2 m beyond joint 3, along the yaw
+        let far = pose(1.2, 0.0, 0.0);
+        let gap = ik.reach_gap(&far, p.tol_position, p.tol_rotation).unwrap();
+        assert!((gap - (0.1 - 1e-6 - 0.2e-6 - 1e-9)).abs() < 1e-12, "{gap}");
+        let hole = pose(0.25, 0.0, 0.0);
+        let gap = ik.reach_gap(&hole, 0.0, 0.0).unwrap();
+        assert!((gap - (0.05 - 1e-9)).abs() < 1e-12, "{gap}");
+        // at the edge, within the tolerance: no proof
+        assert_eq!(ik.reach_gap(&pose(1.1 + 5e-7, 0.0, 0.0), 1e-6, 1e-6), None);
+        // a tilted target proves nothing
+        let tilted = Pose::from_parts(
+            Translation3::new(1.2, 0.0, 0.0),
+            Rotation3::from_euler_angles(0.1, 0.0, 0.0),
+        );
+        assert_eq!(ik.reach_gap(&tilted, 0.0, 0.0), None);
+        // a solve takes the seed's attempt only, and without the bound spends its
+        // restarts to the same end
+        // (`hole`: within the tip's reach ball, which already stops `far`'s restarts)
+        let mut data = IkData::new(&chain);
+        let r = solve(&chain, &p, &hole, &[0.1, 0.2, 0.3], &mut data);
+        assert!(
+            !r.converged && r.restarts == 0 && r.out_of_reach.is_some(),
+            "{r:?}"
+        );
+        let off = IkParams {
+            reach_bound: false,
+            ..planar()
+        };
+        let r = solve(&chain, &off, &hole, &[0.1, 0.2, 0.3], &mut data);
+        assert!(!r.converged && r.restarts == off.max_restarts && r.out_of_reach.is_none());
+    }
+
+    #[test]
+    fn a_planar_task_ignores_the_target_height_and_is_beyond_reach_only_across() {
+        // the tip's reach ball is 1.1 m about joint 1: in the planar task only x and y
+        // are held to it
+        let chain = chain_of(&planar3_text());
+        let mut data = IkData::new(&chain);
+        let off = IkParams {
+            reach_bound: false,
+            ..planar()
+        };
+        let high = Pose::from_parts(
+            Translation3::new(0.5, 0.3, 5.0),
+            Rotation3::from_euler_angles(0.0, 0.0, 0.2),
+        );
+        assert!(solve(&chain, &off, &high, &[0.0; 3], &mut data).converged);
+        let across = Pose::from_parts(
+            Translation3::new(1.5, 0.0, 0.0),
+            Rotation3::from_euler_angles(0.2, 0.0, 0.0),
+        );
+        let r = solve(&chain, &off, &across, &[0.0; 3], &mut data);
+        assert!(!r.converged && r.restarts == 0, "{r:?}");
     }
 }

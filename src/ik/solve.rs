@@ -178,9 +178,16 @@ pub fn solve(
     let mut restarts = 0;
     // a target outside the ball every tip position lies in cannot be reached: one
     // attempt (for the closest configuration and its error), no restarts
+    // (on the constrained axes: a tip within the ball is within it on any of them)
     let (centre, radius) = chain.tip_reach();
-    let beyond = (target.translation.vector - centre).norm() > radius + p.tol_position
-        && p.mode != super::IkMode::Planar;
+    let w = p.mode.weights();
+    let off = target.translation.vector - centre;
+    let beyond = (0..3)
+        .filter(|&i| w[i] > 0.0)
+        .map(|i| off[i] * off[i])
+        .sum::<f64>()
+        .sqrt()
+        > radius + p.tol_position;
     let mut max_restarts = if beyond { 0 } else { p.max_restarts };
     let mut out_of_reach = None;
     loop {
@@ -247,24 +254,34 @@ pub fn solve(
     }
 }
 
-/// How far the wrist misses the arm (m) where the chain's closed form
-/// ([`super::PandaIk::reach_gap`], found once per scratch, the first time it is asked)
-/// proves `target` out of reach within the tolerances; `None` where it proves nothing
-/// or does not apply (no closed form, not a full-pose task, [`IkParams::reach_bound`]
-/// off).
+/// How far the wrist misses the arm (m) where the chain's closed form proves `target`
+/// out of reach within the tolerances: the Panda's ([`super::PandaIk::reach_gap`]) in
+/// the full-pose task, a planar 3-joint arm's ([`super::PlanarIk::reach_gap`]) in the
+/// planar one, each found once per scratch, the first time it is asked. `None` where
+/// it proves nothing or does not apply (no closed form for the chain and task,
+/// [`IkParams::reach_bound`] off).
 pub(crate) fn reach_gap(
     chain: &Chain,
     p: &IkParams,
     target: &Pose,
     data: &mut IkData,
 ) -> Option<f64> {
-    if !p.reach_bound || p.mode.weights().iter().any(|w| *w <= 0.0) {
+    if !p.reach_bound {
         return None;
     }
-    let closed = (*data
-        .closed_form
-        .get_or_insert_with(|| super::PandaIk::detect(chain)))?;
-    closed.reach_gap(target, p.tol_position, p.tol_rotation)
+    if p.mode.weights().iter().all(|w| *w > 0.0) {
+        let closed = (*data
+            .closed_form
+            .get_or_insert_with(|| super::PandaIk::detect(chain)))?;
+        return closed.reach_gap(target, p.tol_position, p.tol_rotation);
+    }
+    if super::planar::is_planar_task(p) {
+        let planar = (*data
+            .planar
+            .get_or_insert_with(|| super::PlanarIk::detect(chain)))?;
+        return planar.reach_gap(target, p.tol_position, p.tol_rotation);
+    }
+    None
 }
 
 /// Convenience: [`solve`] with fresh scratch.

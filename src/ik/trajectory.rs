@@ -24,8 +24,8 @@ pub enum StepFailure {
         rotation_error: f64,
     },
     /// Proved out of reach: no joint vector within the limits places the tip there
-    /// (the chain's closed-form bound, [`super::PandaIk::reach_gap`]); `gap`: how far
-    /// the wrist misses the arm (m).
+    /// (the chain's closed-form bound, [`super::PandaIk::reach_gap`] or
+    /// [`super::PlanarIk::reach_gap`]); `gap`: how far the wrist misses the arm (m).
     OutOfReach { gap: f64 },
     /// The closest configuration found presses on a joint limit.
     JointLimit { joint: String },
