@@ -261,7 +261,8 @@ fn opposite_planes_pair_into_slabs_only_when_they_bound_something() {
     assert!(close(d.slabs[0], [1.0, 0.0, 0.0, -0.3]), "{:?}", d.slabs[0]);
     assert!(close(d.slabs[1], [0.0, 1.0, 0.0, 0.05]), "{:?}", d.slabs[1]);
     assert_eq!(d.off.len(), 2 * 3);
-    assert!((d.off[0] + 0.25).abs() < 1e-7 && (d.off[2] + 0.95).abs() < 1e-7);
+    // per sphere: the slabs' w + r, then the single plane's -(o + r)
+    assert!((d.off[0] - 0.25).abs() < 1e-7 && (d.off[2] + 0.95).abs() < 1e-7);
     assert_eq!(d.live, 2);
     // x <= 0.1 and x >= 0.2 bound nothing: two single planes
     let empty = [[1.0, 0.0, 0.0, 0.1], [-1.0, 0.0, 0.0, -0.2]];

@@ -68,6 +68,17 @@ pub trait Lanes: Copy {
     fn add_where(self, m: Self::M, b: Self) -> Self;
     /// `max(self, b)` where `m`, else `self`.
     fn max_where(self, m: Self::M, b: Self) -> Self;
+    /// `min(self, b)` where `m`, else `self`.
+    #[inline(always)]
+    fn min_where(self, m: Self::M, b: Self) -> Self {
+        Self::select(m, self.min(b), self)
+    }
+    /// `max(|self| - a, 0)` for lanes `a >= 0`: how far `|self|` passes `a`, 0 within;
+    /// worked as `max(|self|, a) - a`, the same bits.
+    #[inline(always)]
+    fn excess(self, a: Self) -> Self {
+        self.abs().max(a).sub(a)
+    }
     /// Any lane set.
     fn any(m: Self::M) -> bool;
 }
@@ -298,8 +309,8 @@ mod avx512 {
     }
 
     // SAFETY (every block below): these methods run only inside the kernel's
-    // `#[target_feature(enable = "avx512f")]` instance, which is called only after
-    // `is_x86_feature_detected!("avx512f")`; loads and stores take slices of at least
+    // `#[target_feature(enable = "avx512f")]` instances (`excess` only in the one that
+    // also enables `avx512dq`), each called only after its features were detected; loads and stores take slices of at least
     // 16 values (checked by the slice index).
     impl Lanes for Avx512 {
         const W: usize = 16;
@@ -439,6 +450,16 @@ mod avx512 {
         #[inline(always)]
         fn max_where(self, m: __mmask16, b: Self) -> Self {
             Avx512(unsafe { _mm512_mask_max_ps(self.0, m, self.0, b.0) })
+        }
+        #[inline(always)]
+        fn min_where(self, m: __mmask16, b: Self) -> Self {
+            Avx512(unsafe { _mm512_mask_min_ps(self.0, m, self.0, b.0) })
+        }
+        #[inline(always)]
+        fn excess(self, a: Self) -> Self {
+            // the larger magnitude with its sign cleared (AVX-512DQ's range: absolute
+            // maximum, imm8 bits 1:0 = 11, sign bits 3:2 = 10), then less a
+            Avx512(unsafe { _mm512_sub_ps(_mm512_range_ps::<0b1011>(self.0, a.0), a.0) })
         }
         #[inline(always)]
         fn any(m: __mmask16) -> bool {

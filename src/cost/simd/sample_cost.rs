@@ -128,8 +128,8 @@ pub struct DirectPlanes {
     pub slabs: Vec<[f32; 4]>,
     /// The unpaired planes' normals `[nx, ny, nz, 0]`.
     pub singles: Vec<[f32; 4]>,
-    /// Per direct sphere: per slab `-(w + r)`, then per single plane `-(o + r)`, each
-    /// rounded once from f64 (m).
+    /// Per direct sphere: per slab `w + r` (never below 0), then per single plane
+    /// `-(o + r)`, each rounded once from f64 (m).
     pub off: Vec<f32>,
     /// Per direct sphere, skipped for this obstacle; `None`: none is.
     pub skip: Option<Vec<bool>>,
@@ -172,7 +172,7 @@ impl DirectPlanes {
                 let r = r as f64;
                 let slab = slabs
                     .iter()
-                    .map(move |&(_, o1, o2)| -((o1 + o2) / 2.0 + r) as f32);
+                    .map(move |&(_, o1, o2)| ((o1 + o2) / 2.0 + r) as f32);
                 let single = singles.iter().map(move |&(_, o)| -(o + r) as f32);
                 slab.chain(single).collect::<Vec<_>>()
             })
@@ -821,15 +821,15 @@ fn direct<V: Lanes>(
         let (cx, cy, cz) = centre(cen, group, k);
         let off = &d.off[k * np..(k + 1) * np];
         let (mut h, mut t) = (zero, V::splat(f32::NEG_INFINITY));
-        for (p, o) in d.slabs.iter().zip(off) {
+        for (p, a) in d.slabs.iter().zip(off) {
             let p = [
                 V::splat(p[0]),
                 V::splat(p[1]),
                 V::splat(p[2]),
                 V::splat(p[3]),
             ];
-            let e = slab_excess(p, cx, cy, cz, *o);
-            h = h.add(e.max(zero));
+            let e = slab_excess(p, cx, cy, cz, *a);
+            h = h.add(e);
             t = t.max(e);
         }
         for (p, o) in d.singles.iter().zip(&off[d.slabs.len()..]) {
@@ -916,9 +916,7 @@ impl<V: Lanes> DirectSums<V> {
     fn sphere(&mut self, h: V, t: V, j: f32, dv: V, top: &mut V) {
         let hit = h.le(V::splat(0.0));
         self.hits = self.hits.add_where(hit, V::splat(1.0));
-        self.first = self
-            .first
-            .min(V::select(hit, V::splat(j), V::splat(f32::INFINITY)));
+        self.first = self.first.min_where(hit, V::splat(j));
         *top = top.min(t);
         self.terms.pair(h.mul_add(V::splat(2.0), dv));
     }
@@ -964,10 +962,10 @@ fn direct_fixed<V: Lanes, const S: usize>(
         for s in 0..S {
             e[s] = slab_excess(slabs[s], cx, cy, cz, off[s]);
         }
-        // as `direct` sums them: 0 + max(e, 0) is max(e, 0) and max(-inf, e) is e
-        let (mut h, mut t) = (e[0].max(zero), e[0]);
+        // as `direct` sums them: 0 + e is e and max(-inf, e) is e
+        let (mut h, mut t) = (e[0], e[0]);
         for v in &e[1..] {
-            h = h.add(v.max(zero));
+            h = h.add(*v);
             t = t.max(*v);
         }
         sums.sphere(h, t, j, dv, top);
@@ -1074,13 +1072,15 @@ fn fetch_line_ahead(p: *const f32, group: usize) {
     }
 }
 
-/// A slab's excess over a sphere at `(cx, cy, cz)`: `|n . c - m| - (w + r)` (slab
-/// `[nx, ny, nz, -m]`, `off = -(w + r)`; see [`DirectPlanes`]).
+/// A slab's excess over a sphere at `(cx, cy, cz)`, 0 within: `max(|n . c - m| - (w +
+/// r), 0)` (slab `[nx, ny, nz, -m]`, `a = w + r`; see [`DirectPlanes`]), by
+/// [`Lanes::excess`] (one operation after the dot product on AVX-512). A sphere's
+/// clearance term takes the largest of these clamped excesses where the reference
+/// takes the largest excess: the same clearance, which is clamped at 0 in the end.
 #[inline(always)]
-fn slab_excess<V: Lanes>(p: [V; 4], cx: V, cy: V, cz: V, off: f32) -> V {
+fn slab_excess<V: Lanes>(p: [V; 4], cx: V, cy: V, cz: V, a: f32) -> V {
     p[0].mul_add(cx, p[1].mul_add(cy, p[2].mul_add(cz, p[3])))
-        .abs()
-        .add(V::splat(off))
+        .excess(V::splat(a))
 }
 
 /// A cluster's spheres, its skip flags (where any is set) and its body indices.
