@@ -537,4 +537,78 @@ mod tests {
         let (t_off, _) = unsafe { both(&a, &off) };
         assert!((0..12).any(|i| t_off[i][3].to_bits() != g[i][3].to_bits()));
     }
+
+    /// `excess` (AVX-512DQ's range, then a subtraction) and `min_where` (a masked min)
+    /// against the formulas they stand for, bit for bit, on the portable lanes too:
+    /// values on both sides of `a`, at `a` exactly, zeros of both signs, tiny and huge
+    /// ones; a range that kept the sign, or a min that ignored the mask, is told apart.
+    #[test]
+    fn the_clamped_excess_and_the_masked_min_equal_their_formulas_bit_for_bit() {
+        fn formula(u: f32, a: f32) -> f32 {
+            (u.abs() - a).max(0.0)
+        }
+        let mut rng = crate::rng::Rng::new(3);
+        let mut us: Vec<f32> = (0..48).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
+        us.extend([0.0, -0.0, 0.25, -0.25, 1e-30, -1e-30, 3e38, -3e38]);
+        let a_of = |k: usize| [0.25f32, 0.0, 0.7, 1e-3][k % 4];
+        for (k, chunk) in us.chunks_exact(8).enumerate() {
+            let a = a_of(k);
+            let mut u8 = [0.0f32; 8];
+            u8.copy_from_slice(chunk);
+            let mut out = [0.0f32; 8];
+            Portable(u8).excess(Portable::splat(a)).store(&mut out);
+            for l in 0..8 {
+                assert_eq!(
+                    out[l].to_bits(),
+                    formula(u8[l], a).to_bits(),
+                    "{} {a}",
+                    u8[l]
+                );
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+        {
+            #[target_feature(enable = "avx512f,avx512dq")]
+            fn on_avx512(u: &[f32], a: f32, m: u16, first: &[f32]) -> [[f32; 16]; 3] {
+                use avx512::Avx512;
+                use std::arch::x86_64::*;
+                let mut out = [[0.0f32; 16]; 3];
+                Avx512::load(u).excess(Avx512::splat(a)).store(&mut out[0]);
+                Avx512::load(first)
+                    .min_where(m, Avx512::splat(a))
+                    .store(&mut out[1]);
+                // deliberately wrong: the range keeping the first operand's sign
+                // SAFETY: `u` and `out[2]` hold 16 floats
+                unsafe {
+                    let (uv, av) = (_mm512_loadu_ps(u.as_ptr()), _mm512_set1_ps(a));
+                    let wrong = _mm512_sub_ps(_mm512_range_ps::<0b0011>(uv, av), av);
+                    _mm512_storeu_ps(out[2].as_mut_ptr(), wrong);
+                }
+                out
+            }
+            let first: Vec<f32> = (0..16)
+                .map(|l| [f32::INFINITY, 0.5, 0.1, 2.0][l % 4])
+                .collect();
+            let mut told_apart = false;
+            for (k, chunk) in us.chunks_exact(16).enumerate() {
+                let (a, m) = (a_of(k), 0b1010_0110_1100_0101u16);
+                // SAFETY: avx512f and avx512dq were detected above
+                let [e, f, wrong] = unsafe { on_avx512(chunk, a, m, &first) };
+                for l in 0..16 {
+                    let want = formula(chunk[l], a);
+                    assert_eq!(e[l].to_bits(), want.to_bits(), "{} {a}", chunk[l]);
+                    let low = if m >> l & 1 == 1 {
+                        first[l].min(a)
+                    } else {
+                        first[l]
+                    };
+                    assert_eq!(f[l].to_bits(), low.to_bits(), "lane {l}");
+                    told_apart |= wrong[l].to_bits() != want.to_bits();
+                }
+            }
+            assert!(told_apart);
+        }
+    }
 }
