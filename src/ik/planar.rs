@@ -162,22 +162,12 @@ impl PlanarIk {
                 return None;
             }
             // every copy a whole turn away in each joint that stays near the limits
-            let q = [t1, t2, t3];
-            let mut copies: Vec<[f64; 3]> = vec![[0.0; 3]];
-            for (i, t) in q.iter().enumerate() {
-                let turns = self.turns(i, self.signs[i] * t);
-                copies = copies
-                    .iter()
-                    .flat_map(|c| {
-                        turns.clone().map(move |v| {
-                            let mut c = *c;
-                            c[i] = v;
-                            c
-                        })
-                    })
-                    .collect();
+            let [s1, s2, s3] = self.signs;
+            for q1 in self.turns(0, s1 * t1) {
+                for q2 in self.turns(1, s2 * t2) {
+                    exact.extend(self.turns(2, s3 * t3).map(|q3| [q1, q2, q3]));
+                }
             }
-            exact.extend(copies);
         }
         Some(most_apart(&exact))
     }
@@ -208,7 +198,7 @@ impl PlanarIk {
 
     /// `q + 2 pi k` (rad) for every whole `k` that keeps joint `i` within
     /// [`LIMIT_MARGIN`] of its limits.
-    fn turns(&self, i: usize, q: f64) -> impl Iterator<Item = f64> + Clone {
+    fn turns(&self, i: usize, q: f64) -> impl Iterator<Item = f64> {
         let tau = std::f64::consts::TAU;
         let lo = ((self.lower[i] - LIMIT_MARGIN - q) / tau).ceil() as i64;
         let hi = ((self.upper[i] + LIMIT_MARGIN - q) / tau).floor() as i64;
@@ -260,8 +250,7 @@ pub(crate) fn solution_bound(
     if !is_planar_task(p) {
         return None;
     }
-    let planar = (*data.planar.get_or_insert_with(|| PlanarIk::detect(chain)))?;
-    planar.solution_bound(target, p)
+    data.planar_arm(chain)?.solution_bound(target, p)
 }
 
 #[cfg(test)]

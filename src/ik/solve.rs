@@ -26,7 +26,8 @@ pub struct IkData {
     /// the first time the search or the reach bound needs it.
     pub(crate) closed_form: Option<Option<super::PandaIk>>,
     /// The chain as a planar 3-joint arm, when it is one ([`super::PlanarIk::detect`]);
-    /// found the first time the branch search asks.
+    /// found the first time the branch search or the reach bound asks
+    /// ([`IkData::planar_arm`]).
     pub(crate) planar: Option<Option<super::PlanarIk>>,
 }
 
@@ -53,6 +54,13 @@ impl IkData {
         data.closed_form = Some(super::PandaIk::detect(chain));
         data.planar = Some(super::PlanarIk::detect(chain));
         data
+    }
+
+    /// The chain's planar closed form, looked for the first time it is asked.
+    pub(crate) fn planar_arm(&mut self, chain: &Chain) -> Option<super::PlanarIk> {
+        *self
+            .planar
+            .get_or_insert_with(|| super::PlanarIk::detect(chain))
     }
 }
 
@@ -276,10 +284,9 @@ pub(crate) fn reach_gap(
         return closed.reach_gap(target, p.tol_position, p.tol_rotation);
     }
     if super::planar::is_planar_task(p) {
-        let planar = (*data
-            .planar
-            .get_or_insert_with(|| super::PlanarIk::detect(chain)))?;
-        return planar.reach_gap(target, p.tol_position, p.tol_rotation);
+        return data
+            .planar_arm(chain)?
+            .reach_gap(target, p.tol_position, p.tol_rotation);
     }
     None
 }

@@ -310,8 +310,8 @@ mod avx512 {
 
     // SAFETY (every block below): these methods run only inside the kernel's
     // `#[target_feature(enable = "avx512f")]` instances (`excess` only in the one that
-    // also enables `avx512dq`), each called only after its features were detected; loads and stores take slices of at least
-    // 16 values (checked by the slice index).
+    // also enables `avx512dq`), each called only after its features were detected;
+    // loads and stores take slices of at least 16 values (checked by the slice index).
     impl Lanes for Avx512 {
         const W: usize = 16;
         type M = __mmask16;

@@ -797,10 +797,9 @@ const PREFETCH_L2_GROUPS: usize = 16;
 /// [`DirectPlanes`]): `cen` the spheres' centres in this lane group (as
 /// [`kept_values`] lays them out: `x`, `y`, `z`, `W` lanes each, per sphere; `group`
 /// the floats of one lane group, 0: nothing asked for ahead), `index` their body
-/// indices. Each
-/// sphere's `h` sums its slabs' then its single planes' excesses, its clearance term is
-/// the largest excess (which lowers `top`); live spheres' terms are summed in pairs
-/// ([`add_pair`]). Returns the summed terms, the colliding spheres and the smallest
+/// indices. Each sphere's `h` sums its slabs' then its single planes' excesses, its
+/// clearance term is the largest excess (slabs' clamped at 0, see [`slab_excess`];
+/// it lowers `top`); live spheres' terms are summed in pairs ([`add_pair`]). Returns the summed terms, the colliding spheres and the smallest
 /// colliding body index per lane (+inf if none).
 #[inline(always)]
 fn direct<V: Lanes>(
@@ -911,7 +910,8 @@ impl<V: Lanes> DirectSums<V> {
     }
 
     /// One live sphere: `h` the sum of its excesses (never below 0: a sum of terms
-    /// `max(e, 0)`), `t` its largest excess (lowers `top`), `j` its body index.
+    /// `max(e, 0)`), `t` its largest excess (slabs' clamped at 0, see [`slab_excess`];
+    /// lowers `top`), `j` its body index.
     #[inline(always)]
     fn sphere(&mut self, h: V, t: V, j: f32, dv: V, top: &mut V) {
         let hit = h.le(V::splat(0.0));
@@ -997,8 +997,9 @@ fn fetch_ahead(c: &[f32], group: usize, w: usize) {
 /// as the current group is scored (per obstacle), the rest at its end. A score from
 /// the poses reads them lane by lane ([`Lanes::gather12`]), and a read that misses
 /// waits on memory for its lines: on the 2-core dev VM, before this, the first gather
-/// of each group was a sixth of a one-shot score's time. Asking for a group's 96 lines at once stalls as long,
-/// once the core's few outstanding misses are taken, so they are spread out.
+/// of each group was a sixth of a one-shot score's time. Asking for a group's 96 lines
+/// at once stalls as long, once the core's few outstanding misses are taken, so they
+/// are spread out.
 struct PosesAhead {
     /// Spans of consecutive steps' poses: the address of the first line, one past the last.
     spans: [(usize, usize); 16],
@@ -1074,7 +1075,7 @@ fn fetch_line_ahead(p: *const f32, group: usize) {
 
 /// A slab's excess over a sphere at `(cx, cy, cz)`, 0 within: `max(|n . c - m| - (w +
 /// r), 0)` (slab `[nx, ny, nz, -m]`, `a = w + r`; see [`DirectPlanes`]), by
-/// [`Lanes::excess`] (one operation after the dot product on AVX-512). A sphere's
+/// [`Lanes::excess`] (two operations after the dot product on AVX-512). A sphere's
 /// clearance term takes the largest of these clamped excesses where the reference
 /// takes the largest excess: the same clearance, which is clamped at 0 in the end.
 #[inline(always)]
