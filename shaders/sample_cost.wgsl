@@ -8,7 +8,10 @@
 // outside it (by more than MARGIN), every sphere's excess over it is positive and the
 // plane adds to one linear function of the sphere's centre and radius (moved into the
 // frame once); wholly inside, it adds nothing; the planes it straddles are evaluated per
-// sphere, posed in the world.
+// sphere, posed in the world. A box's opposite faces come as one slab (`|n . x - m| <=
+// w`): one dot product decides or evaluates both planes, exactly (at most one of the
+// two excesses is positive, as w >= 0), as in the CPU's f32 kernel; the f64 twin takes
+// the two planes one by one.
 // CPU twins: src/cost/cpu/sample_cost.rs (a step) and src/cost/cpu/reduce_rows.rs (the
 // row). Structs mirror src/cost/gpu/layout.rs and src/batch.rs.
 
@@ -67,8 +70,11 @@ const PAIRWISE: u32 = 24u;
 // rows of [R | t] as [frame][row][invocation]: consecutive invocations read consecutive
 // vec4s (coalesced); the host transposes the batch's [invocation][frame] once at load
 @group(0) @binding(1) var<storage, read> poses: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> planes: array<vec4<f32>>;   // [nx, ny, nz, o]
-@group(0) @binding(3) var<storage, read> ranges: array<vec4<u32>>;   // [first, count, mask, 0]
+// per obstacle: its slabs, two vec4 each ([nx, ny, nz, m], [w, o1, o2, 0]: the planes
+// n . x <= o1 = m + w and -n . x <= o2 = w - m), then its single planes [nx, ny, nz, o];
+// src/cost/gpu/layout.rs GpuObstacles
+@group(0) @binding(2) var<storage, read> planes: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> ranges: array<vec4<u32>>;   // [first, slabs, singles, mask]
 @group(0) @binding(4) var<storage, read_write> step_costs: array<StepCost>;
 @group(0) @binding(5) var<storage, read> masks: array<u32>;          // allowed-contact skip bits
 @group(0) @binding(6) var<storage, read> spheres: array<vec4<f32>>;  // [x, y, z, r] in the frame
@@ -160,7 +166,9 @@ fn step_cost(idx: u32) -> StepCost {
             r1.x * c.x + r1.y * c.y + r1.z * c.z + r1.w,
             r2.x * c.x + r2.y * c.y + r2.z * c.z + r2.w,
         );
-        let reach = select(fs.bound.w + MARGIN, NO_DISTANCE, fs.count <= DIRECT_SPHERES);
+        // a frame of few spheres: every sphere against every plane, nothing decided
+        let direct = fs.count <= DIRECT_SPHERES;
+        let reach = fs.bound.w + MARGIN;
         for (var i = 0u; i < params.n_obstacles; i++) {
             let rg = ranges[i];
             var a = vec3<f32>(0.0, 0.0, 0.0);
@@ -168,8 +176,29 @@ fn step_cost(idx: u32) -> StepCost {
             var n_active = 0u;
             var decided = true;
             var top0 = -NO_DISTANCE;
-            for (var k = 0u; k < rg.y; k++) {
-                let p = planes[rg.x + k];
+            let singles = rg.x + 2u * rg.y;
+            for (var k = 0u; k < select(rg.y, 0u, direct); k++) {
+                let p = planes[rg.x + 2u * k];
+                let q = planes[rg.x + 2u * k + 1u];
+                let u = p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w;
+                let sh = abs(u) - q.x;
+                if (sh >= reach) {
+                    // outside the face on u's side (the other is then decided inside)
+                    if (u > 0.0) {
+                        a += p.xyz;
+                        b += q.y;
+                    } else {
+                        a -= p.xyz;
+                        b += q.z;
+                    }
+                    n_active += 1u;
+                    top0 = max(top0, sh - reach);
+                } else if (sh > -reach) {
+                    decided = false;
+                }
+            }
+            for (var k = 0u; k < select(rg.z, 0u, direct); k++) {
+                let p = planes[singles + k];
                 let sh = p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w;
                 if (sh >= reach) {
                     a += p.xyz;
@@ -190,7 +219,7 @@ fn step_cost(idx: u32) -> StepCost {
             let kf = f32(n_active);
             var block = 0.0;
             for (var j = fs.first; j < fs.first + fs.count; j++) {
-                if (rg.z != NONE && ((masks[rg.z + j / 32u] >> (j % 32u)) & 1u) == 1u) {
+                if (rg.w != NONE && ((masks[rg.w + j / 32u] >> (j % 32u)) & 1u) == 1u) {
                     continue; // an allowed contact: no cost, no collision
                 }
                 let s = spheres[j];
@@ -199,21 +228,38 @@ fn step_cost(idx: u32) -> StepCost {
                 if (n_active > 0u) {
                     h = al.x * s.x + al.y * s.y + al.z * s.z - bl - kf * s.w;
                 }
-                if (!decided) {
-                    // the planes the bound straddles, per sphere (decided ones as above)
+                if (direct || !decided) {
+                    // the planes the bound straddles (all of a direct frame's), per
+                    // sphere (decided ones as above)
                     let w = vec3<f32>(
                         r0.x * s.x + r0.y * s.y + r0.z * s.z + r0.w,
                         r1.x * s.x + r1.y * s.y + r1.z * s.z + r1.w,
                         r2.x * s.x + r2.y * s.y + r2.z * s.z + r2.w,
                     );
                     for (var k = 0u; k < rg.y; k++) {
-                        let p = planes[rg.x + k];
-                        let sh = p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w;
-                        if (sh < reach && sh > -reach) {
-                            let dh = p.x * w.x + p.y * w.y + p.z * w.z - p.w - s.w;
-                            h += max(dh, 0.0);
-                            top = max(top, dh);
+                        let p = planes[rg.x + 2u * k];
+                        let q = planes[rg.x + 2u * k + 1u];
+                        if (!direct) {
+                            let sh = abs(p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w) - q.x;
+                            if (sh >= reach || sh <= -reach) {
+                                continue;
+                            }
                         }
+                        let dh = abs(p.x * w.x + p.y * w.y + p.z * w.z - p.w) - q.x - s.w;
+                        h += max(dh, 0.0);
+                        top = max(top, dh);
+                    }
+                    for (var k = 0u; k < rg.z; k++) {
+                        let p = planes[singles + k];
+                        if (!direct) {
+                            let sh = p.x * cw.x + p.y * cw.y + p.z * cw.z - p.w;
+                            if (sh >= reach || sh <= -reach) {
+                                continue;
+                            }
+                        }
+                        let dh = p.x * w.x + p.y * w.y + p.z * w.z - p.w - s.w;
+                        h += max(dh, 0.0);
+                        top = max(top, dh);
                     }
                 }
                 block += 1.0 / (2.0 * h + params.delta);

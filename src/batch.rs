@@ -308,6 +308,38 @@ impl Batch {
     }
 }
 
+/// One obstacle's planes (`[nx, ny, nz, o]`, `n . x <= o` inside) split into slabs and
+/// single planes: plane `a` pairs with the first later unpaired plane `b` whose normal is
+/// exactly `-n_a` and whose offsets make a slab of width `o_a + o_b >= 0` (a box's
+/// opposite faces); returns the pairs `(a, b)` in order of `a`, then the planes left
+/// single, in order. Every backend that takes slabs pairs them by this one rule.
+pub fn opposite_pairs(planes: &[[f32; 4]]) -> (Vec<(usize, usize)>, Vec<usize>) {
+    let mut used = vec![false; planes.len()];
+    let (mut pairs, mut singles) = (Vec::new(), Vec::new());
+    for (a, p) in planes.iter().enumerate() {
+        if used[a] {
+            continue;
+        }
+        used[a] = true;
+        let twin = (a + 1..planes.len()).find(|&b| {
+            let q = &planes[b];
+            !used[b]
+                && q[0] == -p[0]
+                && q[1] == -p[1]
+                && q[2] == -p[2]
+                && p[3] as f64 + q[3] as f64 >= 0.0
+        });
+        match twin {
+            Some(b) => {
+                used[b] = true;
+                pairs.push((a, b));
+            }
+            None => singles.push(a),
+        }
+    }
+    (pairs, singles)
+}
+
 /// Packed obstacles.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PackedObstacles {

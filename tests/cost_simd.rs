@@ -43,6 +43,11 @@ fn resident_batch_rescored_with_moving_obstacles() {
 }
 
 #[test]
+fn slabs_mixed_with_single_planes_match_the_reference() {
+    each_isa(equivalence::slabs_mixed_with_single_planes);
+}
+
+#[test]
 fn allowed_contact_masks_match_the_reference() {
     each_isa(equivalence::allowed_contact_masks);
 }

@@ -62,6 +62,14 @@ fn resident_batch_rescored_with_moving_obstacles() {
 }
 
 #[test]
+fn slabs_mixed_with_single_planes_match_the_cpu() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    equivalence::slabs_mixed_with_single_planes(&mut g);
+}
+
+#[test]
 fn allowed_contact_masks_match_the_cpu() {
     let Some(mut g) = gpu(&GpuOptions::default()) else {
         return;

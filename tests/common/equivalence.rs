@@ -368,3 +368,36 @@ pub fn allowed_contact_masks(g: &mut dyn CostBackend) {
     assert!(c.iter().zip(&unmasked).all(|(m, u)| m.cost < u.cost));
     assert!(compare(&unmasked, &gg, &near).is_err());
 }
+
+/// Obstacles that are not boxes: a box with a slanted cap (three slabs and a single
+/// plane), a wedge (no opposite faces), and two opposite planes of an empty slab (`o1 +
+/// o2 < 0`, which never pair), over clustered and direct frames, with collisions.
+pub fn slabs_mixed_with_single_planes(g: &mut dyn CostBackend) {
+    let mut rng = Rng::new(31);
+    let s = 0.5f64.sqrt();
+    let mut collided = 0;
+    for case in 0..6 {
+        let points = [5, 40, 17, 60, 3, 30][case];
+        let (batch, mut obs) = random_case(&mut rng, 12, 70, points, 1);
+        let cap = obs[0][0][3].abs() + 0.3;
+        obs[0].insert(1, [0.0, s, s, cap]);
+        obs.push(vec![
+            [s, 0.0, s, 0.6],
+            [-s, 0.0, s, 0.6],
+            [0.0, 0.0, -1.0, -0.1],
+            [0.0, 1.0, 0.0, 0.3],
+            [0.0, -1.0, 0.0, 0.3],
+        ]);
+        if case % 2 == 1 {
+            obs.push(vec![[1.0, 0.0, 0.0, -0.2], [-1.0, 0.0, 0.0, 0.1]]);
+        }
+        let params = CostParams {
+            delta: 0.01,
+            profile: case == 0,
+        };
+        let (c, gg, near) = both(g, batch, &obs, params);
+        collided += c.iter().filter(|r| r.colliding_samples > 0).count();
+        compare(&c, &gg, &near).unwrap_or_else(|e| panic!("case {case} ({points} points): {e}"));
+    }
+    assert!(collided > 0, "the cases include collisions");
+}

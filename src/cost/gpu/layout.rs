@@ -47,6 +47,48 @@ const _: () = assert!(std::mem::size_of::<Params>() == 32);
 const _: () = assert!(std::mem::size_of::<StepCost>() == 16);
 const _: () = assert!(std::mem::size_of::<RowResult>() == 32);
 
+/// The obstacles as `sample_cost.wgsl` reads them. Per obstacle, its slabs (opposite
+/// planes paired by [`crate::batch::opposite_pairs`]) come first, two `vec4<f32>` each:
+/// `[nx, ny, nz, m]` and `[w, o1, o2, 0]` for the planes `n . x <= o1` and `-n . x <=
+/// o2`, `m = (o1 - o2) / 2`, `w = (o1 + o2) / 2 >= 0` (m; rounded once from f64); then
+/// its single planes `[nx, ny, nz, o]`. One range `[first, slabs, singles, mask]` (in
+/// vec4s; the mask as in [`crate::batch::ObstacleRange`]) per obstacle.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GpuObstacles {
+    pub planes: Vec<[f32; 4]>,
+    pub ranges: Vec<[u32; 4]>,
+}
+
+impl GpuObstacles {
+    /// From the packed obstacles (every plane kept: a slab holds both of its planes'
+    /// offsets).
+    pub fn new(o: &crate::batch::PackedObstacles) -> Self {
+        let mut out = Self::default();
+        for (i, r) in o.ranges.iter().enumerate() {
+            let planes: Vec<[f32; 4]> = o
+                .plane_list(i)
+                .iter()
+                .map(|p| [p.nx, p.ny, p.nz, p.o])
+                .collect();
+            let (pairs, singles) = crate::batch::opposite_pairs(&planes);
+            out.ranges.push([
+                out.planes.len() as u32,
+                pairs.len() as u32,
+                singles.len() as u32,
+                r.mask,
+            ]);
+            for (a, b) in pairs {
+                let (p, o1, o2) = (planes[a], planes[a][3] as f64, planes[b][3] as f64);
+                let (m, w) = (((o1 - o2) / 2.0) as f32, ((o1 + o2) / 2.0) as f32);
+                out.planes.push([p[0], p[1], p[2], m]);
+                out.planes.push([w, p[3], planes[b][3], 0.0]);
+            }
+            out.planes.extend(singles.iter().map(|&a| planes[a]));
+        }
+        out
+    }
+}
+
 /// WGSL `NONE`: no collision.
 pub const NONE: u32 = u32::MAX;
 /// WGSL `NO_DISTANCE`: no obstacle was evaluated (f32::MAX).
@@ -67,4 +109,47 @@ pub fn workgroup_size(wgsl: &str) -> Result<u32, String> {
         .find(|e| e.name == "main")
         .map(|e| e.workgroup_size[0])
         .ok_or_else(|| "no entry point 'main'".to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::PackedObstacles;
+
+    #[test]
+    fn a_boxs_faces_pair_into_slabs_and_other_planes_stay_single() {
+        let rot = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 1.1);
+        let cube = crate::scene::box_planes([0.4, -0.1, 0.5], [0.2, 0.3, 0.1], &rot);
+        let mut mixed = cube.clone();
+        mixed.insert(2, [0.0, 0.0, 1.0, 0.9]); // a lone cap
+        // opposite normals but an empty slab (o1 + o2 < 0): two single planes
+        let empty = vec![[1.0, 0.0, 0.0, -0.5], [-1.0, 0.0, 0.0, 0.2]];
+        let o = PackedObstacles::new([cube.as_slice(), mixed.as_slice(), empty.as_slice()])
+            .with_skips(&[None, Some(vec![true, false]), None]);
+        let g = GpuObstacles::new(&o);
+        assert_eq!(g.ranges[0], [0, 3, 0, crate::batch::NO_MASK]);
+        assert_eq!(g.ranges[1], [6, 3, 1, 0]);
+        assert_eq!(g.ranges[2], [13, 0, 2, crate::batch::NO_MASK]);
+        assert_eq!(g.planes.len(), 15);
+        // every slab gives back both planes: its offsets exactly, m + w and w - m to f32
+        for (r, planes) in [(g.ranges[0], &cube), (g.ranges[1], &mixed)] {
+            let mut seen = Vec::new();
+            for k in 0..r[1] as usize {
+                let p = g.planes[r[0] as usize + 2 * k];
+                let q = g.planes[r[0] as usize + 2 * k + 1];
+                assert!(q[0] >= 0.0, "a slab's half width is never negative");
+                assert!((p[3] + q[0] - q[1]).abs() < 1e-6 && (q[0] - p[3] - q[2]).abs() < 1e-6);
+                seen.push([p[0], p[1], p[2], q[1]]);
+                seen.push([-p[0], -p[1], -p[2], q[2]]);
+            }
+            let first_single = r[0] as usize + 2 * r[1] as usize;
+            seen.extend(&g.planes[first_single..first_single + r[2] as usize]);
+            let mut want: Vec<[f32; 4]> = planes.iter().map(|p| p.map(|v| v as f32)).collect();
+            let key = |p: &[f32; 4]| p.map(f32::to_bits);
+            seen.sort_by_key(key);
+            want.sort_by_key(key);
+            assert_eq!(seen, want);
+        }
+        assert_eq!(g.planes[14], [-1.0, 0.0, 0.0, 0.2]);
+    }
 }

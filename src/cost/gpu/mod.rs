@@ -18,7 +18,7 @@ use std::time::Instant;
 use serde::Serialize;
 use wgpu::util::DeviceExt;
 
-use self::layout::{NO_DISTANCE, NONE, Params, RowResult, StepCost};
+use self::layout::{GpuObstacles, NO_DISTANCE, NONE, Params, RowResult, StepCost};
 use super::{CollisionIndex, CostBackend, CostParams, RowCost, StageTiming};
 use crate::batch::{Batch, PackedObstacles};
 use crate::error::{Error, Result};
@@ -981,9 +981,9 @@ impl GpuBackend {
         let max = self.max_buffer;
         let n_seg = res.segments.len() as u64;
         let res_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
-        let plane_bytes = (obstacles.planes.len() * 16) as u64;
-        let range_bytes =
-            (obstacles.ranges.len() * std::mem::size_of::<crate::batch::ObstacleRange>()) as u64;
+        let gpu_obstacles = GpuObstacles::new(obstacles);
+        let plane_bytes = (gpu_obstacles.planes.len() * 16) as u64;
+        let range_bytes = (gpu_obstacles.ranges.len() * 16) as u64;
         // at least one word: a binding is never empty
         let mask_words: &[u32] = if obstacles.masks.is_empty() {
             &[0]
@@ -1001,11 +1001,13 @@ impl GpuBackend {
         }
         self.queue
             .write_buffer(&masks, 0, bytemuck::cast_slice(mask_words));
-        if !obstacles.planes.is_empty() {
+        if !gpu_obstacles.planes.is_empty() {
             self.queue
-                .write_buffer(&planes, 0, bytemuck::cast_slice(&obstacles.planes));
+                .write_buffer(&planes, 0, bytemuck::cast_slice(&gpu_obstacles.planes));
+        }
+        if !gpu_obstacles.ranges.is_empty() {
             self.queue
-                .write_buffer(&ranges, 0, bytemuck::cast_slice(&obstacles.ranges));
+                .write_buffer(&ranges, 0, bytemuck::cast_slice(&gpu_obstacles.ranges));
         }
         let total_steps: u64 = res
             .chunks

@@ -141,31 +141,22 @@ impl DirectPlanes {
     /// `planes` (`[nx, ny, nz, o]`, `n . x <= o` inside) for direct spheres of radii
     /// `radii` and skip flags `skip` (`None`: none skipped).
     pub fn new(planes: &[[f32; 4]], radii: &[f32], skip: Option<Vec<bool>>) -> Self {
-        let mut used = vec![false; planes.len()];
+        let (pairs, lone) = crate::batch::opposite_pairs(planes);
         // (slab: normal, o1, o2) or (single: normal, o)
-        let mut slabs: Vec<([f32; 3], f64, f64)> = Vec::new();
-        let mut singles: Vec<([f32; 3], f64)> = Vec::new();
-        for (a, p) in planes.iter().enumerate() {
-            if used[a] {
-                continue;
-            }
-            used[a] = true;
-            let twin = (a + 1..planes.len()).find(|&b| {
-                let q = &planes[b];
-                !used[b]
-                    && q[0] == -p[0]
-                    && q[1] == -p[1]
-                    && q[2] == -p[2]
-                    && p[3] as f64 + q[3] as f64 >= 0.0
-            });
-            match twin {
-                Some(b) => {
-                    used[b] = true;
-                    slabs.push(([p[0], p[1], p[2]], p[3] as f64, planes[b][3] as f64));
-                }
-                None => singles.push(([p[0], p[1], p[2]], p[3] as f64)),
-            }
-        }
+        let slabs: Vec<([f32; 3], f64, f64)> = pairs
+            .iter()
+            .map(|&(a, b)| {
+                let p = &planes[a];
+                ([p[0], p[1], p[2]], p[3] as f64, planes[b][3] as f64)
+            })
+            .collect();
+        let singles: Vec<([f32; 3], f64)> = lone
+            .iter()
+            .map(|&a| {
+                let p = &planes[a];
+                ([p[0], p[1], p[2]], p[3] as f64)
+            })
+            .collect();
         let off = radii
             .iter()
             .flat_map(|&r| {
