@@ -35,6 +35,63 @@ fn seeded_random_batches_match_the_cpu() {
         return;
     };
     equivalence::seeded_random_batches(&mut g);
+    assert!(
+        g.scored_from_uniform_tables(),
+        "small tables go in uniform buffers"
+    );
+}
+
+#[test]
+fn scene_tables_in_storage_buffers_match_the_cpu() {
+    let Some(mut g) = gpu(&GpuOptions {
+        max_uniform_bytes: Some(0),
+        ..Default::default()
+    }) else {
+        return;
+    };
+    equivalence::seeded_random_batches(&mut g);
+    equivalence::slabs_mixed_with_single_planes(&mut g);
+    assert!(!g.scored_from_uniform_tables());
+}
+
+#[test]
+fn tables_beyond_a_uniform_buffer_fall_back_to_storage_buffers() {
+    // 256 B tables: 16 plane vec4s (a box takes 6), 16 obstacles, 16 spheres, 8 frames
+    let Some(mut g) = gpu(&GpuOptions {
+        max_uniform_bytes: Some(256),
+        ..Default::default()
+    }) else {
+        return;
+    };
+    let mut rng = Rng::new(12);
+    let (batch, _) = random_case(&mut rng, 20, 40, 12, 0);
+    let batch = Arc::new(batch);
+    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
+    cpu.load(batch.clone()).unwrap();
+    g.load(batch.clone()).unwrap();
+    let params = CostParams::default();
+    for (n, uniform) in [(1, true), (3, false), (2, true), (5, false), (0, true)] {
+        let obs: Vec<Vec<[f64; 4]>> = (0..n)
+            .map(|b| {
+                box_planes(
+                    [-0.3 + 0.2 * b as f64, 0.1, 0.45],
+                    [0.2, 0.3, 0.25],
+                    &nalgebra::Rotation3::from_euler_angles(0.1, 0.0, 0.4 * b as f64),
+                )
+            })
+            .collect();
+        let packed = postgrasp::batch::PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+        let c = cpu.score(&packed, &params).unwrap();
+        let gg = g.score(&packed, &params).unwrap();
+        compare(&c, &gg, &equivalence::near_plane(&batch, &obs))
+            .unwrap_or_else(|e| panic!("{n} boxes: {e}"));
+        assert_eq!(g.scored_from_uniform_tables(), uniform, "{n} boxes");
+    }
+    // more spheres than a table holds
+    let (batch, obs) = random_case(&mut rng, 10, 30, 20, 1);
+    let (c, gg, near) = both(&mut g, batch, &obs, params);
+    compare(&c, &gg, &near).unwrap();
+    assert!(!g.scored_from_uniform_tables());
 }
 
 #[test]

@@ -99,6 +99,44 @@ pub const SAMPLE_COST_WGSL: &str = include_str!("../../../shaders/sample_cost.wg
 /// See [`SAMPLE_COST_WGSL`].
 pub const TRANSPOSE_POSES_WGSL: &str = include_str!("../../../shaders/transpose_poses.wgsl");
 
+/// The largest uniform table (bytes) [`sample_cost_uniform_wgsl`] asks for: 64 KiB, the
+/// uniform binding every desktop GPU and lavapipe allow.
+pub const UNIFORM_TABLE_BYTES: u64 = 64 * 1024;
+
+/// `sample_cost.wgsl` with the tables every invocation of a workgroup reads at the same
+/// address (planes, obstacle ranges, spheres, frame spheres) in uniform buffers instead
+/// of storage buffers: `vec4s` entries of 16 B each (the frame spheres, 32 B each,
+/// `vec4s / 2`). A GPU serves such reads from its constant cache, broadcast, leaving
+/// the load path to the poses. Each binding is the whole fixed table, `vec4s * 16` B.
+pub fn sample_cost_uniform_wgsl(vec4s: u32) -> Result<String, String> {
+    let frames = vec4s / 2;
+    let mut src = SAMPLE_COST_WGSL.to_string();
+    for (from, to) in [
+        (
+            "var<storage, read> planes: array<vec4<f32>>;",
+            format!("var<uniform> planes: array<vec4<f32>, {vec4s}>;"),
+        ),
+        (
+            "var<storage, read> ranges: array<vec4<u32>>;",
+            format!("var<uniform> ranges: array<vec4<u32>, {vec4s}>;"),
+        ),
+        (
+            "var<storage, read> spheres: array<vec4<f32>>;",
+            format!("var<uniform> spheres: array<vec4<f32>, {vec4s}>;"),
+        ),
+        (
+            "var<storage, read> frame_spheres: array<FrameSpheres>;",
+            format!("var<uniform> frame_spheres: array<FrameSpheres, {frames}>;"),
+        ),
+    ] {
+        if src.matches(from).count() != 1 {
+            return Err(format!("sample_cost.wgsl: no single declaration `{from}`"));
+        }
+        src = src.replace(from, &to);
+    }
+    Ok(src)
+}
+
 /// The `@workgroup_size` x of a shader's `main` entry point, read with naga, so the
 /// constant lives in the WGSL only.
 pub fn workgroup_size(wgsl: &str) -> Result<u32, String> {
@@ -151,5 +189,43 @@ mod tests {
             assert_eq!(seen, want);
         }
         assert_eq!(g.planes[14], [-1.0, 0.0, 0.0, 0.2]);
+    }
+
+    #[test]
+    fn the_uniform_table_variant_validates_and_keeps_the_storage_ones_layout() {
+        let parse = |src: &str| {
+            let m = naga::front::wgsl::parse_str(src).map_err(|e| e.emit_to_string(src))?;
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::default(),
+            )
+            .validate(&m)
+            .map_err(|e| format!("{e:?}"))?;
+            Ok::<_, String>(m)
+        };
+        let storage = parse(SAMPLE_COST_WGSL).unwrap();
+        let uniform = parse(&sample_cost_uniform_wgsl(4096).unwrap()).unwrap();
+        let space = |m: &naga::Module, name: &str| {
+            let v = m
+                .global_variables
+                .iter()
+                .find(|(_, v)| v.name.as_deref() == Some(name));
+            let (_, v) = v.unwrap_or_else(|| panic!("no global {name}"));
+            (v.space, v.binding.clone())
+        };
+        for name in ["planes", "ranges", "spheres", "frame_spheres"] {
+            let (s, b) = space(&storage, name);
+            let (u, c) = space(&uniform, name);
+            assert!(matches!(s, naga::AddressSpace::Storage { .. }), "{name}");
+            assert_eq!(u, naga::AddressSpace::Uniform, "{name}");
+            assert_eq!(b, c, "{name} keeps its binding");
+        }
+        for name in ["poses", "masks", "step_costs", "results"] {
+            assert_eq!(space(&storage, name), space(&uniform, name), "{name}");
+        }
+        assert_eq!(
+            workgroup_size(&sample_cost_uniform_wgsl(16).unwrap()),
+            Ok(64)
+        );
     }
 }

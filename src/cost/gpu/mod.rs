@@ -36,6 +36,10 @@ pub struct GpuOptions {
     /// Cap on one storage binding (bytes), below the adapter's own limit (tests use it
     /// to force chunking).
     pub max_chunk_bytes: Option<u64>,
+    /// Cap on one uniform table (bytes), below [`layout::UNIFORM_TABLE_BYTES`] and the
+    /// adapter's limit; under 256 B, the scene tables stay in storage buffers (tests use
+    /// it to take either path).
+    pub max_uniform_bytes: Option<u64>,
 }
 
 /// An adapter and the limits that matter here.
@@ -184,9 +188,13 @@ struct Resident {
     steps: usize,
     points: usize,
     frames: usize,
-    /// The sphere table (at least one entry each: a binding is never empty).
+    /// The sphere table (at least one entry each: a binding is never empty); padded
+    /// to whole uniform tables when `uniform` is set.
     spheres: wgpu::Buffer,
     frame_spheres: wgpu::Buffer,
+    /// The sphere table fits the uniform tables (scores take them when the obstacles
+    /// fit too).
+    uniform: bool,
     segments: Vec<Segment>,
     chunks: Vec<Chunk>,
 }
@@ -278,7 +286,7 @@ fn bind_group<const N: usize>(
 /// One chunk's bind groups and what they were made for: the generation of the grown
 /// buffers and the bytes bound of each.
 struct BindCache {
-    key: (u64, [u64; 4]),
+    key: (u64, [u64; 4], bool),
     sample: wgpu::BindGroup,
 }
 
@@ -288,6 +296,12 @@ pub struct GpuBackend {
     device: wgpu::Device,
     queue: wgpu::Queue,
     sample: wgpu::ComputePipeline,
+    /// `sample_cost` with its scene tables in uniform buffers of `uniform_vec4s`
+    /// entries ([`layout::sample_cost_uniform_wgsl`]); `None`: storage only.
+    sample_uniform: Option<wgpu::ComputePipeline>,
+    uniform_vec4s: u32,
+    /// The last score read its scene tables from uniform buffers.
+    last_uniform: bool,
     transpose: wgpu::ComputePipeline,
     transpose_wg: u32,
     binding_limit: u64,
@@ -504,6 +518,36 @@ impl GpuBackend {
                 layout_entry(8, RW),
             ],
         );
+        // the scene tables in uniform buffers, where whole 256 B tables at least fit
+        let uniform_bytes = layout::UNIFORM_TABLE_BYTES
+            .min(limits.max_uniform_buffer_binding_size as u64)
+            .min(opts.max_uniform_bytes.unwrap_or(u64::MAX));
+        let uniform_vec4s = if uniform_bytes >= 256 {
+            (uniform_bytes / 32 * 2) as u32
+        } else {
+            0
+        };
+        let sample_uniform = match uniform_vec4s {
+            0 => None,
+            n => {
+                let src = layout::sample_cost_uniform_wgsl(n).map_err(Error::Backend)?;
+                Some(make(
+                    "sample_cost (uniform tables)",
+                    &src,
+                    &[
+                        layout_entry(0, UNIFORM),
+                        layout_entry(1, RO),
+                        layout_entry(2, UNIFORM),
+                        layout_entry(3, UNIFORM),
+                        layout_entry(4, RW),
+                        layout_entry(5, RO),
+                        layout_entry(6, UNIFORM),
+                        layout_entry(7, UNIFORM),
+                        layout_entry(8, RW),
+                    ],
+                ))
+            }
+        };
         let transpose = make(
             "transpose_poses",
             layout::TRANSPOSE_POSES_WGSL,
@@ -528,6 +572,7 @@ impl GpuBackend {
         binding_limit -= binding_limit % 16;
         let rw_src = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
         let ro_dst = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        let table_dst = ro_dst | wgpu::BufferUsages::UNIFORM;
         let map = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
         let stamps = features
             .contains(wgpu::Features::TIMESTAMP_QUERY)
@@ -537,13 +582,16 @@ impl GpuBackend {
             device,
             queue,
             sample,
+            sample_uniform,
+            uniform_vec4s,
+            last_uniform: false,
             transpose,
             transpose_wg,
             binding_limit,
             max_dim: limits.max_compute_workgroups_per_dimension.max(1),
             resident: None,
-            planes: Grow::new("planes", ro_dst),
-            ranges: Grow::new("obstacle ranges", ro_dst),
+            planes: Grow::new("planes", table_dst),
+            ranges: Grow::new("obstacle ranges", table_dst),
             masks: Grow::new("allowed-contact masks", ro_dst),
             results: Grow::new("row results", rw_src),
             staging: [
@@ -572,6 +620,13 @@ impl GpuBackend {
     /// [`StageTiming::device_kernel_s`]).
     pub fn has_timestamps(&self) -> bool {
         self.stamps.is_some()
+    }
+
+    /// Whether the last score read its scene tables (planes, obstacle ranges, spheres)
+    /// from uniform buffers; otherwise from storage buffers, as when they do not fit
+    /// [`layout::UNIFORM_TABLE_BYTES`] (or [`GpuOptions::max_uniform_bytes`]).
+    pub fn scored_from_uniform_tables(&self) -> bool {
+        self.last_uniform
     }
 
     /// Destroy the device, as a driver reset or a removed GPU would: every later load
@@ -746,19 +801,36 @@ impl CostBackend for GpuBackend {
         } else {
             &batch.table.frames
         };
+        // in uniform tables where they fit: padded to whole tables
+        let table = self.uniform_vec4s as usize * 16;
+        let uniform = self.sample_uniform.is_some()
+            && sphere_data.len() * 16 <= table
+            && frame_data.len() * 32 <= table;
+        let (usage, pad) = match uniform {
+            true => (
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::UNIFORM,
+                table,
+            ),
+            false => (wgpu::BufferUsages::STORAGE, 0),
+        };
+        let padded = |bytes: &[u8]| {
+            let mut v = bytes.to_vec();
+            v.resize(bytes.len().max(pad), 0);
+            v
+        };
         let spheres = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("body spheres"),
-                contents: bytemuck::cast_slice(sphere_data),
-                usage: wgpu::BufferUsages::STORAGE,
+                contents: &padded(bytemuck::cast_slice(sphere_data)),
+                usage,
             });
         let frame_spheres = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("frame spheres"),
-                contents: bytemuck::cast_slice(frame_data),
-                usage: wgpu::BufferUsages::STORAGE,
+                contents: &padded(bytemuck::cast_slice(frame_data)),
+                usage,
             });
         let mut resident = Resident {
             rows,
@@ -767,6 +839,7 @@ impl CostBackend for GpuBackend {
             frames,
             spheres,
             frame_spheres,
+            uniform,
             segments: Vec::new(),
             chunks: Vec::new(),
         };
@@ -984,6 +1057,15 @@ impl GpuBackend {
         let gpu_obstacles = GpuObstacles::new(obstacles);
         let plane_bytes = (gpu_obstacles.planes.len() * 16) as u64;
         let range_bytes = (gpu_obstacles.ranges.len() * 16) as u64;
+        // the scene tables in uniform buffers when all of them fit: a uniform binding is
+        // the whole table
+        let table = self.uniform_vec4s as u64 * 16;
+        let uniform = res.uniform && plane_bytes <= table && range_bytes <= table;
+        self.last_uniform = uniform;
+        let (plane_bytes, range_bytes) = match uniform {
+            true => (table, table),
+            false => (plane_bytes, range_bytes),
+        };
         // at least one word: a binding is never empty
         let mask_words: &[u32] = if obstacles.masks.is_empty() {
             &[0]
@@ -1031,7 +1113,12 @@ impl GpuBackend {
         let key = (
             self.generation,
             [plane_bytes, range_bytes, mask_bytes, res_bytes],
+            uniform,
         );
+        let pipeline = match (uniform, &self.sample_uniform) {
+            (true, Some(p)) => p,
+            _ => &self.sample,
+        };
         self.binds.resize_with(res.chunks.len(), || None);
         let mut profile_offset = 0u64;
         let n_chunks = res.chunks.len();
@@ -1054,7 +1141,7 @@ impl GpuBackend {
                 let sample = bind_group(
                     &self.device,
                     "sample_cost",
-                    &self.sample,
+                    pipeline,
                     [
                         c.params.as_entire_binding(),
                         c.points.as_entire_binding(),
@@ -1081,7 +1168,7 @@ impl GpuBackend {
                         .as_ref()
                         .and_then(|s| s.writes(ci == 0, ci + 1 == n_chunks)),
                 });
-                pass.set_pipeline(&self.sample);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &bind.sample, &[]);
                 pass.dispatch_workgroups(sx, sy, 1);
             }
