@@ -211,7 +211,7 @@ mod tests {
                 .iter()
                 .find(|(_, v)| v.name.as_deref() == Some(name));
             let (_, v) = v.unwrap_or_else(|| panic!("no global {name}"));
-            (v.space, v.binding.clone())
+            (v.space, v.binding)
         };
         for name in ["planes", "ranges", "spheres", "frame_spheres"] {
             let (s, b) = space(&storage, name);
