@@ -27,7 +27,7 @@ struct Params {
 }
 
 struct StepCost {
-    cost: f32,          // sum_j sum_i 1 / (d_i + delta), summed pairwise (see PAIRWISE)
+    cost: f32,          // sum_j sum_i 1 / (d_i + delta), summed pairwise (see Cascade)
     colliding: u32,     // samples with d = 0
     min_clearance: f32, // smallest clearance bound max(0, max_h dhat_h) or less; NO_DISTANCE with no obstacles
     first: u32,         // first colliding point * n_obstacles + obstacle, or NONE
@@ -39,6 +39,24 @@ struct FrameSpheres {
     _pad0: u32,
     _pad1: u32,
     bound: vec4<f32>,   // a sphere (centre in the frame, radius) holding all of them
+}
+
+// Level k holds the sum of 2^k blocks while bit k of the block count is set; the sums
+// carried out of the top level add up in `beyond`.
+struct Cascade {
+    l0: f32,
+    l1: f32,
+    l2: f32,
+    l3: f32,
+    l4: f32,
+    l5: f32,
+    l6: f32,
+    l7: f32,
+    l8: f32,
+    l9: f32,
+    l10: f32,
+    l11: f32,
+    beyond: f32,
 }
 
 struct RowResult {
@@ -59,12 +77,12 @@ const MARGIN: f32 = 1e-6;
 // frames with at most this many spheres test each sphere against every plane (no
 // bound decisions); src/batch.rs DIRECT_SPHERES
 const DIRECT_SPHERES: u32 = 12u;
-// Levels of the pairwise cascade that sums a step's (frame, obstacle) blocks: 2^24
-// blocks before the top level holds more than one run. Pairwise sums keep their
-// accuracy under fast math (Metal's, say), which may legally drop a Kahan
-// compensation: their bound, (block length + log2 blocks) ulp, needs no rounding
-// quirk to survive reassociation.
-const PAIRWISE: u32 = 24u;
+// The pairwise cascade that sums a step's (frame, obstacle) blocks: Cascade's levels
+// l0 .. l11, named registers (a dynamically indexed array would live in a GPU's local
+// memory, a load and a store per block); 2^12 blocks before the top level's sums run
+// on in `beyond`. Pairwise sums keep their accuracy under fast math (Metal's, say),
+// which may legally drop a Kahan compensation: their bound, (block length + log2
+// blocks) ulp up to 2^12 blocks, needs no rounding quirk to survive reassociation.
 
 @group(0) @binding(0) var<uniform> params: Params;
 // rows of [R | t] as [frame][row][invocation]: consecutive invocations read consecutive
@@ -144,10 +162,8 @@ fn main(
 // The cost of invocation `idx` (segment * steps + step) of this chunk.
 fn step_cost(idx: u32) -> StepCost {
     let n_inv = params.segments * params.steps;
-    // pairwise cascade: level l holds the sum of 2^l blocks; a block's terms are summed
-    // in order (a few dozen), the blocks pairwise
-    var levels: array<f32, PAIRWISE>;
-    var depth = 0u;
+    // a block's terms are summed in order (a few dozen), the blocks pairwise
+    var cascade: Cascade;
     var blocks = 0u;
     var colliding = 0u;
     var min_h = NO_DISTANCE;
@@ -269,23 +285,160 @@ fn step_cost(idx: u32) -> StepCost {
                 }
                 min_h = min(min_h, max(top, 0.0));
             }
-            // push the block: each pair of equal levels merges (a binary counter)
-            var x = block;
-            var c = blocks;
-            while ((c & 1u) == 1u && depth > 0u) {
-                depth -= 1u;
-                x = levels[depth] + x;
-                c = c >> 1u;
-            }
-            levels[min(depth, PAIRWISE - 1u)] = x;
-            depth = min(depth + 1u, PAIRWISE);
+            push_block(&cascade, block, blocks);
             blocks += 1u;
         }
     }
-    var sum = 0.0;
-    while (depth > 0u) {
-        depth -= 1u;
-        sum = levels[depth] + sum;
+    return StepCost(cascade_sum(&cascade, blocks), colliding, min_h, first);
+}
+
+// Push block number `n` (0, 1, ...): each pair of equal levels merges, the older sum
+// on the left (a binary counter); the count is uniform, so every branch is too.
+fn push_block(c: ptr<function, Cascade>, block: f32, n: u32) {
+    var x = block;
+    var carry = true;
+    if (carry) {
+        carry = (n & 1u) != 0u;
+        if (carry) {
+            x = (*c).l0 + x;
+        } else {
+            (*c).l0 = x;
+        }
     }
-    return StepCost(sum, colliding, min_h, first);
+    if (carry) {
+        carry = (n & 2u) != 0u;
+        if (carry) {
+            x = (*c).l1 + x;
+        } else {
+            (*c).l1 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 4u) != 0u;
+        if (carry) {
+            x = (*c).l2 + x;
+        } else {
+            (*c).l2 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 8u) != 0u;
+        if (carry) {
+            x = (*c).l3 + x;
+        } else {
+            (*c).l3 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 16u) != 0u;
+        if (carry) {
+            x = (*c).l4 + x;
+        } else {
+            (*c).l4 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 32u) != 0u;
+        if (carry) {
+            x = (*c).l5 + x;
+        } else {
+            (*c).l5 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 64u) != 0u;
+        if (carry) {
+            x = (*c).l6 + x;
+        } else {
+            (*c).l6 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 128u) != 0u;
+        if (carry) {
+            x = (*c).l7 + x;
+        } else {
+            (*c).l7 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 256u) != 0u;
+        if (carry) {
+            x = (*c).l8 + x;
+        } else {
+            (*c).l8 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 512u) != 0u;
+        if (carry) {
+            x = (*c).l9 + x;
+        } else {
+            (*c).l9 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 1024u) != 0u;
+        if (carry) {
+            x = (*c).l10 + x;
+        } else {
+            (*c).l10 = x;
+        }
+    }
+    if (carry) {
+        carry = (n & 2048u) != 0u;
+        if (carry) {
+            x = (*c).l11 + x;
+        } else {
+            (*c).l11 = x;
+        }
+    }
+    if (carry) {
+        (*c).beyond += x;
+    }
+}
+
+// The sum of the `n` blocks pushed: the levels from the lowest, each on the left.
+fn cascade_sum(c: ptr<function, Cascade>, n: u32) -> f32 {
+    var sum = 0.0;
+    if ((n & 1u) != 0u) {
+        sum = (*c).l0 + sum;
+    }
+    if ((n & 2u) != 0u) {
+        sum = (*c).l1 + sum;
+    }
+    if ((n & 4u) != 0u) {
+        sum = (*c).l2 + sum;
+    }
+    if ((n & 8u) != 0u) {
+        sum = (*c).l3 + sum;
+    }
+    if ((n & 16u) != 0u) {
+        sum = (*c).l4 + sum;
+    }
+    if ((n & 32u) != 0u) {
+        sum = (*c).l5 + sum;
+    }
+    if ((n & 64u) != 0u) {
+        sum = (*c).l6 + sum;
+    }
+    if ((n & 128u) != 0u) {
+        sum = (*c).l7 + sum;
+    }
+    if ((n & 256u) != 0u) {
+        sum = (*c).l8 + sum;
+    }
+    if ((n & 512u) != 0u) {
+        sum = (*c).l9 + sum;
+    }
+    if ((n & 1024u) != 0u) {
+        sum = (*c).l10 + sum;
+    }
+    if ((n & 2048u) != 0u) {
+        sum = (*c).l11 + sum;
+    }
+    if (n >= 4096u) {
+        sum = (*c).beyond + sum;
+    }
+    return sum;
 }

@@ -250,3 +250,56 @@ fn resident_poses_are_transposed_as_the_cpu_twin_does() {
     }
     assert_eq!(row, batch.rows);
 }
+
+/// llvmpipe ends an invocation's loops after 65,535 iterations in all, silently: a
+/// score that could run longer is refused there, with the reason, and every score it
+/// takes matches the CPU (400 spheres in 4 frames against more and more boxes, one step
+/// and two per invocation). On other adapters every score must match.
+#[test]
+fn scores_llvmpipe_would_cut_short_are_refused_and_the_rest_match() {
+    let Some(mut g) = gpu(&GpuOptions::default()) else {
+        return;
+    };
+    let llvmpipe = postgrasp::cost::CostBackend::name(&g).contains("llvmpipe");
+    let (mut refused, mut taken) = (0, 0);
+    for (steps, boxes) in [
+        (1, 20),
+        (1, 26),
+        (1, 28),
+        (1, 40),
+        (65, 12),
+        (65, 14),
+        (65, 20),
+    ] {
+        let mut rng = Rng::new(3);
+        let (batch, obs) = random_case(&mut rng, 2, steps, 400, boxes);
+        let near = equivalence::near_plane(&batch, &obs);
+        let packed = postgrasp::batch::PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+        let batch = Arc::new(batch);
+        let params = CostParams::default();
+        let c = postgrasp::cost::cpu::CpuBackend::new()
+            .evaluate(batch.clone(), &packed, &params)
+            .unwrap();
+        match g.evaluate(batch, &packed, &params) {
+            Ok(gg) => {
+                compare(&c, &gg, &near)
+                    .unwrap_or_else(|e| panic!("{steps} steps, {boxes} boxes: {e}"));
+                taken += 1;
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(llvmpipe, "{msg}");
+                assert!(msg.contains("65535") && msg.contains("cut short"), "{msg}");
+                refused += 1;
+            }
+        }
+    }
+    if llvmpipe {
+        assert!(
+            refused >= 3 && taken >= 3,
+            "{refused} refused, {taken} taken"
+        );
+    } else {
+        assert_eq!(taken, 7);
+    }
+}

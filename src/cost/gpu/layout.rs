@@ -99,6 +99,39 @@ pub const SAMPLE_COST_WGSL: &str = include_str!("../../../shaders/sample_cost.wg
 /// See [`SAMPLE_COST_WGSL`].
 pub const TRANSPOSE_POSES_WGSL: &str = include_str!("../../../shaders/transpose_poses.wgsl");
 
+/// Loop iterations llvmpipe (Mesa's software rasteriser, under both lavapipe and its
+/// GL driver) lets one shader invocation run, all its loops together
+/// (`LP_MAX_TGSI_LOOP_ITERATIONS`). Past them it ends the loops silently, so a longer
+/// score would come back cut short: the GPU backend refuses it there instead.
+pub const LLVMPIPE_LOOP_ITERATIONS: u64 = 65_535;
+
+/// An upper bound on the loop iterations one `sample_cost.wgsl` invocation runs: each
+/// loop counted as its trips plus one (the test that ends it), every plane taken as
+/// straddled, no sphere skipped. `steps`: steps one invocation takes (`ceil(segment
+/// steps / WORKGROUP)`); `frame_counts`: spheres per frame.
+pub fn loop_iterations_bound(steps: u64, frame_counts: &[u32], obstacles: &GpuObstacles) -> u64 {
+    let n_obs = obstacles.ranges.len() as u64;
+    // per (frame, obstacle) without its spheres, and per sphere
+    let planes: u64 = obstacles
+        .ranges
+        .iter()
+        .map(|r| (r[1] as u64 + 1) + (r[2] as u64 + 1))
+        .sum();
+    let per_step: u64 = frame_counts
+        .iter()
+        .map(|&n| {
+            let n = n as u64;
+            match n {
+                0 => 1,
+                _ => 1 + n_obs * (1 + 1 + n) + planes * (1 + n) + 1,
+            }
+        })
+        .sum::<u64>()
+        + 1;
+    // the step loop, then the reduction's log2(64) + 1
+    1 + steps * (1 + per_step) + 7
+}
+
 /// The largest uniform table (bytes) [`sample_cost_uniform_wgsl`] asks for: 64 KiB, the
 /// uniform binding every desktop GPU and lavapipe allow.
 pub const UNIFORM_TABLE_BYTES: u64 = 64 * 1024;
@@ -189,6 +222,29 @@ mod tests {
             assert_eq!(seen, want);
         }
         assert_eq!(g.planes[14], [-1.0, 0.0, 0.0, 0.2]);
+    }
+
+    #[test]
+    fn the_loop_bound_counts_every_loop_and_its_last_test() {
+        let cube = crate::scene::box_planes([0.0; 3], [0.1; 3], &nalgebra::Rotation3::identity());
+        let o = GpuObstacles::new(&PackedObstacles::new([cube.as_slice(), &cube[..1]]));
+        // per step: frame loop's end; frame of 0: its iteration; frame of 2 spheres: its
+        // iteration, 2 obstacles x (iteration + sphere loop's end + 2 spheres), the
+        // planes' loops ((3 + 1) + (0 + 1) and (0 + 1) + (1 + 1)) once per frame and
+        // once per sphere, the obstacle loop's end
+        let per_step = 1 + 1 + (1 + 2 * (1 + 1 + 2) + (5 + 3) * (1 + 2) + 1);
+        assert_eq!(
+            loop_iterations_bound(3, &[0, 2], &o),
+            1 + 3 * (1 + per_step) + 7
+        );
+        // 400 spheres in 4 frames against 28 boxes, one step: llvmpipe cut it short
+        let boxes: Vec<_> = (0..28).map(|_| cube.clone()).collect();
+        let o = GpuObstacles::new(&PackedObstacles::new(boxes.iter().map(|b| b.as_slice())));
+        assert!(loop_iterations_bound(1, &[100; 4], &o) > LLVMPIPE_LOOP_ITERATIONS);
+        let o = GpuObstacles::new(&PackedObstacles::new(
+            boxes[..26].iter().map(|b| b.as_slice()),
+        ));
+        assert!(loop_iterations_bound(1, &[100; 4], &o) <= LLVMPIPE_LOOP_ITERATIONS);
     }
 
     #[test]

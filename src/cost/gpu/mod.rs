@@ -195,6 +195,8 @@ struct Resident {
     /// The sphere table fits the uniform tables (scores take them when the obstacles
     /// fit too).
     uniform: bool,
+    /// Spheres per frame.
+    frame_counts: Vec<u32>,
     segments: Vec<Segment>,
     chunks: Vec<Chunk>,
 }
@@ -302,6 +304,11 @@ pub struct GpuBackend {
     uniform_vec4s: u32,
     /// The last score read its scene tables from uniform buffers.
     last_uniform: bool,
+    /// `sample_cost`'s workgroup size (invocations; one workgroup per segment).
+    sample_wg: u32,
+    /// The loop iterations the adapter lets one invocation run, where it has a limit
+    /// ([`layout::LLVMPIPE_LOOP_ITERATIONS`] on llvmpipe).
+    loop_limit: Option<u64>,
     transpose: wgpu::ComputePipeline,
     transpose_wg: u32,
     binding_limit: u64,
@@ -449,6 +456,11 @@ impl GpuBackend {
     pub fn new(opts: &GpuOptions) -> Result<Self> {
         let adapter = select_adapter(adapters_sorted(), opts)?;
         let summary = summary(&adapter);
+        let loop_limit = summary
+            .name
+            .to_lowercase()
+            .contains("llvmpipe")
+            .then_some(layout::LLVMPIPE_LOOP_ITERATIONS);
         let limits = adapter.limits();
         // timestamps where the adapter has them: `bench` reports the device's own time
         let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
@@ -585,6 +597,8 @@ impl GpuBackend {
             sample_uniform,
             uniform_vec4s,
             last_uniform: false,
+            sample_wg: layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?,
+            loop_limit,
             transpose,
             transpose_wg,
             binding_limit,
@@ -840,6 +854,7 @@ impl CostBackend for GpuBackend {
             spheres,
             frame_spheres,
             uniform,
+            frame_counts: batch.table.frames.iter().map(|f| f.count).collect(),
             segments: Vec::new(),
             chunks: Vec::new(),
         };
@@ -1055,6 +1070,25 @@ impl GpuBackend {
         let n_seg = res.segments.len() as u64;
         let res_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
         let gpu_obstacles = GpuObstacles::new(obstacles);
+        if let Some(limit) = self.loop_limit {
+            let steps = res.chunks.iter().map(|c| c.steps).max().unwrap_or(0);
+            let steps = steps.div_ceil(self.sample_wg.max(1)) as u64;
+            let bound = layout::loop_iterations_bound(steps, &res.frame_counts, &gpu_obstacles);
+            if bound > limit {
+                return Err(Error::Backend(format!(
+                    "{}: llvmpipe ends a shader invocation's loops after {limit} iterations \
+                     in all, and this score could need {bound} ({} body spheres in {} frames \
+                     against {} obstacles of {} planes, {steps} steps per invocation): its \
+                     results would be cut short. Score it with the CPU backend \
+                     (`--backend cpu`) or on a hardware GPU",
+                    self.summary.name,
+                    res.points,
+                    res.frames,
+                    obstacles.len(),
+                    obstacles.planes.len(),
+                )));
+            }
+        }
         let plane_bytes = (gpu_obstacles.planes.len() * 16) as u64;
         let range_bytes = (gpu_obstacles.ranges.len() * 16) as u64;
         // the scene tables in uniform buffers when all of them fit: a uniform binding is
