@@ -65,12 +65,8 @@ impl GpuObstacles {
     pub fn new(o: &crate::batch::PackedObstacles) -> Self {
         let mut out = Self::default();
         for (i, r) in o.ranges.iter().enumerate() {
-            let planes: Vec<[f32; 4]> = o
-                .plane_list(i)
-                .iter()
-                .map(|p| [p.nx, p.ny, p.nz, p.o])
-                .collect();
-            let (pairs, singles) = crate::batch::opposite_pairs(&planes);
+            let planes: &[[f32; 4]] = bytemuck::cast_slice(o.plane_list(i));
+            let (pairs, singles) = crate::batch::opposite_pairs(planes);
             out.ranges.push([
                 out.planes.len() as u32,
                 pairs.len() as u32,
