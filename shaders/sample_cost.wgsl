@@ -24,6 +24,10 @@ struct Params {
     result_offset: u32, // where this chunk's segments start in the results buffer
     frames: u32,        // frames per step (poses per step)
     profile: u32,       // 1: write every step's cost to step_costs
+    obstacles_from: u32, // this pass evaluates obstacles obstacles_from .. obstacles_to
+    obstacles_to: u32,  // of n_obstacles (a split keeps llvmpipe within its loop limit)
+    _pad0: u32,
+    _pad1: u32,
 }
 
 struct StepCost {
@@ -185,7 +189,7 @@ fn step_cost(idx: u32) -> StepCost {
         // a frame of few spheres: every sphere against every plane, nothing decided
         let direct = fs.count <= DIRECT_SPHERES;
         let reach = fs.bound.w + MARGIN;
-        for (var i = 0u; i < params.n_obstacles; i++) {
+        for (var i = params.obstacles_from; i < params.obstacles_to; i++) {
             let rg = ranges[i];
             var a = vec3<f32>(0.0, 0.0, 0.0);
             var b = 0.0;

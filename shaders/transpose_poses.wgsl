@@ -14,6 +14,10 @@ struct Params {
     result_offset: u32,
     frames: u32,
     profile: u32,
+    obstacles_from: u32,
+    obstacles_to: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 const WORKGROUP: u32 = 256u;

@@ -255,13 +255,16 @@ fn resident_poses_are_transposed_as_the_cpu_twin_does() {
 /// score that could run longer is refused there, with the reason, and every score it
 /// takes matches the CPU (400 spheres in 4 frames against more and more boxes, one step
 /// and two per invocation). On other adapters every score must match.
+/// Scores beyond llvmpipe's loop limit (400 spheres against 20-40 boxes, one and two
+/// steps per invocation) were cut short there, then refused; now their obstacles are
+/// split into passes, and every case equals the CPU on every adapter.
 #[test]
-fn scores_llvmpipe_would_cut_short_are_refused_and_the_rest_match() {
+fn scores_beyond_llvmpipes_loop_limit_are_split_into_passes_and_match() {
     let Some(mut g) = gpu(&GpuOptions::default()) else {
         return;
     };
     let llvmpipe = postgrasp::cost::CostBackend::name(&g).contains("llvmpipe");
-    let (mut refused, mut taken) = (0, 0);
+    let mut split = 0;
     for (steps, boxes) in [
         (1, 20),
         (1, 26),
@@ -280,26 +283,76 @@ fn scores_llvmpipe_would_cut_short_are_refused_and_the_rest_match() {
         let c = postgrasp::cost::cpu::CpuBackend::new()
             .evaluate(batch.clone(), &packed, &params)
             .unwrap();
-        match g.evaluate(batch, &packed, &params) {
-            Ok(gg) => {
-                compare(&c, &gg, &near)
-                    .unwrap_or_else(|e| panic!("{steps} steps, {boxes} boxes: {e}"));
-                taken += 1;
-            }
-            Err(e) => {
-                let msg = e.to_string();
-                assert!(llvmpipe, "{msg}");
-                assert!(msg.contains("65535") && msg.contains("cut short"), "{msg}");
-                refused += 1;
-            }
+        let gg = g
+            .evaluate(batch, &packed, &params)
+            .unwrap_or_else(|e| panic!("{steps} steps, {boxes} boxes: {e}"));
+        compare(&c, &gg, &near).unwrap_or_else(|e| panic!("{steps} steps, {boxes} boxes: {e}"));
+        split += (g.obstacle_passes() > 1) as usize;
+    }
+    match llvmpipe {
+        true => assert!(split >= 3, "{split} scores split"),
+        false => assert_eq!(split, 0, "no limit, no split"),
+    }
+}
+
+/// Obstacles split into passes (forced on any adapter by `max_loop_iterations`) combine
+/// into the CPU's rows: costs, colliding samples, the least clearance, the first
+/// collision across passes and the profile; one obstacle beyond the limit alone is
+/// refused, never cut short.
+#[test]
+fn obstacles_split_into_passes_combine_into_the_cpus_rows() {
+    let mut rng = Rng::new(31);
+    let (batch, obs) = random_case(&mut rng, 24, 130, 60, 6);
+    let near = equivalence::near_plane(&batch, &obs);
+    let packed = postgrasp::batch::PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+    let ranges = postgrasp::cost::gpu::layout::GpuObstacles::new(&packed).ranges;
+    let counts: Vec<u32> = batch.table.frames.iter().map(|f| f.count).collect();
+    // 130 steps: 3 per invocation
+    let bound = |r: &[[u32; 4]]| postgrasp::cost::gpu::layout::loop_iterations_bound(3, &counts, r);
+    let batch = Arc::new(batch);
+    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
+    cpu.load(batch.clone()).unwrap();
+    for profile in [false, true] {
+        let params = CostParams {
+            profile,
+            ..Default::default()
+        };
+        let c = cpu.score(&packed, &params).unwrap();
+        assert!(
+            c.iter()
+                .any(|r| r.first_collision.is_some_and(|f| f.obstacle > 0)),
+            "some first collisions are in later passes"
+        );
+        // each box alone, two at a time, all at once
+        for (limit, passes) in [
+            (bound(&ranges[..1]), 6),
+            (bound(&ranges[..2]), 3),
+            (bound(&ranges), 1),
+        ] {
+            let Some(mut g) = gpu(&GpuOptions {
+                max_loop_iterations: Some(limit),
+                ..Default::default()
+            }) else {
+                return;
+            };
+            let gg = g.evaluate(batch.clone(), &packed, &params).unwrap();
+            assert_eq!(g.obstacle_passes(), passes, "limit {limit}");
+            compare(&c, &gg, &near)
+                .unwrap_or_else(|e| panic!("{passes} passes, profile {profile}: {e}"));
         }
     }
-    if llvmpipe {
-        assert!(
-            refused >= 3 && taken >= 3,
-            "{refused} refused, {taken} taken"
-        );
-    } else {
-        assert_eq!(taken, 7);
-    }
+    let Some(mut g) = gpu(&GpuOptions {
+        max_loop_iterations: Some(bound(&ranges[..1]) - 1),
+        ..Default::default()
+    }) else {
+        return;
+    };
+    let e = g
+        .evaluate(batch, &packed, &CostParams::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("obstacle 0") && e.contains("cut short") && e.contains("--backend cpu"),
+        "{e}"
+    );
 }

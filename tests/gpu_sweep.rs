@@ -1,6 +1,7 @@
 //! `sweep` with the GPU backend equals the CPU backend on every example scene: the cost
 //! (broad phase on the GPU) within the tolerance, the verdict (narrow phase) exactly;
-//! on llvmpipe a scene beyond its loop limit is refused instead (never cut short).
+//! on llvmpipe the scenes beyond its loop limit (mesh-made spheres against hundreds of
+//! obstacles) too, their obstacles split into passes.
 
 use std::path::PathBuf;
 
@@ -34,20 +35,15 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
         .collect();
     names.sort();
     assert!(names.len() >= 11, "{names:?}");
-    let mut refused = Vec::new();
+    let mut split = Vec::new();
     for name in &names {
         let name = name.as_str();
         let scene = Scene::load(&dir.join(name)).unwrap();
         let c = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
-        let g = match sweep::run(&scene, &mut gpu, &opts) {
-            Ok(g) => g,
-            // llvmpipe's loop limit: refused, never cut short (see gpu_equivalence.rs)
-            Err(e) if llvmpipe && e.to_string().contains("cut short") => {
-                refused.push(name);
-                continue;
-            }
-            Err(e) => panic!("{name}: {e}"),
-        };
+        let g = sweep::run(&scene, &mut gpu, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        if gpu.obstacle_passes() > 1 {
+            split.push(name);
+        }
         assert!(g.backend.starts_with("gpu"), "{}", g.backend);
         assert_eq!(c.best, g.best, "{name}");
         assert_eq!(c.ranking, g.ranking, "{name}");
@@ -71,15 +67,14 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
             assert_eq!(a.first_collision, b.first_collision, "{name} {}", a.name);
         }
     }
-    // the scenes of a few boxes fit llvmpipe's limit; only those of mesh-made spheres
-    // or obstacles (hundreds of each) may not
-    assert!(
-        refused.len() + 5 <= names.len(),
-        "refused on {}: {refused:?}",
-        postgrasp::cost::CostBackend::name(&gpu)
-    );
+    // llvmpipe's loop limit splits the scenes of mesh-made spheres or obstacles
+    // (shelf_mesh, table_cloud, workcell_urdf: hundreds of each), no other adapter's
+    match llvmpipe {
+        true => assert!(split.len() >= 3, "split: {split:?}"),
+        false => assert!(split.is_empty(), "split: {split:?}"),
+    }
     eprintln!(
-        "GPU sweeps equal the CPU's on {} scenes; refused (llvmpipe's loop limit): {refused:?}",
-        names.len() - refused.len()
+        "GPU sweeps equal the CPU's on {} scenes; obstacles split into passes (llvmpipe's loop limit): {split:?}",
+        names.len()
     );
 }

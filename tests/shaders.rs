@@ -59,8 +59,12 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
             "result_offset",
             "frames",
             "profile",
+            "obstacles_from",
+            "obstacles_to",
+            "_pad0",
+            "_pad1",
         ],
-        [4; 8],
+        [4; 12],
     );
     let frame = offsets(
         ["first", "count", "_pad0", "_pad1", "bound"],
@@ -84,13 +88,13 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
         (
             layout::SAMPLE_COST_WGSL,
             vec![
-                ("Params", &params, 32usize),
+                ("Params", &params, 48usize),
                 ("StepCost", &step, 16),
                 ("FrameSpheres", &frame, 32),
                 ("RowResult", &row, 32),
             ],
         ),
-        (layout::TRANSPOSE_POSES_WGSL, vec![("Params", &params, 32)]),
+        (layout::TRANSPOSE_POSES_WGSL, vec![("Params", &params, 48)]),
     ] {
         let (m, _) = module(src);
         for (name, members, size) in structs {
@@ -99,7 +103,7 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
             assert_eq!(&got, members, "{name} members");
         }
     }
-    assert_eq!(std::mem::size_of::<layout::Params>(), 32);
+    assert_eq!(std::mem::size_of::<layout::Params>(), 48);
     assert_eq!(std::mem::size_of::<layout::StepCost>(), 16);
     assert_eq!(std::mem::size_of::<layout::RowResult>(), 32);
     assert_eq!(std::mem::size_of::<postgrasp::batch::PackedPoint>(), 16);

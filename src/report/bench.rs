@@ -72,8 +72,11 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
     for b in &r.backends {
         if let Some(d) = b.device_kernel_s {
             s += &format!(
-                "  {}: kernel {:.4} s in the device's own time (GPU timestamps; {:.4} s on the host)\n",
-                b.backend, d, b.kernel_s
+                "  {}: kernel {:.4} s in the device's own time (GPU timestamps; {:.4} s on the host){}\n",
+                b.backend,
+                d,
+                b.kernel_s,
+                passes_note(b.obstacle_passes)
             );
         }
     }
@@ -175,15 +178,26 @@ pub fn cost_text(
     for r in rows {
         if let Some(d) = r.device_kernel_s {
             s += &format!(
-                "  {} at {} grasps: kernel {:.4} s in the device's own time (GPU timestamps), {:.2} GB/s of poses\n",
+                "  {} at {} grasps: kernel {:.4} s in the device's own time (GPU timestamps), {:.2} GB/s of poses{}\n",
                 r.backend,
                 r.grasps,
                 d,
-                r.gb_per_s * r.kernel_s / d.max(1e-12)
+                r.gb_per_s * r.kernel_s / d.max(1e-12),
+                passes_note(r.obstacle_passes)
             );
         }
     }
     s
+}
+
+/// ", the obstacles in N passes (...)" where a GPU score was split, else nothing.
+fn passes_note(passes: Option<u32>) -> String {
+    match passes {
+        Some(n) if n > 1 => {
+            format!(", the obstacles in {n} passes (the adapter's loop limit)")
+        }
+        _ => String::new(),
+    }
 }
 
 fn timing_line(name: &str, t: &Timing) -> String {

@@ -17,6 +17,13 @@ pub struct Params {
     pub frames: u32,
     /// 1: `sample_cost` writes every step's cost (the profile), 0: only row totals.
     pub profile: u32,
+    /// The obstacles this pass evaluates, `obstacles_from .. obstacles_to` of
+    /// `n_obstacles` (all of them but on an adapter with a loop limit; see
+    /// [`obstacle_passes`]).
+    pub obstacles_from: u32,
+    pub obstacles_to: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// WGSL `StepCost`: what `sample_cost` writes per (segment, step) for a profile.
@@ -43,7 +50,7 @@ pub struct RowResult {
     pub _pad2: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<Params>() == 32);
+const _: () = assert!(std::mem::size_of::<Params>() == 48);
 const _: () = assert!(std::mem::size_of::<StepCost>() == 16);
 const _: () = assert!(std::mem::size_of::<RowResult>() == 32);
 
@@ -98,34 +105,107 @@ pub const TRANSPOSE_POSES_WGSL: &str = include_str!("../../../shaders/transpose_
 /// Loop iterations llvmpipe (Mesa's software rasteriser, under both lavapipe and its
 /// GL driver) lets one shader invocation run, all its loops together
 /// (`LP_MAX_TGSI_LOOP_ITERATIONS`). Past them it ends the loops silently, so a longer
-/// score would come back cut short: the GPU backend refuses it there instead.
+/// score would come back cut short: the GPU backend splits the obstacles into passes
+/// that stay within it ([`obstacle_passes`]).
 pub const LLVMPIPE_LOOP_ITERATIONS: u64 = 65_535;
 
-/// An upper bound on the loop iterations one `sample_cost.wgsl` invocation runs: each
-/// loop counted as its trips plus one (the test that ends it), every plane taken as
-/// straddled, no sphere skipped. `steps`: steps one invocation takes (`ceil(segment
-/// steps / WORKGROUP)`); `frame_counts`: spheres per frame.
-pub fn loop_iterations_bound(steps: u64, frame_counts: &[u32], obstacles: &GpuObstacles) -> u64 {
-    let n_obs = obstacles.ranges.len() as u64;
-    // per (frame, obstacle) without its spheres, and per sphere
-    let planes: u64 = obstacles
-        .ranges
-        .iter()
-        .map(|r| (r[1] as u64 + 1) + (r[2] as u64 + 1))
-        .sum();
-    let per_step: u64 = frame_counts
-        .iter()
-        .map(|&n| {
-            let n = n as u64;
-            match n {
-                0 => 1,
-                _ => 1 + n_obs * (1 + 1 + n) + planes * (1 + n) + 1,
-            }
-        })
-        .sum::<u64>()
-        + 1;
-    // the step loop, then the reduction's log2(64) + 1
-    1 + steps * (1 + per_step) + 7
+/// A `sample_cost.wgsl` invocation's loop iterations, as `base + steps * sum of
+/// per_obstacle`: what it runs without obstacles, and what each obstacle adds per step.
+/// Each loop is counted as its trips plus one (the test that ends it), every plane taken
+/// as straddled, no sphere skipped. `frame_counts`: spheres per frame.
+struct LoopCount {
+    steps: u64,
+    /// Per step without obstacles.
+    per_step: u64,
+    /// `(2 + n) + (1 + n)` summed over the frames of `n > 0` spheres: per obstacle, its
+    /// iteration and sphere loop, then per plane loop end and plane.
+    per_obstacle: u64,
+    per_plane: u64,
+}
+
+impl LoopCount {
+    fn new(steps: u64, frame_counts: &[u32]) -> Self {
+        let live = frame_counts.iter().filter(|&&n| n > 0).map(|&n| n as u64);
+        let (mut per_obstacle, mut per_plane) = (0, 0);
+        for n in live {
+            // an obstacle: its iteration, its sphere loop's end and spheres
+            per_obstacle += 1 + 1 + n;
+            // a plane (or a plane loop's end): once per frame, once per sphere
+            per_plane += 1 + n;
+        }
+        // per step: the frame loop's end, then per frame its iteration (and, with
+        // spheres, the obstacle loop's end)
+        let per_step = 1 + frame_counts
+            .iter()
+            .map(|&n| if n == 0 { 1 } else { 2 })
+            .sum::<u64>();
+        Self {
+            steps,
+            per_step,
+            per_obstacle,
+            per_plane,
+        }
+    }
+
+    /// What one obstacle of this range (`[first, slabs, singles, mask]`) adds per step.
+    fn obstacle(&self, r: &[u32; 4]) -> u64 {
+        let planes = (r[1] as u64 + 1) + (r[2] as u64 + 1);
+        self.per_obstacle + planes * self.per_plane
+    }
+
+    /// The whole invocation, for obstacles adding `per_step_obstacles` per step: the
+    /// step loop's end, its steps (each an iteration), then the reduction's log2(64) + 1.
+    fn total(&self, per_step_obstacles: u64) -> u64 {
+        1 + self.steps * (1 + self.per_step + per_step_obstacles) + 7
+    }
+}
+
+/// An upper bound on the loop iterations one `sample_cost.wgsl` invocation runs
+/// against `ranges` (obstacles as [`GpuObstacles::ranges`]): each loop counted as its
+/// trips plus one (the test that ends it), every plane taken as straddled, no sphere
+/// skipped. `steps`: steps one invocation takes (`ceil(segment steps / WORKGROUP)`);
+/// `frame_counts`: spheres per frame.
+pub fn loop_iterations_bound(steps: u64, frame_counts: &[u32], ranges: &[[u32; 4]]) -> u64 {
+    let c = LoopCount::new(steps, frame_counts);
+    c.total(ranges.iter().map(|r| c.obstacle(r)).sum())
+}
+
+/// The obstacles split into passes, consecutive ranges of obstacle indices, each within
+/// `limit` loop iterations per invocation ([`loop_iterations_bound`]), as few as this
+/// greedy split gives; one pass of all of them without a limit (and one empty pass
+/// without obstacles). A pass's row results combine with the others' exactly but for
+/// the order of the cost's additions: sums of costs and counts, the least clearance,
+/// the earliest (step, point, obstacle). `Err((obstacle, bound))`: that obstacle alone
+/// needs `bound` iterations, more than `limit`.
+pub fn obstacle_passes(
+    steps: u64,
+    frame_counts: &[u32],
+    ranges: &[[u32; 4]],
+    limit: Option<u64>,
+) -> std::result::Result<Vec<std::ops::Range<u32>>, (usize, u64)> {
+    let n = ranges.len() as u32;
+    let all = 0..n;
+    let Some(limit) = limit else {
+        return Ok(vec![all]);
+    };
+    let c = LoopCount::new(steps, frame_counts);
+    let mut passes = Vec::new();
+    let (mut from, mut sum) = (0u32, 0u64);
+    for (i, r) in ranges.iter().enumerate() {
+        let add = c.obstacle(r);
+        if c.total(add) > limit {
+            return Err((i, c.total(add)));
+        }
+        if c.total(sum + add) > limit {
+            passes.push(from..i as u32);
+            (from, sum) = (i as u32, 0);
+        }
+        sum += add;
+    }
+    if from < n || passes.is_empty() {
+        passes.push(from..all.end);
+    }
+    Ok(passes)
 }
 
 /// The largest uniform table (bytes) [`sample_cost_uniform_wgsl`] asks for: 64 KiB, the
@@ -230,17 +310,71 @@ mod tests {
         // once per sphere, the obstacle loop's end
         let per_step = 1 + 1 + (1 + 2 * (1 + 1 + 2) + (5 + 3) * (1 + 2) + 1);
         assert_eq!(
-            loop_iterations_bound(3, &[0, 2], &o),
+            loop_iterations_bound(3, &[0, 2], &o.ranges),
             1 + 3 * (1 + per_step) + 7
         );
         // 400 spheres in 4 frames against 28 boxes, one step: llvmpipe cut it short
         let boxes: Vec<_> = (0..28).map(|_| cube.clone()).collect();
         let o = GpuObstacles::new(&PackedObstacles::new(boxes.iter().map(|b| b.as_slice())));
-        assert!(loop_iterations_bound(1, &[100; 4], &o) > LLVMPIPE_LOOP_ITERATIONS);
-        let o = GpuObstacles::new(&PackedObstacles::new(
-            boxes[..26].iter().map(|b| b.as_slice()),
-        ));
-        assert!(loop_iterations_bound(1, &[100; 4], &o) <= LLVMPIPE_LOOP_ITERATIONS);
+        assert!(loop_iterations_bound(1, &[100; 4], &o.ranges) > LLVMPIPE_LOOP_ITERATIONS);
+        assert!(loop_iterations_bound(1, &[100; 4], &o.ranges[..26]) <= LLVMPIPE_LOOP_ITERATIONS);
+    }
+
+    #[test]
+    fn obstacle_passes_cover_every_obstacle_once_each_within_the_limit() {
+        let cube = crate::scene::box_planes([0.0; 3], [0.1; 3], &nalgebra::Rotation3::identity());
+        let wedge = vec![cube[0], cube[2], cube[4]]; // three single planes
+        let shapes: Vec<Vec<[f64; 4]>> = (0..40)
+            .map(|i| {
+                if i % 3 == 0 {
+                    wedge.clone()
+                } else {
+                    cube.clone()
+                }
+            })
+            .collect();
+        let o = GpuObstacles::new(&PackedObstacles::new(shapes.iter().map(|b| b.as_slice())));
+        let limit = Some(LLVMPIPE_LOOP_ITERATIONS);
+        // no limit, or within it: one pass of all
+        let (all, none) = (0..40u32, 0..0u32);
+        assert_eq!(
+            obstacle_passes(1, &[100; 4], &o.ranges, None),
+            Ok(vec![all.clone()])
+        );
+        assert_eq!(
+            obstacle_passes(1, &[10; 2], &o.ranges, limit),
+            Ok(vec![all.clone()])
+        );
+        assert_eq!(obstacle_passes(1, &[10; 2], &[], limit), Ok(vec![none]));
+        for steps in [1, 2, 5] {
+            let passes = obstacle_passes(steps, &[100; 4], &o.ranges, limit).unwrap();
+            assert!(passes.len() > 1, "{steps} steps: {passes:?}");
+            // consecutive, from the first obstacle to the last, none empty
+            assert_eq!(passes[0].start, 0);
+            assert_eq!(passes.last().unwrap().end, 40);
+            for w in passes.windows(2) {
+                assert_eq!(w[0].end, w[1].start);
+            }
+            for p in &passes {
+                assert!(!p.is_empty());
+                let r = &o.ranges[p.start as usize..p.end as usize];
+                assert!(loop_iterations_bound(steps, &[100; 4], r) <= LLVMPIPE_LOOP_ITERATIONS);
+                // greedy: the next obstacle would not have fitted
+                if p.end < 40 {
+                    let more = &o.ranges[p.start as usize..p.end as usize + 1];
+                    assert!(
+                        loop_iterations_bound(steps, &[100; 4], more) > LLVMPIPE_LOOP_ITERATIONS
+                    );
+                }
+            }
+        }
+        // one obstacle alone beyond the limit: which, and its bound
+        let alone = loop_iterations_bound(30, &[100; 4], &o.ranges[1..2]);
+        assert!(alone > LLVMPIPE_LOOP_ITERATIONS);
+        assert_eq!(
+            obstacle_passes(30, &[100; 4], &o.ranges[1..], limit),
+            Err((0, alone))
+        );
     }
 
     #[test]

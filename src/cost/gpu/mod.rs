@@ -40,6 +40,10 @@ pub struct GpuOptions {
     /// adapter's limit; under 256 B, the scene tables stay in storage buffers (tests use
     /// it to take either path).
     pub max_uniform_bytes: Option<u64>,
+    /// Cap on one invocation's loop iterations, below the adapter's own
+    /// ([`layout::LLVMPIPE_LOOP_ITERATIONS`] on llvmpipe): scores beyond it are split
+    /// into obstacle passes (tests use it to force the split on any adapter).
+    pub max_loop_iterations: Option<u64>,
 }
 
 /// An adapter and the limits that matter here.
@@ -304,6 +308,8 @@ pub struct GpuBackend {
     uniform_vec4s: u32,
     /// The last score read its scene tables from uniform buffers.
     last_uniform: bool,
+    /// The obstacle passes the last score took (1 but where a loop limit split it).
+    last_passes: usize,
     /// `sample_cost`'s workgroup size (invocations; one workgroup per segment).
     sample_wg: u32,
     /// The loop iterations the adapter lets one invocation run, where it has a limit
@@ -358,6 +364,8 @@ struct InFlight {
     slot: usize,
     staging: wgpu::Buffer,
     res_bytes: u64,
+    /// Obstacle passes: blocks of row results (and step costs) to combine.
+    passes: usize,
     n_obs: u32,
     /// The step costs' staging buffer and its bytes, when a profile was asked for.
     profile: Option<(wgpu::Buffer, u64)>,
@@ -461,6 +469,10 @@ impl GpuBackend {
             .to_lowercase()
             .contains("llvmpipe")
             .then_some(layout::LLVMPIPE_LOOP_ITERATIONS);
+        let loop_limit = match (loop_limit, opts.max_loop_iterations) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
         let limits = adapter.limits();
         // timestamps where the adapter has them: `bench` reports the device's own time
         let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
@@ -597,6 +609,7 @@ impl GpuBackend {
             sample_uniform,
             uniform_vec4s,
             last_uniform: false,
+            last_passes: 0,
             sample_wg: layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?,
             loop_limit,
             transpose,
@@ -641,6 +654,13 @@ impl GpuBackend {
     /// [`layout::UNIFORM_TABLE_BYTES`] (or [`GpuOptions::max_uniform_bytes`]).
     pub fn scored_from_uniform_tables(&self) -> bool {
         self.last_uniform
+    }
+
+    /// How many obstacle passes the last score took: 1, but on an adapter with a loop
+    /// limit (llvmpipe) where its obstacles were split to stay within it
+    /// ([`layout::obstacle_passes`]).
+    pub fn obstacle_passes(&self) -> usize {
+        self.last_passes
     }
 
     /// Destroy the device, as a driver reset or a removed GPU would: every later load
@@ -936,6 +956,10 @@ impl CostBackend for GpuBackend {
                 result_offset,
                 frames: frames as u32,
                 profile: 0,
+                obstacles_from: 0,
+                obstacles_to: 0,
+                _pad0: 0,
+                _pad1: 0,
             };
             self.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
             let bind = bind_group(
@@ -1068,27 +1092,34 @@ impl GpuBackend {
         let slot = self.next_slot;
         let max = self.max_buffer;
         let n_seg = res.segments.len() as u64;
-        let res_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
         let gpu_obstacles = GpuObstacles::new(obstacles);
-        if let Some(limit) = self.loop_limit {
-            let steps = res.chunks.iter().map(|c| c.steps).max().unwrap_or(0);
-            let steps = steps.div_ceil(self.sample_wg.max(1)) as u64;
-            let bound = layout::loop_iterations_bound(steps, &res.frame_counts, &gpu_obstacles);
-            if bound > limit {
-                return Err(Error::Backend(format!(
-                    "{}: llvmpipe ends a shader invocation's loops after {limit} iterations \
-                     in all, and this score could need {bound} ({} body spheres in {} frames \
-                     against {} obstacles of {} planes, {steps} steps per invocation): its \
-                     results would be cut short. Score it with the CPU backend \
-                     (`--backend cpu`) or on a hardware GPU",
-                    self.summary.name,
-                    res.points,
-                    res.frames,
-                    obstacles.len(),
-                    obstacles.planes.len(),
-                )));
-            }
-        }
+        // on llvmpipe, the obstacles in passes that each stay within its loop limit
+        let steps = res.chunks.iter().map(|c| c.steps).max().unwrap_or(0);
+        let steps = steps.div_ceil(self.sample_wg.max(1)) as u64;
+        let passes = layout::obstacle_passes(
+            steps,
+            &res.frame_counts,
+            &gpu_obstacles.ranges,
+            self.loop_limit,
+        )
+        .map_err(|(i, bound)| {
+            let r = gpu_obstacles.ranges[i];
+            Error::Backend(format!(
+                "{}: this adapter ends a shader invocation's loops after {} iterations in \
+                 all, and obstacle {i} ({} planes) alone could need {bound} ({} body spheres \
+                 in {} frames, {steps} steps per invocation): its results would be cut \
+                 short. Score it with the CPU backend (`--backend cpu`) or on a hardware GPU",
+                self.summary.name,
+                self.loop_limit.unwrap_or(0),
+                2 * r[1] + r[2],
+                res.points,
+                res.frames,
+            ))
+        })?;
+        self.last_passes = passes.len();
+        // each pass writes its own block of row results
+        let seg_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
+        let res_bytes = seg_bytes * passes.len() as u64;
         let plane_bytes = (gpu_obstacles.planes.len() * 16) as u64;
         let range_bytes = (gpu_obstacles.ranges.len() * 16) as u64;
         // the scene tables in uniform buffers when all of them fit: a uniform binding is
@@ -1130,7 +1161,9 @@ impl GpuBackend {
             .iter()
             .map(|c| c.segments as u64 * c.steps as u64)
             .sum();
-        let profile_bytes = total_steps * std::mem::size_of::<StepCost>() as u64;
+        // each pass's step costs after the one before
+        let pass_profile_bytes = total_steps * std::mem::size_of::<StepCost>() as u64;
+        let profile_bytes = pass_profile_bytes * passes.len() as u64;
         let profile_staging = match params.profile {
             true => Some(
                 self.profile_staging
@@ -1139,11 +1172,6 @@ impl GpuBackend {
             ),
             false => None,
         };
-        let mut enc = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("score"),
-            });
         let key = (
             self.generation,
             [plane_bytes, range_bytes, mask_bytes, res_bytes],
@@ -1154,64 +1182,83 @@ impl GpuBackend {
             _ => &self.sample,
         };
         self.binds.resize_with(res.chunks.len(), || None);
-        let mut profile_offset = 0u64;
         let n_chunks = res.chunks.len();
-        for (ci, c) in res.chunks.iter().enumerate() {
-            let p = Params {
-                segments: c.segments,
-                steps: c.steps,
-                points: res.points as u32,
-                n_obstacles: n_obs,
-                delta: params.delta as f32,
-                result_offset: c.result_offset,
-                frames: res.frames as u32,
-                profile: params.profile as u32,
-            };
-            self.queue
-                .write_buffer(&c.params, 0, bytemuck::bytes_of(&p));
-            // bind groups are made once per chunk and kept while the buffers and the
-            // bytes bound stay the same (a live loop's every frame)
-            if self.binds[ci].as_ref().is_none_or(|b| b.key != key) {
-                let sample = bind_group(
-                    &self.device,
-                    "sample_cost",
-                    pipeline,
-                    [
-                        c.params.as_entire_binding(),
-                        c.points.as_entire_binding(),
-                        exact(&planes, plane_bytes),
-                        exact(&ranges, range_bytes),
-                        c.step_costs.as_entire_binding(),
-                        exact(&masks, mask_bytes),
-                        res.spheres.as_entire_binding(),
-                        res.frame_spheres.as_entire_binding(),
-                        exact(&results, res_bytes),
-                    ],
-                );
-                self.binds[ci] = Some(BindCache { key, sample });
+        let n_passes = passes.len();
+        let mut enc = None;
+        for (pi, pass_obstacles) in passes.iter().enumerate() {
+            // a pass's params are written before its own submission (a queue write
+            // lands at the start of the next submit), so each pass is submitted alone
+            if let Some(e) = enc.take() {
+                let e: wgpu::CommandEncoder = e;
+                self.queue.submit([e.finish()]);
             }
-            let bind = self.binds[ci].as_ref().expect("just made");
-            let invocations = c.segments as u64 * c.steps as u64;
-            // one workgroup per segment
-            let (sx, sy) = self.dispatch_dims(c.segments);
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("sample_cost"),
-                    timestamp_writes: self
-                        .stamps
-                        .as_ref()
-                        .and_then(|s| s.writes(ci == 0, ci + 1 == n_chunks)),
-                });
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &bind.sample, &[]);
-                pass.dispatch_workgroups(sx, sy, 1);
-            }
-            if let Some(ps) = &profile_staging {
-                let size = invocations * std::mem::size_of::<StepCost>() as u64;
-                enc.copy_buffer_to_buffer(&c.step_costs, 0, ps, profile_offset, size);
-                profile_offset += size;
+            let e = enc.insert(self.device.create_command_encoder(
+                &wgpu::CommandEncoderDescriptor {
+                    label: Some("score"),
+                },
+            ));
+            let mut profile_offset = pi as u64 * pass_profile_bytes;
+            for (ci, c) in res.chunks.iter().enumerate() {
+                let p = Params {
+                    segments: c.segments,
+                    steps: c.steps,
+                    points: res.points as u32,
+                    n_obstacles: n_obs,
+                    delta: params.delta as f32,
+                    result_offset: pi as u32 * n_seg as u32 + c.result_offset,
+                    frames: res.frames as u32,
+                    profile: params.profile as u32,
+                    obstacles_from: pass_obstacles.start,
+                    obstacles_to: pass_obstacles.end,
+                    _pad0: 0,
+                    _pad1: 0,
+                };
+                self.queue
+                    .write_buffer(&c.params, 0, bytemuck::bytes_of(&p));
+                // bind groups are made once per chunk and kept while the buffers and the
+                // bytes bound stay the same (a live loop's every frame)
+                if self.binds[ci].as_ref().is_none_or(|b| b.key != key) {
+                    let sample = bind_group(
+                        &self.device,
+                        "sample_cost",
+                        pipeline,
+                        [
+                            c.params.as_entire_binding(),
+                            c.points.as_entire_binding(),
+                            exact(&planes, plane_bytes),
+                            exact(&ranges, range_bytes),
+                            c.step_costs.as_entire_binding(),
+                            exact(&masks, mask_bytes),
+                            res.spheres.as_entire_binding(),
+                            res.frame_spheres.as_entire_binding(),
+                            exact(&results, res_bytes),
+                        ],
+                    );
+                    self.binds[ci] = Some(BindCache { key, sample });
+                }
+                let bind = self.binds[ci].as_ref().expect("just made");
+                let invocations = c.segments as u64 * c.steps as u64;
+                // one workgroup per segment
+                let (sx, sy) = self.dispatch_dims(c.segments);
+                {
+                    let (first, last) =
+                        (pi == 0 && ci == 0, pi + 1 == n_passes && ci + 1 == n_chunks);
+                    let mut pass = e.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("sample_cost"),
+                        timestamp_writes: self.stamps.as_ref().and_then(|s| s.writes(first, last)),
+                    });
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, &bind.sample, &[]);
+                    pass.dispatch_workgroups(sx, sy, 1);
+                }
+                if let Some(ps) = &profile_staging {
+                    let size = invocations * std::mem::size_of::<StepCost>() as u64;
+                    e.copy_buffer_to_buffer(&c.step_costs, 0, ps, profile_offset, size);
+                    profile_offset += size;
+                }
             }
         }
+        let mut enc = enc.expect("at least one pass");
         enc.copy_buffer_to_buffer(&results, 0, &staging, 0, res_bytes);
         if let Some(s) = &self.stamps {
             enc.resolve_query_set(&s.set, 0..2, &s.resolve, 0);
@@ -1233,6 +1280,7 @@ impl GpuBackend {
             slot,
             staging,
             res_bytes,
+            passes: n_passes,
             n_obs,
             profile: profile_staging.map(|ps| (ps, profile_bytes)),
             seg_map,
@@ -1255,6 +1303,7 @@ impl GpuBackend {
             slot,
             staging,
             res_bytes,
+            passes,
             n_obs,
             profile,
             seg_map,
@@ -1271,6 +1320,7 @@ impl GpuBackend {
         let waited = self.wait_for(submission);
         self.timing.kernel_s = started.elapsed().as_secs_f64();
         self.timing.device_kernel_s = None;
+        self.timing.obstacle_passes = Some(passes as u32);
         if let (Some(s), Some(m)) = (&self.stamps, stamp_map) {
             if waited.is_ok() {
                 self.timing.device_kernel_s = mapped(&s.read[slot], Stamps::BYTES, m)
@@ -1302,27 +1352,35 @@ impl GpuBackend {
                 .collect();
             let mut step_done = vec![0usize; res.rows];
             let mut cursor = 0usize;
-            for (seg, r) in res.segments.iter().zip(seg_results) {
+            let n_seg = res.segments.len();
+            let pass_steps = step_results.map_or(0, |s| s.len() / passes.max(1));
+            for (si, seg) in res.segments.iter().enumerate() {
                 let o = &mut out[seg.row];
-                o.cost += r.cost as f64;
-                o.colliding_samples += r.colliding as u64;
-                if r.min_clearance < NO_DISTANCE {
-                    o.min_clearance = o.min_clearance.min(r.min_clearance as f64);
+                // the segment's results from every obstacle pass: sums, the least
+                // clearance, the earliest (step, point * obstacles + obstacle)
+                let mut first = (NONE, NONE);
+                for r in (0..passes).map(|p| &seg_results[p * n_seg + si]) {
+                    o.cost += r.cost as f64;
+                    o.colliding_samples += r.colliding as u64;
+                    if r.min_clearance < NO_DISTANCE {
+                        o.min_clearance = o.min_clearance.min(r.min_clearance as f64);
+                    }
+                    first = first.min((r.first_step, r.first_index));
                 }
-                if o.first_collision.is_none() && r.first_step != NONE {
+                if o.first_collision.is_none() && first.0 != NONE {
                     let m = n_obs.max(1);
                     o.first_collision = Some(CollisionIndex {
-                        step: (step_done[seg.row] + r.first_step as usize) as u32,
-                        point: r.first_index / m,
-                        obstacle: r.first_index % m,
+                        step: (step_done[seg.row] + first.0 as usize) as u32,
+                        point: first.1 / m,
+                        obstacle: first.1 % m,
                     });
                 }
                 if let (Some(p), Some(steps)) = (o.profile.as_mut(), step_results) {
-                    p.extend(
-                        steps[cursor..cursor + seg.steps]
-                            .iter()
-                            .map(|s| s.cost as f64),
-                    );
+                    p.extend((cursor..cursor + seg.steps).map(|k| {
+                        (0..passes)
+                            .map(|p| steps[p * pass_steps + k].cost as f64)
+                            .sum::<f64>()
+                    }));
                 }
                 cursor += seg.steps;
                 step_done[seg.row] += seg.steps;
