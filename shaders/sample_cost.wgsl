@@ -12,6 +12,9 @@
 // w`): one dot product decides or evaluates both planes, exactly (at most one of the
 // two excesses is positive, as w >= 0), as in the CPU's f32 kernel; the f64 twin takes
 // the two planes one by one.
+// A dispatch evaluates the frames and obstacles of its pass (Params): all of them, but on
+// llvmpipe, whose loop limit a long score would pass; there the host splits the score
+// (src/cost/gpu/layout.rs score_passes) and combines the passes' row results.
 // CPU twins: src/cost/cpu/sample_cost.rs (a step) and src/cost/cpu/reduce_rows.rs (the
 // row). Structs mirror src/cost/gpu/layout.rs and src/batch.rs.
 
@@ -25,9 +28,9 @@ struct Params {
     frames: u32,        // frames per step (poses per step)
     profile: u32,       // 1: write every step's cost to step_costs
     obstacles_from: u32, // this pass evaluates obstacles obstacles_from .. obstacles_to
-    obstacles_to: u32,  // of n_obstacles (a split keeps llvmpipe within its loop limit)
-    _pad0: u32,
-    _pad1: u32,
+    obstacles_to: u32,  // of n_obstacles and frames frames_from .. frames_to of frames
+    frames_from: u32,   // (a split keeps llvmpipe within its loop limit; indices of
+    frames_to: u32,     // spheres and obstacles stay global)
 }
 
 struct StepCost {
@@ -172,7 +175,7 @@ fn step_cost(idx: u32) -> StepCost {
     var colliding = 0u;
     var min_h = NO_DISTANCE;
     var first = NONE;
-    for (var f = 0u; f < params.frames; f++) {
+    for (var f = params.frames_from; f < params.frames_to; f++) {
         let fs = frame_spheres[f];
         if (fs.count == 0u) {
             continue;

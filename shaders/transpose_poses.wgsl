@@ -16,8 +16,8 @@ struct Params {
     profile: u32,
     obstacles_from: u32,
     obstacles_to: u32,
-    _pad0: u32,
-    _pad1: u32,
+    frames_from: u32,
+    frames_to: u32,
 }
 
 const WORKGROUP: u32 = 256u;

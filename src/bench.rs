@@ -479,9 +479,9 @@ pub struct BackendRun {
     /// The device's own kernel time from GPU timestamps (GPU backends whose adapter
     /// has timestamp queries), beside the host's `kernel_s`.
     pub device_kernel_s: Option<f64>,
-    /// GPU backends: the passes over the obstacles a score took (more than 1 where the
-    /// adapter's loop limit split them).
-    pub obstacle_passes: Option<u32>,
+    /// GPU backends: the passes over the frames and obstacles a score took (more than 1
+    /// where the adapter's loop limit split them).
+    pub score_passes: Option<u32>,
     /// The narrow phase on the flagged rows (CPU), its rows and hull tests.
     pub narrow_s: f64,
     pub narrow_rows: usize,
@@ -705,7 +705,7 @@ pub fn pipeline_bench(
             kernel_s: st.kernel_s,
             readback_s: st.readback_s,
             device_kernel_s: st.device_kernel_s,
-            obstacle_passes: st.obstacle_passes,
+            score_passes: st.score_passes,
             narrow_s: narrow,
             narrow_rows: stats.rows,
             narrow_hull_tests: stats.hull_tests,
@@ -772,9 +772,9 @@ pub struct CostBenchRow {
     /// The same best score's kernels in the device's own time (GPU timestamps), where
     /// the adapter has them.
     pub device_kernel_s: Option<f64>,
-    /// GPU backends: the passes over the obstacles a score took (more than 1 where the
-    /// adapter's loop limit split them).
-    pub obstacle_passes: Option<u32>,
+    /// GPU backends: the passes over the frames and obstacles a score took (more than 1
+    /// where the adapter's loop limit split them).
+    pub score_passes: Option<u32>,
     /// Seconds to read the results back (GPU only).
     pub readback_s: f64,
     /// (grasp, step) samples per second over kernel + readback.
@@ -880,7 +880,7 @@ pub fn time_backend(
         best.1,
     );
     row.device_kernel_s = best.2;
-    row.obstacle_passes = backend.timing().obstacle_passes;
+    row.score_passes = backend.timing().score_passes;
     Ok(row)
 }
 
@@ -904,7 +904,7 @@ pub fn cost_row(
         upload_s: upload,
         kernel_s: kernel,
         device_kernel_s: None,
-        obstacle_passes: None,
+        score_passes: None,
         readback_s: readback,
         samples_per_s: (batch.rows * batch.steps) as f64 / (kernel + readback).max(1e-12),
         plane_evaluations_per_s: evals / kernel.max(1e-12),

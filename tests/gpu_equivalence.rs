@@ -287,7 +287,7 @@ fn scores_beyond_llvmpipes_loop_limit_are_split_into_passes_and_match() {
             .evaluate(batch, &packed, &params)
             .unwrap_or_else(|e| panic!("{steps} steps, {boxes} boxes: {e}"));
         compare(&c, &gg, &near).unwrap_or_else(|e| panic!("{steps} steps, {boxes} boxes: {e}"));
-        split += (g.obstacle_passes() > 1) as usize;
+        split += (g.score_passes() > 1) as usize;
     }
     match llvmpipe {
         true => assert!(split >= 3, "{split} scores split"),
@@ -295,23 +295,44 @@ fn scores_beyond_llvmpipes_loop_limit_are_split_into_passes_and_match() {
     }
 }
 
-/// Obstacles split into passes (forced on any adapter by `max_loop_iterations`) combine
+/// Scores split into passes (forced on any adapter by `max_loop_iterations`) combine
 /// into the CPU's rows: costs, colliding samples, the least clearance, the first
-/// collision across passes and the profile; one obstacle beyond the limit alone is
-/// refused, never cut short.
+/// collision across passes and the profile; the obstacles split, then the frames too;
+/// one frame against one obstacle beyond the limit is refused, never cut short.
 #[test]
-fn obstacles_split_into_passes_combine_into_the_cpus_rows() {
-    let mut rng = Rng::new(31);
-    let (batch, obs) = random_case(&mut rng, 24, 130, 60, 6);
+fn scores_split_into_passes_combine_into_the_cpus_rows() {
+    // the first seed from 31 whose spheres ride on at least 3 frames (to split)
+    let (batch, obs) = (31..)
+        .map(|seed| random_case(&mut Rng::new(seed), 24, 130, 60, 6))
+        .find(|(b, _)| b.table.frames.len() >= 3)
+        .unwrap();
     let near = equivalence::near_plane(&batch, &obs);
     let packed = postgrasp::batch::PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
     let ranges = postgrasp::cost::gpu::layout::GpuObstacles::new(&packed).ranges;
     let counts: Vec<u32> = batch.table.frames.iter().map(|f| f.count).collect();
     // 130 steps: 3 per invocation
-    let bound = |r: &[[u32; 4]]| postgrasp::cost::gpu::layout::loop_iterations_bound(3, &counts, r);
+    let bound = |frames: &[u32], r: &[[u32; 4]]| {
+        postgrasp::cost::gpu::layout::loop_iterations_bound(3, frames, r)
+    };
     let batch = Arc::new(batch);
     let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
     cpu.load(batch.clone()).unwrap();
+    let score = |limit: u64, params: &CostParams| {
+        let mut g = gpu(&GpuOptions {
+            max_loop_iterations: Some(limit),
+            ..Default::default()
+        })?;
+        let rows = g.evaluate(batch.clone(), &packed, params);
+        Some((rows, g.score_passes()))
+    };
+    // the most spheres in a frame: one box against it alone is the least a split needs
+    let (most, _) = counts
+        .iter()
+        .enumerate()
+        .rev()
+        .max_by_key(|(_, n)| **n)
+        .unwrap();
+    let least = bound(&counts[most..most + 1], &ranges[..1]);
     for profile in [false, true] {
         let params = CostParams {
             profile,
@@ -323,36 +344,35 @@ fn obstacles_split_into_passes_combine_into_the_cpus_rows() {
                 .any(|r| r.first_collision.is_some_and(|f| f.obstacle > 0)),
             "some first collisions are in later passes"
         );
-        // each box alone, two at a time, all at once
+        // all at once, two boxes at a time, each box alone, then the frames split too
         for (limit, passes) in [
-            (bound(&ranges[..1]), 6),
-            (bound(&ranges[..2]), 3),
-            (bound(&ranges), 1),
+            (bound(&counts, &ranges), Some(1)),
+            (bound(&counts, &ranges[..2]), Some(3)),
+            (bound(&counts, &ranges[..1]), Some(6)),
+            (bound(&counts, &ranges[..1]) - 1, None),
+            (least, None),
         ] {
-            let Some(mut g) = gpu(&GpuOptions {
-                max_loop_iterations: Some(limit),
-                ..Default::default()
-            }) else {
+            let Some((rows, took)) = score(limit, &params) else {
                 return;
             };
-            let gg = g.evaluate(batch.clone(), &packed, &params).unwrap();
-            assert_eq!(g.obstacle_passes(), passes, "limit {limit}");
+            let gg = rows.unwrap_or_else(|e| panic!("limit {limit}: {e}"));
+            match passes {
+                Some(n) => assert_eq!(took, n, "limit {limit}"),
+                None => assert!(took > 6, "limit {limit}: {took} passes"),
+            }
             compare(&c, &gg, &near)
-                .unwrap_or_else(|e| panic!("{passes} passes, profile {profile}: {e}"));
+                .unwrap_or_else(|e| panic!("{took} passes, profile {profile}: {e}"));
         }
     }
-    let Some(mut g) = gpu(&GpuOptions {
-        max_loop_iterations: Some(bound(&ranges[..1]) - 1),
-        ..Default::default()
-    }) else {
+    let Some((rows, _)) = score(least - 1, &CostParams::default()) else {
         return;
     };
-    let e = g
-        .evaluate(batch, &packed, &CostParams::default())
-        .unwrap_err()
-        .to_string();
+    let e = rows.unwrap_err().to_string();
     assert!(
-        e.contains("obstacle 0") && e.contains("cut short") && e.contains("--backend cpu"),
+        e.contains(&format!("frame {most}'s {} body spheres", counts[most]))
+            && e.contains("obstacle 0")
+            && e.contains("cut short")
+            && e.contains("--backend cpu"),
         "{e}"
     );
 }

@@ -41,7 +41,7 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
         let scene = Scene::load(&dir.join(name)).unwrap();
         let c = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
         let g = sweep::run(&scene, &mut gpu, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
-        if gpu.obstacle_passes() > 1 {
+        if gpu.score_passes() > 1 {
             split.push(name);
         }
         assert!(g.backend.starts_with("gpu"), "{}", g.backend);

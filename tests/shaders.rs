@@ -61,8 +61,8 @@ fn shaders_parse_validate_and_match_the_rust_layouts() {
             "profile",
             "obstacles_from",
             "obstacles_to",
-            "_pad0",
-            "_pad1",
+            "frames_from",
+            "frames_to",
         ],
         [4; 12],
     );

@@ -66,10 +66,10 @@ pub struct StageTiming {
     /// from GPU timestamp queries, where the adapter has them; `kernel_s` is the host's
     /// submit-to-finish time.
     pub device_kernel_s: Option<f64>,
-    /// The passes over the obstacles the last score took, on a GPU backend: 1, but
-    /// where the adapter's loop limit split them (llvmpipe; see
-    /// [`gpu::layout::obstacle_passes`]).
-    pub obstacle_passes: Option<u32>,
+    /// The passes over the frames and obstacles the last score took, on a GPU backend:
+    /// 1, but where the adapter's loop limit split them (llvmpipe; see
+    /// [`gpu::layout::score_passes`]).
+    pub score_passes: Option<u32>,
 }
 
 /// A cost backend: load a batch once (it stays resident), then score it against any

@@ -76,7 +76,7 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
                 b.backend,
                 d,
                 b.kernel_s,
-                passes_note(b.obstacle_passes)
+                passes_note(b.score_passes)
             );
         }
     }
@@ -183,18 +183,18 @@ pub fn cost_text(
                 r.grasps,
                 d,
                 r.gb_per_s * r.kernel_s / d.max(1e-12),
-                passes_note(r.obstacle_passes)
+                passes_note(r.score_passes)
             );
         }
     }
     s
 }
 
-/// ", the obstacles in N passes (...)" where a GPU score was split, else nothing.
+/// ", in N passes ..." where a GPU score was split, else nothing.
 fn passes_note(passes: Option<u32>) -> String {
     match passes {
         Some(n) if n > 1 => {
-            format!(", the obstacles in {n} passes (the adapter's loop limit)")
+            format!(", in {n} passes over the frames and obstacles (the adapter's loop limit)")
         }
         _ => String::new(),
     }

@@ -18,12 +18,12 @@ pub struct Params {
     /// 1: `sample_cost` writes every step's cost (the profile), 0: only row totals.
     pub profile: u32,
     /// The obstacles this pass evaluates, `obstacles_from .. obstacles_to` of
-    /// `n_obstacles` (all of them but on an adapter with a loop limit; see
-    /// [`obstacle_passes`]).
+    /// `n_obstacles`, and its frames, `frames_from .. frames_to` of `frames`: all of
+    /// them but on an adapter with a loop limit (see [`score_passes`]).
     pub obstacles_from: u32,
     pub obstacles_to: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
+    pub frames_from: u32,
+    pub frames_to: u32,
 }
 
 /// WGSL `StepCost`: what `sample_cost` writes per (segment, step) for a profile.
@@ -105,8 +105,8 @@ pub const TRANSPOSE_POSES_WGSL: &str = include_str!("../../../shaders/transpose_
 /// Loop iterations llvmpipe (Mesa's software rasteriser, under both lavapipe and its
 /// GL driver) lets one shader invocation run, all its loops together
 /// (`LP_MAX_TGSI_LOOP_ITERATIONS`). Past them it ends the loops silently, so a longer
-/// score would come back cut short: the GPU backend splits the obstacles into passes
-/// that stay within it ([`obstacle_passes`]).
+/// score would come back cut short: the GPU backend splits it into passes over its
+/// frames and obstacles that stay within it ([`score_passes`]).
 pub const LLVMPIPE_LOOP_ITERATIONS: u64 = 65_535;
 
 /// A `sample_cost.wgsl` invocation's loop iterations, as `base + steps * sum of
@@ -170,40 +170,96 @@ pub fn loop_iterations_bound(steps: u64, frame_counts: &[u32], ranges: &[[u32; 4
     c.total(ranges.iter().map(|r| c.obstacle(r)).sum())
 }
 
-/// The obstacles split into passes, consecutive ranges of obstacle indices, each within
-/// `limit` loop iterations per invocation ([`loop_iterations_bound`]), as few as this
-/// greedy split gives; one pass of all of them without a limit (and one empty pass
-/// without obstacles). A pass's row results combine with the others' exactly but for
-/// the order of the cost's additions: sums of costs and counts, the least clearance,
-/// the earliest (step, point, obstacle). `Err((obstacle, bound))`: that obstacle alone
-/// needs `bound` iterations, more than `limit`.
-pub fn obstacle_passes(
+/// One pass of a score: the frames and the obstacles its dispatches evaluate (indices
+/// into the sphere table's frames and the obstacle ranges).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Pass {
+    pub frames: std::ops::Range<u32>,
+    pub obstacles: std::ops::Range<u32>,
+}
+
+/// A score no split keeps within the limit: frame `frame`'s spheres against obstacle
+/// `obstacle` alone could need `bound` loop iterations per invocation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unsplittable {
+    pub frame: usize,
+    pub obstacle: usize,
+    pub bound: u64,
+}
+
+/// A score split into passes, each within `limit` loop iterations per invocation
+/// ([`loop_iterations_bound`]): the frames in consecutive groups, each as large as
+/// still takes the obstacle of most planes alone, then each group's obstacles in
+/// consecutive ranges, each as long as fits (greedy). Without a limit, one pass of
+/// everything (so a hardware GPU computes as before). Passes' row results combine
+/// exactly but for the order of the cost's additions, since every term is one (sphere,
+/// obstacle) pair's: sums of costs and colliding pairs, the least clearance, the
+/// earliest (step, sphere × obstacles + obstacle), both indexed globally.
+pub fn score_passes(
     steps: u64,
     frame_counts: &[u32],
     ranges: &[[u32; 4]],
     limit: Option<u64>,
-) -> std::result::Result<Vec<std::ops::Range<u32>>, (usize, u64)> {
-    let n = ranges.len() as u32;
-    let all = 0..n;
-    let Some(limit) = limit else {
-        return Ok(vec![all]);
+) -> std::result::Result<Vec<Pass>, Unsplittable> {
+    let (n_frames, n_obs) = (frame_counts.len() as u32, ranges.len() as u32);
+    let everything = Pass {
+        frames: 0..n_frames,
+        obstacles: 0..n_obs,
     };
-    let c = LoopCount::new(steps, frame_counts);
-    let mut passes = Vec::new();
-    let (mut from, mut sum) = (0u32, 0u64);
-    for (i, r) in ranges.iter().enumerate() {
-        let add = c.obstacle(r);
-        if c.total(add) > limit {
-            return Err((i, c.total(add)));
+    let Some(limit) = limit else {
+        return Ok(vec![everything]);
+    };
+    // the obstacle that adds most to any frame group: the one of most plane loop trips
+    // (a slab is one trip)
+    let worst = ranges
+        .iter()
+        .enumerate()
+        .rev() // the first of the most
+        .max_by_key(|(_, r)| r[1] as u64 + r[2] as u64)
+        .map(|(i, r)| (i, *r));
+    let alone = |frames: &[u32]| {
+        let c = LoopCount::new(steps, frames);
+        c.total(worst.map_or(0, |(_, r)| c.obstacle(&r)))
+    };
+    let mut groups: Vec<std::ops::Range<u32>> = Vec::new();
+    let mut from = 0usize;
+    for f in 0..frame_counts.len() {
+        let bound = alone(&frame_counts[f..f + 1]);
+        if bound > limit {
+            return Err(Unsplittable {
+                frame: f,
+                obstacle: worst.map_or(0, |(i, _)| i),
+                bound,
+            });
         }
-        if c.total(sum + add) > limit {
-            passes.push(from..i as u32);
-            (from, sum) = (i as u32, 0);
+        if alone(&frame_counts[from..f + 1]) > limit {
+            groups.push(from as u32..f as u32);
+            from = f;
         }
-        sum += add;
     }
-    if from < n || passes.is_empty() {
-        passes.push(from..all.end);
+    groups.push(from as u32..n_frames);
+    let mut passes = Vec::new();
+    for frames in groups {
+        let c = LoopCount::new(
+            steps,
+            &frame_counts[frames.start as usize..frames.end as usize],
+        );
+        let (mut from, mut sum) = (0u32, 0u64);
+        for (i, r) in ranges.iter().enumerate() {
+            let add = c.obstacle(r);
+            if i as u32 > from && c.total(sum + add) > limit {
+                passes.push(Pass {
+                    frames: frames.clone(),
+                    obstacles: from..i as u32,
+                });
+                (from, sum) = (i as u32, 0);
+            }
+            sum += add;
+        }
+        passes.push(Pass {
+            frames,
+            obstacles: from..n_obs,
+        });
     }
     Ok(passes)
 }
@@ -320,8 +376,28 @@ mod tests {
         assert!(loop_iterations_bound(1, &[100; 4], &o.ranges[..26]) <= LLVMPIPE_LOOP_ITERATIONS);
     }
 
+    /// Every (frame, obstacle) pair in exactly one pass, each pass within the limit.
+    fn check_passes(steps: u64, counts: &[u32], ranges: &[[u32; 4]], passes: &[Pass]) {
+        let mut seen = vec![0u32; counts.len() * ranges.len()];
+        for p in passes {
+            let (f, o) = (&p.frames, &p.obstacles);
+            let frames = &counts[f.start as usize..f.end as usize];
+            let obstacles = &ranges[o.start as usize..o.end as usize];
+            assert!(
+                loop_iterations_bound(steps, frames, obstacles) <= LLVMPIPE_LOOP_ITERATIONS,
+                "{p:?}"
+            );
+            for fi in f.clone() {
+                for oi in o.clone() {
+                    seen[fi as usize * ranges.len() + oi as usize] += 1;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&n| n == 1), "{passes:?}");
+    }
+
     #[test]
-    fn obstacle_passes_cover_every_obstacle_once_each_within_the_limit() {
+    fn score_passes_cover_every_frame_and_obstacle_pair_once_within_the_limit() {
         let cube = crate::scene::box_planes([0.0; 3], [0.1; 3], &nalgebra::Rotation3::identity());
         let wedge = vec![cube[0], cube[2], cube[4]]; // three single planes
         let shapes: Vec<Vec<[f64; 4]>> = (0..40)
@@ -335,45 +411,56 @@ mod tests {
             .collect();
         let o = GpuObstacles::new(&PackedObstacles::new(shapes.iter().map(|b| b.as_slice())));
         let limit = Some(LLVMPIPE_LOOP_ITERATIONS);
-        // no limit, or within it: one pass of all
-        let (all, none) = (0..40u32, 0..0u32);
+        let all = |frames: u32, obstacles: u32| Pass {
+            frames: 0..frames,
+            obstacles: 0..obstacles,
+        };
+        // no limit, or within it: one pass of everything
         assert_eq!(
-            obstacle_passes(1, &[100; 4], &o.ranges, None),
-            Ok(vec![all.clone()])
+            score_passes(1, &[100; 4], &o.ranges, None),
+            Ok(vec![all(4, 40)])
         );
         assert_eq!(
-            obstacle_passes(1, &[10; 2], &o.ranges, limit),
-            Ok(vec![all.clone()])
+            score_passes(1, &[10; 2], &o.ranges, limit),
+            Ok(vec![all(2, 40)])
         );
-        assert_eq!(obstacle_passes(1, &[10; 2], &[], limit), Ok(vec![none]));
+        assert_eq!(score_passes(1, &[10; 2], &[], limit), Ok(vec![all(2, 0)]));
+        assert_eq!(score_passes(1, &[], &o.ranges, limit), Ok(vec![all(0, 40)]));
+        // the obstacles split, all frames together; greedy: the next would not fit
         for steps in [1, 2, 5] {
-            let passes = obstacle_passes(steps, &[100; 4], &o.ranges, limit).unwrap();
+            let passes = score_passes(steps, &[100; 4], &o.ranges, limit).unwrap();
             assert!(passes.len() > 1, "{steps} steps: {passes:?}");
-            // consecutive, from the first obstacle to the last, none empty
-            assert_eq!(passes[0].start, 0);
-            assert_eq!(passes.last().unwrap().end, 40);
-            for w in passes.windows(2) {
-                assert_eq!(w[0].end, w[1].start);
-            }
+            check_passes(steps, &[100; 4], &o.ranges, &passes);
             for p in &passes {
-                assert!(!p.is_empty());
-                let r = &o.ranges[p.start as usize..p.end as usize];
-                assert!(loop_iterations_bound(steps, &[100; 4], r) <= LLVMPIPE_LOOP_ITERATIONS);
-                // greedy: the next obstacle would not have fitted
-                if p.end < 40 {
-                    let more = &o.ranges[p.start as usize..p.end as usize + 1];
+                assert_eq!(p.frames, 0..4);
+                if p.obstacles.end < 40 {
+                    let more = &o.ranges[p.obstacles.start as usize..=p.obstacles.end as usize];
                     assert!(
                         loop_iterations_bound(steps, &[100; 4], more) > LLVMPIPE_LOOP_ITERATIONS
                     );
                 }
             }
         }
-        // one obstacle alone beyond the limit: which, and its bound
-        let alone = loop_iterations_bound(30, &[100; 4], &o.ranges[1..2]);
+        // one box against all frames beyond the limit: the frames split too
+        let counts = [100, 0, 300, 50, 100];
+        assert!(loop_iterations_bound(30, &counts, &o.ranges[1..2]) > LLVMPIPE_LOOP_ITERATIONS);
+        let passes = score_passes(30, &counts, &o.ranges, limit).unwrap();
+        check_passes(30, &counts, &o.ranges, &passes);
+        assert!(
+            passes.iter().any(|p| p.frames.len() < counts.len()),
+            "{passes:?}"
+        );
+        // one frame against one obstacle beyond it: which, and its bound
+        let counts = [10, 600, 10];
+        let alone = loop_iterations_bound(30, &counts[1..2], &o.ranges[1..2]);
         assert!(alone > LLVMPIPE_LOOP_ITERATIONS);
         assert_eq!(
-            obstacle_passes(30, &[100; 4], &o.ranges[1..], limit),
-            Err((0, alone))
+            score_passes(30, &counts, &o.ranges[1..], limit),
+            Err(Unsplittable {
+                frame: 1,
+                obstacle: 0,
+                bound: alone
+            })
         );
     }
 

@@ -308,7 +308,7 @@ pub struct GpuBackend {
     uniform_vec4s: u32,
     /// The last score read its scene tables from uniform buffers.
     last_uniform: bool,
-    /// The obstacle passes the last score took (1 but where a loop limit split it).
+    /// The passes the last score took (1 but where a loop limit split it).
     last_passes: usize,
     /// `sample_cost`'s workgroup size (invocations; one workgroup per segment).
     sample_wg: u32,
@@ -364,7 +364,8 @@ struct InFlight {
     slot: usize,
     staging: wgpu::Buffer,
     res_bytes: u64,
-    /// Obstacle passes: blocks of row results (and step costs) to combine.
+    /// Passes over the frames and obstacles: blocks of row results (and step costs) to
+    /// combine.
     passes: usize,
     n_obs: u32,
     /// The step costs' staging buffer and its bytes, when a profile was asked for.
@@ -656,10 +657,10 @@ impl GpuBackend {
         self.last_uniform
     }
 
-    /// How many obstacle passes the last score took: 1, but on an adapter with a loop
-    /// limit (llvmpipe) where its obstacles were split to stay within it
-    /// ([`layout::obstacle_passes`]).
-    pub fn obstacle_passes(&self) -> usize {
+    /// How many passes the last score took: 1, but on an adapter with a loop limit
+    /// (llvmpipe) where its frames and obstacles were split to stay within it
+    /// ([`layout::score_passes`]).
+    pub fn score_passes(&self) -> usize {
         self.last_passes
     }
 
@@ -958,8 +959,8 @@ impl CostBackend for GpuBackend {
                 profile: 0,
                 obstacles_from: 0,
                 obstacles_to: 0,
-                _pad0: 0,
-                _pad1: 0,
+                frames_from: 0,
+                frames_to: frames as u32,
             };
             self.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
             let bind = bind_group(
@@ -1093,27 +1094,35 @@ impl GpuBackend {
         let max = self.max_buffer;
         let n_seg = res.segments.len() as u64;
         let gpu_obstacles = GpuObstacles::new(obstacles);
-        // on llvmpipe, the obstacles in passes that each stay within its loop limit
+        // on llvmpipe, passes over the frames and obstacles that each stay within its
+        // loop limit
         let steps = res.chunks.iter().map(|c| c.steps).max().unwrap_or(0);
         let steps = steps.div_ceil(self.sample_wg.max(1)) as u64;
-        let passes = layout::obstacle_passes(
+        let passes = layout::score_passes(
             steps,
             &res.frame_counts,
             &gpu_obstacles.ranges,
             self.loop_limit,
         )
-        .map_err(|(i, bound)| {
-            let r = gpu_obstacles.ranges[i];
+        .map_err(|u| {
+            let r = gpu_obstacles
+                .ranges
+                .get(u.obstacle)
+                .copied()
+                .unwrap_or_default();
             Error::Backend(format!(
                 "{}: this adapter ends a shader invocation's loops after {} iterations in \
-                 all, and obstacle {i} ({} planes) alone could need {bound} ({} body spheres \
-                 in {} frames, {steps} steps per invocation): its results would be cut \
-                 short. Score it with the CPU backend (`--backend cpu`) or on a hardware GPU",
+                 all, and frame {}'s {} body spheres against obstacle {} ({} planes) alone \
+                 could need {} ({} steps per invocation): its results would be cut short. \
+                 Score it with the CPU backend (`--backend cpu`) or on a hardware GPU",
                 self.summary.name,
                 self.loop_limit.unwrap_or(0),
+                u.frame,
+                res.frame_counts.get(u.frame).copied().unwrap_or(0),
+                u.obstacle,
                 2 * r[1] + r[2],
-                res.points,
-                res.frames,
+                u.bound,
+                steps,
             ))
         })?;
         self.last_passes = passes.len();
@@ -1185,7 +1194,7 @@ impl GpuBackend {
         let n_chunks = res.chunks.len();
         let n_passes = passes.len();
         let mut enc = None;
-        for (pi, pass_obstacles) in passes.iter().enumerate() {
+        for (pi, pass) in passes.iter().enumerate() {
             // a pass's params are written before its own submission (a queue write
             // lands at the start of the next submit), so each pass is submitted alone
             if let Some(e) = enc.take() {
@@ -1208,10 +1217,10 @@ impl GpuBackend {
                     result_offset: pi as u32 * n_seg as u32 + c.result_offset,
                     frames: res.frames as u32,
                     profile: params.profile as u32,
-                    obstacles_from: pass_obstacles.start,
-                    obstacles_to: pass_obstacles.end,
-                    _pad0: 0,
-                    _pad1: 0,
+                    obstacles_from: pass.obstacles.start,
+                    obstacles_to: pass.obstacles.end,
+                    frames_from: pass.frames.start,
+                    frames_to: pass.frames.end,
                 };
                 self.queue
                     .write_buffer(&c.params, 0, bytemuck::bytes_of(&p));
@@ -1243,13 +1252,13 @@ impl GpuBackend {
                 {
                     let (first, last) =
                         (pi == 0 && ci == 0, pi + 1 == n_passes && ci + 1 == n_chunks);
-                    let mut pass = e.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    let mut cpass = e.begin_compute_pass(&wgpu::ComputePassDescriptor {
                         label: Some("sample_cost"),
                         timestamp_writes: self.stamps.as_ref().and_then(|s| s.writes(first, last)),
                     });
-                    pass.set_pipeline(pipeline);
-                    pass.set_bind_group(0, &bind.sample, &[]);
-                    pass.dispatch_workgroups(sx, sy, 1);
+                    cpass.set_pipeline(pipeline);
+                    cpass.set_bind_group(0, &bind.sample, &[]);
+                    cpass.dispatch_workgroups(sx, sy, 1);
                 }
                 if let Some(ps) = &profile_staging {
                     let size = invocations * std::mem::size_of::<StepCost>() as u64;
@@ -1320,7 +1329,7 @@ impl GpuBackend {
         let waited = self.wait_for(submission);
         self.timing.kernel_s = started.elapsed().as_secs_f64();
         self.timing.device_kernel_s = None;
-        self.timing.obstacle_passes = Some(passes as u32);
+        self.timing.score_passes = Some(passes as u32);
         if let (Some(s), Some(m)) = (&self.stamps, stamp_map) {
             if waited.is_ok() {
                 self.timing.device_kernel_s = mapped(&s.read[slot], Stamps::BYTES, m)
