@@ -175,7 +175,12 @@ fn step_cost(idx: u32) -> StepCost {
     var colliding = 0u;
     var min_h = NO_DISTANCE;
     var first = NONE;
-    for (var f = params.frames_from; f < params.frames_to; f++) {
+    // the loops count from 0 and offset (llvmpipe runs loops that start at a uniform
+    // about 10 % slower)
+    let n_frames = params.frames_to - params.frames_from;
+    let n_obstacles = params.obstacles_to - params.obstacles_from;
+    for (var fk = 0u; fk < n_frames; fk++) {
+        let f = params.frames_from + fk;
         let fs = frame_spheres[f];
         if (fs.count == 0u) {
             continue;
@@ -192,7 +197,8 @@ fn step_cost(idx: u32) -> StepCost {
         // a frame of few spheres: every sphere against every plane, nothing decided
         let direct = fs.count <= DIRECT_SPHERES;
         let reach = fs.bound.w + MARGIN;
-        for (var i = params.obstacles_from; i < params.obstacles_to; i++) {
+        for (var ik = 0u; ik < n_obstacles; ik++) {
+            let i = params.obstacles_from + ik;
             let rg = ranges[i];
             var a = vec3<f32>(0.0, 0.0, 0.0);
             var b = 0.0;
