@@ -42,7 +42,8 @@ pub struct GpuOptions {
     pub max_uniform_bytes: Option<u64>,
     /// Cap on one invocation's loop iterations, below the adapter's own
     /// ([`layout::LLVMPIPE_LOOP_ITERATIONS`] on llvmpipe): scores beyond it are split
-    /// into obstacle passes (tests use it to force the split on any adapter).
+    /// into passes over their frames and obstacles (tests use it to force the split on
+    /// any adapter).
     pub max_loop_iterations: Option<u64>,
 }
 
@@ -1129,6 +1130,17 @@ impl GpuBackend {
         // each pass writes its own block of row results
         let seg_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
         let res_bytes = seg_bytes * passes.len() as u64;
+        let most = self.summary.max_storage_buffer_binding_size;
+        if res_bytes > most {
+            return Err(Error::Backend(format!(
+                "{}: the row results of {} segments in {} passes (the adapter's loop limit) \
+                 need {res_bytes} B, more than its largest storage binding ({most} B): score \
+                 fewer grasps at once, or with the CPU backend (`--backend cpu`)",
+                self.summary.name,
+                n_seg,
+                passes.len(),
+            )));
+        }
         let plane_bytes = (gpu_obstacles.planes.len() * 16) as u64;
         let range_bytes = (gpu_obstacles.ranges.len() * 16) as u64;
         // the scene tables in uniform buffers when all of them fit: a uniform binding is
@@ -1193,12 +1205,11 @@ impl GpuBackend {
         self.binds.resize_with(res.chunks.len(), || None);
         let n_chunks = res.chunks.len();
         let n_passes = passes.len();
-        let mut enc = None;
+        let mut enc: Option<wgpu::CommandEncoder> = None;
         for (pi, pass) in passes.iter().enumerate() {
             // a pass's params are written before its own submission (a queue write
             // lands at the start of the next submit), so each pass is submitted alone
             if let Some(e) = enc.take() {
-                let e: wgpu::CommandEncoder = e;
                 self.queue.submit([e.finish()]);
             }
             let e = enc.insert(self.device.create_command_encoder(
