@@ -177,9 +177,9 @@ fn step_cost(idx: u32) -> StepCost {
     var first = NONE;
     // the loops count from 0 and offset (llvmpipe runs loops that start at a uniform
     // about 10 % slower)
-    let n_frames = params.frames_to - params.frames_from;
-    let n_obstacles = params.obstacles_to - params.obstacles_from;
-    for (var fk = 0u; fk < n_frames; fk++) {
+    let pass_frames = params.frames_to - params.frames_from;
+    let pass_obstacles = params.obstacles_to - params.obstacles_from;
+    for (var fk = 0u; fk < pass_frames; fk++) {
         let f = params.frames_from + fk;
         let fs = frame_spheres[f];
         if (fs.count == 0u) {
@@ -197,7 +197,7 @@ fn step_cost(idx: u32) -> StepCost {
         // a frame of few spheres: every sphere against every plane, nothing decided
         let direct = fs.count <= DIRECT_SPHERES;
         let reach = fs.bound.w + MARGIN;
-        for (var ik = 0u; ik < n_obstacles; ik++) {
+        for (var ik = 0u; ik < pass_obstacles; ik++) {
             let i = params.obstacles_from + ik;
             let rg = ranges[i];
             var a = vec3<f32>(0.0, 0.0, 0.0);

@@ -117,9 +117,11 @@ struct LoopCount {
     steps: u64,
     /// Per step without obstacles.
     per_step: u64,
-    /// `(2 + n) + (1 + n)` summed over the frames of `n > 0` spheres: per obstacle, its
-    /// iteration and sphere loop, then per plane loop end and plane.
+    /// Per obstacle, `2 + n` summed over the frames of `n > 0` spheres: its iteration,
+    /// its sphere loop's end and spheres.
     per_obstacle: u64,
+    /// Per plane loop trip or end, `1 + n` summed over the same frames: once per frame,
+    /// once per sphere.
     per_plane: u64,
 }
 

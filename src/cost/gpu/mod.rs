@@ -309,8 +309,6 @@ pub struct GpuBackend {
     uniform_vec4s: u32,
     /// The last score read its scene tables from uniform buffers.
     last_uniform: bool,
-    /// The passes the last score took (1 but where a loop limit split it).
-    last_passes: usize,
     /// `sample_cost`'s workgroup size (invocations; one workgroup per segment).
     sample_wg: u32,
     /// The loop iterations the adapter lets one invocation run, where it has a limit
@@ -611,7 +609,6 @@ impl GpuBackend {
             sample_uniform,
             uniform_vec4s,
             last_uniform: false,
-            last_passes: 0,
             sample_wg: layout::workgroup_size(layout::SAMPLE_COST_WGSL).map_err(Error::Backend)?,
             loop_limit,
             transpose,
@@ -658,11 +655,11 @@ impl GpuBackend {
         self.last_uniform
     }
 
-    /// How many passes the last score took: 1, but on an adapter with a loop limit
+    /// How many passes the last score read back took: 1, but on an adapter with a loop limit
     /// (llvmpipe) where its frames and obstacles were split to stay within it
     /// ([`layout::score_passes`]).
     pub fn score_passes(&self) -> usize {
-        self.last_passes
+        self.timing.score_passes.map_or(0, |n| n as usize)
     }
 
     /// Destroy the device, as a driver reset or a removed GPU would: every later load
@@ -1126,7 +1123,6 @@ impl GpuBackend {
                 steps,
             ))
         })?;
-        self.last_passes = passes.len();
         // each pass writes its own block of row results
         let seg_bytes = n_seg * std::mem::size_of::<RowResult>() as u64;
         let res_bytes = seg_bytes * passes.len() as u64;
