@@ -389,7 +389,20 @@ fn package_meshes_resolve_through_package_paths_and_fail_clearly() {
             assert_eq!(x.hull, y.hull, "{}: same hull from the package", a.name);
         }
     }
-    // no package path: the error names the link, the file and where it looked
+    // the URDF inside its package: found upward from its folder with no path given
+    let upward = Chain::from_urdf_file(&urdf, "panda_link0", "panda_hand_tcp").unwrap();
+    assert!(
+        upward
+            .mesh_files
+            .iter()
+            .all(|m| m.route == postgrasp::geometry::Route::Upward)
+    );
+    // a copy away from its package with a wrong path: the error names the link, the
+    // file and every place it looked
+    let away = std::env::temp_dir().join(format!("postgrasp-pkg-away-{}", std::process::id()));
+    std::fs::create_dir_all(&away).unwrap();
+    std::fs::copy(&urdf, away.join("panda.urdf")).unwrap();
+    let urdf = away.join("panda.urdf");
     let e = Chain::from_urdf_file_with(
         &urdf,
         "panda_link0",
@@ -404,7 +417,8 @@ fn package_meshes_resolve_through_package_paths_and_fail_clearly() {
     assert!(
         e.contains("link 'panda_link0'")
             && e.contains("package://pkg/robots/panda_description/meshes/collision/link0.stl")
-            && e.contains("elsewhere"),
+            && e.contains("elsewhere")
+            && e.contains("upward from the URDF"),
         "{e}"
     );
     // skipping is allowed when asked for
@@ -415,6 +429,7 @@ fn package_meshes_resolve_through_package_paths_and_fail_clearly() {
         &postgrasp::robot::UrdfOptions {
             package_paths: vec![],
             missing_meshes: postgrasp::robot::MissingMeshes::Skip,
+            ..Default::default()
         },
     )
     .unwrap();
@@ -452,24 +467,14 @@ fn package_meshes_resolve_through_package_paths_and_fail_clearly() {
     );
 }
 
-fn fk_with_ros_path(urdf: &std::path::Path, ros: Option<String>) -> (i32, String, String) {
+fn postgrasp_with_env(args: &[&str], var: &str, value: Option<String>) -> (i32, String, String) {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_postgrasp"));
-    cmd.args([
-        "fk",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--base",
-        "panda_link0",
-        "--tip",
-        "panda_hand_tcp",
-        "--q",
-        "0,-0.78,0,-2.35,0,1.57,0.78",
-        "--json",
-    ]);
-    match ros {
-        Some(v) => cmd.env("ROS_PACKAGE_PATH", v),
-        None => cmd.env_remove("ROS_PACKAGE_PATH"),
-    };
+    cmd.args(args)
+        .env_remove("ROS_PACKAGE_PATH")
+        .env_remove("AMENT_PREFIX_PATH");
+    if let Some(v) = value {
+        cmd.env(var, v);
+    }
     let out = cmd.output().unwrap();
     (
         out.status.code().unwrap_or(-1),
@@ -479,19 +484,71 @@ fn fk_with_ros_path(urdf: &std::path::Path, ros: Option<String>) -> (i32, String
 }
 
 #[test]
-fn ros_package_path_is_searched_too() {
+fn ros_package_path_and_ament_prefix_path_are_searched_too() {
     let dir = std::env::temp_dir().join(format!("postgrasp-ros-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let urdf = makers_layout(&dir);
-    let (code, out, err) = fk_with_ros_path(&urdf, Some(format!("/nonexistent:{}", dir.display())));
+    // a copy away from its package: only the environment can find its meshes
+    let away = std::env::temp_dir().join(format!("postgrasp-ros-away-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&away);
+    std::fs::create_dir_all(&away).unwrap();
+    std::fs::copy(&urdf, away.join("panda.urdf")).unwrap();
+    let text = still_scene(&READY, "").replace(
+        &format!(
+            "urdf = \"{}\"",
+            root().join("assets/robots/panda/panda.urdf").display()
+        ),
+        "urdf = \"panda.urdf\"",
+    );
+    std::fs::write(away.join("scene.toml"), text).unwrap();
+    let scene = away.join("scene.toml");
+    let check = ["check", scene.to_str().unwrap(), "--json"];
+    let (code, out, err) = postgrasp_with_env(
+        &check,
+        "ROS_PACKAGE_PATH",
+        Some(format!("/nonexistent:{}", dir.display())),
+    );
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("\"tip\""));
-    let (code, _, err) = fk_with_ros_path(&urdf, None);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["robot"]["meshes"][0]["route"], "ros_package_path");
+    // AMENT_PREFIX_PATH: package NAME is <prefix>/share/NAME
+    let prefix = dir.join("install");
+    std::fs::create_dir_all(prefix.join("share")).unwrap();
+    std::os::unix::fs::symlink(dir.join("pkg"), prefix.join("share/pkg")).unwrap();
+    let (code, out, err) = postgrasp_with_env(
+        &check,
+        "AMENT_PREFIX_PATH",
+        Some(prefix.display().to_string()),
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["robot"]["meshes"][0]["route"], "ament_prefix_path");
+    // neither: a sweep's check needs the meshes and says where it looked
+    let (code, _, err) = postgrasp_with_env(&check, "ROS_PACKAGE_PATH", None);
     assert_eq!(code, 2);
     assert!(
-        err.contains("collision mesh") && err.contains("link0.stl"),
+        err.contains("collision mesh") && err.contains("link0.stl") && err.contains("tried"),
         "{err}"
     );
+    // FK reads no mesh: it runs with no path at all
+    let (code, out, err) = postgrasp_with_env(
+        &[
+            "fk",
+            "--urdf",
+            away.join("panda.urdf").to_str().unwrap(),
+            "--base",
+            "panda_link0",
+            "--tip",
+            "panda_hand_tcp",
+            "--q",
+            "0,-0.78,0,-2.35,0,1.57,0.78",
+            "--json",
+        ],
+        "ROS_PACKAGE_PATH",
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"tip\""));
 }
 
 #[test]
@@ -523,7 +580,7 @@ fn check_lists_the_body_spheres_and_their_fit_and_draws_them() {
 }
 
 #[test]
-fn collada_meshes_and_flat_meshes_are_clear_errors_and_skip_is_a_warning() {
+fn broken_collada_and_flat_meshes_are_clear_errors_and_skip_is_a_warning() {
     let dir = std::env::temp_dir().join(format!("postgrasp-dae-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let urdf = |mesh: &str| {

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every test: the Rust tests (the viewer's in Chromium when it is installed), then the
+# Every test: the Rust tests (the viewer's in Chromium when it is installed; third-party
+# robots from the PyPI package example-robot-data), then the
 # Python package built from ./python and its tests against the CLI. What the README's
 # test command and .ci/run run.
 set -euo pipefail
@@ -8,6 +9,8 @@ cd "$(dirname "$0")/.."
 if command -v npm >/dev/null 2>&1; then
   npm ci --prefix tools/web --no-audit --no-fund --silent
 fi
+# robots postgrasp does not ship, read from their own files in the tests (BSD)
+python3 -m pip install -q "example-robot-data==6.0.0"
 cargo test --release
 python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61"
 python3 -m pip install -q --no-build-isolation ./python

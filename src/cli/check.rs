@@ -45,6 +45,15 @@ pub fn run(a: CheckArgs) -> Result<()> {
             "ok": fits.is_ok(),
             "scene": path.display().to_string(),
             "urdf": s.urdf.display().to_string(),
+            "robot": {
+                "urdf": s.urdf.display().to_string(),
+                "expanded_with": s.chain.expanded_with,
+                "base": s.chain.base,
+                "tip": s.chain.tip,
+                "joints": s.chain.dofs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(),
+                "meshes": s.chain.mesh_files,
+                "skipped_meshes": s.chain.skipped_meshes.iter().map(|(l, f)| serde_json::json!({"link": l, "reference": f})).collect::<Vec<_>>(),
+            },
             "dof": s.chain.dof(),
             "body_point_count": s.body_points.len(),
             "body_points": s.body_points.points.iter().map(|p| serde_json::json!({"link": p.link, "offset": p.offset, "radius": p.radius})).collect::<Vec<_>>(),
@@ -77,6 +86,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
             s.obstacles.len(),
             s.delta
         );
+        println!("  {}", robot_line(&s.chain));
         println!(
             "  memory: a sweep needs about {} (budget {})",
             human(estimate.total_bytes),
@@ -109,4 +119,35 @@ pub fn run(a: CheckArgs) -> Result<()> {
         }
     }
     Ok(fits?)
+}
+
+/// What was read of the robot, from where: "robot: panda_link0 -> panda_hand_tcp,
+/// 7 joints; 11 collision meshes (9 upward from the URDF, 2 relative to the URDF)".
+fn robot_line(chain: &postgrasp::robot::Chain) -> String {
+    let mut routes: Vec<(&'static str, usize)> = Vec::new();
+    for m in &chain.mesh_files {
+        let label = m.route.label();
+        match routes.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, n)) => *n += 1,
+            None => routes.push((label, 1)),
+        }
+    }
+    let by: Vec<String> = routes.iter().map(|(l, n)| format!("{n} {l}")).collect();
+    let expanded = chain
+        .expanded_with
+        .as_ref()
+        .map(|c| format!(", expanded by `{c}`"))
+        .unwrap_or_default();
+    format!(
+        "robot: {} -> {}, {} joints{expanded}; {} collision meshes{}",
+        chain.base,
+        chain.tip,
+        chain.dof(),
+        chain.mesh_files.len(),
+        if by.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", by.join(", "))
+        }
+    )
 }

@@ -65,11 +65,28 @@ struct ChainArgs {
     /// Tip link.
     #[arg(long)]
     tip: String,
+    /// A folder holding ROS packages for `package://` references (repeatable),
+    /// searched before ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and upward from the URDF.
+    #[arg(long = "package-path", value_name = "DIR")]
+    package_paths: Vec<PathBuf>,
 }
 
 impl ChainArgs {
+    /// The chain's kinematics: no collision mesh is looked up or read.
     fn load(&self) -> Result<Chain> {
-        Ok(Chain::from_urdf_file(&self.urdf, &self.base, &self.tip)?)
+        for d in &self.package_paths {
+            if !d.is_dir() {
+                bail!("--package-path: no such folder '{}'", d.display());
+            }
+        }
+        let opts = postgrasp::robot::UrdfOptions {
+            package_paths: self.package_paths.clone(),
+            kinematics_only: true,
+            ..Default::default()
+        };
+        Ok(Chain::from_urdf_file_with(
+            &self.urdf, &self.base, &self.tip, &opts,
+        )?)
     }
 }
 

@@ -1,66 +1,25 @@
-//! Mesh files (STL binary and ASCII, OBJ) read into vertices, and `package://` paths
-//! resolved as ROS does.
+//! Mesh files (STL binary and ASCII, OBJ, PLY, COLLADA) read into vertices and
+//! triangles.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Where `package://NAME/rest` and relative mesh paths of a URDF are looked up.
-#[derive(Debug, Clone, Default)]
-pub struct MeshResolver {
-    /// The URDF's folder: plain relative paths are relative to it.
-    pub urdf_dir: PathBuf,
-    /// Folders that hold packages (package `NAME` is `DIR/NAME`), searched in order:
-    /// the scene's `package_paths`, then `ROS_PACKAGE_PATH` (colon-separated).
-    pub package_paths: Vec<PathBuf>,
-}
-
-impl MeshResolver {
-    /// A resolver for a URDF in `urdf_dir`, with `package_paths` first and then the
-    /// folders of `ROS_PACKAGE_PATH`.
-    pub fn new(urdf_dir: &Path, package_paths: Vec<PathBuf>) -> Self {
-        let mut paths = package_paths;
-        if let Ok(env) = std::env::var("ROS_PACKAGE_PATH") {
-            paths.extend(env.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
-        }
-        Self {
-            urdf_dir: urdf_dir.to_path_buf(),
-            package_paths: paths,
-        }
-    }
-
-    /// The file a mesh reference names, or every path tried (for the error).
-    pub fn resolve(&self, filename: &str) -> Result<PathBuf, Vec<PathBuf>> {
-        let tried: Vec<PathBuf> = if let Some(rest) = filename.strip_prefix("package://") {
-            let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
-            // a package folder DIR/NAME, or DIR itself when it is the package
-            self.package_paths
-                .iter()
-                .flat_map(|d| {
-                    let mut v = vec![d.join(package).join(inner)];
-                    if d.file_name().is_some_and(|n| n == package) {
-                        v.push(d.join(inner));
-                    }
-                    v
-                })
-                .collect()
-        } else if let Some(abs) = filename.strip_prefix("file://") {
-            vec![PathBuf::from(abs)]
+/// The bytes of a regular file, read once; a folder, a FIFO or a device is refused by
+/// its type before anything is read from it.
+pub fn read_regular_file(path: &Path) -> Result<Vec<u8>, String> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))?;
+    if !meta.is_file() {
+        return Err(if meta.is_dir() {
+            "is a folder, not a file".into()
         } else {
-            let p = Path::new(filename);
-            vec![if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                self.urdf_dir.join(p)
-            }]
-        };
-        match tried.iter().find(|p| p.is_file()) {
-            Some(p) => Ok(p.clone()),
-            None => Err(tried),
-        }
+            "is not a regular file (a pipe, socket or device)".into()
+        });
     }
+    std::fs::read(path).map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))
 }
 
 /// The vertices of a mesh file (m, after `scale`), by extension: `.stl` (binary or
-/// ASCII) or `.obj`. Errors name the problem; the caller adds the link.
+/// ASCII), `.obj` or `.dae` (COLLADA, its unit and up axis applied). Errors name the problem; the caller adds the link.
 pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>, String> {
     let ext = extension(path);
     let raw: Vec<[f64; 3]> = match ext.as_str() {
@@ -95,14 +54,10 @@ pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>,
                 })
                 .collect()
         }
-        "dae" => {
-            return Err(
-                "COLLADA (.dae) collision meshes are not read; convert it to STL or OBJ".into(),
-            );
-        }
+        "dae" => super::collada::read_collada(path)?.vertices,
         other => {
             return Err(format!(
-                "unknown mesh format '.{other}' (STL and OBJ are read)"
+                "unknown mesh format '.{other}' (STL, OBJ and COLLADA .dae are read)"
             ));
         }
     };
@@ -144,7 +99,8 @@ pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
 
 /// A triangle mesh from a file, by extension: `.stl` (binary or ASCII), `.obj`, `.ply`
 /// (ASCII or binary, a `vertex` element with x, y, z and a `face` element of index
-/// lists, polygons fanned into triangles); each coordinate times `scale`. Errors name
+/// lists, polygons fanned into triangles), `.dae` (COLLADA, its unit and up axis
+/// applied); each coordinate times `scale`. Errors name
 /// what is wrong; the caller adds the file.
 pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
     let ext = extension(path);
@@ -218,10 +174,10 @@ pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
                 triangles,
             }
         }
-        "dae" => return Err("COLLADA (.dae) meshes are not read; convert it to STL or OBJ".into()),
+        "dae" => super::collada::read_collada(path)?,
         other => {
             return Err(format!(
-                "unknown mesh format '.{other}' (STL, OBJ and PLY are read)"
+                "unknown mesh format '.{other}' (STL, OBJ, PLY and COLLADA .dae are read)"
             ));
         }
     };

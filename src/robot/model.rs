@@ -14,7 +14,7 @@ use nalgebra::{Rotation3, Unit, Vector3};
 use super::geometry::{Shape, ShapeKind};
 use super::pose::{Pose, pose_xyz_rpy};
 use crate::error::{Error, Result};
-use crate::geometry::{ConvexHull, MeshResolver, read_mesh_vertices};
+use crate::geometry::{ConvexHull, MeshResolver, Route, not_found_message, read_mesh_vertices};
 
 /// What to do with a collision mesh that cannot be found or read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -26,14 +26,32 @@ pub enum MissingMeshes {
     Skip,
 }
 
-/// How a URDF's collision meshes are found.
+/// How a URDF is read and its collision meshes found.
 #[derive(Debug, Clone, Default)]
 pub struct UrdfOptions {
-    /// Folders holding ROS packages (`package://NAME/...` is `DIR/NAME/...`), before
-    /// those of `ROS_PACKAGE_PATH`.
+    /// Folders holding ROS packages (`package://NAME/...` is `DIR/NAME/...`, or the
+    /// folder itself when it is package `NAME`), searched before `ROS_PACKAGE_PATH`,
+    /// `AMENT_PREFIX_PATH` and the upward search from the URDF's folder.
     pub package_paths: Vec<PathBuf>,
     /// Missing or unreadable meshes: an error (default) or skipped.
     pub missing_meshes: MissingMeshes,
+    /// Read no collision geometry at all (FK and IK need none): meshes are neither
+    /// looked up nor read, and every link's `hulls` and `shapes` are empty.
+    pub kinematics_only: bool,
+}
+
+/// A collision mesh that was read: which link, the URDF's reference, the file it
+/// resolved to and the route that found it (for `check`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MeshFile {
+    /// The link it belongs to.
+    pub link: String,
+    /// The reference as the URDF writes it (`package://...`, `file://...`, a path).
+    pub reference: String,
+    /// The file read.
+    pub path: PathBuf,
+    /// How it was found.
+    pub route: Route,
 }
 
 impl LinkHull {
@@ -172,6 +190,11 @@ pub struct Chain {
     pub n_chain_links: usize,
     /// Collision meshes that were skipped (link, file).
     pub skipped_meshes: Vec<(String, String)>,
+    /// Collision meshes that were read, with where they were found.
+    pub mesh_files: Vec<MeshFile>,
+    /// How the URDF text was had: `None` when read as it is, or the xacro command that
+    /// expanded it.
+    pub expanded_with: Option<String>,
 }
 
 fn fin3(v: [f64; 3]) -> bool {
@@ -199,32 +222,26 @@ impl Chain {
         Self::from_urdf_file_with(path, base, tip, &UrdfOptions::default())
     }
 
-    /// Load the chain from a URDF file with explicit mesh options.
+    /// Load the chain from a URDF file with explicit options. A xacro file is expanded
+    /// by the `xacro` command when one is on `PATH`, and refused with the reason when
+    /// not.
     pub fn from_urdf_file_with(
         path: &Path,
         base: &str,
         tip: &str,
         opts: &UrdfOptions,
     ) -> Result<Chain> {
-        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
-        check_not_xacro(&text, &path.display().to_string())?;
+        let (text, expanded_with) = read_urdf_text(path)?;
+        let origin = path.display().to_string();
         let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
-            origin: path.display().to_string(),
+            origin: origin.clone(),
             message: e.to_string(),
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let resolver = MeshResolver::new(dir, opts.package_paths.clone());
-        Self::from_urdf_robot(
-            &robot,
-            &path.display().to_string(),
-            base,
-            tip,
-            &resolver,
-            opts.missing_meshes,
-        )
+        let mut chain = Self::from_urdf_robot_with(&robot, &origin, base, tip, &resolver, opts)?;
+        chain.expanded_with = expanded_with;
+        Ok(chain)
     }
 
     /// Load the chain `base` -> `tip` from URDF text; `origin` names it in errors.
@@ -249,6 +266,25 @@ impl Chain {
         resolver: &MeshResolver,
         missing: MissingMeshes,
     ) -> Result<Chain> {
+        let opts = UrdfOptions {
+            missing_meshes: missing,
+            ..UrdfOptions::default()
+        };
+        Self::from_urdf_robot_with(robot, origin, base, tip, resolver, &opts)
+    }
+
+    /// Convert a parsed `urdf_rs::Robot` with explicit options, reading its collision
+    /// meshes (unless `opts.kinematics_only`) through `resolver`. The whole tree is
+    /// validated first, not only the chain's path.
+    pub fn from_urdf_robot_with(
+        robot: &urdf_rs::Robot,
+        origin: &str,
+        base: &str,
+        tip: &str,
+        resolver: &MeshResolver,
+        opts: &UrdfOptions,
+    ) -> Result<Chain> {
+        let missing = opts.missing_meshes;
         let o = || origin.to_string();
         let mut link_index: HashMap<&str, usize> = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
@@ -260,9 +296,8 @@ impl Chain {
             }
         }
         let names = || {
-            let mut v: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-            v.truncate(12);
-            v.join(", ")
+            let v: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+            format!("the {} links are: {}", v.len(), v.join(", "))
         };
         // parent joint of each link; children of each link
         let mut parent_joint: HashMap<&str, usize> = HashMap::new();
@@ -294,12 +329,13 @@ impl Chain {
                 message: "the robot has no links".into(),
             });
         }
+        validate_tree(robot, origin, &parent_joint)?;
         for (which, l) in [("base", base), ("tip", tip)] {
             if !link_index.contains_key(l) {
                 return Err(Error::NoSuchLink {
                     origin: o(),
                     link: l.to_string(),
-                    context: format!("requested {which}; links are: {}", names()),
+                    context: format!("requested {which}; {}", names()),
                 });
             }
         }
@@ -334,12 +370,16 @@ impl Chain {
         }
         path.reverse();
 
-        let shapes_of = |link: &str,
-                         skipped: &mut Vec<(String, String)>|
+        let mut mesh_files: Vec<MeshFile> = Vec::new();
+        let mut shapes_of = |link: &str,
+                             skipped: &mut Vec<(String, String)>|
          -> Result<(Vec<Shape>, Vec<LinkHull>)> {
             let l = &robot.links[link_index[link]];
             let mut out = Vec::new();
             let mut hulls = Vec::new();
+            if opts.kinematics_only {
+                return Ok((out, hulls));
+            }
             for c in &l.collision {
                 let (xyz, rpy) = (c.origin.xyz.0, c.origin.rpy.0);
                 if !fin3(xyz) || !fin3(rpy) {
@@ -369,17 +409,15 @@ impl Chain {
                             message: why,
                         };
                         let loaded = resolver
-                            .resolve(filename)
-                            .map_err(|tried| {
-                                let t: Vec<String> =
-                                    tried.iter().map(|p| p.display().to_string()).collect();
-                                fail(if t.is_empty() {
-                                    "not found: no package path is set ([robot] package_paths or ROS_PACKAGE_PATH)".to_string()
-                                } else {
-                                    format!("not found (tried {})", t.join(", "))
-                                })
-                            })
-                            .and_then(|path| {
+                            .resolve_with_route(filename)
+                            .map_err(|tried| fail(not_found_message(filename, &tried)))
+                            .and_then(|(path, route)| {
+                                mesh_files.push(MeshFile {
+                                    link: link.to_string(),
+                                    reference: filename.clone(),
+                                    path: path.clone(),
+                                    route,
+                                });
                                 let v = read_mesh_vertices(&path, scale)
                                     .map_err(|m| fail(format!("{}: {m}", path.display())))?;
                                 let pts: Vec<[f64; 3]> = v
@@ -586,6 +624,8 @@ impl Chain {
             links,
             n_chain_links,
             skipped_meshes: skipped,
+            mesh_files,
+            expanded_with: None,
         })
     }
 
@@ -708,14 +748,181 @@ impl Chain {
     }
 }
 
+/// True when `text` uses xacro: an element in the xacro namespace (`<xacro:macro>`,
+/// `<xacro:include>`, ...), or a `${...}` / `$(...)` substitution in an attribute or
+/// text. A generated URDF that only declares `xmlns:xacro` is not xacro.
+pub fn is_xacro(text: &str) -> bool {
+    let subst = |s: &str| s.contains("${") || s.contains("$(");
+    match roxmltree::Document::parse(text) {
+        Ok(doc) => doc.descendants().any(|n| {
+            (n.is_element()
+                && (n
+                    .tag_name()
+                    .namespace()
+                    .is_some_and(|ns| ns.contains("xacro"))
+                    || n.attributes().any(|a| subst(a.value()))))
+                || (n.is_text() && n.text().is_some_and(subst))
+        }),
+        // an undeclared `xacro:` prefix is not well-formed XML, but still xacro
+        Err(_) => text.contains("<xacro:"),
+    }
+}
+
+/// A URDF file's text, read once. A xacro file is expanded by `xacro` on `PATH`
+/// (the command is returned), and refused with how to expand it when there is none.
+pub fn read_urdf_text(path: &Path) -> Result<(String, Option<String>)> {
+    let io = |cause| Error::Io {
+        path: path.to_path_buf(),
+        cause,
+    };
+    if !std::fs::metadata(path).map_err(io)?.is_file() {
+        return Err(Error::MalformedUrdf {
+            origin: path.display().to_string(),
+            message: "not a regular file (a folder, pipe or device)".into(),
+        });
+    }
+    let text = std::fs::read_to_string(path).map_err(io)?;
+    if !is_xacro(&text) {
+        return Ok((text, None));
+    }
+    let out = std::process::Command::new("xacro")
+        .arg(path)
+        .stdin(std::process::Stdio::null())
+        .output();
+    match out {
+        Ok(o) if o.status.success() => {
+            let expanded = String::from_utf8(o.stdout).map_err(|e| Error::MalformedUrdf {
+                origin: path.display().to_string(),
+                message: format!("xacro's output is not UTF-8: {e}"),
+            })?;
+            Ok((expanded, Some(format!("xacro {}", path.display()))))
+        }
+        Ok(o) => Err(Error::MalformedUrdf {
+            origin: path.display().to_string(),
+            message: format!(
+                "this is a xacro file and `xacro` failed expanding it: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            ),
+        }),
+        Err(_) => check_not_xacro(&text, &path.display().to_string()).map(|_| (text, None)),
+    }
+}
+
 /// A xacro file (macros, `$(find ...)`, `${...}`) is not a URDF: say so and how to
 /// expand it, instead of failing on its missing links.
 fn check_not_xacro(text: &str, origin: &str) -> Result<()> {
-    if text.contains("xmlns:xacro") || text.contains("<xacro:") || text.contains("$(find ") {
+    if is_xacro(text) {
         return Err(Error::MalformedUrdf {
             origin: origin.to_string(),
-            message: "this is a xacro file, not a URDF: expand it first (`xacro robot.urdf.xacro > robot.urdf`, or `ros2 run xacro xacro ...`)".into(),
+            message: "this is a xacro file (it uses xacro macros or ${...}/$(...) substitutions), not a URDF, and no `xacro` command is on PATH: expand it first (`xacro robot.urdf.xacro > robot.urdf`, or `ros2 run xacro xacro ...`)".into(),
         });
+    }
+    Ok(())
+}
+
+/// The whole tree, every joint: no cycle, unique joint names, moving joints with a
+/// usable axis and limits, mimic joints naming a joint that exists.
+fn validate_tree(
+    robot: &urdf_rs::Robot,
+    origin: &str,
+    parent_joint: &HashMap<&str, usize>,
+) -> Result<()> {
+    let o = || origin.to_string();
+    let mut joint_names: HashMap<&str, usize> = HashMap::new();
+    for (ji, j) in robot.joints.iter().enumerate() {
+        if joint_names.insert(j.name.as_str(), ji).is_some() {
+            return Err(Error::NotATree {
+                origin: o(),
+                message: format!("two joints are named '{}'", j.name),
+            });
+        }
+    }
+    // each link has at most one parent: a cycle is a walk up that comes back
+    let mut done: std::collections::HashSet<&str> = std::collections::HashSet::new();
+    for l in &robot.links {
+        let mut walk: Vec<&str> = Vec::new();
+        let mut cur = l.name.as_str();
+        while !done.contains(cur) {
+            if let Some(at) = walk.iter().position(|w| *w == cur) {
+                let joints: Vec<&str> = walk[at..]
+                    .iter()
+                    .map(|c| robot.joints[parent_joint[c]].name.as_str())
+                    .collect();
+                return Err(Error::NotATree {
+                    origin: o(),
+                    message: format!(
+                        "a cycle through links {} (joints {})",
+                        walk[at..].join(" <- "),
+                        joints.join(", ")
+                    ),
+                });
+            }
+            walk.push(cur);
+            match parent_joint.get(cur) {
+                Some(&ji) => cur = robot.joints[ji].parent.link.as_str(),
+                None => break,
+            }
+        }
+        done.extend(walk);
+    }
+    for j in &robot.joints {
+        use urdf_rs::JointType as J;
+        let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
+        if !fin3(xyz) || !fin3(rpy) {
+            return Err(Error::MalformedUrdf {
+                origin: o(),
+                message: format!("joint '{}': origin is not finite", j.name),
+            });
+        }
+        if matches!(j.joint_type, J::Revolute | J::Continuous | J::Prismatic) {
+            let a = j.axis.xyz.0;
+            let n = Vector3::new(a[0], a[1], a[2]).norm();
+            if !(n.is_finite() && n > 1e-12) {
+                return Err(Error::ZeroAxis {
+                    origin: o(),
+                    joint: j.name.clone(),
+                    axis: a,
+                });
+            }
+        }
+        if matches!(j.joint_type, J::Revolute | J::Prismatic) {
+            let (lower, upper) = (j.limit.lower, j.limit.upper);
+            if lower.is_nan() || upper.is_nan() || lower > upper {
+                return Err(Error::BadLimits {
+                    origin: o(),
+                    joint: j.name.clone(),
+                    lower,
+                    upper,
+                });
+            }
+        }
+        if let Some(m) = &j.mimic {
+            if !joint_names.contains_key(m.joint.as_str()) || m.joint == j.name {
+                return Err(Error::MalformedUrdf {
+                    origin: o(),
+                    message: format!(
+                        "joint '{}': <mimic joint=\"{}\"> names {}",
+                        j.name,
+                        m.joint,
+                        if m.joint == j.name {
+                            "the joint itself"
+                        } else {
+                            "no joint of the URDF"
+                        }
+                    ),
+                });
+            }
+            let (mult, off) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+            if !mult.is_finite() || !off.is_finite() {
+                return Err(Error::MalformedUrdf {
+                    origin: o(),
+                    message: format!(
+                        "joint '{}': <mimic> multiplier {mult} or offset {off} is not finite",
+                        j.name
+                    ),
+                });
+            }
+        }
     }
     Ok(())
 }

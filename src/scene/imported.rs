@@ -436,13 +436,9 @@ pub fn urdf_pieces(
                 G::Mesh { filename, scale } => {
                     let path = resolver.resolve(filename).map_err(|tried| {
                         format!(
-                            "link '{}': mesh '{filename}' not found (tried {})",
+                            "link '{}': mesh '{filename}' {}",
                             l.name,
-                            tried
-                                .iter()
-                                .map(|p| p.display().to_string())
-                                .collect::<Vec<_>>()
-                                .join(", ")
+                            crate::geometry::not_found_message(filename, &tried)
                         )
                     })?;
                     let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);

@@ -497,6 +497,7 @@ impl Scene {
             &UrdfOptions {
                 package_paths: package_paths.clone(),
                 missing_meshes,
+                ..UrdfOptions::default()
             },
         )?;
         let mut warnings: Vec<String> = chain
