@@ -103,6 +103,9 @@ pub enum Error {
         file: String,
         message: String,
     },
+    /// An SRDF is malformed or names what the URDF does not have.
+    #[error("{}: SRDF: {message}", path.display())]
+    Srdf { path: PathBuf, message: String },
     /// A body-point specification cannot be used.
     #[error("body points: {0}")]
     BodyPoints(String),

@@ -12,7 +12,7 @@ fi
 # robots postgrasp does not ship, read from their own files in the tests (BSD)
 python3 -m pip install -q "example-robot-data==6.0.0"
 cargo test --release
-python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61"
+python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61" "pin==4.1.0"
 python3 -m pip install -q --no-build-isolation ./python
 # the Ray tests run (not skip) here: a missing Ray fails them
 POSTGRASP_REQUIRE_RAY=1 python3 -m pytest -q python/tests

@@ -217,12 +217,38 @@ def _pose_toml(T):
 
 
 class Robot:
-    """A robot: its URDF, the chain base -> tip (the TCP), and `world_from_base` (4, 4)."""
+    """A robot: its URDF, the chain base -> tip (the TCP) or an SRDF `group`, and
+    `world_from_base` (4, 4). `package_paths`: folders holding the ROS packages its
+    `package://` meshes name (searched before ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and
+    upward from the URDF). `srdf`: the SRDF (default: one found beside the URDF)."""
 
-    def __init__(self, urdf, base, tip, world_from_base=None):
+    def __init__(self, urdf, base=None, tip=None, world_from_base=None, package_paths=(), srdf=None,
+                 group=None):
         self.urdf = os.path.abspath(str(urdf))
-        self.base, self.tip = base, tip
+        if not os.path.isfile(self.urdf):
+            raise ValueError(f"Robot: no such URDF file '{self.urdf}'")
+        if group is None and (base is None or tip is None):
+            raise ValueError("Robot: give base and tip, or an SRDF group")
+        self.base, self.tip, self.group = base, tip, group
+        self.package_paths = [os.path.abspath(str(p)) for p in package_paths]
+        for p in self.package_paths:
+            if not os.path.isdir(p):
+                raise ValueError(f"Robot: package_paths: no such folder '{p}'")
+        self.srdf = None if srdf is None else os.path.abspath(str(srdf))
+        if self.srdf is not None and not os.path.isfile(self.srdf):
+            raise ValueError(f"Robot: no such SRDF file '{self.srdf}'")
         self.world_from_base = _poses("world_from_base", np.eye(4) if world_from_base is None else world_from_base)[0]
+
+    def _toml(self):
+        """The scene's [robot] lines."""
+        lines = [f"urdf = {json.dumps(self.urdf)}"]
+        for key in ("base", "tip", "group", "srdf"):
+            v = getattr(self, key)
+            if v is not None:
+                lines.append(f"{key} = {json.dumps(v)}")
+        if self.package_paths:
+            lines.append(f"package_paths = {json.dumps(self.package_paths)}")
+        return lines + [f"base_pose = {_pose_toml(self.world_from_base)}"]
 
 
 def box(centre, size, rpy=(0.0, 0.0, 0.0), name=None):
@@ -291,9 +317,7 @@ def _write_scene(d, robot, trajectory, grasps, obstacles, delta, branches):
         f.write("name,x,y,z,qx,qy,qz,qw\n")
         for i, g in enumerate(G):
             f.write(f"g{i + 1}," + ",".join(repr(v) for v in _row(g)) + "\n")
-    lines = ['grasp_files = ["grasps.csv"]', "", "[robot]", f"urdf = {json.dumps(robot.urdf)}",
-             f"base = {json.dumps(robot.base)}", f"tip = {json.dumps(robot.tip)}",
-             f"base_pose = {_pose_toml(robot.world_from_base)}", "", "[trajectory]",
+    lines = ['grasp_files = ["grasps.csv"]', "", "[robot]", *robot._toml(), "", "[trajectory]",
              'csv = "trajectory.csv"', "", "[cost]", f"delta = {float(delta)!r}", ""]
     if branches is not None:
         lines += ["[ik]", f"branches = {int(branches)}", ""]

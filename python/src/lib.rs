@@ -180,6 +180,19 @@ fn grasps<'py>(
     ))
 }
 
+/// The chain `base` -> `tip` of a URDF for FK and IK: no collision mesh is read.
+fn kinematic_chain(
+    urdf: &std::path::Path,
+    base: &str,
+    tip: &str,
+) -> PyResult<postgrasp::robot::Chain> {
+    let opts = postgrasp::robot::UrdfOptions {
+        kinematics_only: true,
+        ..Default::default()
+    };
+    postgrasp::robot::Chain::from_urdf_file_with(urdf, base, tip, &opts).map_err(value_error)
+}
+
 /// The tip pose `(4, 4)` of `q` for the chain `base` -> `tip` of a URDF (base frame).
 #[pyfunction]
 fn fk<'py>(
@@ -189,7 +202,7 @@ fn fk<'py>(
     tip: &str,
     q: Vec<f64>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let chain = postgrasp::robot::Chain::from_urdf_file(&urdf, base, tip).map_err(value_error)?;
+    let chain = kinematic_chain(&urdf, base, tip)?;
     chain.check_q(&q).map_err(value_error)?;
     let m = postgrasp::robot::pose_to_matrix(&chain.tip_pose(&q));
     PyArray1::from_vec(py, m.iter().flatten().copied().collect()).reshape([4, 4])
@@ -213,7 +226,7 @@ fn ik_json(
     rng_seed: u64,
 ) -> PyResult<String> {
     use postgrasp::ik::{IkMode, IkParams};
-    let chain = postgrasp::robot::Chain::from_urdf_file(&urdf, base, tip).map_err(value_error)?;
+    let chain = kinematic_chain(&urdf, base, tip)?;
     if pose.len() != 7 {
         return Err(value_error(format!(
             "pose: expected x, y, z, qx, qy, qz, qw, got {} numbers",

@@ -53,6 +53,15 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 "joints": s.chain.dofs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(),
                 "meshes": s.chain.mesh_files,
                 "skipped_meshes": s.chain.skipped_meshes.iter().map(|(l, f)| serde_json::json!({"link": l, "reference": f})).collect::<Vec<_>>(),
+                "srdf": s.srdf.as_ref().map(|d| serde_json::json!({
+                    "path": d.path.display().to_string(),
+                    "found": s.srdf_found,
+                    "robot": d.robot,
+                    "groups": d.groups,
+                    "group_states": d.group_states,
+                    "end_effectors": d.end_effectors,
+                    "disabled_collisions": d.disabled_collisions,
+                })),
             },
             "dof": s.chain.dof(),
             "body_point_count": s.body_points.len(),
@@ -87,6 +96,17 @@ pub fn run(a: CheckArgs) -> Result<()> {
             s.delta
         );
         println!("  {}", robot_line(&s.chain));
+        if let Some(d) = &s.srdf {
+            println!(
+                "  srdf: {} ({}): {} groups, {} named states, {} end effectors, {} disabled collision pairs",
+                d.path.display(),
+                s.srdf_found.as_deref().unwrap_or(""),
+                d.groups.len(),
+                d.group_states.len(),
+                d.end_effectors.len(),
+                d.disabled_collisions.len()
+            );
+        }
         println!(
             "  memory: a sweep needs about {} (budget {})",
             human(estimate.total_bytes),

@@ -9,6 +9,7 @@ mod kinematics;
 mod model;
 pub mod pose;
 mod spheres;
+mod srdf;
 pub mod trig;
 
 pub use body_points::{
@@ -18,10 +19,11 @@ pub use geometry::{Shape, ShapeKind};
 pub use kinematics::{ChainData, Frame, Jacobian};
 pub use model::{
     Chain, Dof, DofKind, LinkFrame, LinkHull, MeshFile, MissingMeshes, UrdfOptions, is_xacro,
-    read_urdf_text,
+    read_urdf, read_urdf_text,
 };
 pub use pose::{
     MAX_COORDINATE, Pose, check_coordinates, pose_from_matrix, pose_to_matrix, pose_xyz_rpy,
     quat_rotation,
 };
 pub use spheres::{FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached};
+pub use srdf::{DisabledPair, EndEffector, Group, GroupState, Srdf, srdf_candidates};

@@ -231,15 +231,24 @@ impl Chain {
         tip: &str,
         opts: &UrdfOptions,
     ) -> Result<Chain> {
-        let (text, expanded_with) = read_urdf_text(path)?;
-        let origin = path.display().to_string();
-        let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
-            origin: origin.clone(),
-            message: e.to_string(),
-        })?;
+        let (robot, expanded_with) = read_urdf(path)?;
+        Self::from_read_urdf(&robot, path, expanded_with, base, tip, opts)
+    }
+
+    /// The chain of a URDF already read by [`read_urdf`] from `path` (meshes are
+    /// resolved from its folder).
+    pub fn from_read_urdf(
+        robot: &urdf_rs::Robot,
+        path: &Path,
+        expanded_with: Option<String>,
+        base: &str,
+        tip: &str,
+        opts: &UrdfOptions,
+    ) -> Result<Chain> {
         let dir = path.parent().unwrap_or(Path::new("."));
         let resolver = MeshResolver::new(dir, opts.package_paths.clone());
-        let mut chain = Self::from_urdf_robot_with(&robot, &origin, base, tip, &resolver, opts)?;
+        let origin = path.display().to_string();
+        let mut chain = Self::from_urdf_robot_with(robot, &origin, base, tip, &resolver, opts)?;
         chain.expanded_with = expanded_with;
         Ok(chain)
     }
@@ -806,6 +815,17 @@ pub fn read_urdf_text(path: &Path) -> Result<(String, Option<String>)> {
         }),
         Err(_) => check_not_xacro(&text, &path.display().to_string()).map(|_| (text, None)),
     }
+}
+
+/// A URDF file read once and parsed (a xacro file expanded as [`read_urdf_text`]
+/// does), with the xacro command that expanded it.
+pub fn read_urdf(path: &Path) -> Result<(urdf_rs::Robot, Option<String>)> {
+    let (text, expanded_with) = read_urdf_text(path)?;
+    let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
+        origin: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    Ok((robot, expanded_with))
 }
 
 /// A xacro file (macros, `$(find ...)`, `${...}`) is not a URDF: say so and how to

@@ -88,6 +88,10 @@ pub struct Scene {
     /// The `[grasp_synthesis]` object's surface (object frame, m): a mesh's vertices and
     /// triangles, or a cloud's points (no triangles). For drawing.
     pub object_surface: Option<ObjectSurface>,
+    /// The robot's SRDF, when the scene names one or one was found for its URDF.
+    pub srdf: Option<crate::robot::Srdf>,
+    /// How the SRDF was had: "named by the scene" or "found beside the URDF".
+    pub srdf_found: Option<String>,
     /// The robot's parallel-jaw gripper, read when some grasp has a width.
     pub gripper: Option<crate::grasp::Gripper>,
     /// `[approach]`: samples before the trajectory, the TCP moving along its z to the
@@ -490,23 +494,33 @@ impl Scene {
             }
             package_paths.push(d);
         }
-        let chain = Chain::from_urdf_file_with(
+        let (robot, expanded_with) = crate::robot::read_urdf(&urdf)?;
+        let mut srdf_warnings = Vec::new();
+        let srdf = find_srdf(
+            &ctx,
+            &spec.robot,
             &urdf,
-            &spec.robot.base,
-            &spec.robot.tip,
+            &robot,
+            &resolve,
+            &mut srdf_warnings,
+        )?;
+        let (base, tip) = robot_ends(&ctx, &spec.robot, srdf.as_ref().map(|s| &s.0), &robot)?;
+        let chain = Chain::from_read_urdf(
+            &robot,
+            &urdf,
+            expanded_with,
+            &base,
+            &tip,
             &UrdfOptions {
                 package_paths: package_paths.clone(),
                 missing_meshes,
                 ..UrdfOptions::default()
             },
         )?;
-        let mut warnings: Vec<String> = chain
-            .skipped_meshes
-            .iter()
-            .map(|(l, f)| {
-                format!("robot: link '{l}': collision mesh '{f}' not found or unreadable; skipped")
-            })
-            .collect();
+        let mut warnings: Vec<String> = srdf_warnings;
+        warnings.extend(chain.skipped_meshes.iter().map(|(l, f)| {
+            format!("robot: link '{l}': collision mesh '{f}' not found or unreadable; skipped")
+        }));
         let world_from_base = ctx.pose("robot.base_pose", &spec.robot.base_pose)?;
 
         // body points
@@ -802,14 +816,20 @@ impl Scene {
                 widths.push(width);
             }
         }
-        // grasps generated from the object (antipodal sampling or learned)
+        // grasps generated from the object (antipodal sampling or learned); the hand is
+        // the SRDF's end effector where the scene names none
+        let srdf_hand = srdf
+            .as_ref()
+            .and_then(|(s, _)| s.end_effector_hand(&robot))
+            .filter(|h| chain.link_index(h).is_some());
         let mut object_surface = None;
         if let Some(gs) = &spec.grasp_synthesis {
             let key = "grasp_synthesis";
             let file = resolve(&gs.object);
             let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
                 .map_err(|e| ctx.err(format!("{key}.object"), e.to_string()))?;
-            let gripper = crate::grasp::Gripper::from_urdf(&urdf, &chain, gs.hand.as_deref())
+            let hand = gs.hand.clone().or_else(|| srdf_hand.clone());
+            let gripper = crate::grasp::Gripper::from_urdf(&urdf, &chain, hand.as_deref())
                 .map_err(|e| ctx.err(format!("{key}.hand"), e.to_string()))?;
             let d = crate::grasp::AntipodalParams::default();
             let params = crate::grasp::AntipodalParams {
@@ -936,7 +956,9 @@ impl Scene {
         let hand = spec
             .grasp_synthesis
             .as_ref()
-            .and_then(|g| g.hand.as_deref());
+            .and_then(|g| g.hand.clone())
+            .or_else(|| srdf_hand.clone());
+        let hand = hand.as_deref();
         let gripper = if widths.iter().any(Option::is_some) {
             match crate::grasp::Gripper::from_urdf(&urdf, &chain, hand) {
                 Ok(g) => Some(g),
@@ -1341,11 +1363,27 @@ impl Scene {
         }
         ik_params.validate().map_err(|m| ctx.err("ik", m))?;
         let ik_seed = match &ik.seed {
-            Some(s) => {
+            Some(spec::SeedSpec::Joints(s)) => {
                 chain
                     .check_q(s)
                     .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
                 s.clone()
+            }
+            Some(spec::SeedSpec::Named(name)) => {
+                let Some((srdf, _)) = &srdf else {
+                    return Err(ctx.err(
+                        "ik.seed",
+                        format!("'{name}' names an SRDF group_state, and the scene has no SRDF ([robot] srdf)"),
+                    ));
+                };
+                let names: Vec<&str> = chain.dofs.iter().map(|d| d.name.as_str()).collect();
+                let q = srdf
+                    .state(name, &names)
+                    .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
+                chain
+                    .check_q(&q)
+                    .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
+                q
             }
             None => chain.mid_configuration(),
         };
@@ -1374,7 +1412,13 @@ impl Scene {
         };
         let approach = linear("approach", &spec.approach)?;
         let retreat = linear("retreat", &spec.retreat)?;
+        let (srdf, srdf_found) = match srdf {
+            Some((s, found)) => (Some(s), Some(found)),
+            None => (None, None),
+        };
         Ok(Scene {
+            srdf,
+            srdf_found,
             approach,
             retreat,
             grasp_widths: widths,
@@ -1607,6 +1651,89 @@ fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Result<Vec<Gr
         }
     }
     Ok(out)
+}
+
+/// The scene's SRDF and how it was had: the one `[robot] srdf` names (errors are the
+/// scene's), or one found for the URDF (used only when it is for the same robot and
+/// agrees with the URDF; otherwise a warning says why not).
+fn find_srdf(
+    ctx: &Ctx,
+    spec: &spec::RobotSpec,
+    urdf: &Path,
+    robot: &urdf_rs::Robot,
+    resolve: &dyn Fn(&str) -> PathBuf,
+    warnings: &mut Vec<String>,
+) -> Result<Option<(crate::robot::Srdf, String)>> {
+    if let Some(p) = &spec.srdf {
+        let file = resolve(p);
+        if !file.is_file() {
+            return Err(ctx.err("robot.srdf", format!("no such file '{}'", file.display())));
+        }
+        let s =
+            crate::robot::Srdf::load(&file).map_err(|e| ctx.err("robot.srdf", e.to_string()))?;
+        s.validate(robot)
+            .map_err(|e| ctx.err("robot.srdf", e.to_string()))?;
+        return Ok(Some((s, "named by the scene".into())));
+    }
+    for file in crate::robot::srdf_candidates(urdf, &robot.name) {
+        if !file.is_file() {
+            continue;
+        }
+        let used = crate::robot::Srdf::load(&file).and_then(|s| {
+            if s.robot != robot.name {
+                return Err(crate::Error::Invalid(format!(
+                    "it describes robot '{}', the URDF '{}'",
+                    s.robot, robot.name
+                )));
+            }
+            s.validate(robot).map(|_| s)
+        });
+        match used {
+            Ok(s) => return Ok(Some((s, "found for the URDF".into()))),
+            Err(e) => warnings.push(format!(
+                "robot: the SRDF {} was found for the URDF but not used: {e}; name one with [robot] srdf",
+                file.display()
+            )),
+        }
+    }
+    Ok(None)
+}
+
+/// The chain's base and tip: `[robot] base`/`tip`, or an SRDF group's where the scene
+/// names `group` (an explicit base or tip wins over the group's).
+fn robot_ends(
+    ctx: &Ctx,
+    spec: &spec::RobotSpec,
+    srdf: Option<&crate::robot::Srdf>,
+    robot: &urdf_rs::Robot,
+) -> Result<(String, String)> {
+    let from_group = match &spec.group {
+        None => None,
+        Some(g) => {
+            let Some(s) = srdf else {
+                return Err(ctx.err(
+                    "robot.group",
+                    format!("'{g}' names an SRDF group, and the scene has no SRDF ([robot] srdf)"),
+                ));
+            };
+            Some(
+                s.chain_of(g, robot)
+                    .map_err(|e| ctx.err("robot.group", e.to_string()))?,
+            )
+        }
+    };
+    let pick = |key: &str, given: &Option<String>, grouped: Option<&String>| -> Result<String> {
+        given.clone().or_else(|| grouped.cloned()).ok_or_else(|| {
+            ctx.err(
+                format!("robot.{key}"),
+                "missing: give base and tip, or an SRDF group",
+            )
+        })
+    };
+    Ok((
+        pick("base", &spec.base, from_group.as_ref().map(|g| &g.0))?,
+        pick("tip", &spec.tip, from_group.as_ref().map(|g| &g.1))?,
+    ))
 }
 
 #[cfg(test)]

@@ -65,8 +65,17 @@ pub struct AllowedContactSpec {
 pub struct RobotSpec {
     /// URDF path, relative to the scene file.
     pub urdf: String,
-    pub base: String,
-    pub tip: String,
+    /// Base link; with `group`, the group's base by default.
+    #[serde(default)]
+    pub base: Option<String>,
+    /// Tip link (the TCP); with `group`, the group's tip by default.
+    #[serde(default)]
+    pub tip: Option<String>,
+    /// An SRDF planning group that is one chain, instead of `base` and `tip`.
+    pub group: Option<String>,
+    /// SRDF path, relative to the scene file. Default: one found beside the URDF or
+    /// in its package's `srdf/` or `config/` folder, for the same robot.
+    pub srdf: Option<String>,
     /// `world_from_base`. Default identity.
     #[serde(default)]
     pub base_pose: PoseSpec,
@@ -376,8 +385,9 @@ pub struct IkSpec {
     pub max_joint_step: Option<f64>,
     /// "full" (default), "position" or "planar".
     pub mode: Option<String>,
-    /// Seed configuration for the first sample. Default: the middle of the limits.
-    pub seed: Option<Vec<f64>>,
+    /// Seed configuration for the first sample: joint values, or the name of an SRDF
+    /// `group_state`. Default: the middle of the limits.
+    pub seed: Option<SeedSpec>,
     /// Random restarts for the first sample. Default 200.
     pub restarts: Option<usize>,
     /// Seed of the restart generator. Default 1.
@@ -388,6 +398,14 @@ pub struct IkSpec {
     /// Fail fast where the chain's closed form (the Panda) proves a sample out of
     /// reach: no restarts, no search. Default true.
     pub reach_bound: Option<bool>,
+}
+
+/// An IK seed: joint values (rad or m), or an SRDF `group_state` by name.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum SeedSpec {
+    Joints(Vec<f64>),
+    Named(String),
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
