@@ -78,8 +78,9 @@ pub fn to_z_up(up: UpAxis, [x, y, z]: [f64; 3]) -> [f64; 3] {
 /// Errors name what is wrong; the caller adds the file.
 pub fn read_collada(path: &Path) -> Result<TriMesh, String> {
     let bytes = super::mesh::read_regular_file(path)?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| format!("not UTF-8 text: {e}"))?;
-    let asset = asset(text)?;
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|e| format!("not a readable COLLADA file: not UTF-8 text: {e}"))?;
+    let asset = asset(text).map_err(|e| format!("not a readable COLLADA file: {e}"))?;
     // The reader scales by the unit before the nodes' translations, not after; so it
     // is given the document without its <unit>, and the whole scene is scaled here.
     let unitless: Vec<u8> = match &asset.unit_range {
