@@ -126,26 +126,12 @@ impl MeshResolver {
         let tried: Vec<Tried> = if let Some(rest) = filename.strip_prefix("package://") {
             let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
             self.package_candidates(package, inner)
-        } else if let Some(p) = filename.strip_prefix("file://") {
-            let p = Path::new(p);
-            vec![(
-                Route::FileUri,
-                if p.is_absolute() {
-                    p.to_path_buf()
-                } else {
-                    self.urdf_dir.join(p)
-                },
-            )]
         } else {
-            let p = Path::new(filename);
-            vec![(
-                Route::Relative,
-                if p.is_absolute() {
-                    p.to_path_buf()
-                } else {
-                    self.urdf_dir.join(p)
-                },
-            )]
+            let (route, p) = match filename.strip_prefix("file://") {
+                Some(p) => (Route::FileUri, Path::new(p)),
+                None => (Route::Relative, Path::new(filename)),
+            };
+            vec![(route, self.urdf_dir.join(p))]
         };
         match tried.iter().find(|(_, p)| p.is_file()) {
             Some((r, p)) => Ok((p.clone(), *r)),
