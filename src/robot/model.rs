@@ -487,16 +487,10 @@ impl Chain {
         }];
         let mut moving: Option<usize> = None;
         let mut acc = Pose::identity(); // moving_from_current_link
+        // validate_tree has checked every joint's origin, axis and limits
         for &ji in &path {
             let j = &robot.joints[ji];
-            let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
-            if !fin3(xyz) || !fin3(rpy) {
-                return Err(Error::MalformedUrdf {
-                    origin: o(),
-                    message: format!("joint '{}': origin is not finite", j.name),
-                });
-            }
-            let parent_from_joint = pose_xyz_rpy(xyz, rpy);
+            let parent_from_joint = pose_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0);
             let kind = match j.joint_type {
                 urdf_rs::JointType::Fixed => None,
                 urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
@@ -518,28 +512,12 @@ impl Chain {
                 Some(kind) => {
                     let a = j.axis.xyz.0;
                     let v = Vector3::new(a[0], a[1], a[2]);
-                    let n = v.norm();
-                    if !(n.is_finite() && n > 1e-12) {
-                        return Err(Error::ZeroAxis {
-                            origin: o(),
-                            joint: j.name.clone(),
-                            axis: a,
-                        });
-                    }
-                    let axis = Unit::new_unchecked(v / n);
+                    let axis = Unit::new_unchecked(v / v.norm());
                     let (lower, upper) = if j.joint_type == urdf_rs::JointType::Continuous {
                         (f64::NEG_INFINITY, f64::INFINITY)
                     } else {
                         (j.limit.lower, j.limit.upper)
                     };
-                    if lower.is_nan() || upper.is_nan() || lower > upper {
-                        return Err(Error::BadLimits {
-                            origin: o(),
-                            joint: j.name.clone(),
-                            lower,
-                            upper,
-                        });
-                    }
                     let align = align_z_to(&axis);
                     let mut pre =
                         acc * parent_from_joint * Pose::from_parts(Default::default(), align);
