@@ -185,7 +185,15 @@ fn box_grasps_close_on_opposite_faces_within_the_opening() {
                 x.name
             );
         };
-        assert!((x.width - (c0 - c1).norm()).abs() < 1e-12);
+        // the opening is the pads' distance: the contacts, on the pad faces, are that
+        // far apart along the closing axis
+        assert!(
+            (x.width - (c0 - c1).dot(&c).abs()).abs() < 1e-6,
+            "{}: width {} for contacts {} apart along the axis",
+            x.name,
+            x.width,
+            (c0 - c1).dot(&c).abs()
+        );
         assert!(
             x.width >= size[a] - 1e-9 && x.width <= 0.08,
             "{}: width {} for faces {} apart",
@@ -513,7 +521,10 @@ fn bad_object_files_are_named_errors() {
     let e = Gripper::load(Path::new(PANDA), "panda_hand_tcp", Some("panda_link3"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("panda_link3") && e.contains("prismatic"), "{e}");
+    assert!(
+        e.contains("panda_link3") && e.contains("panda_joint4"),
+        "{e}"
+    );
     let e = Gripper::load(Path::new(PANDA), "panda_hand_tcp", Some("no_such"))
         .unwrap_err()
         .to_string();
@@ -530,7 +541,7 @@ fn the_panda_gripper_is_read_from_its_urdf() {
     assert!((g.closing_axis.dot(&Vector3::y()).abs() - 1.0).abs() < 1e-9);
     // the pads sit 1 cm around the TCP along the approach axis, 17.5 x 18.5 mm
     let tcp = g.hand_from_tcp * Point3::origin();
-    assert!((g.pad_midpoint - tcp.coords).norm() < 1e-3);
+    assert!((g.pad_midpoint_at(g.max_width) - tcp.coords).norm() < 1e-3);
     assert!(
         (g.pad_size[0] - 0.0185).abs() < 1e-4 && (g.pad_size[1] - 0.0175).abs() < 1e-4,
         "{:?}",

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
-use postgrasp::grasp::{AntipodalParams, GraspObject, Gripper, synthesize};
+use postgrasp::grasp::{AntipodalParams, GraspObject, Gripper, GripperSpec, synthesize};
 use postgrasp::report;
 
 use super::{Sink, count_at_least};
@@ -26,9 +26,14 @@ pub struct GraspsArgs {
     /// The TCP link: grasps are `object_from_tcp` for it.
     #[arg(long, default_value = "panda_hand_tcp")]
     tcp: String,
-    /// The hand link carrying the two finger joints (default: found from the URDF).
+    /// The hand link carrying the finger joints (default: found from the URDF).
     #[arg(long, value_name = "LINK")]
     hand: Option<String>,
+    /// The gripper from a TOML file holding a `[gripper]` table: a gripper URDF
+    /// (`urdf`, `tcp`, `hand`) or a hand described by its dimensions (`opening`,
+    /// `finger`, `pad`, `palm`, `tcp_offset`), instead of --robot's hand.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["robot", "hand"])]
+    gripper: Option<PathBuf>,
     /// Grasps wanted.
     #[arg(long, default_value_t = 100, allow_negative_numbers = true, value_parser = count_at_least("--count", 1))]
     count: usize,
@@ -95,7 +100,19 @@ pub struct GraspsArgs {
 
 pub fn run(a: GraspsArgs) -> Result<()> {
     let urdf = a.robot.clone().unwrap_or_else(|| PathBuf::from(PANDA_URDF));
-    let (_, gripper) = Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?;
+    let gripper = match &a.gripper {
+        Some(file) => {
+            let spec = GripperSpec::from_file(file)?;
+            if spec.is_described() || spec.urdf.is_some() {
+                spec.gripper(None, &file.display().to_string())?
+            } else {
+                // the bundled robot's hand, named in the file
+                let tcp = spec.tcp.clone().unwrap_or_else(|| a.tcp.clone());
+                Gripper::load(&urdf, &tcp, spec.hand.as_deref())?.1
+            }
+        }
+        None => Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?.1,
+    };
     let object = GraspObject::load(&a.object, a.scale)?;
     let view = match &a.view {
         Some(v) => {

@@ -54,6 +54,10 @@ pub struct AntipodalParams {
     pub duplicate_distance: f64,
     /// ...and their orientations within this angle (rad). Default 0.25.
     pub duplicate_angle: f64,
+    /// The fingers close together (coupled, as a mimic joint or a linkage couples
+    /// them): the first touch may come at most this far (m, each pad's travel) before
+    /// the second, or the first finger shoves the object. Default 0.003.
+    pub max_off_centre: f64,
 }
 
 impl Default for AntipodalParams {
@@ -67,6 +71,7 @@ impl Default for AntipodalParams {
             clearance: 0.002,
             duplicate_distance: 0.005,
             duplicate_angle: 0.25,
+            max_off_centre: 0.003,
         }
     }
 }
@@ -93,6 +98,7 @@ impl AntipodalParams {
             ("clearance", self.clearance),
             ("duplicate_distance", self.duplicate_distance),
             ("duplicate_angle", self.duplicate_angle),
+            ("max_off_centre", self.max_off_centre),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} {v} must be a finite number >= 0"));
@@ -116,8 +122,8 @@ pub struct SynthesizedGrasp {
     pub name: String,
     /// `object_from_tcp` for the robot's TCP.
     pub object_from_tcp: Pose,
-    /// The distance between the two touch points (m): the object's width across the
-    /// grasp.
+    /// The opening the hand holds the object at (m): the pads' distance along the
+    /// closing axis at the two touches (their mean when the touches are not centred).
     pub width: f64,
     /// The friction coefficient the grasp needs (lower is better).
     pub quality: f64,
@@ -134,12 +140,18 @@ pub struct SynthesisStats {
     pub no_opposite: usize,
     /// Pairs wider than the opening (less the clearance).
     pub too_wide: usize,
+    /// Pairs narrower than the closed hand (plus the clearance).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub too_narrow: usize,
     /// Pairs whose opposite contact is outside its friction cone.
     pub outside_cone: usize,
     /// Hand placements where the open hand penetrates the object.
     pub hand_collides: usize,
     /// Placements where a closing finger never touches the object.
     pub finger_misses: usize,
+    /// Placements whose fingers, closing together, touch the object more than
+    /// `max_off_centre` apart: the first would shove it before the second touches.
+    pub off_centre: usize,
     /// Placements whose closed fingers touch outside the friction cone.
     pub contact_outside_cone: usize,
     /// Accepted placements dropped as near-duplicates.
@@ -165,6 +177,7 @@ pub struct Synthesis {
 
 enum PairOutcome {
     NoOpposite,
+    TooNarrow,
     TooWide(f64),
     OutsideCone,
     Placements(Vec<Placement>),
@@ -173,6 +186,7 @@ enum PairOutcome {
 pub(super) enum Placement {
     HandCollides,
     FingerMisses,
+    OffCentre,
     ContactOutsideCone,
     Ok(Box<(SynthesizedGrasp, Rotation3<f64>)>),
 }
@@ -273,6 +287,7 @@ pub fn synthesize(
             stats.pairs += 1;
             match o {
                 PairOutcome::NoOpposite => stats.no_opposite += 1,
+                PairOutcome::TooNarrow => stats.too_narrow += 1,
                 PairOutcome::TooWide(w) => {
                     stats.too_wide += 1;
                     stats.narrowest = stats.narrowest.min(w);
@@ -283,6 +298,7 @@ pub fn synthesize(
                         match pl {
                             Placement::HandCollides => stats.hand_collides += 1,
                             Placement::FingerMisses => stats.finger_misses += 1,
+                            Placement::OffCentre => stats.off_centre += 1,
                             Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
                             Placement::Ok(b) => {
                                 let (mut g, rot) = *b;
@@ -328,13 +344,22 @@ pub fn synthesize(
     }
     if grasps.is_empty() {
         let s = &stats;
-        let placed = s.hand_collides + s.finger_misses + s.contact_outside_cone + s.duplicates;
+        let placed = s.hand_collides
+            + s.finger_misses
+            + s.off_centre
+            + s.contact_outside_cone
+            + s.duplicates;
         let why = if placed == 0 && s.no_opposite == s.pairs {
             format!(
                 "no contact axis of the {} sampled crosses the object to an opposite side within {:.4} m: the object is flat or open (antipodal grasps need a closed surface, or a cloud all round it), or far too wide for the {:.4} m opening",
                 s.pairs,
                 SEARCH_WIDTHS * gripper.max_width,
                 gripper.max_width
+            )
+        } else if placed == 0 && s.too_narrow > 0 && s.too_wide == 0 {
+            format!(
+                "the object is too thin for the gripper: of {} contact pairs {} are narrower than the closed hand's {:.4} m plus {:.4} m clearance a side",
+                s.pairs, s.too_narrow, gripper.min_width, p.clearance
             )
         } else if placed == 0 && s.too_wide > 0 {
             format!(
@@ -353,7 +378,7 @@ pub fn synthesize(
             )
         } else {
             format!(
-                "no grasp passed the checks: of {} contact pairs, {} had no opposite contact, {} were too wide, {} outside the friction cone (mu {}); of their placements {} hit the object with the open hand, {} had a finger miss, {} touched outside the cone",
+                "no grasp passed the checks: of {} contact pairs, {} had no opposite contact, {} were too wide, {} outside the friction cone (mu {}); of their placements {} hit the object with the open hand, {} had a finger miss, {} touched off centre (more than {} m apart), {} touched outside the cone",
                 s.pairs,
                 s.no_opposite,
                 s.too_wide,
@@ -361,6 +386,8 @@ pub fn synthesize(
                 p.friction,
                 s.hand_collides,
                 s.finger_misses,
+                s.off_centre,
+                p.max_off_centre,
                 s.contact_outside_cone
             )
         };
@@ -400,6 +427,11 @@ fn pair(object: &GraspObject, g: &Gripper, p: &AntipodalParams, rng: &mut Rng) -
     if w > limit {
         return PairOutcome::TooWide(w);
     }
+    if w < g.min_width + 2.0 * p.clearance {
+        return PairOutcome::TooNarrow;
+    }
+    // the fingers close no further than just past the object's width
+    let until = w - 2.0 * p.max_off_centre - 2e-3;
     let centre = (p1 + p2) / 2.0;
     let sign = if rng.next_u64() & 1 == 0 { 1.0 } else { -1.0 };
     let closing = d * sign;
@@ -411,8 +443,8 @@ fn pair(object: &GraspObject, g: &Gripper, p: &AntipodalParams, rng: &mut Rng) -
         let phi = phase + std::f64::consts::TAU * k as f64 / p.roll_steps as f64;
         let a = u * phi.cos() + v * phi.sin();
         let rot = object_from_hand_rotation(g, &closing, &a);
-        let object_from_hand = Pose::from_parts((centre - rot * g.pad_midpoint).into(), rot);
-        out.push(place(object, g, p, &object_from_hand));
+        let object_from_hand = Pose::from_parts((centre - rot * g.pad_midpoint_at(w)).into(), rot);
+        out.push(place(object, g, p, &object_from_hand, until));
     }
     PairOutcome::Placements(out)
 }
@@ -444,70 +476,113 @@ fn cloud_opposite(
     best.map(|(j, t)| (c.points[j], c.normals[j], t))
 }
 
-/// Check one hand placement: open hand free, each finger closed to its first touch,
-/// both touches inside the friction cone.
+/// Check one hand placement: open hand free, both fingers closed together to their
+/// first touches, the touches centred (the coupled fingers meet the object within
+/// `max_off_centre` of each other), both inside the friction cone. `until`: the
+/// closing stops at this opening (m): a finger not touching by then misses.
 pub(super) fn place(
     object: &GraspObject,
     g: &Gripper,
     p: &AntipodalParams,
     object_from_hand: &Pose,
+    until: f64,
 ) -> Placement {
-    let open = [g.fingers[0].travel, g.fingers[1].travel];
-    let hand_from_open = [
-        g.fingers[0].hand_from_finger(open[0]),
-        g.fingers[1].hand_from_finger(open[1]),
-    ];
     let touches = match object {
-        GraspObject::Mesh(m) => mesh_touches(m, g, object_from_hand, &hand_from_open),
-        GraspObject::Cloud(c) => cloud_touches(c, g, object_from_hand, &hand_from_open),
+        GraspObject::Mesh(m) => mesh_touches(m, g, object_from_hand, until),
+        GraspObject::Cloud(c) => cloud_touches(c, g, object_from_hand, until),
     };
     let touches = match touches {
         Err(pl) => return pl,
         Ok(t) => t,
     };
+    let off = (g.width_at(touches[0].drive) - g.width_at(touches[1].drive)).abs() / 2.0;
+    if off > p.max_off_centre {
+        return Placement::OffCentre;
+    }
     let mut quality: f64 = 0.0;
-    for (f, (_, _, n)) in g.fingers.iter().zip(&touches) {
-        let push = object_from_hand.rotation * (-f.opens_along);
-        quality = quality.max(needed_friction(&push, n));
+    for t in &touches {
+        quality = quality.max(needed_friction(&t.push, &t.normal));
     }
     if quality > p.friction {
         return Placement::ContactOutsideCone;
     }
-    let width = (touches[0].1 - touches[1].1).norm();
+    // the opening the hand holds the object at: the pads' distance at the touches
+    let width = (g.width_at(touches[0].drive) + g.width_at(touches[1].drive)) / 2.0;
     Placement::Ok(Box::new((
         SynthesizedGrasp {
             name: String::new(),
             object_from_tcp: object_from_hand * g.hand_from_tcp,
             width,
             quality,
-            contacts: [touches[0].1, touches[1].1],
+            contacts: [touches[0].point, touches[1].point],
         },
         object_from_hand.rotation,
     )))
 }
 
-type Touch = (f64, Vector3<f64>, Vector3<f64>);
+/// A finger's first touch: the drive there, the point and the object's outward
+/// normal (object frame), and the direction the finger presses there (unit, object
+/// frame): the pad face's inward normal, which for straight fingers is their motion.
+#[derive(Debug, Clone, Copy)]
+struct Touch {
+    drive: f64,
+    point: Vector3<f64>,
+    normal: Vector3<f64>,
+    push: Vector3<f64>,
+}
+
+/// The smallest fraction in [0, 1] where `hits` turns true (it is true at 1), to
+/// 1/256 of the step, by bisection.
+fn first_true(hits: impl Fn(f64) -> bool) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    if hits(0.0) {
+        return 0.0;
+    }
+    for _ in 0..8 {
+        let m = (lo + hi) / 2.0;
+        if hits(m) {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    hi
+}
+
+/// Whether a part keeps its orientation over a closing step (it translates).
+fn translates(a: &Pose, b: &Pose) -> bool {
+    (a.rotation.matrix() - b.rotation.matrix()).abs().max() < 1e-9
+}
+
+/// The parts of a finger, the pad's first (it decides ties).
+fn part_order(f: &super::gripper::Finger) -> impl Iterator<Item = usize> + '_ {
+    std::iter::once(f.pad_part).chain((0..f.parts.len()).filter(move |&i| i != f.pad_part))
+}
 
 fn mesh_touches(
     m: &ObjectMesh,
     g: &Gripper,
     object_from_hand: &Pose,
-    hand_from_open: &[Pose; 2],
+    until: f64,
 ) -> std::result::Result<[Touch; 2], Placement> {
+    let path = g.closing();
+    let open = &path[0].parts;
     // the object reaching the palm along the approach axis: one parity count decides
     // the common collision before the palm's exact test
     if let Some(depth) = g.palm_depth {
         let a = object_from_hand.rotation * g.approach_axis;
-        let centre = object_from_hand * Point3::from(g.pad_midpoint);
+        let centre = object_from_hand * Point3::from(g.pad_midpoint_at(g.max_width));
         let q = centre.coords - a * (depth + 1e-4);
         if m.inside_along(&q, &(-a)) {
             return Err(Placement::HandCollides);
         }
     }
-    for (f, hf) in g.fingers.iter().zip(hand_from_open) {
-        let pose = object_from_hand * hf;
-        if f.hulls.iter().any(|h| m.hull_collides_surface(h, &pose)) {
-            return Err(Placement::HandCollides);
+    for (f, poses) in g.fingers.iter().zip(open) {
+        for (part, pose) in f.parts.iter().zip(poses) {
+            let pose = object_from_hand * pose;
+            if part.hulls.iter().any(|h| m.hull_collides_surface(h, &pose)) {
+                return Err(Placement::HandCollides);
+            }
         }
     }
     for h in &g.palm {
@@ -515,28 +590,70 @@ fn mesh_touches(
             return Err(Placement::HandCollides);
         }
     }
-    let mut touches = [(0.0, Vector3::zeros(), Vector3::zeros()); 2];
-    for (k, (f, hf)) in g.fingers.iter().zip(hand_from_open).enumerate() {
-        let pose = object_from_hand * hf;
-        let dir = object_from_hand.rotation * (-f.opens_along);
-        // the pad first; another piece of the finger counts only where it touches
-        // sooner (checked against the object's hull before its triangles)
-        let mut first = m.cast_hull(&f.hulls[f.pad_hull], &pose, &dir, f.travel);
-        for (i, h) in f.hulls.iter().enumerate() {
-            if i == f.pad_hull {
-                continue;
+    let mut touches = Vec::with_capacity(2);
+    for (k, f) in g.fingers.iter().enumerate() {
+        let mut found: Option<Touch> = None;
+        for step in path.windows(2) {
+            let (s0, s1) = (&step[0], &step[1]);
+            if s0.width < until {
+                break;
             }
-            let max = first.map_or(f.travel, |h| h.t);
-            if let Some(hit) = m.cast_hull(h, &pose, &dir, max)
-                && first.is_none_or(|f| hit.t < f.t)
+            // (fraction of the step, hit, direction)
+            let mut best: Option<(f64, crate::geometry::SurfaceHit, Vector3<f64>)> = None;
+            let mut turned_into: Option<f64> = None;
+            for pi in part_order(f) {
+                let (a, b) = (&s0.parts[k][pi], &s1.parts[k][pi]);
+                let part = &f.parts[pi];
+                if !translates(a, b) {
+                    // a turning link (a knuckle): where in the step it reaches the object
+                    let hits = |fr: f64| {
+                        let d = s0.drive + (s1.drive - s0.drive) * fr;
+                        let pose = object_from_hand * g.parts_at_drive(d)[k][pi];
+                        part.hulls.iter().any(|h| m.hull_collides_surface(h, &pose))
+                    };
+                    if hits(1.0) {
+                        let fr = first_true(hits);
+                        turned_into = Some(turned_into.map_or(fr, |t: f64| t.min(fr)));
+                    }
+                    continue;
+                }
+                let delta = b.translation.vector - a.translation.vector;
+                let len = delta.norm();
+                if len < 1e-12 {
+                    continue;
+                }
+                let dir = object_from_hand.rotation * (delta / len);
+                let pose = object_from_hand * a;
+                for h in &part.hulls {
+                    let max = best.as_ref().map_or(len, |(fr, _, _)| fr * len);
+                    if let Some(hit) = m.cast_hull(h, &pose, &dir, max) {
+                        let fr = hit.t / len;
+                        if best.as_ref().is_none_or(|(bf, _, _)| fr < *bf) {
+                            best = Some((fr, hit, dir));
+                        }
+                    }
+                }
+            }
+            if let Some(t) = turned_into
+                && best.as_ref().is_none_or(|(fr, _, _)| t < *fr)
             {
-                first = Some(hit);
+                return Err(Placement::HandCollides);
+            }
+            if let Some((fr, hit, _)) = best {
+                let drive = s0.drive + (s1.drive - s0.drive) * fr;
+                found = Some(Touch {
+                    drive,
+                    point: hit.point,
+                    normal: hit.normal,
+                    push: object_from_hand.rotation * g.pad_normal_at(k, drive),
+                });
+                break;
             }
         }
-        let Some(hit) = first else {
+        let Some(t) = found else {
             return Err(Placement::FingerMisses);
         };
-        touches[k] = (hit.t, hit.point, hit.normal);
+        touches.push(t);
     }
     // a hand wholly inside the object touches no surface: one point per piece decides
     // (palm and fingers are connected and none crosses the surface)
@@ -545,17 +662,18 @@ fn mesh_touches(
         .first()
         .map(|h| object_from_hand * Point3::from(h.centroid()))
         .into_iter()
-        .chain(g.fingers.iter().zip(hand_from_open).filter_map(|(f, hf)| {
-            f.hulls
+        .chain(g.fingers.iter().zip(open).filter_map(|(f, poses)| {
+            let part = &f.parts[f.pad_part];
+            part.hulls
                 .first()
-                .map(|h| object_from_hand * hf * Point3::from(h.centroid()))
+                .map(|h| object_from_hand * poses[f.pad_part] * Point3::from(h.centroid()))
         }));
     for pt in probes {
         if m.contains(&pt.coords) {
             return Err(Placement::HandCollides);
         }
     }
-    Ok(touches)
+    Ok([touches[0], touches[1]])
 }
 
 /// A cloud point `p` (hull frame) moving by `-s * m` relative to a hull grown by
@@ -585,20 +703,28 @@ fn cloud_touches(
     c: &ObjectCloud,
     g: &Gripper,
     object_from_hand: &Pose,
-    hand_from_open: &[Pose; 2],
+    until: f64,
 ) -> std::result::Result<[Touch; 2], Placement> {
+    let path = g.closing();
+    let open_mid = g.pad_midpoint_at(g.max_width);
     // the points the hand can reach: within the hand's reach of the pad midpoint
-    let reach = g
-        .hand_hulls(g.max_width)
+    let reach = path
         .iter()
-        .flat_map(|(_, h, p)| {
-            h.vertices
-                .iter()
-                .map(move |v| (p * Point3::from(*v)).coords)
+        .flat_map(|s| {
+            g.fingers.iter().zip(&s.parts).flat_map(|(f, poses)| {
+                f.parts.iter().zip(poses).flat_map(|(part, p)| {
+                    part.hulls.iter().flat_map(move |h| {
+                        h.vertices
+                            .iter()
+                            .map(move |v| (p * Point3::from(*v)).coords)
+                    })
+                })
+            })
         })
-        .map(|v| (v - g.pad_midpoint).norm())
+        .chain(g.palm.iter().flat_map(|h| h.vertices.iter().copied()))
+        .map(|v| (v - open_mid).norm())
         .fold(0.0, f64::max);
-    let centre = object_from_hand * Point3::from(g.pad_midpoint);
+    let centre = object_from_hand * Point3::from(open_mid);
     let near = c.within(&centre.coords, reach + 1e-3);
     let hand_from_object = object_from_hand.inverse();
     let local: Vec<(usize, Vector3<f64>)> = near
@@ -608,35 +734,91 @@ fn cloud_touches(
     // the cloud samples a surface: the hand is grown by the point spacing so that it
     // cannot slip between samples of the surface it would touch
     let margin = c.spacing;
+    let hits = |h: &ConvexHull, part_from_hand: &Pose| {
+        local
+            .iter()
+            .any(|(_, q)| h.depth(&(part_from_hand * Point3::from(*q)).coords) >= -margin)
+    };
     for h in &g.palm {
-        if local.iter().any(|(_, q)| h.depth(q) >= -margin) {
+        if hits(h, &Pose::identity()) {
             return Err(Placement::HandCollides);
         }
     }
-    let mut touches = [(0.0, Vector3::zeros(), Vector3::zeros()); 2];
-    for (k, (f, hf)) in g.fingers.iter().zip(hand_from_open).enumerate() {
-        let finger_from_hand = hf.inverse();
-        let m = finger_from_hand.rotation * (-f.opens_along);
-        let mut first: Option<(f64, usize)> = None;
-        for (j, q) in &local {
-            let q = (finger_from_hand * Point3::from(*q)).coords;
-            for h in &f.hulls {
-                let (lo, hi) = inside_range(h, &q, &m, margin);
-                if lo > hi || hi < 0.0 {
-                    continue;
-                }
-                if lo <= 0.0 {
-                    return Err(Placement::HandCollides);
-                }
-                if lo <= f.travel && first.is_none_or(|(t, _)| lo < t) {
-                    first = Some((lo, *j));
-                }
+    for (f, poses) in g.fingers.iter().zip(&path[0].parts) {
+        for (part, pose) in f.parts.iter().zip(poses) {
+            let inv = pose.inverse();
+            if part.hulls.iter().any(|h| hits(h, &inv)) {
+                return Err(Placement::HandCollides);
             }
         }
-        let Some((t, j)) = first else {
+    }
+    let mut touches = Vec::with_capacity(2);
+    for (k, f) in g.fingers.iter().enumerate() {
+        let mut found: Option<Touch> = None;
+        for step in path.windows(2) {
+            let (s0, s1) = (&step[0], &step[1]);
+            if s0.width < until {
+                break;
+            }
+            // (fraction of the step, point index, direction in the hand frame)
+            let mut best: Option<(f64, usize, Vector3<f64>)> = None;
+            let mut turned_into: Option<f64> = None;
+            for pi in part_order(f) {
+                let (a, b) = (&s0.parts[k][pi], &s1.parts[k][pi]);
+                let part = &f.parts[pi];
+                if !translates(a, b) {
+                    let reaches = |fr: f64| {
+                        let d = s0.drive + (s1.drive - s0.drive) * fr;
+                        let inv = g.parts_at_drive(d)[k][pi].inverse();
+                        part.hulls.iter().any(|h| hits(h, &inv))
+                    };
+                    if reaches(1.0) {
+                        let fr = first_true(reaches);
+                        turned_into = Some(turned_into.map_or(fr, |t: f64| t.min(fr)));
+                    }
+                    continue;
+                }
+                let delta = b.translation.vector - a.translation.vector;
+                let len = delta.norm();
+                if len < 1e-12 {
+                    continue;
+                }
+                let part_from_hand = a.inverse();
+                let mv = part_from_hand.rotation * (delta / len);
+                for (j, q) in &local {
+                    let q = (part_from_hand * Point3::from(*q)).coords;
+                    for h in &part.hulls {
+                        let (lo, hi) = inside_range(h, &q, &mv, margin);
+                        if lo > hi || hi < 0.0 || lo > len {
+                            continue;
+                        }
+                        let fr = lo.max(0.0) / len;
+                        if best.is_none_or(|(bf, _, _)| fr < bf) {
+                            best = Some((fr, *j, delta / len));
+                        }
+                    }
+                }
+            }
+            if let Some(t) = turned_into
+                && best.is_none_or(|(fr, _, _)| t < fr)
+            {
+                return Err(Placement::HandCollides);
+            }
+            if let Some((fr, j, _)) = best {
+                let drive = s0.drive + (s1.drive - s0.drive) * fr;
+                found = Some(Touch {
+                    drive,
+                    point: c.points[j],
+                    normal: c.normals[j],
+                    push: object_from_hand.rotation * g.pad_normal_at(k, drive),
+                });
+                break;
+            }
+        }
+        let Some(t) = found else {
             return Err(Placement::FingerMisses);
         };
-        touches[k] = (t, c.points[j], c.normals[j]);
+        touches.push(t);
     }
-    Ok(touches)
+    Ok([touches[0], touches[1]])
 }

@@ -1,381 +1,253 @@
-//! A parallel-jaw gripper read from the robot's URDF: the hand link, its two prismatic
-//! finger joints (opening from their limits), the fingers' and the palm's collision
-//! hulls, the finger pads (each finger's innermost face) and the TCP. Everything is in
-//! the hand link's frame (m).
+//! A two-finger gripper: the hand link, its fingers and how they move with one drive
+//! value, the pads, the palm and the TCP. Everything is in the hand link's frame (m).
+//!
+//! The fingers hang from the hand through a small tree of joints, each of them an
+//! affine function of the drive (a URDF's finger joint, its mimic joints, or the two
+//! boxes of a described hand). Prismatic fingers move in straight lines; revolute
+//! fingers (a parallel linkage such as a 2F-85's) move their pads on arcs, and the
+//! opening is a function of the drive found by tabulating it.
 
-use std::path::Path;
+use nalgebra::{Point3, Rotation3, Translation3, Unit, Vector3};
 
-use nalgebra::{Point3, Translation3, Vector3};
-
-use crate::error::{Error, Result};
 use crate::geometry::ConvexHull;
-use crate::robot::{Chain, Pose};
+use crate::robot::Pose;
 
-/// One finger: its joint, the direction it opens along and how far.
+/// How one joint of the hand's tree moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Motion {
+    Fixed,
+    /// About the unit axis (joint frame), by the joint value (rad).
+    Revolute(Unit<Vector3<f64>>),
+    /// Along the unit axis (joint frame), by the joint value (m).
+    Prismatic(Unit<Vector3<f64>>),
+}
+
+/// A joint of the hand's tree: its value is `a * drive + b`.
+#[derive(Debug, Clone)]
+pub(super) struct HandJoint {
+    pub name: String,
+    /// The link it carries.
+    pub child: String,
+    /// The joint carrying the parent link (earlier in the list); `None`: the hand link.
+    pub parent: Option<usize>,
+    /// `parent_link_from_joint` at value 0.
+    pub origin: Pose,
+    pub motion: Motion,
+    /// The joint value as an affine function of the drive: `a * drive + b`.
+    pub a: f64,
+    pub b: f64,
+}
+
+/// A moving link of a finger with collision geometry.
+#[derive(Debug, Clone)]
+pub struct FingerPart {
+    /// URDF link name (or `left finger` / `right finger` for a described hand).
+    pub link: String,
+    /// Collision hulls, link frame.
+    pub hulls: Vec<ConvexHull>,
+    /// Index of the hand joint whose child this link is.
+    pub(super) joint: usize,
+}
+
+/// One finger: the moving links on one side of the hand, and its pad.
 #[derive(Debug, Clone)]
 pub struct Finger {
+    /// The link carrying the pad.
     pub link: String,
+    /// The first moving joint from the hand towards the pad.
     pub joint: String,
-    /// Unit direction the finger moves when the joint value grows (opening), hand frame.
-    pub opens_along: Vector3<f64>,
-    /// Joint travel from closed to open (m).
-    pub travel: f64,
-    /// `hand_from_finger` at the closed position (joint value 0, clamped into limits).
-    pub hand_from_closed: Pose,
-    /// Collision hulls (finger frame).
-    pub hulls: Vec<ConvexHull>,
-    /// Centre of the pad (the finger's innermost face) at the closed position (hand frame).
-    pub pad_centre: Vector3<f64>,
-    /// Index in `hulls` of the hull holding the pad (it reaches furthest inwards).
+    /// Every moving link of this side with collision geometry; `parts[pad_part]`
+    /// carries the pad.
+    pub parts: Vec<FingerPart>,
+    pub pad_part: usize,
+    /// Index in `parts[pad_part].hulls` of the hull holding the pad.
     pub pad_hull: usize,
+    /// Centre of the pad face, in the pad link's frame.
+    pub pad_in_link: Vector3<f64>,
+    /// The pad face's inward unit normal (towards the other finger), pad link frame:
+    /// the direction the pad presses.
+    pub pad_normal_in_link: Vector3<f64>,
 }
 
-impl Finger {
-    /// `hand_from_finger` with the joint at `opening` (m, 0 = closed).
-    pub fn hand_from_finger(&self, opening: f64) -> Pose {
-        Translation3::from(self.opens_along * opening) * self.hand_from_closed
-    }
+/// How the fingers move with the drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FingerMotion {
+    /// In straight lines (prismatic joints): pads translate along the closing axis.
+    Straight,
+    /// On arcs (revolute joints, a linkage): the pads' midpoint moves with the opening.
+    Arc,
 }
 
-/// A two-finger parallel-jaw gripper.
+/// Steps the closing of arc-moving fingers is cut into: chords of the arc, within a few
+/// micrometres of it for a 2F-85-sized knuckle.
+const ARC_STEPS: usize = 32;
+/// Drive values tabulated for the opening (width) function.
+const TABLE: usize = 1024;
+
+/// One step of the closing: the drive, the opening there, and `hand_from_part` of
+/// every part of both fingers.
+#[derive(Debug, Clone)]
+pub struct ClosingStep {
+    pub drive: f64,
+    /// The pads' distance (m).
+    pub width: f64,
+    pub parts: [Vec<Pose>; 2],
+}
+
+/// A two-finger gripper. Immutable; share it between threads.
 #[derive(Debug, Clone)]
 pub struct Gripper {
-    /// Where it was read from.
+    /// Where it was read from (a URDF, or a described hand's file).
     pub origin: String,
+    /// The hand link: every pose here is in its frame.
     pub hand: String,
+    /// The TCP link (or frame) grasps are given for.
     pub tcp: String,
-    /// `hand_from_tcp` (the robot's TCP, the pose grasps are given for).
+    /// `hand_from_tcp`.
     pub hand_from_tcp: Pose,
+    /// The joint that drives the fingers (URDF name; `opening` for a described hand).
+    pub driver: String,
     /// The two fingers; finger 0 opens along `+closing_axis`.
     pub fingers: [Finger; 2],
+    /// Straight or arc motion.
+    pub motion: FingerMotion,
     /// Unit axis the fingers close along (finger 0 opens along it), hand frame.
     pub closing_axis: Vector3<f64>,
     /// Unit approach axis (palm towards the fingertips), perpendicular to the closing
     /// axis, hand frame.
     pub approach_axis: Vector3<f64>,
-    /// Midpoint of the two pads' centres at the closed position (hand frame): where the
-    /// grasped object's contacts' midpoint goes.
-    pub pad_midpoint: Vector3<f64>,
     /// Pad size (m): along the approach axis and across both axes.
     pub pad_size: [f64; 2],
     /// The palm: hulls of the hand link and of links fixed to it (hand frame).
     pub palm: Vec<ConvexHull>,
-    /// Widest opening (m): both fingers' travel.
+    /// Narrowest opening (m): the pads' distance along the closing axis, fully closed
+    /// (0 or below: the pads meet).
+    pub min_width: f64,
+    /// Widest opening (m), fully open.
     pub max_width: f64,
-    /// How far the palm is from the pad midpoint along the approach axis, backwards
-    /// (m); `None` when the axis misses the palm.
+    /// How far the palm is behind the pads' midpoint at full opening along the approach
+    /// axis (m); `None` when the axis misses the palm.
     pub palm_depth: Option<f64>,
+    /// The drive fully open and fully closed (the driver's limits).
+    pub(super) drive_open: f64,
+    pub(super) drive_closed: f64,
+    pub(super) joints: Vec<HandJoint>,
+    /// `(drive, width)` from fully closed to fully open, width increasing.
+    pub(super) table: Vec<(f64, f64)>,
+    /// The closing, fully open to fully closed, in steps.
+    pub(super) closing: Vec<ClosingStep>,
 }
 
-/// Vertices within this of a finger's innermost one along its opening direction form
-/// its pad (m).
-const PAD_TOLERANCE: f64 = 1e-3;
+impl HandJoint {
+    fn local(&self, drive: f64) -> Pose {
+        let v = self.a * drive + self.b;
+        match self.motion {
+            Motion::Fixed => self.origin,
+            Motion::Revolute(axis) => {
+                self.origin
+                    * Pose::from_parts(Default::default(), Rotation3::from_axis_angle(&axis, v))
+            }
+            Motion::Prismatic(axis) => {
+                self.origin
+                    * Pose::from_parts(
+                        Translation3::from(axis.into_inner() * v),
+                        Rotation3::identity(),
+                    )
+            }
+        }
+    }
+}
+
+/// `hand_from_child(j)` of every joint at `drive` (parents come first).
+pub(super) fn joint_poses(joints: &[HandJoint], drive: f64) -> Vec<Pose> {
+    let mut out: Vec<Pose> = Vec::with_capacity(joints.len());
+    for j in joints {
+        let parent = j.parent.map_or(Pose::identity(), |p| out[p]);
+        out.push(parent * j.local(drive));
+    }
+    out
+}
 
 impl Gripper {
-    /// The gripper of `chain` (which must reach the TCP `chain.tip`), with the finger
-    /// joints read from the URDF at `urdf`. `hand`: the link carrying the finger
-    /// joints; `None` finds it (the parent of two prismatic joints whose children are
-    /// attached to the chain).
-    pub fn from_urdf(urdf: &Path, chain: &Chain, hand: Option<&str>) -> Result<Gripper> {
-        Self::from_robot(&read_urdf(urdf)?, chain, hand)
-    }
-
-    /// The robot at `urdf` from its root link to `tcp`, and its gripper (`hand` as in
-    /// [`Gripper::from_urdf`]).
-    pub fn load(urdf: &Path, tcp: &str, hand: Option<&str>) -> Result<(Chain, Gripper)> {
-        let robot = read_urdf(urdf)?;
-        let root = robot
-            .links
-            .iter()
-            .find(|l| !robot.joints.iter().any(|j| j.child.link == l.name))
-            .map(|l| l.name.clone())
-            .ok_or_else(|| Error::NotATree {
-                origin: urdf.display().to_string(),
-                message: "no root link (every link is some joint's child)".into(),
-            })?;
-        let chain = Chain::from_urdf_file(urdf, &root, tcp)?;
-        let gripper = Self::from_robot(&robot, &chain, hand)?;
-        Ok((chain, gripper))
-    }
-
-    /// As [`Gripper::from_urdf`], from a parsed URDF.
-    pub fn from_robot(
-        robot: &urdf_rs::Robot,
-        chain: &Chain,
-        hand: Option<&str>,
-    ) -> Result<Gripper> {
-        let origin = chain.origin.clone();
-        let bad = |m: String| Error::Invalid(format!("{origin}: gripper: {m}"));
-        let prismatic: Vec<&urdf_rs::Joint> = robot
-            .joints
-            .iter()
-            .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Prismatic))
-            .filter(|j| chain.link_index(&j.child.link).is_some())
-            .filter(|j| chain.link_index(&j.parent.link).is_some())
-            .filter(|j| hand.is_none_or(|h| j.parent.link == h))
-            .collect();
-        let hand_name = match hand {
-            Some(h) => {
-                if chain.link_index(h).is_none() {
-                    return Err(Error::NoSuchLink {
-                        origin: origin.clone(),
-                        link: h.to_string(),
-                        context: format!(
-                            "the gripper's hand link (a link between '{}' and '{}' or fixed to it)",
-                            chain.base, chain.tip
-                        ),
-                    });
-                }
-                h.to_string()
-            }
-            None => {
-                let mut parents: Vec<&str> =
-                    prismatic.iter().map(|j| j.parent.link.as_str()).collect();
-                parents.sort();
-                parents.dedup();
-                match parents.as_slice() {
-                    [one] => one.to_string(),
-                    [] => {
-                        return Err(bad(format!(
-                            "no prismatic finger joints on the robot between '{}' and '{}' (name the hand with --hand)",
-                            chain.base, chain.tip
-                        )));
-                    }
-                    many => {
-                        return Err(bad(format!(
-                            "finger joints hang from several links ({}): name the hand",
-                            many.join(", ")
-                        )));
-                    }
-                }
-            }
-        };
-        let fingers_j: Vec<&&urdf_rs::Joint> = prismatic
-            .iter()
-            .filter(|j| j.parent.link == hand_name)
-            .collect();
-        if fingers_j.len() != 2 {
-            return Err(bad(format!(
-                "'{hand_name}' has {} prismatic finger joints ({}); a parallel-jaw gripper has 2",
-                fingers_j.len(),
-                fingers_j
-                    .iter()
-                    .map(|j| j.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
-        // poses of every link in the base frame (any q: hand, fingers and TCP are rigid)
-        let q = chain.mid_configuration();
-        let mut data = chain.data();
-        chain.forward(&q, &mut data);
-        let hi = chain.link_index(&hand_name).unwrap_or(0);
-        let base_from_hand = data.links[hi];
-        let hand_from = |name: &str| -> Pose {
-            let i = chain.link_index(name).unwrap_or(0);
-            base_from_hand.inverse() * data.links[i]
-        };
-        let hand_from_tcp = hand_from(&chain.tip);
-        let mut fingers = Vec::new();
-        for j in &fingers_j {
-            let li = chain.link_index(&j.child.link).unwrap_or(0);
-            let link = &chain.links[li];
-            let a = Vector3::from(j.axis.xyz.0);
-            if !(a.norm() > 1e-12 && a.iter().all(|x| x.is_finite())) {
-                return Err(Error::ZeroAxis {
-                    origin: origin.clone(),
-                    joint: j.name.clone(),
-                    axis: j.axis.xyz.0,
-                });
-            }
-            let (lo, up) = (j.limit.lower, j.limit.upper);
-            if !(lo.is_finite() && up.is_finite() && up > lo) {
-                return Err(Error::BadLimits {
-                    origin: origin.clone(),
-                    joint: j.name.clone(),
-                    lower: lo,
-                    upper: up,
-                });
-            }
-            let closed = 0.0f64.clamp(lo, up);
-            let travel = up - closed;
-            if travel <= 0.0 {
-                return Err(bad(format!(
-                    "finger joint '{}' cannot open (limits [{lo}, {up}] m)",
-                    j.name
-                )));
-            }
-            let hand_from_closed = hand_from(&link.name);
-            let opens_along = (hand_from_closed.rotation * a).normalize();
-            let hulls: Vec<ConvexHull> = link.hulls.iter().map(|h| h.hull.clone()).collect();
-            if hulls.is_empty() {
-                return Err(bad(format!(
-                    "finger '{}' has no collision geometry: its pad cannot be found",
-                    link.name
-                )));
-            }
-            // the pad: the vertices nearest the other finger (smallest along opens_along)
-            let verts: Vec<Vector3<f64>> = hulls
+    /// `hand_from_part` of every part of both fingers at `drive`.
+    pub(super) fn parts_at_drive(&self, drive: f64) -> [Vec<Pose>; 2] {
+        let poses = joint_poses(&self.joints, drive);
+        [0, 1].map(|k| {
+            self.fingers[k]
+                .parts
                 .iter()
-                .flat_map(|h| h.vertices.iter())
-                .map(|v| (hand_from_closed * Point3::from(*v)).coords)
-                .collect();
-            let inner = verts
-                .iter()
-                .map(|v| v.dot(&opens_along))
-                .fold(f64::INFINITY, f64::min);
-            let pad: Vec<&Vector3<f64>> = verts
-                .iter()
-                .filter(|v| v.dot(&opens_along) <= inner + PAD_TOLERANCE)
-                .collect();
-            let pad_centre = pad.iter().copied().sum::<Vector3<f64>>() / pad.len() as f64;
-            let inner_of = |h: &ConvexHull| {
-                h.vertices
-                    .iter()
-                    .map(|v| {
-                        (hand_from_closed * Point3::from(*v))
-                            .coords
-                            .dot(&opens_along)
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let pad_hull = (0..hulls.len())
-                .min_by(|&a, &b| inner_of(&hulls[a]).total_cmp(&inner_of(&hulls[b])))
-                .unwrap_or(0);
-            fingers.push(Finger {
-                link: link.name.clone(),
-                joint: j.name.clone(),
-                opens_along,
-                travel,
-                hand_from_closed,
-                hulls,
-                pad_centre,
-                pad_hull,
-            });
-        }
-        let [f0, f1]: [Finger; 2] = fingers.try_into().map_err(|_| bad("two fingers".into()))?;
-        if f0.opens_along.dot(&f1.opens_along) > -0.99 {
-            return Err(bad(format!(
-                "fingers '{}' and '{}' do not open in opposite directions ({:?} and {:?})",
-                f0.link,
-                f1.link,
-                f0.opens_along.as_slice(),
-                f1.opens_along.as_slice()
-            )));
-        }
-        let closing_axis = f0.opens_along;
-        let pad_midpoint = (f0.pad_centre + f1.pad_centre) / 2.0;
-        // the palm: the hand link's hulls and those of links fixed to it (not fingers)
-        let mut palm: Vec<ConvexHull> = Vec::new();
-        for (i, l) in chain.links.iter().enumerate() {
-            if l.name == f0.link || l.name == f1.link || l.hulls.is_empty() {
-                continue;
-            }
-            // the hand itself and links fixed below it (not under a finger)
-            let fixed_below = l.moving == chain.links[hi].moving
-                && is_below(robot, &hand_name, &l.name)
-                && !is_below(robot, &f0.link, &l.name)
-                && !is_below(robot, &f1.link, &l.name);
-            if i != hi && !fixed_below {
-                continue;
-            }
-            let hand_from_l = base_from_hand.inverse() * data.links[i];
-            for h in &l.hulls {
-                let pts: Vec<[f64; 3]> = h
-                    .hull
-                    .vertices
-                    .iter()
-                    .map(|v| (hand_from_l * Point3::from(*v)).coords.into())
-                    .collect();
-                palm.push(ConvexHull::from_points(&pts).map_err(&bad)?);
-            }
-        }
-        let palm_centre = palm
-            .iter()
-            .map(|h| h.centroid())
-            .fold(Vector3::zeros(), |a, c| a + c)
-            / palm.len().max(1) as f64;
-        // the TCP's z axis, as ROS grippers define it, when it is across the closing
-        // axis and points from the palm to the fingertips; else palm to pads
-        let z = hand_from_tcp.rotation * Vector3::z();
-        let towards_tips = pad_midpoint - palm_centre;
-        let mut approach = z - closing_axis * z.dot(&closing_axis);
-        if z.dot(&closing_axis).abs() > 0.1
-            || (!palm.is_empty() && approach.dot(&towards_tips) <= 0.0)
-        {
-            approach = towards_tips - closing_axis * towards_tips.dot(&closing_axis);
-        }
-        if approach.norm() < 1e-9 {
-            return Err(bad(
-                "no approach axis: the TCP's z is the closing axis".into()
-            ));
-        }
-        let approach_axis = approach.normalize();
-        // pad size: extent of finger 0's pad along the approach axis and across
-        let across = closing_axis.cross(&approach_axis);
-        let pad: Vec<Vector3<f64>> = f0
-            .hulls
-            .iter()
-            .flat_map(|h| h.vertices.iter())
-            .map(|v| (f0.hand_from_closed * Point3::from(*v)).coords)
-            .filter(|v| v.dot(&closing_axis) <= f0.pad_centre.dot(&closing_axis) + PAD_TOLERANCE)
-            .collect();
-        let extent = |ax: &Vector3<f64>| {
-            let (lo, hi) = pad
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                    (lo.min(v.dot(ax)), hi.max(v.dot(ax)))
-                });
-            (hi - lo).max(0.0)
-        };
-        let pad_size = [extent(&approach_axis), extent(&across)];
-        let max_width = (f0.pad_centre - f1.pad_centre).dot(&closing_axis) + f0.travel + f1.travel;
-        // entry of the ray pad_midpoint - s approach_axis into each palm hull
-        let palm_depth = palm
-            .iter()
-            .filter_map(|h| {
-                let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-                for p in &h.planes {
-                    let n = Vector3::new(p[0], p[1], p[2]);
-                    // n . (m - s a) <= o  <=>  -s (n . a) <= o - n . m
-                    let (a, b) = (-n.dot(&approach_axis), p[3] - n.dot(&pad_midpoint));
-                    if a > 1e-12 {
-                        hi = hi.min(b / a);
-                    } else if a < -1e-12 {
-                        lo = lo.max(b / a);
-                    } else if b < 0.0 {
-                        return None;
-                    }
-                }
-                (lo <= hi).then_some(lo)
-            })
-            .reduce(f64::min);
-        Ok(Gripper {
-            origin: origin.clone(),
-            hand: hand_name,
-            tcp: chain.tip.clone(),
-            hand_from_tcp,
-            fingers: [f0, f1],
-            closing_axis,
-            approach_axis,
-            pad_midpoint,
-            pad_size,
-            palm,
-            max_width,
-            palm_depth,
+                .map(|p| poses[p.joint])
+                .collect()
         })
     }
 
-    /// `hand_from_finger` of both fingers when the pads are `width` apart (m),
-    /// symmetric about the pad midpoint.
-    pub fn fingers_at(&self, width: f64) -> [Pose; 2] {
-        let closed =
-            (self.fingers[0].pad_centre - self.fingers[1].pad_centre).dot(&self.closing_axis);
-        let each = ((width - closed) / 2.0).max(0.0);
-        [
-            self.fingers[0].hand_from_finger(each.min(self.fingers[0].travel)),
-            self.fingers[1].hand_from_finger(each.min(self.fingers[1].travel)),
-        ]
+    /// `hand_from_link` of every link the hand's joints carry, at drive value `drive`
+    /// (the driving joint's value, rad or m), with the mimic joints following it.
+    pub fn link_poses(&self, drive: f64) -> Vec<(&str, Pose)> {
+        self.joints
+            .iter()
+            .zip(joint_poses(&self.joints, drive))
+            .map(|(j, p)| (j.child.as_str(), p))
+            .collect()
+    }
+
+    /// Both pads' centres (hand frame) at `drive`.
+    pub(super) fn pads_at_drive(&self, drive: f64) -> [Vector3<f64>; 2] {
+        let poses = joint_poses(&self.joints, drive);
+        [0, 1].map(|k| {
+            let f = &self.fingers[k];
+            (poses[f.parts[f.pad_part].joint] * Point3::from(f.pad_in_link)).coords
+        })
+    }
+
+    /// Finger `k`'s pad's inward normal (hand frame) at `drive`.
+    pub(super) fn pad_normal_at(&self, k: usize, drive: f64) -> Vector3<f64> {
+        let f = &self.fingers[k];
+        let poses = joint_poses(&self.joints, drive);
+        poses[f.parts[f.pad_part].joint].rotation * f.pad_normal_in_link
+    }
+
+    /// The opening at `drive` (m): the pads' distance along the closing axis.
+    pub(super) fn width_at_drive(&self, drive: f64) -> f64 {
+        let [p0, p1] = self.pads_at_drive(drive);
+        (p0 - p1).dot(&self.closing_axis)
+    }
+
+    /// The drive giving opening `width` (m), clamped into the range.
+    pub fn drive_at(&self, width: f64) -> f64 {
+        let t = &self.table;
+        if width <= t[0].1 {
+            return t[0].0;
+        }
+        if width >= t[t.len() - 1].1 {
+            return t[t.len() - 1].0;
+        }
+        let i = t.partition_point(|&(_, w)| w < width).max(1);
+        let ((d0, w0), (d1, w1)) = (t[i - 1], t[i]);
+        d0 + (d1 - d0) * (width - w0) / (w1 - w0)
+    }
+
+    /// The opening (m) when the closing has reached drive value `drive`.
+    pub fn width_at(&self, drive: f64) -> f64 {
+        self.width_at_drive(drive)
+    }
+
+    /// `hand_from_part` of both fingers' parts with the pads `width` apart (m).
+    pub fn fingers_at(&self, width: f64) -> [Vec<Pose>; 2] {
+        self.parts_at_drive(self.drive_at(width))
+    }
+
+    /// Both pads' centres (hand frame) with the pads `width` apart.
+    pub fn pads_at(&self, width: f64) -> [Vector3<f64>; 2] {
+        self.pads_at_drive(self.drive_at(width))
+    }
+
+    /// The pads' midpoint (hand frame) with the pads `width` apart: where the midpoint
+    /// of a grasp's contacts goes. Constant for straight fingers.
+    pub fn pad_midpoint_at(&self, width: f64) -> Vector3<f64> {
+        let [p0, p1] = self.pads_at(width);
+        (p0 + p1) / 2.0
     }
 
     /// Every hull of the hand with the pads `width` apart, each with `hand_from_hull`
@@ -386,34 +258,145 @@ impl Gripper {
             .iter()
             .map(|h| (self.hand.as_str(), h, Pose::identity()))
             .collect();
-        for (f, p) in self.fingers.iter().zip(self.fingers_at(width)) {
-            out.extend(f.hulls.iter().map(|h| (f.link.as_str(), h, p)));
+        for (f, poses) in self.fingers.iter().zip(self.fingers_at(width)) {
+            for (part, pose) in f.parts.iter().zip(poses) {
+                out.extend(part.hulls.iter().map(|h| (part.link.as_str(), h, pose)));
+            }
         }
         out
     }
+
+    /// The closing from fully open to fully closed: drive values with both fingers'
+    /// `hand_from_part`, one step for straight fingers, chords of the arc for others.
+    pub fn closing(&self) -> &[ClosingStep] {
+        &self.closing
+    }
+
+    /// The drive's range as `(open, closed)`.
+    pub fn drive_range(&self) -> (f64, f64) {
+        (self.drive_open, self.drive_closed)
+    }
+
+    /// Finish a gripper: the opening table (checked to grow with the drive one way),
+    /// the widths, the closing steps and the palm depth. `self.table` and
+    /// `self.closing` may be empty on entry.
+    pub(super) fn finish(mut self) -> std::result::Result<Gripper, String> {
+        let (lo, hi) = (self.drive_open, self.drive_closed);
+        let mut table: Vec<(f64, f64)> = (0..=TABLE)
+            .map(|i| {
+                let d = lo + (hi - lo) * i as f64 / TABLE as f64;
+                (d, self.width_at_drive(d))
+            })
+            .collect();
+        // open to closed, the width must fall all the way
+        for w in table.windows(2) {
+            if w[1].1.partial_cmp(&w[0].1) != Some(std::cmp::Ordering::Less) {
+                return Err(format!(
+                    "the opening does not shrink steadily as '{}' goes from {} to {} (it is {:.6} m at {:.6} and {:.6} m at {:.6})",
+                    self.driver, lo, hi, w[0].1, w[0].0, w[1].1, w[1].0
+                ));
+            }
+        }
+        table.reverse();
+        self.min_width = table[0].1;
+        self.max_width = table[table.len() - 1].1;
+        if self.max_width.is_nan() || self.max_width <= 0.0 {
+            return Err(format!(
+                "the pads are never apart (widest opening {:.6} m)",
+                self.max_width
+            ));
+        }
+        self.table = table;
+        let steps = match self.motion {
+            FingerMotion::Straight => 1,
+            FingerMotion::Arc => ARC_STEPS,
+        };
+        self.closing = (0..=steps)
+            .map(|i| {
+                let d = lo + (hi - lo) * i as f64 / steps as f64;
+                ClosingStep {
+                    drive: d,
+                    width: self.width_at_drive(d),
+                    parts: self.parts_at_drive(d),
+                }
+            })
+            .collect();
+        let centre = self.pad_midpoint_at(self.max_width);
+        self.palm_depth = palm_depth(&self.palm, &centre, &self.approach_axis);
+        Ok(self)
+    }
 }
 
-/// The URDF at `urdf`, parsed; errors name the file.
-fn read_urdf(urdf: &Path) -> Result<urdf_rs::Robot> {
-    let text = std::fs::read_to_string(urdf).map_err(|cause| Error::Io {
-        path: urdf.to_path_buf(),
-        cause,
-    })?;
-    urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
-        origin: urdf.display().to_string(),
-        message: e.to_string(),
-    })
+/// Where the ray `centre - s * approach` enters the palm (the smallest `s >= 0`),
+/// `None` when it misses every palm hull.
+fn palm_depth(palm: &[ConvexHull], centre: &Vector3<f64>, approach: &Vector3<f64>) -> Option<f64> {
+    palm.iter()
+        .filter_map(|h| {
+            let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+            for p in &h.planes {
+                let n = Vector3::new(p[0], p[1], p[2]);
+                // n . (m - s a) <= o  <=>  -s (n . a) <= o - n . m
+                let (a, b) = (-n.dot(approach), p[3] - n.dot(centre));
+                if a > 1e-12 {
+                    hi = hi.min(b / a);
+                } else if a < -1e-12 {
+                    lo = lo.max(b / a);
+                } else if b < 0.0 {
+                    return None;
+                }
+            }
+            (lo <= hi).then_some(lo)
+        })
+        .reduce(f64::min)
 }
 
-/// Whether `link` hangs below `ancestor` in the URDF tree.
-fn is_below(robot: &urdf_rs::Robot, ancestor: &str, link: &str) -> bool {
-    let mut cur = link.to_string();
-    for _ in 0..robot.joints.len() + 1 {
-        match robot.joints.iter().find(|j| j.child.link == cur) {
-            Some(j) if j.parent.link == ancestor => return true,
-            Some(j) => cur = j.parent.link.clone(),
-            None => return false,
+/// Vertices within this of a finger's innermost one along the closing axis form its
+/// pad (m).
+pub(super) const PAD_TOLERANCE: f64 = 1e-3;
+
+/// A found pad: part, hull, centre (part frame), face vertices (hand frame).
+pub(super) type FoundPad = (usize, usize, Vector3<f64>, Vec<Vector3<f64>>);
+
+/// The pad of one side: `(part, hull, centre in the part's frame)`, the hull reaching
+/// furthest inwards (`inward`, hand frame) with the parts at `poses`; and its
+/// vertices on the face (hand frame).
+pub(super) fn find_pad(
+    parts: &[FingerPart],
+    poses: &[Pose],
+    inward: &Vector3<f64>,
+) -> Option<FoundPad> {
+    let mut best: Option<(usize, usize, f64)> = None;
+    for (pi, (part, pose)) in parts.iter().zip(poses).enumerate() {
+        for (hi, h) in part.hulls.iter().enumerate() {
+            let reach = h
+                .vertices
+                .iter()
+                .map(|v| (pose * Point3::from(*v)).coords.dot(inward))
+                .fold(f64::NEG_INFINITY, f64::max);
+            if best.is_none_or(|(_, _, r)| reach > r) {
+                best = Some((pi, hi, reach));
+            }
         }
     }
-    false
+    let (pi, hi, reach) = best?;
+    let pose = poses[pi];
+    let face: Vec<Vector3<f64>> = parts[pi].hulls[hi]
+        .vertices
+        .iter()
+        .map(|v| (pose * Point3::from(*v)).coords)
+        .filter(|v| v.dot(inward) >= reach - PAD_TOLERANCE)
+        .collect();
+    let centre = face.iter().sum::<Vector3<f64>>() / face.len() as f64;
+    let local = (pose.inverse() * Point3::from(centre)).coords;
+    Some((pi, hi, local, face))
+}
+
+/// The extent of `points` along `axis` (m).
+pub(super) fn extent(points: &[Vector3<f64>], axis: &Vector3<f64>) -> f64 {
+    let (lo, hi) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v.dot(axis)), hi.max(v.dot(axis)))
+        });
+    (hi - lo).max(0.0)
 }

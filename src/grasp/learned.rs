@@ -204,15 +204,11 @@ pub struct LearnedModel {
 /// The contact frames of the hand links at opening `width`: each pad's centre (the
 /// hand's orientation), and the palm's point on the approach axis.
 fn link_frames(g: &Gripper, width: f64) -> Vec<(String, Pose)> {
-    // each pad's centre (hand frame, given closed) moved out along its joint, as
-    // `Gripper::fingers_at` opens them
-    let closed = (g.fingers[0].pad_centre - g.fingers[1].pad_centre).dot(&g.closing_axis);
-    let each = ((width - closed) / 2.0).max(0.0);
+    let pads = g.pads_at(width);
     let mut out: Vec<(String, Pose)> = ["left pad", "right pad"]
         .iter()
-        .zip(&g.fingers)
-        .map(|(name, f)| {
-            let c = f.pad_centre + f.opens_along * each.min(f.travel);
+        .zip(pads)
+        .map(|(name, c)| {
             (
                 name.to_string(),
                 Pose::from_parts(Translation3::from(c), Rotation3::identity()),
@@ -220,7 +216,7 @@ fn link_frames(g: &Gripper, width: f64) -> Vec<(String, Pose)> {
         })
         .collect();
     let depth = g.palm_depth.unwrap_or(0.05);
-    let palm = g.pad_midpoint - g.approach_axis * depth;
+    let palm = g.pad_midpoint_at(g.max_width) - g.approach_axis * depth;
     out.push((
         "palm".into(),
         Pose::from_parts(Translation3::from(palm), Rotation3::identity()),
@@ -602,7 +598,7 @@ pub fn generate(
         }
         if let Some(eye) = view {
             let approach = hand.rotation * gripper.approach_axis;
-            let centre = hand * nalgebra::Point3::from(gripper.pad_midpoint);
+            let centre = hand * nalgebra::Point3::from(gripper.pad_midpoint_at(model.width));
             let sight = (centre.coords - eye).normalize();
             if approach.dot(&sight) < p.view_cone.cos() {
                 stats.unseen_side += 1;
@@ -610,9 +606,10 @@ pub fn generate(
             }
         }
         stats.pairs += 1;
-        match place(object, gripper, &p.check, hand) {
+        match place(object, gripper, &p.check, hand, gripper.min_width - 1.0) {
             Placement::HandCollides => stats.hand_collides += 1,
             Placement::FingerMisses => stats.finger_misses += 1,
+            Placement::OffCentre => stats.off_centre += 1,
             Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
             Placement::Ok(b) => {
                 let (mut g, rot) = *b;

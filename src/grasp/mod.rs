@@ -1,5 +1,6 @@
 //! Where grasps come from: candidate generation from the object itself (paper section
-//! II.A). `gripper.rs`: the parallel-jaw hand read from the URDF. `object.rs`: the
+//! II.A). `gripper.rs`: the two-finger hand and how its fingers move (`gripper_urdf.rs` reads it
+//! from a URDF, `gripper_spec.rs` from a `[gripper]` table). `object.rs`: the
 //! object as a mesh or a cloud (normals estimated where missing). `antipodal.rs`: the
 //! antipodal sampler, checked by closing the hand on the object. `features.rs`: surface
 //! frames and curvatures of a cloud. `learned.rs`: the paper's method (eq. 1-5),
@@ -8,12 +9,15 @@
 mod antipodal;
 mod features;
 mod gripper;
+mod gripper_spec;
+mod gripper_urdf;
 mod learned;
 mod object;
 
 pub use antipodal::{AntipodalParams, Synthesis, SynthesisStats, SynthesizedGrasp, synthesize};
 pub use features::{CURVATURE_NEIGHBOURS, SurfaceFeatures, VIEW_POINTS, object_cloud};
-pub use gripper::{Finger, Gripper};
+pub use gripper::{ClosingStep, Finger, FingerMotion, FingerPart, Gripper};
+pub use gripper_spec::GripperSpec;
 pub use learned::{
     ContactModel, Demonstration, LearnedModel, LearnedParams, ModelEntry, generate, learn,
     log_rotation_kernel, read_demonstrations,

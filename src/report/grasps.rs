@@ -44,9 +44,13 @@ pub fn json(
             "urdf": g.origin,
             "hand": g.hand,
             "tcp": g.tcp,
+            "driver": g.driver,
+            "motion": g.motion,
             "fingers": g.fingers.iter().map(|f| json!({
-                "link": f.link, "joint": f.joint, "travel": f.travel,
+                "link": f.link, "joint": f.joint,
+                "parts": f.parts.iter().map(|p| p.link.as_str()).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
+            "min_width": g.min_width,
             "max_width": g.max_width,
             "closing_axis": g.closing_axis.as_slice(),
             "approach_axis": g.approach_axis.as_slice(),
@@ -58,6 +62,7 @@ pub fn json(
             "seed": p.seed,
             "roll_steps": p.roll_steps,
             "clearance": p.clearance,
+            "max_off_centre": p.max_off_centre,
         },
         "stats": s.stats,
         "grasps": grasps,
@@ -102,8 +107,8 @@ pub fn summary(
         st.pairs, st.no_opposite, st.too_wide, st.outside_cone
     ));
     out.push_str(&format!(
-        "  placements dropped: {} open hand hits the object, {} a finger misses, {} touch outside the cone, {} near-duplicates\n",
-        st.hand_collides, st.finger_misses, st.contact_outside_cone, st.duplicates
+        "  placements dropped: {} open hand hits the object, {} a finger misses, {} touch off centre, {} touch outside the cone, {} near-duplicates\n",
+        st.hand_collides, st.finger_misses, st.off_centre, st.contact_outside_cone, st.duplicates
     ));
     if !q.is_empty() {
         out.push_str(&format!("  best quality (friction needed) {best:.3}\n"));

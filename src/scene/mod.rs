@@ -822,6 +822,33 @@ impl Scene {
             .as_ref()
             .and_then(|(s, _)| s.end_effector_hand(&robot))
             .filter(|h| chain.link_index(h).is_some());
+        // the gripper: [gripper] (the URDF's hand or a described one), else the URDF's
+        // hand named by [grasp_synthesis] hand or the SRDF's end effector, else found
+        let synthesis_hand = spec.grasp_synthesis.as_ref().and_then(|g| g.hand.clone());
+        if let (Some(gs), Some(h)) = (&spec.gripper, &synthesis_hand)
+            && gs.hand.as_ref().is_some_and(|g| g != h)
+        {
+            return Err(ctx.err(
+                "gripper.hand",
+                format!(
+                    "'{}' differs from grasp_synthesis.hand '{h}': give the hand once",
+                    gs.hand.as_deref().unwrap_or("")
+                ),
+            ));
+        }
+        let gripper_of = |hand: Option<&str>| -> Result<crate::grasp::Gripper> {
+            match &spec.gripper {
+                Some(gs) => {
+                    let mut gs = gs.clone();
+                    if gs.hand.is_none() && !gs.is_described() {
+                        gs.hand = hand.map(str::to_string);
+                    }
+                    gs.gripper(Some((&chain, &urdf)), &chain.origin)
+                        .map_err(|e| ctx.err("gripper", e.to_string()))
+                }
+                None => crate::grasp::Gripper::from_urdf(&urdf, &chain, hand),
+            }
+        };
         let mut object_surface = None;
         if let Some(gs) = &spec.grasp_synthesis {
             let key = "grasp_synthesis";
@@ -829,8 +856,10 @@ impl Scene {
             let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
                 .map_err(|e| ctx.err(format!("{key}.object"), e.to_string()))?;
             let hand = gs.hand.clone().or_else(|| srdf_hand.clone());
-            let gripper = crate::grasp::Gripper::from_urdf(&urdf, &chain, hand.as_deref())
-                .map_err(|e| ctx.err(format!("{key}.hand"), e.to_string()))?;
+            let gripper = gripper_of(hand.as_deref()).map_err(|e| match &spec.gripper {
+                Some(_) => e,
+                None => ctx.err(format!("{key}.hand"), e.to_string()),
+            })?;
             let d = crate::grasp::AntipodalParams::default();
             let params = crate::grasp::AntipodalParams {
                 count: gs.count.unwrap_or(d.count),
@@ -959,9 +988,10 @@ impl Scene {
             .and_then(|g| g.hand.clone())
             .or_else(|| srdf_hand.clone());
         let hand = hand.as_deref();
-        let gripper = if widths.iter().any(Option::is_some) {
-            match crate::grasp::Gripper::from_urdf(&urdf, &chain, hand) {
+        let gripper = if widths.iter().any(Option::is_some) || spec.gripper.is_some() {
+            match gripper_of(hand) {
                 Ok(g) => Some(g),
+                Err(e) if spec.gripper.is_some() => return Err(e),
                 Err(e) => {
                     warnings.push(format!(
                         "grasp widths: the hand is not checked open at the grasp: {e}"

@@ -32,6 +32,9 @@ pub struct SceneSpec {
     pub grasp_filter: GraspFilterSpec,
     /// Grasps generated from the object's mesh or cloud (antipodal sampling).
     pub grasp_synthesis: Option<GraspSynthesisSpec>,
+    /// The gripper: the robot URDF's own hand (`hand`), or a hand described by its
+    /// dimensions (`opening`, `finger`, ...). Default: the URDF's hand, found.
+    pub gripper: Option<crate::grasp::GripperSpec>,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
     #[serde(default)]
