@@ -184,13 +184,10 @@ fn linkage_grasps_of_a_box_close_on_opposite_faces_with_the_hand_clear() {
     for x in &s.grasps {
         // both contacts on the surface, on opposite faces across x or y
         let [c0, c1] = x.contacts;
-        let across = c1 - c0;
-        let axis = if across.x.abs() > across.y.abs() {
-            0
-        } else {
-            1
-        };
-        assert!((across[axis].abs() - size[axis]).abs() < 1e-6, "{across:?}");
+        let on = |c: &Vector3<f64>, a: usize| (c[a].abs() - size[a] / 2.0).abs() < 1e-6;
+        let axis = (0..2)
+            .find(|&a| on(&c0, a) && on(&c1, a) && c0[a] * c1[a] < 0.0)
+            .unwrap_or_else(|| panic!("{}: contacts {c0:?} {c1:?} not on opposite faces", x.name));
         // the opening at the touches: the box's thickness, more when the hand is tilted
         // in the friction cone
         assert!(
@@ -446,4 +443,30 @@ fn hands_that_are_not_two_fingers_are_refused_by_name() {
         e.contains("does not shrink steadily") && e.contains("finger_joint"),
         "{e}"
     );
+}
+
+#[test]
+fn a_mimic_joint_on_the_arms_chain_is_refused_by_name() {
+    // the Panda's right finger mimics the left: a chain ending there would count it as
+    // a joint of its own
+    let Err(e) = postgrasp::robot::Chain::from_urdf_file(
+        Path::new(PANDA),
+        "panda_link0",
+        "panda_rightfinger",
+    ) else {
+        panic!("a mimic joint on the chain is refused");
+    };
+    let e = e.to_string();
+    assert!(
+        e.contains("panda_finger_joint2") && e.contains("mimics 'panda_finger_joint1'"),
+        "{e}"
+    );
+    // the chain to the left finger (no mimic) is read
+    let c = postgrasp::robot::Chain::from_urdf_file(
+        Path::new(PANDA),
+        "panda_link0",
+        "panda_leftfinger",
+    )
+    .unwrap();
+    assert_eq!(c.dof(), 8);
 }

@@ -507,6 +507,17 @@ impl Chain {
                     });
                 }
             };
+            if let (Some(_), Some(m)) = (kind, &j.mimic) {
+                // a mimic joint is no degree of freedom of its own: counting it as one
+                // would let IK move it freely
+                return Err(Error::MalformedUrdf {
+                    origin: o(),
+                    message: format!(
+                        "joint '{}' on the path from '{base}' to '{tip}' mimics '{}': the arm's chain must be of independent joints (a mimic joint moves a hand's fingers, off the chain; choose a tip before it)",
+                        j.name, m.joint
+                    ),
+                });
+            }
             match kind {
                 None => acc *= parent_from_joint,
                 Some(kind) => {
