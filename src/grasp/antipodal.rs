@@ -438,12 +438,13 @@ fn pair(object: &GraspObject, g: &Gripper, p: &AntipodalParams, rng: &mut Rng) -
     let u = perpendicular(&closing);
     let v = closing.cross(&u);
     let phase = rng.uniform(0.0, std::f64::consts::TAU);
+    let mid = g.pad_midpoint_at(w);
     let mut out = Vec::with_capacity(p.roll_steps);
     for k in 0..p.roll_steps {
         let phi = phase + std::f64::consts::TAU * k as f64 / p.roll_steps as f64;
         let a = u * phi.cos() + v * phi.sin();
         let rot = object_from_hand_rotation(g, &closing, &a);
-        let object_from_hand = Pose::from_parts((centre - rot * g.pad_midpoint_at(w)).into(), rot);
+        let object_from_hand = Pose::from_parts((centre - rot * mid).into(), rot);
         out.push(place(object, g, p, &object_from_hand, until));
     }
     PairOutcome::Placements(out)
@@ -559,6 +560,72 @@ fn part_order(f: &super::gripper::Finger) -> impl Iterator<Item = usize> + '_ {
     std::iter::once(f.pad_part).chain((0..f.parts.len()).filter(move |&i| i != f.pad_part))
 }
 
+/// Close finger `k` from fully open, step by step, to its first touch (stopping at
+/// opening `until`). `turns_into(part, hand_from_part)`: a turning part there reaches
+/// the object. `cast(part, hand_from_part, dir, len, best)`: the first contact of a
+/// translating part moving `len` m along unit `dir` (hand frame), as `(fraction of the
+/// step, point, outward normal)` (object frame), sooner than fraction `best` if given.
+fn close_finger(
+    g: &Gripper,
+    k: usize,
+    object_from_hand: &Pose,
+    until: f64,
+    turns_into: impl Fn(usize, &Pose) -> bool,
+    mut cast: impl FnMut(
+        usize,
+        &Pose,
+        &Vector3<f64>,
+        f64,
+        Option<f64>,
+    ) -> Option<(f64, Vector3<f64>, Vector3<f64>)>,
+) -> std::result::Result<Touch, Placement> {
+    let f = &g.fingers[k];
+    for step in g.closing().windows(2) {
+        let (s0, s1) = (&step[0], &step[1]);
+        if s0.width < until {
+            break;
+        }
+        let drive = |fr: f64| s0.drive + (s1.drive - s0.drive) * fr;
+        let mut best: Option<(f64, Vector3<f64>, Vector3<f64>)> = None;
+        let mut turned_into: Option<f64> = None;
+        for pi in part_order(f) {
+            let (a, b) = (&s0.parts[k][pi], &s1.parts[k][pi]);
+            if !translates(a, b) {
+                // a turning link (a knuckle): where in the step it reaches the object
+                let reaches = |fr: f64| turns_into(pi, &g.parts_at_drive(drive(fr))[k][pi]);
+                if reaches(1.0) {
+                    let fr = first_true(reaches);
+                    turned_into = Some(turned_into.map_or(fr, |t: f64| t.min(fr)));
+                }
+                continue;
+            }
+            let delta = b.translation.vector - a.translation.vector;
+            let len = delta.norm();
+            if len < 1e-12 {
+                continue;
+            }
+            if let Some(hit) = cast(pi, a, &(delta / len), len, best.map(|b| b.0)) {
+                best = Some(hit);
+            }
+        }
+        if let Some(t) = turned_into
+            && best.is_none_or(|(fr, _, _)| t < fr)
+        {
+            return Err(Placement::HandCollides);
+        }
+        if let Some((fr, point, normal)) = best {
+            let drive = drive(fr);
+            return Ok(Touch {
+                drive,
+                point,
+                normal,
+                push: object_from_hand.rotation * g.pad_normal_at(k, drive),
+            });
+        }
+    }
+    Err(Placement::FingerMisses)
+}
+
 fn mesh_touches(
     m: &ObjectMesh,
     g: &Gripper,
@@ -571,7 +638,7 @@ fn mesh_touches(
     // the common collision before the palm's exact test
     if let Some(depth) = g.palm_depth {
         let a = object_from_hand.rotation * g.approach_axis;
-        let centre = object_from_hand * Point3::from(g.pad_midpoint_at(g.max_width));
+        let centre = object_from_hand * Point3::from(g.open_midpoint());
         let q = centre.coords - a * (depth + 1e-4);
         if m.inside_along(&q, &(-a)) {
             return Err(Placement::HandCollides);
@@ -590,71 +657,38 @@ fn mesh_touches(
             return Err(Placement::HandCollides);
         }
     }
-    let mut touches = Vec::with_capacity(2);
-    for (k, f) in g.fingers.iter().enumerate() {
-        let mut found: Option<Touch> = None;
-        for step in path.windows(2) {
-            let (s0, s1) = (&step[0], &step[1]);
-            if s0.width < until {
-                break;
-            }
-            // (fraction of the step, hit, direction)
-            let mut best: Option<(f64, crate::geometry::SurfaceHit, Vector3<f64>)> = None;
-            let mut turned_into: Option<f64> = None;
-            for pi in part_order(f) {
-                let (a, b) = (&s0.parts[k][pi], &s1.parts[k][pi]);
-                let part = &f.parts[pi];
-                if !translates(a, b) {
-                    // a turning link (a knuckle): where in the step it reaches the object
-                    let hits = |fr: f64| {
-                        let d = s0.drive + (s1.drive - s0.drive) * fr;
-                        let pose = object_from_hand * g.parts_at_drive(d)[k][pi];
-                        part.hulls.iter().any(|h| m.hull_collides_surface(h, &pose))
-                    };
-                    if hits(1.0) {
-                        let fr = first_true(hits);
-                        turned_into = Some(turned_into.map_or(fr, |t: f64| t.min(fr)));
-                    }
-                    continue;
-                }
-                let delta = b.translation.vector - a.translation.vector;
-                let len = delta.norm();
-                if len < 1e-12 {
-                    continue;
-                }
-                let dir = object_from_hand.rotation * (delta / len);
-                let pose = object_from_hand * a;
-                for h in &part.hulls {
-                    let max = best.as_ref().map_or(len, |(fr, _, _)| fr * len);
+    let touch = |k: usize| {
+        close_finger(
+            g,
+            k,
+            object_from_hand,
+            until,
+            |pi, pose| {
+                let pose = object_from_hand * pose;
+                g.fingers[k].parts[pi]
+                    .hulls
+                    .iter()
+                    .any(|h| m.hull_collides_surface(h, &pose))
+            },
+            |pi, from, dir, len, best| {
+                let dir = object_from_hand.rotation * dir;
+                let pose = object_from_hand * from;
+                let mut out: Option<(f64, Vector3<f64>, Vector3<f64>)> = None;
+                for h in &g.fingers[k].parts[pi].hulls {
+                    let bound = out.map(|o| o.0).or(best);
+                    let max = bound.map_or(len, |b| b * len);
                     if let Some(hit) = m.cast_hull(h, &pose, &dir, max) {
                         let fr = hit.t / len;
-                        if best.as_ref().is_none_or(|(bf, _, _)| fr < *bf) {
-                            best = Some((fr, hit, dir));
+                        if bound.is_none_or(|b| fr < b) {
+                            out = Some((fr, hit.point, hit.normal));
                         }
                     }
                 }
-            }
-            if let Some(t) = turned_into
-                && best.as_ref().is_none_or(|(fr, _, _)| t < *fr)
-            {
-                return Err(Placement::HandCollides);
-            }
-            if let Some((fr, hit, _)) = best {
-                let drive = s0.drive + (s1.drive - s0.drive) * fr;
-                found = Some(Touch {
-                    drive,
-                    point: hit.point,
-                    normal: hit.normal,
-                    push: object_from_hand.rotation * g.pad_normal_at(k, drive),
-                });
-                break;
-            }
-        }
-        let Some(t) = found else {
-            return Err(Placement::FingerMisses);
-        };
-        touches.push(t);
-    }
+                out
+            },
+        )
+    };
+    let touches = [touch(0)?, touch(1)?];
     // a hand wholly inside the object touches no surface: one point per piece decides
     // (palm and fingers are connected and none crosses the surface)
     let probes = g
@@ -673,7 +707,7 @@ fn mesh_touches(
             return Err(Placement::HandCollides);
         }
     }
-    Ok([touches[0], touches[1]])
+    Ok(touches)
 }
 
 /// A cloud point `p` (hull frame) moving by `-s * m` relative to a hull grown by
@@ -706,24 +740,9 @@ fn cloud_touches(
     until: f64,
 ) -> std::result::Result<[Touch; 2], Placement> {
     let path = g.closing();
-    let open_mid = g.pad_midpoint_at(g.max_width);
+    let open_mid = g.open_midpoint();
     // the points the hand can reach: within the hand's reach of the pad midpoint
-    let reach = path
-        .iter()
-        .flat_map(|s| {
-            g.fingers.iter().zip(&s.parts).flat_map(|(f, poses)| {
-                f.parts.iter().zip(poses).flat_map(|(part, p)| {
-                    part.hulls.iter().flat_map(move |h| {
-                        h.vertices
-                            .iter()
-                            .map(move |v| (p * Point3::from(*v)).coords)
-                    })
-                })
-            })
-        })
-        .chain(g.palm.iter().flat_map(|h| h.vertices.iter().copied()))
-        .map(|v| (v - open_mid).norm())
-        .fold(0.0, f64::max);
+    let reach = g.reach;
     let centre = object_from_hand * Point3::from(open_mid);
     let near = c.within(&centre.coords, reach + 1e-3);
     let hand_from_object = object_from_hand.inverse();
@@ -752,73 +771,37 @@ fn cloud_touches(
             }
         }
     }
-    let mut touches = Vec::with_capacity(2);
-    for (k, f) in g.fingers.iter().enumerate() {
-        let mut found: Option<Touch> = None;
-        for step in path.windows(2) {
-            let (s0, s1) = (&step[0], &step[1]);
-            if s0.width < until {
-                break;
-            }
-            // (fraction of the step, point index, direction in the hand frame)
-            let mut best: Option<(f64, usize, Vector3<f64>)> = None;
-            let mut turned_into: Option<f64> = None;
-            for pi in part_order(f) {
-                let (a, b) = (&s0.parts[k][pi], &s1.parts[k][pi]);
-                let part = &f.parts[pi];
-                if !translates(a, b) {
-                    let reaches = |fr: f64| {
-                        let d = s0.drive + (s1.drive - s0.drive) * fr;
-                        let inv = g.parts_at_drive(d)[k][pi].inverse();
-                        part.hulls.iter().any(|h| hits(h, &inv))
-                    };
-                    if reaches(1.0) {
-                        let fr = first_true(reaches);
-                        turned_into = Some(turned_into.map_or(fr, |t: f64| t.min(fr)));
-                    }
-                    continue;
-                }
-                let delta = b.translation.vector - a.translation.vector;
-                let len = delta.norm();
-                if len < 1e-12 {
-                    continue;
-                }
-                let part_from_hand = a.inverse();
-                let mv = part_from_hand.rotation * (delta / len);
+    let touch = |k: usize| {
+        close_finger(
+            g,
+            k,
+            object_from_hand,
+            until,
+            |pi, pose| {
+                let inv = pose.inverse();
+                g.fingers[k].parts[pi].hulls.iter().any(|h| hits(h, &inv))
+            },
+            |pi, from, dir, len, best| {
+                let part_from_hand = from.inverse();
+                let mv = part_from_hand.rotation * dir;
+                let mut out: Option<(f64, usize)> = None;
                 for (j, q) in &local {
                     let q = (part_from_hand * Point3::from(*q)).coords;
-                    for h in &part.hulls {
+                    for h in &g.fingers[k].parts[pi].hulls {
                         let (lo, hi) = inside_range(h, &q, &mv, margin);
                         if lo > hi || hi < 0.0 || lo > len {
                             continue;
                         }
                         let fr = lo.max(0.0) / len;
-                        if best.is_none_or(|(bf, _, _)| fr < bf) {
-                            best = Some((fr, *j, delta / len));
+                        if out.map(|o| o.0).or(best).is_none_or(|b| fr < b) {
+                            out = Some((fr, *j));
                         }
                     }
                 }
-            }
-            if let Some(t) = turned_into
-                && best.is_none_or(|(fr, _, _)| t < fr)
-            {
-                return Err(Placement::HandCollides);
-            }
-            if let Some((fr, j, _)) = best {
-                let drive = s0.drive + (s1.drive - s0.drive) * fr;
-                found = Some(Touch {
-                    drive,
-                    point: c.points[j],
-                    normal: c.normals[j],
-                    push: object_from_hand.rotation * g.pad_normal_at(k, drive),
-                });
-                break;
-            }
-        }
-        let Some(t) = found else {
-            return Err(Placement::FingerMisses);
-        };
-        touches.push(t);
-    }
-    Ok([touches[0], touches[1]])
+                out.map(|(fr, j)| (fr, c.points[j], c.normals[j]))
+            },
+        )
+    };
+    let touches = [touch(0)?, touch(1)?];
+    Ok(touches)
 }

@@ -137,6 +137,10 @@ pub struct Gripper {
     pub(super) table: Vec<(f64, f64)>,
     /// The closing, fully open to fully closed, in steps.
     pub(super) closing: Vec<ClosingStep>,
+    /// The pads' midpoint fully open (hand frame).
+    pub(super) open_midpoint: Vector3<f64>,
+    /// How far any point of the hand gets from `open_midpoint` over the closing (m).
+    pub(super) reach: f64,
 }
 
 impl HandJoint {
@@ -243,6 +247,11 @@ impl Gripper {
         self.pads_at_drive(self.drive_at(width))
     }
 
+    /// The pads' midpoint fully open (hand frame).
+    pub fn open_midpoint(&self) -> Vector3<f64> {
+        self.open_midpoint
+    }
+
     /// The pads' midpoint (hand frame) with the pads `width` apart: where the midpoint
     /// of a grasp's contacts goes. Constant for straight fingers.
     pub fn pad_midpoint_at(&self, width: f64) -> Vector3<f64> {
@@ -323,6 +332,25 @@ impl Gripper {
             .collect();
         let centre = self.pad_midpoint_at(self.max_width);
         self.palm_depth = palm_depth(&self.palm, &centre, &self.approach_axis);
+        self.open_midpoint = centre;
+        let mut reach: f64 = 0.0;
+        for step in &self.closing {
+            for (f, poses) in self.fingers.iter().zip(&step.parts) {
+                for (part, pose) in f.parts.iter().zip(poses) {
+                    for h in &part.hulls {
+                        for v in &h.vertices {
+                            reach = reach.max(((pose * Point3::from(*v)).coords - centre).norm());
+                        }
+                    }
+                }
+            }
+        }
+        for h in &self.palm {
+            for v in &h.vertices {
+                reach = reach.max((v - centre).norm());
+            }
+        }
+        self.reach = reach;
         Ok(self)
     }
 }

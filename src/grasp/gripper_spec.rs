@@ -267,27 +267,33 @@ impl GripperSpec {
             joints,
             table: Vec::new(),
             closing: Vec::new(),
+            open_midpoint: Vector3::zeros(),
+            reach: 0.0,
         }
         .finish()
         .map_err(bad)
     }
 
     /// The gripper this table gives: a described hand, a separate gripper URDF, or the
-    /// robot's own hand. `chain`/`robot_urdf`: the scene's robot (`None` for
+    /// robot's own hand. `robot`: the scene's chain and its parsed URDF (`None` for
     /// `postgrasp grasps` without one).
-    pub fn gripper(&self, chain: Option<(&Chain, &Path)>, origin: &str) -> Result<Gripper> {
+    pub fn gripper(
+        &self,
+        robot: Option<(&Chain, &urdf_rs::Robot)>,
+        origin: &str,
+    ) -> Result<Gripper> {
         if self.is_described() {
             if self.urdf.is_some() || self.tcp.is_some() {
                 return Err(Error::Invalid(format!(
                     "{origin}: [gripper]: urdf and tcp are for a gripper URDF, opening/finger/pad/palm/tcp_offset for a described hand: give one kind"
                 )));
             }
-            return match chain {
+            return match robot {
                 Some((c, _)) => self.described_on(c),
                 None => self.described(origin),
             };
         }
-        match (&self.urdf, chain) {
+        match (&self.urdf, robot) {
             (Some(u), None) => {
                 let tcp = self.tcp.as_deref().ok_or_else(|| {
                     Error::Invalid(format!(
@@ -296,7 +302,7 @@ impl GripperSpec {
                 })?;
                 Ok(Gripper::load(u, tcp, self.hand.as_deref())?.1)
             }
-            (None, Some((c, urdf))) => Gripper::from_urdf(urdf, c, self.hand.as_deref()),
+            (None, Some((c, urdf))) => Gripper::from_robot(urdf, c, self.hand.as_deref()),
             (None, None) => Err(Error::Invalid(format!(
                 "{origin}: [gripper]: give urdf and tcp, or describe the hand (opening, finger)"
             ))),

@@ -31,13 +31,13 @@ impl Gripper {
     /// joints; `None` finds it (the one link that moving joints off the chain hang
     /// from).
     pub fn from_urdf(urdf: &Path, chain: &Chain, hand: Option<&str>) -> Result<Gripper> {
-        Self::from_robot(&read_urdf(urdf)?, chain, hand)
+        Self::from_robot(&crate::robot::read_urdf(urdf)?.0, chain, hand)
     }
 
     /// The robot at `urdf` from its root link to `tcp`, and its gripper (`hand` as in
-    /// [`Gripper::from_urdf`]).
+    /// [`Gripper::from_urdf`]). The URDF is read once.
     pub fn load(urdf: &Path, tcp: &str, hand: Option<&str>) -> Result<(Chain, Gripper)> {
-        let robot = read_urdf(urdf)?;
+        let (robot, expanded_with) = crate::robot::read_urdf(urdf)?;
         let root = robot
             .links
             .iter()
@@ -47,7 +47,14 @@ impl Gripper {
                 origin: urdf.display().to_string(),
                 message: "no root link (every link is some joint's child)".into(),
             })?;
-        let chain = Chain::from_urdf_file(urdf, &root, tcp)?;
+        let chain = Chain::from_read_urdf(
+            &robot,
+            urdf,
+            expanded_with,
+            &root,
+            tcp,
+            &crate::robot::UrdfOptions::default(),
+        )?;
         let gripper = Self::from_robot(&robot, &chain, hand)?;
         Ok((chain, gripper))
     }
@@ -459,6 +466,8 @@ impl Gripper {
             joints,
             table: Vec::new(),
             closing: Vec::new(),
+            open_midpoint: Vector3::zeros(),
+            reach: 0.0,
         }
         .finish()
         .map_err(bad)
@@ -486,16 +495,4 @@ fn unit_axis(origin: &str, j: &urdf_rs::Joint, axis: Vector3<f64>) -> Result<Uni
         });
     }
     Ok(Unit::new_normalize(axis))
-}
-
-/// The URDF at `urdf`, parsed; errors name the file.
-fn read_urdf(urdf: &Path) -> Result<urdf_rs::Robot> {
-    let text = std::fs::read_to_string(urdf).map_err(|cause| Error::Io {
-        path: urdf.to_path_buf(),
-        cause,
-    })?;
-    urdf_rs::read_from_string(&text).map_err(|e| Error::MalformedUrdf {
-        origin: urdf.display().to_string(),
-        message: e.to_string(),
-    })
 }

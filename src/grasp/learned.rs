@@ -216,7 +216,7 @@ fn link_frames(g: &Gripper, width: f64) -> Vec<(String, Pose)> {
         })
         .collect();
     let depth = g.palm_depth.unwrap_or(0.05);
-    let palm = g.pad_midpoint_at(g.max_width) - g.approach_axis * depth;
+    let palm = g.open_midpoint() - g.approach_axis * depth;
     out.push((
         "palm".into(),
         Pose::from_parts(Translation3::from(palm), Rotation3::identity()),
@@ -592,13 +592,14 @@ pub fn generate(
     };
     let mut grasps: Vec<SynthesizedGrasp> = Vec::new();
     let mut rotations: Vec<Rotation3<f64>> = Vec::new();
+    let mid = gripper.pad_midpoint_at(model.width);
     for (_, hand) in &climbed {
         if grasps.len() >= p.count {
             break;
         }
         if let Some(eye) = view {
             let approach = hand.rotation * gripper.approach_axis;
-            let centre = hand * nalgebra::Point3::from(gripper.pad_midpoint_at(model.width));
+            let centre = hand * nalgebra::Point3::from(mid);
             let sight = (centre.coords - eye).normalize();
             if approach.dot(&sight) < p.view_cone.cos() {
                 stats.unseen_side += 1;

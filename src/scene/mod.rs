@@ -843,10 +843,10 @@ impl Scene {
                     if gs.hand.is_none() && !gs.is_described() {
                         gs.hand = hand.map(str::to_string);
                     }
-                    gs.gripper(Some((&chain, &urdf)), &chain.origin)
+                    gs.gripper(Some((&chain, &robot)), &chain.origin)
                         .map_err(|e| ctx.err("gripper", e.to_string()))
                 }
-                None => crate::grasp::Gripper::from_urdf(&urdf, &chain, hand),
+                None => crate::grasp::Gripper::from_robot(&robot, &chain, hand),
             }
         };
         let mut object_surface = None;
