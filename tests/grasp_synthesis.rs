@@ -9,6 +9,9 @@ use nalgebra::{Point3, Vector3};
 use postgrasp::geometry::{ObstacleShape, hull_intersects};
 use postgrasp::grasp::{AntipodalParams, GraspObject, Gripper, Synthesis, synthesize};
 
+mod common;
+use common::{box_mesh, box_planes, write_obj};
+
 const PANDA: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/robots/panda/panda.urdf"
@@ -24,44 +27,6 @@ fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("pg-grasps-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn write_obj(path: &Path, v: &[[f64; 3]], f: &[[usize; 3]]) {
-    let mut s = String::new();
-    for p in v {
-        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
-    }
-    for t in f {
-        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
-    std::fs::write(path, s).unwrap();
-}
-
-fn box_mesh(size: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
-    let h = size.map(|s| s / 2.0);
-    let mut v = Vec::new();
-    for x in [-h[0], h[0]] {
-        for y in [-h[1], h[1]] {
-            for z in [-h[2], h[2]] {
-                v.push([x, y, z]);
-            }
-        }
-    }
-    let f = vec![
-        [0, 1, 3],
-        [0, 3, 2],
-        [4, 6, 7],
-        [4, 7, 5],
-        [0, 4, 5],
-        [0, 5, 1],
-        [2, 3, 7],
-        [2, 7, 6],
-        [0, 2, 6],
-        [0, 6, 4],
-        [1, 5, 7],
-        [1, 7, 3],
-    ];
-    (v, f)
 }
 
 fn cylinder_mesh(r: f64, h: f64, n: usize) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
@@ -125,17 +90,6 @@ fn params(count: usize) -> AntipodalParams {
         count,
         ..Default::default()
     }
-}
-
-fn box_planes(size: [f64; 3]) -> Vec<[f64; 4]> {
-    let mut out = Vec::new();
-    for a in 0..3 {
-        let mut n = [0.0; 3];
-        n[a] = 1.0;
-        out.push([n[0], n[1], n[2], size[a] / 2.0]);
-        out.push([-n[0], -n[1], -n[2], size[a] / 2.0]);
-    }
-    out
 }
 
 /// The closing axis of a grasp in the object frame.

@@ -12,6 +12,9 @@ use postgrasp::grasp::{
 };
 use postgrasp::robot::Pose;
 
+mod common;
+use common::{box_mesh, box_planes, write_obj};
+
 const LINKAGE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/robots/linkage_2f/linkage_2f.urdf"
@@ -20,6 +23,15 @@ const PANDA: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/robots/panda/panda.urdf"
 );
+
+fn write_box(path: &Path, size: [f64; 3]) {
+    let (v, f) = box_mesh(size);
+    write_obj(path, &v, &f);
+}
+
+fn box_shape(size: [f64; 3]) -> ObstacleShape {
+    ObstacleShape::from_planes(&box_planes(size), Vector3::zeros(), 1.0).unwrap()
+}
 
 fn linkage() -> Gripper {
     Gripper::load(Path::new(LINKAGE), "gripper_tcp", None)
@@ -31,46 +43,6 @@ fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("pg-grippers-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn write_box(path: &Path, size: [f64; 3]) {
-    let h = size.map(|s| s / 2.0);
-    let mut s = String::new();
-    for x in [-h[0], h[0]] {
-        for y in [-h[1], h[1]] {
-            for z in [-h[2], h[2]] {
-                s += &format!("v {x} {y} {z}\n");
-            }
-        }
-    }
-    for t in [
-        [0, 1, 3],
-        [0, 3, 2],
-        [4, 6, 7],
-        [4, 7, 5],
-        [0, 4, 5],
-        [0, 5, 1],
-        [2, 3, 7],
-        [2, 7, 6],
-        [0, 2, 6],
-        [0, 6, 4],
-        [1, 5, 7],
-        [1, 7, 3],
-    ] {
-        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
-    std::fs::write(path, s).unwrap();
-}
-
-fn box_shape(size: [f64; 3]) -> ObstacleShape {
-    let mut planes = Vec::new();
-    for a in 0..3 {
-        let mut n = [0.0; 3];
-        n[a] = 1.0;
-        planes.push([n[0], n[1], n[2], size[a] / 2.0]);
-        planes.push([-n[0], -n[1], -n[2], size[a] / 2.0]);
-    }
-    ObstacleShape::from_planes(&planes, Vector3::zeros(), 1.0).unwrap()
 }
 
 /// Whether the hand at `object_from_hand`, pads `width` apart, overlaps the box

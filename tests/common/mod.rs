@@ -1,7 +1,7 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use postgrasp::robot::Chain;
 
@@ -74,3 +74,55 @@ pub fn run_cli(args: &[&str]) -> (i32, String, String) {
     )
 }
 pub mod equivalence;
+
+/// Write an OBJ of vertices and 0-based triangles.
+pub fn write_obj(path: &Path, v: &[[f64; 3]], f: &[[usize; 3]]) {
+    let mut s = String::new();
+    for p in v {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for t in f {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// A box of `size` (m) about the origin, as 8 vertices and 12 outward triangles.
+pub fn box_mesh(size: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let h = size.map(|s| s / 2.0);
+    let mut v = Vec::new();
+    for x in [-h[0], h[0]] {
+        for y in [-h[1], h[1]] {
+            for z in [-h[2], h[2]] {
+                v.push([x, y, z]);
+            }
+        }
+    }
+    let f = vec![
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 6, 7],
+        [4, 7, 5],
+        [0, 4, 5],
+        [0, 5, 1],
+        [2, 3, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 5, 7],
+        [1, 7, 3],
+    ];
+    (v, f)
+}
+
+/// A box of `size` (m) about the origin as 6 planes `[n, offset]`, `n . x <= offset`.
+pub fn box_planes(size: [f64; 3]) -> Vec<[f64; 4]> {
+    let mut out = Vec::new();
+    for a in 0..3 {
+        let mut n = [0.0; 3];
+        n[a] = 1.0;
+        out.push([n[0], n[1], n[2], size[a] / 2.0]);
+        out.push([-n[0], -n[1], -n[2], size[a] / 2.0]);
+    }
+    out
+}
