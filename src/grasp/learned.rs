@@ -29,7 +29,8 @@ use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::antipodal::{AntipodalParams, Placement, angle_between, place};
+use super::antipodal::{AntipodalParams, angle_between};
+use super::closing::{Placement, place};
 use super::features::{SurfaceFeatures, object_cloud};
 use super::gripper::Gripper;
 use super::object::GraspObject;

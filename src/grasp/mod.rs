@@ -1,12 +1,14 @@
 //! Where grasps come from: candidate generation from the object itself (paper section
-//! II.A). `gripper.rs`: the two-finger hand and how its fingers move (`gripper_urdf.rs` reads it
-//! from a URDF, `gripper_spec.rs` from a `[gripper]` table). `object.rs`: the
+//! II.A). `gripper.rs`: the two-finger hand and how its fingers move (`gripper_urdf.rs`
+//! reads it from a URDF, `gripper_spec.rs` from a `[gripper]` table). `object.rs`: the
 //! object as a mesh or a cloud (normals estimated where missing). `antipodal.rs`: the
-//! antipodal sampler, checked by closing the hand on the object. `features.rs`: surface
-//! frames and curvatures of a cloud. `learned.rs`: the paper's method (eq. 1-5),
-//! contact models from a demonstration, grasps by likelihood, the same check.
+//! antipodal sampler. `closing.rs`: the hand closed on the object, the check both
+//! generators use. `features.rs`: surface frames and curvatures of a cloud.
+//! `learned.rs`: the paper's method (eq. 1-5), contact models from a demonstration,
+//! grasps by likelihood, the same check.
 
 mod antipodal;
+mod closing;
 mod features;
 mod gripper;
 mod gripper_spec;
