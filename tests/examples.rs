@@ -1,5 +1,7 @@
 //! The example scenes reproduce the paper's outcomes, from the computation.
 
+mod common;
+
 use std::path::PathBuf;
 
 use postgrasp::cost::cpu::CpuBackend;
@@ -239,4 +241,71 @@ fn learned_carton_demonstrated_on_a_can_generated_on_a_carton_carried_through_th
     );
     let best = r.best.expect("a best grasp");
     assert_eq!(r.grasps[best].collision_free, Some(true));
+}
+
+/// A shipped scene whose robot comes from example-robot-data, through
+/// `AMENT_PREFIX_PATH` as its comment says: (name, free) of every grasp.
+fn run_third_party(scene: &str) -> Option<Vec<(String, bool)>> {
+    let robots = common::example_robot_data()?;
+    let prefix = robots.parent()?.parent()?.parent()?.to_path_buf();
+    let path = format!("assets/scenes/{scene}");
+    let (rc, out, err) = common::run_cli_env(
+        &["sweep", &path, "--backend", "cpu", "--json", "-", "--no-timing"],
+        &[("AMENT_PREFIX_PATH", &prefix)],
+    );
+    assert_eq!(rc, 0, "{scene}: {err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    Some(
+        v["grasps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| {
+                assert_eq!(g["feasible"], true, "{scene}: {g}");
+                (
+                    g["name"].as_str().unwrap().to_string(),
+                    g["collision_free"] == true,
+                )
+            })
+            .collect(),
+    )
+}
+
+#[test]
+fn ur5_under_a_shelf_only_the_level_side_grasp_is_free() {
+    let Some(r) = run_third_party("ur5_shelf.toml") else {
+        return;
+    };
+    let free: Vec<&str> = r.iter().filter(|g| g.1).map(|g| g.0.as_str()).collect();
+    assert_eq!(free, ["side-x"], "{r:?}");
+    assert_eq!(r.len(), 4);
+}
+
+#[test]
+fn xarm7_through_a_slot_the_top_grasps_are_free_and_the_side_grasps_collide() {
+    let Some(r) = run_third_party("xarm7_slot.toml") else {
+        return;
+    };
+    let mut free: Vec<&str> = r.iter().filter(|g| g.1).map(|g| g.0.as_str()).collect();
+    free.sort();
+    assert_eq!(free, ["top-x", "top-y"], "{r:?}");
+    assert_eq!(r.len(), 4);
+}
+
+#[test]
+fn a_package_urdf_no_route_finds_is_an_error_naming_the_key_and_the_places_tried() {
+    let dir = std::env::temp_dir().join(format!("pg-pkg-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[robot]\nurdf = \"package://no_such_description/urdf/arm.urdf\"\nbase = \"a\"\ntip = \"b\"\n\n[trajectory]\nposes = [{ xyz = [0, 0, 0] }]\n",
+    )
+    .unwrap();
+    let e = Scene::load(&scene).unwrap_err().to_string();
+    assert!(
+        e.contains("robot.urdf") && e.contains("no_such_description") && e.contains("tried"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

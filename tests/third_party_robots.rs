@@ -10,31 +10,8 @@ use std::path::{Path, PathBuf};
 use postgrasp::geometry::{MeshResolver, Route};
 use postgrasp::robot::{Chain, UrdfOptions};
 
-/// `.../share/example-robot-data/robots`, or `None` (the test says so and passes,
-/// unless `POSTGRASP_REQUIRE_THIRD_PARTY=1`, as in CI).
 fn robots_dir() -> Option<PathBuf> {
-    let found = std::env::var_os("EXAMPLE_ROBOT_DATA_ROBOTS")
-        .map(PathBuf::from)
-        .or_else(|| {
-            let out = std::process::Command::new("python3")
-                .args([
-                    "-c",
-                    "import sysconfig; print(sysconfig.get_paths()['purelib'])",
-                ])
-                .output()
-                .ok()?;
-            let purelib = String::from_utf8(out.stdout).ok()?;
-            Some(Path::new(purelib.trim()).join("cmeel.prefix/share/example-robot-data/robots"))
-        })
-        .filter(|d| d.is_dir());
-    if found.is_none() {
-        assert!(
-            std::env::var("POSTGRASP_REQUIRE_THIRD_PARTY").as_deref() != Ok("1"),
-            "example-robot-data is not installed (python3 -m pip install example-robot-data==6.0.0)"
-        );
-        eprintln!("skipped: example-robot-data is not installed");
-    }
-    found
+    common::example_robot_data()
 }
 
 /// `cmeel.prefix` (an AMENT_PREFIX_PATH entry) and `cmeel.prefix/share` (a folder that

@@ -469,7 +469,31 @@ impl Scene {
         };
 
         // robot
-        let urdf = resolve(&spec.robot.urdf);
+        let mut package_paths = Vec::new();
+        for (i, p) in spec.robot.package_paths.iter().enumerate() {
+            let d = resolve(p);
+            if !d.is_dir() {
+                return Err(ctx.err(
+                    format!("robot.package_paths[{i}]"),
+                    format!("no such folder '{}'", d.display()),
+                ));
+            }
+            package_paths.push(d);
+        }
+        let urdf = if spec.robot.urdf.starts_with("package://") {
+            // found as a mesh of the robot would be: package_paths, ROS_PACKAGE_PATH,
+            // AMENT_PREFIX_PATH, then upward from the scene's folder
+            crate::geometry::MeshResolver::new(dir, package_paths.clone())
+                .resolve(&spec.robot.urdf)
+                .map_err(|tried| {
+                    ctx.err(
+                        "robot.urdf",
+                        crate::geometry::not_found_message(&spec.robot.urdf, &tried),
+                    )
+                })?
+        } else {
+            resolve(&spec.robot.urdf)
+        };
         if !urdf.exists() {
             return Err(ctx.err("robot.urdf", format!("no such file '{}'", urdf.display())));
         }
@@ -483,17 +507,6 @@ impl Scene {
                 ));
             }
         };
-        let mut package_paths = Vec::new();
-        for (i, p) in spec.robot.package_paths.iter().enumerate() {
-            let d = resolve(p);
-            if !d.is_dir() {
-                return Err(ctx.err(
-                    format!("robot.package_paths[{i}]"),
-                    format!("no such folder '{}'", d.display()),
-                ));
-            }
-            package_paths.push(d);
-        }
         let (robot, expanded_with) = crate::robot::read_urdf(&urdf)?;
         let mut srdf_warnings = Vec::new();
         let srdf = find_srdf(

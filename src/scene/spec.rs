@@ -66,7 +66,9 @@ pub struct AllowedContactSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
-    /// URDF path, relative to the scene file.
+    /// URDF path, relative to the scene file, or `package://NAME/rest`, found as the
+    /// robot's meshes are (`package_paths`, `ROS_PACKAGE_PATH`, `AMENT_PREFIX_PATH`,
+    /// then upward from the scene's folder).
     pub urdf: String,
     /// Base link; with `group`, the group's base by default.
     #[serde(default)]

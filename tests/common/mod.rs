@@ -62,8 +62,14 @@ pub fn mat4(v: &serde_json::Value) -> [[f64; 4]; 4] {
 
 /// Run the `postgrasp` binary from the crate root: (exit code, stdout, stderr).
 pub fn run_cli(args: &[&str]) -> (i32, String, String) {
+    run_cli_env(args, &[])
+}
+
+/// `run_cli` with environment variables set for the run.
+pub fn run_cli_env(args: &[&str], env: &[(&str, &Path)]) -> (i32, String, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_postgrasp"))
         .args(args)
+        .envs(env.iter().map(|(k, v)| (*k, *v)))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("binary runs");
@@ -125,4 +131,31 @@ pub fn box_planes(size: [f64; 3]) -> Vec<[f64; 4]> {
         out.push([-n[0], -n[1], -n[2], size[a] / 2.0]);
     }
     out
+}
+
+/// `.../share/example-robot-data/robots`, or `None` (the test says so and passes,
+/// unless `POSTGRASP_REQUIRE_THIRD_PARTY=1`, as in CI).
+pub fn example_robot_data() -> Option<PathBuf> {
+    let found = std::env::var_os("EXAMPLE_ROBOT_DATA_ROBOTS")
+        .map(PathBuf::from)
+        .or_else(|| {
+            let out = std::process::Command::new("python3")
+                .args([
+                    "-c",
+                    "import sysconfig; print(sysconfig.get_paths()['purelib'])",
+                ])
+                .output()
+                .ok()?;
+            let purelib = String::from_utf8(out.stdout).ok()?;
+            Some(Path::new(purelib.trim()).join("cmeel.prefix/share/example-robot-data/robots"))
+        })
+        .filter(|d| d.is_dir());
+    if found.is_none() {
+        assert!(
+            std::env::var("POSTGRASP_REQUIRE_THIRD_PARTY").as_deref() != Ok("1"),
+            "example-robot-data is not installed (python3 -m pip install example-robot-data==6.0.0)"
+        );
+        eprintln!("skipped: example-robot-data is not installed");
+    }
+    found
 }
