@@ -120,19 +120,32 @@ class Grasps:
 
 
 def grasps(object, count=100, friction=0.4, seed=1, roll_steps=8, scale=1.0, robot=None,
-           tcp="panda_hand_tcp", hand=None, method="antipodal", demo=None, model=None, view=None):
+           tcp="panda_hand_tcp", hand=None, method="antipodal", demo=None, model=None, view=None,
+           gripper=None):
     """Grasps of a mesh (OBJ, STL, PLY) or a point cloud (PLY, PCD, XYZ) for the robot's
     parallel-jaw gripper (default the bundled Panda): antipodal, or `method="learned"`
     from a demonstration file (`demo`) or a saved model (`model`), as `postgrasp grasps
-    --method learned`. `view=(x, y, z)`: only the points a camera there sees."""
+    --method learned`. `view=(x, y, z)`: only the points a camera there sees.
+    `gripper`: another hand, as `postgrasp grasps --gripper`: a TOML file with a
+    `[gripper]` table, or that table as a dict (a gripper URDF: `urdf`, `tcp`, `hand`;
+    or a hand with no URDF: `opening`, `finger`, `pad`, `palm`, `tcp_offset`)."""
     if view is not None:
         view = [float(v) for v in view]
         if len(view) != 3:
             raise ValueError(f"view: give (x, y, z), got {len(view)} numbers")
+    gripper_file = gripper_json = None
+    if isinstance(gripper, dict):
+        spec = dict(gripper)
+        if "urdf" in spec:
+            spec["urdf"] = os.path.abspath(str(spec["urdf"]))
+        gripper_json = json.dumps(spec)
+    elif gripper is not None:
+        gripper_file = str(gripper)
     p, w, q, c, doc = _postgrasp.grasps(str(object), count, friction, seed, roll_steps, scale,
                                          None if robot is None else str(robot), tcp, hand, method,
                                          None if demo is None else str(demo),
-                                         None if model is None else str(model), view)
+                                         None if model is None else str(model), view,
+                                         gripper_file, gripper_json)
     return Grasps(p, w, q, c, json.loads(doc))
 
 

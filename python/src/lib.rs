@@ -60,7 +60,7 @@ fn grasp_count(py: Python<'_>, scene: PathBuf) -> PyResult<usize> {
 /// Antipodal grasps of an object file: `(poses (N, 4, 4) object_from_tcp, width (N,),
 /// quality (N,), contacts (N, 2, 3), the `postgrasp grasps --json` document)`.
 #[pyfunction]
-#[pyo3(signature = (object, count = 100, friction = 0.4, seed = 1, roll_steps = 8, scale = 1.0, robot = None, tcp = "panda_hand_tcp", hand = None, method = "antipodal", demo = None, model = None, view = None))]
+#[pyo3(signature = (object, count = 100, friction = 0.4, seed = 1, roll_steps = 8, scale = 1.0, robot = None, tcp = "panda_hand_tcp", hand = None, method = "antipodal", demo = None, model = None, view = None, gripper_file = None, gripper_json = None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn grasps<'py>(
     py: Python<'py>,
@@ -77,6 +77,8 @@ fn grasps<'py>(
     demo: Option<PathBuf>,
     model: Option<PathBuf>,
     view: Option<[f64; 3]>,
+    gripper_file: Option<PathBuf>,
+    gripper_json: Option<String>,
 ) -> PyResult<(
     Bound<'py, PyArray3<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -97,7 +99,23 @@ fn grasps<'py>(
                 AntipodalParams, GraspObject, Gripper, LearnedModel, LearnedParams, generate,
                 synthesize,
             };
-            let (_, g) = Gripper::load(&urdf, &tcp, hand.as_deref()).map_err(|e| e.to_string())?;
+            use postgrasp::grasp::GripperSpec;
+            let spec = match (&gripper_file, &gripper_json) {
+                (Some(f), _) => Some((GripperSpec::from_file(f), f.display().to_string())),
+                (None, Some(j)) => Some((
+                    GripperSpec::from_json(j, std::path::Path::new("."), "gripper"),
+                    "gripper".to_string(),
+                )),
+                (None, None) => None,
+            };
+            let g = match spec {
+                Some((spec, origin)) => spec
+                    .and_then(|s| s.standalone(&urdf, &tcp, &origin))
+                    .map_err(|e| e.to_string())?,
+                None => Gripper::load(&urdf, &tcp, hand.as_deref())
+                    .map_err(|e| e.to_string())?
+                    .1,
+            };
             let o = GraspObject::load(&object, scale).map_err(|e| e.to_string())?;
             let eye = view.map(nalgebra::Vector3::from);
             // a viewpoint: the points it sees, as the cloud everything works on

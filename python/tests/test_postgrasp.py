@@ -71,6 +71,28 @@ def test_grasps_as_arrays_equal_the_cli_document(tmp_path):
     assert np.array_equal(g.width, [x["width"] for x in want["grasps"]])
 
 
+def test_grasps_with_another_gripper_equal_the_cli(tmp_path):
+    can = ROOT / "assets" / "objects" / "can.obj"
+    linkage = ROOT / "assets" / "robots" / "linkage_2f" / "linkage_2f.urdf"
+    spec = tmp_path / "linkage.toml"
+    spec.write_text(f'[gripper]\nurdf = "{linkage}"\ntcp = "gripper_tcp"\n')
+    want = cli_json("grasps", can, "--count", "12", "--gripper", spec, "--json", "-")
+    for g in (pg.grasps(can, count=12, gripper=spec),
+              pg.grasps(can, count=12, gripper={"urdf": linkage, "tcp": "gripper_tcp"})):
+        assert g.poses.shape == (12, 4, 4)
+        assert np.array_equal(g.width, [x["width"] for x in want["grasps"]])
+        for row, x in zip(g.poses, want["grasps"]):
+            assert np.allclose(row[:3, 3], x["xyz"], atol=0, rtol=0)
+    # a hand with no URDF, described; its opening bounds every width
+    d = pg.grasps(can, count=12, gripper={"opening": [0.0, 0.09], "finger": [0.01, 0.02, 0.05]})
+    assert len(d.width) == 12 and np.all(d.width <= 0.09)
+    assert not np.array_equal(d.poses, g.poses)
+    with pytest.raises(ValueError, match="fingre"):
+        pg.grasps(can, gripper={"opening": [0.0, 0.09], "fingre": 1})
+    with pytest.raises(ValueError, match="opening"):
+        pg.grasps(can, gripper={"opening": [0.1, 0.05], "finger": [0.01, 0.02, 0.05]})
+
+
 def test_fk_equals_the_cli():
     q = [0.1, -0.5, 0.2, -2.0, 0.3, 1.8, 0.7]
     want = cli_json("fk", "--urdf", PANDA, "--base", "panda_link0", "--tip", "panda_hand_tcp",

@@ -101,16 +101,11 @@ pub struct GraspsArgs {
 pub fn run(a: GraspsArgs) -> Result<()> {
     let urdf = a.robot.clone().unwrap_or_else(|| PathBuf::from(PANDA_URDF));
     let gripper = match &a.gripper {
-        Some(file) => {
-            let spec = GripperSpec::from_file(file)?;
-            if spec.is_described() || spec.urdf.is_some() {
-                spec.gripper(None, &file.display().to_string())?
-            } else {
-                // the bundled robot's hand, named in the file
-                let tcp = spec.tcp.clone().unwrap_or_else(|| a.tcp.clone());
-                Gripper::load(&urdf, &tcp, spec.hand.as_deref())?.1
-            }
-        }
+        Some(file) => GripperSpec::from_file(file)?.standalone(
+            &urdf,
+            &a.tcp,
+            &file.display().to_string(),
+        )?,
         None => Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?.1,
     };
     let object = GraspObject::load(&a.object, a.scale)?;

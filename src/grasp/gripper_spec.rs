@@ -80,6 +80,29 @@ impl GripperSpec {
         Ok(spec)
     }
 
+    /// A `[gripper]` table given as JSON (the same keys; `pg.grasps(gripper={...})`);
+    /// a relative `urdf` is taken from `dir`. `origin` names it in errors.
+    pub fn from_json(text: &str, dir: &Path, origin: &str) -> Result<GripperSpec> {
+        let mut spec: GripperSpec = serde_json::from_str(text)
+            .map_err(|e| Error::Invalid(format!("{origin}: [gripper]: {e}")))?;
+        if let Some(u) = &spec.urdf {
+            spec.urdf = Some(dir.join(u));
+        }
+        Ok(spec)
+    }
+
+    /// The gripper for grasp generation on its own (`postgrasp grasps --gripper`): a
+    /// described hand, a gripper URDF, or else the hand of the robot `robot_urdf`
+    /// named by the table's `hand`/`tcp` (default `default_tcp`).
+    pub fn standalone(&self, robot_urdf: &Path, default_tcp: &str, origin: &str) -> Result<Gripper> {
+        if self.is_described() || self.urdf.is_some() {
+            self.gripper(None, origin)
+        } else {
+            let tcp = self.tcp.as_deref().unwrap_or(default_tcp);
+            Ok(Gripper::load(robot_urdf, tcp, self.hand.as_deref())?.1)
+        }
+    }
+
     /// The described hand on its own (no robot): named `hand`, its TCP `tcp_offset`.
     pub fn described(&self, origin: &str) -> Result<Gripper> {
         let bad = |m: String| Error::Invalid(format!("{origin}: [gripper]: {m}"));
