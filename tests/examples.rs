@@ -250,7 +250,15 @@ fn run_third_party(scene: &str) -> Option<Vec<(String, bool)>> {
     let prefix = robots.parent()?.parent()?.parent()?.to_path_buf();
     let path = format!("assets/scenes/{scene}");
     let (rc, out, err) = common::run_cli_env(
-        &["sweep", &path, "--backend", "cpu", "--json", "-", "--no-timing"],
+        &[
+            "sweep",
+            &path,
+            "--backend",
+            "cpu",
+            "--json",
+            "-",
+            "--no-timing",
+        ],
         &[("AMENT_PREFIX_PATH", &prefix)],
     );
     assert_eq!(rc, 0, "{scene}: {err}");

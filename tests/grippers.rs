@@ -418,9 +418,9 @@ fn hands_that_are_not_two_fingers_are_refused_by_name() {
 }
 
 #[test]
-fn a_mimic_joint_on_the_arms_chain_is_refused_by_name() {
-    // the Panda's right finger mimics the left: a chain ending there would count it as
-    // a joint of its own
+fn a_chain_joint_that_mimics_a_joint_off_the_chain_is_refused_by_name() {
+    // the Panda's right finger mimics the left, which is not on a chain ending at the
+    // right finger: its value would be fixed
     let Err(e) = postgrasp::robot::Chain::from_urdf_file(
         Path::new(PANDA),
         "panda_link0",

@@ -95,11 +95,11 @@ fn grasps<'py>(
     });
     let (poses, width, quality, contacts, doc) = py
         .detach(move || -> Result<_, String> {
+            use postgrasp::grasp::GripperSpec;
             use postgrasp::grasp::{
                 AntipodalParams, GraspObject, Gripper, LearnedModel, LearnedParams, generate,
                 synthesize,
             };
-            use postgrasp::grasp::GripperSpec;
             let spec = match (&gripper_file, &gripper_json) {
                 (Some(f), _) => Some((GripperSpec::from_file(f), f.display().to_string())),
                 (None, Some(j)) => Some((
@@ -112,9 +112,11 @@ fn grasps<'py>(
                 Some((spec, origin)) => spec
                     .and_then(|s| s.standalone(&urdf, &tcp, &origin))
                     .map_err(|e| e.to_string())?,
-                None => Gripper::load(&urdf, &tcp, hand.as_deref())
-                    .map_err(|e| e.to_string())?
-                    .1,
+                None => {
+                    Gripper::load(&urdf, &tcp, hand.as_deref())
+                        .map_err(|e| e.to_string())?
+                        .1
+                }
             };
             let o = GraspObject::load(&object, scale).map_err(|e| e.to_string())?;
             let eye = view.map(nalgebra::Vector3::from);

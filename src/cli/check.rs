@@ -51,6 +51,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 "base": s.chain.base,
                 "tip": s.chain.tip,
                 "joints": s.chain.dofs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(),
+                "mimic_joints": s.chain.dofs.iter().filter_map(|d| d.mimic.map(|m| serde_json::json!({"joint": d.name, "follows": s.chain.dofs[m.source].name, "multiplier": m.multiplier, "offset": m.offset}))).collect::<Vec<_>>(),
                 "meshes": s.chain.mesh_files,
                 "skipped_meshes": s.chain.skipped_meshes.iter().map(|(l, f)| serde_json::json!({"link": l, "reference": f})).collect::<Vec<_>>(),
                 "srdf": s.srdf.as_ref().map(|d| serde_json::json!({

@@ -101,11 +101,9 @@ pub struct GraspsArgs {
 pub fn run(a: GraspsArgs) -> Result<()> {
     let urdf = a.robot.clone().unwrap_or_else(|| PathBuf::from(PANDA_URDF));
     let gripper = match &a.gripper {
-        Some(file) => GripperSpec::from_file(file)?.standalone(
-            &urdf,
-            &a.tcp,
-            &file.display().to_string(),
-        )?,
+        Some(file) => {
+            GripperSpec::from_file(file)?.standalone(&urdf, &a.tcp, &file.display().to_string())?
+        }
         None => Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?.1,
     };
     let object = GraspObject::load(&a.object, a.scale)?;

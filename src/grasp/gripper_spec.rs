@@ -94,7 +94,12 @@ impl GripperSpec {
     /// The gripper for grasp generation on its own (`postgrasp grasps --gripper`): a
     /// described hand, a gripper URDF, or else the hand of the robot `robot_urdf`
     /// named by the table's `hand`/`tcp` (default `default_tcp`).
-    pub fn standalone(&self, robot_urdf: &Path, default_tcp: &str, origin: &str) -> Result<Gripper> {
+    pub fn standalone(
+        &self,
+        robot_urdf: &Path,
+        default_tcp: &str,
+        origin: &str,
+    ) -> Result<Gripper> {
         if self.is_described() || self.urdf.is_some() {
             self.gripper(None, origin)
         } else {

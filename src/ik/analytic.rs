@@ -88,7 +88,10 @@ impl PandaIk {
     /// revolute joints, the tip on joint 7's axis, and 32 random joint vectors inside
     /// the limits recovered from their FK to 1e-9 rad. `None` otherwise.
     pub fn detect(chain: &Chain) -> Option<PandaIk> {
-        if chain.dof() != 7 || chain.dofs.iter().any(|d| d.kind != DofKind::Revolute) {
+        if chain.dof() != 7
+            || chain.free_dofs() != 7
+            || chain.dofs.iter().any(|d| d.kind != DofKind::Revolute)
+        {
             return None;
         }
         let tip = &chain.links[chain.tip_index()];

@@ -301,8 +301,10 @@ pub(crate) fn attempt<T: LmReal>(
     let mut mu = k(1.0);
     let mut stalls = zero;
     let mut accepted_e = k(f64::INFINITY);
+    chain.couple(q);
     s.accepted.copy_from_slice(q);
     let tip_moving = chain.links[chain.tip_index()].moving;
+    let coupled = chain.free_dofs() < chain.dof();
     for it in 0..p.max_iterations {
         out.iterations = T::select(active, out.iterations + k(1.0), out.iterations);
         chain.forward_frames(q, &mut s.frames);
@@ -387,6 +389,20 @@ pub(crate) fn attempt<T: LmReal>(
                 k(sw[5]) * w[2],
             ];
         }
+        if coupled {
+            // a mimic joint moves with its source: its column belongs to the source's
+            for (i, d) in chain.dofs.iter().enumerate() {
+                if let Some(m) = d.mimic {
+                    let c = s.jac[i];
+                    s.jac[i] = [zero; 6];
+                    if frozen != Some(m.source) {
+                        for (x, y) in s.jac[m.source].iter_mut().zip(c) {
+                            *x = *x + k(m.multiplier) * y;
+                        }
+                    }
+                }
+            }
+        }
         let mut a = [[zero; 6]; 6];
         for col in &s.jac {
             for r in 0..6 {
@@ -421,7 +437,11 @@ pub(crate) fn attempt<T: LmReal>(
             let mut pushed = T::Mask::splat(false);
             for ((z, d), qi) in s.z.iter_mut().zip(&chain.dofs).zip(q.iter()) {
                 *z = zero;
-                if d.lower.is_finite() && d.upper.is_finite() && d.upper > d.lower {
+                if d.mimic.is_none()
+                    && d.lower.is_finite()
+                    && d.upper.is_finite()
+                    && d.upper > d.lower
+                {
                     let mid = 0.5 * (d.lower + d.upper);
                     let half = 0.5 * (d.upper - d.lower);
                     let u = (*qi - k(mid)) / k(half); // -1..1
@@ -453,6 +473,9 @@ pub(crate) fn attempt<T: LmReal>(
         let scale = T::select(m.gt(cap), cap / m, k(1.0));
         for ((qi, dq), d) in q.iter_mut().zip(&s.dq).zip(&chain.dofs) {
             *qi = T::select(active, (*qi + scale * *dq).clamp(d.lower, d.upper), *qi);
+        }
+        if coupled {
+            chain.couple(q);
         }
     }
     if active.any() {

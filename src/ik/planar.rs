@@ -56,6 +56,7 @@ impl PlanarIk {
     /// `None` otherwise.
     pub fn detect(chain: &Chain) -> Option<PlanarIk> {
         if chain.dof() != 3
+            || chain.free_dofs() != 3
             || chain.dofs.iter().any(|d| {
                 d.kind != DofKind::Revolute || !(d.lower.is_finite() && d.upper.is_finite())
             })

@@ -138,12 +138,15 @@ struct Node {
 
 /// The grid of the free joint (or one value, none, for arms without redundancy).
 fn free_grid(chain: &Chain, p: &IkParams, sp: &SearchParams) -> (Option<usize>, Vec<f64>) {
-    let n = chain.dof();
     let task_dims = p.mode.weights().iter().filter(|w| **w > 0.0).count();
-    if n <= task_dims || n == 0 {
+    let free = chain.free_dofs();
+    if free <= task_dims || free == 0 {
         return (None, vec![0.0]);
     }
-    let f = n - 1;
+    // the last joint that moves on its own
+    let Some(f) = chain.dofs.iter().rposition(|d| d.mimic.is_none()) else {
+        return (None, vec![0.0]);
+    };
     let (lo, hi) = chain.dofs[f].range();
     let h = sp.grid_step.min(p.max_joint_step / 3.0).max(1e-3);
     let count = (((hi - lo) / h).floor() as usize + 1).min(MAX_GRID);

@@ -18,8 +18,8 @@ pub use body_points::{
 pub use geometry::{Shape, ShapeKind};
 pub use kinematics::{ChainData, Frame, Jacobian};
 pub use model::{
-    Chain, Dof, DofKind, LinkFrame, LinkHull, MeshFile, MissingMeshes, UrdfOptions, is_xacro,
-    read_urdf, read_urdf_text,
+    Chain, Dof, DofKind, LinkFrame, LinkHull, MeshFile, Mimic, MissingMeshes, UrdfOptions,
+    is_xacro, read_urdf, read_urdf_text,
 };
 pub use pose::{
     MAX_COORDINATE, Pose, check_coordinates, pose_from_matrix, pose_to_matrix, pose_xyz_rpy,

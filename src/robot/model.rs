@@ -102,6 +102,20 @@ pub struct Dof {
     /// URDF joint origins, snapped exactly): column `j` of it is `sign * e_i`, as
     /// `(i, sign)`, so FK takes a column of the frame instead of a 3x3 product.
     pub(crate) pre_columns: Option<[(usize, f64); 3]>,
+    /// A `<mimic>` joint on the chain: no degree of freedom of its own, its value is
+    /// `multiplier * q[source] + offset`. IK keeps it so; `check_q` refuses other values.
+    pub mimic: Option<Mimic>,
+}
+
+/// How a mimic joint on the chain follows another joint of the chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mimic {
+    /// Index in `Chain::dofs` of the joint followed (itself no mimic joint).
+    pub source: usize,
+    /// Value per unit of the source (rad/rad, m/m, ...).
+    pub multiplier: f64,
+    /// Value at the source's zero (rad or m).
+    pub offset: f64,
 }
 
 /// Entries within this of 0 or +-1 count as exact in a joint's constant rotation
@@ -195,6 +209,100 @@ pub struct Chain {
     /// How the URDF text was had: `None` when read as it is, or the xacro command that
     /// expanded it.
     pub expanded_with: Option<String>,
+    /// What the model could not follow as the URDF says (for `check` and the scene's
+    /// warnings).
+    pub warnings: Vec<String>,
+}
+
+/// Resolve the chain's mimic joints (`(dof, joint followed, multiplier, offset)`) to
+/// joints of the chain that are no mimic joints, and narrow each source's limits to
+/// where its followers stay within theirs. Errors name the joints.
+fn couple_mimics(
+    dofs: &mut [Dof],
+    pending: &[(usize, String, f64, f64)],
+    base: &str,
+    tip: &str,
+) -> std::result::Result<(), String> {
+    let by_name = |n: &str| dofs.iter().position(|d| d.name == n);
+    let direct: Vec<(usize, usize, f64, f64)> = pending
+        .iter()
+        .map(|(i, src, m, o)| {
+            by_name(src).map(|s| (*i, s, *m, *o)).ok_or_else(|| {
+                format!(
+                    "joint '{}' on the path from '{base}' to '{tip}' mimics '{src}', which is not a moving joint of that path: its value would be fixed (choose a chain that holds both, or a tip before it)",
+                    dofs[*i].name
+                )
+            })
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    for &(i, s, m, o) in &direct {
+        // follow mimics of mimics to a free joint: value = m * q[root] + o
+        let (mut root, mut mult, mut off) = (s, m, o);
+        let mut hops = 0;
+        while let Some(&(_, s2, m2, o2)) = direct.iter().find(|d| d.0 == root) {
+            (root, mult, off) = (s2, mult * m2, mult * o2 + off);
+            hops += 1;
+            if hops > dofs.len() {
+                return Err(format!(
+                    "joint '{}': its <mimic> chain goes round in a circle",
+                    dofs[i].name
+                ));
+            }
+        }
+        dofs[i].mimic = Some(Mimic {
+            source: root,
+            multiplier: mult,
+            offset: off,
+        });
+    }
+    // the source's range: where every follower stays within its own limits
+    for i in 0..dofs.len() {
+        let Some(Mimic {
+            source,
+            multiplier: m,
+            offset: o,
+        }) = dofs[i].mimic
+        else {
+            continue;
+        };
+        let (lo, hi) = (dofs[i].lower, dofs[i].upper);
+        if m == 0.0 {
+            if o < lo || o > hi {
+                return Err(format!(
+                    "joint '{}' mimics '{}' with multiplier 0: its value {o} is outside its limits [{lo}, {hi}]",
+                    dofs[i].name, dofs[source].name
+                ));
+            }
+            continue;
+        }
+        let (a, b) = ((lo - o) / m, (hi - o) / m);
+        let (a, b) = if m > 0.0 { (a, b) } else { (b, a) };
+        let d = &dofs[source];
+        let (nlo, nhi) = (d.lower.max(a), d.upper.min(b));
+        if nlo.is_nan() || nhi.is_nan() || nlo > nhi {
+            return Err(format!(
+                "joint '{}' mimics '{}' ({m} * value + {o}): no value of '{}' within its limits [{}, {}] keeps '{}' within [{lo}, {hi}]",
+                dofs[i].name, d.name, d.name, d.lower, d.upper, dofs[i].name
+            ));
+        }
+        (dofs[source].lower, dofs[source].upper) = (nlo, nhi);
+    }
+    // each follower's range: the image of its source's (so clamping never moves it)
+    for i in 0..dofs.len() {
+        if let Some(mm) = dofs[i].mimic {
+            let (slo, shi) = (dofs[mm.source].lower, dofs[mm.source].upper);
+            let (a, b) = (
+                mm.multiplier * slo + mm.offset,
+                mm.multiplier * shi + mm.offset,
+            );
+            if mm.multiplier != 0.0 {
+                let (a, b) = if a <= b { (a, b) } else { (b, a) };
+                let d = &mut dofs[i];
+                (d.lower, d.upper) = (a.max(d.lower), b.min(d.upper));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn fin3(v: [f64; 3]) -> bool {
@@ -476,6 +584,8 @@ impl Chain {
 
         let mut skipped = Vec::new();
         let mut dofs: Vec<Dof> = Vec::new();
+        // (dof index, joint followed, multiplier, offset) of mimic joints on the chain
+        let mut pending_mimics: Vec<(usize, String, f64, f64)> = Vec::new();
         let (shapes, hulls) = shapes_of(base, &mut skipped)?;
         let mut links: Vec<LinkFrame> = vec![LinkFrame {
             name: base.to_string(),
@@ -508,15 +618,12 @@ impl Chain {
                 }
             };
             if let (Some(_), Some(m)) = (kind, &j.mimic) {
-                // a mimic joint is no degree of freedom of its own: counting it as one
-                // would let IK move it freely
-                return Err(Error::MalformedUrdf {
-                    origin: o(),
-                    message: format!(
-                        "joint '{}' on the path from '{base}' to '{tip}' mimics '{}': the arm's chain must be of independent joints (a mimic joint moves a hand's fingers, off the chain; choose a tip before it)",
-                        j.name, m.joint
-                    ),
-                });
+                pending_mimics.push((
+                    dofs.len(),
+                    m.joint.clone(),
+                    m.multiplier.unwrap_or(1.0),
+                    m.offset.unwrap_or(0.0),
+                ));
             }
             match kind {
                 None => acc *= parent_from_joint,
@@ -541,6 +648,7 @@ impl Chain {
                         axis,
                         pre,
                         pre_columns,
+                        mimic: None,
                     });
                     moving = Some(dofs.len() - 1);
                     acc = Pose::from_parts(Default::default(), align.inverse());
@@ -557,11 +665,18 @@ impl Chain {
             });
         }
         let n_chain_links = links.len();
+        couple_mimics(&mut dofs, &pending_mimics, base, tip).map_err(|message| {
+            Error::MalformedUrdf {
+                origin: o(),
+                message,
+            }
+        })?;
 
         // links hanging off the chain, rigidly at their zero (clamped) joint position
         let on_chain: std::collections::HashSet<String> =
             links.iter().map(|l| l.name.clone()).collect();
         let mut stack: Vec<usize> = (0..n_chain_links).collect();
+        let mut warnings = Vec::new();
         while let Some(li) = stack.pop() {
             let (pname, pmoving, pacc) = {
                 let l = &links[li];
@@ -575,6 +690,15 @@ impl Chain {
                 let j = &robot.joints[ji];
                 if on_chain.contains(&j.child.link) {
                     continue;
+                }
+                if let Some(m) = j.mimic.as_ref().filter(|m| {
+                    j.joint_type != urdf_rs::JointType::Fixed
+                        && dofs.iter().any(|d| d.name == m.joint)
+                }) {
+                    warnings.push(format!(
+                        "link '{}' hangs off the chain by joint '{}', which mimics the chain's joint '{}': it is placed at the joint's zero value and does not follow it",
+                        j.child.link, j.name, m.joint
+                    ));
                 }
                 let mut p = pacc * pose_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0);
                 let a = j.axis.xyz.0;
@@ -624,6 +748,7 @@ impl Chain {
             skipped_meshes: skipped,
             mesh_files,
             expanded_with: None,
+            warnings,
         })
     }
 
@@ -683,9 +808,24 @@ impl Chain {
         joints + geometry
     }
 
-    /// Number of actuated joints.
+    /// Number of actuated joints (mimic joints on the chain included: joint vectors
+    /// hold every joint's value).
     pub fn dof(&self) -> usize {
         self.dofs.len()
+    }
+
+    /// Number of joints that move on their own (not mimic joints).
+    pub fn free_dofs(&self) -> usize {
+        self.dofs.iter().filter(|d| d.mimic.is_none()).count()
+    }
+
+    /// Set every mimic joint's value from its source: `q[i] = m * q[source] + o`.
+    pub fn couple<T: crate::lanes::Real>(&self, q: &mut [T]) {
+        for (i, d) in self.dofs.iter().enumerate() {
+            if let Some(m) = d.mimic {
+                q[i] = T::splat(m.multiplier) * q[m.source] + T::splat(m.offset);
+            }
+        }
     }
 
     /// Index in `links` of a link by name (chain or attached).
@@ -740,6 +880,23 @@ impl Chain {
                     what: format!("joint {} ('{}')", i + 1, d.name),
                     value: *v,
                 });
+            }
+        }
+        for (i, d) in self.dofs.iter().enumerate() {
+            if let Some(m) = d.mimic {
+                let want = m.multiplier * q[m.source] + m.offset;
+                if (q[i] - want).abs() > 1e-9 * (1.0 + want.abs()) {
+                    return Err(Error::Invalid(format!(
+                        "joint {} ('{}') mimics '{}': its value must be {} * {} + {} = {want}, got {}",
+                        i + 1,
+                        d.name,
+                        self.dofs[m.source].name,
+                        m.multiplier,
+                        q[m.source],
+                        m.offset,
+                        q[i]
+                    )));
+                }
             }
         }
         Ok(())
@@ -985,6 +1142,7 @@ mod tests {
                 axis: Vector3::z_axis(),
                 pre: snapped,
                 pre_columns,
+                mimic: None,
             };
             let mut frame = crate::robot::Frame::<f64>::splat(&m);
             dof.advance(&mut frame, 0.0);

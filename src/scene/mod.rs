@@ -531,6 +531,7 @@ impl Scene {
             },
         )?;
         let mut warnings: Vec<String> = srdf_warnings;
+        warnings.extend(chain.warnings.iter().map(|w| format!("robot: {w}")));
         warnings.extend(chain.skipped_meshes.iter().map(|(l, f)| {
             format!("robot: link '{l}': collision mesh '{f}' not found or unreadable; skipped")
         }));
