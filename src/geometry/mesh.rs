@@ -1,4 +1,4 @@
-//! Mesh files (STL binary and ASCII, OBJ, PLY, COLLADA) read into vertices and
+//! Mesh files (STL binary and ASCII, OBJ, PLY, COLLADA, glTF) read into vertices and
 //! triangles.
 
 use std::path::Path;
@@ -19,7 +19,8 @@ pub fn read_regular_file(path: &Path) -> Result<Vec<u8>, String> {
 }
 
 /// The vertices of a mesh file (m, after `scale`), by extension: `.stl` (binary or
-/// ASCII), `.obj` or `.dae` (COLLADA, its unit and up axis applied). Errors name the problem; the caller adds the link.
+/// ASCII), `.obj`, `.dae` (COLLADA, its unit and up axis applied) or `.gltf`/`.glb`
+/// (turned to Z up). Errors name the problem; the caller adds the link.
 pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>, String> {
     let ext = extension(path);
     let raw: Vec<[f64; 3]> = match ext.as_str() {
@@ -55,9 +56,10 @@ pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>,
                 .collect()
         }
         "dae" => super::collada::read_collada(path)?.vertices,
+        "gltf" | "glb" => super::gltf::read_gltf(path)?.vertices,
         other => {
             return Err(format!(
-                "unknown mesh format '.{other}' (STL, OBJ and COLLADA .dae are read)"
+                "unknown mesh format '.{other}' (STL, OBJ, COLLADA .dae and glTF .gltf/.glb are read)"
             ));
         }
     };
@@ -100,7 +102,7 @@ pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
 /// A triangle mesh from a file, by extension: `.stl` (binary or ASCII), `.obj`, `.ply`
 /// (ASCII or binary, a `vertex` element with x, y, z and a `face` element of index
 /// lists, polygons fanned into triangles), `.dae` (COLLADA, its unit and up axis
-/// applied); each coordinate times `scale`. Errors name
+/// applied), `.gltf`/`.glb` (glTF 2.0, turned from Y up to Z up); each coordinate times `scale`. Errors name
 /// what is wrong; the caller adds the file.
 pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
     let ext = extension(path);
@@ -175,9 +177,10 @@ pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
             }
         }
         "dae" => super::collada::read_collada(path)?,
+        "gltf" | "glb" => super::gltf::read_gltf(path)?,
         other => {
             return Err(format!(
-                "unknown mesh format '.{other}' (STL, OBJ, PLY and COLLADA .dae are read)"
+                "unknown mesh format '.{other}' (STL, OBJ, PLY, COLLADA .dae and glTF .gltf/.glb are read)"
             ));
         }
     };

@@ -7,6 +7,7 @@
 
 mod collada;
 mod decompose;
+mod gltf;
 mod hull;
 mod mesh;
 mod mesh_query;
