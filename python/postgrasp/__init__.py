@@ -233,13 +233,18 @@ class Robot:
     """A robot: its URDF, the chain base -> tip (the TCP) or an SRDF `group`, and
     `world_from_base` (4, 4). `package_paths`: folders holding the ROS packages its
     `package://` meshes name (searched before ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and
-    upward from the URDF). `srdf`: the SRDF (default: one found beside the URDF)."""
+    upward from the URDF); `urdf` itself may be `package://NAME/rest`, found the same
+    way. `srdf`: the SRDF (default: one found beside the URDF)."""
 
     def __init__(self, urdf, base=None, tip=None, world_from_base=None, package_paths=(), srdf=None,
                  group=None):
-        self.urdf = os.path.abspath(str(urdf))
-        if not os.path.isfile(self.urdf):
-            raise ValueError(f"Robot: no such URDF file '{self.urdf}'")
+        if str(urdf).startswith("package://"):
+            # found as the scene finds it: package_paths, ROS_PACKAGE_PATH, AMENT_PREFIX_PATH
+            self.urdf = str(urdf)
+        else:
+            self.urdf = os.path.abspath(str(urdf))
+            if not os.path.isfile(self.urdf):
+                raise ValueError(f"Robot: no such URDF file '{self.urdf}'")
         if group is None and (base is None or tip is None):
             raise ValueError("Robot: give base and tip, or an SRDF group")
         self.base, self.tip, self.group = base, tip, group

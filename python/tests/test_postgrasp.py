@@ -1,7 +1,9 @@
 """The Python package against the CLI: the same documents, errors as ValueError,
 sweeps from several threads at once."""
 import json
+import os
 import pathlib
+import sysconfig
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
 
@@ -13,6 +15,13 @@ import postgrasp as pg
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLI = ROOT / "target" / "release" / "postgrasp"
 SCENES = sorted((ROOT / "assets" / "scenes").glob("*.toml"))
+# scenes whose robot is read from example-robot-data, through AMENT_PREFIX_PATH as
+# their comments say (pip installs the package under cmeel.prefix)
+_CMEEL = pathlib.Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
+if (_CMEEL / "share" / "example-robot-data").is_dir():
+    os.environ["AMENT_PREFIX_PATH"] = str(_CMEEL)
+else:
+    SCENES = [s for s in SCENES if "package://example-robot-data" not in s.read_text()]
 PANDA = ROOT / "assets" / "robots" / "panda" / "panda.urdf"
 
 

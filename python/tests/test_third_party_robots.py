@@ -60,3 +60,21 @@ def test_a_missing_mesh_does_not_stop_fk():
     urdf = shutil.copy(os.path.join(ROBOTS, ARMS[0][0]), d)
     T = pg.fk(urdf, "base_link", "tool0", [0.1, -0.5, 0.3, 0.0, 0.2, 0.0])
     assert T.shape == (4, 4)
+
+
+def test_a_robot_named_by_package_url_scores_as_the_same_file():
+    share = os.path.dirname(os.path.dirname(ROBOTS))
+    rel, base, tip = ARMS[0]
+    by_file = pg.Robot(os.path.join(ROBOTS, rel), base, tip)
+    by_package = pg.Robot("package://example-robot-data/robots/" + rel, base, tip, package_paths=[share])
+    q = np.array([0.3, -1.2, 1.4, -1.7, -1.57, 0.2])
+    T = pg.fk(by_file.urdf, base, tip, q)
+    traj = np.stack([T, T @ np.array([[1, 0, 0, 0], [0, 1, 0, 0.02], [0, 0, 1, 0], [0, 0, 0, 1.0]])])
+    grasps = np.eye(4)[None]
+    obstacles = [pg.box([T[0, 3], T[1, 3] + 0.3, T[2, 3]], [0.05, 0.05, 0.05])]
+    a = pg.score(by_file, traj, grasps, obstacles, backend="cpu")
+    b = pg.score(by_package, traj, grasps, obstacles, backend="cpu")
+    assert a.feasible[0] and np.array_equal(a.cost, b.cost)
+    with pytest.raises(ValueError, match="no_such_description"):
+        pg.score(pg.Robot("package://no_such_description/arm.urdf", base, tip), traj, grasps, obstacles,
+                 backend="cpu")
