@@ -32,6 +32,13 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
         .unwrap()
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter(|n| n.ends_with(".toml") && !n.starts_with('_'))
+        // robots read through `package://` from example-robot-data (found through
+        // AMENT_PREFIX_PATH, which the CLI tests of tests/examples.rs set)
+        .filter(|n| {
+            !std::fs::read_to_string(dir.join(n))
+                .unwrap()
+                .contains("urdf = \"package://")
+        })
         .collect();
     names.sort();
     assert!(names.len() >= 11, "{names:?}");
