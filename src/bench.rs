@@ -417,8 +417,7 @@ pub fn write_synthetic_scene(
     o: &PipelineOptions,
 ) -> std::io::Result<std::path::PathBuf> {
     let mut rng = Rng::new(o.seed);
-    let urdf =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+    let urdf = crate::robot::bundled::panda_urdf().map_err(std::io::Error::other)?;
     let mut csv = String::with_capacity(o.grasps * 64);
     csv.push_str("name,x,y,z,qx,qy,qz,qw\n");
     for g in 0..o.grasps {

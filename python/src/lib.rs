@@ -87,15 +87,14 @@ fn grasps<'py>(
     String,
 )> {
     let tcp = tcp.to_string();
-    let urdf = robot.unwrap_or_else(|| {
-        PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../assets/robots/panda/panda.urdf"
-        ))
-    });
     let (poses, width, quality, contacts, doc) = py
         .detach(move || -> Result<_, String> {
             use postgrasp::grasp::GripperSpec;
+            // the bundled Panda, the default robot
+            let urdf = match robot {
+                Some(r) => r,
+                None => postgrasp::robot::bundled::panda_urdf().map_err(|e| e.to_string())?,
+            };
             use postgrasp::grasp::{
                 AntipodalParams, GraspObject, Gripper, LearnedModel, LearnedParams, generate,
                 synthesize,

@@ -240,10 +240,11 @@ fn cost(a: &BenchArgs, budget: u64) -> Result<()> {
 }
 
 fn ik(a: &BenchArgs, budget: u64) -> Result<()> {
-    // the shipped Panda by an absolute path, so the bench runs from any folder
-    let urdf = a.urdf.clone().unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf")
-    });
+    // the bundled Panda, so the bench runs from any folder
+    let urdf = match &a.urdf {
+        Some(u) => u.clone(),
+        None => postgrasp::robot::bundled::panda_urdf()?,
+    };
     let chain = Chain::from_urdf_file(&urdf, &a.base, &a.tip)?;
     // per configuration: the truth, its target pose, the solution and timings
     MemoryEstimate::new(

@@ -10,12 +10,6 @@ use postgrasp::report;
 
 use super::{Sink, count_at_least};
 
-/// The bundled Panda, the default robot.
-pub const PANDA_URDF: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/robots/panda/panda.urdf"
-);
-
 #[derive(clap::Args)]
 pub struct GraspsArgs {
     /// The object: a mesh (OBJ, STL, PLY) or a point cloud (PLY, PCD, XYZ), object frame.
@@ -99,7 +93,11 @@ pub struct GraspsArgs {
 }
 
 pub fn run(a: GraspsArgs) -> Result<()> {
-    let urdf = a.robot.clone().unwrap_or_else(|| PathBuf::from(PANDA_URDF));
+    // the bundled Panda, the default robot
+    let urdf = match &a.robot {
+        Some(r) => r.clone(),
+        None => postgrasp::robot::bundled::panda_urdf()?,
+    };
     let gripper = match &a.gripper {
         Some(file) => {
             GripperSpec::from_file(file)?.standalone(&urdf, &a.tcp, &file.display().to_string())?

@@ -12,6 +12,8 @@ mod spheres;
 mod srdf;
 pub mod trig;
 
+pub mod bundled;
+
 pub use body_points::{
     BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, LinkFit, PointRule, RadiusRule,
 };
