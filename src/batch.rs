@@ -41,7 +41,7 @@ impl PackedPose {
     }
 
     /// From an f64 pose.
-    pub fn from_pose(p: &crate::robot::Pose) -> Self {
+    pub fn from_pose(p: &crate::math::Pose) -> Self {
         let r = p.rotation.matrix();
         let t = p.translation.vector;
         let row = |i: usize| {

@@ -348,7 +348,7 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
     };
     let s = Instant::now();
     let solved: usize = trajs
-        .chunks(crate::lanes::LANES)
+        .chunks(crate::math::real::LANES)
         .map(|g| lanes(&mut data, g))
         .sum();
     let lanes_one_s = s.elapsed().as_secs_f64();
@@ -358,7 +358,7 @@ pub fn ik_bench(chain: &Chain, opts: &IkBenchOptions) -> IkBenchReport {
     let solved = solved
         + (0..reps)
             .into_par_iter()
-            .flat_map_iter(|_| trajs.chunks(crate::lanes::LANES))
+            .flat_map_iter(|_| trajs.chunks(crate::math::real::LANES))
             .map_init(|| IkData::new(chain), lanes)
             .sum::<usize>();
     let all_s = s.elapsed().as_secs_f64();
@@ -641,7 +641,8 @@ pub fn pipeline_bench(
         // what that score read, before anything is kept for re-scoring
         let once_read_bytes = read_bytes(&**b, &batch);
         let t = Instant::now();
-        let stats = crate::verdict::refine(&scene, &prepared, &scene_planes, &packed, &mut costs)?;
+        let stats =
+            crate::sweep::refine_verdicts(&scene, &prepared, &scene_planes, &packed, &mut costs)?;
         let narrow = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &costs);

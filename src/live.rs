@@ -35,7 +35,7 @@ pub struct FrameResult {
     pub t: f64,
     /// Best grasp (lowest cost among feasible; ties by number): 0-based here, from 1
     /// in JSON.
-    #[serde(with = "crate::report::numbering::option")]
+    #[serde(with = "crate::numbering::option")]
     pub best: Option<usize>,
     pub best_name: Option<String>,
     /// Cost of every grasp (its best branch); null when infeasible.
@@ -406,7 +406,7 @@ impl<'a> Live<'a> {
         mut costs: Vec<crate::cost::RowCost>,
         t0: Instant,
     ) -> Result<FrameResult> {
-        crate::verdict::refine(self.scene, &self.prepared, planes, packed, &mut costs)?;
+        crate::sweep::refine_verdicts(self.scene, &self.prepared, planes, packed, &mut costs)?;
         let n = self.scene.grasps.len();
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let best = sweep::best_grasp(&best_rows, &costs);

@@ -161,7 +161,7 @@ pub fn sweep_estimate(
     let k = samples as f64;
     if in_groups {
         // a thread holds one group of rows at a time; no more threads than groups
-        let lanes = crate::lanes::grasps_per_group(branches);
+        let lanes = crate::ik::grasps_per_group(branches);
         let threads = rayon::current_num_threads().min(grasps.div_ceil(lanes)) as f64;
         let group = (lanes.min(grasps) * branches) as f64;
         let mut parts = vec![

@@ -13,10 +13,6 @@
 //! when it still holds, the step is in contact and is not scanned. `cost` (the paper's
 //! `J`) is left as the backend computed it over the spheres.
 
-use std::time::Instant;
-
-use rayon::prelude::*;
-
 use crate::batch::{PackedObstacles, PackedPose, SphereTable};
 use crate::cost::{CollisionIndex, RowCost};
 use crate::error::{Error, Result};
@@ -24,7 +20,6 @@ use crate::geometry::{
     ContactWitness, ObstacleShape, contact_witness, hull_distance, hull_intersects,
 };
 use crate::scene::Scene;
-use crate::sweep::Prepared;
 
 /// Rows whose smallest sphere clearance is below this (m) are examined even without a
 /// flag, so f32 rounding in a backend cannot hide a touching sphere.
@@ -105,47 +100,6 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
 /// Does the narrow phase examine this row? A flag, or a sphere within [`NEAR`].
 pub(crate) fn flagged(c: &RowCost) -> bool {
     c.colliding_samples > 0 || c.min_clearance < NEAR
-}
-
-/// Replace the broad-phase verdict of every flagged row of `costs` that is its grasp's
-/// best branch ([`crate::sweep::best_rows`]: the verdict never changes which that is)
-/// by the exact one. A grasp's other branches keep the broad-phase verdict: nothing
-/// reports them, so with `branches = 4` the narrow phase does one grasp's work, not four.
-pub fn refine(
-    scene: &Scene,
-    prepared: &Prepared,
-    planes: &[Vec<[f64; 4]>],
-    packed: &PackedObstacles,
-    costs: &mut [RowCost],
-) -> Result<NarrowStats> {
-    let t = Instant::now();
-    let best = crate::sweep::best_rows(scene.grasps.len(), &prepared.rows_index, costs);
-    let rows: Vec<usize> = best
-        .into_iter()
-        .flatten()
-        .filter(|&r| flagged(&costs[r]))
-        .collect();
-    if rows.is_empty() {
-        return Ok(NarrowStats::default());
-    }
-    let narrow = Narrow::new(scene, planes, packed)?;
-    let batch = &prepared.batch;
-    let results: Vec<(usize, RowVerdict)> = rows
-        .par_iter()
-        .map_init(
-            || scene.chain.data(),
-            |data, &r| {
-                let v = narrow.examine(&batch.table, batch.row(r), prepared.row_joints(r), data);
-                (r, v)
-            },
-        )
-        .collect();
-    let mut stats = NarrowStats::default();
-    for (r, v) in results {
-        v.apply(&mut costs[r], &mut stats);
-    }
-    stats.seconds = t.elapsed().as_secs_f64();
-    Ok(stats)
 }
 
 /// What the narrow phase reads for every row of one score, built once.
@@ -648,7 +602,8 @@ mod tests {
                 .apply(c, &mut every_stats);
         }
         let mut costs = broad.clone();
-        let stats = refine(&scene, &prepared, &planes, &packed, &mut costs).expect("refined");
+        let stats = crate::sweep::refine_verdicts(&scene, &prepared, &planes, &packed, &mut costs)
+            .expect("refined");
         let best = best_rows(scene.grasps.len(), &prepared.rows_index, &costs);
         assert_eq!(
             best,

@@ -9,8 +9,8 @@ use parry3d_f64::query::{Ray, RayCast, ShapeCastOptions};
 use parry3d_f64::shape::TriMesh as PTriMesh;
 
 use super::{ConvexHull, TriMesh};
+use crate::math::Pose;
 use crate::rng::Rng;
-use crate::robot::Pose;
 
 /// Where a ray or a moving piece meets the object: the parameter (m along a unit
 /// direction), the point and the object's outward unit normal there (object frame).

@@ -9,7 +9,7 @@ use parry3d_f64::math::{Pose as PPose, Rotation as PRot, Vector as PVec};
 use parry3d_f64::shape::ConvexPolyhedron;
 
 use super::hull::ConvexHull;
-use crate::robot::Pose;
+use crate::math::Pose;
 
 /// Obstacles with more planes than this are refused by the narrow phase (its vertex
 /// enumeration is cubic in the plane count).

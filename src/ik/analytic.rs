@@ -17,8 +17,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::math::trig;
 use crate::rng::Rng;
-use crate::robot::{Chain, DofKind, Pose, trig};
+use crate::robot::{Chain, DofKind, Pose};
 
 // The Panda's kinematic constants (m), from the maker's URDF (panda_arm.xacro).
 const D1: f64 = 0.333;

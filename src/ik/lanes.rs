@@ -11,11 +11,12 @@
 //! lane's path is the path [`super::follow`] gives, bit for bit.
 
 use super::IkParams;
+use super::data::{IkData, sqrt_weights};
+use super::follow::{TrajectoryFailure, TrajectoryResult, predict, track};
+use super::lm::Nullspace;
 use super::lm::{self, LmScratch};
-use super::solve::{IkData, Nullspace, sqrt_weights};
-use super::trajectory::{TrajectoryFailure, TrajectoryResult, predict, track};
-use crate::cost::simd::Isa;
-use crate::lanes::{F64x8, LANES, M8, Mask, Real};
+use crate::math::Isa;
+use crate::math::real::{F64x8, LANES, M8, Mask, Real};
 use crate::robot::{Chain, Frame, Pose};
 
 /// Takes lane `l`'s moving frames (`base_from_moving`) at sample `k` once solved:
@@ -332,7 +333,7 @@ fn attempts_impl(
             let q_l = &mut starts[l * n..(l + 1) * n];
             if r.bail.lane(l) {
                 // a rotation error near a half turn: the scalar attempt, from the start
-                return super::solve::attempt(chain, p, sw, target, q_l, None, data);
+                return super::data::attempt(chain, p, sw, target, q_l, None, data);
             }
             data.iterations += r.iterations.lane(l) as u64;
             for (v, lane) in q_l.iter_mut().zip(&q) {
@@ -474,8 +475,7 @@ mod tests {
         let (mut settled, mut left) = (0, 0);
         for (t, got) in targets.iter().zip(&lanes) {
             let mut q = seed.to_vec();
-            let (ok, ..) =
-                super::super::solve::attempt(&chain, &p, &sw, t, &mut q, None, &mut data);
+            let (ok, ..) = super::super::data::attempt(&chain, &p, &sw, t, &mut q, None, &mut data);
             match got {
                 Some(g) => {
                     assert!(ok, "settled in lanes, not alone");
@@ -489,7 +489,7 @@ mod tests {
         assert!(settled >= 3 && left >= 2, "{settled} settled, {left} left");
         // and a lane whose joints were one bit off would be seen
         let mut q = seed.to_vec();
-        super::super::solve::attempt(&chain, &p, &sw, &targets[0], &mut q, None, &mut data);
+        super::super::data::attempt(&chain, &p, &sw, &targets[0], &mut q, None, &mut data);
         let mut off = lanes[0].clone().unwrap();
         off[2] = f64::from_bits(off[2].to_bits() + 1);
         assert_ne!(off, q);

@@ -10,8 +10,7 @@
 //! *bail*: its result is void and its caller redoes it in f64.
 
 use super::IkParams;
-use super::solve::Nullspace;
-use crate::lanes::{F64x8, Mask, Real};
+use crate::math::real::{F64x8, Mask, Real};
 use crate::robot::{Chain, DofKind, Frame};
 
 /// [`Real`] with the IK's one scalar-only case.
@@ -36,7 +35,7 @@ impl LmReal for f64 {
 
 impl LmReal for F64x8 {
     #[inline(always)]
-    fn rot_log(r: &[[F64x8; 3]; 3]) -> ([F64x8; 3], crate::lanes::M8) {
+    fn rot_log(r: &[[F64x8; 3]; 3]) -> ([F64x8; 3], crate::math::real::M8) {
         rot_log_core(r)
     }
 }
@@ -491,6 +490,15 @@ pub(crate) fn attempt<T: LmReal>(
         out.finish(active & !conv, false, pe, re, p.max_iterations);
     }
     out
+}
+
+/// Null-space objective for trajectories: keep off the joint limits. It acts only in
+/// the outer tenth of each joint's range (`|u| > 0.8`, `u` = -1..1 across the range),
+/// so elsewhere the step stays the minimum-norm LM step from the seed (and the damped
+/// projector's small leak into the task costs no extra iteration).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Nullspace {
+    pub limit_gain: f64,
 }
 
 #[cfg(test)]

@@ -9,6 +9,8 @@
 //! position (m) and the log of the rotation error (rad), each axis weighted.
 
 mod analytic;
+mod data;
+mod follow;
 mod lanes;
 mod lm;
 mod planar;
@@ -17,13 +19,17 @@ mod solve;
 mod trajectory;
 
 pub use analytic::PandaIk;
+pub use data::IkData;
+pub use follow::{
+    FrameSink, StepFailure, TrajectoryFailure, TrajectoryResult, follow, follow_with,
+};
 pub use lanes::{LaneSink, Moving, follow_lanes, follow_lanes_on};
 pub use planar::PlanarIk;
 pub use search::{SearchFailure, SearchParams, search_path, verify_path};
-pub use solve::{IkData, IkResult, solve, solve_pose};
+pub use solve::{IkResult, solve, solve_pose};
 pub use trajectory::{
-    Branch, StepFailure, TrajectoryFailure, TrajectoryResult, follow, follow_with, solve_branches,
-    solve_branches_of, solve_trajectories_with, solve_trajectory, solve_trajectory_with,
+    Branch, solve_branches, solve_branches_of, solve_trajectories_with, solve_trajectory,
+    solve_trajectory_with,
 };
 
 /// Which pose components the task constrains.
@@ -188,4 +194,11 @@ impl IkParams {
         }
         Ok(())
     }
+}
+
+/// Grasps a group of the sweep's IK holds with `branches` IK branches each: [`LANES`](crate::math::real::LANES)
+/// with one (their trajectories side by side), `LANES / branches` rounded up with more
+/// (their branches side by side), so that the threads get more, smaller tasks.
+pub fn grasps_per_group(branches: usize) -> usize {
+    crate::math::real::LANES.div_ceil(branches.max(1))
 }

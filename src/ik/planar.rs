@@ -239,21 +239,6 @@ pub(crate) fn is_planar_task(p: &IkParams) -> bool {
     w[0] > 0.0 && w[1] > 0.0 && w[2] == 0.0 && w[3] == 0.0 && w[4] == 0.0 && w[5] > 0.0
 }
 
-/// [`PlanarIk::solution_bound`] for `target` where the task is planar (x, y and yaw
-/// constrained, the rest free) and the chain such an arm (found once per scratch);
-/// `None` otherwise.
-pub(crate) fn solution_bound(
-    chain: &Chain,
-    p: &IkParams,
-    target: &Pose,
-    data: &mut super::IkData,
-) -> Option<usize> {
-    if !is_planar_task(p) {
-        return None;
-    }
-    data.planar_arm(chain)?.solution_bound(target, p)
-}
-
 #[cfg(test)]
 mod tests {
     use nalgebra::{Rotation3, Translation3};

@@ -23,7 +23,7 @@
 use rustc_hash::FxHashMap as HashMap;
 
 use super::IkParams;
-use super::solve::{IkData, attempt, random_within_limits, sqrt_weights};
+use super::data::{IkData, attempt, random_within_limits, sqrt_weights};
 use crate::rng::Rng;
 use crate::robot::{Chain, Pose};
 
@@ -706,7 +706,7 @@ pub fn verify_path(
         if !inside(chain, q) {
             return Err(format!("sample {k}: outside the joint limits"));
         }
-        let (_, pe, re) = super::solve::task_error(target, &chain.tip_pose(q), &sw);
+        let (_, pe, re) = super::data::task_error(target, &chain.tip_pose(q), &sw);
         if !(pe <= p.tol_position * 1.000001 && re <= p.tol_rotation * 1.000001) {
             return Err(format!("sample {k}: pose error {pe:.2e} m, {re:.2e} rad"));
         }

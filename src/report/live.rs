@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 
-use super::numbering::number;
 use crate::live::FrameResult;
+use crate::numbering::number;
 
 /// Latency over the frames of a live run (s).
 #[derive(Debug, Clone, Copy, Serialize)]

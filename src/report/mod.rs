@@ -3,7 +3,7 @@
 pub mod bench;
 pub mod grasps;
 pub mod live;
-pub mod numbering;
+pub use crate::numbering;
 pub mod plot;
 pub mod viewer;
 

@@ -199,9 +199,9 @@ pub fn cost_bars(r: &SweepReport, scene: &Scene, dir: &Path) -> Result<Vec<PathB
         }
         let g = &r.grasps[i as usize];
         if n <= 12 {
-            format!("{} {}", crate::report::numbering::number(g.index), g.name)
+            format!("{} {}", crate::numbering::number(g.index), g.name)
         } else {
-            crate::report::numbering::number(g.index).to_string()
+            crate::numbering::number(g.index).to_string()
         }
     };
     both!(dir, "cost_per_grasp", |root| {
@@ -328,7 +328,7 @@ pub fn profiles(r: &SweepReport, scene: &Scene, k: usize, dir: &Path) -> Result<
                 .label(format!(
                     "rank {}: grasp {} {} (J = {}, {})",
                     n + 1,
-                    crate::report::numbering::number(g.index),
+                    crate::numbering::number(g.index),
                     g.name,
                     tick(&g.cost.unwrap_or(f64::NAN)),
                     if g.collision_free == Some(true) {

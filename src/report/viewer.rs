@@ -202,7 +202,7 @@ fn grasp_rows(scene: &Scene, report: &SweepReport) -> Vec<Value> {
         .iter()
         .map(|g| {
             json!({
-                "number": super::numbering::number(g.index),
+                "number": crate::numbering::number(g.index),
                 "name": g.name,
                 "rank": rank[g.index],
                 "cost": g.cost,

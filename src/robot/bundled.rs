@@ -170,11 +170,16 @@ mod tests {
         }
         // every collision mesh the URDF names is in the bundle
         let urdf = std::fs::read_to_string(shipped.join("panda.urdf")).unwrap();
+        let mut meshes = 0;
         for part in urdf.split("<collision>").skip(1) {
-            let f = part.split("filename=\"").nth(1).unwrap();
-            let f = &f[..f.find('"').unwrap()];
-            assert!(PANDA_FILES.iter().any(|(n, _)| *n == f), "{f}");
+            let part = &part[..part.find("</collision>").unwrap()];
+            if let Some(f) = part.split("filename=\"").nth(1) {
+                let f = &f[..f.find('"').unwrap()];
+                assert!(PANDA_FILES.iter().any(|(n, _)| *n == f), "{f}");
+                meshes += 1;
+            }
         }
+        assert_eq!(meshes, PANDA_FILES.len() - 1);
         // a damaged copy is replaced; a whole one is kept as it is
         std::fs::write(dir.join("meshes/collision/link3.stl"), b"cut").unwrap();
         assert!(!complete(&dir, PANDA_FILES));

@@ -2,7 +2,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::pose::Pose;
+use crate::math::pose::Pose;
 
 /// A collision primitive in its own frame (URDF conventions: cylinders and capsules
 /// along local z, centred on the origin; boxes centred; metres).

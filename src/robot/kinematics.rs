@@ -7,8 +7,8 @@
 use nalgebra::{Matrix3, Matrix6xX, Point3, Rotation3, Translation3, Vector3};
 
 use super::model::{Chain, Dof, DofKind};
-use super::pose::Pose;
-use crate::lanes::Real;
+use crate::math::pose::Pose;
+use crate::math::real::Real;
 
 /// The geometric Jacobian, 6 x dof.
 pub type Jacobian = Matrix6xX<f64>;

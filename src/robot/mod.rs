@@ -7,13 +7,15 @@ mod body_points;
 mod geometry;
 mod kinematics;
 mod model;
-pub mod pose;
 mod spheres;
 mod srdf;
-pub mod trig;
 
 pub mod bundled;
 
+pub use crate::math::pose::{
+    MAX_COORDINATE, Pose, check_coordinates, pose_from_matrix, pose_to_matrix, pose_xyz_rpy,
+    quat_rotation,
+};
 pub use body_points::{
     BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, LinkFit, PointRule, RadiusRule,
 };
@@ -22,10 +24,6 @@ pub use kinematics::{ChainData, Frame, Jacobian};
 pub use model::{
     Chain, Dof, DofKind, LinkFrame, LinkHull, MeshFile, Mimic, MissingMeshes, UrdfOptions,
     is_xacro, read_urdf, read_urdf_text,
-};
-pub use pose::{
-    MAX_COORDINATE, Pose, check_coordinates, pose_from_matrix, pose_to_matrix, pose_xyz_rpy,
-    quat_rotation,
 };
 pub use spheres::{FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached};
 pub use srdf::{DisabledPair, EndEffector, Group, GroupState, Srdf, srdf_candidates};

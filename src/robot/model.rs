@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Rotation3, Unit, Vector3};
 
 use super::geometry::{Shape, ShapeKind};
-use super::pose::{Pose, pose_xyz_rpy};
 use crate::error::{Error, Result};
 use crate::geometry::{ConvexHull, MeshResolver, Route, not_found_message, read_mesh_vertices};
+use crate::math::pose::{Pose, pose_xyz_rpy};
 
 /// What to do with a collision mesh that cannot be found or read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -820,7 +820,7 @@ impl Chain {
     }
 
     /// Set every mimic joint's value from its source: `q[i] = m * q[source] + o`.
-    pub fn couple<T: crate::lanes::Real>(&self, q: &mut [T]) {
+    pub fn couple<T: crate::math::real::Real>(&self, q: &mut [T]) {
         for (i, d) in self.dofs.iter().enumerate() {
             if let Some(m) = d.mimic {
                 q[i] = T::splat(m.multiplier) * q[m.source] + T::splat(m.offset);

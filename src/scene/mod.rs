@@ -207,7 +207,7 @@ impl Ctx<'_> {
 
     pub fn pose(&self, key: &str, p: &PoseSpec) -> Result<Pose> {
         self.finite(&format!("{key}.xyz"), &p.xyz)?;
-        crate::robot::pose::check_coordinates(&p.xyz)
+        crate::math::pose::check_coordinates(&p.xyz)
             .map_err(|m| self.err(format!("{key}.xyz"), m))?;
         let rot = match (p.rpy, p.quat) {
             (Some(_), Some(_)) => return Err(self.err(key, "give rpy or quat, not both")),
@@ -248,7 +248,7 @@ pub const MAX_PER_SEGMENT: usize = 1000;
 /// Most resampling: `[sampling] resample` refines at most this many times.
 pub const MAX_RESAMPLE: usize = 16;
 
-pub use crate::robot::pose::quat_rotation;
+pub use crate::math::pose::quat_rotation;
 
 /// One row of a pose file: its name (if given), pose and width (m, if given).
 pub(crate) type PoseRow = (Option<String>, Pose, Option<f64>);

@@ -1,5 +1,5 @@
 //! A one-shot sweep on the fast CPU backend, scored group by group: each group of
-//! grasps ([`crate::lanes::grasps_per_group`]) is scored by the CPU kernel
+//! grasps ([`crate::ik::grasps_per_group`]) is scored by the CPU kernel
 //! ([`crate::cost::simd::RowScorer`]) and its flagged rows decided by the narrow phase
 //! ([`crate::verdict`]) right after the group's IK, while the group's poses (300 KB
 //! for the Panda at 100 samples) are in its thread's cache. No batch of every row's
@@ -95,7 +95,7 @@ impl GroupPass<'_> {
     /// group (one branch); every other row (not captured, or IK branches) is computed
     /// here from its joints, with its sampling bound when `bound` is given. Each row's
     /// cost goes to its outcome, branch by branch, and the best branch's (lowest cost)
-    /// exact verdict, as [`crate::verdict::refine`] gives it.
+    /// exact verdict, as [`crate::sweep::refine_verdicts`] gives it.
     pub(crate) fn score_group(
         &self,
         scene: &Scene,
@@ -140,7 +140,7 @@ impl GroupPass<'_> {
             let first = o.scored.len();
             o.scored.extend(costs.by_ref().take(n_branches));
             let scored = &mut o.scored[first..];
-            // the exact verdict of the best branch only, as `verdict::refine` gives it
+            // the exact verdict of the best branch only, as `sweep::refine_verdicts` gives it
             if let Some(b) = super::best_branch(scored)
                 && flagged(&scored[b])
             {

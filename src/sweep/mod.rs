@@ -16,6 +16,9 @@ use crate::robot::pose_to_matrix;
 use crate::scene::{Scene, refine};
 
 mod in_groups;
+mod narrow;
+
+pub use narrow::refine_verdicts;
 
 /// Sweep options.
 #[derive(Debug, Clone, Default)]
@@ -56,7 +59,7 @@ pub enum Scoring {
     Batch,
 }
 
-/// Groups of [`crate::lanes::LANES`] grasps per thread from which [`Scoring::Auto`]
+/// Groups of [`crate::math::real::LANES`] grasps per thread from which [`Scoring::Auto`]
 /// scores in groups.
 pub const GROUPS_PER_THREAD: usize = 4;
 
@@ -132,7 +135,7 @@ pub struct FirstCollision {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspResult {
     /// Position in the scene's grasp list (0-based here, from 1 in JSON and tables).
-    #[serde(with = "crate::report::numbering::one")]
+    #[serde(with = "crate::numbering::one")]
     pub index: usize,
     pub name: String,
     /// `J` of the best branch (1/m); null when infeasible.
@@ -194,11 +197,11 @@ pub struct AllowedContact {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepReport {
     /// The best grasp (lowest cost among feasible; ties by number); 0-based here,
-    /// numbered from 1 in JSON (see [`crate::report::numbering`]).
-    #[serde(with = "crate::report::numbering::option")]
+    /// numbered from 1 in JSON (see [`crate::numbering`]).
+    #[serde(with = "crate::numbering::option")]
     pub best: Option<usize>,
     /// Feasible grasps, best first (0-based here, from 1 in JSON).
-    #[serde(with = "crate::report::numbering::list")]
+    #[serde(with = "crate::numbering::list")]
     pub ranking: Vec<usize>,
     pub grasps: Vec<GraspResult>,
     pub robot: RobotInfo,
@@ -283,7 +286,7 @@ fn failure_text(scene: &Scene, samples: usize, f: &ik::TrajectoryFailure) -> Str
     }
 }
 
-/// IK of every grasp, in groups of [`crate::lanes::grasps_per_group`]. `slots`: a batch
+/// IK of every grasp, in groups of [`crate::ik::grasps_per_group`]. `slots`: a batch
 /// of one row per grasp that the IK fills as it tracks (one branch). `pass`: instead, each
 /// group's rows go to its thread's scratch and are scored there, right after the IK
 /// (one branch, the fast CPU backend: [`in_groups`]). With `moves`, each row's
@@ -336,7 +339,7 @@ fn solve_ik(
     // in vector lanes (`ik::solve_trajectories_with`), each as it would be alone; with
     // IK branches, `LANES / branches` grasps a group fill the lanes with their branches
     // (`ik::solve_branches_of`) and make more, smaller tasks for the threads
-    let lanes = crate::lanes::grasps_per_group(scene.branches);
+    let lanes = crate::ik::grasps_per_group(scene.branches);
     let indices: Vec<usize> = (0..scene.grasps.len()).collect();
     let scratch = IkData::with_closed_form(&scene.chain);
     let groups: Vec<Vec<IkOutcome>> = indices
@@ -1008,7 +1011,7 @@ pub fn scores_in_groups(scene: &Scene, opts: &SweepOptions) -> bool {
         Scoring::InGroups => true,
         Scoring::Batch => false,
         Scoring::Auto => {
-            let groups = scene.grasps.len().div_ceil(crate::lanes::LANES);
+            let groups = scene.grasps.len().div_ceil(crate::math::real::LANES);
             let samples = scene.trajectory.len();
             groups >= GROUPS_PER_THREAD * rayon::current_num_threads()
                 || scene
@@ -1078,7 +1081,7 @@ pub fn score(
     check_finite(scene, prepared, &costs, &backend_name)?;
     timing.insert("cost".into(), t.elapsed().as_secs_f64());
     let t = Instant::now();
-    crate::verdict::refine(scene, prepared, planes, obstacles, &mut costs)?;
+    refine_verdicts(scene, prepared, planes, obstacles, &mut costs)?;
     timing.insert("narrow".into(), t.elapsed().as_secs_f64());
     report(
         scene,
@@ -1103,7 +1106,7 @@ fn check_finite(
         Some(r) => Err(crate::Error::Backend(format!(
             "{backend_name} gave a non-finite cost ({}) for grasp {} '{}'; nothing was written",
             costs[r].cost,
-            crate::report::numbering::number(prepared.rows_index[r].0),
+            crate::numbering::number(prepared.rows_index[r].0),
             scene.grasps[prepared.rows_index[r].0].name
         ))),
         None => Ok(()),

@@ -3,7 +3,7 @@
 //! |x| <= 1e5 (tested); larger arguments fall back to the standard library.
 #![allow(clippy::excessive_precision)] // fdlibm constants, digits as published
 
-use crate::lanes::{F64x8, LANES, M8, Mask, Real};
+use crate::math::real::{F64x8, LANES, M8, Mask, Real};
 
 const PIO2_HI: f64 = 1.570_796_326_734_125_614_17e+00;
 const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;

@@ -14,13 +14,6 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 /// Lanes of [`F64x8`].
 pub const LANES: usize = 8;
 
-/// Grasps a group of the sweep's IK holds with `branches` IK branches each: [`LANES`]
-/// with one (their trajectories side by side), `LANES / branches` rounded up with more
-/// (their branches side by side), so that the threads get more, smaller tasks.
-pub fn grasps_per_group(branches: usize) -> usize {
-    LANES.div_ceil(branches.max(1))
-}
-
 /// A lane mask: `bool` for one value, [`M8`] for eight.
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// Every lane `b`.
@@ -58,7 +51,7 @@ pub trait Real:
     fn abs(self) -> Self;
     /// `f64::max` lane-wise (a NaN operand yields the other).
     fn max(self, o: Self) -> Self;
-    /// `(sin, cos)` lane-wise, as [`crate::robot::trig::sin_cos`].
+    /// `(sin, cos)` lane-wise, as [`crate::math::trig::sin_cos`].
     fn sin_cos(self) -> (Self, Self);
     /// `f64::clamp` lane-wise (`lo <= hi`).
     #[inline(always)]
@@ -131,7 +124,7 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        crate::robot::trig::sin_cos(self)
+        crate::math::trig::sin_cos(self)
     }
 }
 
@@ -275,7 +268,7 @@ impl Real for F64x8 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        crate::robot::trig::sin_cos_lanes(self)
+        crate::math::trig::sin_cos_lanes(self)
     }
 }
 
