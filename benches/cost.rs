@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use postgrasp::batch::PackedObstacles;
 use postgrasp::bench::{PipelineOptions, TempDir, write_synthetic_scene};
-use postgrasp::cost::simd::SimdBackend;
+use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::{CostBackend, CostParams};
 
 fn benches(c: &mut Criterion) {
@@ -29,7 +29,7 @@ fn benches(c: &mut Criterion) {
         delta: scene.delta,
         profile: false,
     };
-    let mut backend = SimdBackend::new();
+    let mut backend = CpuBackend::new();
     backend
         .load(prepared.batch.clone())
         .expect("the batch loads");

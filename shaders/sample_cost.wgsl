@@ -15,7 +15,7 @@
 // A dispatch evaluates the frames and obstacles of its pass (Params): all of them, but on
 // llvmpipe, whose loop limit a long score would pass; there the host splits the score
 // (src/cost/gpu/layout.rs score_passes) and combines the passes' row results.
-// CPU twins: src/cost/cpu/sample_cost.rs (a step) and src/cost/cpu/reduce_rows.rs (the
+// CPU twins: src/cost/reference/sample_cost.rs (a step) and src/cost/reference/reduce_rows.rs (the
 // row). Structs mirror src/cost/gpu/layout.rs and src/batch.rs.
 
 struct Params {

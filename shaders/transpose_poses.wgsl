@@ -3,7 +3,7 @@
 // consecutive sample_cost invocations read consecutive vec4s (coalesced). Run once per
 // chunk at load: reads are coalesced here, the writes scatter once. One invocation per
 // vec4; the values are moved, nothing is computed.
-// CPU twin: src/cost/cpu/transpose_poses.rs. Params mirrors src/cost/gpu/layout.rs.
+// CPU twin: src/cost/reference/transpose_poses.rs. Params mirrors src/cost/gpu/layout.rs.
 
 struct Params {
     segments: u32,

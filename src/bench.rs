@@ -532,12 +532,12 @@ impl MachineLimits {
     /// Measure both on this machine (about half a second), filling in what is not
     /// told.
     pub fn measure(told_gflops: Option<f64>, told_gbs: Option<f64>) -> Self {
-        let isa = crate::cost::simd::Isa::detect();
+        let isa = crate::cost::cpu::Isa::detect();
         MachineLimits {
             fma_peak_gflops: told_gflops
-                .unwrap_or_else(|| crate::cost::simd::peak::fma_peak_gflops(isa)),
+                .unwrap_or_else(|| crate::cost::cpu::peak::fma_peak_gflops(isa)),
             read_gb_per_s: told_gbs
-                .unwrap_or_else(|| crate::cost::simd::peak::read_bandwidth_gbs(256 << 20)),
+                .unwrap_or_else(|| crate::cost::cpu::peak::read_bandwidth_gbs(256 << 20)),
             measured: told_gflops.is_none() && told_gbs.is_none(),
         }
     }

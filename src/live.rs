@@ -353,7 +353,7 @@ impl<'a> Live<'a> {
     /// Hand the session to the CPU backend after `adapter` was lost (`reason`), from
     /// the frame at `at_t` on: the batch loaded from the IK already done.
     fn fall_back(&mut self, adapter: String, reason: String, at_t: f64) -> Result<()> {
-        let mut cpu = crate::cost::simd::SimdBackend::new();
+        let mut cpu = crate::cost::cpu::CpuBackend::new();
         cpu.load(self.prepared.batch.clone())?;
         cpu.prepare_rescoring()?;
         let fb = Fallback {

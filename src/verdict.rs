@@ -127,7 +127,7 @@ impl<'a> Narrow<'a> {
         Ok(Self {
             scene,
             packed,
-            wide: crate::cost::cpu::widen(packed, 0).planes,
+            wide: crate::cost::reference::widen(packed, 0).planes,
             shapes: obstacle_shapes(scene, planes)?,
             point_link: points
                 .iter()
@@ -356,8 +356,8 @@ impl Ctx<'_> {
                 let f = w.frame(scene);
                 let ahead =
                     row.as_ptr().wrapping_add((k + WITNESS_AHEAD) * frames + f) as *const f32;
-                crate::cost::simd::prefetch::<1>(ahead);
-                crate::cost::simd::prefetch::<1>(ahead.wrapping_add(11));
+                crate::cost::cpu::prefetch::<1>(ahead);
+                crate::cost::cpu::prefetch::<1>(ahead.wrapping_add(11));
                 let q_k = &q[k * n_dof..(k + 1) * n_dof];
                 if self.witness_holds(w, &row[k * frames..(k + 1) * frames], q_k, data) {
                     v.colliding += 1;
@@ -381,7 +381,7 @@ impl Ctx<'_> {
                     }
                     let pose = &row[k * frames + f];
                     let cw = bound_world[f];
-                    let reach = fr.bound[3] as f64 + crate::cost::cpu::MARGIN;
+                    let reach = fr.bound[3] as f64 + crate::cost::reference::MARGIN;
                     // a plane the frame's bound clears: no sphere of it touches; planes
                     // it lies inside hold every sphere; the rest are checked per sphere,
                     // moved into the frame
@@ -582,7 +582,7 @@ mod tests {
             delta: scene.delta,
             profile: false,
         };
-        let broad = crate::cost::simd::SimdBackend::new()
+        let broad = crate::cost::cpu::CpuBackend::new()
             .evaluate(prepared.batch.clone(), &packed, &params)
             .expect("scored");
         // every flagged row narrowed, as the narrow phase did before

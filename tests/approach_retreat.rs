@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::{Phase, Scene};
 use postgrasp::sweep::{self, SweepOptions, SweepReport};
 
@@ -57,7 +57,7 @@ seed = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785]
 
 fn run(p: &Path) -> (Scene, SweepReport) {
     let s = Scene::load(p).unwrap_or_else(|e| panic!("{e}"));
-    let r = sweep::run(&s, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(&s, &mut ReferenceBackend::new(), &SweepOptions::default()).unwrap();
     (s, r)
 }
 

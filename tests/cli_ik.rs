@@ -31,6 +31,10 @@ fn json_solution_round_trips_through_fk() {
         assert!(v.get(k).is_some(), "{k}");
     }
     assert_eq!(v["converged"], true);
+    // the document is the library's IkResult, field for field
+    let r: postgrasp::ik::IkResult = serde_json::from_value(v.clone()).unwrap();
+    assert_eq!(serde_json::to_value(&r).unwrap(), v);
+    assert!(v.get("at_limit").is_some() && v.get("out_of_reach").is_some());
     let q: Vec<String> = v["q"]
         .as_array()
         .unwrap()

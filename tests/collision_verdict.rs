@@ -260,7 +260,7 @@ fn sweep_text(text: &str) -> postgrasp::sweep::SweepReport {
     let file = dir.join(format!("s{}.toml", text.len()));
     std::fs::write(&file, text).unwrap();
     let scene = postgrasp::scene::Scene::load(&file).unwrap();
-    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
+    let mut cpu = postgrasp::cost::reference::ReferenceBackend::new();
     postgrasp::sweep::run(&scene, &mut cpu, &Default::default()).unwrap()
 }
 

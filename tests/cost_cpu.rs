@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use postgrasp::batch::{Batch, PackedObstacles, PackedPoint};
-use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::cost::{CostBackend, CostParams};
 use postgrasp::scene::box_planes;
 
@@ -39,7 +39,7 @@ fn one_point_one_box_known_distances() {
     let planes = unit_box();
     let obs = PackedObstacles::new([planes.as_slice()]);
     let delta = 0.01;
-    let r = CpuBackend::new()
+    let r = ReferenceBackend::new()
         .evaluate(
             Arc::new(batch),
             &obs,
@@ -85,7 +85,7 @@ fn a_sphere_touching_a_table_plane_collides_and_one_above_does_not() {
         }, // 0.1 above: d = 0.2
     ];
     let batch = Batch::from_world_points(2, 1, 1, &pts);
-    let r = CpuBackend::new()
+    let r = ReferenceBackend::new()
         .evaluate(Arc::new(batch), &obs, &CostParams::default())
         .unwrap();
     assert_eq!(r[0].colliding_samples, 1);
@@ -108,7 +108,7 @@ fn no_obstacles_cost_nothing_and_an_unloaded_backend_says_so() {
         2
     ]]);
     let batch = Batch::zeros(3, 4, table.clone());
-    let r = CpuBackend::new()
+    let r = ReferenceBackend::new()
         .evaluate(
             Arc::new(batch),
             &PackedObstacles::default(),
@@ -120,7 +120,7 @@ fn no_obstacles_cost_nothing_and_an_unloaded_backend_says_so() {
         r.iter()
             .all(|c| c.cost == 0.0 && c.colliding_samples == 0 && c.min_clearance.is_infinite())
     );
-    let e = CpuBackend::new()
+    let e = ReferenceBackend::new()
         .score(&PackedObstacles::default(), &CostParams::default())
         .unwrap_err();
     assert!(e.to_string().contains("before load"));
@@ -130,7 +130,7 @@ fn no_obstacles_cost_nothing_and_an_unloaded_backend_says_so() {
         table,
         poses: vec![],
     };
-    assert!(CpuBackend::new().load(Arc::new(bad)).is_err());
+    assert!(ReferenceBackend::new().load(Arc::new(bad)).is_err());
 }
 
 /// Eq. 11-13 by brute force: every sphere posed in the world, every plane evaluated.
@@ -161,10 +161,10 @@ fn posed_frames_give_eq_11_13_exactly_as_brute_force_and_a_wrong_plane_shows() {
     // rotated frames carrying many spheres, boxes near and far: the kernel's bound
     // decisions (linear planes, straddled planes) must add up to the brute-force cost
     let (batch, packed) = postgrasp::bench::random_cost_case(40, 30, 48, 6, 11);
-    let obs = postgrasp::cost::cpu::widen(&packed, 0).planes;
+    let obs = postgrasp::cost::reference::widen(&packed, 0).planes;
     let delta = 0.01;
     let batch = Arc::new(batch);
-    let got = CpuBackend::new()
+    let got = ReferenceBackend::new()
         .evaluate(
             batch.clone(),
             &packed,

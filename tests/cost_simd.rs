@@ -5,7 +5,7 @@
 mod common;
 
 use common::equivalence;
-use postgrasp::cost::simd::{Isa, SimdBackend};
+use postgrasp::cost::cpu::{CpuBackend, Isa};
 
 fn each_isa(f: fn(&mut dyn postgrasp::cost::CostBackend)) {
     let mut ran = 0;
@@ -14,7 +14,7 @@ fn each_isa(f: fn(&mut dyn postgrasp::cost::CostBackend)) {
             eprintln!("note: this CPU lacks {isa:?}; not tested here");
             continue;
         }
-        let mut b = SimdBackend::with_isa(isa);
+        let mut b = CpuBackend::with_isa(isa);
         assert_eq!(b.isa(), isa);
         f(&mut b);
         ran += 1;
@@ -106,13 +106,13 @@ fn kept_centres_and_poses_score_as_the_poses() {
             }
             let batch = Arc::new(batch);
             let params = postgrasp::cost::CostParams::default();
-            let mut b = SimdBackend::with_isa(isa);
+            let mut b = CpuBackend::with_isa(isa);
             b.load(batch.clone()).unwrap();
             let from_poses = b.score(&packed, &params).unwrap();
             b.prepare_rescoring().unwrap();
             let kept = b.score(&packed, &params).unwrap();
             assert_eq!(bits(&kept), bits(&from_poses), "{isa:?} case {case}");
-            let reference = postgrasp::cost::cpu::CpuBackend::new()
+            let reference = postgrasp::cost::reference::ReferenceBackend::new()
                 .evaluate(batch.clone(), &packed, &params)
                 .unwrap();
             equivalence::compare(&reference, &kept, &near)
@@ -133,7 +133,7 @@ fn kept_centres_and_poses_score_as_the_poses() {
                         p.rows[0][3] += 0.05;
                     }
                 }
-                let mut other = SimdBackend::with_isa(isa);
+                let mut other = CpuBackend::with_isa(isa);
                 other.load(Arc::new(moved)).unwrap();
                 other.prepare_rescoring().unwrap();
                 let shifted = other.score(&packed, &params).unwrap();
@@ -218,10 +218,10 @@ fn small_frames_against_slabs_and_single_planes_match_the_reference() {
             }
             let batch = Arc::new(batch);
             let params = postgrasp::cost::CostParams::default();
-            let reference = postgrasp::cost::cpu::CpuBackend::new()
+            let reference = postgrasp::cost::reference::ReferenceBackend::new()
                 .evaluate(batch.clone(), &packed, &params)
                 .unwrap();
-            let mut b = SimdBackend::with_isa(isa);
+            let mut b = CpuBackend::with_isa(isa);
             b.load(batch.clone()).unwrap();
             let from_poses = b.score(&packed, &params).unwrap();
             equivalence::compare(&reference, &from_poses, &near)
@@ -251,7 +251,7 @@ fn small_frames_against_slabs_and_single_planes_match_the_reference() {
 /// the rest stay single planes.
 #[test]
 fn opposite_planes_pair_into_slabs_only_when_they_bound_something() {
-    use postgrasp::cost::simd::DirectPlanes;
+    use postgrasp::cost::cpu::DirectPlanes;
     let boxed = [
         [1.0, 0.0, 0.0, 0.5],
         [0.0, 1.0, 0.0, 0.2],

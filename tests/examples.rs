@@ -4,7 +4,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions, SweepReport};
 
@@ -13,7 +13,12 @@ fn run(name: &str) -> SweepReport {
         .join("assets/scenes")
         .join(name);
     let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
-    sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap()
+    sweep::run(
+        &scene,
+        &mut ReferenceBackend::new(),
+        &SweepOptions::default(),
+    )
+    .unwrap()
 }
 
 fn by_name<'a>(r: &'a SweepReport, name: &str) -> &'a postgrasp::sweep::GraspResult {
@@ -97,7 +102,7 @@ fn json_round_trips_through_serde() {
         profile: true,
         ..Default::default()
     };
-    let r = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
+    let r = sweep::run(&scene, &mut ReferenceBackend::new(), &opts).unwrap();
     let text = serde_json::to_string(&r).unwrap();
     let back: SweepReport = serde_json::from_str(&text).unwrap();
     assert!(back == r, "the report changed in a JSON round trip");
@@ -135,7 +140,12 @@ fn the_sampling_rule_warns_and_resamples() {
         .replace("samples = 100", "samples = 40")
         + "\n[[obstacles]]\nname = \"sheet\"\nbox = { centre = [-1.5, -1.5, 0.0], size = [0.01, 0.5, 0.5] }\n";
     let scene = Scene::from_toml(&text, &p).unwrap();
-    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(
+        &scene,
+        &mut ReferenceBackend::new(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
     assert_eq!(r.samples, 40);
     assert!(
         r.warnings
@@ -146,7 +156,12 @@ fn the_sampling_rule_warns_and_resamples() {
     );
     let text = format!("{text}\n[sampling]\nresample = true\n");
     let scene = Scene::from_toml(&text, &p).unwrap();
-    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(
+        &scene,
+        &mut ReferenceBackend::new(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
     assert!(r.samples > 40, "{}", r.samples);
     assert!(
         r.warnings[0].contains("resampled 40 ->"),
@@ -186,7 +201,12 @@ fn can_slot_synthesized_grasps_most_ruled_out_the_free_ones_from_above() {
             .iter()
             .all(|w| w.is_some_and(|w| w > 0.06 && w < 0.1))
     );
-    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(
+        &scene,
+        &mut ReferenceBackend::new(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
     let free: Vec<usize> = r
         .grasps
         .iter()
@@ -229,7 +249,12 @@ fn learned_carton_demonstrated_on_a_can_generated_on_a_carton_carried_through_th
         "{:?}",
         scene.grasp_widths
     );
-    let r = sweep::run(&scene, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(
+        &scene,
+        &mut ReferenceBackend::new(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
     let free = r
         .grasps
         .iter()

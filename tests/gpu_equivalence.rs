@@ -66,7 +66,7 @@ fn tables_beyond_a_uniform_buffer_fall_back_to_storage_buffers() {
     let mut rng = Rng::new(12);
     let (batch, _) = random_case(&mut rng, 20, 40, 12, 0);
     let batch = Arc::new(batch);
-    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
+    let mut cpu = postgrasp::cost::reference::ReferenceBackend::new();
     cpu.load(batch.clone()).unwrap();
     g.load(batch.clone()).unwrap();
     let params = CostParams::default();
@@ -242,7 +242,7 @@ fn resident_poses_are_transposed_as_the_cpu_twin_does() {
         let got = g.resident_poses(c).unwrap();
         let rows = got.len() / 3 / per_row;
         let src = &batch.poses[row * per_row..(row + rows) * per_row];
-        let want = postgrasp::cost::cpu::transpose_poses(src, frames);
+        let want = postgrasp::cost::reference::transpose_poses(src, frames);
         assert_eq!(got, want, "chunk {c}");
         let untransposed: &[[f32; 4]] = bytemuck::cast_slice(src);
         assert_ne!(got.as_slice(), untransposed, "chunk {c}");
@@ -280,7 +280,7 @@ fn scores_beyond_llvmpipes_loop_limit_are_split_into_passes_and_match() {
         let packed = postgrasp::batch::PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
         let batch = Arc::new(batch);
         let params = CostParams::default();
-        let c = postgrasp::cost::cpu::CpuBackend::new()
+        let c = postgrasp::cost::reference::ReferenceBackend::new()
             .evaluate(batch.clone(), &packed, &params)
             .unwrap();
         let gg = g
@@ -315,7 +315,7 @@ fn scores_split_into_passes_combine_into_the_cpus_rows() {
         postgrasp::cost::gpu::layout::loop_iterations_bound(3, frames, r)
     };
     let batch = Arc::new(batch);
-    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
+    let mut cpu = postgrasp::cost::reference::ReferenceBackend::new();
     cpu.load(batch.clone()).unwrap();
     let score = |limit: u64, params: &CostParams| {
         let mut g = gpu(&GpuOptions {

@@ -5,8 +5,8 @@
 
 use std::path::PathBuf;
 
-use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
 
@@ -46,7 +46,7 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
     for name in &names {
         let name = name.as_str();
         let scene = Scene::load(&dir.join(name)).unwrap();
-        let c = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
+        let c = sweep::run(&scene, &mut ReferenceBackend::new(), &opts).unwrap();
         let g = sweep::run(&scene, &mut gpu, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         if gpu.score_passes() > 1 {
             split.push(name);

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
 
@@ -19,10 +19,10 @@ fn a_chunk_reports_its_grasps_as_the_whole_sweep_does() {
         emit_joints: true,
         ..Default::default()
     };
-    let whole = sweep::run(&pick_place(), &mut CpuBackend::new(), &opts).unwrap();
+    let whole = sweep::run(&pick_place(), &mut ReferenceBackend::new(), &opts).unwrap();
     let mut part_scene = pick_place();
     part_scene.select_grasps(2, 5).unwrap();
-    let mut part = sweep::run(&part_scene, &mut CpuBackend::new(), &opts).unwrap();
+    let mut part = sweep::run(&part_scene, &mut ReferenceBackend::new(), &opts).unwrap();
     assert_ne!(
         part.grasps,
         whole.grasps[2..5],

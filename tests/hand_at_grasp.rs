@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
 
@@ -56,7 +56,7 @@ fn fingertips_in_the_table_make_the_grasp_infeasible() {
     let d = std::env::temp_dir().join(format!("pg-hand-{}", std::process::id()));
     let s = Scene::load(&scene(&d, GRASPS, "g.json")).unwrap_or_else(|e| panic!("{e}"));
     assert!(s.gripper.is_some());
-    let r = sweep::run(&s, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(&s, &mut ReferenceBackend::new(), &SweepOptions::default()).unwrap();
     let middle = &r.grasps[0];
     assert!(middle.feasible, "{:?}", middle.infeasible_reason);
     let bottom = &r.grasps[1];
@@ -75,7 +75,7 @@ fn a_grasp_without_a_width_is_not_checked_open() {
     let csv = "name,x,y,z,qx,qy,qz,qw\nmiddle,0,0,0,1,0,0,0\nbottom,0,0,-0.059,1,0,0,0\n";
     let s = Scene::load(&scene(&d, csv, "g.csv")).unwrap_or_else(|e| panic!("{e}"));
     assert!(s.gripper.is_none());
-    let r = sweep::run(&s, &mut CpuBackend::new(), &SweepOptions::default()).unwrap();
+    let r = sweep::run(&s, &mut ReferenceBackend::new(), &SweepOptions::default()).unwrap();
     let why = r.grasps[1].infeasible_reason.clone().unwrap_or_default();
     assert!(!why.contains("hand at the grasp"), "{why}");
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use postgrasp::cost::simd::Isa;
+use postgrasp::cost::cpu::Isa;
 use postgrasp::ik::{self, IkData, IkMode, IkParams, TrajectoryResult};
 use postgrasp::robot::{Chain, Pose};
 

@@ -370,14 +370,14 @@ fn the_example_scenes_with_file_obstacles_sweep_alike_on_both_cpu_backends() {
     for name in ["shelf_mesh.toml", "table_cloud.toml", "workcell_urdf.toml"] {
         let scene = Scene::load(&common::root().join("assets/scenes").join(name)).unwrap();
         let opts = postgrasp::sweep::SweepOptions::default();
-        let r = postgrasp::sweep::run(&scene, &mut postgrasp::cost::cpu::CpuBackend::new(), &opts)
-            .unwrap();
-        let f = postgrasp::sweep::run(
+        let r = postgrasp::sweep::run(
             &scene,
-            &mut postgrasp::cost::simd::SimdBackend::new(),
+            &mut postgrasp::cost::reference::ReferenceBackend::new(),
             &opts,
         )
         .unwrap();
+        let f = postgrasp::sweep::run(&scene, &mut postgrasp::cost::cpu::CpuBackend::new(), &opts)
+            .unwrap();
         assert!(r.best.is_some(), "{name}: some grasp is feasible and free");
         assert_eq!(r.ranking, f.ranking, "{name}");
         for (a, b) in r.grasps.iter().zip(&f.grasps) {
@@ -389,7 +389,7 @@ fn the_example_scenes_with_file_obstacles_sweep_alike_on_both_cpu_backends() {
     let scene = Scene::load(&common::root().join("assets/scenes/table_cloud.toml")).unwrap();
     let r = postgrasp::sweep::run(
         &scene,
-        &mut postgrasp::cost::simd::SimdBackend::new(),
+        &mut postgrasp::cost::cpu::CpuBackend::new(),
         &Default::default(),
     )
     .unwrap();
@@ -402,7 +402,7 @@ fn the_sweep_report_names_the_mesh_each_piece_came_from() {
     let scene = Scene::load(&common::root().join("assets/scenes/workcell_urdf.toml")).unwrap();
     let r = postgrasp::sweep::run(
         &scene,
-        &mut postgrasp::cost::simd::SimdBackend::new(),
+        &mut postgrasp::cost::cpu::CpuBackend::new(),
         &Default::default(),
     )
     .unwrap();

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 use postgrasp::cost::CostBackend;
-use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::live::{Live, ObstacleUpdate, read_track};
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
@@ -71,7 +71,11 @@ fn check(backend_live: &mut dyn CostBackend, backend_fresh: &mut dyn CostBackend
 
 #[test]
 fn live_cpu_equals_fresh_sweeps_frame_by_frame() {
-    check(&mut CpuBackend::new(), &mut CpuBackend::new(), true);
+    check(
+        &mut ReferenceBackend::new(),
+        &mut ReferenceBackend::new(),
+        true,
+    );
 }
 
 /// A GPU backend, or `None` after a loud skip message (a failure under
@@ -96,7 +100,7 @@ fn live_gpu_equals_fresh_sweeps_frame_by_frame() {
     // GPU live against fresh GPU sweeps (the same kernel: the same numbers) ...
     check(&mut a, &mut b, true);
     // ... and against fresh CPU sweeps, within the equivalence tolerance
-    check(&mut a, &mut CpuBackend::new(), false);
+    check(&mut a, &mut ReferenceBackend::new(), false);
 }
 
 #[test]
@@ -297,7 +301,7 @@ fn a_lost_gpu_hands_the_live_session_to_the_cpu() {
     let Some(mut gpu) = gpu() else { return };
     let scene = scene();
     let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
-    let mut cpu = postgrasp::cost::simd::SimdBackend::new();
+    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
     let mut on_cpu = Live::new(&scene, &mut cpu, &SweepOptions::default()).unwrap();
     let mut live = Live::new(&scene, &mut gpu, &SweepOptions::default()).unwrap();
     let adapter = gpu.adapter().name.clone();
@@ -482,7 +486,7 @@ fn a_gpu_lost_with_frames_in_flight_hands_them_to_the_cpu() {
     let scene = scene();
     let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
     let frames = &frames[..30];
-    let mut cpu = postgrasp::cost::simd::SimdBackend::new();
+    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
     let mut on_cpu = Live::new(&scene, &mut cpu, &SweepOptions::default()).unwrap();
     let want: Vec<_> = frames
         .iter()

@@ -99,7 +99,7 @@ fn colliding_samples_are_the_samples_where_some_hull_touches_some_obstacle() {
         emit_joints: true,
         ..Default::default()
     };
-    let mut cpu = postgrasp::cost::simd::SimdBackend::new();
+    let mut cpu = postgrasp::cost::cpu::CpuBackend::new();
     let report = postgrasp::sweep::run(&scene, &mut cpu, &opts).unwrap();
     let expected = brute_force(&scene, &report);
     compare(&report, &expected).unwrap();

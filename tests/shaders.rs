@@ -140,3 +140,30 @@ fn the_direct_frame_size_is_one_constant() {
         postgrasp::batch::DIRECT_SPHERES
     )));
 }
+
+#[test]
+fn every_shader_has_a_cpu_twin_of_its_name() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut n = 0;
+    for e in std::fs::read_dir(root.join("shaders")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "wgsl") {
+            let stem = p.file_stem().unwrap().to_string_lossy().to_string();
+            let twin = root.join("src/cost/reference").join(format!("{stem}.rs"));
+            assert!(
+                twin.is_file(),
+                "{} has no twin {}",
+                p.display(),
+                twin.display()
+            );
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert!(
+                text.contains(&format!("src/cost/reference/{stem}.rs")),
+                "{} names its twin",
+                p.display()
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 2);
+}

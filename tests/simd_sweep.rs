@@ -10,8 +10,8 @@ use std::sync::Arc;
 use common::equivalence::{compare, near_plane};
 use common::isas;
 use postgrasp::batch::PackedObstacles;
-use postgrasp::cost::cpu::CpuBackend;
-use postgrasp::cost::simd::{SimdBackend, lane_frames};
+use postgrasp::cost::cpu::{CpuBackend, lane_frames};
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::cost::{CostBackend, CostParams};
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
@@ -31,9 +31,9 @@ fn simd_sweeps_equal_reference_sweeps_on_the_example_scenes() {
         "table_mount.toml",
     ] {
         let scene = Scene::load(&dir.join(name)).unwrap();
-        let c = sweep::run(&scene, &mut CpuBackend::new(), &opts).unwrap();
+        let c = sweep::run(&scene, &mut ReferenceBackend::new(), &opts).unwrap();
         for isa in isas() {
-            let g = sweep::run(&scene, &mut SimdBackend::with_isa(isa), &opts).unwrap();
+            let g = sweep::run(&scene, &mut CpuBackend::with_isa(isa), &opts).unwrap();
             assert!(g.backend.starts_with("cpu (f32"), "{}", g.backend);
             assert_eq!(c.best, g.best, "{name} {isa:?}");
             assert_eq!(c.ranking, g.ranking, "{name} {isa:?}");
@@ -71,7 +71,7 @@ fn clusters_hold_their_spheres() {
         let fc = [f.centre[0] as f64, f.centre[1] as f64, f.centre[2] as f64];
         for c in &f.clusters {
             clusters += 1;
-            assert!(c.spheres.len() <= postgrasp::cost::simd::CLUSTER_SPHERES);
+            assert!(c.spheres.len() <= postgrasp::cost::cpu::CLUSTER_SPHERES);
             for (u, &j) in c.spheres.iter().zip(&c.index) {
                 assert!(j >= fr.first && j < fr.first + fr.count);
                 assert!(!seen[j as usize], "sphere {j} in two clusters");
@@ -116,12 +116,12 @@ fn rows_of_the_bench_scene_match_the_reference() {
     };
     let batch: Arc<_> = prepared.batch.clone();
     let near = near_plane(&batch, &planes);
-    let reference = CpuBackend::new()
+    let reference = ReferenceBackend::new()
         .evaluate(batch.clone(), &packed, &params)
         .unwrap();
     assert!(reference.iter().any(|r| r.colliding_samples > 0));
     // one box crossing the workspace, as `live` moves it: clearances as well as contacts
-    let mut reference_rt = CpuBackend::new();
+    let mut reference_rt = ReferenceBackend::new();
     reference_rt.load(batch.clone()).unwrap();
     let crossing: Vec<Vec<Vec<[f64; 4]>>> = (0..4)
         .map(|f| {
@@ -155,7 +155,7 @@ fn rows_of_the_bench_scene_match_the_reference() {
             .any(|(r, _)| r.iter().any(|x| x.colliding_samples > 0))
     );
     for isa in isas() {
-        let mut b = SimdBackend::with_isa(isa);
+        let mut b = CpuBackend::with_isa(isa);
         let got = b.evaluate(batch.clone(), &packed, &params).unwrap();
         compare(&reference, &got, &near).unwrap_or_else(|e| panic!("{isa:?}: {e}"));
         for (o, (r, n)) in crossing.iter().zip(&crossing_ref) {
@@ -203,7 +203,7 @@ fn the_sampling_rule_bound_in_lanes_bounds_the_f64_one_tightly() {
         let exact = sweep::max_step_displacement(&prepared.batch);
         assert!(exact > 0.0, "{name}");
         for isa in isas() {
-            let m = postgrasp::cost::simd::max_step_displacement(&prepared.batch, isa);
+            let m = postgrasp::cost::cpu::max_step_displacement(&prepared.batch, isa);
             assert!(m >= exact, "{name} {isa:?}: {m} < {exact}");
             assert!(
                 m <= exact * (1.0 + 1e-4) + 2e-6,
@@ -258,7 +258,7 @@ fn a_rows_cost_does_not_depend_on_the_rows_scored_beside_it() {
         Arc::new(b)
     };
     for isa in isas() {
-        let mut g = SimdBackend::with_isa(isa);
+        let mut g = CpuBackend::with_isa(isa);
         g.load(batch.clone()).unwrap();
         let whole = g.score(&packed, &params).unwrap();
         assert!(whole.iter().any(|r| r.colliding_samples > 0));

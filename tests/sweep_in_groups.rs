@@ -13,7 +13,7 @@ use common::isas;
 
 use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
-use postgrasp::cost::simd::SimdBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, Scoring, SweepOptions, SweepReport};
 
@@ -86,10 +86,10 @@ fn scored_in_groups_equals_scored_as_a_batch() {
             let scene = Scene::from_toml(&text, &p).unwrap();
             let planes = planes_of(&scene);
             for isa in isas() {
-                let mut backend = SimdBackend::with_isa(isa);
+                let mut backend = CpuBackend::with_isa(isa);
                 assert_eq!(backend.scores_in_groups(), Some(backend.isa()));
                 let in_groups = sweep::run(&scene, &mut backend, &opts()).unwrap();
-                let batch = as_a_batch(&scene, &mut SimdBackend::with_isa(isa), &planes);
+                let batch = as_a_batch(&scene, &mut CpuBackend::with_isa(isa), &planes);
                 assert!(
                     in_groups.grasps.iter().any(|g| g.feasible),
                     "{name}: nothing feasible to compare"
@@ -109,7 +109,7 @@ fn the_comparison_rejects_a_batch_scored_against_moved_obstacles() {
     // the same equality, against a batch scored with every obstacle 2 mm lower: it
     // must see the difference, or it could not see a wrong score in groups
     let scene = Scene::load(&dir().join("pick_place.toml")).unwrap();
-    let in_groups = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let in_groups = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
     let moved: Vec<Vec<[f64; 4]>> = planes_of(&scene)
         .into_iter()
         .map(|ps| {
@@ -118,7 +118,7 @@ fn the_comparison_rejects_a_batch_scored_against_moved_obstacles() {
                 .collect()
         })
         .collect();
-    let batch = as_a_batch(&scene, &mut SimdBackend::new(), &moved);
+    let batch = as_a_batch(&scene, &mut CpuBackend::new(), &moved);
     assert_ne!(results(&in_groups), results(&batch));
 }
 
@@ -133,17 +133,17 @@ fn a_resampled_sweep_in_groups_equals_one_as_a_batch() {
         .replace("samples = 100", "samples = 40")
         + "\n[[obstacles]]\nname = \"sheet\"\nbox = { centre = [-1.5, -1.5, 0.0], size = [0.01, 0.5, 0.5] }\n[sampling]\nresample = true\n";
     let scene = Scene::from_toml(&text, &p).unwrap();
-    let in_groups = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let in_groups = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
     assert!(in_groups.samples > 40, "{}", in_groups.samples);
     assert!(in_groups.warnings[0].contains("resampled 40 ->"));
-    let batch = as_a_batch(&scene, &mut SimdBackend::new(), &planes_of(&scene));
+    let batch = as_a_batch(&scene, &mut CpuBackend::new(), &planes_of(&scene));
     assert_eq!(results(&in_groups), results(&batch));
 }
 
 #[test]
 fn a_sweep_in_groups_reports_every_stage() {
     let scene = Scene::load(&dir().join("pick_place.toml")).unwrap();
-    let r = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
     let t = &r.timing;
     let keys: Vec<&str> = t.keys().map(|k| k.as_str()).collect();
     assert_eq!(keys, ["ik", "pack", "cost", "narrow", "rank", "total"]);
@@ -159,9 +159,9 @@ fn a_sweep_in_groups_reports_every_stage() {
 fn the_reference_backend_is_scored_as_a_batch() {
     // the reference backend keeps the batch path: its report equals prepare + score
     let scene = Scene::load(&dir().join("peg_push.toml")).unwrap();
-    assert_eq!(CpuBackend::new().scores_in_groups(), None);
-    let a = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
-    let b = as_a_batch(&scene, &mut CpuBackend::new(), &planes_of(&scene));
+    assert_eq!(ReferenceBackend::new().scores_in_groups(), None);
+    let a = sweep::run(&scene, &mut ReferenceBackend::new(), &opts()).unwrap();
+    let b = as_a_batch(&scene, &mut ReferenceBackend::new(), &planes_of(&scene));
     assert_eq!(results(&a), results(&b));
 }
 
@@ -170,7 +170,7 @@ fn a_sweep_in_groups_needs_no_batch_in_its_memory_budget() {
     // can_slot: 200 grasps x 4 branches, resampled 100 -> 199 samples; the batch's
     // poses and kept values alone are tens of MB, a group per thread a few MB
     let scene = Scene::load(&dir().join("can_slot.toml")).unwrap();
-    let roomy = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let roomy = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
     assert!(roomy.samples > scene.trajectory.len(), "{}", roomy.samples);
     let batch = scene
         .memory_estimate(&opts(), scene.trajectory.len())
@@ -187,7 +187,7 @@ fn a_sweep_in_groups_needs_no_batch_in_its_memory_budget() {
     let err = sweep::prepare(&scene, &tight).err().expect("refused");
     assert!(err.to_string().contains("memory budget"), "{err}");
     // ... scored in groups it runs (resampled too), to the same results
-    let r = sweep::run(&scene, &mut SimdBackend::new(), &tight).unwrap();
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &tight).unwrap();
     assert_eq!(results(&r), results(&roomy));
     // left to choose, a sweep whose batch would not fit is scored in groups, however
     // many threads there are; told to pack a batch, it is refused
@@ -196,14 +196,14 @@ fn a_sweep_in_groups_needs_no_batch_in_its_memory_budget() {
         ..tight.clone()
     };
     assert!(sweep::scores_in_groups(&scene, &auto));
-    let r = sweep::run(&scene, &mut SimdBackend::new(), &auto).unwrap();
+    let r = sweep::run(&scene, &mut CpuBackend::new(), &auto).unwrap();
     assert_eq!(results(&r), results(&roomy));
     let batch_only = SweepOptions {
         scoring: Scoring::Batch,
         ..tight
     };
     assert!(!sweep::scores_in_groups(&scene, &batch_only));
-    let Err(err) = sweep::run(&scene, &mut SimdBackend::new(), &batch_only) else {
+    let Err(err) = sweep::run(&scene, &mut CpuBackend::new(), &batch_only) else {
         panic!("a batch over the budget was not refused");
     };
     assert!(err.to_string().contains("memory budget"), "{err}");
@@ -220,7 +220,7 @@ fn a_few_grasps_on_many_threads_are_scored_as_a_batch() {
     };
     assert!(!sweep::scores_in_groups(&scene, &auto));
     assert!(sweep::scores_in_groups(&scene, &opts()));
-    let a = sweep::run(&scene, &mut SimdBackend::new(), &auto).unwrap();
-    let g = sweep::run(&scene, &mut SimdBackend::new(), &opts()).unwrap();
+    let a = sweep::run(&scene, &mut CpuBackend::new(), &auto).unwrap();
+    let g = sweep::run(&scene, &mut CpuBackend::new(), &opts()).unwrap();
     assert_eq!(results(&a), results(&g));
 }

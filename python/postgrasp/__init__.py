@@ -157,7 +157,7 @@ def fk(urdf, base, tip, q):
 def ik(urdf, base, tip, pose, seed=None, mode="full", tolerance=1e-6, restarts=200, rng_seed=1):
     """Solve one tip pose, (4, 4) base_from_tip, as `postgrasp ik`: the document
     {"converged", "q", "position_error", "rotation_error", "iterations", "restarts",
-    "out_of_reach"}, with `q` an array; `out_of_reach` the wrist's gap (m) where the
+    "at_limit", "out_of_reach"}, with `q` an array; `out_of_reach` the wrist's gap (m) where the
     arm's reach bound (the Panda's, or a planar 3-joint arm's in planar mode) proves the
     pose out of reach, else None. `mode`: full, position, planar."""
     T = _poses("pose", pose)[0]

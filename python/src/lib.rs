@@ -284,16 +284,8 @@ fn ik_json(
     };
     p.validate().map_err(value_error)?;
     let r = py.detach(|| postgrasp::ik::solve_pose(&chain, &p, &target, &seed));
-    Ok(serde_json::json!({
-        "converged": r.converged,
-        "q": r.q,
-        "position_error": r.position_error,
-        "rotation_error": r.rotation_error,
-        "iterations": r.iterations,
-        "restarts": r.restarts,
-        "out_of_reach": r.out_of_reach,
-    })
-    .to_string())
+    // the library's own serialisation, as `postgrasp ik --json` prints it
+    serde_json::to_string(&r).map_err(value_error)
 }
 
 /// Live re-scoring of a scene: IK once, the batch resident in the backend, then per

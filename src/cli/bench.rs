@@ -7,7 +7,7 @@ use postgrasp::bench::{PipelineOptions, RANDOM_FRAMES, random_cost_case, time_ba
 use postgrasp::cost::CostBackend;
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
-use postgrasp::cost::simd::SimdBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::memory::{self, MemoryEstimate};
 use postgrasp::report::bench as text;
 use postgrasp::robot::Chain;
@@ -143,8 +143,8 @@ fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
         seed: a.seed,
         tolerance: a.tolerance,
     };
-    let mut cpu = SimdBackend::new();
-    let mut reference = CpuBackend::new();
+    let mut cpu = CpuBackend::new();
+    let mut reference = ReferenceBackend::new();
     let mut gpu = bench_gpu(a.adapter.clone());
     let adapter = gpu.as_ref().map(|g| g.adapter().clone());
     let mut list: Vec<&mut dyn CostBackend> = vec![&mut cpu];
@@ -207,8 +207,8 @@ fn cost(a: &BenchArgs, budget: u64) -> Result<()> {
     )
     .check(budget)?;
     let mut gpu = bench_gpu(a.adapter.clone());
-    let mut cpu = SimdBackend::new();
-    let mut reference = CpuBackend::new();
+    let mut cpu = CpuBackend::new();
+    let mut reference = ReferenceBackend::new();
     let mut rows = Vec::new();
     for &n in &sizes {
         let (batch, obstacles) = random_cost_case(n, a.steps, a.points, boxes, a.seed);

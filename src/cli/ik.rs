@@ -87,16 +87,8 @@ pub fn run(a: IkArgs) -> Result<()> {
     }
     let r = ik::solve_pose(&chain, &p, &target, &seed);
     if a.json {
-        let out = serde_json::json!({
-            "converged": r.converged,
-            "q": r.q,
-            "position_error": r.position_error,
-            "rotation_error": r.rotation_error,
-            "iterations": r.iterations,
-            "restarts": r.restarts,
-            "out_of_reach": r.out_of_reach,
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        // the library's own serialisation, as Python's `pg.ik` gives it
+        println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         println!("converged       {}", r.converged);
         let q: Vec<String> = r.q.iter().map(|v| format!("{v:.9}")).collect();

@@ -7,7 +7,7 @@
 //! computes, never what is computed.
 
 pub mod cpu;
-pub mod simd;
+pub mod reference;
 
 use std::sync::Arc;
 
@@ -116,11 +116,11 @@ pub trait CostBackend {
         )))
     }
     /// Where this is the fast CPU backend, its instruction set: a one-shot sweep can
-    /// then run its kernel ([`crate::cost::simd::RowScorer`]) on each group of rows
+    /// then run its kernel ([`crate::cost::cpu::RowScorer`]) on each group of rows
     /// right after the group's IK, while the poses are in cache, instead of keeping
     /// every row's poses for one `score` (see [`crate::sweep::Scoring`]). The same
     /// kernel on the same rows: the same bits.
-    fn scores_in_groups(&self) -> Option<crate::cost::simd::Isa> {
+    fn scores_in_groups(&self) -> Option<crate::cost::cpu::Isa> {
         None
     }
     /// Bytes of resident data one score reads, where the backend keeps something else
@@ -157,14 +157,14 @@ pub fn backend_named(
         })
     };
     match name {
-        "cpu" => Ok((Box::new(simd::SimdBackend::new()), None)),
-        "reference" => Ok((Box::new(cpu::CpuBackend::new()), None)),
+        "cpu" => Ok((Box::new(cpu::CpuBackend::new()), None)),
+        "reference" => Ok((Box::new(reference::ReferenceBackend::new()), None)),
         "gpu" => Ok((Box::new(gpu(false)?), None)),
         // an explicit adapter is a request for that adapter, software or not
         "auto" => match gpu(adapter.is_none()) {
             Ok(g) => Ok((Box::new(g), None)),
             Err(e) => Ok((
-                Box::new(simd::SimdBackend::new()),
+                Box::new(cpu::CpuBackend::new()),
                 Some(format!("{e}; using the CPU backend")),
             )),
         },

@@ -1,6 +1,6 @@
 //! A one-shot sweep on the fast CPU backend, scored group by group: each group of
 //! grasps ([`crate::ik::grasps_per_group`]) is scored by the CPU kernel
-//! ([`crate::cost::simd::RowScorer`]) and its flagged rows decided by the narrow phase
+//! ([`crate::cost::cpu::RowScorer`]) and its flagged rows decided by the narrow phase
 //! ([`crate::verdict`]) right after the group's IK, while the group's poses (300 KB
 //! for the Panda at 100 samples) are in its thread's cache. No batch of every row's
 //! poses is made: for 10,000 grasps that is 384 MB not backed with pages, not written
@@ -15,7 +15,7 @@ use indexmap::IndexMap;
 
 use super::{IkOutcome, Prepared, SweepOptions, SweepReport, pose_row};
 use crate::batch::{Batch, PackedObstacles, PackedPose, SphereTable};
-use crate::cost::simd::{Isa, MoveBound, RowScorer};
+use crate::cost::cpu::{Isa, MoveBound, RowScorer};
 use crate::cost::{CostParams, RowCost};
 use crate::error::{Error, Result};
 use crate::scene::Scene;

@@ -250,7 +250,7 @@ pub(crate) struct IkOutcome {
     /// the bound the jump was (a verdict that depends on the sampling).
     jump: Option<f64>,
     /// For a captured row, when the sampling rule is checked: its largest sphere
-    /// displacement between samples ([`crate::cost::simd::MoveBound::row`], m, before
+    /// displacement between samples ([`crate::cost::cpu::MoveBound::row`], m, before
     /// rounding up), taken right after its group's IK while the poses are in cache.
     moved: f32,
     /// In a sweep scored group by group ([`in_groups`]): its rows' costs and exact
@@ -329,7 +329,7 @@ fn solve_ik(
     // 100 samples), not by reading the whole batch again in pack
     let bound = table
         .filter(|_| moves)
-        .map(|t| crate::cost::simd::MoveBound::new(t, crate::cost::simd::Isa::detect()));
+        .map(|t| crate::cost::cpu::MoveBound::new(t, crate::cost::cpu::Isa::detect()));
     let mut slot_rows: Vec<Option<&mut [PackedPose]>> = match slots {
         Some(b) if row_len > 0 => b.poses.chunks_mut(row_len).map(Some).collect(),
         _ => (0..scene.grasps.len()).map(|_| None).collect(),
@@ -604,7 +604,7 @@ pub(crate) fn pose_row(
 /// row's sampling bound, which the IK took too): those rows are moved down into place
 /// (no FK again), the others computed. With `moves`, also the sampling rule's bound
 /// (the largest sphere displacement between consecutive samples, m;
-/// [`crate::cost::simd::max_step_displacement`]), each row's taken while its poses are
+/// [`crate::cost::cpu::max_step_displacement`]), each row's taken while its poses are
 /// still in cache, not by reading the whole batch again.
 fn pack(
     scene: &Scene,
@@ -638,7 +638,7 @@ fn pack(
     if row_len == 0 || rows.is_empty() {
         return (batch, 0.0);
     }
-    let bound = crate::cost::simd::MoveBound::new(&batch.table, crate::cost::simd::Isa::detect());
+    let bound = crate::cost::cpu::MoveBound::new(&batch.table, crate::cost::cpu::Isa::detect());
     let moved = batch
         .poses
         .par_chunks_mut(row_len)
@@ -655,7 +655,7 @@ fn pack(
         )
         .reduce(|| 0.0, f32::max);
     let moved = if moves && steps >= 2 && !bound.is_empty() {
-        crate::cost::simd::MoveBound::rounded_up(moved)
+        crate::cost::cpu::MoveBound::rounded_up(moved)
     } else {
         0.0
     };
@@ -1063,7 +1063,7 @@ pub fn score(
         match backend.evaluate(batch.clone(), obstacles, &params) {
             Ok(c) => c,
             Err(e) if opts.cpu_fallback => {
-                let mut cpu = crate::cost::simd::SimdBackend::new();
+                let mut cpu = crate::cost::cpu::CpuBackend::new();
                 warnings.push(format!("{e}; scored on the CPU instead"));
                 backend_name = cpu.name();
                 cpu.evaluate(batch.clone(), obstacles, &params)?

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use postgrasp::batch::{Batch, PackedObstacles, PackedPoint, SphereTable};
-use postgrasp::cost::cpu::CpuBackend;
+use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::cost::{CostBackend, CostParams, RowCost};
 use postgrasp::rng::Rng;
 use postgrasp::scene::box_planes;
@@ -158,7 +158,7 @@ pub fn both(
     let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
     let near = near_plane(&batch, obs);
     let batch = Arc::new(batch);
-    let c = CpuBackend::new()
+    let c = ReferenceBackend::new()
         .evaluate(batch.clone(), &packed, &params)
         .unwrap();
     let gg = g.evaluate(batch, &packed, &params).unwrap();
@@ -206,7 +206,7 @@ pub fn a_deliberately_wrong_result_is_caught(g: &mut dyn CostBackend) {
     let near = near_plane(&batch, &obs);
     let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
     let batch = Arc::new(batch);
-    let cpu = CpuBackend::new()
+    let cpu = ReferenceBackend::new()
         .evaluate(batch.clone(), &packed, &params)
         .unwrap();
     // the GPU scores obstacles shifted by 1 mm: the comparison must reject it
@@ -290,7 +290,7 @@ pub fn resident_batch_rescored(g: &mut dyn CostBackend) {
     let mut rng = Rng::new(5);
     let (batch, _) = random_case(&mut rng, 30, 60, 12, 0);
     let batch = Arc::new(batch);
-    let mut cpu = CpuBackend::new();
+    let mut cpu = ReferenceBackend::new();
     cpu.load(batch.clone()).unwrap();
     g.load(batch.clone()).unwrap();
     let params = CostParams::default();
@@ -359,7 +359,7 @@ pub fn allowed_contact_masks(g: &mut dyn CostBackend) {
     let masked = plain.clone().with_skips(&skips);
     let near = near_plane(&batch, &obs);
     let batch = Arc::new(batch);
-    let mut cpu = CpuBackend::new();
+    let mut cpu = ReferenceBackend::new();
     let c = cpu.evaluate(batch.clone(), &masked, &params).unwrap();
     let gg = g.evaluate(batch.clone(), &masked, &params).unwrap();
     compare(&c, &gg, &near).unwrap();

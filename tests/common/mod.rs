@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use postgrasp::robot::Chain;
 
 /// The SIMD kernel's instruction sets this CPU has.
-pub fn isas() -> Vec<postgrasp::cost::simd::Isa> {
-    use postgrasp::cost::simd::Isa;
+pub fn isas() -> Vec<postgrasp::cost::cpu::Isa> {
+    use postgrasp::cost::cpu::Isa;
     [Isa::Avx512, Isa::Avx2, Isa::Portable]
         .into_iter()
         .filter(|i| i.available())

@@ -808,7 +808,7 @@ impl CostBackend for GpuBackend {
         self.resident = None;
         self.binds.clear();
         self.check_lost()?;
-        super::cpu::check_batch(&batch)?;
+        super::reference::check_batch(&batch)?;
         let (rows, steps, points, frames) =
             (batch.rows, batch.steps, batch.points(), batch.frames());
         let one_sphere = [crate::batch::PackedPoint {
@@ -1075,7 +1075,7 @@ impl GpuBackend {
             .as_ref()
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
         self.check_lost()?;
-        super::cpu::check_obstacles(obstacles, res.points)?;
+        super::reference::check_obstacles(obstacles, res.points)?;
         let n_obs = obstacles.len() as u32;
         if res.chunks.is_empty() {
             let empty = RowCost {

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 use super::Isa;
-use super::lanes::{self, Lanes};
+use super::vector::{self as lanes, Lanes};
 
 /// Independent accumulators per thread: enough to cover the FMA latency on two ports.
 const CHAINS: usize = 12;

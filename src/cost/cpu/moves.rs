@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use super::Isa;
-use super::lanes::{self, Lanes};
+use super::vector::{self as lanes, Lanes};
 use crate::batch::Batch;
 
 /// One frame's displacement bound for W step pairs: `d(i, j)` is the change of pose
