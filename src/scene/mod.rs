@@ -3,6 +3,14 @@
 //! Every error names the file, the key (a path such as `obstacles[2].box.size`, with the
 //! line where the TOML parser gives one) and what was expected.
 
+mod build_body_points;
+mod build_contacts;
+mod build_grasps;
+mod build_ik;
+mod build_obstacles;
+mod build_robot;
+mod build_trajectory;
+use build_robot::RobotParts;
 mod grasp_arrays;
 mod imported;
 mod obstacles;
@@ -458,6 +466,13 @@ impl Scene {
                 .unwrap_or_default();
             ctx.err(line, msg)
         })?;
+        Self::build(&spec, path)
+    }
+
+    /// A scene from its typed spec (the TOML's shape, as `toml::from_str` gives it, or
+    /// built in memory); `path` names it in errors and anchors its relative paths.
+    pub fn build(spec: &SceneSpec, path: &Path) -> Result<Scene> {
+        let ctx = Ctx { file: path };
         let dir = path.parent().unwrap_or(Path::new("."));
         let resolve = |p: &str| -> PathBuf {
             let p = Path::new(p);
@@ -468,185 +483,18 @@ impl Scene {
             }
         };
 
-        // robot
-        let mut package_paths = Vec::new();
-        for (i, p) in spec.robot.package_paths.iter().enumerate() {
-            let d = resolve(p);
-            if !d.is_dir() {
-                return Err(ctx.err(
-                    format!("robot.package_paths[{i}]"),
-                    format!("no such folder '{}'", d.display()),
-                ));
-            }
-            package_paths.push(d);
-        }
-        let urdf = if spec.robot.urdf.starts_with("package://") {
-            // found as a mesh of the robot would be: package_paths, ROS_PACKAGE_PATH,
-            // AMENT_PREFIX_PATH, then upward from the scene's folder
-            crate::geometry::MeshResolver::new(dir, package_paths.clone())
-                .resolve(&spec.robot.urdf)
-                .map_err(|tried| {
-                    ctx.err(
-                        "robot.urdf",
-                        crate::geometry::not_found_message(&spec.robot.urdf, &tried),
-                    )
-                })?
-        } else {
-            resolve(&spec.robot.urdf)
-        };
-        if !urdf.exists() {
-            return Err(ctx.err("robot.urdf", format!("no such file '{}'", urdf.display())));
-        }
-        let missing_meshes = match spec.robot.missing_meshes.as_deref() {
-            None | Some("error") => MissingMeshes::Error,
-            Some("skip") => MissingMeshes::Skip,
-            Some(m) => {
-                return Err(ctx.err(
-                    "robot.missing_meshes",
-                    format!("'{m}' is not one of error, skip"),
-                ));
-            }
-        };
-        let (robot, expanded_with) = crate::robot::read_urdf(&urdf)?;
-        let mut srdf_warnings = Vec::new();
-        let srdf = find_srdf(
-            &ctx,
-            &spec.robot,
-            &urdf,
-            &robot,
-            &resolve,
-            &mut srdf_warnings,
-        )?;
-        let (base, tip) = robot_ends(&ctx, &spec.robot, srdf.as_ref().map(|s| &s.0), &robot)?;
-        let chain = Chain::from_read_urdf(
-            &robot,
-            &urdf,
-            expanded_with,
-            &base,
-            &tip,
-            &UrdfOptions {
-                package_paths: package_paths.clone(),
-                missing_meshes,
-                ..UrdfOptions::default()
-            },
-        )?;
-        let mut warnings: Vec<String> = srdf_warnings;
-        warnings.extend(chain.warnings.iter().map(|w| format!("robot: {w}")));
-        warnings.extend(chain.skipped_meshes.iter().map(|(l, f)| {
-            format!("robot: link '{l}': collision mesh '{f}' not found or unreadable; skipped")
-        }));
-        let world_from_base = ctx.pose("robot.base_pose", &spec.robot.base_pose)?;
+        let RobotParts {
+            urdf,
+            package_paths,
+            robot,
+            srdf,
+            chain,
+            mut warnings,
+            world_from_base,
+        } = build_robot::robot(&ctx, spec, dir, &resolve)?;
 
         // body points
-        let bp = &spec.body_points;
-        let radius = match &bp.radius {
-            None => RadiusRule::Zero,
-            Some(toml::Value::Float(r)) => RadiusRule::Fixed(*r),
-            Some(toml::Value::Integer(r)) => RadiusRule::Fixed(*r as f64),
-            Some(toml::Value::String(s)) if s == "collision" => RadiusRule::FromCollision,
-            Some(v) => {
-                return Err(ctx.err(
-                    "body_points.radius",
-                    format!("expected a number (m) or \"collision\", got {v}"),
-                ));
-            }
-        };
-        if let RadiusRule::Fixed(r) = radius
-            && !(r.is_finite() && (0.0..=MAX_BODY_RADIUS).contains(&r))
-        {
-            return Err(ctx.err(
-                "body_points.radius",
-                format!("{r} is outside [0, {MAX_BODY_RADIUS}] m"),
-            ));
-        }
-        if bp.tolerance.is_some() && bp.rule != "fitted" {
-            return Err(ctx.err(
-                "body_points.tolerance",
-                format!("tolerance applies to rule \"fitted\", not \"{}\"", bp.rule),
-            ));
-        }
-        let rule = match bp.rule.as_str() {
-            "fitted" => {
-                if bp.radius.is_some() {
-                    return Err(ctx.err(
-                        "body_points.radius",
-                        "rule \"fitted\" sets its own radii (give tolerance instead)",
-                    ));
-                }
-                let fp = SphereFitParams {
-                    tolerance: bp.tolerance.unwrap_or(0.01),
-                    sample_spacing: bp
-                        .sample_spacing
-                        .unwrap_or(SphereFitParams::default().sample_spacing),
-                    ..SphereFitParams::default()
-                };
-                fp.validate()
-                    .map_err(|m| ctx.err("body_points.tolerance", m))?;
-                PointRule::Fitted(fp)
-            }
-            "paper" => PointRule::Paper,
-            "collision" => PointRule::Collision,
-            "per_segment" => {
-                let n = bp.per_segment.ok_or_else(|| {
-                    ctx.err(
-                        "body_points.per_segment",
-                        "rule \"per_segment\" needs per_segment = N",
-                    )
-                })?;
-                if !(1..=MAX_PER_SEGMENT).contains(&n) {
-                    return Err(ctx.err(
-                        "body_points.per_segment",
-                        format!("{n}: must be between 1 and {MAX_PER_SEGMENT}"),
-                    ));
-                }
-                PointRule::PerSegment(n)
-            }
-            "explicit" => {
-                if bp.points.is_empty() {
-                    return Err(ctx.err(
-                        "body_points.points",
-                        "rule \"explicit\" needs at least one point",
-                    ));
-                }
-                let mut list = Vec::new();
-                for (i, p) in bp.points.iter().enumerate() {
-                    ctx.finite(&format!("body_points.points[{i}].offset"), &p.offset)?;
-                    if p.offset.iter().any(|v| v.abs() > 10.0) {
-                        return Err(ctx.err(
-                            format!("body_points.points[{i}].offset"),
-                            format!("{:?}: more than 10 m from its link", p.offset),
-                        ));
-                    }
-                    if let Some(r) = p.radius
-                        && !(r.is_finite() && (0.0..=MAX_BODY_RADIUS).contains(&r))
-                    {
-                        return Err(ctx.err(
-                            format!("body_points.points[{i}].radius"),
-                            format!("{r} is outside [0, {MAX_BODY_RADIUS}] m"),
-                        ));
-                    }
-                    list.push(ExplicitPoint {
-                        link: p.link.clone(),
-                        offset: p.offset,
-                        radius: p.radius,
-                    });
-                }
-                PointRule::Explicit(list)
-            }
-            other => {
-                return Err(ctx.err(
-                    "body_points.rule",
-                    format!(
-                        "'{other}' is not one of fitted, paper, per_segment, collision, explicit"
-                    ),
-                ));
-            }
-        };
-        let params = BodyPointParams {
-            rule,
-            radius,
-            sample_spacing: bp.sample_spacing.unwrap_or(0.005),
-        };
+        let params = build_body_points::body_point_params(&ctx, &spec.body_points)?;
         let body_points = BodyPointSet::new(&chain, &params)
             .map_err(|e| ctx.err("body_points", e.to_string()))?;
         if body_points.is_empty() {
@@ -656,180 +504,10 @@ impl Scene {
             ));
         }
 
-        // trajectory
-        let t = &spec.trajectory;
-        let given = [
-            !t.waypoints.is_empty(),
-            !t.poses.is_empty(),
-            t.csv.is_some(),
-        ];
-        if given.iter().filter(|g| **g).count() != 1 {
-            return Err(ctx.err(
-                "trajectory",
-                "give exactly one of waypoints (with samples), poses, csv",
-            ));
-        }
-        let trajectory = if !t.waypoints.is_empty() {
-            let way: Vec<Pose> = t
-                .waypoints
-                .iter()
-                .enumerate()
-                .map(|(i, w)| ctx.pose(&format!("trajectory.waypoints[{i}]"), w))
-                .collect::<Result<_>>()?;
-            if way.len() < 2 {
-                return Err(ctx.err("trajectory.waypoints", "need at least 2 waypoints"));
-            }
-            let samples = t
-                .samples
-                .ok_or_else(|| ctx.err("trajectory.samples", "waypoints need a sample count"))?;
-            if samples < 2 {
-                return Err(ctx.err(
-                    "trajectory.samples",
-                    format!("need at least 2 samples, got {samples}"),
-                ));
-            }
-            if samples > MAX_SAMPLES {
-                return Err(ctx.err(
-                    "trajectory.samples",
-                    format!("{samples} samples: a trajectory takes at most {MAX_SAMPLES}"),
-                ));
-            }
-            let w = t.rotation_weight.unwrap_or(0.1);
-            if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
-                return Err(ctx.err(
-                    "trajectory.rotation_weight",
-                    format!("{w} is outside [0, 100] m/rad"),
-                ));
-            }
-            resample_waypoints(&way, samples, w)
-        } else if !t.poses.is_empty() {
-            if t.samples.is_some() {
-                return Err(ctx.err("trajectory.samples", "samples applies to waypoints only"));
-            }
-            t.poses
-                .iter()
-                .enumerate()
-                .map(|(i, w)| ctx.pose(&format!("trajectory.poses[{i}]"), w))
-                .collect::<Result<_>>()?
-        } else {
-            let file = resolve(t.csv.as_deref().unwrap_or_default());
-            let text = std::fs::read_to_string(&file).map_err(|e| {
-                ctx.err(
-                    "trajectory.csv",
-                    format!(
-                        "cannot read '{}': {}",
-                        file.display(),
-                        crate::error::os_message(&e)
-                    ),
-                )
-            })?;
-            let fctx = Ctx { file: &file };
-            pose_rows(&fctx, &text, "trajectory", false)?
-                .into_iter()
-                .map(|(_, p, _)| p)
-                .collect()
-        };
-        if trajectory.len() < 2 {
-            return Err(ctx.err(
-                "trajectory",
-                format!("need at least 2 samples, got {}", trajectory.len()),
-            ));
-        }
-        if trajectory.len() > MAX_SAMPLES {
-            return Err(ctx.err(
-                "trajectory",
-                format!(
-                    "{} samples: a trajectory takes at most {MAX_SAMPLES}",
-                    trajectory.len()
-                ),
-            ));
-        }
+        let trajectory = build_trajectory::trajectory(&ctx, &spec.trajectory, &resolve)?;
 
         // grasps
-        let mut grasps = Vec::new();
-        for (i, g) in spec.grasps.iter().enumerate() {
-            grasps.push(Grasp {
-                name: g
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| format!("g{}", grasps.len() + 1)),
-                object_from_grasp: ctx.pose(&format!("grasps[{i}].pose"), &g.pose)?,
-            });
-        }
-        for (i, s) in spec.grasp_sweeps.iter().enumerate() {
-            let key = format!("grasp_sweeps[{i}]");
-            grasps.extend(sweep_grasps(&ctx, &key, s)?);
-        }
-        // widths where a file gives them (GraspNet), for the filter
-        let mut widths: Vec<Option<f64>> = vec![None; grasps.len()];
-        for (i, f) in spec.grasp_files.iter().enumerate() {
-            let key = format!("grasp_files[{i}]");
-            let (path, array_key, format, frame) = match f {
-                spec::GraspFileSpec::Path(p) => (p.clone(), None, None, None),
-                spec::GraspFileSpec::Table(t) => (
-                    t.file.clone(),
-                    t.key.clone(),
-                    t.format.clone(),
-                    t.frame.clone(),
-                ),
-            };
-            let file = resolve(&path);
-            let generator_from_tcp = match &frame {
-                Some(p) => ctx.pose(&format!("{key}.frame"), p)?,
-                None => Pose::identity(),
-            };
-            let ext = crate::geometry::extension(&file);
-            let stem = file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            if ext == "npy" || ext == "npz" {
-                let (shape, values) = grasp_arrays::read_array(&file, array_key.as_deref())
-                    .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
-                let got = grasp_arrays::array_grasps(&shape, &values, format.as_deref())
-                    .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
-                for (k, g) in got.into_iter().enumerate() {
-                    grasps.push(Grasp {
-                        name: format!("{stem}-{}", k + 1),
-                        object_from_grasp: g.pose * generator_from_tcp,
-                    });
-                    widths.push(g.width);
-                }
-                continue;
-            }
-            if array_key.is_some() || format.is_some() {
-                return Err(ctx.err(
-                    &key,
-                    "key and format are for NumPy files (.npy, .npz); CSV and JSON hold poses",
-                ));
-            }
-            let text = std::fs::read_to_string(&file).map_err(|e| {
-                ctx.err(
-                    &key,
-                    format!(
-                        "cannot read '{}': {}",
-                        file.display(),
-                        crate::error::os_message(&e)
-                    ),
-                )
-            })?;
-            let fctx = Ctx { file: &file };
-            let rows = if ext == "json" {
-                json_grasps(&fctx, &text)?
-            } else {
-                pose_rows(&fctx, &text, "grasps", true)?
-            };
-            if rows.is_empty() {
-                return Err(fctx.err("grasps", "the file holds no grasps"));
-            }
-            for (k, (name, pose, width)) in rows.into_iter().enumerate() {
-                grasps.push(Grasp {
-                    name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
-                    object_from_grasp: pose * generator_from_tcp,
-                });
-                widths.push(width);
-            }
-        }
+        let (mut grasps, mut widths) = build_grasps::listed_grasps(&ctx, spec, &resolve)?;
         // grasps generated from the object (antipodal sampling or learned); the hand is
         // the SRDF's end effector where the scene names none
         let srdf_hand = srdf
@@ -865,136 +543,26 @@ impl Scene {
         };
         let mut object_surface = None;
         if let Some(gs) = &spec.grasp_synthesis {
-            let key = "grasp_synthesis";
-            let file = resolve(&gs.object);
-            let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
-                .map_err(|e| ctx.err(format!("{key}.object"), e.to_string()))?;
             let hand = gs.hand.clone().or_else(|| srdf_hand.clone());
             let gripper = gripper_of(hand.as_deref()).map_err(|e| match &spec.gripper {
                 Some(_) => e,
-                None => ctx.err(format!("{key}.hand"), e.to_string()),
+                None => ctx.err("grasp_synthesis.hand", e.to_string()),
             })?;
-            let d = crate::grasp::AntipodalParams::default();
-            let params = crate::grasp::AntipodalParams {
-                count: gs.count.unwrap_or(d.count),
-                friction: gs.friction.unwrap_or(d.friction),
-                seed: gs.seed.unwrap_or(d.seed),
-                roll_steps: gs.roll_steps.unwrap_or(d.roll_steps),
-                ..d
-            };
-            let s = match gs.method.as_deref().unwrap_or("antipodal") {
-                "antipodal" => {
-                    if gs.demo.is_some() || gs.model.is_some() {
-                        return Err(ctx.err(key, "demo and model are for method = \"learned\""));
-                    }
-                    crate::grasp::synthesize(&object, &gripper, &params)
-                }
-                "learned" => {
-                    let lp = crate::grasp::LearnedParams {
-                        count: params.count,
-                        seed: params.seed,
-                        check: params.clone(),
-                        ..Default::default()
-                    };
-                    let model = match (&gs.demo, &gs.model) {
-                        (Some(demo), None) => crate::grasp::LearnedModel::from_demo_file(
-                            &resolve(demo),
-                            &gripper,
-                            &lp,
-                        )
-                        .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?,
-                        (None, Some(model)) => crate::grasp::LearnedModel::load(&resolve(model))
-                            .map_err(|e| ctx.err(format!("{key}.model"), e.to_string()))?,
-                        _ => {
-                            return Err(ctx.err(
-                                key,
-                                "method = \"learned\" needs demo or model (one of them)",
-                            ));
-                        }
-                    };
-                    crate::grasp::generate(&model, &object, &gripper, &lp, None)
-                }
-                other => {
-                    return Err(ctx.err(
-                        format!("{key}.method"),
-                        format!("'{other}': give \"antipodal\" or \"learned\""),
-                    ));
-                }
-            }
-            .map_err(|e| ctx.err(key, format!("'{}': {e}", file.display())))?;
-            let stem = file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            object_surface = Some(match &object {
-                crate::grasp::GraspObject::Mesh(m) => {
-                    let (v, t) = m.surface();
-                    (v.iter().map(|p| [p.x, p.y, p.z]).collect(), t.to_vec())
-                }
-                crate::grasp::GraspObject::Cloud(c) => (
-                    c.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
-                    Vec::new(),
-                ),
-            });
-            warnings.push(format!(
-                "grasp synthesis: {} grasps of '{}' ({}) from {} contact pairs",
-                s.grasps.len(),
-                file.display(),
-                object.describe(),
-                s.stats.pairs
-            ));
-            for g in s.grasps {
-                grasps.push(Grasp {
-                    name: format!("{stem}-{}", g.name),
-                    object_from_grasp: g.object_from_tcp,
-                });
-                widths.push(Some(g.width));
-            }
+            let (g, w, surface, note) =
+                build_grasps::synthesized_grasps(&ctx, gs, &resolve, &gripper)?;
+            grasps.extend(g);
+            widths.extend(w);
+            object_surface = Some(surface);
+            warnings.push(note);
         }
         // the grasp filter: approach cone and opening width, before any IK
-        let mut filter_notes: Vec<String> = Vec::new();
-        let gf = &spec.grasp_filter;
-        if let Some(a) = &gf.approach {
-            ctx.finite("grasp_filter.approach.axis", &a.axis)?;
-            let axis = Vector3::from(a.axis);
-            if axis.norm() < 1e-9 {
-                return Err(ctx.err("grasp_filter.approach.axis", "a zero axis has no direction"));
-            }
-            if !(a.max_angle.is_finite() && (0.0..=std::f64::consts::PI).contains(&a.max_angle)) {
-                return Err(ctx.err("grasp_filter.approach.max_angle", "must lie in [0, pi] rad"));
-            }
-            let axis = axis.normalize();
-            let world_from_object = trajectory.first().copied().unwrap_or_else(Pose::identity);
-            let before = grasps.len();
-            let keep: Vec<bool> = grasps
-                .iter()
-                .map(|g: &Grasp| {
-                    let z = (world_from_object * g.object_from_grasp).rotation * Vector3::z();
-                    z.dot(&axis).clamp(-1.0, 1.0).acos() <= a.max_angle
-                })
-                .collect();
-            keep_only(&mut grasps, &keep);
-            keep_only(&mut widths, &keep);
-            filter_notes.push(format!(
-                "grasp filter: approach within {:.3} rad of {:?} removed {} of {before} grasps",
-                a.max_angle,
-                a.axis,
-                before - grasps.len()
-            ));
-        }
-        if let Some(w) = gf.max_width {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(ctx.err("grasp_filter.max_width", "must be a finite width > 0 m"));
-            }
-            let before = grasps.len();
-            let keep: Vec<bool> = widths.iter().map(|x| x.is_none_or(|x| x <= w)).collect();
-            keep_only(&mut grasps, &keep);
-            keep_only(&mut widths, &keep);
-            filter_notes.push(format!(
-                "grasp filter: width at most {w} m removed {} of {before} grasps (grasps without a width are kept)",
-                before - grasps.len()
-            ));
-        }
+        let filter_notes = build_grasps::filter_grasps(
+            &ctx,
+            &spec.grasp_filter,
+            &trajectory,
+            &mut grasps,
+            &mut widths,
+        )?;
         warnings.extend(filter_notes.iter().cloned());
         let hand = spec
             .grasp_synthesis
@@ -1048,232 +616,8 @@ impl Scene {
                 ),
             ));
         }
-        let mut obstacles = Vec::new();
-        let mut decompositions = Vec::new();
-        let mut mesh_sources: Vec<MeshSource> = Vec::new();
-        for (i, o) in spec.obstacles.iter().enumerate() {
-            let key = format!("obstacles[{i}] ('{}')", o.name);
-            let kinds = [
-                o.box_.is_some(),
-                o.planes.is_some(),
-                o.hull.is_some(),
-                o.mesh.is_some(),
-                o.cloud.is_some(),
-                o.urdf.is_some(),
-            ];
-            if kinds.iter().filter(|k| **k).count() != 1 {
-                return Err(ctx.err(
-                    &key,
-                    "give exactly one of box, planes, hull, mesh, cloud, urdf",
-                ));
-            }
-            if o.name.contains('#') {
-                return Err(ctx.err(
-                    &key,
-                    "an obstacle name may not hold '#' (it names the pieces of meshes and clouds)",
-                ));
-            }
-            if obstacles.iter().any(|x: &Obstacle| x.group == o.name) {
-                return Err(ctx.err(&key, format!("two obstacles are named '{}'", o.name)));
-            }
-            // obstacles from files: pieces in the file's frame, posed by the scene
-            if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() {
-                let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
-                    let k = format!("{key}.mesh");
-                    let file = resolve(&m.file);
-                    let scale = match &m.scale {
-                        None => [1.0; 3],
-                        Some(spec::ScaleSpec::Uniform(v)) => [*v; 3],
-                        Some(spec::ScaleSpec::PerAxis(v)) => *v,
-                    };
-                    if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 1e3) {
-                        return Err(ctx.err(
-                            format!("{k}.scale"),
-                            format!("{scale:?}: each scale must be a finite number in (0, 1000]"),
-                        ));
-                    }
-                    let d = DecompositionParams::default();
-                    let params = DecompositionParams {
-                        concavity: m.concavity.unwrap_or(d.concavity),
-                        resolution: m.resolution.unwrap_or(d.resolution),
-                        max_pieces: m.max_pieces.unwrap_or(d.max_pieces),
-                        ..d
-                    };
-                    if !(params.concavity.is_finite() && (0.0..=1.0).contains(&params.concavity)) {
-                        return Err(ctx.err(format!("{k}.concavity"), "must lie in [0, 1]"));
-                    }
-                    if !(8..=512).contains(&params.resolution) {
-                        return Err(ctx.err(format!("{k}.resolution"), "must lie in 8..=512"));
-                    }
-                    if !(1..=256).contains(&params.max_pieces) {
-                        return Err(ctx.err(format!("{k}.max_pieces"), "must lie in 1..=256"));
-                    }
-                    let (pieces, report) = imported::mesh_pieces(&o.name, &file, scale, &params)
-                        .map_err(|m| {
-                            ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
-                        })?;
-                    decompositions.push(report);
-                    // posed below, once the pose is known
-                    mesh_sources.push(MeshSource {
-                        file: std::fs::canonicalize(&file).unwrap_or(file.clone()),
-                        scale,
-                        world_from_mesh: imported::matrix(&Pose::identity()),
-                        pieces: pieces.iter().map(|x| x.name.clone()).collect(),
-                    });
-                    (pieces, m.pose.clone(), "mesh")
-                } else if let Some(c) = &o.cloud {
-                    let k = format!("{key}.cloud");
-                    let file = resolve(&c.file);
-                    let points = crate::geometry::read_cloud(&file).map_err(|m| {
-                        ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
-                    })?;
-                    let pieces = imported::cloud_pieces(&o.name, &points, c.voxel)
-                        .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
-                    (pieces, c.pose.clone(), "cloud")
-                } else {
-                    let u = o.urdf.as_ref().ok_or_else(|| ctx.err(&key, "no urdf"))?;
-                    let k = format!("{key}.urdf");
-                    let file = resolve(&u.file);
-                    let (pieces, reports, sources) = imported::urdf_pieces(
-                        &o.name,
-                        &file,
-                        &package_paths,
-                        &DecompositionParams::default(),
-                    )
-                    .map_err(|m| {
-                        ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
-                    })?;
-                    decompositions.extend(reports);
-                    let world_from_root = match &u.pose {
-                        Some(p) => ctx.pose(&format!("{key}.urdf.pose"), p)?,
-                        None => Pose::identity(),
-                    };
-                    for (mut src, root_from_mesh) in sources {
-                        src.world_from_mesh = imported::matrix(&(world_from_root * root_from_mesh));
-                        mesh_sources.push(src);
-                    }
-                    (pieces, u.pose.clone(), "urdf")
-                };
-                let world_from_obstacle = match &pose_spec {
-                    Some(p) => ctx.pose(&format!("{key}.{what}.pose"), p)?,
-                    None => Pose::identity(),
-                };
-                if what == "mesh"
-                    && let Some(src) = mesh_sources.last_mut()
-                {
-                    src.world_from_mesh = imported::matrix(&world_from_obstacle);
-                }
-                for piece in pieces {
-                    obstacles.push(Obstacle {
-                        name: piece.name,
-                        group: o.name.clone(),
-                        planes: transform_planes(&piece.local_planes, &world_from_obstacle),
-                        local_planes: piece.local_planes,
-                        world_from_obstacle,
-                        min_dimension: piece.min_dimension,
-                    });
-                    if obstacles.len() > MAX_OBSTACLES {
-                        return Err(ctx.err(
-                            &key,
-                            format!(
-                                "more than {MAX_OBSTACLES} obstacles (pieces included): a scene takes at most {MAX_OBSTACLES}"
-                            ),
-                        ));
-                    }
-                }
-                continue;
-            }
-            // planes in the obstacle's own frame, and its pose in the world (a box's
-            // centre and rpy; identity for plane lists and hulls)
-            let mut world_from_obstacle = Pose::identity();
-            let (local_planes, min_dimension) = if let Some(b) = &o.box_ {
-                ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
-                ctx.finite(&format!("{key}.box.size"), &b.size)?;
-                ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
-                let thin = crate::geometry::MIN_HULL_THICKNESS;
-                if b.size.iter().any(|s| *s < thin) {
-                    return Err(ctx.err(
-                        format!("{key}.box.size"),
-                        format!(
-                            "{:?}: every edge must be at least {thin} m (a thinner box is degenerate)",
-                            b.size
-                        ),
-                    ));
-                }
-                if b.size
-                    .iter()
-                    .any(|s| *s > 2.0 * crate::robot::MAX_COORDINATE)
-                {
-                    return Err(ctx.err(
-                        format!("{key}.box.size"),
-                        format!(
-                            "{:?}: an edge beyond {} m is an input error (use a plane list for a half-space)",
-                            b.size,
-                            2.0 * crate::robot::MAX_COORDINATE
-                        ),
-                    ));
-                }
-                crate::robot::check_coordinates(&b.centre)
-                    .map_err(|m| ctx.err(format!("{key}.box.centre"), m))?;
-                world_from_obstacle = Pose::from_parts(
-                    Translation3::from(Vector3::from(b.centre)),
-                    Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
-                );
-                (
-                    box_planes([0.0; 3], b.size, &Rotation3::identity()),
-                    b.size.iter().cloned().fold(f64::INFINITY, f64::min),
-                )
-            } else if let Some(rows) = &o.planes {
-                if rows.is_empty() {
-                    return Err(ctx.err(format!("{key}.planes"), "need at least one plane"));
-                }
-                if rows.len() > crate::geometry::MAX_NARROW_PLANES {
-                    return Err(ctx.err(
-                        format!("{key}.planes"),
-                        format!(
-                            "{} planes: an obstacle takes at most {} (the narrow phase's limit)",
-                            rows.len(),
-                            crate::geometry::MAX_NARROW_PLANES
-                        ),
-                    ));
-                }
-                let planes =
-                    normalise_planes(rows).map_err(|m| ctx.err(format!("{key}.planes"), m))?;
-                let w = min_width_of_planes(&planes)
-                    .map_err(|m| ctx.err(format!("{key}.planes"), m))?;
-                if w < crate::geometry::MIN_HULL_THICKNESS {
-                    return Err(ctx.err(
-                        format!("{key}.planes"),
-                        format!(
-                            "opposite planes are {w:.2e} m apart, less than {} m: a degenerate obstacle",
-                            crate::geometry::MIN_HULL_THICKNESS
-                        ),
-                    ));
-                }
-                if let Some(i) = planes.iter().position(|p| p[3].abs() > 1e6) {
-                    return Err(ctx.err(
-                        format!("{key}.planes"),
-                        format!("plane {}: offset {} m is beyond 1e6 m", i + 1, planes[i][3]),
-                    ));
-                }
-                (planes, w)
-            } else {
-                let pts = o.hull.as_deref().unwrap_or_default();
-                for (k, p) in pts.iter().enumerate() {
-                    ctx.finite(&format!("{key}.hull[{k}]"), p)?;
-                }
-                hull_planes(pts).map_err(|m| ctx.err(format!("{key}.hull"), m))?
-            };
-            obstacles.push(Obstacle {
-                name: o.name.clone(),
-                group: o.name.clone(),
-                planes: transform_planes(&local_planes, &world_from_obstacle),
-                local_planes,
-                world_from_obstacle,
-                min_dimension,
-            });
-        }
-
+        let (obstacles, decompositions, mesh_sources) =
+            build_obstacles::obstacles(&ctx, &spec.obstacles, &resolve, &package_paths)?;
         let total_planes: usize = obstacles.iter().map(|o: &Obstacle| o.planes.len()).sum();
         if total_planes > MAX_SCENE_PLANES {
             return Err(ctx.err(
@@ -1282,54 +626,13 @@ impl Scene {
             ));
         }
 
-        // allowed contacts
-        let mut point_skips: Vec<Option<Vec<bool>>> = vec![None; obstacles.len()];
-        let mut allowed_contacts = Vec::new();
-        for (i, a) in spec.allowed_contacts.iter().enumerate() {
-            let key = format!("allowed_contacts[{i}]");
-            // an obstacle, or every piece of a mesh, cloud or environment by its name
-            let pieces: Vec<usize> = (0..obstacles.len())
-                .filter(|&k| obstacles[k].name == a.obstacle || obstacles[k].group == a.obstacle)
-                .collect();
-            pieces.first().copied().ok_or_else(|| {
-                let names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
-                ctx.err(
-                    format!("{key}.obstacle"),
-                    format!(
-                        "no obstacle named '{}' (obstacles: {})",
-                        a.obstacle,
-                        if names.is_empty() {
-                            "none".into()
-                        } else {
-                            names.join(", ")
-                        }
-                    ),
-                )
-            })?;
-            if a.links.is_empty() {
-                return Err(ctx.err(format!("{key}.links"), "name at least one link"));
-            }
-            for (k, l) in a.links.iter().enumerate() {
-                if chain.link_index(l).is_none() {
-                    return Err(ctx.err(
-                        format!("{key}.links[{k}]"),
-                        format!(
-                            "no link '{l}' on or attached to the chain {} -> {}",
-                            chain.base, chain.tip
-                        ),
-                    ));
-                }
-            }
-            for oi in pieces {
-                let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
-                for (j, p) in body_points.points.iter().enumerate() {
-                    if a.links.contains(&p.link) {
-                        skip[j] = true;
-                    }
-                }
-            }
-            allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
-        }
+        let (point_skips, allowed_contacts) = build_contacts::allowed_contacts(
+            &ctx,
+            &spec.allowed_contacts,
+            &obstacles,
+            &chain,
+            &body_points,
+        )?;
         if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_))
             && params.radius == RadiusRule::Zero
             && !obstacles.is_empty()
@@ -1339,123 +642,10 @@ impl Scene {
             );
         }
 
-        // cost and IK
-        let delta = spec.cost.delta.unwrap_or(0.01);
-        if !(delta.is_finite() && (DELTA_RANGE.0..=DELTA_RANGE.1).contains(&delta)) {
-            return Err(ctx.err(
-                "cost.delta",
-                format!(
-                    "{delta} is outside [{}, {}] m (1/delta, the most one sample adds, stays finite in f32)",
-                    DELTA_RANGE.0, DELTA_RANGE.1
-                ),
-            ));
-        }
-        let ik = &spec.ik;
-        let mode = match ik.mode.as_deref().unwrap_or("full") {
-            "full" => IkMode::Full,
-            "position" => IkMode::Position,
-            "planar" => IkMode::Planar,
-            m => {
-                return Err(ctx.err(
-                    "ik.mode",
-                    format!("'{m}' is not one of full, position, planar"),
-                ));
-            }
-        };
-        let tol = ik.tolerance.unwrap_or(1e-6);
-        if !(tol.is_finite() && tol > 0.0) {
-            return Err(ctx.err("ik.tolerance", format!("{tol} must be finite and > 0")));
-        }
-        let step = ik.max_joint_step.unwrap_or(0.15);
-        if !(step.is_finite() && step > 0.0) {
-            return Err(ctx.err(
-                "ik.max_joint_step",
-                format!("{step} must be finite and > 0"),
-            ));
-        }
-        let branches = ik.branches.unwrap_or(1);
-        if !(1..=crate::ik::MAX_BRANCHES).contains(&branches) {
-            return Err(ctx.err(
-                "ik.branches",
-                format!(
-                    "{branches}: must be between 1 and {}",
-                    crate::ik::MAX_BRANCHES
-                ),
-            ));
-        }
-        let ik_params = IkParams {
-            mode,
-            tol_position: tol,
-            tol_rotation: tol,
-            max_joint_step: step,
-            max_restarts: ik.restarts.unwrap_or(200),
-            seed: ik.rng_seed.unwrap_or(1),
-            search: ik
-                .search
-                .unwrap_or(true)
-                .then(crate::ik::SearchParams::default),
-            reach_bound: ik.reach_bound.unwrap_or(true),
-            ..IkParams::default()
-        };
-        if let Some(r) = ik.restarts
-            && r > crate::ik::MAX_RESTARTS
-        {
-            return Err(ctx.err(
-                "ik.restarts",
-                format!("{r}: at most {}", crate::ik::MAX_RESTARTS),
-            ));
-        }
-        ik_params.validate().map_err(|m| ctx.err("ik", m))?;
-        let ik_seed = match &ik.seed {
-            Some(spec::SeedSpec::Joints(s)) => {
-                chain
-                    .check_q(s)
-                    .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
-                s.clone()
-            }
-            Some(spec::SeedSpec::Named(name)) => {
-                let Some((srdf, _)) = &srdf else {
-                    return Err(ctx.err(
-                        "ik.seed",
-                        format!("'{name}' names an SRDF group_state, and the scene has no SRDF ([robot] srdf)"),
-                    ));
-                };
-                let names: Vec<&str> = chain.dofs.iter().map(|d| d.name.as_str()).collect();
-                let q = srdf
-                    .state(name, &names)
-                    .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
-                chain
-                    .check_q(&q)
-                    .map_err(|e| ctx.err("ik.seed", e.to_string()))?;
-                q
-            }
-            None => chain.mid_configuration(),
-        };
-
-        let linear = |key: &str, m: &Option<spec::LinearMoveSpec>| -> Result<Option<LinearMove>> {
-            let Some(m) = m else { return Ok(None) };
-            if !(m.distance.is_finite() && m.distance > 0.0 && m.distance <= 1.0) {
-                return Err(ctx.err(
-                    format!("{key}.distance"),
-                    format!("{} must be a distance in (0, 1] m", m.distance),
-                ));
-            }
-            let samples = m
-                .samples
-                .unwrap_or_else(|| ((m.distance / 0.01).ceil() as usize).max(2));
-            if samples == 0 || samples > MAX_LINEAR_SAMPLES {
-                return Err(ctx.err(
-                    format!("{key}.samples"),
-                    format!("{samples} must lie in 1..={MAX_LINEAR_SAMPLES}"),
-                ));
-            }
-            Ok(Some(LinearMove {
-                distance: m.distance,
-                samples,
-            }))
-        };
-        let approach = linear("approach", &spec.approach)?;
-        let retreat = linear("retreat", &spec.retreat)?;
+        let (delta, ik_params, branches, ik_seed) =
+            build_ik::cost_and_ik(&ctx, spec, &chain, srdf.as_ref().map(|s| &s.0))?;
+        let approach = build_ik::linear_move(&ctx, "approach", &spec.approach)?;
+        let retreat = build_ik::linear_move(&ctx, "retreat", &spec.retreat)?;
         let (srdf, srdf_found) = match srdf {
             Some((s, found)) => (Some(s), Some(found)),
             None => (None, None),

@@ -1,0 +1,66 @@
+//! `[[allowed_contacts]]`: (obstacle, links) pairs that neither collide nor add cost.
+
+use super::*;
+use crate::error::Result;
+
+/// Per obstacle, the body points that skip it (`None`: none do), and the pairs as
+/// given (an obstacle's name, or a group of pieces, and its links).
+pub(in crate::scene) type Contacts = (Vec<Option<Vec<bool>>>, Vec<(String, Vec<String>)>);
+
+/// The allowed contacts, each link and obstacle checked to exist.
+pub(in crate::scene) fn allowed_contacts(
+    ctx: &Ctx,
+    list: &[spec::AllowedContactSpec],
+    obstacles: &[Obstacle],
+    chain: &Chain,
+    body_points: &BodyPointSet,
+) -> Result<Contacts> {
+    let mut point_skips: Vec<Option<Vec<bool>>> = vec![None; obstacles.len()];
+    let mut allowed_contacts = Vec::new();
+    for (i, a) in list.iter().enumerate() {
+        let key = format!("allowed_contacts[{i}]");
+        // an obstacle, or every piece of a mesh, cloud or environment by its name
+        let pieces: Vec<usize> = (0..obstacles.len())
+            .filter(|&k| obstacles[k].name == a.obstacle || obstacles[k].group == a.obstacle)
+            .collect();
+        pieces.first().copied().ok_or_else(|| {
+            let names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
+            ctx.err(
+                format!("{key}.obstacle"),
+                format!(
+                    "no obstacle named '{}' (obstacles: {})",
+                    a.obstacle,
+                    if names.is_empty() {
+                        "none".into()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
+            )
+        })?;
+        if a.links.is_empty() {
+            return Err(ctx.err(format!("{key}.links"), "name at least one link"));
+        }
+        for (k, l) in a.links.iter().enumerate() {
+            if chain.link_index(l).is_none() {
+                return Err(ctx.err(
+                    format!("{key}.links[{k}]"),
+                    format!(
+                        "no link '{l}' on or attached to the chain {} -> {}",
+                        chain.base, chain.tip
+                    ),
+                ));
+            }
+        }
+        for oi in pieces {
+            let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
+            for (j, p) in body_points.points.iter().enumerate() {
+                if a.links.contains(&p.link) {
+                    skip[j] = true;
+                }
+            }
+        }
+        allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
+    }
+    Ok((point_skips, allowed_contacts))
+}

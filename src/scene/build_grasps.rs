@@ -1,0 +1,257 @@
+//! The scene's grasps: listed, read from files, generated from the object, filtered.
+
+use std::path::PathBuf;
+
+use nalgebra::Vector3;
+
+use super::spec::SceneSpec;
+use super::*;
+use crate::error::Result;
+
+/// The grasps the scene lists (`[[grasps]]`, `[[grasp_sweeps]]`, `grasp_files`), with
+/// the widths files give (GraspNet), in that order.
+pub(in crate::scene) fn listed_grasps(
+    ctx: &Ctx,
+    spec: &SceneSpec,
+    resolve: &dyn Fn(&str) -> PathBuf,
+) -> Result<(Vec<Grasp>, Vec<Option<f64>>)> {
+    let mut grasps = Vec::new();
+    for (i, g) in spec.grasps.iter().enumerate() {
+        grasps.push(Grasp {
+            name: g
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("g{}", grasps.len() + 1)),
+            object_from_grasp: ctx.pose(&format!("grasps[{i}].pose"), &g.pose)?,
+        });
+    }
+    for (i, s) in spec.grasp_sweeps.iter().enumerate() {
+        let key = format!("grasp_sweeps[{i}]");
+        grasps.extend(sweep_grasps(ctx, &key, s)?);
+    }
+    // widths where a file gives them (GraspNet), for the filter
+    let mut widths: Vec<Option<f64>> = vec![None; grasps.len()];
+    for (i, f) in spec.grasp_files.iter().enumerate() {
+        let key = format!("grasp_files[{i}]");
+        let (path, array_key, format, frame) = match f {
+            spec::GraspFileSpec::Path(p) => (p.clone(), None, None, None),
+            spec::GraspFileSpec::Table(t) => (
+                t.file.clone(),
+                t.key.clone(),
+                t.format.clone(),
+                t.frame.clone(),
+            ),
+        };
+        let file = resolve(&path);
+        let generator_from_tcp = match &frame {
+            Some(p) => ctx.pose(&format!("{key}.frame"), p)?,
+            None => Pose::identity(),
+        };
+        let ext = crate::geometry::extension(&file);
+        let stem = file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if ext == "npy" || ext == "npz" {
+            let (shape, values) = grasp_arrays::read_array(&file, array_key.as_deref())
+                .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
+            let got = grasp_arrays::array_grasps(&shape, &values, format.as_deref())
+                .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
+            for (k, g) in got.into_iter().enumerate() {
+                grasps.push(Grasp {
+                    name: format!("{stem}-{}", k + 1),
+                    object_from_grasp: g.pose * generator_from_tcp,
+                });
+                widths.push(g.width);
+            }
+            continue;
+        }
+        if array_key.is_some() || format.is_some() {
+            return Err(ctx.err(
+                &key,
+                "key and format are for NumPy files (.npy, .npz); CSV and JSON hold poses",
+            ));
+        }
+        let text = std::fs::read_to_string(&file).map_err(|e| {
+            ctx.err(
+                &key,
+                format!(
+                    "cannot read '{}': {}",
+                    file.display(),
+                    crate::error::os_message(&e)
+                ),
+            )
+        })?;
+        let fctx = Ctx { file: &file };
+        let rows = if ext == "json" {
+            json_grasps(&fctx, &text)?
+        } else {
+            pose_rows(&fctx, &text, "grasps", true)?
+        };
+        if rows.is_empty() {
+            return Err(fctx.err("grasps", "the file holds no grasps"));
+        }
+        for (k, (name, pose, width)) in rows.into_iter().enumerate() {
+            grasps.push(Grasp {
+                name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
+                object_from_grasp: pose * generator_from_tcp,
+            });
+            widths.push(width);
+        }
+    }
+    Ok((grasps, widths))
+}
+
+/// The object's surface (vertices, triangles; a cloud has none) as the synthesis read
+/// it, for the pictures.
+pub(in crate::scene) type Surface = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
+/// The synthesised grasps, their widths, the object's surface and a note for the
+/// scene's warnings.
+pub(in crate::scene) type Synthesized = (Vec<Grasp>, Vec<Option<f64>>, Surface, String);
+
+/// Grasps generated from `[grasp_synthesis]`'s object (antipodal or learned) for the
+/// hand `gripper`, with their widths, the object's surface and a note.
+pub(in crate::scene) fn synthesized_grasps(
+    ctx: &Ctx,
+    gs: &spec::GraspSynthesisSpec,
+    resolve: &dyn Fn(&str) -> PathBuf,
+    gripper: &crate::grasp::Gripper,
+) -> Result<Synthesized> {
+    let key = "grasp_synthesis";
+    let file = resolve(&gs.object);
+    let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
+        .map_err(|e| ctx.err(format!("{key}.object"), e.to_string()))?;
+    let d = crate::grasp::AntipodalParams::default();
+    let params = crate::grasp::AntipodalParams {
+        count: gs.count.unwrap_or(d.count),
+        friction: gs.friction.unwrap_or(d.friction),
+        seed: gs.seed.unwrap_or(d.seed),
+        roll_steps: gs.roll_steps.unwrap_or(d.roll_steps),
+        ..d
+    };
+    let s = match gs.method.as_deref().unwrap_or("antipodal") {
+        "antipodal" => {
+            if gs.demo.is_some() || gs.model.is_some() {
+                return Err(ctx.err(key, "demo and model are for method = \"learned\""));
+            }
+            crate::grasp::synthesize(&object, gripper, &params)
+        }
+        "learned" => {
+            let lp = crate::grasp::LearnedParams {
+                count: params.count,
+                seed: params.seed,
+                check: params.clone(),
+                ..Default::default()
+            };
+            let model = match (&gs.demo, &gs.model) {
+                (Some(demo), None) => {
+                    crate::grasp::LearnedModel::from_demo_file(&resolve(demo), gripper, &lp)
+                        .map_err(|e| ctx.err(format!("{key}.demo"), e.to_string()))?
+                }
+                (None, Some(model)) => crate::grasp::LearnedModel::load(&resolve(model))
+                    .map_err(|e| ctx.err(format!("{key}.model"), e.to_string()))?,
+                _ => {
+                    return Err(ctx.err(
+                        key,
+                        "method = \"learned\" needs demo or model (one of them)",
+                    ));
+                }
+            };
+            crate::grasp::generate(&model, &object, gripper, &lp, None)
+        }
+        other => {
+            return Err(ctx.err(
+                format!("{key}.method"),
+                format!("'{other}': give \"antipodal\" or \"learned\""),
+            ));
+        }
+    }
+    .map_err(|e| ctx.err(key, format!("'{}': {e}", file.display())))?;
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let surface: Surface = match &object {
+        crate::grasp::GraspObject::Mesh(m) => {
+            let (v, t) = m.surface();
+            (v.iter().map(|p| [p.x, p.y, p.z]).collect(), t.to_vec())
+        }
+        crate::grasp::GraspObject::Cloud(c) => (
+            c.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            Vec::new(),
+        ),
+    };
+    let note = format!(
+        "grasp synthesis: {} grasps of '{}' ({}) from {} contact pairs",
+        s.grasps.len(),
+        file.display(),
+        object.describe(),
+        s.stats.pairs
+    );
+    let mut grasps = Vec::new();
+    let mut widths = Vec::new();
+    for g in s.grasps {
+        grasps.push(Grasp {
+            name: format!("{stem}-{}", g.name),
+            object_from_grasp: g.object_from_tcp,
+        });
+        widths.push(Some(g.width));
+    }
+    Ok((grasps, widths, surface, note))
+}
+
+/// `[grasp_filter]`: drop grasps whose approach leaves the cone or whose width exceeds
+/// the limit, before any IK. Returns what each rule removed.
+pub(in crate::scene) fn filter_grasps(
+    ctx: &Ctx,
+    gf: &spec::GraspFilterSpec,
+    trajectory: &[Pose],
+    grasps: &mut Vec<Grasp>,
+    widths: &mut Vec<Option<f64>>,
+) -> Result<Vec<String>> {
+    let mut filter_notes: Vec<String> = Vec::new();
+
+    if let Some(a) = &gf.approach {
+        ctx.finite("grasp_filter.approach.axis", &a.axis)?;
+        let axis = Vector3::from(a.axis);
+        if axis.norm() < 1e-9 {
+            return Err(ctx.err("grasp_filter.approach.axis", "a zero axis has no direction"));
+        }
+        if !(a.max_angle.is_finite() && (0.0..=std::f64::consts::PI).contains(&a.max_angle)) {
+            return Err(ctx.err("grasp_filter.approach.max_angle", "must lie in [0, pi] rad"));
+        }
+        let axis = axis.normalize();
+        let world_from_object = trajectory.first().copied().unwrap_or_else(Pose::identity);
+        let before = grasps.len();
+        let keep: Vec<bool> = grasps
+            .iter()
+            .map(|g: &Grasp| {
+                let z = (world_from_object * g.object_from_grasp).rotation * Vector3::z();
+                z.dot(&axis).clamp(-1.0, 1.0).acos() <= a.max_angle
+            })
+            .collect();
+        keep_only(grasps, &keep);
+        keep_only(widths, &keep);
+        filter_notes.push(format!(
+            "grasp filter: approach within {:.3} rad of {:?} removed {} of {before} grasps",
+            a.max_angle,
+            a.axis,
+            before - grasps.len()
+        ));
+    }
+    if let Some(w) = gf.max_width {
+        if !(w.is_finite() && w > 0.0) {
+            return Err(ctx.err("grasp_filter.max_width", "must be a finite width > 0 m"));
+        }
+        let before = grasps.len();
+        let keep: Vec<bool> = widths.iter().map(|x| x.is_none_or(|x| x <= w)).collect();
+        keep_only(grasps, &keep);
+        keep_only(widths, &keep);
+        filter_notes.push(format!(
+            "grasp filter: width at most {w} m removed {} of {before} grasps (grasps without a width are kept)",
+            before - grasps.len()
+        ));
+    }
+    Ok(filter_notes)
+}

@@ -1,0 +1,250 @@
+//! `[[obstacles]]`: boxes, plane lists and hulls as given; meshes, clouds and URDF
+//! environments as named pieces of one group, posed by the scene.
+
+use std::path::PathBuf;
+
+use nalgebra::{Rotation3, Translation3, Vector3};
+
+use super::*;
+use crate::error::Result;
+
+/// What the obstacles are: every piece, the mesh decompositions and the meshes the
+/// pieces came from.
+pub(in crate::scene) type Built = (Vec<Obstacle>, Vec<DecompositionReport>, Vec<MeshSource>);
+
+/// The scene's obstacles, checked, in the world frame.
+pub(in crate::scene) fn obstacles(
+    ctx: &Ctx,
+    list: &[spec::ObstacleSpec],
+    resolve: &dyn Fn(&str) -> PathBuf,
+    package_paths: &[PathBuf],
+) -> Result<Built> {
+    let mut obstacles = Vec::new();
+    let mut decompositions = Vec::new();
+    let mut mesh_sources: Vec<MeshSource> = Vec::new();
+    for (i, o) in list.iter().enumerate() {
+        let key = format!("obstacles[{i}] ('{}')", o.name);
+        let kinds = [
+            o.box_.is_some(),
+            o.planes.is_some(),
+            o.hull.is_some(),
+            o.mesh.is_some(),
+            o.cloud.is_some(),
+            o.urdf.is_some(),
+        ];
+        if kinds.iter().filter(|k| **k).count() != 1 {
+            return Err(ctx.err(
+                &key,
+                "give exactly one of box, planes, hull, mesh, cloud, urdf",
+            ));
+        }
+        if o.name.contains('#') {
+            return Err(ctx.err(
+                &key,
+                "an obstacle name may not hold '#' (it names the pieces of meshes and clouds)",
+            ));
+        }
+        if obstacles.iter().any(|x: &Obstacle| x.group == o.name) {
+            return Err(ctx.err(&key, format!("two obstacles are named '{}'", o.name)));
+        }
+        // obstacles from files: pieces in the file's frame, posed by the scene
+        if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() {
+            let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
+                let k = format!("{key}.mesh");
+                let file = resolve(&m.file);
+                let scale = match &m.scale {
+                    None => [1.0; 3],
+                    Some(spec::ScaleSpec::Uniform(v)) => [*v; 3],
+                    Some(spec::ScaleSpec::PerAxis(v)) => *v,
+                };
+                if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 1e3) {
+                    return Err(ctx.err(
+                        format!("{k}.scale"),
+                        format!("{scale:?}: each scale must be a finite number in (0, 1000]"),
+                    ));
+                }
+                let d = DecompositionParams::default();
+                let params = DecompositionParams {
+                    concavity: m.concavity.unwrap_or(d.concavity),
+                    resolution: m.resolution.unwrap_or(d.resolution),
+                    max_pieces: m.max_pieces.unwrap_or(d.max_pieces),
+                    ..d
+                };
+                if !(params.concavity.is_finite() && (0.0..=1.0).contains(&params.concavity)) {
+                    return Err(ctx.err(format!("{k}.concavity"), "must lie in [0, 1]"));
+                }
+                if !(8..=512).contains(&params.resolution) {
+                    return Err(ctx.err(format!("{k}.resolution"), "must lie in 8..=512"));
+                }
+                if !(1..=256).contains(&params.max_pieces) {
+                    return Err(ctx.err(format!("{k}.max_pieces"), "must lie in 1..=256"));
+                }
+                let (pieces, report) = imported::mesh_pieces(&o.name, &file, scale, &params)
+                    .map_err(|m| {
+                        ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
+                    })?;
+                decompositions.push(report);
+                // posed below, once the pose is known
+                mesh_sources.push(MeshSource {
+                    file: std::fs::canonicalize(&file).unwrap_or(file.clone()),
+                    scale,
+                    world_from_mesh: imported::matrix(&Pose::identity()),
+                    pieces: pieces.iter().map(|x| x.name.clone()).collect(),
+                });
+                (pieces, m.pose.clone(), "mesh")
+            } else if let Some(c) = &o.cloud {
+                let k = format!("{key}.cloud");
+                let file = resolve(&c.file);
+                let points = crate::geometry::read_cloud(&file).map_err(|m| {
+                    ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
+                })?;
+                let pieces = imported::cloud_pieces(&o.name, &points, c.voxel)
+                    .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
+                (pieces, c.pose.clone(), "cloud")
+            } else {
+                let u = o.urdf.as_ref().ok_or_else(|| ctx.err(&key, "no urdf"))?;
+                let k = format!("{key}.urdf");
+                let file = resolve(&u.file);
+                let (pieces, reports, sources) = imported::urdf_pieces(
+                    &o.name,
+                    &file,
+                    package_paths,
+                    &DecompositionParams::default(),
+                )
+                .map_err(|m| ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display())))?;
+                decompositions.extend(reports);
+                let world_from_root = match &u.pose {
+                    Some(p) => ctx.pose(&format!("{key}.urdf.pose"), p)?,
+                    None => Pose::identity(),
+                };
+                for (mut src, root_from_mesh) in sources {
+                    src.world_from_mesh = imported::matrix(&(world_from_root * root_from_mesh));
+                    mesh_sources.push(src);
+                }
+                (pieces, u.pose.clone(), "urdf")
+            };
+            let world_from_obstacle = match &pose_spec {
+                Some(p) => ctx.pose(&format!("{key}.{what}.pose"), p)?,
+                None => Pose::identity(),
+            };
+            if what == "mesh"
+                && let Some(src) = mesh_sources.last_mut()
+            {
+                src.world_from_mesh = imported::matrix(&world_from_obstacle);
+            }
+            for piece in pieces {
+                obstacles.push(Obstacle {
+                    name: piece.name,
+                    group: o.name.clone(),
+                    planes: transform_planes(&piece.local_planes, &world_from_obstacle),
+                    local_planes: piece.local_planes,
+                    world_from_obstacle,
+                    min_dimension: piece.min_dimension,
+                });
+                if obstacles.len() > MAX_OBSTACLES {
+                    return Err(ctx.err(
+                        &key,
+                        format!(
+                            "more than {MAX_OBSTACLES} obstacles (pieces included): a scene takes at most {MAX_OBSTACLES}"
+                        ),
+                    ));
+                }
+            }
+            continue;
+        }
+        obstacles.push(shape_obstacle(ctx, &key, o)?);
+    }
+    Ok((obstacles, decompositions, mesh_sources))
+}
+
+/// A box, plane list or hull obstacle (`key` names it in errors): its planes in its own
+/// frame and in the world, its pose (a box's centre and rpy; identity otherwise).
+fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstacle> {
+    // planes in the obstacle's own frame, and its pose in the world (a box's
+    // centre and rpy; identity for plane lists and hulls)
+    let mut world_from_obstacle = Pose::identity();
+    let (local_planes, min_dimension) = if let Some(b) = &o.box_ {
+        ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
+        ctx.finite(&format!("{key}.box.size"), &b.size)?;
+        ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
+        let thin = crate::geometry::MIN_HULL_THICKNESS;
+        if b.size.iter().any(|s| *s < thin) {
+            return Err(ctx.err(
+                format!("{key}.box.size"),
+                format!(
+                    "{:?}: every edge must be at least {thin} m (a thinner box is degenerate)",
+                    b.size
+                ),
+            ));
+        }
+        if b.size
+            .iter()
+            .any(|s| *s > 2.0 * crate::robot::MAX_COORDINATE)
+        {
+            return Err(ctx.err(
+                format!("{key}.box.size"),
+                format!(
+                    "{:?}: an edge beyond {} m is an input error (use a plane list for a half-space)",
+                    b.size,
+                    2.0 * crate::robot::MAX_COORDINATE
+                ),
+            ));
+        }
+        crate::robot::check_coordinates(&b.centre)
+            .map_err(|m| ctx.err(format!("{key}.box.centre"), m))?;
+        world_from_obstacle = Pose::from_parts(
+            Translation3::from(Vector3::from(b.centre)),
+            Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
+        );
+        (
+            box_planes([0.0; 3], b.size, &Rotation3::identity()),
+            b.size.iter().cloned().fold(f64::INFINITY, f64::min),
+        )
+    } else if let Some(rows) = &o.planes {
+        if rows.is_empty() {
+            return Err(ctx.err(format!("{key}.planes"), "need at least one plane"));
+        }
+        if rows.len() > crate::geometry::MAX_NARROW_PLANES {
+            return Err(ctx.err(
+                format!("{key}.planes"),
+                format!(
+                    "{} planes: an obstacle takes at most {} (the narrow phase's limit)",
+                    rows.len(),
+                    crate::geometry::MAX_NARROW_PLANES
+                ),
+            ));
+        }
+        let planes = normalise_planes(rows).map_err(|m| ctx.err(format!("{key}.planes"), m))?;
+        let w = min_width_of_planes(&planes).map_err(|m| ctx.err(format!("{key}.planes"), m))?;
+        if w < crate::geometry::MIN_HULL_THICKNESS {
+            return Err(ctx.err(
+                format!("{key}.planes"),
+                format!(
+                    "opposite planes are {w:.2e} m apart, less than {} m: a degenerate obstacle",
+                    crate::geometry::MIN_HULL_THICKNESS
+                ),
+            ));
+        }
+        if let Some(i) = planes.iter().position(|p| p[3].abs() > 1e6) {
+            return Err(ctx.err(
+                format!("{key}.planes"),
+                format!("plane {}: offset {} m is beyond 1e6 m", i + 1, planes[i][3]),
+            ));
+        }
+        (planes, w)
+    } else {
+        let pts = o.hull.as_deref().unwrap_or_default();
+        for (k, p) in pts.iter().enumerate() {
+            ctx.finite(&format!("{key}.hull[{k}]"), p)?;
+        }
+        hull_planes(pts).map_err(|m| ctx.err(format!("{key}.hull"), m))?
+    };
+    Ok(Obstacle {
+        name: o.name.clone(),
+        group: o.name.clone(),
+        planes: transform_planes(&local_planes, &world_from_obstacle),
+        local_planes,
+        world_from_obstacle,
+        min_dimension,
+    })
+}
