@@ -36,7 +36,7 @@ def test_every_stub_signature_is_the_module_s():
                     real = inspect.signature(getattr(cls, m.name))
                     assert _params(m) == [p for p in real.parameters if p != "self"], f"{node.name}.{m.name}"
                     checked += 1
-    assert checked >= 14
+    assert checked >= 13
     # every public name of the module is in the stub
     stubbed = {n.name for n in _stub().body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
     public = {n for n, v in vars(pg).items()

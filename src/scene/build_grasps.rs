@@ -72,16 +72,7 @@ pub(in crate::scene) fn listed_grasps(
                 "key and format are for NumPy files (.npy, .npz); CSV and JSON hold poses",
             ));
         }
-        let text = std::fs::read_to_string(&file).map_err(|e| {
-            ctx.err(
-                &key,
-                format!(
-                    "cannot read '{}': {}",
-                    file.display(),
-                    crate::error::os_message(&e)
-                ),
-            )
-        })?;
+        let text = ctx.read_text(&key, &file)?;
         let fctx = Ctx { file: &file };
         let rows = if ext == "json" {
             json_grasps(&fctx, &text)?

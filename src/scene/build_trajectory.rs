@@ -67,16 +67,7 @@ pub(in crate::scene) fn trajectory(
             .collect::<Result<_>>()?
     } else {
         let file = resolve(t.csv.as_deref().unwrap_or_default());
-        let text = std::fs::read_to_string(&file).map_err(|e| {
-            ctx.err(
-                "trajectory.csv",
-                format!(
-                    "cannot read '{}': {}",
-                    file.display(),
-                    crate::error::os_message(&e)
-                ),
-            )
-        })?;
+        let text = ctx.read_text("trajectory.csv", &file)?;
         let fctx = Ctx { file: &file };
         pose_rows(&fctx, &text, "trajectory", false)?
             .into_iter()

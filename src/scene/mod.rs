@@ -203,6 +203,20 @@ impl Ctx<'_> {
         }
     }
 
+    /// The text of `file`, which `key` names; an error naming both when it cannot be read.
+    pub fn read_text(&self, key: &str, file: &Path) -> Result<String> {
+        std::fs::read_to_string(file).map_err(|e| {
+            self.err(
+                key,
+                format!(
+                    "cannot read '{}': {}",
+                    file.display(),
+                    crate::error::os_message(&e)
+                ),
+            )
+        })
+    }
+
     pub fn finite(&self, key: &str, v: &[f64]) -> Result<()> {
         match v.iter().position(|x| !x.is_finite()) {
             None => Ok(()),
