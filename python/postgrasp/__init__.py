@@ -59,10 +59,8 @@ class Live:
             if trajectory is None or grasps is None:
                 raise ValueError("Live(robot, trajectory, grasps, obstacles): give the trajectory and the grasps")
             self._obstacles = [dict(o, name=_obstacle_name(o, i)) for i, o in enumerate(_obstacle_list(obstacles))]
-            with tempfile.TemporaryDirectory(prefix="postgrasp-") as d:
-                path = _write_scene(d, scene, trajectory, grasps, self._obstacles, delta, branches)
-                # the scene is read whole here (meshes decomposed): the folder may go
-                self._live = _postgrasp.Live(path, backend)
+            spec = _scene_spec(scene, trajectory, grasps, self._obstacles, delta, branches)
+            self._live = _postgrasp.Live("pg.Live", backend, spec)
         else:
             if trajectory is not None or grasps is not None:
                 raise ValueError("Live(scene_file) takes no trajectory or grasps: they are in the file")
@@ -169,13 +167,12 @@ def ik(urdf, base, tip, pose, seed=None, mode="full", tolerance=1e-6, restarts=2
 
 
 # ---------------------------------------------------------------------------
-# The array API: robot, trajectory (K, 4, 4), grasps (N, 4, 4), obstacles. It writes
-# the scene the library reads (TOML and CSV in a temporary folder) and runs the same
-# sweep, so every check and message is the library's.
+# The array API: robot, trajectory (K, 4, 4), grasps (N, 4, 4), obstacles. It hands
+# the library the scene's typed spec in memory (no files) and runs the same sweep, so
+# every check and message is the library's.
 
 import math
 import os
-import tempfile
 
 
 def _poses(name, a, n=None):
@@ -189,6 +186,13 @@ def _poses(name, a, n=None):
     if not np.all(np.isfinite(a)):
         bad = int(np.argwhere(~np.isfinite(a))[0][0])
         raise ValueError(f"{name}[{bad}] is not finite")
+    # a pose's rotation must be one (orthonormal, right-handed; float32 rounding allowed)
+    R = a[:, :3, :3]
+    off = np.abs(R @ np.swapaxes(R, 1, 2) - np.eye(3)).max(axis=(1, 2))
+    bad = np.flatnonzero((off > 1e-5) | (np.linalg.det(R) < 0))
+    if len(bad):
+        raise ValueError(f"{name}[{int(bad[0])}]: the upper-left 3x3 is not a rotation "
+                         f"(|R R^T - I| = {off[bad[0]]:.2e}, det = {np.linalg.det(R[bad[0]]):.3f})")
     return a
 
 
@@ -224,11 +228,6 @@ def _row(T):
     return [float(v) for v in [*T[:3, 3], *_quat_xyzw(T[:3, :3])]]
 
 
-def _pose_toml(T):
-    x, y, z, qx, qy, qz, qw = _row(np.asarray(T, dtype=float))
-    return f"{{ xyz = [{x!r}, {y!r}, {z!r}], quat = [{qx!r}, {qy!r}, {qz!r}, {qw!r}] }}"
-
-
 class Robot:
     """A robot: its URDF, the chain base -> tip (the TCP) or an SRDF `group`, and
     `world_from_base` (4, 4). `package_paths`: folders holding the ROS packages its
@@ -257,16 +256,6 @@ class Robot:
             raise ValueError(f"Robot: no such SRDF file '{self.srdf}'")
         self.world_from_base = _poses("world_from_base", np.eye(4) if world_from_base is None else world_from_base)[0]
 
-    def _toml(self):
-        """The scene's [robot] lines."""
-        lines = [f"urdf = {json.dumps(self.urdf)}"]
-        for key in ("base", "tip", "group", "srdf"):
-            v = getattr(self, key)
-            if v is not None:
-                lines.append(f"{key} = {json.dumps(v)}")
-        if self.package_paths:
-            lines.append(f"package_paths = {json.dumps(self.package_paths)}")
-        return lines + [f"base_pose = {_pose_toml(self.world_from_base)}"]
 
 
 def box(centre, size, rpy=(0.0, 0.0, 0.0), name=None):
@@ -320,39 +309,85 @@ def _obstacle_name(o, i):
     return o.get("name") or f"obstacle-{i + 1}"
 
 
-def _write_scene(d, robot, trajectory, grasps, obstacles, delta, branches):
-    """The scene the library reads (TOML, trajectory and grasps as CSV) in folder `d`:
-    every check and message is then the library's. Returns the scene's path."""
+def _quats_xyzw(R):
+    """`_quat_of` of every rotation of (N, 3, 3) `R` at once: the same formulas, branch
+    for branch, so the same values."""
+    n = len(R)
+    q = np.empty((n, 4))
+    t = np.trace(R, axis1=1, axis2=2)
+    pos = t > 0
+    if pos.any():
+        r = R[pos]
+        s = np.sqrt(t[pos] + 1.0) * 2
+        q[pos, 0] = (r[:, 2, 1] - r[:, 1, 2]) / s
+        q[pos, 1] = (r[:, 0, 2] - r[:, 2, 0]) / s
+        q[pos, 2] = (r[:, 1, 0] - r[:, 0, 1]) / s
+        q[pos, 3] = 0.25 * s
+    for i in range(3):
+        m = ~pos & (np.argmax(np.diagonal(R, axis1=1, axis2=2), axis=1) == i)
+        if not m.any():
+            continue
+        j, k = (i + 1) % 3, (i + 2) % 3
+        r = R[m]
+        s = np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, k, k]) * 2
+        q[m, i] = 0.25 * s
+        q[m, j] = (r[:, j, i] + r[:, i, j]) / s
+        q[m, k] = (r[:, k, i] + r[:, i, k]) / s
+        q[m, 3] = (r[:, k, j] - r[:, j, k]) / s
+    return q
+
+
+def _pose_specs(T):
+    """(N, 4, 4) poses as the spec's `{xyz, quat}` (x, y, z, w)."""
+    T = np.asarray(T, dtype=float)
+    xyz = T[:, :3, 3].tolist()
+    quat = _quats_xyzw(T[:, :3, :3]).tolist()
+    return [{"xyz": a, "quat": b} for a, b in zip(xyz, quat)]
+
+
+def _pose_spec(T):
+    return _pose_specs(np.asarray(T, dtype=float)[None])[0]
+
+
+def _scene_spec(robot, trajectory, grasps, obstacles, delta, branches):
+    """The scene as the library's typed spec (`SceneSpec`, the TOML's shape), handed to
+    it in memory: every check and message is then the library's."""
     T = _poses("trajectory", trajectory, 2)
     G = _poses("grasps", grasps, 1)
     if not (isinstance(delta, (int, float)) and math.isfinite(delta) and delta > 0):
         raise ValueError(f"delta {delta!r} must be a finite number > 0")
-    with open(os.path.join(d, "trajectory.csv"), "w") as f:
-        f.write("x,y,z,qx,qy,qz,qw\n")
-        for t in T:
-            f.write(",".join(repr(v) for v in _row(t)) + "\n")
-    with open(os.path.join(d, "grasps.csv"), "w") as f:
-        f.write("name,x,y,z,qx,qy,qz,qw\n")
-        for i, g in enumerate(G):
-            f.write(f"g{i + 1}," + ",".join(repr(v) for v in _row(g)) + "\n")
-    lines = ['grasp_files = ["grasps.csv"]', "", "[robot]", *robot._toml(), "", "[trajectory]",
-             'csv = "trajectory.csv"', "", "[cost]", f"delta = {float(delta)!r}", ""]
+    r = {"urdf": robot.urdf, "base_pose": _pose_spec(robot.world_from_base)}
+    for key in ("base", "tip", "group", "srdf"):
+        if getattr(robot, key) is not None:
+            r[key] = getattr(robot, key)
+    if robot.package_paths:
+        r["package_paths"] = list(robot.package_paths)
+    spec = {
+        "robot": r,
+        "trajectory": {"poses": _pose_specs(T)},
+        "grasps": [{"name": f"g{i + 1}", "pose": p} for i, p in enumerate(_pose_specs(G))],
+        "cost": {"delta": float(delta)},
+        "obstacles": [],
+    }
     if branches is not None:
-        lines += ["[ik]", f"branches = {int(branches)}", ""]
+        spec["ik"] = {"branches": int(branches)}
     for i, o in enumerate(_obstacle_list(obstacles)):
-        lines += ["[[obstacles]]", f"name = {json.dumps(_obstacle_name(o, i))}"]
+        x = {"name": _obstacle_name(o, i)}
         if o["kind"] == "box":
-            lines.append(f"box = {{ centre = {o['centre']!r}, size = {o['size']!r}, rpy = {o['rpy']!r} }}")
+            x["box"] = {"centre": o["centre"], "size": o["size"], "rpy": o["rpy"]}
         elif o["kind"] == "planes":
-            lines.append(f"planes = {json.dumps(o['planes'])}")
+            x["planes"] = o["planes"]
         else:
-            pose = "" if o["pose"] is None else f", pose = {_pose_toml(o['pose'])}"
-            lines.append(f"mesh = {{ file = {json.dumps(o['file'])}, scale = {o['scale']!r}{pose} }}")
-        lines.append("")
-    path = os.path.join(d, "scene.toml")
-    with open(path, "w") as f:
-        f.write("\n".join(lines))
-    return path
+            m = {"file": o["file"], "scale": o["scale"]}
+            if o["pose"] is not None:
+                m["pose"] = _pose_spec(o["pose"])
+            x["mesh"] = m
+        spec["obstacles"].append(x)
+    return json.dumps(spec)
+
+
+# what names a scene built from arrays in errors
+_ARRAYS = "pg.score"
 
 
 def score(robot, trajectory, grasps, obstacles=(), delta=0.01, backend="auto", emit_joints=False,
@@ -361,9 +396,8 @@ def score(robot, trajectory, grasps, obstacles=(), delta=0.01, backend="auto", e
     world_from_object among obstacles (`box`, `planes`, `mesh`), as `postgrasp sweep`
     does. float32 is accepted and widened."""
     G = _poses("grasps", grasps, 1)
-    with tempfile.TemporaryDirectory(prefix="postgrasp-") as d:
-        path = _write_scene(d, robot, trajectory, G, obstacles, delta, branches)
-        r = sweep(path, backend=backend, emit_joints=emit_joints, no_timing=False)
+    spec = _scene_spec(robot, trajectory, G, obstacles, delta, branches)
+    r = json.loads(_postgrasp.sweep_json(_ARRAYS, backend, emit_joints, False, False, None, spec))
     n = len(G)
     gs = sorted(r["grasps"], key=lambda g: g["index"])
     cost = np.array([g["cost"] if g["feasible"] and g["cost"] is not None else np.inf for g in gs])

@@ -12,9 +12,26 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// `sweep --json` of a scene file, as a JSON string.
+/// The scene of a file, or, with `spec` (a `SceneSpec` as JSON, built in Python), the
+/// scene that spec describes, `scene` naming it in errors.
+fn scene_of(
+    scene: &std::path::Path,
+    spec: Option<&str>,
+) -> Result<postgrasp::scene::Scene, String> {
+    match spec {
+        None => postgrasp::scene::Scene::load(scene).map_err(|e| e.to_string()),
+        Some(json) => {
+            let spec: postgrasp::scene::spec::SceneSpec =
+                serde_json::from_str(json).map_err(|e| format!("{}: {e}", scene.display()))?;
+            postgrasp::scene::Scene::build(&spec, scene).map_err(|e| e.to_string())
+        }
+    }
+}
+
+/// `sweep --json` of a scene file (or of `spec`, see [`scene_of`]), as a JSON string.
 #[pyfunction]
-#[pyo3(signature = (scene, backend = "cpu", emit_joints = false, profile = false, no_timing = false, grasps = None))]
+#[pyo3(signature = (scene, backend = "cpu", emit_joints = false, profile = false, no_timing = false, grasps = None, spec = None))]
+#[allow(clippy::too_many_arguments)]
 fn sweep_json(
     py: Python<'_>,
     scene: PathBuf,
@@ -23,10 +40,11 @@ fn sweep_json(
     profile: bool,
     no_timing: bool,
     grasps: Option<(usize, usize)>,
+    spec: Option<String>,
 ) -> PyResult<String> {
     let backend = backend.to_string();
     py.detach(move || -> Result<String, String> {
-        let mut s = postgrasp::scene::Scene::load(&scene).map_err(|e| e.to_string())?;
+        let mut s = scene_of(&scene, spec.as_deref())?;
         if let Some((start, end)) = grasps {
             s.select_grasps(start, end).map_err(|e| e.to_string())?;
         }
@@ -303,9 +321,9 @@ struct Live {
 #[pymethods]
 impl Live {
     #[new]
-    #[pyo3(signature = (scene, backend = "cpu"))]
-    fn new(scene: PathBuf, backend: &str) -> PyResult<Self> {
-        let scene = Box::new(postgrasp::scene::Scene::load(&scene).map_err(value_error)?);
+    #[pyo3(signature = (scene, backend = "cpu", spec = None))]
+    fn new(scene: PathBuf, backend: &str, spec: Option<String>) -> PyResult<Self> {
+        let scene = Box::new(scene_of(&scene, spec.as_deref()).map_err(value_error)?);
         let (mut b, _) = postgrasp::cost::backend_named(backend, None).map_err(value_error)?;
         // SAFETY: the scene lives on the heap for as long as `self`, is never moved or
         // mutated, and `live` (which holds the reference) is dropped before it

@@ -143,3 +143,26 @@ def test_live_from_arrays_equals_score_of_each_placement():
         live.score([wall, wall])
     with pytest.raises(ValueError, match="trajectory and the grasps"):
         pg.Live(robot, T)
+
+
+def test_the_array_api_writes_no_files_and_its_quaternions_are_the_scalar_ones(tmp_path, monkeypatch):
+    # no scene is written: the spec goes to the library in memory
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "no-such-folder"))
+    robot = pg.Robot(PANDA, "panda_link0", "panda_hand_tcp")
+    res = pg.score(robot, np.array(TRAJ), np.array(GRASPS), [pg.box(**WALL)], backend="cpu")
+    assert res.feasible.any() and list(tmp_path.iterdir()) == []
+    # the vectorised quaternions are the scalar formula's, bit for bit, on every branch
+    rng = np.random.default_rng(5)
+    Rs = [np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(300)]
+    Rs = [R if np.linalg.det(R) > 0 else -R for R in Rs]
+    Rs += [np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1]), np.eye(3)]
+    Rs = np.array(Rs)
+    want = np.array([pg._quat_of(R) for R in Rs])
+    assert np.array_equal(pg._quats_xyzw(Rs), want)
+    assert not np.array_equal(pg._quats_xyzw(Rs[:, ::-1]), want)
+    # a bad grasp is named by the library, as in a scene
+    bad = np.array(GRASPS)
+    bad[2, :3, :3] *= 0.0
+    with pytest.raises(ValueError, match="grasps"):
+        pg.score(robot, np.array(TRAJ), bad, [pg.box(**WALL)], backend="cpu")
