@@ -86,6 +86,29 @@ pub fn select<T: Clone>(all: &[T], shard: Shard) -> Vec<T> {
         .collect()
 }
 
+/// The output names of every scene of a manifest, in order; an error naming both scenes
+/// where two different scenes would write one file (`x/y.toml` and `x__y.toml`), found
+/// before anything is swept. A scene listed twice is one scene.
+pub fn output_names(root: &Path, scenes: &[PathBuf]) -> Result<Vec<String>> {
+    let mut seen: std::collections::HashMap<String, &Path> = std::collections::HashMap::new();
+    let mut out = Vec::with_capacity(scenes.len());
+    for s in scenes {
+        let name = output_name(root, s);
+        if let Some(prev) = seen.get(&name)
+            && *prev != s.as_path()
+        {
+            return Err(Error::Invalid(format!(
+                "the manifest's scenes '{}' and '{}' would both write '{name}': rename one",
+                prev.display(),
+                s.display()
+            )));
+        }
+        seen.insert(name.clone(), s);
+        out.push(name);
+    }
+    Ok(out)
+}
+
 /// The output file of a scene: its path relative to `root` (or its whole path), the
 /// folders joined by `__`, `.json` for `.toml` (`shelves/a.toml` -> `shelves__a.json`):
 /// distinct scenes get distinct names.

@@ -71,11 +71,19 @@ pub const HAND_CLEARANCE: f64 = 0.004;
 
 /// The hand at grasp `g` (first sample), open to its width plus [`HAND_CLEARANCE`]:
 /// the first of its palm and finger hulls that touches an obstacle (allowed contacts
-/// excepted), as "hand at the grasp: LINK (open to W m) collides with 'NAME'". `None`:
-/// free, or the grasp has no width, or the scene no gripper.
+/// excepted), as "hand at the grasp: LINK (open to W m) collides with 'NAME'", or a
+/// width beyond the gripper's opening. `None`: free, or the grasp has no width, or the
+/// scene no gripper.
 pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Option<String> {
     let gripper = scene.gripper.as_ref()?;
     let width = scene.grasp_widths.get(g).copied().flatten()?;
+    if width > gripper.max_width + 1e-9 {
+        // no hand closes on what it cannot open around
+        return Some(format!(
+            "hand at the grasp: the grasp is {width:.4} m wide, the gripper opens to at most {:.4} m",
+            gripper.max_width
+        ));
+    }
     let open = (width + HAND_CLEARANCE).min(gripper.max_width);
     let world_from_object = scene.trajectory.first()?;
     let world_from_hand =

@@ -771,3 +771,235 @@ fn hostile_inputs_with_a_valid_answer_get_it() {
         "{err}"
     );
 }
+
+/// A .npy header (v1.0) of `shape` (f8, C order) with `values` after it.
+fn npy(shape: &str, values: &[f64]) -> Vec<u8> {
+    let mut h = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h.as_bytes());
+    for v in values {
+        out.extend(v.to_le_bytes());
+    }
+    out
+}
+
+#[test]
+fn round_two_files_from_the_wild_are_refused_naming_what_is_wrong() {
+    let d = dir("round2");
+    let obj = common::root().join("assets/objects/can.obj");
+    let obj = obj.to_str().unwrap();
+    // point clouds: a binary PCD with COUNT 0 fields, a SIZE that wraps, a point at 1e308
+    let pcd = |name: &str, size: &str, count: &str, body: &[u8]| {
+        let mut b = format!(
+            "VERSION 0.7\nFIELDS x y z\nSIZE {size}\nTYPE F F F\nCOUNT {count}\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n"
+        )
+        .into_bytes();
+        b.extend(body);
+        let p = d.join(name);
+        std::fs::write(&p, b).unwrap();
+        p.display().to_string()
+    };
+    let body: Vec<u8> = [0.1f32, 0.2, 0.3]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let c0 = pcd("count0.pcd", "4 4 4", "0 0 0", &body);
+    refused("pcd COUNT 0", &["grasps", &c0], &["count0.pcd", "COUNT 0"]);
+    let big = pcd("size.pcd", "18446744073709551615 4 4", "1 1 1", &body);
+    refused("pcd SIZE wraps", &["grasps", &big], &["size.pcd", "SIZE"]);
+    let far = d.join("far.xyz");
+    std::fs::write(&far, "0 0 0\n1e308 0 0\n0 1 0\n0 0 1\n").unwrap();
+    let far_scene = scene(
+        &d,
+        "far",
+        &[(
+            "box = { centre = [0.2, 0.45, 0.2], size = [0.1, 0.1, 0.1] }",
+            &format!("cloud = {{ file = \"{}\", voxel = 0.02 }}", far.display()),
+        )],
+    );
+    refused(
+        "cloud at 1e308",
+        &["sweep", &far_scene],
+        &["far.xyz", "point 1"],
+    );
+
+    // an .npy whose shape overflows when multiplied; a GraspNet width below zero
+    let huge = d.join("huge.npy");
+    std::fs::write(&huge, npy("(1152921504606846977, 4, 4)", &[])).unwrap();
+    let s = scene(
+        &d,
+        "huge",
+        &[(
+            "[robot]",
+            &format!("grasp_files = [\"{}\"]\n\n[robot]", huge.display()),
+        )],
+    );
+    refused(
+        "npy shape overflow",
+        &["sweep", &s],
+        &["huge.npy", "too large"],
+    );
+    let mut row = vec![0.9, -0.05, 0.02, 0.02];
+    row.extend([
+        1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0,
+    ]);
+    let gn = d.join("graspnet.npy");
+    std::fs::write(&gn, npy("(1, 17)", &row)).unwrap();
+    let s = scene(
+        &d,
+        "graspnet",
+        &[(
+            "[robot]",
+            &format!("grasp_files = [\"{}\"]\n\n[robot]", gn.display()),
+        )],
+    );
+    refused(
+        "graspnet width < 0",
+        &["sweep", &s],
+        &["graspnet.npy", "width"],
+    );
+
+    // a synthesis count beyond the scene's grasp cap: refused at once, not a hang
+    refused(
+        "--count 1e9",
+        &["grasps", obj, "--count", "1000000000"],
+        &["count", "10000000"],
+    );
+
+    // a URDF environment with a negative box size
+    let env = d.join("env.urdf");
+    std::fs::write(
+        &env,
+        r#"<robot name="cell"><link name="bench"><collision><geometry><box size="-0.05 0.2 0.2"/></geometry></collision></link></robot>"#,
+    )
+    .unwrap();
+    let s = scene(
+        &d,
+        "env",
+        &[(
+            "box = { centre = [0.2, 0.45, 0.2], size = [0.1, 0.1, 0.1] }",
+            &format!("urdf = {{ file = \"{}\" }}", env.display()),
+        )],
+    );
+    refused(
+        "urdf env box < 0",
+        &["sweep", &s],
+        &["env.urdf", "bench", "negative"],
+    );
+
+    // a learned model whose opening is negative
+    let model = d.join("model.json");
+    std::fs::write(
+        &model,
+        r#"{"version": 1, "hand": "panda_hand", "tcp": "panda_hand_tcp", "width": -0.05, "links": []}"#,
+    )
+    .unwrap();
+    refused(
+        "model opening < 0",
+        &[
+            "grasps",
+            obj,
+            "--method",
+            "learned",
+            "--model",
+            model.to_str().unwrap(),
+        ],
+        &["model.json", "width -0.05"],
+    );
+
+    // a manifest whose two scenes would write one report
+    std::fs::create_dir_all(d.join("x")).unwrap();
+    scene(&d.join("x"), "y", &[]);
+    scene(&d, "x__y", &[]);
+    let m = d.join("scenes.txt");
+    std::fs::write(&m, "x/y.toml\nx__y.toml\n").unwrap();
+    let out = d.join("out");
+    refused(
+        "manifest name clash",
+        &[
+            "sweep",
+            "--manifest",
+            m.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+        ],
+        &["x__y.json", "x/y.toml", "x__y.toml"],
+    );
+    assert!(!out.join("x__y.json").exists(), "nothing swept");
+
+    // a mesh obstacle that is a named pipe: refused by its type, never read
+    #[cfg(unix)]
+    {
+        let fifo = d.join("pipe.obj");
+        let ok = Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        if ok {
+            let s = scene(
+                &d,
+                "fifo",
+                &[(
+                    "box = { centre = [0.2, 0.45, 0.2], size = [0.1, 0.1, 0.1] }",
+                    &format!("mesh = {{ file = \"{}\" }}", fifo.display()),
+                )],
+            );
+            refused(
+                "mesh fifo",
+                &["sweep", &s],
+                &["pipe.obj", "not a regular file"],
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_grasp_wider_than_the_gripper_opens_is_infeasible_with_that_reason() {
+    let d = dir("wide");
+    let csv = d.join("grasps.csv");
+    std::fs::write(
+        &csv,
+        "name,x,y,z,qx,qy,qz,qw,width,quality\nnarrow,0,0,0,1,0,0,0,0.04,0.3\nwide,0,0,0,1,0,0,0,0.5,0.3\n",
+    )
+    .unwrap();
+    let s = scene(
+        &d,
+        "wide",
+        &[
+            (
+                "[robot]",
+                &format!("grasp_files = [\"{}\"]\n\n[robot]", csv.display()),
+            ),
+            (
+                "[[grasps]]\nname = \"top\"\npose = { xyz = [0.0, 0.0, 0.0], rpy = [3.141592653589793, 0.0, 0.0] }\n",
+                "",
+            ),
+        ],
+    );
+    let (code, out, err) = run_limited(&["sweep", &s, "--backend", "cpu", "--json", "-"], None);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let g = |n: &str| {
+        v["grasps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|g| g["name"] == n)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(g("wide")["feasible"], false);
+    let why = g("wide")["infeasible_reason"].as_str().unwrap().to_string();
+    assert!(
+        why.contains("0.5000 m wide") && why.contains("0.0800"),
+        "{why}"
+    );
+    assert_eq!(g("narrow")["feasible"], true, "{}", g("narrow"));
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -202,6 +202,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
 fn run_manifest(a: &SweepArgs, manifest: &std::path::Path) -> Result<()> {
     use postgrasp::shard;
     let all = shard::read_manifest(manifest)?;
+    let root = manifest.parent().unwrap_or(std::path::Path::new("."));
+    // every name of the whole manifest, so that no shard writes over another's
+    shard::output_names(root, &all)?;
     let mine = match a.shard {
         Some(s) => shard::select(&all, s),
         None => all.clone(),
@@ -211,7 +214,6 @@ fn run_manifest(a: &SweepArgs, manifest: &std::path::Path) -> Result<()> {
         path: out_dir.clone(),
         cause,
     })?;
-    let root = manifest.parent().unwrap_or(std::path::Path::new("."));
     let mut backend = make_backend(&a.backend, a.adapter.as_deref())?;
     let opts = SweepOptions {
         profile: a.profile,

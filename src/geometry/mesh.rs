@@ -3,18 +3,24 @@
 
 use std::path::Path;
 
+/// `Ok` for a regular file; a folder, a FIFO or a device is refused by its type, so no
+/// read blocks on it.
+pub fn regular_file(path: &Path) -> Result<(), String> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))?;
+    if meta.is_file() {
+        Ok(())
+    } else if meta.is_dir() {
+        Err("is a folder, not a file".into())
+    } else {
+        Err("is not a regular file (a pipe, socket or device)".into())
+    }
+}
+
 /// The bytes of a regular file, read once; a folder, a FIFO or a device is refused by
 /// its type before anything is read from it.
 pub fn read_regular_file(path: &Path) -> Result<Vec<u8>, String> {
-    let meta = std::fs::metadata(path)
-        .map_err(|e| format!("cannot open: {}", crate::error::os_message(&e)))?;
-    if !meta.is_file() {
-        return Err(if meta.is_dir() {
-            "is a folder, not a file".into()
-        } else {
-            "is not a regular file (a pipe, socket or device)".into()
-        });
-    }
+    regular_file(path)?;
     std::fs::read(path).map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))
 }
 
@@ -22,6 +28,7 @@ pub fn read_regular_file(path: &Path) -> Result<Vec<u8>, String> {
 /// ASCII), `.obj`, `.dae` (COLLADA, its unit and up axis applied) or `.gltf`/`.glb`
 /// (turned to Z up). Errors name the problem; the caller adds the link.
 pub fn read_mesh_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>, String> {
+    regular_file(path)?;
     let ext = extension(path);
     let raw: Vec<[f64; 3]> = match ext.as_str() {
         "stl" => {
@@ -105,6 +112,7 @@ pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
 /// applied), `.gltf`/`.glb` (glTF 2.0, turned from Y up to Z up); each coordinate times `scale`. Errors name
 /// what is wrong; the caller adds the file.
 pub fn read_trimesh(path: &Path, scale: f64) -> Result<TriMesh, String> {
+    regular_file(path)?;
     let ext = extension(path);
     let mut mesh = match ext.as_str() {
         "stl" => {
@@ -304,6 +312,7 @@ pub fn read_cloud(path: &Path) -> Result<Vec<[f64; 3]>, String> {
 /// normal_y normal_z`, XYZ six numbers a line. Normals are made unit; a zero or
 /// non-finite normal is an error naming the point.
 pub fn read_cloud_normals(path: &Path) -> Result<Cloud, String> {
+    regular_file(path)?;
     let ext = extension(path);
     let (pts, normals) = match ext.as_str() {
         "ply" => {
@@ -377,6 +386,16 @@ pub fn read_cloud_normals(path: &Path) -> Result<Cloud, String> {
     {
         return Err(format!("point {k} {p:?} is not finite"));
     }
+    let far = crate::math::MAX_COORDINATE;
+    if let Some((k, p)) = pts
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p.iter().any(|x| x.abs() > far))
+    {
+        return Err(format!(
+            "point {k} {p:?} is more than {far} m from the origin (wrong units, or a sensor's invalid marker?)"
+        ));
+    }
     let normals = match normals {
         None => None,
         Some(ns) => {
@@ -411,8 +430,7 @@ fn ply_normals(ply: &PlyFile) -> Result<Option<Vec<[f64; 3]>>, String> {
 type PcdCloud = (Vec<[f64; 3]>, Option<Vec<[f64; 3]>>);
 
 fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))?;
+    let bytes = read_regular_file(path)?;
     let mut fields: Vec<String> = Vec::new();
     let (mut sizes, mut types, mut counts): (Vec<usize>, Vec<char>, Vec<usize>) =
         (Vec::new(), Vec::new(), Vec::new());
@@ -471,6 +489,23 @@ fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
     if sizes.len() != fields.len() || types.len() != fields.len() || counts.len() != fields.len() {
         return Err("FIELDS, SIZE, TYPE and COUNT disagree in length".into());
     }
+    if fields.is_empty() {
+        return Err("the PCD header names no FIELDS".into());
+    }
+    for (k, f) in fields.iter().enumerate() {
+        if !(1..=4096).contains(&counts[k]) {
+            return Err(format!(
+                "field '{f}': COUNT {} (each field holds 1 to 4096 values)",
+                counts[k]
+            ));
+        }
+        if ![1, 2, 4, 8].contains(&sizes[k]) {
+            return Err(format!(
+                "field '{f}': SIZE {} (a value is 1, 2, 4 or 8 bytes)",
+                sizes[k]
+            ));
+        }
+    }
     let col = |name: &str| {
         fields
             .iter()
@@ -510,11 +545,16 @@ fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
             }
         }
         "binary" => {
+            // sizes and counts are bounded above, so a record is at most 8 x 4096 bytes
+            // a field: these sums cannot overflow
             let mut off = vec![0; fields.len()];
             for k in 1..fields.len() {
                 off[k] = off[k - 1] + sizes[k - 1] * counts[k - 1];
             }
             let rec = off[fields.len() - 1] + sizes[fields.len() - 1] * counts[fields.len() - 1];
+            let need = n
+                .checked_mul(rec)
+                .ok_or(format!("POINTS {n} of {rec} bytes: beyond any file"))?;
             let wanted: Vec<usize> = [ix, iy, iz]
                 .into_iter()
                 .chain(normal_cols.into_iter().flatten())
@@ -528,11 +568,10 @@ fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
                 }
             }
             let body = &bytes[at.min(bytes.len())..];
-            if body.len() < n * rec {
+            if body.len() < need {
                 return Err(format!(
-                    "binary data holds {} bytes, {n} points of {rec} bytes need {}: truncated",
+                    "binary data holds {} bytes, {n} points of {rec} bytes need {need}: truncated",
                     body.len(),
-                    n * rec
                 ));
             }
             for i in 0..n {

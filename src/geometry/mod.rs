@@ -19,7 +19,7 @@ pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose
 pub use hull::{ConvexHull, MIN_HULL_THICKNESS, bounds};
 pub use mesh::{
     Cloud, MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, TriMesh, extension, open_buffered, read_cloud,
-    read_cloud_normals, read_mesh_vertices, read_regular_file, read_trimesh,
+    read_cloud_normals, read_mesh_vertices, read_regular_file, read_trimesh, regular_file,
 };
 pub use mesh_query::{ObjectMesh, SurfaceHit};
 pub use narrow::{

@@ -76,11 +76,20 @@ impl Default for AntipodalParams {
     }
 }
 
+/// The most grasps one synthesis makes: a scene's grasp cap.
+pub const MAX_COUNT: usize = 10_000_000;
+
 impl AntipodalParams {
     /// Check every value; the message names the parameter.
     pub fn validate(&self) -> std::result::Result<(), String> {
         if self.count == 0 {
             return Err("count must be at least 1".into());
+        }
+        if self.count > MAX_COUNT {
+            return Err(format!(
+                "count {}: a synthesis makes at most {MAX_COUNT} grasps (a scene's cap)",
+                self.count
+            ));
         }
         if !(self.friction.is_finite() && self.friction > 0.0) {
             return Err(format!(

@@ -771,11 +771,64 @@ impl LearnedModel {
             path: path.to_path_buf(),
             cause,
         })?;
-        serde_json::from_str(&text).map_err(|e| {
+        let m: LearnedModel = serde_json::from_str(&text).map_err(|e| {
             Error::Invalid(format!(
                 "{}: not a learned grasp model: {e}",
                 path.display()
             ))
-        })
+        })?;
+        m.validate()
+            .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))?;
+        Ok(m)
+    }
+
+    /// Check a model as a demonstration is checked: its version, a real opening, and
+    /// contact models of finite frames (unit quaternions), curvatures and weights.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.version != 1 {
+            return Err(format!("version {}: this reads version 1", self.version));
+        }
+        if !(self.width.is_finite() && self.width >= 0.0 && self.width <= 10.0) {
+            return Err(format!(
+                "width {} m: the demonstrated opening must lie in [0, 10] m",
+                self.width
+            ));
+        }
+        if self.links.is_empty() {
+            return Err("links: no contact model".into());
+        }
+        let frame = |what: &str, f: &Stored| -> std::result::Result<(), String> {
+            if !f.iter().all(|v| v.is_finite()) {
+                return Err(format!("{what}: {f:?} is not finite"));
+            }
+            let n = (f[3] * f[3] + f[4] * f[4] + f[5] * f[5] + f[6] * f[6]).sqrt();
+            if (n - 1.0).abs() > 1e-6 {
+                return Err(format!(
+                    "{what}: the quaternion {:?} is not a unit one",
+                    &f[3..]
+                ));
+            }
+            Ok(())
+        };
+        for (i, l) in self.links.iter().enumerate() {
+            frame(
+                &format!("links[{i}] ('{}').hand_from_link", l.link),
+                &l.hand_from_link,
+            )?;
+            if l.entries.is_empty() {
+                return Err(format!("links[{i}] ('{}'): no entries", l.link));
+            }
+            for (k, e) in l.entries.iter().enumerate() {
+                let at = format!("links[{i}] ('{}').entries[{k}]", l.link);
+                frame(&format!("{at}.feature_from_link"), &e.feature_from_link)?;
+                if !e.curvature.iter().all(|c| c.is_finite()) {
+                    return Err(format!("{at}.curvature {:?} is not finite", e.curvature));
+                }
+                if !(e.weight.is_finite() && e.weight >= 0.0) {
+                    return Err(format!("{at}.weight {} must be finite and >= 0", e.weight));
+                }
+            }
+        }
+        Ok(())
     }
 }

@@ -16,7 +16,9 @@ mod gripper_urdf;
 mod learned;
 mod object;
 
-pub use antipodal::{AntipodalParams, Synthesis, SynthesisStats, SynthesizedGrasp, synthesize};
+pub use antipodal::{
+    AntipodalParams, MAX_COUNT, Synthesis, SynthesisStats, SynthesizedGrasp, synthesize,
+};
 pub use features::{CURVATURE_NEIGHBOURS, SurfaceFeatures, VIEW_POINTS, object_cloud};
 pub use gripper::{ClosingStep, Finger, FingerMotion, FingerPart, Gripper};
 pub use gripper_spec::GripperSpec;

@@ -34,10 +34,12 @@ fn read_f64(npy: npyz::NpyFile<impl std::io::Read>) -> Result<(Vec<u64>, Vec<f64
         return Err("the array is in Fortran order; save it in C order".into());
     }
     let shape = npy.shape().to_vec();
-    let n: u64 = shape.iter().product();
-    if n as usize > MAX_ARRAY_GRASPS * 17 {
-        return Err(format!("{n} values: too large"));
-    }
+    // checked: a header may give any shape
+    let limit = (MAX_ARRAY_GRASPS * 17) as u64;
+    let n = shape
+        .iter()
+        .try_fold(1u64, |acc, d| acc.checked_mul(*d).filter(|v| *v <= limit))
+        .ok_or_else(|| format!("the shape {shape:?} holds more than {limit} values: too large"))?;
     let dtype = npy.dtype();
     let bad = |e: std::io::Error| format!("the data cannot be read: {e}");
     let values: Vec<f64> = match &dtype {
@@ -180,6 +182,12 @@ pub fn array_grasps(
                 let r = Matrix3::new(a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12]);
                 let t = [a[13], a[14], a[15]];
                 crate::robot::check_coordinates(&t).map_err(|e| format!("grasp {g}: {e}"))?;
+                if a[1].is_nan() || a[1] < 0.0 {
+                    return Err(format!(
+                        "grasp {g}: width {} m (column 1) must be 0 or more",
+                        a[1]
+                    ));
+                }
                 Ok(ArrayGrasp {
                     pose: Pose::from_parts(Translation3::from(Vector3::from(t)), rotation(r, g)?),
                     width: Some(a[1]),

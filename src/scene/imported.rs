@@ -125,8 +125,7 @@ pub fn decompose_file(
     scale: [f64; 3],
     p: &DecompositionParams,
 ) -> Result<(Decomposition, usize, bool), String> {
-    let bytes = std::fs::read(file)
-        .map_err(|e| format!("cannot read: {}", crate::error::os_message(&e)))?;
+    let bytes = crate::geometry::read_regular_file(file)?;
     let k = key(&bytes, scale, p);
     let cache = crate::robot::cache_dir().map(|d| d.join(format!("decompose-{k:016x}.json")));
     let mut mesh: TriMesh = crate::geometry::read_trimesh(file, 1.0)?;
@@ -408,6 +407,9 @@ pub fn urdf_pieces(
         for (ci, c) in l.collision.iter().enumerate() {
             let root_from_shape = *link_pose * origin(&c.origin);
             let at = |k: crate::robot::ShapeKind| {
+                // a negative size is an error, as in a scene box (not its absolute value)
+                k.validate()
+                    .map_err(|m| format!("link '{}' collision {ci}: {m}", l.name))?;
                 crate::robot::Shape {
                     link_from_shape: root_from_shape,
                     kind: k,

@@ -260,7 +260,7 @@ pub const MAX_BODY_RADIUS: f64 = 10.0;
 /// paper's sampling rule for any real motion.
 pub const MAX_SAMPLES: usize = 1_000_000;
 /// Most grasps in one scene (sweeps and files together).
-pub const MAX_GRASPS: usize = 10_000_000;
+pub const MAX_GRASPS: usize = crate::grasp::MAX_COUNT;
 /// Most obstacles in one scene.
 pub const MAX_OBSTACLES: usize = 1024;
 /// Most planes over all obstacles of a scene.
