@@ -1003,3 +1003,77 @@ fn a_grasp_wider_than_the_gripper_opens_is_infeasible_with_that_reason() {
     assert_eq!(g("narrow")["feasible"], true, "{}", g("narrow"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn careless_inputs_get_a_hint_or_a_named_flag() {
+    // an object in millimetres: grasps still come, with a hint on stderr
+    let can = common::root().join("assets/objects/can.obj");
+    let (code, _out, err) = run_limited(
+        &[
+            "grasps",
+            can.to_str().unwrap(),
+            "--scale",
+            "1000",
+            "--count",
+            "3",
+            "--json",
+            "-",
+        ],
+        None,
+    );
+    assert!(code == 0 || code == 2, "{err}");
+    assert!(
+        err.contains("millimetres") && err.contains("scale = 0.001"),
+        "{err}"
+    );
+    let (_, _, err) = run_limited(&["grasps", can.to_str().unwrap(), "--count", "3"], None);
+    assert!(
+        !err.contains("millimetres"),
+        "a plausible object has no hint: {err}"
+    );
+    // fk with a joint vector of the wrong length names --q
+    refused(
+        "fk --q short",
+        &[
+            "fk",
+            "--urdf",
+            &urdf(),
+            "--base",
+            "panda_link0",
+            "--tip",
+            "panda_hand_tcp",
+            "--q",
+            "0.1,0.2",
+        ],
+        &["--q", "7 joints"],
+    );
+    // a robot whose meshes were all skipped: the scene says so
+    let d = dir("skipped");
+    std::fs::write(d.join("arm.urdf"), std::fs::read_to_string(urdf()).unwrap()).unwrap();
+    let s = scene(
+        &d,
+        "skipped",
+        &[(
+            &format!("urdf = \"{}\"", urdf()),
+            &format!(
+                "urdf = \"{}\"\nmissing_meshes = \"skip\"",
+                d.join("arm.urdf").display()
+            ),
+        )],
+    );
+    let (code, out, err) = run_limited(&["check", &s, "--json"], None);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let w: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    assert!(
+        w.iter()
+            .any(|x| x.contains("collision meshes were skipped")),
+        "{w:?}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

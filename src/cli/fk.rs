@@ -1,6 +1,6 @@
 //! `postgrasp fk`: forward kinematics of one configuration.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use postgrasp::report::pose_text;
 use postgrasp::robot::pose_to_matrix;
 
@@ -24,7 +24,7 @@ pub struct FkArgs {
 pub fn run(a: FkArgs) -> Result<()> {
     let chain = a.chain.load()?;
     let q = parse_list("--q", &a.q)?;
-    chain.check_q(&q)?;
+    chain.check_q(&q).context("--q")?;
     let mut data = chain.data();
     chain.forward(&q, &mut data);
     let tip_pose = data.links[chain.tip_index()];

@@ -105,6 +105,9 @@ pub fn run(a: GraspsArgs) -> Result<()> {
         None => Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?.1,
     };
     let object = GraspObject::load(&a.object, a.scale)?;
+    if let Some(h) = object.size_hint(gripper.max_width) {
+        eprintln!("warning: {}: {h}", a.object.display());
+    }
     let view = match &a.view {
         Some(v) => {
             let xyz = super::parse_list("--view", v)?;

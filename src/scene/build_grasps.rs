@@ -121,6 +121,7 @@ pub(in crate::scene) fn synthesized_grasps(
         roll_steps: gs.roll_steps.unwrap_or(d.roll_steps),
         ..d
     };
+    let hint = object.size_hint(gripper.max_width);
     let s = match gs.method.as_deref().unwrap_or("antipodal") {
         "antipodal" => {
             if gs.demo.is_some() || gs.model.is_some() {
@@ -173,13 +174,16 @@ pub(in crate::scene) fn synthesized_grasps(
             Vec::new(),
         ),
     };
-    let note = format!(
+    let mut note = format!(
         "grasp synthesis: {} grasps of '{}' ({}) from {} contact pairs",
         s.grasps.len(),
         file.display(),
         object.describe(),
         s.stats.pairs
     );
+    if let Some(h) = hint {
+        note.push_str(&format!("; {h}"));
+    }
     let mut grasps = Vec::new();
     let mut widths = Vec::new();
     for g in s.grasps {

@@ -507,6 +507,14 @@ impl Scene {
             world_from_base,
         } = build_robot::robot(&ctx, spec, dir, &resolve)?;
 
+        let skipped = chain.skipped_meshes.len();
+        if skipped > 0 && skipped * 2 >= skipped + chain.mesh_files.len() {
+            warnings.push(format!(
+                "robot: {skipped} of {} collision meshes were skipped (missing_meshes = \"skip\"): the body points cover only what is left, so a collision-free verdict does not hold for the robot",
+                skipped + chain.mesh_files.len()
+            ));
+        }
+
         // body points
         let params = build_body_points::body_point_params(&ctx, &spec.body_points)?;
         let body_points = BodyPointSet::new(&chain, &params)
