@@ -178,3 +178,77 @@ fn bad_grasp_arrays_are_clear_errors() {
         assert!(e.contains(want), "{entry}: wanted '{want}' in: {e}");
     }
 }
+
+/// A grasp CSV is read by its header, in any column order; unknown and missing columns
+/// are errors naming them; a headerless file keeps the fixed order.
+#[test]
+fn grasp_csv_files_are_read_by_their_header() {
+    let dir = std::env::temp_dir().join(format!("pg-csv-header-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_text = |file: &str| {
+        format!(
+            "grasp_files = [\"{file}\"]\n\n[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.45, 0, 0.4] }}, {{ xyz = [0.45, 0.05, 0.4] }}]\n",
+            common::root()
+                .join("assets/robots/panda/panda.urdf")
+                .display()
+        )
+    };
+    let load = |name: &str, csv: &str| {
+        std::fs::write(dir.join(format!("{name}.csv")), csv).unwrap();
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, scene_text(&format!("{name}.csv"))).unwrap();
+        postgrasp::scene::Scene::load(&p)
+    };
+    // the same two grasps in four orders: name first, quaternion w first, pose last, no name
+    let a = load(
+        "plain",
+        "name,x,y,z,qx,qy,qz,qw\ntop,0.01,0.02,0.03,1,0,0,0\nside,0,0,-0.02,0,0.7071067811865476,0,0.7071067811865476\n",
+    )
+    .unwrap();
+    for (name, csv) in [
+        (
+            "wfirst",
+            "name,qw,qx,qy,qz,x,y,z\ntop,0,1,0,0,0.01,0.02,0.03\nside,0.7071067811865476,0,0.7071067811865476,0,0,0,-0.02\n",
+        ),
+        (
+            "poselast",
+            "qx,qy,qz,qw,x,y,z,name\n1,0,0,0,0.01,0.02,0.03,top\n0,0.7071067811865476,0,0.7071067811865476,0,0,-0.02,side\n",
+        ),
+        (
+            "aliases",
+            "id,pos_x,pos_y,pos_z,quat_x,quat_y,quat_z,quat_w,score\ntop,0.01,0.02,0.03,1,0,0,0,0.9\nside,0,0,-0.02,0,0.7071067811865476,0,0.7071067811865476,0.8\n",
+        ),
+    ] {
+        let b = load(name, csv).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(b.grasps.len(), 2, "{name}");
+        for (g, h) in a.grasps.iter().zip(&b.grasps) {
+            assert_eq!(g.name, h.name, "{name}");
+            assert_eq!(g.object_from_grasp, h.object_from_grasp, "{name}");
+        }
+    }
+    // a wrong order read by position would differ: the qw-first file read as x-first is
+    // a different grasp
+    let c = load("positional", "top,0,1,0,0,0.01,0.02,0.03\n").unwrap();
+    assert_ne!(c.grasps[0].object_from_grasp, a.grasps[0].object_from_grasp);
+    // unknown, missing and repeated columns are named
+    let e = load(
+        "unknown",
+        "name,x,y,z,qx,qy,qz,qw,colour\ntop,0,0,0,1,0,0,0,red\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("colour") && e.contains("header"), "{e}");
+    let e = load("missing", "name,x,y,z,qx,qy,qz\ntop,0,0,0,1,0,0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no 'qw' column"), "{e}");
+    let e = load("twice", "x,y,z,qx,qy,qz,qw,x\n0,0,0,1,0,0,0,0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'x' is given twice"), "{e}");
+    let e = load("short", "name,x,y,z,qx,qy,qz,qw\ntop,0,0,0,1,0,0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 2") && e.contains("7 cells"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

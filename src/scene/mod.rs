@@ -275,9 +275,10 @@ pub use crate::math::pose::quat_rotation;
 /// One row of a pose file: its name (if given), pose and width (m, if given).
 pub(crate) type PoseRow = (Option<String>, Pose, Option<f64>);
 
-/// Parse `x,y,z,qx,qy,qz,qw` rows (CSV; an optional leading name column; a header row
-/// is allowed). With names, a row may also end in `width,quality` (what `postgrasp
-/// grasps --csv` writes). Returns (name, pose, width) per row.
+/// Parse pose rows (CSV). With a header row, columns are read by their names, in any
+/// order ([`POSE_COLUMNS`]). Without one: `x,y,z,qx,qy,qz,qw`, an optional leading name
+/// column, and with names a row may end in `width,quality` (what `postgrasp grasps
+/// --csv` writes). Returns (name, pose, width) per row.
 pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result<Vec<PoseRow>> {
     use rayon::prelude::*;
     let lines: Vec<(usize, &str)> = text
@@ -286,6 +287,17 @@ pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result
         .map(|(ln, line)| (ln, line.trim()))
         .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
         .collect();
+    // a header names the columns, in any order: the rows are read by it
+    if let Some(&(ln0, first)) = lines.first()
+        && first.split(',').all(|c| c.trim().parse::<f64>().is_err())
+    {
+        let cols = Columns::of_header(ctx, key, ln0, first, names)?;
+        let rows: Vec<Result<PoseRow>> = lines[1..]
+            .par_iter()
+            .map(|&(ln, line)| cols.row(ctx, key, ln, line))
+            .collect();
+        return rows.into_iter().collect();
+    }
     // rows parse apart (in parallel: grasp files run to many thousands of rows); the
     // first row in the file that fails is the one reported
     let rows: Vec<Result<Option<PoseRow>>> = lines
@@ -294,6 +306,130 @@ pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result
         .map(|(i, &(ln, line))| pose_row(ctx, key, ln, line, i == 0, names))
         .collect();
     rows.into_iter().filter_map(Result::transpose).collect()
+}
+
+/// The column names a pose file's header may use, each with its aliases: the pose
+/// (`x, y, z, qx, qy, qz, qw`), and in grasp files `name`, `width` and `quality`.
+pub const POSE_COLUMNS: [(&str, &[&str]); 10] = [
+    ("x", &["x", "px", "pos_x", "tx"]),
+    ("y", &["y", "py", "pos_y", "ty"]),
+    ("z", &["z", "pz", "pos_z", "tz"]),
+    ("qx", &["qx", "quat_x", "orientation_x"]),
+    ("qy", &["qy", "quat_y", "orientation_y"]),
+    ("qz", &["qz", "quat_z", "orientation_z"]),
+    ("qw", &["qw", "quat_w", "orientation_w", "w"]),
+    ("name", &["name", "id", "label"]),
+    ("width", &["width", "opening"]),
+    ("quality", &["quality", "score"]),
+];
+
+/// Where each column of a pose file with a header is.
+struct Columns {
+    /// Cell index of x, y, z, qx, qy, qz, qw.
+    pose: [usize; 7],
+    name: Option<usize>,
+    width: Option<usize>,
+    /// Cells a row must have.
+    count: usize,
+}
+
+impl Columns {
+    /// The columns a header row names (at 0-based line `ln`); an unknown, repeated or
+    /// missing column is an error naming it. Without `names` (a trajectory), only the
+    /// pose's columns are known.
+    fn of_header(ctx: &Ctx, key: &str, ln: usize, line: &str, names: bool) -> Result<Columns> {
+        let known: &[(&str, &[&str])] = if names {
+            &POSE_COLUMNS
+        } else {
+            &POSE_COLUMNS[..7]
+        };
+        let list = known.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+        let mut at: [Option<usize>; 10] = [None; 10];
+        let cells: Vec<String> = line.split(',').map(|c| c.trim().to_lowercase()).collect();
+        for (k, c) in cells.iter().enumerate() {
+            let Some(i) = known
+                .iter()
+                .position(|(_, aliases)| aliases.contains(&c.as_str()))
+            else {
+                return Err(ctx.err(
+                    format!("{key} header (line {})", ln + 1),
+                    format!("column {} ('{c}') is not one of {list}", k + 1),
+                ));
+            };
+            if at[i].replace(k).is_some() {
+                return Err(ctx.err(
+                    format!("{key} header (line {})", ln + 1),
+                    format!("column '{}' is given twice", known[i].0),
+                ));
+            }
+        }
+        let mut pose = [0; 7];
+        for (i, p) in pose.iter_mut().enumerate() {
+            *p = at[i].ok_or_else(|| {
+                ctx.err(
+                    format!("{key} header (line {})", ln + 1),
+                    format!(
+                        "no '{}' column (a pose needs x, y, z, qx, qy, qz, qw)",
+                        known[i].0
+                    ),
+                )
+            })?;
+        }
+        Ok(Columns {
+            pose,
+            name: at[7],
+            width: at[8],
+            count: cells.len(),
+        })
+    }
+
+    /// One row, read by the header.
+    fn row(&self, ctx: &Ctx, key: &str, ln: usize, line: &str) -> Result<PoseRow> {
+        let at = || format!("{key} row {}", ln + 1);
+        let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
+        if cells.len() != self.count {
+            return Err(ctx.err(
+                at(),
+                format!("{} cells, the header names {}", cells.len(), self.count),
+            ));
+        }
+        let num = |k: usize| -> Result<f64> {
+            cells[k].parse::<f64>().map_err(|_| {
+                ctx.err(
+                    at(),
+                    format!("column {} ('{}') is not a number", k + 1, cells[k]),
+                )
+            })
+        };
+        let mut v = [0.0; 7];
+        for (x, &k) in v.iter_mut().zip(&self.pose) {
+            *x = num(k)?;
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            ctx.finite(&at(), &v)?;
+        }
+        let width = match self.width {
+            Some(k) => {
+                let w = num(k)?;
+                if !(w.is_finite() && w >= 0.0) {
+                    return Err(ctx.err(
+                        at(),
+                        format!("width {w} is not a width (a finite number >= 0, m)"),
+                    ));
+                }
+                Some(w)
+            }
+            None => None,
+        };
+        crate::robot::check_coordinates(&[v[0], v[1], v[2]]).map_err(|m| ctx.err(at(), m))?;
+        let rot = quat_rotation([v[3], v[4], v[5], v[6]])
+            .ok_or_else(|| ctx.err(at(), "zero-length quaternion"))?;
+        Ok((
+            self.name.map(|k| cells[k].to_string()),
+            Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
+            width,
+        ))
+    }
 }
 
 /// One row of [`pose_rows`] (`line`: trimmed, not empty, not a comment, at 0-based
