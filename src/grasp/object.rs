@@ -130,28 +130,6 @@ impl ObjectCloud {
             .collect()
     }
 
-    /// A hint when the object's size is far from what `max_width` (the gripper's
-    /// largest opening, m) can hold: its smallest extent beyond 20 openings (likely
-    /// millimetres: `scale = 0.001`) or its largest below a tenth of one (likely
-    /// metres given in kilometres, or a wrong scale). `None` when it is plausible.
-    pub fn size_hint(&self, max_width: f64) -> Option<String> {
-        let (lo, hi) = self.aabb();
-        let e = hi - lo;
-        let (small, large) = (e.min(), e.max());
-        if small > 20.0 * max_width {
-            Some(format!(
-                "the object is {:.3} x {:.3} x {:.3} m, its smallest side {small:.3} m against a gripper opening of {max_width:.3} m: is it in millimetres? (scale = 0.001)",
-                e.x, e.y, e.z
-            ))
-        } else if large < 0.1 * max_width {
-            Some(format!(
-                "the object is at most {large:.5} m across against a gripper opening of {max_width:.3} m: is its scale right?"
-            ))
-        } else {
-            None
-        }
-    }
-
     /// Axis-aligned bounds (m).
     pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
         crate::geometry::bounds(&self.points)
