@@ -300,10 +300,13 @@ pub(crate) fn attempt<T: LmReal>(
     let mut mu = k(1.0);
     let mut stalls = zero;
     let mut accepted_e = k(f64::INFINITY);
-    chain.couple(q);
+    // mimic joints on the chain follow their sources (nothing to do on most arms)
+    let coupled = chain.free_dofs() < chain.dof();
+    if coupled {
+        chain.couple(q);
+    }
     s.accepted.copy_from_slice(q);
     let tip_moving = chain.links[chain.tip_index()].moving;
-    let coupled = chain.free_dofs() < chain.dof();
     for it in 0..p.max_iterations {
         out.iterations = T::select(active, out.iterations + k(1.0), out.iterations);
         chain.forward_frames(q, &mut s.frames);

@@ -405,30 +405,12 @@ impl Columns {
         for (x, &k) in v.iter_mut().zip(&self.pose) {
             *x = num(k)?;
         }
-        if v.iter().any(|x| !x.is_finite()) {
-            ctx.finite(&at(), &v)?;
-        }
+        let pose = checked_pose(ctx, &at(), &v)?;
         let width = match self.width {
-            Some(k) => {
-                let w = num(k)?;
-                if !(w.is_finite() && w >= 0.0) {
-                    return Err(ctx.err(
-                        at(),
-                        format!("width {w} is not a width (a finite number >= 0, m)"),
-                    ));
-                }
-                Some(w)
-            }
+            Some(k) => Some(checked_width(ctx, &at(), num(k)?)?),
             None => None,
         };
-        crate::robot::check_coordinates(&[v[0], v[1], v[2]]).map_err(|m| ctx.err(at(), m))?;
-        let rot = quat_rotation([v[3], v[4], v[5], v[6]])
-            .ok_or_else(|| ctx.err(at(), "zero-length quaternion"))?;
-        Ok((
-            self.name.map(|k| cells[k].to_string()),
-            Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
-            width,
-        ))
+        Ok((self.name.map(|k| cells[k].to_string()), pose, width))
     }
 }
 
@@ -470,14 +452,7 @@ fn pose_row(
         ));
     };
     let width = if name.is_some() && v.len() == 9 {
-        let w = v[7];
-        if !(w.is_finite() && w >= 0.0) {
-            return Err(ctx.err(
-                at(),
-                format!("width {w} is not a width (a finite number >= 0, m)"),
-            ));
-        }
-        Some(w)
+        Some(checked_width(ctx, &at(), v[7])?)
     } else {
         None
     };
@@ -496,17 +471,31 @@ fn pose_row(
             ),
         ));
     }
-    if v.iter().any(|x| !x.is_finite()) {
-        ctx.finite(&at(), v)?;
+    Ok(Some((name, checked_pose(ctx, &at(), v)?, width)))
+}
+
+/// A row's width (m), checked: finite and at least 0. `at` names the row.
+fn checked_width(ctx: &Ctx, at: &str, w: f64) -> Result<f64> {
+    if w.is_finite() && w >= 0.0 {
+        Ok(w)
+    } else {
+        Err(ctx.err(
+            at,
+            format!("width {w} is not a width (a finite number >= 0, m)"),
+        ))
     }
-    crate::robot::check_coordinates(&[v[0], v[1], v[2]]).map_err(|m| ctx.err(at(), m))?;
+}
+
+/// The pose of a row's seven numbers `x, y, z, qx, qy, qz, qw`, checked: finite, within
+/// reach of the origin, a quaternion with a length. `at` names the row.
+fn checked_pose(ctx: &Ctx, at: &str, v: &[f64]) -> Result<Pose> {
+    if v.iter().any(|x| !x.is_finite()) {
+        ctx.finite(at, v)?;
+    }
+    crate::robot::check_coordinates(&[v[0], v[1], v[2]]).map_err(|m| ctx.err(at, m))?;
     let rot = quat_rotation([v[3], v[4], v[5], v[6]])
-        .ok_or_else(|| ctx.err(at(), "zero-length quaternion"))?;
-    Ok(Some((
-        name,
-        Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
-        width,
-    )))
+        .ok_or_else(|| ctx.err(at, "zero-length quaternion"))?;
+    Ok(Pose::from_parts(Translation3::new(v[0], v[1], v[2]), rot))
 }
 
 /// Samples spaced evenly along waypoints: length `|dp| + w * angle`, translation
