@@ -102,21 +102,10 @@ fn cycles(g: &Graph) -> Vec<Vec<String>> {
     t.out
 }
 
-fn rs_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            rs_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
-
 fn top_level_graph() -> Graph {
     let src = common::root().join("src");
     let mut files = Vec::new();
-    rs_files(&src, &mut files);
+    common::files_under(&src, "rs", &mut files);
     let mut g = Graph::new();
     for f in files {
         let rel = f.strip_prefix(&src).unwrap();

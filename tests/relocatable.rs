@@ -101,15 +101,9 @@ fn the_binary_runs_grasps_bench_ik_and_a_sweep_from_a_folder_with_no_checkout() 
 
 /// `env!("CARGO_MANIFEST_DIR")` in the library or the CLI outside a test module.
 fn checkout_paths(dir: &Path, out: &mut Vec<String>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            checkout_paths(&p, out);
-            continue;
-        }
-        if p.extension().is_none_or(|x| x != "rs") {
-            continue;
-        }
+    let mut files = Vec::new();
+    common::files_under(dir, "rs", &mut files);
+    for p in files {
         let text = std::fs::read_to_string(&p).unwrap();
         let tests_from = text.find("#[cfg(test)]").unwrap_or(text.len());
         for (i, _) in text.match_indices("CARGO_MANIFEST_DIR") {

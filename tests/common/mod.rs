@@ -159,3 +159,15 @@ pub fn example_robot_data() -> Option<PathBuf> {
     }
     found
 }
+
+/// Every file under `dir` (recursively) whose extension is `ext`, appended to `out`.
+pub fn files_under(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files_under(&p, ext, out);
+        } else if p.extension().is_some_and(|x| x == ext) {
+            out.push(p);
+        }
+    }
+}
