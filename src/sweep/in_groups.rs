@@ -196,13 +196,13 @@ pub(crate) fn run(
     planes: &[Vec<[f64; 4]>],
     opts: &SweepOptions,
 ) -> Result<(SweepReport, Vec<crate::robot::Pose>)> {
-    let packed = super::packed_obstacles(scene, planes)?;
+    let packed = super::score::packed_obstacles(scene, planes)?;
     let params = CostParams {
         delta: scene.delta,
         profile: opts.profile,
     };
     let groups = InGroups::new(scene, isa, planes, &packed, params)?;
-    let mut prepared = super::prepare_with(scene, opts, Some(&groups))?;
+    let mut prepared = super::prepare::prepare_with(scene, opts, Some(&groups))?;
     let costs: Vec<RowCost> = prepared
         .outcomes
         .iter_mut()
@@ -215,11 +215,11 @@ pub(crate) fn run(
             prepared.batch.rows
         )));
     }
-    super::check_finite(scene, &prepared, &costs, &backend)?;
+    super::score::check_finite(scene, &prepared, &costs, &backend)?;
     let mut timing = prepared.timing.clone();
     split_timing(&mut timing, groups.seconds());
     let warnings = prepared.warnings.clone();
-    let report = super::report(
+    let report = super::results::report(
         scene, &prepared, planes, costs, backend, timing, warnings, opts,
     )?;
     let Prepared { trajectory, .. } = prepared;

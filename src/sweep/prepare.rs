@@ -1,0 +1,226 @@
+//! Preparing a sweep: everything that does not depend on obstacle positions (the hand
+//! at each grasp, IK, packing, the sampling rule and resampling). Live re-scoring keeps
+//! it and scores it again and again.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use indexmap::IndexMap;
+use rayon::prelude::*;
+
+use super::ik_stage::{IkOutcome, solve_ik};
+use super::pack::pack;
+use super::{SweepOptions, in_groups};
+use crate::batch::Batch;
+use crate::error::Result;
+use crate::scene::{Scene, refine};
+
+/// IK, packing and the sampling rule: everything that does not depend on obstacle
+/// positions. Live re-scoring keeps this and scores it again and again.
+pub struct Prepared {
+    pub(crate) outcomes: Vec<IkOutcome>,
+    /// `world_from_object` at every sample, as used (after any resampling).
+    pub trajectory: Vec<crate::robot::Pose>,
+    /// The packed body points of every feasible (grasp, branch) row.
+    pub batch: Arc<Batch>,
+    /// `(grasp, branch)` of each batch row.
+    pub rows_index: Vec<(usize, usize)>,
+    /// Seconds per phase so far.
+    pub timing: IndexMap<String, f64>,
+    pub warnings: Vec<String>,
+    pub(super) started: Instant,
+}
+
+impl Prepared {
+    /// The joint trajectory of batch row `r` (steps x dof, chain order).
+    pub fn row_joints(&self, r: usize) -> &[f64] {
+        let (g, b) = self.rows_index[r];
+        self.outcomes[g]
+            .branches
+            .iter()
+            .find(|(i, _)| *i == b)
+            .map(|(_, q)| q.as_slice())
+            .unwrap_or(&[])
+    }
+}
+
+/// Run IK and pack the batch (resampling when the scene asks and the rule fails).
+/// Refuses, before any of it, a run whose memory estimate is above the budget.
+pub fn prepare(scene: &Scene, opts: &SweepOptions) -> Result<Prepared> {
+    prepare_with(scene, opts, None)
+}
+
+/// [`prepare`], or with `groups` each group of grasps scored right after its IK
+/// ([`in_groups`]): its batch then has no poses.
+pub(super) fn prepare_with(
+    scene: &Scene,
+    opts: &SweepOptions,
+    groups: Option<&in_groups::InGroups>,
+) -> Result<Prepared> {
+    let budget = crate::memory::budget(opts.max_memory);
+    let estimate = |samples: usize| match groups {
+        Some(_) => scene.memory_estimate_in_groups(opts, samples),
+        None => scene.memory_estimate(opts, samples),
+    };
+    estimate(scene.trajectory.len()).check(budget)?;
+    let started = Instant::now();
+    let mut timing = IndexMap::new();
+    let mut warnings = scene.warnings.clone();
+    let mut traj = scene.trajectory.clone();
+    let smallest = scene
+        .obstacles
+        .iter()
+        .map(|o| o.min_dimension)
+        .fold(f64::INFINITY, f64::min);
+
+    // the hand at each grasp, open to the grasp's width, against the obstacles
+    let hand_blocked: Vec<Option<String>> = match &scene.gripper {
+        Some(_) => {
+            let planes: Vec<Vec<[f64; 4]>> =
+                scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+            let shapes = crate::verdict::obstacle_shapes(scene, &planes)?;
+            (0..scene.grasps.len())
+                .into_par_iter()
+                .map(|g| crate::verdict::hand_at_grasp(scene, &shapes, g))
+                .collect()
+        }
+        None => vec![None; scene.grasps.len()],
+    };
+    let (outcomes, batch, rows_index) = loop {
+        let t = Instant::now();
+        let steps = scene.steps(traj.len());
+        let pass = match groups {
+            Some(g) => Some(g.pass(scene, steps)?),
+            None => None,
+        };
+        // one branch: a slot per grasp, filled by the IK itself (see `pack`)
+        let mut slots = (scene.branches <= 1 && pass.is_none()).then(|| {
+            let mut b = Batch::zeros(
+                scene.grasps.len(),
+                steps,
+                scene.body_points.sphere_table(scene.chain.dof()),
+            );
+            crate::memory::populate(&mut b.poses);
+            b
+        });
+        let check = scene.sampling_check && smallest.is_finite();
+        let outcomes = solve_ik(
+            scene,
+            &traj,
+            opts,
+            &hand_blocked,
+            slots.as_mut(),
+            pass.as_ref(),
+            check,
+        );
+        *timing.entry("ik".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let rows: Vec<(usize, &[f64])> = outcomes
+            .iter()
+            .enumerate()
+            .flat_map(|(g, o)| o.branches.iter().map(move |(_, q)| (g, q.as_slice())))
+            .collect();
+        let captured: Vec<Option<f32>> = outcomes
+            .iter()
+            .map(|o| o.captured.then_some(o.moved))
+            .collect();
+        let (batch, moved) = match &pass {
+            Some(p) => p.finish(&outcomes, rows.len(), check),
+            None => pack(scene, &rows, &captured, slots, steps, check),
+        };
+        *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
+        let rows_index: Vec<(usize, usize)> = outcomes
+            .iter()
+            .enumerate()
+            .flat_map(|(g, o)| o.branches.iter().map(move |(b, _)| (g, *b)))
+            .collect();
+        // every grasp lost, some to jumps between samples: a jump at coarse sampling is
+        // no evidence of infeasibility, so refine (when asked) and solve again
+        let first_pass = traj.len() == scene.trajectory.len();
+        if batch.rows == 0
+            && scene.sampling_check
+            && let Some(r) = outcomes
+                .iter()
+                .filter_map(|o| o.jump)
+                .max_by(|a, b| a.total_cmp(b))
+        {
+            let factor = (r.ceil() as usize).clamp(2, crate::scene::MAX_RESAMPLE);
+            let wanted = (traj.len() - 1) * factor + 1;
+            let fits =
+                estimate(wanted).check(budget).is_ok() && wanted <= crate::scene::MAX_SAMPLES;
+            if scene.resample && first_pass && fits {
+                warnings.push(format!(
+                    "sampling: every grasp failed IK, some by joint jumps between samples (up to {r:.1}x the bound), which coarse sampling can cause; resampled {} -> {wanted} samples ({factor}x, [sampling] resample = true) and solved again",
+                    traj.len()
+                ));
+                traj = refine(&traj, factor);
+                continue;
+            }
+            warnings.push(format!(
+                "sampling: every grasp failed IK, some by joint jumps between samples (up to {r:.1}x the bound): a jump at coarse sampling is not evidence of infeasibility; {}",
+                if scene.resample && !first_pass {
+                    "this is after resampling once".to_string()
+                } else if scene.resample {
+                    format!("resampling to {wanted} samples would not fit (memory or the sample cap)")
+                } else {
+                    format!("try about {wanted} samples, or [sampling] resample = true")
+                }
+            ));
+        }
+        if check && batch.rows > 0 {
+            let m = moved;
+            if m > smallest {
+                let factor = (m / smallest).floor() as usize + 1;
+                let wanted = (traj.len() - 1) * factor + 1;
+                let fits = estimate(wanted).check(budget).err().map(|e| e.to_string());
+                let cap = crate::scene::MAX_RESAMPLE;
+                if scene.resample
+                    && first_pass
+                    && factor <= cap
+                    && wanted <= crate::scene::MAX_SAMPLES
+                    && fits.is_none()
+                {
+                    warnings.push(format!(
+                        "sampling: a body point moved {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m; resampled {} -> {wanted} samples ({factor}x, [sampling] resample = true)",
+                        traj.len(),
+                    ));
+                    traj = refine(&traj, factor);
+                    continue;
+                }
+                let why = if !scene.resample {
+                    format!("use about {wanted} samples, or [sampling] resample = true")
+                } else if !first_pass {
+                    format!(
+                        "this is after resampling {} -> {} samples once; resampling runs once, so give trajectory.samples = {wanted} or more",
+                        scene.trajectory.len(),
+                        traj.len()
+                    )
+                } else if factor > cap {
+                    format!(
+                        "not resampled: it needs {factor}x, past the cap of {cap}x; give trajectory.samples = {wanted} or more, or a slower motion"
+                    )
+                } else if wanted > crate::scene::MAX_SAMPLES {
+                    format!(
+                        "not resampled: {wanted} samples is past the cap of {}",
+                        crate::scene::MAX_SAMPLES
+                    )
+                } else {
+                    format!("not resampled: {}", fits.unwrap_or_default())
+                };
+                warnings.push(format!(
+                    "sampling: a body point moves {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m: a collision can fall between samples ({why})"
+                ));
+            }
+        }
+        break (outcomes, batch, rows_index);
+    };
+    Ok(Prepared {
+        trajectory: traj,
+        outcomes,
+        batch: Arc::new(batch),
+        rows_index,
+        timing,
+        warnings,
+        started,
+    })
+}

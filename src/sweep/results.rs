@@ -1,0 +1,295 @@
+//! What a sweep reports: per grasp its verdict, cost and first collision; the robot,
+//! obstacles, backend, warnings and timing.
+
+use std::time::Instant;
+
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+
+use super::rank::{best_rows, ranking};
+use super::{Prepared, SweepOptions};
+use crate::cost::RowCost;
+use crate::error::Result;
+use crate::robot::pose_to_matrix;
+use crate::scene::Scene;
+
+pub(super) fn trajectory_phase() -> String {
+    "trajectory".into()
+}
+
+/// The first collision of a grasp.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FirstCollision {
+    /// Step index (0-based) over the whole motion: approach, trajectory, retreat.
+    pub step: usize,
+    /// Where that step lies: "approach", "trajectory" or "retreat".
+    #[serde(default = "trajectory_phase")]
+    pub phase: String,
+    /// The step's index within its phase.
+    #[serde(default)]
+    pub phase_step: usize,
+    /// Body point index.
+    pub body_point: usize,
+    /// The link carrying that point.
+    pub link: String,
+    /// Obstacle name.
+    pub obstacle: String,
+}
+
+/// One grasp's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspResult {
+    /// Position in the scene's grasp list (0-based here, from 1 in JSON and tables).
+    #[serde(with = "crate::numbering::one")]
+    pub index: usize,
+    pub name: String,
+    /// `J` of the best branch (1/m); null when infeasible.
+    pub cost: Option<f64>,
+    /// `J / samples` (1/m): the mean cost of one sample, comparable between runs with
+    /// different sampling (`J` itself grows with the number of samples).
+    pub mean_cost: Option<f64>,
+    pub feasible: bool,
+    pub infeasible_reason: Option<String>,
+    pub collision_free: Option<bool>,
+    /// Samples (steps) at which some link hull touches some obstacle (narrow phase).
+    pub colliding_samples: Option<u64>,
+    /// A lower bound (m) on the smallest distance between the robot's collision hulls
+    /// and any obstacle over the motion; 0 in contact; null when infeasible or without
+    /// obstacles.
+    pub min_clearance: Option<f64>,
+    pub first_collision: Option<FirstCollision>,
+    /// The IK branch that scored best.
+    pub branch: Option<usize>,
+    /// Branches that were feasible.
+    pub feasible_branches: usize,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub profile: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub joints: Option<Vec<Vec<f64>>>,
+    /// `base_from_tcp` at every sample as `[x, y, z, qx, qy, qz, qw]` (with
+    /// `--emit-targets`, feasible or not): what IK was asked, for independent checks.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub targets: Option<Vec<[f64; 7]>>,
+}
+
+/// The robot as used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotInfo {
+    pub urdf: String,
+    pub base: String,
+    pub tip: String,
+    pub world_from_base: [[f64; 4]; 4],
+}
+
+/// An obstacle as used (world frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleInfo {
+    pub name: String,
+    /// The scene obstacle it is a piece of (its own name when it is whole).
+    #[serde(default)]
+    pub group: String,
+    pub planes: Vec<[f64; 4]>,
+}
+
+/// An allowed contact as used: these links neither collide with nor add cost for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AllowedContact {
+    pub obstacle: String,
+    pub links: Vec<String>,
+}
+
+/// The whole result of a sweep (the `--json` document).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepReport {
+    /// The best grasp (lowest cost among feasible; ties by number); 0-based here,
+    /// numbered from 1 in JSON (see [`crate::numbering`]).
+    #[serde(with = "crate::numbering::option")]
+    pub best: Option<usize>,
+    /// Feasible grasps, best first (0-based here, from 1 in JSON).
+    #[serde(with = "crate::numbering::list")]
+    pub ranking: Vec<usize>,
+    pub grasps: Vec<GraspResult>,
+    pub robot: RobotInfo,
+    pub obstacles: Vec<ObstacleInfo>,
+    #[serde(default)]
+    pub allowed_contacts: Vec<AllowedContact>,
+    /// The meshes obstacle pieces were decomposed from (for replays on the exact mesh).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mesh_sources: Vec<crate::scene::MeshSource>,
+    /// Who computed the cost.
+    pub backend: String,
+    /// Trajectory samples used (after any resampling).
+    pub samples: usize,
+    pub body_points: usize,
+    pub delta: f64,
+    pub warnings: Vec<String>,
+    /// Seconds per phase: ik, pack (with the sampling rule's check), cost, narrow, rank,
+    /// total.
+    pub timing: IndexMap<String, f64>,
+}
+
+impl SweepReport {
+    /// The report of grasps `start..` of a larger scene ([`Scene::select_grasps`])
+    /// numbered as in the whole scene: indices, `best` and `ranking` shifted by `start`.
+    pub fn renumber_from(&mut self, start: usize) {
+        for g in &mut self.grasps {
+            g.index += start;
+        }
+        for r in &mut self.ranking {
+            *r += start;
+        }
+        if let Some(b) = &mut self.best {
+            *b += start;
+        }
+    }
+}
+
+/// The report of a prepared sweep whose rows have their exact verdicts (`costs`, one
+/// per batch row), scored by `backend_name`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn report(
+    scene: &Scene,
+    prepared: &Prepared,
+    planes: &[Vec<[f64; 4]>],
+    costs: Vec<RowCost>,
+    backend_name: String,
+    mut timing: IndexMap<String, f64>,
+    warnings: Vec<String>,
+    opts: &SweepOptions,
+) -> Result<SweepReport> {
+    let outcomes = &prepared.outcomes;
+    let rows_index = &prepared.rows_index;
+    let steps = prepared.batch.steps;
+    let t = Instant::now();
+    let n_dof = scene.chain.dof();
+    let best_row = best_rows(scene.grasps.len(), rows_index, &costs);
+    let base_from_world = scene.world_from_base.inverse();
+    let targets_of = |g: usize| -> Option<Vec<[f64; 7]>> {
+        opts.emit_targets.then(|| {
+            scene
+                .tcp_targets(&prepared.trajectory, g)
+                .iter()
+                .map(|w| {
+                    let t = base_from_world * w;
+                    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&t.rotation);
+                    let v = t.translation.vector;
+                    [v.x, v.y, v.z, q.i, q.j, q.k, q.w]
+                })
+                .collect()
+        })
+    };
+    let grasps: Vec<GraspResult> = scene
+        .grasps
+        .iter()
+        .enumerate()
+        .map(|(g, grasp)| {
+            let o = &outcomes[g];
+            match best_row[g] {
+                None => GraspResult {
+                    index: g,
+                    name: grasp.name.clone(),
+                    cost: None,
+                    mean_cost: None,
+                    feasible: false,
+                    infeasible_reason: o.failure.clone(),
+                    collision_free: None,
+                    colliding_samples: None,
+                    min_clearance: None,
+                    first_collision: None,
+                    branch: None,
+                    feasible_branches: 0,
+                    profile: None,
+                    joints: None,
+                    targets: targets_of(g),
+                },
+                Some(r) => {
+                    let c = &costs[r];
+                    let branch = rows_index[r].1;
+                    GraspResult {
+                        index: g,
+                        name: grasp.name.clone(),
+                        cost: Some(c.cost),
+                        mean_cost: Some(c.cost / steps.max(1) as f64),
+                        feasible: true,
+                        infeasible_reason: None,
+                        collision_free: Some(c.colliding_samples == 0),
+                        colliding_samples: Some(c.colliding_samples),
+                        min_clearance: c.min_clearance.is_finite().then_some(c.min_clearance),
+                        first_collision: c.first_collision.map(|f| FirstCollision {
+                            step: f.step as usize,
+                            phase: match scene.phase(f.step as usize, prepared.trajectory.len()) {
+                                crate::scene::Phase::Approach(_) => "approach",
+                                crate::scene::Phase::Trajectory(_) => "trajectory",
+                                crate::scene::Phase::Retreat(_) => "retreat",
+                            }
+                            .into(),
+                            phase_step: match scene
+                                .phase(f.step as usize, prepared.trajectory.len())
+                            {
+                                crate::scene::Phase::Approach(k)
+                                | crate::scene::Phase::Trajectory(k)
+                                | crate::scene::Phase::Retreat(k) => k,
+                            },
+                            body_point: f.point as usize,
+                            link: scene.body_points.points[f.point as usize].link.clone(),
+                            obstacle: scene.obstacles[f.obstacle as usize].name.clone(),
+                        }),
+                        branch: Some(branch),
+                        feasible_branches: o.branches.len(),
+                        profile: c.profile.clone(),
+                        joints: opts.emit_joints.then(|| {
+                            let q = &o
+                                .branches
+                                .iter()
+                                .find(|(b, _)| *b == branch)
+                                .map(|(_, q)| q.as_slice())
+                                .unwrap_or(&[]);
+                            q.chunks(n_dof).map(|s| s.to_vec()).collect()
+                        }),
+                        targets: targets_of(g),
+                    }
+                }
+            }
+        })
+        .collect();
+    let ranking = ranking(&best_row, &costs);
+    timing.insert("rank".into(), t.elapsed().as_secs_f64());
+    timing.insert("total".into(), prepared.started.elapsed().as_secs_f64());
+
+    Ok(SweepReport {
+        best: ranking.first().copied(),
+        ranking,
+        grasps,
+        robot: RobotInfo {
+            urdf: scene.urdf.display().to_string(),
+            base: scene.chain.base.clone(),
+            tip: scene.chain.tip.clone(),
+            world_from_base: pose_to_matrix(&scene.world_from_base),
+        },
+        obstacles: scene
+            .obstacles
+            .iter()
+            .zip(planes)
+            .map(|(o, p)| ObstacleInfo {
+                name: o.name.clone(),
+                group: o.group.clone(),
+                planes: p.clone(),
+            })
+            .collect(),
+        mesh_sources: scene.mesh_sources.clone(),
+        allowed_contacts: scene
+            .allowed_contacts
+            .iter()
+            .map(|(o, l)| AllowedContact {
+                obstacle: o.clone(),
+                links: l.clone(),
+            })
+            .collect(),
+        backend: backend_name,
+        samples: steps,
+        body_points: scene.body_points.len(),
+        delta: scene.delta,
+        warnings,
+        timing,
+    })
+}
