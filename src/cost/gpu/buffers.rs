@@ -132,6 +132,8 @@ pub(super) struct BindCache {
     pub(super) sample: wgpu::BindGroup,
 }
 
+/// Two GPU timestamps per score (the first kernel's start, the last one's end), made
+/// once: the query set, the buffer it resolves into and one per score in flight to
 /// read it from.
 pub(super) struct Stamps {
     pub(super) set: wgpu::QuerySet,
@@ -192,6 +194,7 @@ impl Stamps {
     }
 }
 
+/// What a map request reports once the device is polled.
 pub(super) type MapDone =
     std::sync::mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>>;
 

@@ -13,6 +13,7 @@ use crate::batch::Batch;
 use crate::error::{Error, Result};
 
 impl GpuBackend {
+    /// Load `batch`: what [`CostBackend::load`](super::CostBackend::load) does here.
     pub(super) fn load_resident(&mut self, batch: Arc<Batch>) -> Result<()> {
         let t = Instant::now();
         self.drop_in_flight();

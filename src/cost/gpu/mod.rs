@@ -104,9 +104,6 @@ struct InFlight {
     started: Instant,
 }
 
-/// Two GPU timestamps per score (the first kernel's start, the last one's end), made
-/// once: the query set, the buffer it resolves into and one per score in flight to
-
 impl std::fmt::Debug for GpuBackend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GpuBackend")
