@@ -9,6 +9,8 @@ mod kinematics;
 mod model;
 mod spheres;
 mod srdf;
+mod urdf_chain;
+mod urdf_read;
 
 pub mod bundled;
 
