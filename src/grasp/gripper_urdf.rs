@@ -65,9 +65,135 @@ impl Gripper {
         chain: &Chain,
         hand: Option<&str>,
     ) -> Result<Gripper> {
-        let origin = chain.origin.clone();
-        let bad = |m: String| Error::Invalid(format!("{origin}: gripper: {m}"));
-        let on_path = |l: &str| chain.link_index(l).is_some_and(|i| chain.links[i].on_chain);
+        let t = Hand {
+            origin: chain.origin.clone(),
+            chain,
+        };
+        let hand_name = t.find_hand(robot, hand)?;
+        let (mut joints, source, fixed_links) = t.hand_tree(robot, &hand_name)?;
+        let (driver, (dlo, dhi)) = t.couple_to_driver(&hand_name, &mut joints, &source)?;
+        let at_lo = joint_poses(&joints, dlo);
+        let at_hi = joint_poses(&joints, dhi);
+        // which way each part moves, from the first twentieth of the range
+        let at_near = joint_poses(&joints, dlo + (dhi - dlo) / 20.0);
+        let (parts, palm) = t.finger_parts(
+            &source,
+            &fixed_links,
+            &hand_name,
+            [&at_lo, &at_near, &at_hi],
+        )?;
+        let sides = t.split_sides(&joints, &source, driver, parts, &hand_name)?;
+        // which end of the drive opens: where the sides are further apart
+        let gap = |poses: &[crate::robot::Pose]| {
+            side_centre(&sides[0], poses) - side_centre(&sides[1], poses)
+        };
+        let (drive_open, drive_closed, open_poses) = if gap(&at_hi).norm() >= gap(&at_lo).norm() {
+            (dhi, dlo, &at_hi)
+        } else {
+            (dlo, dhi, &at_lo)
+        };
+        let axes = t.axes(&hand_name, &sides, &palm, open_poses)?;
+        let (fingers, face0) = t.fingers(&joints, sides, open_poses, &axes)?;
+        let Axes {
+            hand_from_tcp,
+            closing_axis,
+            approach_axis,
+        } = axes;
+        let origin = &t.origin;
+        let bad = |m: String| t.bad(m);
+        let [f0, f1]: [Finger; 2] = fingers.try_into().map_err(|_| bad("two fingers".into()))?;
+        let across = closing_axis.cross(&approach_axis);
+        let pad_size = [extent(&face0, &approach_axis), extent(&face0, &across)];
+        let motion = if joints
+            .iter()
+            .all(|j| matches!(j.motion, Motion::Fixed | Motion::Prismatic(_)) || j.a == 0.0)
+        {
+            FingerMotion::Straight
+        } else {
+            FingerMotion::Arc
+        };
+        Gripper {
+            origin: origin.clone(),
+            hand: hand_name,
+            tcp: chain.tip.clone(),
+            hand_from_tcp,
+            driver: source[driver].name.clone(),
+            fingers: [f0, f1],
+            motion,
+            closing_axis,
+            approach_axis,
+            pad_size,
+            palm,
+            min_width: 0.0,
+            max_width: 0.0,
+            palm_depth: None,
+            drive_open,
+            drive_closed,
+            joints,
+            table: Vec::new(),
+            closing: Vec::new(),
+            open_midpoint: Vector3::zeros(),
+            reach: 0.0,
+        }
+        .finish()
+        .map_err(bad)
+    }
+}
+
+/// What the reading of one URDF's gripper needs throughout: where it came from (for
+/// errors) and the robot's chain to the TCP.
+struct Hand<'a> {
+    origin: String,
+    chain: &'a Chain,
+}
+
+/// The hand's frames and axes: the TCP in the hand's frame; the closing axis (finger 0
+/// towards finger 1 when open) and the approach axis (palm to fingertips), hand frame.
+struct Axes {
+    hand_from_tcp: crate::robot::Pose,
+    closing_axis: Vector3<f64>,
+    approach_axis: Vector3<f64>,
+}
+
+/// The hand's joints (parents first), the URDF joint of each, and the links fixed to
+/// the hand.
+type HandTree<'r> = (Vec<HandJoint>, Vec<&'r urdf_rs::Joint>, Vec<String>);
+
+/// A moving part of the hand and which way it moves as the drive opens (hand frame).
+type MovingPart = (FingerPart, Vector3<f64>);
+
+/// The mean centre of one side's hulls (hand frame) with the hand's joints at `poses`.
+fn side_centre(side: &[FingerPart], poses: &[crate::robot::Pose]) -> Vector3<f64> {
+    let mut sum = Vector3::zeros();
+    let mut n = 0.0;
+    for p in side {
+        for h in &p.hulls {
+            sum += (poses[p.joint] * Point3::from(h.centroid())).coords;
+            n += 1.0;
+        }
+    }
+    sum / n
+}
+
+impl Hand<'_> {
+    /// An error about this gripper.
+    fn bad(&self, m: String) -> Error {
+        Error::Invalid(format!("{}: gripper: {m}", self.origin))
+    }
+
+    /// Whether `l` is a link on the chain's path from base to TCP.
+    fn on_path(&self, l: &str) -> bool {
+        self.chain
+            .link_index(l)
+            .is_some_and(|i| self.chain.links[i].on_chain)
+    }
+
+    /// The hand link: `hand` when given (it must exist), else the one link that the
+    /// moving joints off the chain hang from.
+    fn find_hand(&self, robot: &urdf_rs::Robot, hand: Option<&str>) -> Result<String> {
+        let (chain, origin) = (self.chain, &self.origin);
+        let bad = |m: String| self.bad(m);
+        let on_path = |l: &str| self.on_path(l);
         let attached = |l: &str| chain.link_index(l).is_some();
         let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
             .joints
@@ -91,7 +217,7 @@ impl Gripper {
             .iter()
             .filter(|j| movable(j) && attached(&j.child.link) && !on_path(&j.child.link))
             .collect();
-        let hand_name = match hand {
+        match hand {
             Some(h) => {
                 if chain.link_index(h).is_none() {
                     return Err(Error::NoSuchLink {
@@ -103,7 +229,7 @@ impl Gripper {
                         ),
                     });
                 }
-                h.to_string()
+                Ok(h.to_string())
             }
             None => {
                 let mut parents: Vec<&str> = finger_joints
@@ -114,22 +240,27 @@ impl Gripper {
                 parents.sort();
                 parents.dedup();
                 match parents.as_slice() {
-                    [one] => one.to_string(),
-                    [] => {
-                        return Err(bad(format!(
-                            "no moving finger joints (prismatic or revolute) on the robot between '{}' and '{}' (name the hand with --hand)",
-                            chain.base, chain.tip
-                        )));
-                    }
-                    many => {
-                        return Err(bad(format!(
-                            "finger joints hang from several links ({}): name the hand",
-                            many.join(", ")
-                        )));
-                    }
+                    [one] => Ok(one.to_string()),
+                    [] => Err(bad(format!(
+                        "no moving finger joints (prismatic or revolute) on the robot between '{}' and '{}' (name the hand with --hand)",
+                        chain.base, chain.tip
+                    ))),
+                    many => Err(bad(format!(
+                        "finger joints hang from several links ({}): name the hand",
+                        many.join(", ")
+                    ))),
                 }
             }
-        };
+        }
+    }
+
+    /// The hand's tree of joints below `hand_name`, parents first: the hand joints, the
+    /// URDF joint of each, and the links fixed to the hand (the palm's).
+    fn hand_tree<'r>(&self, robot: &'r urdf_rs::Robot, hand_name: &str) -> Result<HandTree<'r>> {
+        let (chain, origin) = (self.chain, &self.origin);
+        let bad = |m: String| self.bad(m);
+        let on_path = |l: &str| self.on_path(l);
+        let hand_name = hand_name.to_string();
         // the hand's tree, parents first
         let mut joints: Vec<HandJoint> = Vec::new();
         let mut via: HashMap<String, usize> = HashMap::new();
@@ -147,11 +278,9 @@ impl Gripper {
                 let axis = Vector3::from(j.axis.xyz.0);
                 let motion = match j.joint_type {
                     urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                        Motion::Revolute(unit_axis(&origin, j, axis)?)
+                        Motion::Revolute(unit_axis(origin, j, axis)?)
                     }
-                    urdf_rs::JointType::Prismatic => {
-                        Motion::Prismatic(unit_axis(&origin, j, axis)?)
-                    }
+                    urdf_rs::JointType::Prismatic => Motion::Prismatic(unit_axis(origin, j, axis)?),
                     _ => Motion::Fixed,
                 };
                 joints.push(HandJoint {
@@ -172,6 +301,20 @@ impl Gripper {
                 queue.push((j.child.link.clone(), Some(idx)));
             }
         }
+        Ok((joints, source, fixed_links))
+    }
+
+    /// The driving finger joint and its range, and every hand joint's value as
+    /// `a * drive + b` (mimic joints by their multiplier and offset, a second free
+    /// finger joint across its own range).
+    fn couple_to_driver(
+        &self,
+        hand_name: &str,
+        joints: &mut [HandJoint],
+        source: &[&urdf_rs::Joint],
+    ) -> Result<(usize, (f64, f64))> {
+        let origin = &self.origin;
+        let bad = |m: String| self.bad(m);
         // sort parents before children (the queue is depth-first; indices already are)
         let index: HashMap<&str, usize> = source
             .iter()
@@ -258,6 +401,21 @@ impl Gripper {
             j.a = a;
             j.b = b;
         }
+        Ok((driver, (dlo, dhi)))
+    }
+
+    /// The moving parts of the hand with collision geometry, each with the way it moves
+    /// at the start of the drive, and the palm (the hand's fixed hulls, hand frame).
+    /// The hand joints' poses: at the closed end of the drive, near it, at the open end.
+    fn finger_parts(
+        &self,
+        source: &[&urdf_rs::Joint],
+        fixed_links: &[String],
+        hand_name: &str,
+        [at_lo, at_near, at_hi]: [&[crate::robot::Pose]; 3],
+    ) -> Result<(Vec<MovingPart>, Vec<ConvexHull>)> {
+        let chain = self.chain;
+        let bad = |m: String| self.bad(m);
         // parts: moving links with geometry; the rest of the hand is the palm
         let hulls_of = |link: &str| -> Vec<ConvexHull> {
             chain
@@ -271,12 +429,8 @@ impl Gripper {
                 })
                 .unwrap_or_default()
         };
-        let at_lo = joint_poses(&joints, dlo);
-        let at_hi = joint_poses(&joints, dhi);
-        // which way each part moves, from the first twentieth of the range
-        let at_near = joint_poses(&joints, dlo + (dhi - dlo) / 20.0);
-        let mut parts: Vec<(FingerPart, Vector3<f64>)> = Vec::new();
-        let mut palm: Vec<ConvexHull> = hulls_of(&hand_name);
+        let mut parts: Vec<MovingPart> = Vec::new();
+        let mut palm: Vec<ConvexHull> = hulls_of(hand_name);
         for (i, j) in source.iter().enumerate() {
             let hulls = hulls_of(&j.child.link);
             if hulls.is_empty() {
@@ -289,9 +443,9 @@ impl Gripper {
                     .sum::<Vector3<f64>>()
                     / hulls.len() as f64
             };
-            let disp = centroid(&at_near) - centroid(&at_lo);
+            let disp = centroid(at_near) - centroid(at_lo);
             if fixed_links.contains(&j.child.link)
-                || (centroid(&at_hi) - centroid(&at_lo)).norm() < 1e-6
+                || (centroid(at_hi) - centroid(at_lo)).norm() < 1e-6
             {
                 for h in &hulls {
                     let pts: Vec<[f64; 3]> = h
@@ -312,6 +466,20 @@ impl Gripper {
                 disp,
             ));
         }
+        Ok((parts, palm))
+    }
+
+    /// The parts on finger 0's side (the driver's: with the part it carries that moves
+    /// furthest) and on finger 1's (moving the other way).
+    fn split_sides(
+        &self,
+        joints: &[HandJoint],
+        source: &[&urdf_rs::Joint],
+        driver: usize,
+        parts: Vec<MovingPart>,
+        hand_name: &str,
+    ) -> Result<[Vec<FingerPart>; 2]> {
+        let bad = |m: String| self.bad(m);
         // finger 0 is the driver's side: the part it carries that moves furthest
         let below_driver = |mut i: usize| loop {
             if i == driver {
@@ -343,23 +511,22 @@ impl Gripper {
                 source[driver].name
             )));
         }
-        // which end of the drive opens: where the sides are further apart
-        let side_centre = |k: usize, poses: &[crate::robot::Pose]| {
-            let mut sum = Vector3::zeros();
-            let mut n = 0.0;
-            for p in &sides[k] {
-                for h in &p.hulls {
-                    sum += (poses[p.joint] * Point3::from(h.centroid())).coords;
-                    n += 1.0;
-                }
-            }
-            sum / n
-        };
-        let gap = |poses: &[crate::robot::Pose]| side_centre(0, poses) - side_centre(1, poses);
-        let (drive_open, drive_closed, open_poses) = if gap(&at_hi).norm() >= gap(&at_lo).norm() {
-            (dhi, dlo, &at_hi)
-        } else {
-            (dlo, dhi, &at_lo)
+        Ok(sides)
+    }
+
+    /// The TCP in the hand's frame and the closing and approach axes, with the hand
+    /// open at `open_poses`.
+    fn axes(
+        &self,
+        hand_name: &str,
+        sides: &[Vec<FingerPart>; 2],
+        palm: &[ConvexHull],
+        open_poses: &[crate::robot::Pose],
+    ) -> Result<Axes> {
+        let chain = self.chain;
+        let bad = |m: String| self.bad(m);
+        let gap = |poses: &[crate::robot::Pose]| {
+            side_centre(&sides[0], poses) - side_centre(&sides[1], poses)
         };
         let rough = gap(open_poses).normalize();
         // the TCP's z axis, as ROS grippers define it, when it is across the closing
@@ -367,10 +534,11 @@ impl Gripper {
         let q = chain.mid_configuration();
         let mut data = chain.data();
         chain.forward(&q, &mut data);
-        let hi = chain.link_index(&hand_name).unwrap_or(0);
+        let hi = chain.link_index(hand_name).unwrap_or(0);
         let base_from_hand = data.links[hi];
         let hand_from_tcp = base_from_hand.inverse() * data.links[chain.tip_index()];
-        let fingers_centre = (side_centre(0, open_poses) + side_centre(1, open_poses)) / 2.0;
+        let fingers_centre =
+            (side_centre(&sides[0], open_poses) + side_centre(&sides[1], open_poses)) / 2.0;
         let palm_centre = palm
             .iter()
             .map(|h| h.centroid())
@@ -389,6 +557,24 @@ impl Gripper {
         }
         let approach_axis = approach.normalize();
         let closing_axis = (rough - approach_axis * rough.dot(&approach_axis)).normalize();
+        Ok(Axes {
+            hand_from_tcp,
+            closing_axis,
+            approach_axis,
+        })
+    }
+
+    /// The two fingers (each side's pad on its fingertip, the first moving joint from
+    /// the hand to it), and finger 0's pad face (hand frame).
+    fn fingers(
+        &self,
+        joints: &[HandJoint],
+        sides: [Vec<FingerPart>; 2],
+        open_poses: &[crate::robot::Pose],
+        axes: &Axes,
+    ) -> Result<(Vec<Finger>, Vec<Vector3<f64>>)> {
+        let bad = |m: String| self.bad(m);
+        let (closing_axis, approach_axis) = (axes.closing_axis, axes.approach_axis);
         let mut fingers = Vec::new();
         let mut face0 = Vec::new();
         for (k, parts) in sides.into_iter().enumerate() {
@@ -435,42 +621,7 @@ impl Gripper {
                 pad_normal_in_link: pad_normal,
             });
         }
-        let [f0, f1]: [Finger; 2] = fingers.try_into().map_err(|_| bad("two fingers".into()))?;
-        let across = closing_axis.cross(&approach_axis);
-        let pad_size = [extent(&face0, &approach_axis), extent(&face0, &across)];
-        let motion = if joints
-            .iter()
-            .all(|j| matches!(j.motion, Motion::Fixed | Motion::Prismatic(_)) || j.a == 0.0)
-        {
-            FingerMotion::Straight
-        } else {
-            FingerMotion::Arc
-        };
-        Gripper {
-            origin: origin.clone(),
-            hand: hand_name,
-            tcp: chain.tip.clone(),
-            hand_from_tcp,
-            driver: source[driver].name.clone(),
-            fingers: [f0, f1],
-            motion,
-            closing_axis,
-            approach_axis,
-            pad_size,
-            palm,
-            min_width: 0.0,
-            max_width: 0.0,
-            palm_depth: None,
-            drive_open,
-            drive_closed,
-            joints,
-            table: Vec::new(),
-            closing: Vec::new(),
-            open_midpoint: Vector3::zeros(),
-            reach: 0.0,
-        }
-        .finish()
-        .map_err(bad)
+        Ok((fingers, face0))
     }
 }
 
