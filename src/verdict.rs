@@ -227,6 +227,19 @@ pub(crate) struct RowVerdict {
 }
 
 impl RowVerdict {
+    /// Step `k` collides, body point `j` with obstacle `i` first.
+    fn hit(&mut self, k: usize, j: usize, i: usize) {
+        self.colliding += 1;
+        self.min_clearance = 0.0;
+        if self.first.is_none() {
+            self.first = Some(CollisionIndex {
+                step: k as u32,
+                point: j as u32,
+                obstacle: i as u32,
+            });
+        }
+    }
+
     /// Put it in place of the row's broad-phase verdict, and count it in `stats`.
     pub(crate) fn apply(self, c: &mut RowCost, stats: &mut NarrowStats) {
         c.colliding_samples = self.colliding;
@@ -393,32 +406,11 @@ impl Ctx<'_> {
                     // a plane the frame's bound clears: no sphere of it touches; planes
                     // it lies inside hold every sphere; the rest are checked per sphere,
                     // moved into the frame
-                    let m = &pose.rows;
-                    let mut culled = f64::NEG_INFINITY;
-                    undecided.clear();
                     // after the row's first collision its clearance is 0 for good: the
                     // first plane the bound clears settles the pair
                     let settled = v.colliding > 0;
-                    for pl in obstacle {
-                        let sh = pl[0] * cw[0] + pl[1] * cw[1] + pl[2] * cw[2] - pl[3];
-                        if sh >= reach {
-                            culled = culled.max(sh - reach);
-                            if settled {
-                                break;
-                            }
-                        } else if sh > -reach {
-                            let nl = [0, 1, 2].map(|c| {
-                                m[0][c] as f64 * pl[0]
-                                    + m[1][c] as f64 * pl[1]
-                                    + m[2][c] as f64 * pl[2]
-                            });
-                            let ol = pl[3]
-                                - (pl[0] * m[0][3] as f64
-                                    + pl[1] * m[1][3] as f64
-                                    + pl[2] * m[2][3] as f64);
-                            undecided.push([nl[0], nl[1], nl[2], ol]);
-                        }
-                    }
+                    let culled =
+                        classify_planes(obstacle, (cw, reach), &pose.rows, settled, &mut undecided);
                     if culled > f64::NEG_INFINITY {
                         v.min_clearance = v.min_clearance.min(culled);
                         continue;
@@ -508,11 +500,7 @@ impl Ctx<'_> {
                         posed = true;
                     }
                     let l = &scene.chain.links[li];
-                    let base_from_link = match l.moving {
-                        Some(m) => data.moving[m] * l.moving_from_link,
-                        None => l.moving_from_link,
-                    };
-                    let world_from_link = scene.world_from_base * base_from_link;
+                    let world_from_link = world_from_link(scene, l, data);
                     let contact = link_contact(l, &world_from_link, &shapes[i]);
                     if contact.is_none() && v.colliding == 0 {
                         near.push((world_from_link, li, i));
@@ -528,31 +516,80 @@ impl Ctx<'_> {
                 }
             }
             if let Some((j, i)) = hit_at {
-                v.colliding += 1;
-                v.min_clearance = 0.0;
-                if v.first.is_none() {
-                    v.first = Some(CollisionIndex {
-                        step: k as u32,
-                        point: j as u32,
-                        obstacle: i as u32,
-                    });
-                }
+                v.hit(k, j, i);
                 near.clear();
             }
         }
         if v.colliding == 0 {
             // the exact hull distance where the spheres touched but the hulls did not
-            for (world_from_link, li, i) in &near {
-                let d = scene.chain.links[*li]
-                    .hulls
-                    .iter()
-                    .map(|h| hull_distance(&h.hull, world_from_link, &shapes[*i]))
-                    .fold(f64::INFINITY, f64::min);
-                v.min_clearance = v.min_clearance.min(d);
-            }
+            v.min_clearance = v.min_clearance.min(near_distance(scene, shapes, &near));
         }
         v
     }
+}
+
+/// Each plane of `obstacle` against a frame's bound (world centre, reach): the planes it
+/// lies across into `undecided`, moved into the frame (`m`: the frame's pose rows); the
+/// largest excess over the planes it clears (`-inf` when none: then no sphere of the
+/// frame can be clear of the obstacle by a plane). `settled`: the first plane the
+/// bound clears is enough.
+fn classify_planes(
+    obstacle: &[[f64; 4]],
+    (cw, reach): ([f64; 3], f64),
+    m: &[[f32; 4]; 3],
+    settled: bool,
+    undecided: &mut Vec<[f64; 4]>,
+) -> f64 {
+    let mut culled = f64::NEG_INFINITY;
+    undecided.clear();
+    for pl in obstacle {
+        let sh = pl[0] * cw[0] + pl[1] * cw[1] + pl[2] * cw[2] - pl[3];
+        if sh >= reach {
+            culled = culled.max(sh - reach);
+            if settled {
+                break;
+            }
+        } else if sh > -reach {
+            let nl = [0, 1, 2]
+                .map(|c| m[0][c] as f64 * pl[0] + m[1][c] as f64 * pl[1] + m[2][c] as f64 * pl[2]);
+            let ol =
+                pl[3] - (pl[0] * m[0][3] as f64 + pl[1] * m[1][3] as f64 + pl[2] * m[2][3] as f64);
+            undecided.push([nl[0], nl[1], nl[2], ol]);
+        }
+    }
+    culled
+}
+
+/// Link `l` in the world, from the moving frames in `data` (posed for the step).
+fn world_from_link(
+    scene: &Scene,
+    l: &crate::robot::LinkFrame,
+    data: &crate::robot::ChainData,
+) -> crate::robot::Pose {
+    let base_from_link = match l.moving {
+        Some(m) => data.moving[m] * l.moving_from_link,
+        None => l.moving_from_link,
+    };
+    scene.world_from_base * base_from_link
+}
+
+/// The least exact hull distance (m) of the (link in the world, link, obstacle) pairs
+/// whose spheres touched but whose hulls did not.
+fn near_distance(
+    scene: &Scene,
+    shapes: &[ObstacleShape],
+    near: &[(crate::robot::Pose, usize, usize)],
+) -> f64 {
+    let mut least = f64::INFINITY;
+    for (world_from_link, li, i) in near {
+        let d = scene.chain.links[*li]
+            .hulls
+            .iter()
+            .map(|h| hull_distance(&h.hull, world_from_link, &shapes[*i]))
+            .fold(f64::INFINITY, f64::min);
+        least = least.min(d);
+    }
+    least
 }
 
 #[cfg(test)]

@@ -306,7 +306,6 @@ pub(crate) fn attempt<T: LmReal>(
         chain.couple(q);
     }
     s.accepted.copy_from_slice(q);
-    let tip_moving = chain.links[chain.tip_index()].moving;
     for it in 0..p.max_iterations {
         out.iterations = T::select(active, out.iterations + k(1.0), out.iterations);
         chain.forward_frames(q, &mut s.frames);
@@ -360,64 +359,8 @@ pub(crate) fn attempt<T: LmReal>(
             break;
         }
         // geometric Jacobian of the tip, rows scaled by the weights
-        let pt = tip.t;
-        for (i, col) in s.jac.iter_mut().enumerate() {
-            if tip_moving.is_none_or(|last| i > last) || frozen == Some(i) {
-                *col = [zero; 6];
-                continue;
-            }
-            let m = &s.frames[i];
-            let z = [m.r[0][2], m.r[1][2], m.r[2][2]];
-            let (v, w) = match chain.dofs[i].kind {
-                DofKind::Revolute => {
-                    let d = [pt[0] - m.t[0], pt[1] - m.t[1], pt[2] - m.t[2]];
-                    (
-                        [
-                            z[1] * d[2] - z[2] * d[1],
-                            z[2] * d[0] - z[0] * d[2],
-                            z[0] * d[1] - z[1] * d[0],
-                        ],
-                        z,
-                    )
-                }
-                DofKind::Prismatic => (z, [zero; 3]),
-            };
-            *col = [
-                k(sw[0]) * v[0],
-                k(sw[1]) * v[1],
-                k(sw[2]) * v[2],
-                k(sw[3]) * w[0],
-                k(sw[4]) * w[1],
-                k(sw[5]) * w[2],
-            ];
-        }
-        if coupled {
-            // a mimic joint moves with its source: its column belongs to the source's
-            for (i, d) in chain.dofs.iter().enumerate() {
-                if let Some(m) = d.mimic {
-                    let c = s.jac[i];
-                    s.jac[i] = [zero; 6];
-                    if frozen != Some(m.source) {
-                        for (x, y) in s.jac[m.source].iter_mut().zip(c) {
-                            *x = *x + k(m.multiplier) * y;
-                        }
-                    }
-                }
-            }
-        }
-        let mut a = [[zero; 6]; 6];
-        for col in &s.jac {
-            for r in 0..6 {
-                for c in r..6 {
-                    a[r][c] = a[r][c] + col[r] * col[c];
-                }
-            }
-        }
-        for r in 0..6 {
-            for c in 0..r {
-                a[r][c] = a[c][r];
-            }
-        }
+        weighted_jacobian(chain, &s.frames, tip.t, sw, (frozen, coupled), &mut s.jac);
+        let mut a = gram(&s.jac);
         let lambda = mu * (big_e + k(p.damping));
         for (d, row) in a.iter_mut().enumerate() {
             row[d] = row[d] + lambda;
@@ -493,6 +436,90 @@ pub(crate) fn attempt<T: LmReal>(
         out.finish(active & !conv, false, pe, re, p.max_iterations);
     }
     out
+}
+
+/// The geometric Jacobian of the tip at `pt` (base frame) from the chain's moving
+/// `frames`, rows scaled by `sw`, into `jac` (one column per joint): a zero column for
+/// the `frozen` joint and past the tip's moving frame; with `coupled`, each mimic
+/// joint's column folded into its source's.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn weighted_jacobian<T: LmReal>(
+    chain: &Chain,
+    frames: &[Frame<T>],
+    pt: [T; 3],
+    sw: &[f64; 6],
+    (frozen, coupled): (Option<usize>, bool),
+    jac: &mut [[T; 6]],
+) {
+    let k = T::splat;
+    let zero = k(0.0);
+    let tip_moving = chain.links[chain.tip_index()].moving;
+    for (i, col) in jac.iter_mut().enumerate() {
+        if tip_moving.is_none_or(|last| i > last) || frozen == Some(i) {
+            *col = [zero; 6];
+            continue;
+        }
+        let m = &frames[i];
+        let z = [m.r[0][2], m.r[1][2], m.r[2][2]];
+        let (v, w) = match chain.dofs[i].kind {
+            DofKind::Revolute => {
+                let d = [pt[0] - m.t[0], pt[1] - m.t[1], pt[2] - m.t[2]];
+                (
+                    [
+                        z[1] * d[2] - z[2] * d[1],
+                        z[2] * d[0] - z[0] * d[2],
+                        z[0] * d[1] - z[1] * d[0],
+                    ],
+                    z,
+                )
+            }
+            DofKind::Prismatic => (z, [zero; 3]),
+        };
+        *col = [
+            k(sw[0]) * v[0],
+            k(sw[1]) * v[1],
+            k(sw[2]) * v[2],
+            k(sw[3]) * w[0],
+            k(sw[4]) * w[1],
+            k(sw[5]) * w[2],
+        ];
+    }
+    if coupled {
+        // a mimic joint moves with its source: its column belongs to the source's
+        for (i, d) in chain.dofs.iter().enumerate() {
+            if let Some(m) = d.mimic {
+                let c = jac[i];
+                jac[i] = [zero; 6];
+                if frozen != Some(m.source) {
+                    for (x, y) in jac[m.source].iter_mut().zip(c) {
+                        *x = *x + k(m.multiplier) * y;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `J^T J` of the columns `jac` (6 x 6, symmetric).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn gram<T: LmReal>(jac: &[[T; 6]]) -> [[T; 6]; 6] {
+    let zero = T::splat(0.0);
+    let mut a = [[zero; 6]; 6];
+    for col in jac {
+        for r in 0..6 {
+            for c in r..6 {
+                a[r][c] = a[r][c] + col[r] * col[c];
+            }
+        }
+    }
+    for r in 0..6 {
+        for c in 0..r {
+            a[r][c] = a[c][r];
+        }
+    }
+    a
 }
 
 /// Null-space objective for trajectories: keep off the joint limits. It acts only in
