@@ -76,7 +76,7 @@ pub const HAND_CLEARANCE: f64 = 0.004;
 /// scene no gripper.
 pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Option<String> {
     let gripper = scene.gripper.as_ref()?;
-    let width = scene.grasp_widths.get(g).copied().flatten()?;
+    let width = scene.grasps.get(g).and_then(|g| g.width)?;
     if width > gripper.max_width + 1e-9 {
         // no hand closes on what it cannot open around
         return Some(format!(

@@ -197,9 +197,9 @@ fn can_slot_synthesized_grasps_most_ruled_out_the_free_ones_from_above() {
     assert_eq!(scene.grasps.len(), 200, "200 grasps from [grasp_synthesis]");
     assert!(
         scene
-            .grasp_widths
+            .grasps
             .iter()
-            .all(|w| w.is_some_and(|w| w > 0.06 && w < 0.1))
+            .all(|g| g.width.is_some_and(|w| w > 0.06 && w < 0.1))
     );
     let r = sweep::run(
         &scene,
@@ -243,11 +243,11 @@ fn learned_carton_demonstrated_on_a_can_generated_on_a_carton_carried_through_th
     // friction cone), contact to contact as the check measured
     assert!(
         scene
-            .grasp_widths
+            .grasps
             .iter()
-            .all(|w| w.is_some_and(|w| w > 0.045 && w < 0.09)),
+            .all(|g| g.width.is_some_and(|w| w > 0.045 && w < 0.09)),
         "{:?}",
-        scene.grasp_widths
+        scene.grasps.iter().map(|g| g.width).collect::<Vec<_>>()
     );
     let r = sweep::run(
         &scene,

@@ -538,7 +538,7 @@ fn cli_grasps_write_files_a_scene_reads_and_fail_clearly() {
             .unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!(s.grasps.len(), 20, "{file}");
         assert!(
-            s.grasp_widths.iter().all(Option::is_some),
+            s.grasps.iter().all(|g| g.width.is_some()),
             "{file}: widths read"
         );
         assert!(s.gripper.is_some());

@@ -218,7 +218,7 @@ fn grasp_rows(scene: &Scene, report: &SweepReport) -> Vec<Value> {
                 })),
                 "branch": g.branch,
                 "object_from_tcp": m12(&scene.grasps[g.index].object_from_grasp),
-                "width": scene.grasp_widths.get(g.index).copied().flatten(),
+                "width": scene.grasps.get(g.index).and_then(|g| g.width),
             })
         })
         .collect()

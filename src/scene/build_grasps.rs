@@ -8,13 +8,13 @@ use super::spec::SceneSpec;
 use super::*;
 use crate::error::Result;
 
-/// The grasps the scene lists (`[[grasps]]`, `[[grasp_sweeps]]`, `grasp_files`), with
-/// the widths files give (GraspNet), in that order.
+/// The grasps the scene lists (`[[grasps]]`, `[[grasp_sweeps]]`, `grasp_files`), in
+/// that order, with the widths files give (GraspNet).
 pub(in crate::scene) fn listed_grasps(
     ctx: &Ctx,
     spec: &SceneSpec,
     resolve: &dyn Fn(&str) -> PathBuf,
-) -> Result<(Vec<Grasp>, Vec<Option<f64>>)> {
+) -> Result<Vec<Grasp>> {
     let mut grasps = Vec::new();
     for (i, g) in spec.grasps.iter().enumerate() {
         grasps.push(Grasp {
@@ -23,14 +23,13 @@ pub(in crate::scene) fn listed_grasps(
                 .clone()
                 .unwrap_or_else(|| format!("g{}", grasps.len() + 1)),
             object_from_grasp: ctx.pose(&format!("grasps[{i}].pose"), &g.pose)?,
+            width: None,
         });
     }
     for (i, s) in spec.grasp_sweeps.iter().enumerate() {
         let key = format!("grasp_sweeps[{i}]");
         grasps.extend(sweep_grasps(ctx, &key, s)?);
     }
-    // widths where a file gives them (GraspNet), for the filter
-    let mut widths: Vec<Option<f64>> = vec![None; grasps.len()];
     for (i, f) in spec.grasp_files.iter().enumerate() {
         let key = format!("grasp_files[{i}]");
         let (path, array_key, format, frame) = match f {
@@ -61,8 +60,8 @@ pub(in crate::scene) fn listed_grasps(
                 grasps.push(Grasp {
                     name: format!("{stem}-{}", k + 1),
                     object_from_grasp: g.pose * generator_from_tcp,
+                    width: g.width,
                 });
-                widths.push(g.width);
             }
             continue;
         }
@@ -86,20 +85,20 @@ pub(in crate::scene) fn listed_grasps(
             grasps.push(Grasp {
                 name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
                 object_from_grasp: pose * generator_from_tcp,
+                width,
             });
-            widths.push(width);
         }
     }
-    Ok((grasps, widths))
+    Ok(grasps)
 }
 
 /// The object's surface (vertices, triangles; a cloud has none) as the synthesis read
 /// it, for the pictures.
 pub(in crate::scene) type Surface = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
-/// The synthesised grasps, their widths, the object's surface and a note for the
+/// The synthesised grasps (with their widths), the object's surface and a note for the
 /// scene's warnings.
-pub(in crate::scene) type Synthesized = (Vec<Grasp>, Vec<Option<f64>>, Surface, String);
+pub(in crate::scene) type Synthesized = (Vec<Grasp>, Surface, String);
 
 /// Grasps generated from `[grasp_synthesis]`'s object (antipodal or learned) for the
 /// hand `gripper`, with their widths, the object's surface and a note.
@@ -184,16 +183,16 @@ pub(in crate::scene) fn synthesized_grasps(
     if let Some(h) = hint {
         note.push_str(&format!("; {h}"));
     }
-    let mut grasps = Vec::new();
-    let mut widths = Vec::new();
-    for g in s.grasps {
-        grasps.push(Grasp {
+    let grasps = s
+        .grasps
+        .into_iter()
+        .map(|g| Grasp {
             name: format!("{stem}-{}", g.name),
             object_from_grasp: g.object_from_tcp,
-        });
-        widths.push(Some(g.width));
-    }
-    Ok((grasps, widths, surface, note))
+            width: Some(g.width),
+        })
+        .collect();
+    Ok((grasps, surface, note))
 }
 
 /// `[grasp_filter]`: drop grasps whose approach leaves the cone or whose width exceeds
@@ -203,7 +202,6 @@ pub(in crate::scene) fn filter_grasps(
     gf: &spec::GraspFilterSpec,
     trajectory: &[Pose],
     grasps: &mut Vec<Grasp>,
-    widths: &mut Vec<Option<f64>>,
 ) -> Result<Vec<String>> {
     let mut filter_notes: Vec<String> = Vec::new();
 
@@ -227,7 +225,6 @@ pub(in crate::scene) fn filter_grasps(
             })
             .collect();
         keep_only(grasps, &keep);
-        keep_only(widths, &keep);
         filter_notes.push(format!(
             "grasp filter: approach within {:.3} rad of {:?} removed {} of {before} grasps",
             a.max_angle,
@@ -240,9 +237,11 @@ pub(in crate::scene) fn filter_grasps(
             return Err(ctx.err("grasp_filter.max_width", "must be a finite width > 0 m"));
         }
         let before = grasps.len();
-        let keep: Vec<bool> = widths.iter().map(|x| x.is_none_or(|x| x <= w)).collect();
+        let keep: Vec<bool> = grasps
+            .iter()
+            .map(|g| g.width.is_none_or(|x| x <= w))
+            .collect();
         keep_only(grasps, &keep);
-        keep_only(widths, &keep);
         filter_notes.push(format!(
             "grasp filter: width at most {w} m removed {} of {before} grasps (grasps without a width are kept)",
             before - grasps.len()

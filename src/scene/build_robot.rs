@@ -103,3 +103,86 @@ pub(in crate::scene) fn robot(
         world_from_base,
     })
 }
+
+/// The scene's SRDF and how it was had: the one `[robot] srdf` names (errors are the
+/// scene's), or one found for the URDF (used only when it is for the same robot and
+/// agrees with the URDF; otherwise a warning says why not).
+pub(super) fn find_srdf(
+    ctx: &Ctx,
+    spec: &spec::RobotSpec,
+    urdf: &Path,
+    robot: &urdf_rs::Robot,
+    resolve: &dyn Fn(&str) -> PathBuf,
+    warnings: &mut Vec<String>,
+) -> Result<Option<(crate::robot::Srdf, String)>> {
+    if let Some(p) = &spec.srdf {
+        let file = resolve(p);
+        if !file.is_file() {
+            return Err(ctx.err("robot.srdf", format!("no such file '{}'", file.display())));
+        }
+        let s =
+            crate::robot::Srdf::load(&file).map_err(|e| ctx.err("robot.srdf", e.to_string()))?;
+        s.validate(robot)
+            .map_err(|e| ctx.err("robot.srdf", e.to_string()))?;
+        return Ok(Some((s, "named by the scene".into())));
+    }
+    for file in crate::robot::srdf_candidates(urdf, &robot.name) {
+        if !file.is_file() {
+            continue;
+        }
+        let used = crate::robot::Srdf::load(&file).and_then(|s| {
+            if s.robot != robot.name {
+                return Err(crate::Error::Invalid(format!(
+                    "it describes robot '{}', the URDF '{}'",
+                    s.robot, robot.name
+                )));
+            }
+            s.validate(robot).map(|_| s)
+        });
+        match used {
+            Ok(s) => return Ok(Some((s, "found for the URDF".into()))),
+            Err(e) => warnings.push(format!(
+                "robot: the SRDF {} was found for the URDF but not used: {e}; name one with [robot] srdf",
+                file.display()
+            )),
+        }
+    }
+    Ok(None)
+}
+
+/// The chain's base and tip: `[robot] base`/`tip`, or an SRDF group's where the scene
+/// names `group` (an explicit base or tip wins over the group's).
+pub(super) fn robot_ends(
+    ctx: &Ctx,
+    spec: &spec::RobotSpec,
+    srdf: Option<&crate::robot::Srdf>,
+    robot: &urdf_rs::Robot,
+) -> Result<(String, String)> {
+    let from_group = match &spec.group {
+        None => None,
+        Some(g) => {
+            let Some(s) = srdf else {
+                return Err(ctx.err(
+                    "robot.group",
+                    format!("'{g}' names an SRDF group, and the scene has no SRDF ([robot] srdf)"),
+                ));
+            };
+            Some(
+                s.chain_of(g, robot)
+                    .map_err(|e| ctx.err("robot.group", e.to_string()))?,
+            )
+        }
+    };
+    let pick = |key: &str, given: &Option<String>, grouped: Option<&String>| -> Result<String> {
+        given.clone().or_else(|| grouped.cloned()).ok_or_else(|| {
+            ctx.err(
+                format!("robot.{key}"),
+                "missing: give base and tip, or an SRDF group",
+            )
+        })
+    };
+    Ok((
+        pick("base", &spec.base, from_group.as_ref().map(|g| &g.0))?,
+        pick("tip", &spec.tip, from_group.as_ref().map(|g| &g.1))?,
+    ))
+}

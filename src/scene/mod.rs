@@ -6,11 +6,15 @@
 mod build_body_points;
 mod build_contacts;
 mod build_grasps;
+mod build_gripper;
+use build_gripper::HandAndGrasps;
 mod build_ik;
 mod build_obstacles;
 mod build_robot;
 mod build_trajectory;
+mod grasp_sweeps;
 mod pose_rows;
+mod sampling;
 use build_robot::RobotParts;
 pub use pose_rows::POSE_COLUMNS;
 pub(crate) use pose_rows::{PoseRow, pose_rows};
@@ -21,7 +25,7 @@ pub mod spec;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
+use nalgebra::{Rotation3, Translation3, Vector3};
 
 pub use grasp_arrays::{ArrayGrasp, array_grasps, read_array};
 pub use imported::{DecompositionReport, MAX_CLOUD_BOXES, MeshSource};
@@ -53,6 +57,9 @@ pub const MAX_LINEAR_SAMPLES: usize = 1000;
 pub struct Grasp {
     pub name: String,
     pub object_from_grasp: Pose,
+    /// The opening the grasp needs (m, between the pads), where its source gives one
+    /// (GraspNet files, synthesis); `None` otherwise.
+    pub width: Option<f64>,
 }
 
 /// A surface for drawing (m): vertices and triangles (none for a cloud's points).
@@ -95,7 +102,6 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// Per grasp, its width (m) where its source gives one (synthesis, GraspNet, a
     /// grasp file's `width`): the hand is checked at the grasp open to it.
-    pub grasp_widths: Vec<Option<f64>>,
     /// The `[grasp_synthesis]` object's surface (object frame, m): a mesh's vertices and
     /// triangles, or a cloud's points (no triangles). For drawing.
     pub object_surface: Option<ObjectSurface>,
@@ -144,7 +150,6 @@ impl Scene {
             )));
         }
         self.grasps = self.grasps[start..end].to_vec();
-        self.grasp_widths = self.grasp_widths[start..end].to_vec();
         Ok(())
     }
 
@@ -274,88 +279,8 @@ pub const MAX_PER_SEGMENT: usize = 1000;
 pub const MAX_RESAMPLE: usize = 16;
 
 pub use crate::math::pose::quat_rotation;
-
-/// One row of a pose file: its name (if given), pose and width (m, if given).
-/// Samples spaced evenly along waypoints: length `|dp| + w * angle`, translation
-/// linear, rotation by slerp.
-pub fn resample_waypoints(way: &[Pose], samples: usize, rotation_weight: f64) -> Vec<Pose> {
-    let seg: Vec<f64> = way
-        .windows(2)
-        .map(|w| {
-            (w[1].translation.vector - w[0].translation.vector).norm()
-                + rotation_weight * (w[0].rotation.inverse() * w[1].rotation).angle()
-        })
-        .collect();
-    let total: f64 = seg.iter().sum();
-    let uniform = total.is_nan() || total <= 0.0;
-    let n_seg = seg.len();
-    (0..samples)
-        .map(|k| {
-            let f = k as f64 / (samples - 1) as f64;
-            let (i, t) = if uniform {
-                let x = f * n_seg as f64;
-                let i = (x.floor() as usize).min(n_seg - 1);
-                (i, x - i as f64)
-            } else {
-                let target = f * total;
-                let mut acc = 0.0;
-                let mut pick = (n_seg - 1, 1.0);
-                for (i, l) in seg.iter().enumerate() {
-                    if target <= acc + l || i == n_seg - 1 {
-                        pick = (
-                            i,
-                            if *l > 0.0 {
-                                ((target - acc) / l).clamp(0.0, 1.0)
-                            } else {
-                                0.0
-                            },
-                        );
-                        break;
-                    }
-                    acc += l;
-                }
-                pick
-            };
-            interpolate(&way[i], &way[i + 1], t)
-        })
-        .collect()
-}
-
-/// Linear translation and slerp rotation between two poses.
-pub fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
-    let tr = a.translation.vector.lerp(&b.translation.vector, t);
-    Pose::from_parts(Translation3::from(tr), a.rotation.slerp(&b.rotation, t))
-}
-
-/// Insert `factor - 1` interpolated poses between consecutive samples.
-pub fn refine(traj: &[Pose], factor: usize) -> Vec<Pose> {
-    let mut out = Vec::with_capacity((traj.len() - 1) * factor + 1);
-    for w in traj.windows(2) {
-        for s in 0..factor {
-            out.push(interpolate(&w[0], &w[1], s as f64 / factor as f64));
-        }
-    }
-    if let Some(last) = traj.last() {
-        out.push(*last);
-    }
-    out
-}
-
-fn frame_from_z_x(z: Vector3<f64>, x: Vector3<f64>) -> Rotation3<f64> {
-    let z = z.normalize();
-    let x = (x - z * z.dot(&x)).normalize();
-    let y = z.cross(&x);
-    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]))
-}
-
-fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
-    if n == 1 {
-        return vec![0.5 * (a + b)];
-    }
-    (0..n)
-        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-        .collect()
-}
+use grasp_sweeps::{json_grasps, sweep_grasps};
+pub use sampling::{interpolate, refine, resample_waypoints};
 
 impl Scene {
     /// Read and validate a scene file.
@@ -431,105 +356,18 @@ impl Scene {
 
         let trajectory = build_trajectory::trajectory(&ctx, &spec.trajectory, &resolve)?;
 
-        // grasps
-        let (mut grasps, mut widths) = build_grasps::listed_grasps(&ctx, spec, &resolve)?;
-        // grasps generated from the object (antipodal sampling or learned); the hand is
-        // the SRDF's end effector where the scene names none
-        let srdf_hand = srdf
-            .as_ref()
-            .and_then(|(s, _)| s.end_effector_hand(&robot))
-            .filter(|h| chain.link_index(h).is_some());
-        // the gripper: [gripper] (the URDF's hand or a described one), else the URDF's
-        // hand named by [grasp_synthesis] hand or the SRDF's end effector, else found
-        let synthesis_hand = spec.grasp_synthesis.as_ref().and_then(|g| g.hand.clone());
-        if let (Some(gs), Some(h)) = (&spec.gripper, &synthesis_hand)
-            && gs.hand.as_ref().is_some_and(|g| g != h)
-        {
-            return Err(ctx.err(
-                "gripper.hand",
-                format!(
-                    "'{}' differs from grasp_synthesis.hand '{h}': give the hand once",
-                    gs.hand.as_deref().unwrap_or("")
-                ),
-            ));
-        }
-        let gripper_of = |hand: Option<&str>| -> Result<crate::grasp::Gripper> {
-            match &spec.gripper {
-                Some(gs) => {
-                    let mut gs = gs.clone();
-                    if gs.hand.is_none() && !gs.is_described() {
-                        gs.hand = hand.map(str::to_string);
-                    }
-                    gs.gripper(Some((&chain, &robot)), &chain.origin)
-                        .map_err(|e| ctx.err("gripper", e.to_string()))
-                }
-                None => crate::grasp::Gripper::from_robot(&robot, &chain, hand),
-            }
-        };
-        let mut object_surface = None;
-        if let Some(gs) = &spec.grasp_synthesis {
-            let hand = gs.hand.clone().or_else(|| srdf_hand.clone());
-            let gripper = gripper_of(hand.as_deref()).map_err(|e| match &spec.gripper {
-                Some(_) => e,
-                None => ctx.err("grasp_synthesis.hand", e.to_string()),
-            })?;
-            let (g, w, surface, note) =
-                build_grasps::synthesized_grasps(&ctx, gs, &resolve, &gripper)?;
-            grasps.extend(g);
-            widths.extend(w);
-            object_surface = Some(surface);
-            warnings.push(note);
-        }
-        // the grasp filter: approach cone and opening width, before any IK
-        let filter_notes = build_grasps::filter_grasps(
+        let HandAndGrasps {
+            grasps,
+            gripper,
+            object_surface,
+        } = build_gripper::hand_and_grasps(
             &ctx,
-            &spec.grasp_filter,
+            spec,
+            &resolve,
+            (&chain, &robot, srdf.as_ref().map(|s| &s.0)),
             &trajectory,
-            &mut grasps,
-            &mut widths,
+            &mut warnings,
         )?;
-        warnings.extend(filter_notes.iter().cloned());
-        let hand = spec
-            .grasp_synthesis
-            .as_ref()
-            .and_then(|g| g.hand.clone())
-            .or_else(|| srdf_hand.clone());
-        let hand = hand.as_deref();
-        let gripper = if widths.iter().any(Option::is_some) || spec.gripper.is_some() {
-            match gripper_of(hand) {
-                Ok(g) => Some(g),
-                Err(e) if spec.gripper.is_some() => return Err(e),
-                Err(e) => {
-                    warnings.push(format!(
-                        "grasp widths: the hand is not checked open at the grasp: {e}"
-                    ));
-                    None
-                }
-            }
-        } else {
-            None
-        };
-        if grasps.is_empty() && !filter_notes.is_empty() {
-            return Err(ctx.err(
-                "grasp_filter",
-                format!("no grasp is left: {}", filter_notes.join("; ")),
-            ));
-        }
-        if grasps.is_empty() {
-            return Err(ctx.err(
-                "grasps",
-                "no grasps: give grasps, grasp_sweeps, grasp_files or grasp_synthesis",
-            ));
-        }
-        if grasps.len() > MAX_GRASPS {
-            return Err(ctx.err(
-                "grasps",
-                format!(
-                    "{} grasps: a scene takes at most {MAX_GRASPS}",
-                    grasps.len()
-                ),
-            ));
-        }
 
         // obstacles
         if spec.obstacles.len() > MAX_OBSTACLES {
@@ -580,7 +418,6 @@ impl Scene {
             srdf_found,
             approach,
             retreat,
-            grasp_widths: widths,
             object_surface,
             gripper,
             path: path.to_path_buf(),
@@ -610,289 +447,6 @@ impl Scene {
 fn keep_only<T>(v: &mut Vec<T>, keep: &[bool]) {
     let mut k = keep.iter();
     v.retain(|_| *k.next().unwrap_or(&true));
-}
-
-/// Grasps of a JSON file: `[{name, xyz, rpy | quat}]` or `{"grasps": [...]}` (what
-/// `postgrasp grasps` writes: `width`, `quality` and `contacts` are read too).
-fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
-    #[derive(serde::Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct Row {
-        name: Option<String>,
-        #[serde(default)]
-        xyz: [f64; 3],
-        rpy: Option<[f64; 3]>,
-        quat: Option<[f64; 4]>,
-        width: Option<f64>,
-        #[allow(dead_code)]
-        quality: Option<f64>,
-        #[allow(dead_code)]
-        contacts: Option<Vec<[f64; 3]>>,
-    }
-    #[derive(serde::Deserialize)]
-    #[serde(untagged)]
-    enum File {
-        List(Vec<Row>),
-        Wrapped { grasps: Vec<Row> },
-    }
-    let f: File = serde_json::from_str(text)
-        .map_err(|e| ctx.err(format!("line {}", e.line()), e.to_string()))?;
-    let rows = match f {
-        File::List(r) | File::Wrapped { grasps: r } => r,
-    };
-    rows.into_iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let p = ctx.pose(
-                &format!("grasps[{i}]"),
-                &PoseSpec {
-                    xyz: r.xyz,
-                    rpy: r.rpy,
-                    quat: r.quat,
-                },
-            )?;
-            if let Some(w) = r.width
-                && !(w.is_finite() && w >= 0.0)
-            {
-                return Err(ctx.err(
-                    format!("grasps[{i}].width"),
-                    format!("{w} is not a width (a finite number >= 0, m)"),
-                ));
-            }
-            Ok((r.name, p, r.width))
-        })
-        .collect()
-}
-
-fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Result<Vec<Grasp>> {
-    let kinds = [s.line.is_some(), s.ring.is_some(), s.grid.is_some()];
-    if kinds.iter().filter(|k| **k).count() != 1 {
-        return Err(ctx.err(key, "give exactly one of line, ring, grid"));
-    }
-    let count = match (&s.line, &s.ring, &s.grid) {
-        (Some(l), _, _) => l.count as u128,
-        (_, Some(r), _) => r.count as u128,
-        (_, _, Some(g)) => g.counts[0] as u128 * g.counts[1] as u128,
-        _ => 0,
-    };
-    if count > MAX_GRASPS as u128 {
-        return Err(ctx.err(
-            key,
-            format!("{count} grasps: a scene takes at most {MAX_GRASPS} (split the sweep)"),
-        ));
-    }
-    let mut out = Vec::new();
-    if let Some(l) = &s.line {
-        let prefix = s.name.clone().unwrap_or_else(|| "line".into());
-        ctx.finite(&format!("{key}.line.from"), &l.from)?;
-        ctx.finite(&format!("{key}.line.to"), &l.to)?;
-        if l.count == 0 {
-            return Err(ctx.err(format!("{key}.line.count"), "must be at least 1"));
-        }
-        if l.orientation.xyz != [0.0; 3] {
-            return Err(ctx.err(
-                format!("{key}.line.orientation.xyz"),
-                "orientation takes rpy or quat only",
-            ));
-        }
-        let rot = ctx
-            .pose(&format!("{key}.line.orientation"), &l.orientation)?
-            .rotation;
-        let (a, b) = (Vector3::from(l.from), Vector3::from(l.to));
-        for (k, t) in linspace(0.0, 1.0, l.count).into_iter().enumerate() {
-            let t = if l.count == 1 { 0.0 } else { t };
-            out.push(Grasp {
-                name: format!("{prefix}-{}", k + 1),
-                object_from_grasp: Pose::from_parts(Translation3::from(a.lerp(&b, t)), rot),
-            });
-        }
-    } else if let Some(r) = &s.ring {
-        let prefix = s.name.clone().unwrap_or_else(|| "ring".into());
-        ctx.finite(&format!("{key}.ring.centre"), &r.centre)?;
-        let axis = Vector3::from(r.axis.unwrap_or([0.0, 0.0, 1.0]));
-        ctx.finite(&format!("{key}.ring.axis"), axis.as_slice())?;
-        if axis.norm() < 1e-12 {
-            return Err(ctx.err(format!("{key}.ring.axis"), "zero axis"));
-        }
-        if !(r.radius.is_finite() && r.radius >= 0.0) || r.count == 0 {
-            return Err(ctx.err(
-                format!("{key}.ring"),
-                "radius must be finite and >= 0, count >= 1",
-            ));
-        }
-        if let Some(a) = &r.approach
-            && a != "inward"
-        {
-            return Err(ctx.err(
-                format!("{key}.ring.approach"),
-                format!("'{a}': only \"inward\" is supported"),
-            ));
-        }
-        let a = axis.normalize();
-        let e1 = if a.x.abs() < 0.9 {
-            Vector3::x()
-        } else {
-            Vector3::y()
-        };
-        let e1 = (e1 - a * a.dot(&e1)).normalize();
-        let e2 = a.cross(&e1);
-        let span = r.span.unwrap_or(std::f64::consts::TAU);
-        let full = (span - std::f64::consts::TAU).abs() < 1e-9;
-        for k in 0..r.count {
-            let f = if full {
-                k as f64 / r.count as f64
-            } else if r.count == 1 {
-                0.0
-            } else {
-                k as f64 / (r.count - 1) as f64
-            };
-            let th = r.start_angle + span * f;
-            let radial = e1 * th.cos() + e2 * th.sin();
-            let pos = Vector3::from(r.centre) + radial * r.radius;
-            out.push(Grasp {
-                name: format!("{prefix}-{}", k + 1),
-                object_from_grasp: Pose::from_parts(
-                    Translation3::from(pos),
-                    frame_from_z_x(-radial, a),
-                ),
-            });
-        }
-    } else if let Some(g) = &s.grid {
-        let prefix = s.name.clone().unwrap_or_else(|| "grid".into());
-        ctx.finite(&format!("{key}.grid.size"), &g.size)?;
-        if g.size.iter().any(|v| *v <= 0.0) || g.counts.contains(&0) {
-            return Err(ctx.err(
-                format!("{key}.grid"),
-                "size edges must be > 0 and counts >= 1",
-            ));
-        }
-        let (sign, ax) = match g.face.as_str() {
-            "+x" => (1.0, 0),
-            "-x" => (-1.0, 0),
-            "+y" => (1.0, 1),
-            "-y" => (-1.0, 1),
-            "+z" => (1.0, 2),
-            "-z" => (-1.0, 2),
-            f => {
-                return Err(ctx.err(
-                    format!("{key}.grid.face"),
-                    format!("'{f}' is not one of +x -x +y -y +z -z"),
-                ));
-            }
-        };
-        let (u, v) = ((ax + 1) % 3, (ax + 2) % 3);
-        let mut n = Vector3::zeros();
-        n[ax] = sign;
-        let (mut eu, mut ev) = (Vector3::zeros(), Vector3::zeros());
-        eu[u] = 1.0;
-        ev[v] = 1.0;
-        let hu = 0.5 * g.size[u] - g.margin;
-        let hv = 0.5 * g.size[v] - g.margin;
-        if hu < 0.0 || hv < 0.0 {
-            return Err(ctx.err(
-                format!("{key}.grid.margin"),
-                "the margin leaves no room on the face",
-            ));
-        }
-        let mut k = 0;
-        for a in linspace(-hu, hu, g.counts[0]) {
-            for b in linspace(-hv, hv, g.counts[1]) {
-                k += 1;
-                let pos = n * (0.5 * g.size[ax] + g.standoff) + eu * a + ev * b;
-                out.push(Grasp {
-                    name: format!("{prefix}-{k}"),
-                    object_from_grasp: Pose::from_parts(
-                        Translation3::from(pos),
-                        frame_from_z_x(-n, eu),
-                    ),
-                });
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// The scene's SRDF and how it was had: the one `[robot] srdf` names (errors are the
-/// scene's), or one found for the URDF (used only when it is for the same robot and
-/// agrees with the URDF; otherwise a warning says why not).
-fn find_srdf(
-    ctx: &Ctx,
-    spec: &spec::RobotSpec,
-    urdf: &Path,
-    robot: &urdf_rs::Robot,
-    resolve: &dyn Fn(&str) -> PathBuf,
-    warnings: &mut Vec<String>,
-) -> Result<Option<(crate::robot::Srdf, String)>> {
-    if let Some(p) = &spec.srdf {
-        let file = resolve(p);
-        if !file.is_file() {
-            return Err(ctx.err("robot.srdf", format!("no such file '{}'", file.display())));
-        }
-        let s =
-            crate::robot::Srdf::load(&file).map_err(|e| ctx.err("robot.srdf", e.to_string()))?;
-        s.validate(robot)
-            .map_err(|e| ctx.err("robot.srdf", e.to_string()))?;
-        return Ok(Some((s, "named by the scene".into())));
-    }
-    for file in crate::robot::srdf_candidates(urdf, &robot.name) {
-        if !file.is_file() {
-            continue;
-        }
-        let used = crate::robot::Srdf::load(&file).and_then(|s| {
-            if s.robot != robot.name {
-                return Err(crate::Error::Invalid(format!(
-                    "it describes robot '{}', the URDF '{}'",
-                    s.robot, robot.name
-                )));
-            }
-            s.validate(robot).map(|_| s)
-        });
-        match used {
-            Ok(s) => return Ok(Some((s, "found for the URDF".into()))),
-            Err(e) => warnings.push(format!(
-                "robot: the SRDF {} was found for the URDF but not used: {e}; name one with [robot] srdf",
-                file.display()
-            )),
-        }
-    }
-    Ok(None)
-}
-
-/// The chain's base and tip: `[robot] base`/`tip`, or an SRDF group's where the scene
-/// names `group` (an explicit base or tip wins over the group's).
-fn robot_ends(
-    ctx: &Ctx,
-    spec: &spec::RobotSpec,
-    srdf: Option<&crate::robot::Srdf>,
-    robot: &urdf_rs::Robot,
-) -> Result<(String, String)> {
-    let from_group = match &spec.group {
-        None => None,
-        Some(g) => {
-            let Some(s) = srdf else {
-                return Err(ctx.err(
-                    "robot.group",
-                    format!("'{g}' names an SRDF group, and the scene has no SRDF ([robot] srdf)"),
-                ));
-            };
-            Some(
-                s.chain_of(g, robot)
-                    .map_err(|e| ctx.err("robot.group", e.to_string()))?,
-            )
-        }
-    };
-    let pick = |key: &str, given: &Option<String>, grouped: Option<&String>| -> Result<String> {
-        given.clone().or_else(|| grouped.cloned()).ok_or_else(|| {
-            ctx.err(
-                format!("robot.{key}"),
-                "missing: give base and tip, or an SRDF group",
-            )
-        })
-    };
-    Ok((
-        pick("base", &spec.base, from_group.as_ref().map(|g| &g.0))?,
-        pick("tip", &spec.tip, from_group.as_ref().map(|g| &g.1))?,
-    ))
 }
 
 #[cfg(test)]
