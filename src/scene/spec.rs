@@ -422,3 +422,93 @@ pub struct SamplingSpec {
     /// Resample the trajectory until the rule holds (at most 16x). Default false.
     pub resample: Option<bool>,
 }
+
+impl SceneSpec {
+    /// A scene of `robot` carrying the object along `trajectory`, with nothing else
+    /// yet: add grasps and obstacles (every other section at its default).
+    pub fn new(robot: RobotSpec, trajectory: TrajectorySpec) -> Self {
+        Self {
+            robot,
+            body_points: BodyPointsSpec::default(),
+            trajectory,
+            grasps: Vec::new(),
+            grasp_sweeps: Vec::new(),
+            grasp_files: Vec::new(),
+            grasp_filter: GraspFilterSpec::default(),
+            grasp_synthesis: None,
+            gripper: None,
+            obstacles: Vec::new(),
+            cost: CostSpec::default(),
+            ik: IkSpec::default(),
+            sampling: SamplingSpec::default(),
+            approach: None,
+            retreat: None,
+            allowed_contacts: Vec::new(),
+        }
+    }
+}
+
+impl RobotSpec {
+    /// The chain `base` -> `tip` of the URDF at `urdf` (a path, or `package://...`),
+    /// every other key at its default.
+    pub fn new(urdf: impl Into<String>, base: &str, tip: &str) -> Self {
+        Self {
+            urdf: urdf.into(),
+            base: Some(base.into()),
+            tip: Some(tip.into()),
+            group: None,
+            srdf: None,
+            base_pose: PoseSpec::default(),
+            package_paths: Vec::new(),
+            missing_meshes: None,
+        }
+    }
+}
+
+impl TrajectorySpec {
+    /// `samples` poses spaced along `waypoints`.
+    pub fn waypoints(waypoints: Vec<PoseSpec>, samples: usize) -> Self {
+        Self {
+            waypoints,
+            samples: Some(samples),
+            rotation_weight: None,
+            poses: Vec::new(),
+            csv: None,
+        }
+    }
+}
+
+impl PoseSpec {
+    /// A pose from a translation (m) and roll, pitch, yaw (rad).
+    pub fn xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        Self {
+            xyz,
+            rpy: Some(rpy),
+            quat: None,
+        }
+    }
+
+    /// A pose from a translation (m) and a quaternion (x, y, z, w).
+    pub fn xyz_quat(xyz: [f64; 3], quat: [f64; 4]) -> Self {
+        Self {
+            xyz,
+            rpy: None,
+            quat: Some(quat),
+        }
+    }
+}
+
+impl ObstacleSpec {
+    /// A box obstacle named `name`.
+    pub fn boxed(name: impl Into<String>, b: BoxSpec) -> Self {
+        Self {
+            name: name.into(),
+            box_: Some(b),
+            planes: None,
+            hull: None,
+            mesh: None,
+            cloud: None,
+            urdf: None,
+        }
+    }
+}
