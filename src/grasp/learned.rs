@@ -24,20 +24,23 @@
 //! closed to its first touch, the touch normals inside the friction cone), so `width`
 //! and `quality` (the friction it needs) mean what they mean there.
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3};
-use rayon::prelude::*;
+mod demos;
+mod density;
+mod generate;
+
+use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-use super::antipodal::{AntipodalParams, angle_between};
-use super::closing::{Placement, place};
+use super::antipodal::AntipodalParams;
 use super::features::{SurfaceFeatures, object_cloud};
 use super::gripper::Gripper;
 use super::object::GraspObject;
-use super::{Synthesis, SynthesisStats, SynthesizedGrasp};
 use crate::error::{Error, Result};
-use crate::rng::Rng;
 use crate::robot::Pose;
+
+pub use demos::read_demonstrations;
+pub use density::log_rotation_kernel;
+pub use generate::generate;
 
 /// Most candidates (and grasps) one generation takes: about 100 MB of candidates.
 pub const MAX_CANDIDATES: usize = 1_000_000;
@@ -156,15 +159,15 @@ pub struct Demonstration {
 }
 
 /// A pose as stored in a model file: `[x, y, z, qx, qy, qz, qw]`.
-type Stored = [f64; 7];
+pub(super) type Stored = [f64; 7];
 
-fn store(p: &Pose) -> Stored {
+pub(super) fn store(p: &Pose) -> Stored {
     let q = UnitQuaternion::from_rotation_matrix(&p.rotation);
     let t = p.translation.vector;
     [t.x, t.y, t.z, q.i, q.j, q.k, q.w]
 }
 
-fn load(s: &Stored) -> Pose {
+pub(super) fn load(s: &Stored) -> Pose {
     let q = UnitQuaternion::from_quaternion(Quaternion::new(s[6], s[3], s[4], s[5]));
     Pose::from_parts(Translation3::new(s[0], s[1], s[2]), q.to_rotation_matrix())
 }
@@ -204,7 +207,7 @@ pub struct LearnedModel {
 
 /// The contact frames of the hand links at opening `width`: each pad's centre (the
 /// hand's orientation), and the palm's point on the approach axis.
-fn link_frames(g: &Gripper, width: f64) -> Vec<(String, Pose)> {
+pub(super) fn link_frames(g: &Gripper, width: f64) -> Vec<(String, Pose)> {
     let pads = g.pads_at(width);
     let mut out: Vec<(String, Pose)> = ["left pad", "right pad"]
         .iter()
@@ -225,7 +228,7 @@ fn link_frames(g: &Gripper, width: f64) -> Vec<(String, Pose)> {
     out
 }
 
-fn feature_pose(f: &SurfaceFeatures, k: usize) -> Pose {
+pub(super) fn feature_pose(f: &SurfaceFeatures, k: usize) -> Pose {
     Pose::from_parts(Translation3::from(f.points[k]), f.frames[k])
 }
 
@@ -316,519 +319,4 @@ pub fn learn(
         width,
         links,
     })
-}
-
-/// `log` of the normalised von Mises-Fisher density on the unit quaternions (S^3) with
-/// concentration `kappa`, symmetric in `q` and `-q`, at `dot = q . mu`:
-/// `C(kappa) (exp(kappa dot) + exp(-kappa dot)) / 2`, `C = kappa / (4 pi^2 I_1(kappa))`.
-pub fn log_rotation_kernel(dot: f64, kappa: f64) -> f64 {
-    let d = dot.abs();
-    // log((e^{k d} + e^{-k d}) / 2) = k d + log((1 + e^{-2 k d}) / 2)
-    let log_cosh = kappa * d + ((1.0 + (-2.0 * kappa * d).exp()) / 2.0).ln();
-    kappa.ln() - (4.0 * std::f64::consts::PI * std::f64::consts::PI).ln() - log_bessel_i1(kappa)
-        + log_cosh
-}
-
-/// `log I_1(x)` for x > 0: the series below 20, the asymptotic expansion above.
-fn log_bessel_i1(x: f64) -> f64 {
-    if x < 20.0 {
-        let h = x / 2.0;
-        let (mut term, mut sum) = (h, h);
-        for k in 1..200 {
-            term *= h * h / (k as f64 * (k + 1) as f64);
-            sum += term;
-            if term < 1e-17 * sum {
-                break;
-            }
-        }
-        sum.ln()
-    } else {
-        // I_1(x) ~ e^x / sqrt(2 pi x) (1 - 3/(8x) - 15/(128 x^2) - 315/(3072 x^3))
-        let s = 1.0 - 3.0 / (8.0 * x) - 15.0 / (128.0 * x * x) - 315.0 / (3072.0 * x * x * x);
-        x - 0.5 * (2.0 * std::f64::consts::PI * x).ln() + s.ln()
-    }
-}
-
-/// The concentration whose kernel has about `width` rad of rotation as its standard
-/// deviation: `q . mu = cos(theta / 2) ~ 1 - theta^2 / 8`, so `kappa = 4 / width^2`.
-fn kappa_of(width: f64) -> f64 {
-    4.0 / (width * width)
-}
-
-/// The query density of one link on the new object (eq. 3).
-struct Query {
-    positions: Vec<[f64; 3]>,
-    rotations: Vec<UnitQuaternion<f64>>,
-    /// Normalised (sum 1); and their running sum, for sampling.
-    weights: Vec<f64>,
-    cumulative: Vec<f64>,
-    tree: Option<ImmutableKdTree<f64, 3>>,
-    hand_from_link: Pose,
-}
-
-impl Query {
-    fn new(model: &ContactModel, f: &SurfaceFeatures, picks: &[usize], p: &LearnedParams) -> Query {
-        let (mut positions, mut rotations, mut weights) = (Vec::new(), Vec::new(), Vec::new());
-        let entries: Vec<(Pose, &ModelEntry)> = model
-            .entries
-            .iter()
-            .map(|e| (load(&e.feature_from_link), e))
-            .collect();
-        let s2 = 2.0 * p.curvature_bandwidth * p.curvature_bandwidth;
-        for &k in picks {
-            let v = feature_pose(f, k);
-            let r = f.curvature[k];
-            for (u, e) in &entries {
-                let dr = (r[0] - e.curvature[0]).powi(2) + (r[1] - e.curvature[1]).powi(2);
-                let w = e.weight * (-dr / s2).exp();
-                if w < 1e-4 {
-                    continue;
-                }
-                let s = v * u;
-                let t = s.translation.vector;
-                positions.push([t.x, t.y, t.z]);
-                rotations.push(UnitQuaternion::from_rotation_matrix(&s.rotation));
-                weights.push(w);
-            }
-        }
-        let total: f64 = weights.iter().sum();
-        if total > 0.0 {
-            weights.iter_mut().for_each(|w| *w /= total);
-        }
-        // at most `max_query` kernels: low-variance resampling by weight (each kept one
-        // then weighs the same), so the density keeps its shape at a bounded cost
-        if weights.len() > p.max_query {
-            let m = p.max_query;
-            let (mut pos2, mut rot2) = (Vec::with_capacity(m), Vec::with_capacity(m));
-            let mut acc = 0.0;
-            let mut i = 0;
-            for k in 0..m {
-                let u = (k as f64 + 0.5) / m as f64;
-                while i + 1 < weights.len() && acc + weights[i] < u {
-                    acc += weights[i];
-                    i += 1;
-                }
-                pos2.push(positions[i]);
-                rot2.push(rotations[i]);
-            }
-            positions = pos2;
-            rotations = rot2;
-            weights = vec![1.0 / m as f64; m];
-        }
-        let mut acc = 0.0;
-        let cumulative = weights
-            .iter()
-            .map(|w| {
-                acc += w;
-                acc
-            })
-            .collect();
-        let tree = (!positions.is_empty())
-            .then(|| ImmutableKdTree::<f64, 3>::new_from_slice(&positions).ok())
-            .flatten();
-        Query {
-            positions,
-            rotations,
-            weights,
-            cumulative,
-            tree,
-            hand_from_link: load(&model.hand_from_link),
-        }
-    }
-
-    fn is_empty(&self) -> bool {
-        self.tree.is_none()
-    }
-
-    /// `log` of the density at `object_from_link` (a floor far below any kernel).
-    fn log_density(&self, s: &Pose, p: &LearnedParams, kappa: f64) -> f64 {
-        let Some(tree) = &self.tree else {
-            return 0.0;
-        };
-        let t = s.translation.vector;
-        let q = UnitQuaternion::from_rotation_matrix(&s.rotation);
-        let sig = p.position_bandwidth;
-        let r = 3.0 * sig;
-        let norm3 = -1.5 * (2.0 * std::f64::consts::PI * sig * sig).ln();
-        // log-sum-exp in one pass: the running largest term and the sum scaled to it
-        let (mut best, mut sum) = (f64::NEG_INFINITY, 0.0f64);
-        for n in tree
-            .query(&[t.x, t.y, t.z])
-            .within::<SquaredEuclidean<f64>>(r * r)
-            .unsorted()
-            .execute()
-        {
-            let m = n.item as usize;
-            let lp = norm3 - n.distance / (2.0 * sig * sig);
-            let dot = q.coords.dot(&self.rotations[m].coords);
-            let l = self.weights[m].ln() + lp + log_rotation_kernel(dot, kappa);
-            if l > best {
-                sum = sum * (best - l).exp() + 1.0;
-                best = l;
-            } else {
-                sum += (l - best).exp();
-            }
-        }
-        if sum == 0.0 {
-            return -60.0;
-        }
-        (best + sum.ln()).max(-60.0)
-    }
-
-    /// A link pose drawn from the density (a candidate, then the kernel's noise).
-    fn sample(&self, rng: &mut Rng, p: &LearnedParams) -> Pose {
-        let u = rng.uniform(0.0, *self.cumulative.last().unwrap_or(&1.0));
-        let m = self
-            .cumulative
-            .partition_point(|c| *c < u)
-            .min(self.positions.len() - 1);
-        let t = Vector3::from(self.positions[m]);
-        jitter(
-            &Pose::from_parts(
-                Translation3::from(t),
-                self.rotations[m].to_rotation_matrix(),
-            ),
-            rng,
-            p.position_bandwidth,
-            p.rotation_bandwidth * 0.5,
-        )
-    }
-}
-
-/// A pose moved by a normal step of `sigma_t` m and a rotation of about `sigma_r` rad.
-fn jitter(s: &Pose, rng: &mut Rng, sigma_t: f64, sigma_r: f64) -> Pose {
-    let g = |rng: &mut Rng| {
-        // Box-Muller
-        let (a, b) = (
-            rng.uniform(1e-12, 1.0),
-            rng.uniform(0.0, std::f64::consts::TAU),
-        );
-        (-2.0 * a.ln()).sqrt() * b.cos()
-    };
-    let dt = Vector3::new(g(rng), g(rng), g(rng)) * sigma_t;
-    let dr = Vector3::new(g(rng), g(rng), g(rng)) * sigma_r;
-    Pose::from_parts(
-        Translation3::from(s.translation.vector + dt),
-        Rotation3::new(dr) * s.rotation,
-    )
-}
-
-/// Grasps of `object` generated from `model` (eq. 3-5), best first, each passed by the
-/// physical check. `view`: a depth camera there (object frame) sees the object: only
-/// the points it sees make the densities, and hands must come from its side (within
-/// [`LearnedParams::view_cone`] of the line of sight).
-pub fn generate(
-    model: &LearnedModel,
-    object: &GraspObject,
-    gripper: &Gripper,
-    p: &LearnedParams,
-    view: Option<Vector3<f64>>,
-) -> Result<Synthesis> {
-    p.validate()
-        .map_err(|m| Error::Invalid(format!("learned grasps: {m}")))?;
-    if model.width > gripper.max_width {
-        return Err(Error::Invalid(format!(
-            "learned grasps: the model's opening {:.4} m is wider than this gripper's {:.4} m",
-            model.width, gripper.max_width
-        )));
-    }
-    let cloud = object_cloud(object, p.cloud_points, p.seed, view)
-        .map_err(|m| Error::Invalid(format!("learned grasps: {m}")))?;
-    let features = SurfaceFeatures::of_cloud(&cloud);
-    let n = features.points.len();
-    let step = (n as f64 / p.query_features as f64).max(1.0);
-    let picks: Vec<usize> = (0..n.min(p.query_features))
-        .map(|i| ((i as f64 * step) as usize).min(n - 1))
-        .collect();
-    let queries: Vec<Query> = model
-        .links
-        .iter()
-        .map(|m| Query::new(m, &features, &picks, p))
-        .collect();
-    let sampled: Vec<usize> = (0..queries.len())
-        .filter(|&i| !queries[i].is_empty())
-        .collect();
-    if sampled.is_empty() {
-        return Err(Error::Invalid(
-            "learned grasps: no surface feature of the object matches the model's (curvatures too different, or the model is empty)".into(),
-        ));
-    }
-    let kappa = kappa_of(p.rotation_bandwidth);
-    let score = |hand: &Pose| -> f64 {
-        queries
-            .iter()
-            .map(|q| q.log_density(&(hand * q.hand_from_link), p, kappa))
-            .sum()
-    };
-    // sample and climb, one stream per candidate (deterministic whatever the threads)
-    let mut climbed: Vec<(f64, Pose)> = (0..p.candidates)
-        .into_par_iter()
-        .map(|c| {
-            let mut rng = Rng::new(Rng::new(p.seed ^ 0x1EA2_4ED5).next_u64() ^ c as u64);
-            let l = sampled[(rng.next_u64() % sampled.len() as u64) as usize];
-            let q = &queries[l];
-            let mut hand = q.sample(&mut rng, p) * q.hand_from_link.inverse();
-            let mut best = score(&hand);
-            for k in 0..p.climb_steps {
-                let shrink = 1.0 - 0.8 * k as f64 / p.climb_steps.max(1) as f64;
-                let tried = jitter(
-                    &hand,
-                    &mut rng,
-                    p.position_bandwidth * 0.5 * shrink,
-                    p.rotation_bandwidth * 0.3 * shrink,
-                );
-                let s = score(&tried);
-                if s > best {
-                    best = s;
-                    hand = tried;
-                }
-            }
-            (best, hand)
-        })
-        .collect();
-    climbed.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut stats = SynthesisStats {
-        narrowest: f64::INFINITY,
-        ..Default::default()
-    };
-    let mut grasps: Vec<SynthesizedGrasp> = Vec::new();
-    let mut rotations: Vec<Rotation3<f64>> = Vec::new();
-    let mid = gripper.pad_midpoint_at(model.width);
-    for (_, hand) in &climbed {
-        if grasps.len() >= p.count {
-            break;
-        }
-        if let Some(eye) = view {
-            let approach = hand.rotation * gripper.approach_axis;
-            let centre = hand * nalgebra::Point3::from(mid);
-            let sight = (centre.coords - eye).normalize();
-            if approach.dot(&sight) < p.view_cone.cos() {
-                stats.unseen_side += 1;
-                continue;
-            }
-        }
-        stats.pairs += 1;
-        match place(object, gripper, &p.check, hand, gripper.min_width - 1.0) {
-            Placement::HandCollides => stats.hand_collides += 1,
-            Placement::FingerMisses => stats.finger_misses += 1,
-            Placement::OffCentre => stats.off_centre += 1,
-            Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
-            Placement::Ok(b) => {
-                let (mut g, rot) = *b;
-                let t = g.object_from_tcp.translation.vector;
-                if grasps.iter().zip(&rotations).any(|(o, r)| {
-                    (o.object_from_tcp.translation.vector - t).norm() <= p.check.duplicate_distance
-                        && angle_between(&rot, r) <= p.check.duplicate_angle
-                }) {
-                    stats.duplicates += 1;
-                    continue;
-                }
-                stats.narrowest = stats.narrowest.min(g.width);
-                g.name = format!("l{}", grasps.len() + 1);
-                grasps.push(g);
-                rotations.push(rot);
-            }
-        }
-    }
-    if grasps.is_empty() {
-        return Err(Error::Invalid(format!(
-            "learned grasps: none of the {} best candidates passed the check: {} hit the object with the open hand, {} had a finger miss, {} touched outside the friction cone (mu {})",
-            stats.pairs,
-            stats.hand_collides,
-            stats.finger_misses,
-            stats.contact_outside_cone,
-            p.check.friction
-        )));
-    }
-    Ok(Synthesis { grasps, stats })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_rotation_kernel_integrates_to_one_over_the_unit_quaternions() {
-        // Monte Carlo over S^3 (uniform: normalised 4-d Gaussians), area 2 pi^2
-        let mut rng = Rng::new(11);
-        let g = |rng: &mut Rng| {
-            let (a, b) = (
-                rng.uniform(1e-12, 1.0),
-                rng.uniform(0.0, std::f64::consts::TAU),
-            );
-            (-2.0 * a.ln()).sqrt() * b.cos()
-        };
-        for width in [0.5, 1.0, 2.0] {
-            let kappa = kappa_of(width);
-            let mu = nalgebra::Vector4::new(0.3, -0.1, 0.5, 0.8).normalize();
-            let n = 400_000;
-            let mut sum = 0.0;
-            for _ in 0..n {
-                let q = nalgebra::Vector4::new(g(&mut rng), g(&mut rng), g(&mut rng), g(&mut rng))
-                    .normalize();
-                sum += log_rotation_kernel(q.dot(&mu), kappa).exp();
-            }
-            let integral = sum / n as f64 * 2.0 * std::f64::consts::PI.powi(2);
-            assert!((integral - 1.0).abs() < 0.03, "width {width}: {integral}");
-        }
-        // the series and the asymptotic form of I_1 meet at 20
-        assert!((log_bessel_i1(19.999_999) - log_bessel_i1(20.0)).abs() < 1e-4);
-    }
-}
-
-/// A demonstration file (TOML):
-///
-/// ```toml
-/// object = "can.obj"     # the object demonstrated on (relative to this file)
-/// scale = 1.0            # optional
-/// [[demonstrations]]
-/// pose = { xyz = [0.0, 0.0, 0.0], quat = [0.0, 0.0, 0.0, 1.0] }   # object_from_tcp (or rpy)
-/// width = 0.056          # the opening (m)
-/// ```
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct DemoFile {
-    object: String,
-    #[serde(default = "one")]
-    scale: f64,
-    demonstrations: Vec<DemoSpec>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct DemoSpec {
-    pose: crate::scene::spec::PoseSpec,
-    width: f64,
-}
-
-/// A demonstration file read: the object's path (resolved), its scale, the
-/// demonstrations. Errors name the file and the entry.
-pub fn read_demonstrations(
-    path: &std::path::Path,
-) -> Result<(std::path::PathBuf, f64, Vec<Demonstration>)> {
-    let err = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
-    let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-        path: path.to_path_buf(),
-        cause,
-    })?;
-    let spec: DemoFile = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
-    if spec.demonstrations.is_empty() {
-        return Err(err("no [[demonstrations]]".into()));
-    }
-    let mut out = Vec::new();
-    for (i, d) in spec.demonstrations.iter().enumerate() {
-        let at = |m: String| err(format!("demonstrations[{}]: {m}", i + 1));
-        let p = &d.pose;
-        if !p.xyz.iter().all(|v| v.is_finite()) {
-            return Err(at(format!("pose.xyz {:?} is not finite", p.xyz)));
-        }
-        let rot = match (p.rpy, p.quat) {
-            (Some(_), Some(_)) => return Err(at("pose: give rpy or quat, not both".into())),
-            (Some(r), None) if r.iter().all(|v| v.is_finite()) => {
-                Rotation3::from_euler_angles(r[0], r[1], r[2])
-            }
-            (None, Some(q)) => crate::robot::quat_rotation(q)
-                .ok_or_else(|| at(format!("pose.quat {q:?} is zero or not finite")))?,
-            (None, None) => Rotation3::identity(),
-            (Some(r), None) => return Err(at(format!("pose.rpy {r:?} is not finite"))),
-        };
-        if !d.width.is_finite() {
-            return Err(at(format!("width {} is not finite", d.width)));
-        }
-        out.push(Demonstration {
-            object_from_tcp: Pose::from_parts(Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]), rot),
-            width: d.width,
-        });
-    }
-    let object = path
-        .parent()
-        .unwrap_or(std::path::Path::new("."))
-        .join(&spec.object);
-    Ok((object, spec.scale, out))
-}
-
-impl LearnedModel {
-    /// Learn from a demonstration file ([`read_demonstrations`]): its object loaded, its
-    /// demonstrations learned (eq. 2). Errors name the file.
-    pub fn from_demo_file(
-        path: &std::path::Path,
-        gripper: &Gripper,
-        p: &LearnedParams,
-    ) -> Result<LearnedModel> {
-        let (object, scale, demos) = read_demonstrations(path)?;
-        let on = GraspObject::load(&object, scale)?;
-        learn(&on, gripper, &demos, p)
-            .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))
-    }
-
-    /// A model saved as JSON (`postgrasp grasps --save-model`). Errors name the file.
-    pub fn load(path: &std::path::Path) -> Result<LearnedModel> {
-        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
-        let m: LearnedModel = serde_json::from_str(&text).map_err(|e| {
-            Error::Invalid(format!(
-                "{}: not a learned grasp model: {e}",
-                path.display()
-            ))
-        })?;
-        m.validate()
-            .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))?;
-        Ok(m)
-    }
-
-    /// Check a model as a demonstration is checked: its version, a real opening, and
-    /// contact models of finite frames (unit quaternions), curvatures and weights.
-    pub fn validate(&self) -> std::result::Result<(), String> {
-        if self.version != 1 {
-            return Err(format!("version {}: this reads version 1", self.version));
-        }
-        if !(self.width.is_finite() && self.width >= 0.0 && self.width <= 10.0) {
-            return Err(format!(
-                "width {} m: the demonstrated opening must lie in [0, 10] m",
-                self.width
-            ));
-        }
-        if self.links.is_empty() {
-            return Err("links: no contact model".into());
-        }
-        let frame = |what: &str, f: &Stored| -> std::result::Result<(), String> {
-            if !f.iter().all(|v| v.is_finite()) {
-                return Err(format!("{what}: {f:?} is not finite"));
-            }
-            let n = (f[3] * f[3] + f[4] * f[4] + f[5] * f[5] + f[6] * f[6]).sqrt();
-            if (n - 1.0).abs() > 1e-6 {
-                return Err(format!(
-                    "{what}: the quaternion {:?} is not a unit one",
-                    &f[3..]
-                ));
-            }
-            Ok(())
-        };
-        for (i, l) in self.links.iter().enumerate() {
-            frame(
-                &format!("links[{i}] ('{}').hand_from_link", l.link),
-                &l.hand_from_link,
-            )?;
-            if l.entries.is_empty() {
-                return Err(format!("links[{i}] ('{}'): no entries", l.link));
-            }
-            for (k, e) in l.entries.iter().enumerate() {
-                let at = format!("links[{i}] ('{}').entries[{k}]", l.link);
-                frame(&format!("{at}.feature_from_link"), &e.feature_from_link)?;
-                if !e.curvature.iter().all(|c| c.is_finite()) {
-                    return Err(format!("{at}.curvature {:?} is not finite", e.curvature));
-                }
-                if !(e.weight.is_finite() && e.weight >= 0.0) {
-                    return Err(format!("{at}.weight {} must be finite and >= 0", e.weight));
-                }
-            }
-        }
-        Ok(())
-    }
 }

@@ -1,0 +1,148 @@
+//! Generation (eq. 4-5): link poses sampled from their query densities, the hand
+//! completed by the gripper, improved by stochastic hill climbing, each checked by the
+//! antipodal generator's physical test.
+
+use nalgebra::{Rotation3, Vector3};
+use rayon::prelude::*;
+
+use super::density::{Query, jitter, kappa_of};
+use super::{LearnedModel, LearnedParams};
+use crate::error::{Error, Result};
+use crate::grasp::antipodal::angle_between;
+use crate::grasp::closing::{Placement, place};
+use crate::grasp::features::{SurfaceFeatures, object_cloud};
+use crate::grasp::gripper::Gripper;
+use crate::grasp::object::GraspObject;
+use crate::grasp::{Synthesis, SynthesisStats, SynthesizedGrasp};
+use crate::rng::Rng;
+use crate::robot::Pose;
+
+/// Grasps of `object` generated from `model` (eq. 3-5), best first, each passed by the
+/// physical check. `view`: a depth camera there (object frame) sees the object: only
+/// the points it sees make the densities, and hands must come from its side (within
+/// [`LearnedParams::view_cone`] of the line of sight).
+pub fn generate(
+    model: &LearnedModel,
+    object: &GraspObject,
+    gripper: &Gripper,
+    p: &LearnedParams,
+    view: Option<Vector3<f64>>,
+) -> Result<Synthesis> {
+    p.validate()
+        .map_err(|m| Error::Invalid(format!("learned grasps: {m}")))?;
+    if model.width > gripper.max_width {
+        return Err(Error::Invalid(format!(
+            "learned grasps: the model's opening {:.4} m is wider than this gripper's {:.4} m",
+            model.width, gripper.max_width
+        )));
+    }
+    let cloud = object_cloud(object, p.cloud_points, p.seed, view)
+        .map_err(|m| Error::Invalid(format!("learned grasps: {m}")))?;
+    let features = SurfaceFeatures::of_cloud(&cloud);
+    let n = features.points.len();
+    let step = (n as f64 / p.query_features as f64).max(1.0);
+    let picks: Vec<usize> = (0..n.min(p.query_features))
+        .map(|i| ((i as f64 * step) as usize).min(n - 1))
+        .collect();
+    let queries: Vec<Query> = model
+        .links
+        .iter()
+        .map(|m| Query::new(m, &features, &picks, p))
+        .collect();
+    let sampled: Vec<usize> = (0..queries.len())
+        .filter(|&i| !queries[i].is_empty())
+        .collect();
+    if sampled.is_empty() {
+        return Err(Error::Invalid(
+            "learned grasps: no surface feature of the object matches the model's (curvatures too different, or the model is empty)".into(),
+        ));
+    }
+    let kappa = kappa_of(p.rotation_bandwidth);
+    let score = |hand: &Pose| -> f64 {
+        queries
+            .iter()
+            .map(|q| q.log_density(&(hand * q.hand_from_link), p, kappa))
+            .sum()
+    };
+    // sample and climb, one stream per candidate (deterministic whatever the threads)
+    let mut climbed: Vec<(f64, Pose)> = (0..p.candidates)
+        .into_par_iter()
+        .map(|c| {
+            let mut rng = Rng::new(Rng::new(p.seed ^ 0x1EA2_4ED5).next_u64() ^ c as u64);
+            let l = sampled[(rng.next_u64() % sampled.len() as u64) as usize];
+            let q = &queries[l];
+            let mut hand = q.sample(&mut rng, p) * q.hand_from_link.inverse();
+            let mut best = score(&hand);
+            for k in 0..p.climb_steps {
+                let shrink = 1.0 - 0.8 * k as f64 / p.climb_steps.max(1) as f64;
+                let tried = jitter(
+                    &hand,
+                    &mut rng,
+                    p.position_bandwidth * 0.5 * shrink,
+                    p.rotation_bandwidth * 0.3 * shrink,
+                );
+                let s = score(&tried);
+                if s > best {
+                    best = s;
+                    hand = tried;
+                }
+            }
+            (best, hand)
+        })
+        .collect();
+    climbed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut stats = SynthesisStats {
+        narrowest: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut grasps: Vec<SynthesizedGrasp> = Vec::new();
+    let mut rotations: Vec<Rotation3<f64>> = Vec::new();
+    let mid = gripper.pad_midpoint_at(model.width);
+    for (_, hand) in &climbed {
+        if grasps.len() >= p.count {
+            break;
+        }
+        if let Some(eye) = view {
+            let approach = hand.rotation * gripper.approach_axis;
+            let centre = hand * nalgebra::Point3::from(mid);
+            let sight = (centre.coords - eye).normalize();
+            if approach.dot(&sight) < p.view_cone.cos() {
+                stats.unseen_side += 1;
+                continue;
+            }
+        }
+        stats.pairs += 1;
+        match place(object, gripper, &p.check, hand, gripper.min_width - 1.0) {
+            Placement::HandCollides => stats.hand_collides += 1,
+            Placement::FingerMisses => stats.finger_misses += 1,
+            Placement::OffCentre => stats.off_centre += 1,
+            Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
+            Placement::Ok(b) => {
+                let (mut g, rot) = *b;
+                let t = g.object_from_tcp.translation.vector;
+                if grasps.iter().zip(&rotations).any(|(o, r)| {
+                    (o.object_from_tcp.translation.vector - t).norm() <= p.check.duplicate_distance
+                        && angle_between(&rot, r) <= p.check.duplicate_angle
+                }) {
+                    stats.duplicates += 1;
+                    continue;
+                }
+                stats.narrowest = stats.narrowest.min(g.width);
+                g.name = format!("l{}", grasps.len() + 1);
+                grasps.push(g);
+                rotations.push(rot);
+            }
+        }
+    }
+    if grasps.is_empty() {
+        return Err(Error::Invalid(format!(
+            "learned grasps: none of the {} best candidates passed the check: {} hit the object with the open hand, {} had a finger miss, {} touched outside the friction cone (mu {})",
+            stats.pairs,
+            stats.hand_collides,
+            stats.finger_misses,
+            stats.contact_outside_cone,
+            p.check.friction
+        )));
+    }
+    Ok(Synthesis { grasps, stats })
+}
