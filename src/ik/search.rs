@@ -202,6 +202,402 @@ pub fn search_path(
     }
 }
 
+/// One depth-first search of the self-motion graph (see [`search_path`]): the model,
+/// the task, and the graph grown so far.
+struct Search<'a> {
+    chain: &'a Chain,
+    p: &'a IkParams,
+    sp: &'a SearchParams,
+    targets: &'a [Pose],
+    hint: &'a [f64],
+    sw: [f64; 6],
+    /// The free joint and its grid of values (one value, 0, without a free joint).
+    free: Option<usize>,
+    grid: Vec<f64>,
+    /// A successor starts within one step of its solution: a few LM iterations reach
+    /// it, and one that needs many is no neighbour (cold starts keep the full budget).
+    pw: IkParams,
+    /// One LM step (the prediction of the free joint's value in closed form).
+    one_step: IkParams,
+    /// The closed form, for full-pose tasks with the last joint free.
+    closed: Option<super::PandaIk>,
+    nodes: Vec<Node>,
+    /// (sample, grid index) -> nodes.
+    cells: HashMap<(u32, u32), Vec<u32>>,
+    /// In closed form: every (sample, grid index) solved once.
+    solved: HashMap<(u32, u32), super::analytic::Solutions>,
+}
+
+/// A node of the depth-first search's stack: its candidates are tried one at a time,
+/// `next` the one to try.
+struct Frame {
+    id: u32,
+    k: u32,
+    i: u32,
+    next: u32,
+}
+
+impl<'a> Search<'a> {
+    fn new(
+        chain: &'a Chain,
+        (p, sp): (&'a IkParams, &'a SearchParams),
+        targets: &'a [Pose],
+        hint: &'a [f64],
+        data: &mut IkData,
+    ) -> Self {
+        let n = chain.dof();
+        let (free, grid) = free_grid(chain, p, sp);
+        let closed = match free {
+            Some(f)
+                if sp.closed_form && f == n - 1 && p.mode.weights().iter().all(|w| *w > 0.0) =>
+            {
+                *data
+                    .closed_form
+                    .get_or_insert_with(|| super::PandaIk::detect(chain))
+            }
+            _ => None,
+        };
+        Self {
+            chain,
+            p,
+            sp,
+            targets,
+            hint,
+            sw: sqrt_weights(p),
+            free,
+            grid,
+            pw: IkParams {
+                max_iterations: p.max_iterations.min(sp.warm_iterations.max(1)),
+                ..p.clone()
+            },
+            one_step: IkParams {
+                max_iterations: 1,
+                ..p.clone()
+            },
+            closed,
+            nodes: Vec::new(),
+            cells: HashMap::default(),
+            solved: HashMap::default(),
+        }
+    }
+
+    /// Two solutions within `same_node` of each other are one node.
+    fn same(&self, a: &[f64], b: &[f64]) -> bool {
+        max_step(a, b).1 <= self.sp.same_node
+    }
+
+    /// Solve sample `k` from `seed` with the free joint at grid value `i`, into `q`.
+    fn solve_at(&self, k: usize, i: usize, seed: &[f64], q: &mut [f64], data: &mut IkData) -> bool {
+        q.copy_from_slice(seed);
+        if let Some(f) = self.free {
+            q[f] = self.grid[i];
+        }
+        let pk = if k == 0 { self.p } else { &self.pw };
+        let (ok, ..) = attempt(self.chain, pk, &self.sw, &self.targets[k], q, None, data);
+        ok && inside(self.chain, q)
+    }
+
+    /// The closed form's solution nearest `seed` at sample `k` with the free joint at
+    /// `free_value`, into `q`.
+    fn nearest(
+        &self,
+        ik: &super::PandaIk,
+        k: usize,
+        free_value: f64,
+        seed: &[f64],
+        q: &mut [f64],
+    ) -> bool {
+        let (sols, m) = ik.solve(&self.targets[k], free_value, seed[0]);
+        let best = sols[..m].iter().min_by(|a, b| {
+            max_step(&a[..], seed)
+                .1
+                .total_cmp(&max_step(&b[..], seed).1)
+        });
+        if let Some(b) = best {
+            q.copy_from_slice(b);
+        }
+        best.is_some()
+    }
+
+    /// A first-sample node for `q` in grid cell `i`, unless one like it is there.
+    fn add_start(&mut self, starts: &mut Vec<u32>, i: usize, q: &[f64]) {
+        let same_node = self.sp.same_node;
+        add_start(&mut self.cells, &mut self.nodes, starts, i, q, &|a, b| {
+            max_step(a, b).1 <= same_node
+        });
+    }
+
+    /// The first sample: every family on every grid value (in closed form exactly;
+    /// else from the hint, the last grid value's nodes and random seeds).
+    fn first_layer(&mut self, q: &mut [f64], data: &mut IkData) -> Vec<u32> {
+        let (chain, n) = (self.chain, self.chain.dof());
+        let mut rng = Rng::new(self.p.seed ^ 0x5EA2_C4F0_0D11);
+        let mut starts: Vec<u32> = Vec::new();
+        let mut seeds: Vec<Vec<f64>> = Vec::new();
+        for i in 0..self.grid.len() {
+            if let Some(ik) = self.closed {
+                // every family of this grid value, exactly
+                let (sols, m) = ik.solve(&self.targets[0], self.grid[i], self.hint[0]);
+                for s in &sols[..m] {
+                    self.add_start(&mut starts, i, s);
+                }
+                continue;
+            }
+            seeds.clear();
+            seeds.push(self.hint.to_vec());
+            if i > 0
+                && let Some(prev) = self.cells.get(&(0, i as u32 - 1))
+            {
+                seeds.extend(prev.iter().map(|&id| self.nodes[id as usize].q.clone()));
+            }
+            let randoms = if self.free.is_none() {
+                16 * self.sp.start_seeds.max(1)
+            } else if i % 3 == 0 {
+                self.sp.start_seeds
+            } else {
+                0
+            };
+            for _ in 0..randoms {
+                let mut r = vec![0.0; n];
+                random_within_limits(chain, &mut rng, &mut r);
+                seeds.push(r);
+            }
+            for s in &seeds {
+                if self.solve_at(0, i, s, q, data) {
+                    self.add_start(&mut starts, i, q);
+                }
+            }
+        }
+        starts
+    }
+
+    /// Whether no value of the free joint reaches sample `k` at all (closed form,
+    /// checked finely): then no path passes it.
+    fn layer_unreachable(&self, ik: &super::PandaIk, k: usize) -> bool {
+        let (lo, hi) = self.chain.dofs[self.chain.dof() - 1].range();
+        let steps = ((hi - lo) / FINE_FREE_STEP).ceil() as usize;
+        (0..=steps).all(|t| {
+            let v = lo + (hi - lo) * t as f64 / steps as f64;
+            ik.solve(&self.targets[k], v, self.hint[0]).1 == 0
+        })
+    }
+
+    /// The step to sample `k + 1` with the free joint free too (off the grid), into
+    /// `q`; in closed form, the free joint where one LM step from the parent puts it.
+    /// `(node, grid index)`: an existing node, or `u32::MAX` for a new one.
+    fn free_step(
+        &self,
+        k: usize,
+        parent_q: &[f64],
+        q: &mut [f64],
+        data: &mut IkData,
+    ) -> Option<(u32, u32)> {
+        let (chain, p, free) = (self.chain, self.p, self.free);
+        let ok = match (&self.closed, free) {
+            (Some(ik), Some(f)) => {
+                // the free joint where one LM step (minimum norm, every joint free) from
+                // the parent puts it; then exactly
+                data.frozen = None;
+                q.copy_from_slice(parent_q);
+                attempt(
+                    chain,
+                    &self.one_step,
+                    &self.sw,
+                    &self.targets[k + 1],
+                    q,
+                    None,
+                    data,
+                );
+                data.frozen = free;
+                let (lo, hi) = chain.dofs[f].range();
+                let value = q[f].clamp(lo, hi);
+                let ok = self.nearest(ik, k + 1, value, parent_q, q);
+                if ok && max_step(q, parent_q).1 <= p.max_joint_step {
+                    true
+                } else {
+                    // the step that moves no joint far: the free joint's value
+                    // minimising the largest joint step, near the prediction
+                    least_step_free_value(
+                        |v, out: &mut [f64]| self.nearest(ik, k + 1, v, parent_q, out),
+                        |x: &[f64]| max_step(x, parent_q).1,
+                        (value - p.max_joint_step).max(lo),
+                        (value + p.max_joint_step).min(hi),
+                        q,
+                    )
+                }
+            }
+            _ => {
+                data.frozen = None;
+                q.copy_from_slice(parent_q);
+                let (ok, ..) = attempt(
+                    chain,
+                    &self.pw,
+                    &self.sw,
+                    &self.targets[k + 1],
+                    q,
+                    None,
+                    data,
+                );
+                data.frozen = free;
+                ok
+            }
+        };
+        let j = grid_index(&self.grid, free, q);
+        if !(ok && inside(chain, q) && max_step(q, parent_q).1 <= p.max_joint_step) {
+            return None;
+        }
+        let nodes = &self.nodes;
+        match self.cells.get(&((k + 1) as u32, j)).and_then(|cell| {
+            // one node per solution within `same_node`: what is there stands for it
+            // (which keeps the node count bounded as on the grid)
+            cell.iter().find(|&&c| self.same(&nodes[c as usize].q, q))
+        }) {
+            Some(&c) => (!nodes[c as usize].explored
+                && max_step(&nodes[c as usize].q, parent_q).1 <= p.max_joint_step)
+                .then_some((c, j)),
+            None => Some((u32::MAX, j)),
+        }
+    }
+
+    /// The step to sample `k + 1` at grid index `j` (a solution into `q` when new); as
+    /// [`Search::free_step`].
+    fn grid_step(
+        &mut self,
+        k: usize,
+        j: u32,
+        parent_q: &[f64],
+        q: &mut [f64],
+        data: &mut IkData,
+    ) -> Option<(u32, u32)> {
+        let reach = self.p.max_joint_step;
+        let key = ((k + 1) as u32, j);
+        if let Some(ik) = self.closed {
+            // the cell's solutions, solved once for every parent: the nearest within
+            // reach whose node is new or unexplored
+            let target = &self.targets[k + 1];
+            let value = self.grid[j as usize];
+            // by reference: a cell's solutions are 456 bytes
+            let &mut (ref sols, m) = self
+                .solved
+                .entry(key)
+                .or_insert_with(|| ik.solve(target, value, parent_q[0]));
+            let mut order: [(f64, usize); 8] = [(f64::INFINITY, 0); 8];
+            for (o, (x, s)) in order.iter_mut().zip(sols[..m].iter().enumerate()) {
+                *o = (max_step(s, parent_q).1, x);
+            }
+            order[..m].sort_by(|a, b| a.0.total_cmp(&b.0));
+            let nodes = &self.nodes;
+            let same_node = self.sp.same_node;
+            for &(_, x) in order[..m].iter().take_while(|o| o.0 <= reach) {
+                let s = &sols[x];
+                match self.cells.get(&key).and_then(|cell| {
+                    cell.iter().copied().find(|&c| {
+                        max_step(&nodes[c as usize].q, s).1 <= same_node
+                            && max_step(&nodes[c as usize].q, parent_q).1 <= reach
+                    })
+                }) {
+                    Some(c) if nodes[c as usize].explored => continue,
+                    Some(c) => return Some((c, j)),
+                    None => {
+                        q.copy_from_slice(s);
+                        return Some((u32::MAX, j));
+                    }
+                }
+            }
+            return None;
+        }
+        // existing nodes within reach: an edge each, no solve; explored ones lead
+        // nowhere
+        let (mut any, mut open) = (false, None);
+        for &c in self.cells.get(&key).into_iter().flatten() {
+            if max_step(&self.nodes[c as usize].q, parent_q).1 <= reach {
+                any = true;
+                if !self.nodes[c as usize].explored {
+                    open = Some(c);
+                    break;
+                }
+            }
+        }
+        match (open, any) {
+            (Some(c), _) => Some((c, j)),
+            (None, true) => None,
+            (None, false) => {
+                let ok = self.solve_at(k + 1, j as usize, parent_q, q, data);
+                (ok && max_step(q, parent_q).1 <= reach).then_some((u32::MAX, j))
+            }
+        }
+    }
+
+    /// How close the search came, from the deepest nodes (at sample `deepest.0`): the
+    /// joint and the step the nearest solution of the next sample needs.
+    fn closest_miss(
+        &mut self,
+        deepest: &(usize, Vec<u32>),
+        q: &mut [f64],
+        data: &mut IkData,
+    ) -> Option<(String, f64)> {
+        let (chain, p, k_last) = (self.chain, self.p, self.targets.len().saturating_sub(1));
+        let g = self.grid.len();
+        let mut closest: Option<(String, f64)> = None;
+        if deepest.0 >= k_last {
+            return None;
+        }
+        if let Some(ik) = self.closed {
+            // exactly, over every grid value of the next sample
+            let k1 = (deepest.0 + 1) as u32;
+            for j in 0..g as u32 {
+                let (target, value, hint) = (
+                    &self.targets[k1 as usize],
+                    self.grid[j as usize],
+                    self.hint[0],
+                );
+                self.solved
+                    .entry((k1, j))
+                    .or_insert_with(|| ik.solve(target, value, hint));
+            }
+            for &id in deepest.1.iter().take(16) {
+                let from = &self.nodes[id as usize].q;
+                for j in 0..g as u32 {
+                    let (sols, m) = &self.solved[&(k1, j)];
+                    for s in &sols[..*m] {
+                        let (jj, step) = max_step(s, from);
+                        if closest.as_ref().is_none_or(|c| step < c.1) {
+                            closest = Some((chain.dofs[jj].name.clone(), step));
+                        }
+                    }
+                }
+            }
+            return closest;
+        }
+        for &id in &deepest.1 {
+            let from = self.nodes[id as usize].q.clone();
+            q.copy_from_slice(&from);
+            let target = &self.targets[deepest.0 + 1];
+            let (ok, ..) = attempt(chain, p, &self.sw, target, q, None, data);
+            if ok && inside(chain, q) {
+                let (j, step) = max_step(q, &from);
+                if closest.as_ref().is_none_or(|c| step < c.1) {
+                    closest = Some((chain.dofs[j].name.clone(), step));
+                }
+            }
+        }
+        // no solution near any deepest node: the nearest one anywhere (with restarts)
+        if closest.is_none()
+            && let Some(&id) = deepest.1.first()
+        {
+            let from = self.nodes[id as usize].q.clone();
+            let mut pr = p.clone();
+            pr.max_restarts = pr.max_restarts.min(50);
+            let r = super::solve::solve(chain, &pr, &self.targets[deepest.0 + 1], &from, data);
+            if r.converged {
+                let (j, step) = max_step(&r.q, &from);
+                closest = Some((chain.dofs[j].name.clone(), step));
+            }
+        }
+        closest
+    }
+}
+
 fn search_once(
     chain: &Chain,
     p: &IkParams,
@@ -212,126 +608,33 @@ fn search_once(
 ) -> Result<Vec<f64>, (SearchFailure, bool)> {
     let n = chain.dof();
     let k_last = targets.len().saturating_sub(1);
-    let sw = sqrt_weights(p);
-    let (free, grid) = free_grid(chain, p, sp);
-    let g = grid.len();
-    let mut nodes: Vec<Node> = Vec::new();
-    // (sample, grid index) -> nodes
-    let mut cells: HashMap<(u32, u32), Vec<u32>> = HashMap::default();
+    let mut s = Search::new(chain, (p, sp), targets, hint, data);
+    let (free, g) = (s.free, s.grid.len());
     let saved_frozen = data.frozen;
     data.frozen = free;
     let mut q = vec![0.0; n];
-    // a successor starts within one step of its solution: a few LM iterations reach it,
-    // and one that needs many is no neighbour (cold starts keep the full budget)
-    let pw = IkParams {
-        max_iterations: p.max_iterations.min(sp.warm_iterations.max(1)),
-        ..p.clone()
-    };
-    let one_step = IkParams {
-        max_iterations: 1,
-        ..p.clone()
-    };
-    // solve sample k from `seed` with the free joint at grid value i
-    let solve_at = |k: usize, i: usize, seed: &[f64], q: &mut [f64], data: &mut IkData| -> bool {
-        q.copy_from_slice(seed);
-        if let Some(f) = free {
-            q[f] = grid[i];
-        }
-        let pk = if k == 0 { p } else { &pw };
-        let (ok, ..) = attempt(chain, pk, &sw, &targets[k], q, None, data);
-        ok && inside(chain, q)
-    };
-    let same = |a: &[f64], b: &[f64]| max_step(a, b).1 <= sp.same_node;
-    // closed form: every (sample, grid index) solved once
-    let mut solved: HashMap<(u32, u32), super::analytic::Solutions> = HashMap::default();
-    // the closed form, for full-pose tasks with the last joint free
-    let closed = match free {
-        Some(f) if sp.closed_form && f == n - 1 && p.mode.weights().iter().all(|w| *w > 0.0) => {
-            *data
-                .closed_form
-                .get_or_insert_with(|| super::PandaIk::detect(chain))
-        }
-        _ => None,
-    };
-    // its solution nearest `seed` at sample k with the free joint at `free_value`
-    let nearest = |ik: &super::PandaIk, k: usize, free_value: f64, seed: &[f64], q: &mut [f64]| {
-        let (sols, m) = ik.solve(&targets[k], free_value, seed[0]);
-        let best = sols[..m].iter().min_by(|a, b| {
-            max_step(&a[..], seed)
-                .1
-                .total_cmp(&max_step(&b[..], seed).1)
-        });
-        if let Some(b) = best {
-            q.copy_from_slice(b);
-        }
-        best.is_some()
-    };
-
-    // the first sample: every family on every grid value
-    let mut rng = Rng::new(p.seed ^ 0x5EA2_C4F0_0D11);
-    let mut starts: Vec<u32> = Vec::new();
-    let mut seeds: Vec<Vec<f64>> = Vec::new();
-    for (i, &value) in grid.iter().enumerate() {
-        if let Some(ik) = &closed {
-            // every family of this grid value, exactly
-            let (sols, m) = ik.solve(&targets[0], value, hint[0]);
-            for s in &sols[..m] {
-                add_start(&mut cells, &mut nodes, &mut starts, i, s, &same);
-            }
-            continue;
-        }
-        seeds.clear();
-        seeds.push(hint.to_vec());
-        if i > 0
-            && let Some(prev) = cells.get(&(0, i as u32 - 1))
-        {
-            seeds.extend(prev.iter().map(|&id| nodes[id as usize].q.clone()));
-        }
-        let randoms = if free.is_none() {
-            16 * sp.start_seeds.max(1)
-        } else if i % 3 == 0 {
-            sp.start_seeds
-        } else {
-            0
-        };
-        for _ in 0..randoms {
-            let mut r = vec![0.0; n];
-            random_within_limits(chain, &mut rng, &mut r);
-            seeds.push(r);
-        }
-        for s in &seeds {
-            if solve_at(0, i, s, &mut q, data) {
-                add_start(&mut cells, &mut nodes, &mut starts, i, &q, &same);
-            }
-        }
-    }
+    let mut starts = s.first_layer(&mut q, data);
     let families = starts.len();
     // nearest the hint first (popped last-in, first-out)
     starts.sort_by(|a, b| {
-        let d = |id: &u32| max_step(&nodes[*id as usize].q, hint).1;
+        let d = |id: &u32| max_step(&s.nodes[*id as usize].q, hint).1;
         d(b).total_cmp(&d(a))
     });
     // the depth-first search, lazily: a frame's candidates are tried one at a time,
     // the free-joint step first (the tracker's), then the grid values nearest the
     // node's own outward; the first that works is descended into at once
-    struct Frame {
-        id: u32,
-        k: u32,
-        i: u32,
-        next: u32,
-    }
     let mut stack: Vec<Frame> = starts
         .iter()
         .map(|&id| Frame {
             id,
             k: 0,
-            i: grid_index(&grid, free, &nodes[id as usize].q),
+            i: grid_index(&s.grid, free, &s.nodes[id as usize].q),
             next: 0,
         })
         .collect();
     let window = match free {
         Some(_) => {
-            let h = if g > 1 { grid[1] - grid[0] } else { 1.0 };
+            let h = if g > 1 { s.grid[1] - s.grid[0] } else { 1.0 };
             (p.max_joint_step / h).floor() as i64
         }
         None => 0,
@@ -354,11 +657,11 @@ fn search_once(
     while let Some(top) = stack.last_mut() {
         let (id, k, i) = (top.id, top.k as usize, top.i);
         if top.next == 0 {
-            if nodes[id as usize].explored {
+            if s.nodes[id as usize].explored {
                 stack.pop();
                 continue;
             }
-            nodes[id as usize].explored = true;
+            s.nodes[id as usize].explored = true;
             if k > deepest.0 {
                 deepest = (k, Vec::new());
             }
@@ -367,24 +670,19 @@ fn search_once(
             }
             if k == k_last {
                 data.frozen = saved_frozen;
-                return Ok(path_to(&nodes, id, n, targets.len()));
+                return Ok(path_to(&s.nodes, id, n, targets.len()));
             }
         }
         if top.next >= n_candidates {
             stack.pop();
             // a dead end before an empty layer: if no value of the free joint reaches
             // the next sample at all, no path passes it (closed form, checked finely)
-            if let Some(ik) = &closed
+            if let Some(ik) = &s.closed
                 && k < k_last
                 && layer_nodes[k + 1] == 0
                 && layer_empty[k + 1].is_none()
             {
-                let (lo, hi) = chain.dofs[n - 1].range();
-                let steps = ((hi - lo) / FINE_FREE_STEP).ceil() as usize;
-                let empty = (0..=steps).all(|t| {
-                    let v = lo + (hi - lo) * t as f64 / steps as f64;
-                    ik.solve(&targets[k + 1], v, hint[0]).1 == 0
-                });
+                let empty = s.layer_unreachable(ik, k + 1);
                 layer_empty[k + 1] = Some(empty);
                 if empty {
                     unreachable = Some(k + 1);
@@ -395,131 +693,19 @@ fn search_once(
         }
         let c = top.next;
         top.next += 1;
-        if nodes.len() >= sp.max_nodes {
+        if s.nodes.len() >= sp.max_nodes {
             exhausted = true;
             break;
         }
-        parent_q.copy_from_slice(&nodes[id as usize].q);
+        parent_q.copy_from_slice(&s.nodes[id as usize].q);
         let child = match offset_of(c) {
-            None => {
-                // the step with the free joint free too (off the grid); in closed form,
-                // the free joint kept where the parent has it
-                let ok = match (&closed, free) {
-                    (Some(ik), Some(f)) => {
-                        // the free joint where one LM step (minimum norm, every joint
-                        // free) from the parent puts it; then exactly
-                        data.frozen = None;
-                        q.copy_from_slice(&parent_q);
-                        attempt(chain, &one_step, &sw, &targets[k + 1], &mut q, None, data);
-                        data.frozen = free;
-                        let (lo, hi) = chain.dofs[f].range();
-                        let value = q[f].clamp(lo, hi);
-                        let ok = nearest(ik, k + 1, value, &parent_q, &mut q);
-                        if ok && max_step(&q, &parent_q).1 <= p.max_joint_step {
-                            true
-                        } else {
-                            // the step that moves no joint far: the free joint's value
-                            // minimising the largest joint step, near the prediction
-                            least_step_free_value(
-                                |v, out: &mut [f64]| nearest(ik, k + 1, v, &parent_q, out),
-                                |x: &[f64]| max_step(x, &parent_q).1,
-                                (value - p.max_joint_step).max(lo),
-                                (value + p.max_joint_step).min(hi),
-                                &mut q,
-                            )
-                        }
-                    }
-                    _ => {
-                        data.frozen = None;
-                        q.copy_from_slice(&parent_q);
-                        let (ok, ..) =
-                            attempt(chain, &pw, &sw, &targets[k + 1], &mut q, None, data);
-                        data.frozen = free;
-                        ok
-                    }
-                };
-                let j = grid_index(&grid, free, &q);
-                if !(ok && inside(chain, &q) && max_step(&q, &parent_q).1 <= p.max_joint_step) {
-                    None
-                } else if let Some(&c) = cells.get(&((k + 1) as u32, j)).and_then(|cell| {
-                    // one node per solution within `same_node`: what is there stands for
-                    // it (which keeps the node count bounded as on the grid)
-                    cell.iter().find(|&&c| same(&nodes[c as usize].q, &q))
-                }) {
-                    (!nodes[c as usize].explored
-                        && max_step(&nodes[c as usize].q, &parent_q).1 <= p.max_joint_step)
-                        .then_some((c, j))
-                } else {
-                    Some((u32::MAX, j))
-                }
-            }
+            None => s.free_step(k, &parent_q, &mut q, data),
             Some(d) => {
                 let j = i as i64 + d;
                 if j < 0 || j >= g as i64 {
                     None
-                } else if let Some(ik) = &closed {
-                    // the cell's solutions, solved once for every parent: the nearest
-                    // within reach whose node is new or unexplored
-                    let j = j as u32;
-                    let key = ((k + 1) as u32, j);
-                    // by reference: a cell's solutions are 456 bytes
-                    let &mut (ref sols, m) = solved.entry(key).or_insert_with(|| {
-                        ik.solve(&targets[k + 1], grid[j as usize], parent_q[0])
-                    });
-                    let mut order: [(f64, usize); 8] = [(f64::INFINITY, 0); 8];
-                    for (o, (x, s)) in order.iter_mut().zip(sols[..m].iter().enumerate()) {
-                        *o = (max_step(s, &parent_q).1, x);
-                    }
-                    order[..m].sort_by(|a, b| a.0.total_cmp(&b.0));
-                    let mut pick = None;
-                    for &(_, x) in order[..m].iter().take_while(|o| o.0 <= p.max_joint_step) {
-                        let s = &sols[x];
-                        match cells.get(&key).and_then(|cell| {
-                            cell.iter().copied().find(|&c| {
-                                same(&nodes[c as usize].q, s)
-                                    && max_step(&nodes[c as usize].q, &parent_q).1
-                                        <= p.max_joint_step
-                            })
-                        }) {
-                            Some(c) if nodes[c as usize].explored => continue,
-                            Some(c) => {
-                                pick = Some((c, j));
-                                break;
-                            }
-                            None => {
-                                q.copy_from_slice(s);
-                                pick = Some((u32::MAX, j));
-                                break;
-                            }
-                        }
-                    }
-                    pick
                 } else {
-                    let j = j as u32;
-                    // existing nodes within reach: an edge each, no solve; explored
-                    // ones lead nowhere
-                    let (mut any, mut open) = (false, None);
-                    for &c in cells.get(&((k + 1) as u32, j)).into_iter().flatten() {
-                        if max_step(&nodes[c as usize].q, &parent_q).1 <= p.max_joint_step {
-                            any = true;
-                            if !nodes[c as usize].explored {
-                                open = Some(c);
-                                break;
-                            }
-                        }
-                    }
-                    match (open, any) {
-                        (Some(c), _) => Some((c, j)),
-                        (None, true) => None,
-                        (None, false) => {
-                            let ok = match &closed {
-                                Some(ik) => nearest(ik, k + 1, grid[j as usize], &parent_q, &mut q),
-                                None => solve_at(k + 1, j as usize, &parent_q, &mut q, data),
-                            };
-                            (ok && max_step(&q, &parent_q).1 <= p.max_joint_step)
-                                .then_some((u32::MAX, j))
-                        }
-                    }
+                    s.grid_step(k, j as u32, &parent_q, &mut q, data)
                 }
             }
         };
@@ -528,16 +714,16 @@ fn search_once(
         };
         if c == u32::MAX {
             // a new node (a node like it may be there but out of this parent's reach)
-            c = nodes.len() as u32;
+            c = s.nodes.len() as u32;
             layer_nodes[k + 1] += 1;
-            cells.entry(((k + 1) as u32, j)).or_default().push(c);
-            nodes.push(Node {
+            s.cells.entry(((k + 1) as u32, j)).or_default().push(c);
+            s.nodes.push(Node {
                 q: q.clone(),
                 parent: id,
                 explored: false,
             });
         }
-        nodes[c as usize].parent = id;
+        s.nodes[c as usize].parent = id;
         stack.push(Frame {
             id: c,
             k: (k + 1) as u32,
@@ -547,63 +733,15 @@ fn search_once(
     }
     // no path: how close did it come?
     data.frozen = None;
-    let mut closest: Option<(String, f64)> = None;
-    if let Some(ik) = &closed
-        && deepest.0 < k_last
-        && unreachable.is_none()
-    {
-        // exactly, over every grid value of the next sample
-        let k1 = (deepest.0 + 1) as u32;
-        for j in 0..g as u32 {
-            solved
-                .entry((k1, j))
-                .or_insert_with(|| ik.solve(&targets[k1 as usize], grid[j as usize], hint[0]));
-        }
-        for &id in deepest.1.iter().take(16) {
-            let from = &nodes[id as usize].q;
-            for j in 0..g as u32 {
-                let (sols, m) = &solved[&(k1, j)];
-                for s in &sols[..*m] {
-                    let (jj, step) = max_step(s, from);
-                    if closest.as_ref().is_none_or(|c| step < c.1) {
-                        closest = Some((chain.dofs[jj].name.clone(), step));
-                    }
-                }
-            }
-        }
-    } else if deepest.0 < k_last && closed.is_none() {
-        for &id in &deepest.1 {
-            let from = nodes[id as usize].q.clone();
-            q.copy_from_slice(&from);
-            let (ok, ..) = attempt(chain, p, &sw, &targets[deepest.0 + 1], &mut q, None, data);
-            if ok && inside(chain, &q) {
-                let (j, step) = max_step(&q, &from);
-                if closest.as_ref().is_none_or(|c| step < c.1) {
-                    closest = Some((chain.dofs[j].name.clone(), step));
-                }
-            }
-        }
-    }
-    // no solution near any deepest node: the nearest one anywhere (with restarts)
-    if closest.is_none()
-        && closed.is_none()
-        && deepest.0 < k_last
-        && let Some(&id) = deepest.1.first()
-    {
-        let from = nodes[id as usize].q.clone();
-        let mut pr = p.clone();
-        pr.max_restarts = pr.max_restarts.min(50);
-        let r = super::solve::solve(chain, &pr, &targets[deepest.0 + 1], &from, data);
-        if r.converged {
-            let (j, step) = max_step(&r.q, &from);
-            closest = Some((chain.dofs[j].name.clone(), step));
-        }
-    }
+    let closest = match unreachable {
+        Some(_) => None,
+        None => s.closest_miss(&deepest, &mut q, data),
+    };
     data.frozen = saved_frozen;
     Err((
         SearchFailure {
             families,
-            nodes: nodes.len(),
+            nodes: s.nodes.len(),
             deepest: deepest.0,
             closest,
             exhausted,
