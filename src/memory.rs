@@ -134,6 +134,28 @@ impl MemoryEstimate {
     }
 }
 
+/// The sizes a sweep's memory depends on.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SweepSizes {
+    /// Grasps and IK branches per grasp: `grasps x branches` rows.
+    pub grasps: usize,
+    pub branches: usize,
+    /// Samples per row (approach, trajectory and retreat).
+    pub samples: usize,
+    /// Frames of body spheres, spheres in direct frames, and frames of more spheres.
+    pub frames: usize,
+    pub direct: usize,
+    pub clustered: usize,
+    /// Joints of the chain.
+    pub dof: usize,
+    pub obstacles: usize,
+    /// Per-step profiles and joint trajectories in the report.
+    pub profile: bool,
+    pub emit_joints: bool,
+    /// Scored group by group (no batch kept).
+    pub in_groups: bool,
+}
+
 /// The memory of a sweep of `grasps x branches` rows of `samples` samples: the packed
 /// frame poses (48 B per frame per sample), what the CPU kernel keeps when the batch is
 /// re-scored (counted always): the world centres of the `direct` spheres (those in
@@ -143,20 +165,20 @@ impl MemoryEstimate {
 /// the report. With `in_groups` (a one-shot sweep on the fast CPU backend, scored
 /// group by group: `crate::sweep::run`) no batch is kept: the poses are a scratch of
 /// one group per thread instead of the three batch parts.
-#[allow(clippy::too_many_arguments)]
-pub fn sweep_estimate(
-    grasps: usize,
-    branches: usize,
-    samples: usize,
-    frames: usize,
-    direct: usize,
-    clustered: usize,
-    dof: usize,
-    obstacles: usize,
-    profile: bool,
-    emit_joints: bool,
-    in_groups: bool,
-) -> MemoryEstimate {
+pub fn sweep_estimate(z: &SweepSizes) -> MemoryEstimate {
+    let SweepSizes {
+        grasps,
+        branches,
+        samples,
+        frames,
+        direct,
+        clustered,
+        dof,
+        obstacles,
+        profile,
+        emit_joints,
+        in_groups,
+    } = *z;
     let rows = grasps as f64 * branches as f64;
     let k = samples as f64;
     if in_groups {

@@ -131,9 +131,17 @@ fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
     // the synthetic Panda: 12 frames of spheres (none direct with the fitted spheres,
     // so all 12 kept for the live frames), 7 joints; the batch is packed twice at most
     // (CPU and GPU side by side share it)
-    memory::sweep_estimate(
-        a.grasps, 1, a.steps, 12, 0, 12, 7, boxes, false, false, false,
-    )
+    memory::sweep_estimate(&memory::SweepSizes {
+        grasps: a.grasps,
+        branches: 1,
+        samples: a.steps,
+        frames: 12,
+        direct: 0,
+        clustered: 12,
+        dof: 7,
+        obstacles: boxes,
+        ..Default::default()
+    })
     .check(budget)
     .map_err(|e| anyhow::anyhow!("--grasps/--steps: {e}"))?;
     let opts = PipelineOptions {

@@ -101,19 +101,19 @@ impl Scene {
     ) -> crate::memory::MemoryEstimate {
         let dof = self.chain.dof();
         let table = self.body_points.sphere_table(dof);
-        crate::memory::sweep_estimate(
-            self.grasps.len(),
-            self.branches,
-            self.steps(samples),
-            table.frames(),
-            table.direct_spheres(),
-            table.clustered_frames(),
+        crate::memory::sweep_estimate(&crate::memory::SweepSizes {
+            grasps: self.grasps.len(),
+            branches: self.branches,
+            samples: self.steps(samples),
+            frames: table.frames(),
+            direct: table.direct_spheres(),
+            clustered: table.clustered_frames(),
             dof,
-            self.obstacles.len(),
-            opts.profile,
-            opts.emit_joints,
+            obstacles: self.obstacles.len(),
+            profile: opts.profile,
+            emit_joints: opts.emit_joints,
             in_groups,
-        )
+        })
     }
 }
 

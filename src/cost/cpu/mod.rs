@@ -208,54 +208,22 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
-#[allow(clippy::too_many_arguments)]
-fn kernel_avx512(
-    rows: &[crate::batch::PackedPose],
-    centres: &[f32],
-    steps: usize,
-    groups: &[sample_cost::LaneGroup],
-    frames: &[LaneFrame],
-    o: &LaneObstacles,
-    delta: f32,
-    outs: &mut [RowReduce],
-) {
-    sample_cost::kernel::<vector::Avx512>(rows, centres, steps, groups, frames, o, delta, outs)
+fn kernel_avx512(a: &sample_cost::KernelArgs<'_>, outs: &mut [RowReduce]) {
+    sample_cost::kernel::<vector::Avx512>(a, outs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-fn kernel_avx2(
-    rows: &[crate::batch::PackedPose],
-    centres: &[f32],
-    steps: usize,
-    groups: &[sample_cost::LaneGroup],
-    frames: &[LaneFrame],
-    o: &LaneObstacles,
-    delta: f32,
-    outs: &mut [RowReduce],
-) {
-    sample_cost::kernel::<vector::Portable>(rows, centres, steps, groups, frames, o, delta, outs)
+fn kernel_avx2(a: &sample_cost::KernelArgs<'_>, outs: &mut [RowReduce]) {
+    sample_cost::kernel::<vector::Portable>(a, outs)
 }
 
 /// The cost of every step of `outs.len()` consecutive rows, each step pushed into its
-/// row's [`RowReduce`] (`rows`: their poses, each `steps x frames`; at most `i32::MAX`
-/// floats in all; `centres`: their [`kept_values_rows`] on the same `isa`, or empty:
-/// computed from the poses; `groups`: their lane groups at [`lane_width`] lanes, as
-/// [`task_lane_groups`] gives them) on `isa` (which the caller checked is
-/// [`Isa::available`]; portable code where it is not).
-#[allow(clippy::too_many_arguments)]
-pub fn sample_cost_rows(
-    isa: Isa,
-    rows: &[crate::batch::PackedPose],
-    centres: &[f32],
-    steps: usize,
-    groups: &[sample_cost::LaneGroup],
-    frames: &[LaneFrame],
-    o: &LaneObstacles,
-    delta: f32,
-    outs: &mut [RowReduce],
-) {
+/// row's [`RowReduce`], on `isa` (which the caller checked is [`Isa::available`];
+/// portable code where it is not). In `a`: the rows' poses (at most `i32::MAX` floats
+/// in all), their [`kept_values_rows`] on the same `isa` (or empty: computed from the
+/// poses), their lane groups at [`lane_width`] lanes as [`task_lane_groups`] gives them.
+pub fn sample_cost_rows(isa: Isa, a: &sample_cost::KernelArgs<'_>, outs: &mut [RowReduce]) {
     #[cfg(target_arch = "x86_64")]
     {
         if isa == Isa::Avx512
@@ -263,18 +231,18 @@ pub fn sample_cost_rows(
             && std::arch::is_x86_feature_detected!("avx512dq")
         {
             // SAFETY: the CPU supports AVX-512F and DQ (checked just above).
-            return unsafe { kernel_avx512(rows, centres, steps, groups, frames, o, delta, outs) };
+            return unsafe { kernel_avx512(a, outs) };
         }
         if isa == Isa::Avx2
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { kernel_avx2(rows, centres, steps, groups, frames, o, delta, outs) };
+            return unsafe { kernel_avx2(a, outs) };
         }
     }
     let _ = isa;
-    sample_cost::kernel::<vector::Portable>(rows, centres, steps, groups, frames, o, delta, outs)
+    sample_cost::kernel::<vector::Portable>(a, outs)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -441,17 +409,16 @@ impl<'a> RowScorer<'a> {
             own = task_lane_groups(self.isa, n, self.steps);
             &own[..]
         };
-        sample_cost_rows(
-            self.isa,
-            poses,
+        let args = sample_cost::KernelArgs {
+            rows: poses,
             centres,
-            self.steps,
+            steps: self.steps,
             groups,
-            &self.frames,
-            &self.obstacles,
-            self.delta,
-            &mut outs,
-        );
+            frames: &self.frames,
+            obstacles: &self.obstacles,
+            delta: self.delta,
+        };
+        sample_cost_rows(self.isa, &args, &mut outs);
         outs.into_iter().map(RowReduce::finish).collect()
     }
 

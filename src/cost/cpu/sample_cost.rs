@@ -54,44 +54,45 @@ pub(crate) const EMPTY: StepCost = StepCost {
     first: u32::MAX,
 };
 
-/// The cost of every step of `outs.len()` consecutive rows (`rows`: their poses, each
-/// `steps x frames`; `centres`: their [`kept_values`], or empty: then the direct
-/// frames' centres are computed from their poses, by the same formula), each step's
-/// [`StepCost`] pushed into its row's [`RowReduce`] in `outs`, in step order; `groups`:
-/// their [`lane_groups`] at `V::W` lanes.
+/// What one kernel call scores: `rows` consecutive rows' poses (each `steps x frames`),
+/// `centres` their [`kept_values`] (or empty: then the direct frames' centres are
+/// computed from their poses, by the same formula), `groups` their [`lane_groups`] at
+/// the kernel's lanes, the scene's `frames` and `obstacles`, and `delta`.
+#[derive(Clone, Copy)]
+pub struct KernelArgs<'a> {
+    pub rows: &'a [PackedPose],
+    pub centres: &'a [f32],
+    pub steps: usize,
+    pub groups: &'a [LaneGroup],
+    pub frames: &'a [LaneFrame],
+    pub obstacles: &'a LaneObstacles,
+    pub delta: f32,
+}
+
+/// The cost of every step of `outs.len()` consecutive rows ([`KernelArgs`]), each
+/// step's [`StepCost`] pushed into its row's [`RowReduce`] in `outs`, in step order.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn kernel<V: Lanes>(
-    rows: &[PackedPose],
-    centres: &[f32],
-    steps: usize,
-    groups: &[LaneGroup],
-    frames: &[LaneFrame],
-    obstacles: &LaneObstacles,
-    delta: f32,
-    outs: &mut [RowReduce],
-) {
+pub(crate) fn kernel<V: Lanes>(a: &KernelArgs<'_>, outs: &mut [RowReduce]) {
     // one instance each, so the kept path carries nothing of the other
-    if centres.is_empty() {
-        kernel_with::<V, false>(rows, centres, steps, groups, frames, obstacles, delta, outs)
+    if a.centres.is_empty() {
+        kernel_with::<V, false>(a, outs)
     } else {
-        kernel_with::<V, true>(rows, centres, steps, groups, frames, obstacles, delta, outs)
+        kernel_with::<V, true>(a, outs)
     }
 }
 
 /// [`kernel`] with the direct centres kept (`KEPT`) or computed from the poses.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(
-    rows: &[PackedPose],
-    centres: &[f32],
-    steps: usize,
-    groups: &[LaneGroup],
-    frames: &[LaneFrame],
-    obstacles: &LaneObstacles,
-    delta: f32,
-    outs: &mut [RowReduce],
-) {
+pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: &mut [RowReduce]) {
+    let KernelArgs {
+        rows,
+        centres,
+        steps,
+        groups,
+        frames,
+        obstacles,
+        delta,
+    } = *a;
     let w = V::W;
     let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
     let mut s = PlaneLists::<V>::new(widest);
