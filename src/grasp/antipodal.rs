@@ -296,47 +296,40 @@ pub fn synthesize(
                 PairOutcome::OutsideCone => stats.outside_cone += 1,
                 PairOutcome::Placements(list) => {
                     for pl in list {
-                        match pl {
-                            Placement::HandCollides => stats.hand_collides += 1,
-                            Placement::FingerMisses => stats.finger_misses += 1,
-                            Placement::OffCentre => stats.off_centre += 1,
-                            Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
-                            Placement::Ok(b) => {
-                                let (mut g, rot) = *b;
-                                stats.narrowest = stats.narrowest.min(g.width);
-                                let t = g.object_from_tcp.translation.vector;
-                                let k = key(&t);
-                                let mut dup = false;
-                                'find: for dx in -1..=1 {
-                                    for dy in -1..=1 {
-                                        for dz in -1..=1 {
-                                            let kk = [k[0] + dx, k[1] + dy, k[2] + dz];
-                                            for &j in grid.get(&kk).map_or(&[][..], |v| v) {
-                                                let tj =
-                                                    grasps[j].object_from_tcp.translation.vector;
-                                                if (tj - t).norm() <= p.duplicate_distance
-                                                    && angle_between(&rot, &rotations[j])
-                                                        <= p.duplicate_angle
-                                                {
-                                                    dup = true;
-                                                    break 'find;
-                                                }
-                                            }
+                        let Some((mut g, rot)) = pl.passed(&mut stats) else {
+                            continue;
+                        };
+                        stats.narrowest = stats.narrowest.min(g.width);
+                        let t = g.object_from_tcp.translation.vector;
+                        let k = key(&t);
+                        let mut dup = false;
+                        'find: for dx in -1..=1 {
+                            for dy in -1..=1 {
+                                for dz in -1..=1 {
+                                    let kk = [k[0] + dx, k[1] + dy, k[2] + dz];
+                                    for &j in grid.get(&kk).map_or(&[][..], |v| v) {
+                                        let tj = grasps[j].object_from_tcp.translation.vector;
+                                        if (tj - t).norm() <= p.duplicate_distance
+                                            && angle_between(&rot, &rotations[j])
+                                                <= p.duplicate_angle
+                                        {
+                                            dup = true;
+                                            break 'find;
                                         }
                                     }
                                 }
-                                if dup {
-                                    stats.duplicates += 1;
-                                    continue;
-                                }
-                                g.name = format!("a{}", grasps.len() + 1);
-                                grid.entry(k).or_default().push(grasps.len());
-                                grasps.push(g);
-                                rotations.push(rot);
-                                if grasps.len() >= p.count {
-                                    break 'outer;
-                                }
                             }
+                        }
+                        if dup {
+                            stats.duplicates += 1;
+                            continue;
+                        }
+                        g.name = format!("a{}", grasps.len() + 1);
+                        grid.entry(k).or_default().push(grasps.len());
+                        grasps.push(g);
+                        rotations.push(rot);
+                        if grasps.len() >= p.count {
+                            break 'outer;
                         }
                     }
                 }

@@ -20,6 +20,24 @@ pub(super) enum Placement {
     Ok(Box<(SynthesizedGrasp, Rotation3<f64>)>),
 }
 
+impl Placement {
+    /// The grasp and its hand rotation when the placement passed; otherwise `None`,
+    /// with its failure counted in `stats`.
+    pub(super) fn passed(
+        self,
+        stats: &mut super::SynthesisStats,
+    ) -> Option<(SynthesizedGrasp, Rotation3<f64>)> {
+        match self {
+            Placement::HandCollides => stats.hand_collides += 1,
+            Placement::FingerMisses => stats.finger_misses += 1,
+            Placement::OffCentre => stats.off_centre += 1,
+            Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
+            Placement::Ok(b) => return Some(*b),
+        }
+        None
+    }
+}
+
 /// Check one hand placement: open hand free, both fingers closed together to their
 /// first touches, the touches centred (the coupled fingers meet the object within
 /// `max_off_centre` of each other), both inside the friction cone. `until`: the

@@ -297,6 +297,31 @@ impl<'a> Search<'a> {
         ok && inside(self.chain, q)
     }
 
+    /// One LM attempt at sample `k` from `seed` with every joint free (the free joint
+    /// too), into `q`; the free joint is frozen again after.
+    fn attempt_unfrozen(
+        &self,
+        params: &IkParams,
+        k: usize,
+        seed: &[f64],
+        q: &mut [f64],
+        data: &mut IkData,
+    ) -> bool {
+        data.frozen = None;
+        q.copy_from_slice(seed);
+        let (ok, ..) = attempt(
+            self.chain,
+            params,
+            &self.sw,
+            &self.targets[k],
+            q,
+            None,
+            data,
+        );
+        data.frozen = self.free;
+        ok
+    }
+
     /// The closed form's solution nearest `seed` at sample `k` with the free joint at
     /// `free_value`, into `q`.
     fn nearest(
@@ -397,18 +422,7 @@ impl<'a> Search<'a> {
             (Some(ik), Some(f)) => {
                 // the free joint where one LM step (minimum norm, every joint free) from
                 // the parent puts it; then exactly
-                data.frozen = None;
-                q.copy_from_slice(parent_q);
-                attempt(
-                    chain,
-                    &self.one_step,
-                    &self.sw,
-                    &self.targets[k + 1],
-                    q,
-                    None,
-                    data,
-                );
-                data.frozen = free;
+                self.attempt_unfrozen(&self.one_step, k + 1, parent_q, q, data);
                 let (lo, hi) = chain.dofs[f].range();
                 let value = q[f].clamp(lo, hi);
                 let ok = self.nearest(ik, k + 1, value, parent_q, q);
@@ -426,21 +440,7 @@ impl<'a> Search<'a> {
                     )
                 }
             }
-            _ => {
-                data.frozen = None;
-                q.copy_from_slice(parent_q);
-                let (ok, ..) = attempt(
-                    chain,
-                    &self.pw,
-                    &self.sw,
-                    &self.targets[k + 1],
-                    q,
-                    None,
-                    data,
-                );
-                data.frozen = free;
-                ok
-            }
+            _ => self.attempt_unfrozen(&self.pw, k + 1, parent_q, q, data),
         };
         let j = grid_index(&self.grid, free, q);
         if !(ok && inside(chain, q) && max_step(q, parent_q).1 <= p.max_joint_step) {

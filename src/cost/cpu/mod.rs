@@ -584,11 +584,7 @@ impl CostBackend for CpuBackend {
     }
 
     fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>> {
-        let batch = self
-            .batch
-            .as_ref()
-            .ok_or_else(|| Error::Backend("score called before load".into()))?;
-        check_obstacles(obstacles, batch.points())?;
+        let batch = crate::cost::reference::loaded(&self.batch, obstacles)?;
         let t = std::time::Instant::now();
         let scorer =
             RowScorer::with_frames(self.isa, self.frames[..].into(), obstacles, batch, params);

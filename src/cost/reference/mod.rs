@@ -84,11 +84,7 @@ impl CostBackend for ReferenceBackend {
     }
 
     fn score(&mut self, obstacles: &PackedObstacles, params: &CostParams) -> Result<Vec<RowCost>> {
-        let batch = self
-            .batch
-            .as_ref()
-            .ok_or_else(|| Error::Backend("score called before load".into()))?;
-        check_obstacles(obstacles, batch.points())?;
+        let batch = loaded(&self.batch, obstacles)?;
         let t = std::time::Instant::now();
         let planes = sample_cost::widen(obstacles, batch.points());
         let out: Vec<RowCost> = (0..batch.rows)
@@ -112,6 +108,19 @@ impl CostBackend for ReferenceBackend {
         self.timing.readback_s = 0.0;
         Ok(out)
     }
+}
+
+/// The batch a backend loaded, checked against `obstacles` ([`check_obstacles`]); an
+/// error before any load.
+pub(crate) fn loaded<'b>(
+    batch: &'b Option<Arc<Batch>>,
+    obstacles: &PackedObstacles,
+) -> Result<&'b Arc<Batch>> {
+    let batch = batch
+        .as_ref()
+        .ok_or_else(|| Error::Backend("score called before load".into()))?;
+    check_obstacles(obstacles, batch.points())?;
+    Ok(batch)
 }
 
 /// Ranges must lie inside the plane list, masks inside the mask list.

@@ -9,7 +9,7 @@ use super::density::{Query, jitter, kappa_of};
 use super::{LearnedModel, LearnedParams};
 use crate::error::{Error, Result};
 use crate::grasp::antipodal::angle_between;
-use crate::grasp::closing::{Placement, place};
+use crate::grasp::closing::place;
 use crate::grasp::features::{SurfaceFeatures, object_cloud};
 use crate::grasp::gripper::Gripper;
 use crate::grasp::object::GraspObject;
@@ -112,27 +112,22 @@ pub fn generate(
             }
         }
         stats.pairs += 1;
-        match place(object, gripper, &p.check, hand, gripper.min_width - 1.0) {
-            Placement::HandCollides => stats.hand_collides += 1,
-            Placement::FingerMisses => stats.finger_misses += 1,
-            Placement::OffCentre => stats.off_centre += 1,
-            Placement::ContactOutsideCone => stats.contact_outside_cone += 1,
-            Placement::Ok(b) => {
-                let (mut g, rot) = *b;
-                let t = g.object_from_tcp.translation.vector;
-                if grasps.iter().zip(&rotations).any(|(o, r)| {
-                    (o.object_from_tcp.translation.vector - t).norm() <= p.check.duplicate_distance
-                        && angle_between(&rot, r) <= p.check.duplicate_angle
-                }) {
-                    stats.duplicates += 1;
-                    continue;
-                }
-                stats.narrowest = stats.narrowest.min(g.width);
-                g.name = format!("l{}", grasps.len() + 1);
-                grasps.push(g);
-                rotations.push(rot);
-            }
+        let placed = place(object, gripper, &p.check, hand, gripper.min_width - 1.0);
+        let Some((mut g, rot)) = placed.passed(&mut stats) else {
+            continue;
+        };
+        let t = g.object_from_tcp.translation.vector;
+        if grasps.iter().zip(&rotations).any(|(o, r)| {
+            (o.object_from_tcp.translation.vector - t).norm() <= p.check.duplicate_distance
+                && angle_between(&rot, r) <= p.check.duplicate_angle
+        }) {
+            stats.duplicates += 1;
+            continue;
         }
+        stats.narrowest = stats.narrowest.min(g.width);
+        g.name = format!("l{}", grasps.len() + 1);
+        grasps.push(g);
+        rotations.push(rot);
     }
     if grasps.is_empty() {
         return Err(Error::Invalid(format!(
