@@ -21,4 +21,5 @@ pub mod rng;
 pub mod scene;
 pub mod shard;
 pub mod sweep;
+pub mod tempfiles;
 pub mod verdict;

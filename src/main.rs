@@ -21,6 +21,13 @@ fn main() -> ExitCode {
         // SAFETY: first thing in main, before any thread exists.
         unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
     }
+    // SIGINT and SIGTERM remove the temporary files being written and exit 130 or 143
+    #[cfg(unix)]
+    if let Err(e) = postgrasp::tempfiles::clean_up_on_signals() {
+        eprintln!(
+            "warning: signals are not handled ({e}): an interrupted run may leave temporary files"
+        );
+    }
     let cli = cli::Cli::parse();
     match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,

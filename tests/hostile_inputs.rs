@@ -657,9 +657,11 @@ fn hostile_flags_are_refused_naming_the_flag() {
 }
 
 #[test]
-fn a_killed_bench_leaves_nothing_behind_for_long() {
+fn a_killed_bench_leaves_nothing_behind() {
     use std::os::unix::process::ExitStatusExt;
     let _guard = temp_lock();
+    let before = temp_entries();
+    // the bench builds its scene in memory: killed mid-run, it has nothing to leave
     let mut child = Command::new(BIN)
         .args(["bench", "--grasps", "3000", "--no-scaling"])
         .current_dir(common::root())
@@ -667,32 +669,22 @@ fn a_killed_bench_leaves_nothing_behind_for_long() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let dir = std::env::temp_dir().join(format!("postgrasp-bench-{}-0", child.id()));
-    let t = Instant::now();
-    while !dir.exists() && t.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    assert!(dir.exists(), "the bench made no temporary folder");
+    std::thread::sleep(Duration::from_millis(1500));
     child.kill().unwrap();
     assert_eq!(child.wait().unwrap().signal(), Some(9));
-    assert!(dir.exists(), "SIGKILL leaves the folder");
-    // the next bench removes what a killed one left
-    let (code, _, err) = run_limited(
-        &[
-            "bench",
-            "--grasps",
-            "2",
-            "--steps",
-            "2",
-            "--boxes",
-            "1",
-            "--no-scaling",
-            "--json",
-        ],
-        None,
+    assert_eq!(
+        temp_entries(),
+        before,
+        "a killed bench left temporary files"
     );
-    assert_eq!(code, 0, "{err}");
-    assert!(!dir.exists(), "the killed bench's folder is still there");
+    // a temporary folder a killed process left (the criterion benches make one) goes
+    // with the next one made
+    let stale = std::env::temp_dir().join("postgrasp-bench-4000000-0");
+    std::fs::create_dir_all(&stale).unwrap();
+    let fresh = postgrasp::bench::TempDir::new("bench").unwrap();
+    assert!(!stale.exists(), "the dead process's folder is still there");
+    drop(fresh);
+    assert_eq!(temp_entries(), before);
 }
 
 #[test]
@@ -1076,4 +1068,55 @@ fn careless_inputs_get_a_hint_or_a_named_flag() {
         "{w:?}"
     );
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A long sweep writing `out.json` where an earlier one lies, stopped by `signal`
+/// (`TERM` or `INT`) while it runs: it exits 128 + the signal, the earlier file is
+/// untouched and no temporary file is left.
+fn interrupted_sweep(signal: &str, code: i32) {
+    let d = dir(&format!("signal-{signal}"));
+    let o = postgrasp::bench::PipelineOptions {
+        grasps: 20_000,
+        samples: 1000,
+        boxes: 4,
+        ..Default::default()
+    };
+    let scene = postgrasp::bench::write_synthetic_scene(&d, &o).unwrap();
+    let out = d.join("out.json");
+    std::fs::write(&out, b"{\"earlier\": true}").unwrap();
+    let mut child = Command::new(BIN)
+        .arg("sweep")
+        .arg(&scene)
+        .args(["--backend", "cpu", "--quiet", "--json"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the sweep ended before the signal: make it longer"
+    );
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(code), "SIG{signal}: {status:?}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"{\"earlier\": true}");
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "SIG{signal} left {left:?}");
+}
+
+#[test]
+fn sigterm_and_sigint_leave_earlier_outputs_and_no_temporary_files() {
+    interrupted_sweep("TERM", 143);
+    interrupted_sweep("INT", 130);
 }

@@ -1,6 +1,7 @@
 //! Rigid transforms. A `Pose` named `a_from_b` maps coordinates in frame `b` to frame `a`.
 
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// A rigid transform (rotation matrix + translation, metres), f64.
 pub type Pose = IsometryMatrix3<f64>;
@@ -72,4 +73,37 @@ pub fn pose_from_matrix(m: &[[f64; 4]; 4]) -> Pose {
         Translation3::from(Vector3::new(m[0][3], m[1][3], m[2][3])),
         Rotation3::from_matrix_unchecked(r),
     )
+}
+
+/// A pose: `{ xyz = [x, y, z], rpy = [r, p, y] }` or `{ xyz = [..], quat = [x, y, z, w] }`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Translation (m). Default 0.
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw (rad), fixed axes: `R = Rz(y) Ry(p) Rx(r)`.
+    pub rpy: Option<[f64; 3]>,
+    /// Quaternion in ROS order (x, y, z, w); normalised on load.
+    pub quat: Option<[f64; 4]>,
+}
+
+impl PoseSpec {
+    /// A pose from a translation (m) and roll, pitch, yaw (rad).
+    pub fn xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        Self {
+            xyz,
+            rpy: Some(rpy),
+            quat: None,
+        }
+    }
+
+    /// A pose from a translation (m) and a quaternion (x, y, z, w).
+    pub fn xyz_quat(xyz: [f64; 3], quat: [f64; 4]) -> Self {
+        Self {
+            xyz,
+            rpy: None,
+            quat: Some(quat),
+        }
+    }
 }

@@ -24,9 +24,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let tmp =
+        crate::tempfiles::TempPath::new(dir.join(format!(".{name}.tmp{}", std::process::id())));
+    let tmp = tmp.path();
     let io = |cause| {
-        let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(tmp);
         Error::Write {
             path: path.to_path_buf(),
             cause,
@@ -38,11 +40,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             path.display()
         )));
     }
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    let mut f = std::fs::File::create(tmp).map_err(io)?;
     f.write_all(bytes).map_err(io)?;
     f.sync_all().map_err(io)?;
     drop(f);
-    std::fs::rename(&tmp, path).map_err(io)
+    std::fs::rename(tmp, path).map_err(io)
 }
 
 fn fmt_opt(v: Option<f64>, prec: usize) -> String {

@@ -69,10 +69,14 @@ fn both_impl(
             p.extension().unwrap_or_default().to_string_lossy()
         ))
     };
-    let (png_tmp, svg_tmp) = (tmp(&png), tmp(&svg));
+    let (png_held, svg_held) = (
+        crate::tempfiles::TempPath::new(tmp(&png)),
+        crate::tempfiles::TempPath::new(tmp(&svg)),
+    );
+    let (png_tmp, svg_tmp) = (png_held.path(), svg_held.path());
     let fail = |p: &Path, m: String| {
-        let _ = std::fs::remove_file(&png_tmp);
-        let _ = std::fs::remove_file(&svg_tmp);
+        let _ = std::fs::remove_file(png_tmp);
+        let _ = std::fs::remove_file(svg_tmp);
         Error::Invalid(format!("{}: cannot draw: {m}", p.display()))
     };
     {

@@ -473,11 +473,14 @@ pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> Result<Hu
                 };
                 if let (Some(dir), Ok(text)) = (path.parent(), serde_json::to_string(&c)) {
                     // written whole through a temporary file; failure only costs a refit
-                    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+                    let held = crate::tempfiles::TempPath::new(
+                        path.with_extension(format!("tmp{}", std::process::id())),
+                    );
+                    let tmp = held.path();
                     let _ = std::fs::create_dir_all(dir)
-                        .and_then(|_| std::fs::write(&tmp, text))
-                        .and_then(|_| std::fs::rename(&tmp, path));
-                    let _ = std::fs::remove_file(&tmp);
+                        .and_then(|_| std::fs::write(tmp, text))
+                        .and_then(|_| std::fs::rename(tmp, path));
+                    let _ = std::fs::remove_file(tmp);
                 }
             }
             f

@@ -155,12 +155,14 @@ pub fn decompose_file(
     if let Some(c) = &cache {
         // best effort: a cache that cannot be written costs time, not results
         let _ = std::fs::create_dir_all(c.parent().unwrap_or(Path::new(".")));
-        let tmp = c.with_extension(format!("tmp{}", std::process::id()));
+        let held =
+            crate::tempfiles::TempPath::new(c.with_extension(format!("tmp{}", std::process::id())));
+        let tmp = held.path();
         if let Ok(text) =
             serde_json::to_string(&(&d.pieces, d.mesh_volume, d.pieces_volume, d.grown))
-            && std::fs::write(&tmp, text).is_ok()
+            && std::fs::write(tmp, text).is_ok()
         {
-            let _ = std::fs::rename(&tmp, c);
+            let _ = std::fs::rename(tmp, c);
         }
     }
     Ok((d, triangles, false))

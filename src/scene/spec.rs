@@ -2,18 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A pose: `{ xyz = [x, y, z], rpy = [r, p, y] }` or `{ xyz = [..], quat = [x, y, z, w] }`.
-#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PoseSpec {
-    /// Translation (m). Default 0.
-    #[serde(default)]
-    pub xyz: [f64; 3],
-    /// Roll, pitch, yaw (rad), fixed axes: `R = Rz(y) Ry(p) Rx(r)`.
-    pub rpy: Option<[f64; 3]>,
-    /// Quaternion in ROS order (x, y, z, w); normalised on load.
-    pub quat: Option<[f64; 4]>,
-}
+pub use crate::math::pose::PoseSpec;
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -474,26 +463,6 @@ impl TrajectorySpec {
             rotation_weight: None,
             poses: Vec::new(),
             csv: None,
-        }
-    }
-}
-
-impl PoseSpec {
-    /// A pose from a translation (m) and roll, pitch, yaw (rad).
-    pub fn xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
-        Self {
-            xyz,
-            rpy: Some(rpy),
-            quat: None,
-        }
-    }
-
-    /// A pose from a translation (m) and a quaternion (x, y, z, w).
-    pub fn xyz_quat(xyz: [f64; 3], quat: [f64; 4]) -> Self {
-        Self {
-            xyz,
-            rpy: None,
-            quat: Some(quat),
         }
     }
 }

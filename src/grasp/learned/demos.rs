@@ -35,7 +35,7 @@ pub(super) fn one() -> f64 {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct DemoSpec {
-    pose: crate::scene::spec::PoseSpec,
+    pose: crate::math::pose::PoseSpec,
     width: f64,
 }
 
