@@ -252,3 +252,77 @@ fn grasp_csv_files_are_read_by_their_header() {
     assert!(e.contains("row 2") && e.contains("7 cells"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_headerless_grasp_csv_is_read_in_the_columns_the_scene_names() {
+    let dir = std::env::temp_dir().join(format!("pg-csv-columns-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let load = |name: &str, csv: &str, table: &str| {
+        let file = format!("{name}.csv");
+        std::fs::write(dir.join(&file), csv).unwrap();
+        let text = format!(
+            "grasp_files = [{{ file = \"{file}\"{table} }}]\n\n[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.45, 0, 0.4] }}, {{ xyz = [0.45, 0.05, 0.4] }}]\n",
+            common::root()
+                .join("assets/robots/panda/panda.urdf")
+                .display()
+        );
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        Scene::load(&p).map_err(|e| e.to_string())
+    };
+    let rows = "top,0,1,0,0,0.01,0.02,0.03,0.05\nside,0.7071067811865476,0,0.7071067811865476,0,0,0,-0.02,0.06\n";
+    let order =
+        ", columns = [\"name\", \"qw\", \"qx\", \"qy\", \"qz\", \"x\", \"y\", \"z\", \"width\"]";
+    let with_columns = load("ordered", rows, order).unwrap();
+    let header = load(
+        "header",
+        &format!("name,qw,qx,qy,qz,x,y,z,width\n{rows}"),
+        "",
+    )
+    .unwrap();
+    assert_eq!(with_columns.grasps.len(), 2);
+    for (g, h) in with_columns.grasps.iter().zip(&header.grasps) {
+        assert_eq!(g.name, h.name);
+        assert_eq!(g.object_from_grasp, h.object_from_grasp);
+        assert_eq!(g.width, h.width);
+    }
+    assert_eq!(with_columns.grasps[1].width, Some(0.06));
+    // without `columns` the same rows (less the width) are read by position: other
+    // grasps
+    let bare = "top,0,1,0,0,0.01,0.02,0.03\n";
+    let bare_order = ", columns = [\"name\", \"qw\", \"qx\", \"qy\", \"qz\", \"x\", \"y\", \"z\"]";
+    let positional = load("positional", bare, "").unwrap();
+    let ordered = load("bare", bare, bare_order).unwrap();
+    assert_eq!(
+        ordered.grasps[0].object_from_grasp,
+        with_columns.grasps[0].object_from_grasp
+    );
+    assert_ne!(
+        positional.grasps[0].object_from_grasp,
+        ordered.grasps[0].object_from_grasp
+    );
+    // a column that is no column, and a file that has a header after all
+    let e = load(
+        "colour",
+        rows,
+        ", columns = [\"name\", \"qw\", \"qx\", \"qy\", \"qz\", \"x\", \"y\", \"z\", \"colour\"]",
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("grasp_files[0].columns") && e.contains("'colour'"),
+        "{e}"
+    );
+    let e = load(
+        "both",
+        &format!("name,qw,qx,qy,qz,x,y,z,width\n{rows}"),
+        order,
+    )
+    .unwrap_err();
+    assert!(e.contains("looks like a header"), "{e}");
+    let e = load("missing", rows, ", columns = [\"name\", \"qw\", \"qx\"]").unwrap_err();
+    assert!(
+        e.contains("no 'qy' column") || e.contains("no 'x' column"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

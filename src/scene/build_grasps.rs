@@ -32,13 +32,14 @@ pub(in crate::scene) fn listed_grasps(
     }
     for (i, f) in spec.grasp_files.iter().enumerate() {
         let key = format!("grasp_files[{i}]");
-        let (path, array_key, format, frame) = match f {
-            spec::GraspFileSpec::Path(p) => (p.clone(), None, None, None),
+        let (path, array_key, format, frame, columns) = match f {
+            spec::GraspFileSpec::Path(p) => (p.clone(), None, None, None, None),
             spec::GraspFileSpec::Table(t) => (
                 t.file.clone(),
                 t.key.clone(),
                 t.format.clone(),
                 t.frame.clone(),
+                t.columns.clone(),
             ),
         };
         let file = resolve(&path);
@@ -52,6 +53,12 @@ pub(in crate::scene) fn listed_grasps(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         if ext == "npy" || ext == "npz" {
+            if columns.is_some() {
+                return Err(ctx.err(
+                    format!("{key}.columns"),
+                    "columns are for CSV files without a header; a NumPy file's layout is its format",
+                ));
+            }
             let (shape, values) = grasp_arrays::read_array(&file, array_key.as_deref())
                 .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
             let got = grasp_arrays::array_grasps(&shape, &values, format.as_deref())
@@ -71,12 +78,34 @@ pub(in crate::scene) fn listed_grasps(
                 "key and format are for NumPy files (.npy, .npz); CSV and JSON hold poses",
             ));
         }
+        if columns.is_some() && ext == "json" {
+            return Err(ctx.err(
+                format!("{key}.columns"),
+                "columns are for CSV files without a header; JSON names its fields",
+            ));
+        }
         let text = ctx.read_text(&key, &file)?;
         let fctx = Ctx { file: &file };
-        let rows = if ext == "json" {
-            json_grasps(&fctx, &text)?
-        } else {
-            pose_rows(&fctx, &text, "grasps", true)?
+        let rows = match (&columns, ext == "json") {
+            (_, true) => json_grasps(&fctx, &text)?,
+            (Some(c), false) => {
+                let columns_key = format!("{key}.columns");
+                super::pose_rows::pose_rows_in_columns(
+                    &fctx,
+                    &text,
+                    "grasps",
+                    (c, &columns_key),
+                    true,
+                )
+                .map_err(|e| match e {
+                    // an error in `columns` is the scene's, not the CSV file's
+                    crate::Error::Scene {
+                        key: k, message, ..
+                    } if k == columns_key => ctx.err(k, message),
+                    e => e,
+                })?
+            }
+            (None, false) => pose_rows(&fctx, &text, "grasps", true)?,
         };
         if rows.is_empty() {
             return Err(fctx.err("grasps", "the file holds no grasps"));

@@ -42,6 +42,39 @@ pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result
     rows.into_iter().filter_map(Result::transpose).collect()
 }
 
+/// Parse the rows of a pose file with no header whose columns are `columns`, in order
+/// (names as a header would give them, [`POSE_COLUMNS`]); every line is a row. An
+/// unknown, repeated or missing column is an error naming `columns_key`.
+pub(crate) fn pose_rows_in_columns(
+    ctx: &Ctx,
+    text: &str,
+    key: &str,
+    (columns, columns_key): (&[String], &str),
+    names: bool,
+) -> Result<Vec<PoseRow>> {
+    use rayon::prelude::*;
+    let cols = Columns::of_cells(ctx, columns_key, columns, names)?;
+    let lines: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .map(|(ln, line)| (ln, line.trim()))
+        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
+        .collect();
+    if let Some(&(ln0, first)) = lines.first()
+        && first.split(',').all(|c| c.trim().parse::<f64>().is_err())
+    {
+        return Err(ctx.err(
+            format!("{key} row {}", ln0 + 1),
+            format!("'{first}' looks like a header: `columns` is for files without one (drop the header row, or `columns`)"),
+        ));
+    }
+    let rows: Vec<Result<PoseRow>> = lines
+        .par_iter()
+        .map(|&(ln, line)| cols.row(ctx, key, ln, line))
+        .collect();
+    rows.into_iter().collect()
+}
+
 /// The column names a pose file's header may use, each with its aliases: the pose
 /// (`x, y, z, qx, qy, qz, qw`), and in grasp files `name`, `width` and `quality`.
 pub const POSE_COLUMNS: [(&str, &[&str]); 10] = [
@@ -72,6 +105,17 @@ impl Columns {
     /// missing column is an error naming it. Without `names` (a trajectory), only the
     /// pose's columns are known.
     fn of_header(ctx: &Ctx, key: &str, ln: usize, line: &str, names: bool) -> Result<Columns> {
+        let cells: Vec<String> = line.split(',').map(|c| c.to_string()).collect();
+        Self::of_cells(
+            ctx,
+            &format!("{key} header (line {})", ln + 1),
+            &cells,
+            names,
+        )
+    }
+
+    /// The columns `cells` name, in order; errors name `whence`.
+    fn of_cells(ctx: &Ctx, whence: &str, cells: &[String], names: bool) -> Result<Columns> {
         let known: &[(&str, &[&str])] = if names {
             &POSE_COLUMNS
         } else {
@@ -79,29 +123,26 @@ impl Columns {
         };
         let list = known.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
         let mut at: [Option<usize>; 10] = [None; 10];
-        let cells: Vec<String> = line.split(',').map(|c| c.trim().to_lowercase()).collect();
+        let cells: Vec<String> = cells.iter().map(|c| c.trim().to_lowercase()).collect();
         for (k, c) in cells.iter().enumerate() {
             let Some(i) = known
                 .iter()
                 .position(|(_, aliases)| aliases.contains(&c.as_str()))
             else {
                 return Err(ctx.err(
-                    format!("{key} header (line {})", ln + 1),
+                    whence,
                     format!("column {} ('{c}') is not one of {list}", k + 1),
                 ));
             };
             if at[i].replace(k).is_some() {
-                return Err(ctx.err(
-                    format!("{key} header (line {})", ln + 1),
-                    format!("column '{}' is given twice", known[i].0),
-                ));
+                return Err(ctx.err(whence, format!("column '{}' is given twice", known[i].0)));
             }
         }
         let mut pose = [0; 7];
         for (i, p) in pose.iter_mut().enumerate() {
             *p = at[i].ok_or_else(|| {
                 ctx.err(
-                    format!("{key} header (line {})", ln + 1),
+                    whence,
                     format!(
                         "no '{}' column (a pose needs x, y, z, qx, qy, qz, qw)",
                         known[i].0

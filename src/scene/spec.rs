@@ -252,6 +252,9 @@ pub struct GraspFileTable {
     /// `generator_from_tcp`: the robot's TCP in the generator's gripper frame.
     /// Default identity.
     pub frame: Option<PoseSpec>,
+    /// A CSV file with no header: its columns in order, by the names a header would
+    /// use (`["name", "qw", "qx", "qy", "qz", "x", "y", "z"]`). Every line is then a row.
+    pub columns: Option<Vec<String>>,
 }
 
 /// `[approach]` / `[retreat]`: a straight TCP motion along its z axis.
