@@ -8,8 +8,8 @@ use std::sync::Mutex;
 
 static OPEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// A temporary file being written: registered while it lives, so that [`remove_all`]
-/// (an interrupted run) removes it. Dropping it forgets the path (the file was renamed
+/// A temporary file being written: registered while it lives, so that an interrupted
+/// run removes it. Dropping it forgets the path (the file was renamed
 /// into place, or removed).
 pub struct TempPath {
     path: PathBuf,
@@ -39,15 +39,7 @@ impl Drop for TempPath {
     }
 }
 
-/// Remove every registered temporary file (what an interrupted run leaves); returns
-/// how many were there.
-pub fn remove_all() -> usize {
-    match OPEN.lock() {
-        Ok(v) => remove(&v),
-        Err(p) => remove(&p.into_inner()),
-    }
-}
-
+/// Remove `paths` (the registered temporary files); how many were there.
 fn remove(paths: &[PathBuf]) -> usize {
     paths
         .iter()
@@ -100,7 +92,7 @@ mod tests {
                 .all(|p| !p.ends_with(".kept.tmp"))
         );
         // what an interrupted run does (without the exit)
-        assert!(remove_all() >= 1);
+        assert!(remove(&OPEN.lock().unwrap()) >= 1);
         assert!(!open.path().exists());
         assert_eq!(std::fs::read(&kept).unwrap(), b"x");
         std::mem::forget(open);

@@ -305,14 +305,10 @@ impl Ctx<'_> {
                     }
                 }
                 // only the moving frames up to the link's (the same bits as all of them)
-                let base_from_link = match l.moving {
-                    Some(m) => {
-                        scene.chain.forward_moving(&q[..=m], data);
-                        data.moving[m] * l.moving_from_link
-                    }
-                    None => l.moving_from_link,
-                };
-                let world_from_link = scene.world_from_base * base_from_link;
+                if let Some(m) = l.moving {
+                    scene.chain.forward_moving(&q[..=m], data);
+                }
+                let world_from_link = world_from_link(scene, l, data);
                 let shape = &self.shapes[i];
                 if point.is_some_and(|p| p.holds(&world_from_link, shape)) {
                     return true;

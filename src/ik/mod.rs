@@ -15,6 +15,7 @@ mod lanes;
 mod lm;
 mod planar;
 mod search;
+mod self_motion;
 mod solve;
 mod trajectory;
 
@@ -25,7 +26,8 @@ pub use follow::{
 };
 pub use lanes::{LaneSink, Moving, follow_lanes, follow_lanes_on};
 pub use planar::PlanarIk;
-pub use search::{SearchFailure, SearchParams, search_path, verify_path};
+pub use search::{search_path, verify_path};
+pub use self_motion::{SearchFailure, SearchParams};
 pub use solve::{IkResult, solve, solve_pose};
 pub use trajectory::{
     Branch, solve_branches, solve_branches_of, solve_trajectories_with, solve_trajectory,

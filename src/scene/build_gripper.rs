@@ -39,6 +39,9 @@ pub(in crate::scene) fn hand_and_grasps(
     // the gripper: [gripper] (the URDF's hand or a described one), else the URDF's
     // hand named by [grasp_synthesis] hand or the SRDF's end effector, else found
     let synthesis_hand = spec.grasp_synthesis.as_ref().and_then(|g| g.hand.clone());
+    // the URDF's hand for the synthesis and the width check alike
+    let hand = synthesis_hand.clone().or_else(|| srdf_hand.clone());
+    let hand = hand.as_deref();
     if let (Some(gs), Some(h)) = (&spec.gripper, &synthesis_hand)
         && gs.hand.as_ref().is_some_and(|g| g != h)
     {
@@ -65,8 +68,7 @@ pub(in crate::scene) fn hand_and_grasps(
     };
     let mut object_surface = None;
     if let Some(gs) = &spec.grasp_synthesis {
-        let hand = gs.hand.clone().or_else(|| srdf_hand.clone());
-        let gripper = gripper_of(hand.as_deref()).map_err(|e| match &spec.gripper {
+        let gripper = gripper_of(hand).map_err(|e| match &spec.gripper {
             Some(_) => e,
             None => ctx.err("grasp_synthesis.hand", e.to_string()),
         })?;
@@ -79,12 +81,6 @@ pub(in crate::scene) fn hand_and_grasps(
     let filter_notes =
         build_grasps::filter_grasps(ctx, &spec.grasp_filter, trajectory, &mut grasps)?;
     warnings.extend(filter_notes.iter().cloned());
-    let hand = spec
-        .grasp_synthesis
-        .as_ref()
-        .and_then(|g| g.hand.clone())
-        .or_else(|| srdf_hand.clone());
-    let hand = hand.as_deref();
     let gripper = if grasps.iter().any(|g| g.width.is_some()) || spec.gripper.is_some() {
         match gripper_of(hand) {
             Ok(g) => Some(g),

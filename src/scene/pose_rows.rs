@@ -15,15 +15,10 @@ pub(crate) type PoseRow = (Option<String>, Pose, Option<f64>);
 /// --csv` writes). Returns (name, pose, width) per row.
 pub(crate) fn pose_rows(ctx: &Ctx, text: &str, key: &str, names: bool) -> Result<Vec<PoseRow>> {
     use rayon::prelude::*;
-    let lines: Vec<(usize, &str)> = text
-        .lines()
-        .enumerate()
-        .map(|(ln, line)| (ln, line.trim()))
-        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
-        .collect();
+    let lines = content_lines(text);
     // a header names the columns, in any order: the rows are read by it
     if let Some(&(ln0, first)) = lines.first()
-        && first.split(',').all(|c| c.trim().parse::<f64>().is_err())
+        && is_header(first)
     {
         let cols = Columns::of_header(ctx, key, ln0, first, names)?;
         let rows: Vec<Result<PoseRow>> = lines[1..]
@@ -54,14 +49,9 @@ pub(crate) fn pose_rows_in_columns(
 ) -> Result<Vec<PoseRow>> {
     use rayon::prelude::*;
     let cols = Columns::of_cells(ctx, columns_key, columns, names)?;
-    let lines: Vec<(usize, &str)> = text
-        .lines()
-        .enumerate()
-        .map(|(ln, line)| (ln, line.trim()))
-        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
-        .collect();
+    let lines = content_lines(text);
     if let Some(&(ln0, first)) = lines.first()
-        && first.split(',').all(|c| c.trim().parse::<f64>().is_err())
+        && is_header(first)
     {
         return Err(ctx.err(
             format!("{key} row {}", ln0 + 1),
@@ -73,6 +63,21 @@ pub(crate) fn pose_rows_in_columns(
         .map(|&(ln, line)| cols.row(ctx, key, ln, line))
         .collect();
     rows.into_iter().collect()
+}
+
+/// The lines that hold rows or a header (0-based line number, trimmed): blank lines and
+/// `#` comments left out.
+fn content_lines(text: &str) -> Vec<(usize, &str)> {
+    text.lines()
+        .enumerate()
+        .map(|(ln, line)| (ln, line.trim()))
+        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
+        .collect()
+}
+
+/// A header row: no cell is a number.
+fn is_header(line: &str) -> bool {
+    line.split(',').all(|c| c.trim().parse::<f64>().is_err())
 }
 
 /// The column names a pose file's header may use, each with its aliases: the pose
