@@ -417,7 +417,7 @@ impl<'a> Live<'a> {
             costs: best_rows.iter().map(|r| r.map(|r| costs[r].cost)).collect(),
             collision_free: best_rows
                 .iter()
-                .map(|r| r.map(|r| costs[r].colliding_samples == 0))
+                .map(|r| r.map(|r| costs[r].collision_free()))
                 .collect(),
             latency_s: t0.elapsed().as_secs_f64(),
             best_row: best.and_then(|b| best_rows[b]),

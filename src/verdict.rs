@@ -13,6 +13,10 @@
 //! when it still holds, the step is in contact and is not scanned. `cost` (the paper's
 //! `J`) is left as the backend computed it over the spheres.
 
+mod self_contact;
+
+pub use self_contact::{SelfStats, joint_path_self_contact};
+
 use crate::batch::{PackedObstacles, PackedPose, SphereTable};
 use crate::cost::{CollisionIndex, RowCost};
 use crate::error::{Error, Result};
@@ -46,8 +50,22 @@ pub struct NarrowStats {
     /// had a sphere centre, which lies inside its hull, inside the obstacle (certain
     /// contact), or a link without hulls.
     pub hull_tests: u64,
+    /// Self-collision: (step, link pair)s the link balls and the last distance could
+    /// not clear, and hull pairs decided by GJK.
+    pub self_ball_tests: u64,
+    pub self_pairs: u64,
+    pub self_hull_tests: u64,
     /// Seconds.
     pub seconds: f64,
+}
+
+impl NarrowStats {
+    /// Count one row's self-collision check.
+    pub(crate) fn add_self(&mut self, s: SelfStats) {
+        self.self_ball_tests += s.ball_tests;
+        self.self_pairs += s.pairs;
+        self.self_hull_tests += s.hull_tests;
+    }
 }
 
 /// The obstacle polytopes for GJK, clipped to a cube around the robot base that holds
@@ -166,6 +184,18 @@ impl<'a> Narrow<'a> {
             inner: &self.inner,
         }
         .examine(row, q, data)
+    }
+
+    /// The arm against itself over one row (as [`Narrow::examine`] takes it): every
+    /// step, every checked link pair ([`crate::robot::SelfPairs`]).
+    pub(crate) fn self_contact(
+        &self,
+        table: &SphereTable,
+        row: &[PackedPose],
+        q: &[f64],
+        data: &mut crate::robot::ChainData,
+    ) -> (Option<crate::cost::SelfHit>, SelfStats) {
+        self_contact::examine(self.scene, table.frames(), row, q, data)
     }
 }
 

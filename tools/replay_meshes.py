@@ -6,7 +6,9 @@ sample's joint vector is posed with Pinocchio on the maker's URDF (example-robot
 panda.urdf, meshes resolved from its package folder), and each link's collision mesh
 (as its convex hull, which is what the maker's collision checking uses) is measured with
 coal against every obstacle exactly as postgrasp used it (the report's world planes,
-clipped to a 10 m cube). Allowed contacts from the scene are skipped.
+clipped to a 10 m cube). Allowed contacts from the scene are skipped. The arm against
+itself: every link pair the report names as checked (`self_pairs`) is measured the same
+way, hull against hull.
 
 Prints, per report: grasps, how many postgrasp calls free and how many of those collide
 on the meshes (misses), how many are free on the meshes and how many of those postgrasp
@@ -195,6 +197,26 @@ def main():
                         res = coal.DistanceResult()
                         d = coal.distance(geom, tf, conv, coal.Transform3s(), req, res)
                         dmin = min(dmin, d)
+                # the arm against itself: the pairs postgrasp checks, hull against hull
+                placed = {}
+                for (link, geom), placement in zip(hulls, cdata.oMg):
+                    world = base * placement
+                    placed.setdefault(link, []).append(
+                        (geom, coal.Transform3s(world.rotation, world.translation)))
+                for la, lb in rep.get("self_pairs", []):
+                    for ga, ta in placed.get(la, []):
+                        for gb, tb in placed.get(lb, []):
+                            req = coal.DistanceRequest()
+                            res = coal.DistanceResult()
+                            d = coal.distance(ga, ta, gb, tb, req, res)
+                            if d <= 0.0:
+                                creq = coal.CollisionRequest()
+                                creq.enable_contact = True
+                                cres = coal.CollisionResult()
+                                if coal.collide(ga, ta, gb, tb, creq, cres):
+                                    depth = max((c.penetration_depth for c in cres.getContacts()), default=0.0)
+                                    d = -abs(depth) if depth else -1e-9
+                            dmin = min(dmin, d)
             pg_free = bool(g["collision_free"])
             if pg_free:
                 total["pg_free"] += 1

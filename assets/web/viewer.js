@@ -273,6 +273,12 @@
     if (!on || !g.first) return;
     const li = R.links.findIndex((l) => l.name === g.first.link);
     if (li >= 0) for (const m of linkGroups[li].children) m.material = hitMaterial;
+    if (g.first.kind === 'self') {
+      // the arm against itself: both links are drawn hit
+      const lo = R.links.findIndex((l) => l.name === g.first.obstacle);
+      if (lo >= 0) for (const m of linkGroups[lo].children) m.material = hitMaterial;
+      return;
+    }
     const oi = obstacleIndex.get(g.first.obstacle);
     if (oi !== undefined) { obstacles[oi].material.color.setHex(0xe0332b); obstacles[oi].material.emissive.setHex(0x400000); }
   }
@@ -318,7 +324,7 @@
   function fmt(x, p) { return x === null || x === undefined ? '-' : Number(x).toFixed(p); }
   function reasonText(g) {
     if (!g.feasible) return g.reason || 'infeasible';
-    if (g.first) return (g.first.phase === 'trajectory' ? 'sample ' : g.first.phase + ' ') + g.first.phase_step + ': ' + g.first.link + ' / ' + g.first.obstacle;
+    if (g.first) return (g.first.phase === 'trajectory' ? 'sample ' : g.first.phase + ' ') + g.first.phase_step + ': ' + g.first.link + ' / ' + (g.first.kind === 'self' ? 'itself: ' : '') + g.first.obstacle;
     return '';
   }
 

@@ -121,6 +121,11 @@ pub struct BackendRun {
     pub narrow_s: f64,
     pub narrow_rows: usize,
     pub narrow_hull_tests: u64,
+    /// The self-collision check's (step, link pair)s past the link balls and the last
+    /// distance, and its hull pairs decided by GJK.
+    pub narrow_self_ball_tests: u64,
+    pub narrow_self_pairs: u64,
+    pub narrow_self_hull_tests: u64,
     pub rank_s: f64,
     /// parse + IK + pack + sampling check + upload + kernel + readback + narrow + rank.
     pub end_to_end_s: f64,
@@ -341,6 +346,9 @@ pub fn pipeline_bench(
             narrow_s: narrow,
             narrow_rows: stats.rows,
             narrow_hull_tests: stats.hull_tests,
+            narrow_self_ball_tests: stats.self_ball_tests,
+            narrow_self_pairs: stats.self_pairs,
+            narrow_self_hull_tests: stats.self_hull_tests,
             rank_s: rank,
             end_to_end_s: end,
             sweep_in_groups_s,

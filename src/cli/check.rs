@@ -69,7 +69,11 @@ pub fn run(a: CheckArgs) -> Result<()> {
             "body_points": s.body_points.points.iter().map(|p| serde_json::json!({"link": p.link, "offset": p.offset, "radius": p.radius})).collect::<Vec<_>>(),
             "sphere_fit": s.body_points.fits,
             "allowed_contacts": s.allowed_contacts.iter().map(|(o, l)| serde_json::json!({"obstacle": o, "links": l})).collect::<Vec<_>>(),
-            "warnings": s.warnings,
+            "self_collision": {
+                "checked": s.self_pairs.checked_names(&s.chain).collect::<Vec<_>>(),
+                "left_out": s.self_pairs.excluded.iter().map(|(a, b, why)| serde_json::json!({"links": [a, b], "why": why})).collect::<Vec<_>>(),
+            },
+            "warnings": s.warnings.iter().cloned().chain(s.self_pairs.reference_warning()).collect::<Vec<_>>(),
             "samples": s.trajectory.len(),
             "grasps": s.grasps.len(),
             "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "group": o.group, "planes": o.planes.len()})).collect::<Vec<_>>(),
@@ -108,6 +112,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 d.disabled_collisions.len()
             );
         }
+        println!("  self-collision: {}", s.self_pairs.summary());
         println!(
             "  memory: a sweep needs about {} (budget {})",
             human(estimate.total_bytes),
@@ -135,7 +140,12 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 if d.cached { " (cached)" } else { "" }
             );
         }
-        for w in &s.warnings {
+        for w in s
+            .warnings
+            .iter()
+            .cloned()
+            .chain(s.self_pairs.reference_warning())
+        {
             eprintln!("warning: {w}");
         }
     }

@@ -40,6 +40,19 @@ pub struct CollisionIndex {
     pub obstacle: u32,
 }
 
+/// A row's contact of the arm with itself (the narrow phase's self-collision check).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SelfHit {
+    /// Steps at which some checked pair of links touches.
+    pub samples: u64,
+    /// The first such step.
+    pub step: u32,
+    /// The first pair in contact there (indices into the chain's links): the one
+    /// farther from the base, and the other.
+    pub link: u32,
+    pub other: u32,
+}
+
 /// The cost of one row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RowCost {
@@ -54,6 +67,17 @@ pub struct RowCost {
     pub first_collision: Option<CollisionIndex>,
     /// Per-step cost, when asked for.
     pub profile: Option<Vec<f64>>,
+    /// The arm against itself: set by the narrow phase for the rows it reports
+    /// (backends leave it `None`).
+    pub self_contact: Option<SelfHit>,
+}
+
+impl RowCost {
+    /// No link touches an obstacle, and the arm does not touch itself (as far as the
+    /// narrow phase has decided the row).
+    pub fn collision_free(&self) -> bool {
+        self.colliding_samples == 0 && self.self_contact.is_none()
+    }
 }
 
 /// Seconds spent by a backend's last `load` (upload) and `score` (kernel, readback).

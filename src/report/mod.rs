@@ -77,9 +77,15 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
         let first = g
             .first_collision
             .as_ref()
-            .map(|f| match f.phase.as_str() {
-                "trajectory" => format!("{}, {}, {}", f.phase_step, f.link, f.obstacle),
-                p => format!("{p} {}, {}, {}", f.phase_step, f.link, f.obstacle),
+            .map(|f| {
+                let what = match f.kind.as_str() {
+                    "self" => format!("self: {}", f.obstacle),
+                    _ => f.obstacle.clone(),
+                };
+                match f.phase.as_str() {
+                    "trajectory" => format!("{}, {}, {what}", f.phase_step, f.link),
+                    p => format!("{p} {}, {}, {what}", f.phase_step, f.link),
+                }
             })
             .unwrap_or_else(|| "-".into());
         s.push_str(&format!(
@@ -167,7 +173,7 @@ pub(crate) fn csv_field(t: &str) -> String {
 /// One CSV row per grasp, in index order.
 pub fn csv(r: &SweepReport) -> String {
     let mut s = String::from(
-        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch\n",
+        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch,self_colliding_samples,first_kind\n",
     );
     let mut rank = vec![None; r.grasps.len()];
     for (k, &i) in r.ranking.iter().enumerate() {
@@ -177,7 +183,7 @@ pub fn csv(r: &SweepReport) -> String {
     for g in &r.grasps {
         let f = g.first_collision.as_ref();
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             numbering::number(g.index),
             q(&g.name),
             rank[g.index].map(|v| v.to_string()).unwrap_or_default(),
@@ -196,6 +202,10 @@ pub fn csv(r: &SweepReport) -> String {
             f.map(|f| q(&f.link)).unwrap_or_default(),
             f.map(|f| q(&f.obstacle)).unwrap_or_default(),
             g.branch.map(|v| v.to_string()).unwrap_or_default(),
+            g.self_colliding_samples
+                .map(|v| v.to_string())
+                .unwrap_or_default(),
+            f.map(|f| f.kind.clone()).unwrap_or_default(),
         ));
     }
     s

@@ -214,7 +214,7 @@ fn grasp_rows(scene: &Scene, report: &SweepReport) -> Vec<Value> {
                 "clearance": g.min_clearance,
                 "first": g.first_collision.as_ref().map(|f| json!({
                     "step": f.step, "phase": f.phase, "phase_step": f.phase_step,
-                    "link": f.link, "obstacle": f.obstacle,
+                    "link": f.link, "obstacle": f.obstacle, "kind": f.kind,
                 })),
                 "branch": g.branch,
                 "object_from_tcp": m12(&scene.grasps[g.index].object_from_grasp),

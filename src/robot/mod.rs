@@ -7,6 +7,7 @@ mod body_points;
 mod geometry;
 mod kinematics;
 mod model;
+mod self_pairs;
 mod spheres;
 mod srdf;
 mod urdf_chain;
@@ -27,5 +28,6 @@ pub use model::{
     Chain, Dof, DofKind, LinkFrame, LinkHull, MeshFile, Mimic, MissingMeshes, UrdfOptions,
     is_xacro, read_urdf, read_urdf_text,
 };
+pub use self_pairs::{Exclusion, SelfLink, SelfPairs, reference_joints};
 pub use spheres::{FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached};
 pub use srdf::{DisabledPair, EndEffector, Group, GroupState, Srdf, srdf_candidates};

@@ -182,6 +182,8 @@ pub struct LinkFrame {
     pub(crate) moving_from_link: Pose,
     /// True for links on the base-to-tip path.
     pub on_chain: bool,
+    /// Index in [`Chain::links`] of the URDF parent link; `None` for the base.
+    pub parent: Option<usize>,
     /// Collision primitives of this link (URDF box, cylinder, capsule, sphere).
     pub shapes: Vec<Shape>,
     /// Every collision element as a convex hull in the link frame: meshes (their

@@ -312,6 +312,7 @@ fn walk_chain(
         moving: None,
         moving_from_link: Pose::identity(),
         on_chain: true,
+        parent: None,
         shapes: base_shapes,
         hulls,
     }];
@@ -379,6 +380,7 @@ fn walk_chain(
             moving,
             moving_from_link: acc,
             on_chain: true,
+            parent: Some(links.len() - 1),
             shapes,
             hulls,
         });
@@ -452,6 +454,7 @@ fn hang_off_chain(
                 moving: pmoving,
                 moving_from_link: p,
                 on_chain: false,
+                parent: Some(li),
                 shapes,
                 hulls,
             });

@@ -1,4 +1,5 @@
-//! `[[allowed_contacts]]`: (obstacle, links) pairs that neither collide nor add cost.
+//! `[[allowed_contacts]]`: (obstacle, links) pairs that neither collide nor add cost;
+//! `[[allowed_self_contacts]]`: pairs of links the self-collision check leaves out.
 
 use super::*;
 use crate::error::Result;
@@ -63,4 +64,52 @@ pub(in crate::scene) fn allowed_contacts(
         allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
     }
     Ok((point_skips, allowed_contacts))
+}
+
+/// The link pairs the self-collision check decides: `list` the scene's allowed self
+/// contacts (each link checked to exist), `srdf` the robot's SRDF (its disabled pairs).
+pub(in crate::scene) fn self_pairs(
+    ctx: &Ctx,
+    list: &[spec::AllowedSelfContactSpec],
+    chain: &Chain,
+    srdf: Option<&crate::robot::Srdf>,
+) -> Result<crate::robot::SelfPairs> {
+    let mut allowed: Vec<(String, String)> = Vec::new();
+    for (i, a) in list.iter().enumerate() {
+        let key = format!("allowed_self_contacts[{i}]");
+        if a.links.len() < 2 {
+            return Err(ctx.err(
+                format!("{key}.links"),
+                format!(
+                    "name two or more links (every pair of them may touch), got {}",
+                    a.links.len()
+                ),
+            ));
+        }
+        for (k, l) in a.links.iter().enumerate() {
+            if chain.link_index(l).is_none() {
+                return Err(ctx.err(
+                    format!("{key}.links[{k}]"),
+                    format!(
+                        "no link '{l}' on or attached to the chain {} -> {}",
+                        chain.base, chain.tip
+                    ),
+                ));
+            }
+        }
+        for (x, p) in a.links.iter().enumerate() {
+            for q in &a.links[x + 1..] {
+                allowed.push((p.clone(), q.clone()));
+            }
+        }
+    }
+    let disabled: Vec<(String, String)> = srdf
+        .map(|s| {
+            s.disabled_collisions
+                .iter()
+                .map(|d| (d.link1.clone(), d.link2.clone()))
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok(crate::robot::SelfPairs::new(chain, &disabled, &allowed))
 }

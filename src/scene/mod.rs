@@ -98,10 +98,11 @@ pub struct Scene {
     pub point_skips: Vec<Option<Vec<bool>>>,
     /// (obstacle, links) pairs of allowed contacts, as given.
     pub allowed_contacts: Vec<(String, Vec<String>)>,
+    /// The link pairs the self-collision verdict checks (SRDF-disabled, allowed,
+    /// adjacent and rigidly joined pairs left out).
+    pub self_pairs: crate::robot::SelfPairs,
     /// What loading noticed (skipped meshes, the paper's radius-0 rule near obstacles).
     pub warnings: Vec<String>,
-    /// Per grasp, its width (m) where its source gives one (synthesis, GraspNet, a
-    /// grasp file's `width`): the hand is checked at the grasp open to it.
     /// The `[grasp_synthesis]` object's surface (object frame, m): a mesh's vertices and
     /// triangles, or a cloud's points (no triangles). For drawing.
     pub object_surface: Option<ObjectSurface>,
@@ -405,6 +406,13 @@ impl Scene {
             );
         }
 
+        let self_pairs = build_contacts::self_pairs(
+            &ctx,
+            &spec.allowed_self_contacts,
+            &chain,
+            srdf.as_ref().map(|s| &s.0),
+        )?;
+
         let (delta, ik_params, branches, ik_seed) =
             build_ik::cost_and_ik(&ctx, spec, &chain, srdf.as_ref().map(|s| &s.0))?;
         let approach = build_ik::linear_move(&ctx, "approach", &spec.approach)?;
@@ -438,6 +446,7 @@ impl Scene {
             resample: spec.sampling.resample.unwrap_or(false),
             point_skips,
             allowed_contacts,
+            self_pairs,
             warnings,
         })
     }

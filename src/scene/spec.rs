@@ -41,6 +41,18 @@ pub struct SceneSpec {
     /// neither collide with nor add cost for that obstacle.
     #[serde(default)]
     pub allowed_contacts: Vec<AllowedContactSpec>,
+    /// Pairs of the robot's links that may touch each other: the self-collision
+    /// check leaves them out (as an SRDF's `<disable_collisions>` does).
+    #[serde(default)]
+    pub allowed_self_contacts: Vec<AllowedSelfContactSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AllowedSelfContactSpec {
+    /// Two or more link names (on the chain or attached to it): every pair of them
+    /// may touch.
+    pub links: Vec<String>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -436,6 +448,7 @@ impl SceneSpec {
             approach: None,
             retreat: None,
             allowed_contacts: Vec::new(),
+            allowed_self_contacts: Vec::new(),
         }
     }
 }

@@ -141,15 +141,19 @@ impl GroupPass<'_> {
             o.scored.extend(costs.by_ref().take(n_branches));
             let scored = &mut o.scored[first..];
             // the exact verdict of the best branch only, as `sweep::refine_verdicts` gives it
-            if let Some(b) = super::best_branch(scored)
-                && flagged(&scored[b])
-            {
+            if let Some(b) = super::best_branch(scored) {
                 let r = first_row + b;
                 let row = &rows[r * row_len..(r + 1) * row_len];
-                self.groups
-                    .narrow
-                    .examine(&self.shape.table, row, &o.branches[b].1, chain)
-                    .apply(&mut scored[b], &mut stats);
+                let (table, q) = (&self.shape.table, &o.branches[b].1);
+                let narrow = &self.groups.narrow;
+                if flagged(&scored[b]) {
+                    narrow
+                        .examine(table, row, q, chain)
+                        .apply(&mut scored[b], &mut stats);
+                }
+                let (hit, s) = narrow.self_contact(table, row, q, chain);
+                scored[b].self_contact = hit;
+                stats.add_self(s);
             }
             first_row += n_branches;
         }

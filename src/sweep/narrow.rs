@@ -13,7 +13,7 @@ use crate::scene::Scene;
 
 /// Replace the broad-phase verdict of every flagged row of `costs` that is its grasp's
 /// best branch ([`best_rows`]: the verdict never changes which that is)
-/// by the exact one. A grasp's other branches keep the broad-phase verdict: nothing
+/// by the exact one, and give each of those rows its self-contact. A grasp's other branches keep the broad-phase verdict: nothing
 /// reports them, so with `branches = 4` the narrow phase does one grasp's work, not four.
 pub fn refine_verdicts(
     scene: &Scene,
@@ -23,30 +23,46 @@ pub fn refine_verdicts(
     costs: &mut [RowCost],
 ) -> Result<crate::verdict::NarrowStats> {
     let t = Instant::now();
-    let best = best_rows(scene.grasps.len(), &prepared.rows_index, costs);
-    let rows: Vec<usize> = best
+    let best: Vec<usize> = best_rows(scene.grasps.len(), &prepared.rows_index, costs)
         .into_iter()
         .flatten()
-        .filter(|&r| crate::verdict::flagged(&costs[r]))
         .collect();
-    if rows.is_empty() {
-        return Ok(crate::verdict::NarrowStats::default());
+    let mut stats = crate::verdict::NarrowStats::default();
+    if best.is_empty() {
+        return Ok(stats);
     }
     let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
     let batch = &prepared.batch;
-    let results: Vec<(usize, crate::verdict::RowVerdict)> = rows
+    type Decided = (
+        usize,
+        Option<crate::verdict::RowVerdict>,
+        crate::verdict::SelfStats,
+    );
+    let results: Vec<Decided> = best
         .par_iter()
         .map_init(
             || scene.chain.data(),
             |data, &r| {
-                let v = narrow.examine(&batch.table, batch.row(r), prepared.row_joints(r), data);
-                (r, v)
+                let (row, q) = (batch.row(r), prepared.row_joints(r));
+                let v = crate::verdict::flagged(&costs[r])
+                    .then(|| narrow.examine(&batch.table, row, q, data));
+                // the arm against itself: once per row, whatever the obstacles
+                let mut s = crate::verdict::SelfStats::default();
+                prepared.self_contacts[r].get_or_init(|| {
+                    let (hit, stats) = narrow.self_contact(&batch.table, row, q, data);
+                    s = stats;
+                    hit
+                });
+                (r, v, s)
             },
         )
         .collect();
-    let mut stats = crate::verdict::NarrowStats::default();
-    for (r, v) in results {
-        v.apply(&mut costs[r], &mut stats);
+    for (r, v, s) in results {
+        if let Some(v) = v {
+            v.apply(&mut costs[r], &mut stats);
+        }
+        costs[r].self_contact = prepared.self_contacts[r].get().copied().flatten();
+        stats.add_self(s);
     }
     stats.seconds = t.elapsed().as_secs_f64();
     Ok(stats)

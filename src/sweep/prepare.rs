@@ -29,6 +29,9 @@ pub struct Prepared {
     pub timing: IndexMap<String, f64>,
     pub warnings: Vec<String>,
     pub(super) started: Instant,
+    /// Per batch row, its self-contact once the narrow phase has asked (it does not
+    /// depend on the obstacles, so live frames ask once).
+    pub(super) self_contacts: Vec<std::sync::OnceLock<Option<crate::cost::SelfHit>>>,
 }
 
 impl Prepared {
@@ -215,6 +218,7 @@ pub(super) fn prepare_with(
         break (outcomes, batch, rows_index);
     };
     Ok(Prepared {
+        self_contacts: (0..batch.rows).map(|_| Default::default()).collect(),
         trajectory: traj,
         outcomes,
         batch: Arc::new(batch),

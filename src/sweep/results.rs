@@ -28,12 +28,40 @@ pub struct FirstCollision {
     /// The step's index within its phase.
     #[serde(default)]
     pub phase_step: usize,
-    /// Body point index.
-    pub body_point: usize,
-    /// The link carrying that point.
+    /// What the link hit: "obstacle", or "self" (another link of the robot).
+    #[serde(default = "obstacle_kind")]
+    pub kind: String,
+    /// Body point index (the body sphere that flagged it); null for "self".
+    pub body_point: Option<usize>,
+    /// The link in contact.
     pub link: String,
-    /// Obstacle name.
+    /// What it touches: the obstacle's name, or for "self" the other link's.
     pub obstacle: String,
+    /// For "self": the other link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other: Option<String>,
+}
+
+fn obstacle_kind() -> String {
+    "obstacle".into()
+}
+
+impl FirstCollision {
+    /// What it says in a sentence: "panda_link6 touches panda_link2 (the arm against
+    /// itself) at sample 12".
+    pub fn describe(&self) -> String {
+        let at = match self.phase.as_str() {
+            "trajectory" => format!("sample {}", self.phase_step),
+            p => format!("{p}: sample {}", self.phase_step),
+        };
+        match self.kind.as_str() {
+            "self" => format!(
+                "{} touches {} (the arm against itself) at {at}",
+                self.link, self.obstacle
+            ),
+            _ => format!("{} touches obstacle '{}' at {at}", self.link, self.obstacle),
+        }
+    }
 }
 
 /// One grasp's result.
@@ -53,6 +81,10 @@ pub struct GraspResult {
     pub collision_free: Option<bool>,
     /// Samples (steps) at which some link hull touches some obstacle (narrow phase).
     pub colliding_samples: Option<u64>,
+    /// Samples (steps) at which two of the robot's links touch (pairs the SRDF or the
+    /// scene allows, adjacent links and links on one rigid body left out).
+    #[serde(default)]
+    pub self_colliding_samples: Option<u64>,
     /// A lower bound (m) on the smallest distance between the robot's collision hulls
     /// and any obstacle over the motion; 0 in contact; null when infeasible or without
     /// obstacles.
@@ -116,6 +148,9 @@ pub struct SweepReport {
     /// The meshes obstacle pieces were decomposed from (for replays on the exact mesh).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mesh_sources: Vec<crate::scene::MeshSource>,
+    /// The link pairs the self-collision check decided (for replays).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub self_pairs: Vec<[String; 2]>,
     /// Who computed the cost.
     pub backend: String,
     /// Trajectory samples used (after any resampling).
@@ -194,6 +229,7 @@ pub(super) fn report(
                     infeasible_reason: o.failure.clone(),
                     collision_free: None,
                     colliding_samples: None,
+                    self_colliding_samples: None,
                     min_clearance: None,
                     first_collision: None,
                     branch: None,
@@ -212,28 +248,11 @@ pub(super) fn report(
                         mean_cost: Some(c.cost / steps.max(1) as f64),
                         feasible: true,
                         infeasible_reason: None,
-                        collision_free: Some(c.colliding_samples == 0),
+                        collision_free: Some(c.collision_free()),
                         colliding_samples: Some(c.colliding_samples),
+                        self_colliding_samples: Some(c.self_contact.map_or(0, |h| h.samples)),
                         min_clearance: c.min_clearance.is_finite().then_some(c.min_clearance),
-                        first_collision: c.first_collision.map(|f| FirstCollision {
-                            step: f.step as usize,
-                            phase: match scene.phase(f.step as usize, prepared.trajectory.len()) {
-                                crate::scene::Phase::Approach(_) => "approach",
-                                crate::scene::Phase::Trajectory(_) => "trajectory",
-                                crate::scene::Phase::Retreat(_) => "retreat",
-                            }
-                            .into(),
-                            phase_step: match scene
-                                .phase(f.step as usize, prepared.trajectory.len())
-                            {
-                                crate::scene::Phase::Approach(k)
-                                | crate::scene::Phase::Trajectory(k)
-                                | crate::scene::Phase::Retreat(k) => k,
-                            },
-                            body_point: f.point as usize,
-                            link: scene.body_points.points[f.point as usize].link.clone(),
-                            obstacle: scene.obstacles[f.obstacle as usize].name.clone(),
-                        }),
+                        first_collision: first_collision(scene, prepared.trajectory.len(), c),
                         branch: Some(branch),
                         feasible_branches: o.branches.len(),
                         profile: c.profile.clone(),
@@ -285,6 +304,11 @@ pub(super) fn report(
                 links: l.clone(),
             })
             .collect(),
+        self_pairs: scene
+            .self_pairs
+            .checked_names(&scene.chain)
+            .map(|[a, b]| [a.to_string(), b.to_string()])
+            .collect(),
         backend: backend_name,
         samples: steps,
         body_points: scene.body_points.len(),
@@ -292,4 +316,48 @@ pub(super) fn report(
         warnings,
         timing,
     })
+}
+
+/// A row's first collision, obstacle or self, whichever comes at the earlier step
+/// (the obstacle at the same step); `samples` the trajectory's.
+fn first_collision(scene: &Scene, samples: usize, c: &RowCost) -> Option<FirstCollision> {
+    let at = |step: u32| {
+        let (phase, k) = match scene.phase(step as usize, samples) {
+            crate::scene::Phase::Approach(k) => ("approach", k),
+            crate::scene::Phase::Trajectory(k) => ("trajectory", k),
+            crate::scene::Phase::Retreat(k) => ("retreat", k),
+        };
+        (step as usize, phase.to_string(), k)
+    };
+    let obstacle = c.first_collision.map(|f| {
+        let (step, phase, phase_step) = at(f.step);
+        FirstCollision {
+            step,
+            phase,
+            phase_step,
+            kind: obstacle_kind(),
+            body_point: Some(f.point as usize),
+            link: scene.body_points.points[f.point as usize].link.clone(),
+            obstacle: scene.obstacles[f.obstacle as usize].name.clone(),
+            other: None,
+        }
+    });
+    let myself = c.self_contact.map(|h| {
+        let (step, phase, phase_step) = at(h.step);
+        let other = scene.chain.links[h.other as usize].name.clone();
+        FirstCollision {
+            step,
+            phase,
+            phase_step,
+            kind: "self".into(),
+            body_point: None,
+            link: scene.chain.links[h.link as usize].name.clone(),
+            obstacle: other.clone(),
+            other: Some(other),
+        }
+    });
+    match (obstacle, myself) {
+        (Some(o), Some(m)) => Some(if m.step < o.step { m } else { o }),
+        (o, m) => o.or(m),
+    }
 }

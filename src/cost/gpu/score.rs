@@ -46,6 +46,7 @@ impl GpuBackend {
                 min_clearance: f64::INFINITY,
                 first_collision: None,
                 profile: params.profile.then(|| vec![0.0; res.steps]),
+                self_contact: None,
             };
             return Ok(Some(vec![empty; res.rows]));
         }
@@ -414,6 +415,7 @@ fn rows_from_segments(
             profile: step_results
                 .is_some()
                 .then(|| Vec::with_capacity(res.steps)),
+            self_contact: None,
         })
         .collect();
     let mut step_done = vec![0usize; res.rows];

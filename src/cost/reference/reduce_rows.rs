@@ -31,6 +31,7 @@ impl RowReduce {
                 min_clearance: f64::INFINITY,
                 first_collision: None,
                 profile: profile.then(|| Vec::with_capacity(steps)),
+                self_contact: None,
             },
             n_obstacles: n_obstacles.max(1),
         }

@@ -1,0 +1,290 @@
+//! The arm against itself: every checked pair of links ([`crate::robot::SelfPairs`])
+//! at every step of a row, decided on the links' convex hulls.
+//!
+//! Cheap where nothing is near, in three stages per (step, pair):
+//! 1. the links' bounding balls, moved by the row's packed frame poses: apart, and the
+//!    pair is clear, and stays clear until its links can have travelled the gap (a
+//!    bound from how far their frames moved and turned, found by bisection);
+//! 2. the pair's last exact distance: clear until the links can have travelled it, and
+//!    between, while one can have moved less than it relative to the other (from the
+//!    packed poses);
+//! 3. FK of the step's joints in f64, then per hull pair their balls, then GJK.
+//!
+//! Stages 1 and 2 only ever clear a pair with [`PACKED_POSE_SLACK`] to spare for the
+//! packed poses' rounding, so a contact is never missed; stage 3 is exact.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::PACKED_POSE_SLACK;
+use crate::batch::PackedPose;
+use crate::cost::SelfHit;
+use crate::geometry::hulls_distance;
+use crate::robot::{ChainData, Pose, SelfLink};
+use crate::scene::Scene;
+
+/// What one row's self-collision check did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SelfStats {
+    /// (step, pair)s whose link balls were asked.
+    pub ball_tests: u64,
+    /// (step, pair)s that stages 1 and 2 could not clear.
+    pub pairs: u64,
+    /// Hull pairs decided by GJK.
+    pub hull_tests: u64,
+}
+
+/// A pair's exact distance at some step, and the relative pose (frame of the first
+/// link in the frame of the second, from the packed poses) it was had at.
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    rotation: Matrix3<f64>,
+    translation: Vector3<f64>,
+    distance: f64,
+}
+
+/// `b_from_a` from the packed poses `world_from_a` and `world_from_b`.
+fn relative(world_from_a: &PackedPose, world_from_b: &PackedPose) -> (Matrix3<f64>, Vector3<f64>) {
+    let m = |p: &PackedPose| {
+        let r = p.rows.map(|row| row.map(|v| v as f64));
+        (
+            Matrix3::new(
+                r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+            ),
+            Vector3::new(r[0][3], r[1][3], r[2][3]),
+        )
+    };
+    let (ra, ta) = m(world_from_a);
+    let (rb, tb) = m(world_from_b);
+    let rbt = rb.transpose();
+    (rbt * ra, rbt * (ta - tb))
+}
+
+impl Anchor {
+    /// Is the pair still clear at relative pose `(r, t)`? The first link's points lie
+    /// within `a.radius` of `a.centre`; each moved by at most
+    /// `|dR| a.radius + |d(centre)|` since the anchor, plus the packed poses' slack at
+    /// both steps. `Some(margin)`: clear, with `margin` (m) to spare.
+    fn clears(&self, (r, t): &(Matrix3<f64>, Vector3<f64>), a: &SelfLink) -> Option<f64> {
+        let moved_centre = (r * a.centre + t) - (self.rotation * a.centre + self.translation);
+        let turn = (r - self.rotation).norm();
+        let margin =
+            self.distance - (moved_centre.norm() + turn * a.radius + 4.0 * PACKED_POSE_SLACK);
+        (margin > 0.0).then_some(margin)
+    }
+}
+
+/// `base_from_link` of chain link `li` from the moving frames in `data`.
+fn base_from_link(scene: &Scene, li: usize, data: &ChainData) -> Pose {
+    let l = &scene.chain.links[li];
+    match l.moving {
+        Some(m) => data.moving[m] * l.moving_from_link,
+        None => l.moving_from_link,
+    }
+}
+
+/// A lower bound (m) on the distance between links `a` and `b`, exact where their hull
+/// balls meet (GJK); 0 in contact. `data` holds the step's moving frames.
+fn pair_distance(
+    scene: &Scene,
+    (a, b): (&SelfLink, &SelfLink),
+    data: &ChainData,
+    stats: &mut SelfStats,
+) -> f64 {
+    let pa = base_from_link(scene, a.link, data);
+    let pb = base_from_link(scene, b.link, data);
+    let (la, lb) = (&scene.chain.links[a.link], &scene.chain.links[b.link]);
+    let mut least = f64::INFINITY;
+    for (ha, (ca, ra)) in la.hulls.iter().zip(&a.hull_balls) {
+        let ca = (pa * nalgebra::Point3::from(*ca)).coords;
+        for (hb, (cb, rb)) in lb.hulls.iter().zip(&b.hull_balls) {
+            let cb = (pb * nalgebra::Point3::from(*cb)).coords;
+            let gap = (ca - cb).norm() - ra - rb;
+            let d = if gap > 0.0 {
+                gap
+            } else {
+                stats.hull_tests += 1;
+                hulls_distance(&ha.hull, &pa, &hb.hull, &pb)
+            };
+            least = least.min(d);
+            if least <= 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    least
+}
+
+/// Per frame and step of a row, prefix sums of how far its origin moved and how far
+/// its rotation turned (the Frobenius norm of the change), step by step since step 0:
+/// a point of a link within `reach` (m) of its frame's origin has moved at most
+/// `origin + reach * turn` between two steps.
+struct Travel {
+    steps: usize,
+    frames: usize,
+    /// `[k * frames + f]`: (origin travel, m; turn).
+    sums: Vec<(f64, f64)>,
+}
+
+impl Travel {
+    fn new(row: &[PackedPose], frames: usize, steps: usize) -> Self {
+        let mut sums = vec![(0.0, 0.0); steps * frames];
+        for k in 1..steps {
+            for f in 0..frames {
+                let (now, before) = (&row[k * frames + f].rows, &row[(k - 1) * frames + f].rows);
+                let (mut dt, mut dr) = (0.0f32, 0.0f32);
+                for (r, q) in now.iter().zip(before) {
+                    dt += (r[3] - q[3]) * (r[3] - q[3]);
+                    for j in 0..3 {
+                        dr += (r[j] - q[j]) * (r[j] - q[j]);
+                    }
+                }
+                let (t0, r0) = sums[(k - 1) * frames + f];
+                // f32 rounding of the differences, many times over
+                let (dt, dr) = (dt.sqrt() as f64, dr.sqrt() as f64);
+                sums[k * frames + f] =
+                    (t0 + dt * (1.0 + 1e-5) + 1e-7, r0 + dr * (1.0 + 1e-5) + 1e-7);
+            }
+        }
+        Travel {
+            steps,
+            frames,
+            sums,
+        }
+    }
+
+    /// How far (m) any point of `a` and any point of `b` together can have moved from
+    /// step 0 to step `k`: non-decreasing in `k`.
+    fn of(&self, a: &SelfLink, b: &SelfLink, k: usize) -> f64 {
+        let at = |l: &SelfLink| {
+            let (t, r) = self.sums[k * self.frames + l.frame];
+            t + r * l.reach
+        };
+        at(a) + at(b)
+    }
+
+    /// The first step from `from` at which [`Travel::of`] reaches `until` (`steps`
+    /// when none), by bisection.
+    fn first_reaching(&self, a: &SelfLink, b: &SelfLink, from: usize, until: f64) -> usize {
+        let (mut lo, mut hi) = (from, self.steps);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if self.of(a, b, mid) < until {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+}
+
+/// The self-contact of one row: `row` its packed poses (`steps x frames`), `q` its
+/// joints (`steps x dof`). `None`: no checked pair touches at any step.
+///
+/// Pair by pair, over the steps: where the two balls are apart by a gap, or the pair
+/// was last at a distance, the next step to ask is the first at which the links can
+/// have travelled that far (found by bisection over the summed travel); a step that
+/// another pair already put in contact is not asked again.
+pub(crate) fn examine(
+    scene: &Scene,
+    frames: usize,
+    row: &[PackedPose],
+    q: &[f64],
+    data: &mut ChainData,
+) -> (Option<SelfHit>, SelfStats) {
+    let sp = &scene.self_pairs;
+    let mut stats = SelfStats::default();
+    if sp.pairs.is_empty() || frames == 0 {
+        return (None, stats);
+    }
+    let n_dof = scene.chain.dof();
+    let steps = row.len() / frames;
+    let travel = Travel::new(row, frames, steps);
+    let mut contact = vec![false; steps];
+    // the first contact: (step, pair)
+    let mut first: Option<(usize, usize)> = None;
+    let slack = 2.0 * PACKED_POSE_SLACK;
+    for (pi, &(x, y)) in sp.pairs.iter().enumerate() {
+        let (a, b) = (&sp.links[x as usize], &sp.links[y as usize]);
+        let reach = a.radius + b.radius + slack;
+        let mut anchor: Option<Anchor> = None;
+        let mut k = 0;
+        while k < steps {
+            let poses = &row[k * frames..(k + 1) * frames];
+            let ca = Vector3::from(poses[a.frame].apply(a.centre.into()));
+            let cb = Vector3::from(poses[b.frame].apply(b.centre.into()));
+            let gap = (ca - cb).norm() - reach;
+            stats.ball_tests += 1;
+            if gap > 0.0 {
+                k = travel.first_reaching(a, b, k + 1, travel.of(a, b, k) + gap);
+                continue;
+            }
+            if contact[k] {
+                k += 1;
+                continue;
+            }
+            let rel = relative(&poses[a.frame], &poses[b.frame]);
+            if let Some(margin) = anchor.and_then(|an| an.clears(&rel, a)) {
+                // clear here, and until the links can have travelled the margin
+                k = travel.first_reaching(a, b, k + 1, travel.of(a, b, k) + margin);
+                continue;
+            }
+            stats.pairs += 1;
+            scene
+                .chain
+                .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
+            let d = pair_distance(scene, (a, b), data, &mut stats);
+            if d <= 0.0 {
+                contact[k] = true;
+                if first.is_none_or(|f| k < f.0) {
+                    first = Some((k, pi));
+                }
+                anchor = None;
+                k += 1;
+                continue;
+            }
+            anchor = Some(Anchor {
+                rotation: rel.0,
+                translation: rel.1,
+                distance: d,
+            });
+            // no point of either link can close the distance before this (the
+            // packed poses' slack at both ends taken off)
+            k = travel.first_reaching(a, b, k + 1, travel.of(a, b, k) + d - 2.0 * slack);
+        }
+    }
+    let hit = first.map(|(k, pi)| {
+        let (x, y) = sp.pairs[pi];
+        SelfHit {
+            samples: contact.iter().filter(|&&c| c).count() as u64,
+            step: k as u32,
+            link: sp.links[y as usize].link as u32,
+            other: sp.links[x as usize].link as u32,
+        }
+    });
+    (hit, stats)
+}
+
+/// The self-contact of a joint path of `scene`'s robot: `q` is `steps x dof` (chain
+/// order), each step decided as a sweep decides its rows. `None`: no checked pair of
+/// links touches at any step. An error when `q` is not whole steps of finite joints.
+pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> crate::error::Result<Option<SelfHit>> {
+    let n_dof = scene.chain.dof();
+    if n_dof == 0 || !q.len().is_multiple_of(n_dof) || q.iter().any(|v| !v.is_finite()) {
+        return Err(crate::error::Error::Invalid(format!(
+            "a joint path of {} values is not whole steps of {n_dof} finite joints",
+            q.len()
+        )));
+    }
+    let frames = n_dof + 1;
+    let mut data = scene.chain.data();
+    let mut row = Vec::with_capacity(q.len() / n_dof * frames);
+    for qk in q.chunks(n_dof) {
+        scene
+            .chain
+            .forward_moving_from(&scene.world_from_base, qk, &mut data);
+        row.push(PackedPose::from_pose(&scene.world_from_base));
+        row.extend(data.moving.iter().map(PackedPose::from_pose));
+    }
+    Ok(examine(scene, frames, &row, q, &mut data).0)
+}
