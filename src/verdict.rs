@@ -106,13 +106,15 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
     let world_from_object = scene.trajectory.first()?;
     let world_from_hand =
         world_from_object * scene.grasps[g].object_from_grasp * gripper.hand_from_tcp.inverse();
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let meshes = piece_meshes(scene, &planes);
     for (link, hull, hand_from_hull) in gripper.hand_hulls(open) {
         let world_from_hull = world_from_hand * hand_from_hull;
-        for (o, shape) in scene.obstacles.iter().zip(shapes) {
+        for (i, (o, shape)) in scene.obstacles.iter().zip(shapes).enumerate() {
             let allowed = scene.allowed_contacts.iter().any(|(name, links)| {
                 (name == &o.name || name == &o.group) && links.iter().any(|l| l == link)
             });
-            if !allowed && hull_intersects(hull, &world_from_hull, shape) {
+            if !allowed && hull_touches(scene, hull, &world_from_hull, shape, meshes[i]) {
                 return Some(format!(
                     "hand at the grasp: {link} (open to {open:.4} m) collides with '{}'",
                     o.name
@@ -121,6 +123,40 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
         }
     }
     None
+}
+
+/// The first obstacle (its name) that link `link` of the robot touches, placed at
+/// `world_from_link`, decided as the narrow phase decides a step: on the link's hulls
+/// against each obstacle's polytope, and for a mesh's piece against the mesh itself.
+/// Allowed contacts are not consulted. `None`: it touches none. An error for a link
+/// not on the chain or without hulls.
+pub fn link_touches(
+    scene: &Scene,
+    link: &str,
+    world_from_link: &crate::robot::Pose,
+) -> Result<Option<String>> {
+    let l = scene
+        .chain
+        .link_index(link)
+        .map(|i| &scene.chain.links[i])
+        .ok_or_else(|| Error::Invalid(format!("no link '{link}' on or attached to the chain")))?;
+    if l.hulls.is_empty() {
+        return Err(Error::Invalid(format!(
+            "link '{link}' has no collision hulls"
+        )));
+    }
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let shapes = obstacle_shapes(scene, &planes)?;
+    let meshes = piece_meshes(scene, &planes);
+    Ok(scene
+        .obstacles
+        .iter()
+        .zip(&shapes)
+        .enumerate()
+        .find(|(i, (_, shape))| {
+            link_contact(scene, l, world_from_link, shape, meshes[*i]).is_some()
+        })
+        .map(|(_, (o, _))| o.name.clone()))
 }
 
 /// Does the narrow phase examine this row? A flag, or a sphere within [`NEAR`].
@@ -139,6 +175,59 @@ pub(crate) struct Narrow<'a> {
     /// Per body point: inside its hull, and its inner ball's radius (m).
     inside_hull: Vec<bool>,
     inner: Vec<f64>,
+    /// Per obstacle: the mesh it is a convex piece of, where the obstacle is where the
+    /// scene put it (a contact with the piece is then decided on the mesh).
+    piece_mesh: Vec<Option<usize>>,
+}
+
+/// Per obstacle at `planes` (world frame): the exact mesh of `scene` it is a piece of,
+/// where its planes are the scene's own (a piece moved by a live frame is decided on
+/// the piece).
+pub(crate) fn piece_meshes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Vec<Option<usize>> {
+    let mut out = vec![None; planes.len()];
+    for (m, e) in scene.exact_meshes.iter().enumerate() {
+        for &i in &e.pieces {
+            if i < out.len()
+                && scene
+                    .obstacles
+                    .get(i)
+                    .is_some_and(|o| o.planes == planes[i])
+            {
+                out[i] = Some(m);
+            }
+        }
+    }
+    out
+}
+
+/// Does `hull` at `world_from_hull` touch obstacle `i` (`shape`)? The piece first; for a
+/// piece of a mesh (`mesh`), then the mesh itself: a hull that crosses its surface, or
+/// lies inside a closed one (one vertex tells, once the surface is not crossed).
+fn hull_touches(
+    scene: &Scene,
+    hull: &crate::geometry::ConvexHull,
+    world_from_hull: &crate::robot::Pose,
+    shape: &ObstacleShape,
+    mesh: Option<usize>,
+) -> bool {
+    if !hull_intersects(hull, world_from_hull, shape) {
+        return false;
+    }
+    let Some(e) = mesh.and_then(|m| scene.exact_meshes.get(m)) else {
+        return true;
+    };
+    if e.parts
+        .iter()
+        .any(|p| p.mesh.hull_collides_surface(hull, world_from_hull))
+    {
+        return true;
+    }
+    // crossing no surface, the hull is wholly inside or wholly outside each part
+    let Some(v) = hull.vertices.first() else {
+        return false;
+    };
+    let v = (world_from_hull * nalgebra::Point3::from(*v)).coords;
+    e.parts.iter().any(|p| p.closed && p.mesh.contains(&v))
 }
 
 impl<'a> Narrow<'a> {
@@ -161,6 +250,7 @@ impl<'a> Narrow<'a> {
                 .collect(),
             inside_hull: points.iter().map(|p| p.inside_hull).collect(),
             inner: points.iter().map(|p| p.inner_radius).collect(),
+            piece_mesh: piece_meshes(scene, planes),
         })
     }
 
@@ -182,6 +272,7 @@ impl<'a> Narrow<'a> {
             point_link: &self.point_link,
             inside_hull: &self.inside_hull,
             inner: &self.inner,
+            piece_mesh: &self.piece_mesh,
         }
         .examine(row, q, data)
     }
@@ -227,20 +318,28 @@ impl Witness {
     }
 }
 
-/// Whether link `l`'s hulls (the link at `world_from_link`) touch `shape`: `Some` with a
-/// point of them inside it when one is found ([`contact_witness`]), `None` when apart.
+/// Whether link `l`'s hulls (the link at `world_from_link`) touch `shape` (obstacle
+/// `i`, a piece of exact mesh `mesh` or not): `Some` with a point of them inside it
+/// when one is found ([`contact_witness`]; never for a mesh's piece, whose inside is
+/// not the mesh's), `None` when apart.
 fn link_contact(
+    scene: &Scene,
     l: &crate::robot::LinkFrame,
     world_from_link: &crate::robot::Pose,
     shape: &ObstacleShape,
+    mesh: Option<usize>,
 ) -> Option<Option<ContactWitness>> {
     l.hulls
         .iter()
-        .any(|h| hull_intersects(&h.hull, world_from_link, shape))
+        .any(|h| hull_touches(scene, &h.hull, world_from_link, shape, mesh))
         .then(|| {
-            l.hulls
-                .iter()
-                .find_map(|h| contact_witness(&h.hull, world_from_link, shape))
+            mesh.is_none()
+                .then(|| {
+                    l.hulls
+                        .iter()
+                        .find_map(|h| contact_witness(&h.hull, world_from_link, shape))
+                })
+                .flatten()
         })
 }
 
@@ -297,6 +396,7 @@ struct Ctx<'a> {
     /// Per body point: inside its hull, and its inner ball's radius (m).
     inside_hull: &'a [bool],
     inner: &'a [f64],
+    piece_mesh: &'a [Option<usize>],
 }
 
 impl Ctx<'_> {
@@ -343,7 +443,7 @@ impl Ctx<'_> {
                 if point.is_some_and(|p| p.holds(&world_from_link, shape)) {
                     return true;
                 }
-                match link_contact(l, &world_from_link, shape) {
+                match link_contact(scene, l, &world_from_link, shape, self.piece_mesh[i]) {
                     Some(point) => {
                         *w = Witness::Hull { li, i, point };
                         true
@@ -369,6 +469,7 @@ impl Ctx<'_> {
             point_link,
             inside_hull,
             inner,
+            piece_mesh,
         } = *self;
         let frames = table.frames();
         let steps = row.len() / frames.max(1);
@@ -457,7 +558,9 @@ impl Ctx<'_> {
                         if h <= 0.0 {
                             // certain: the centre (inside its hull) is inside the
                             // obstacle, or a box lies within the centre's inner ball
+                            // (a piece's inside is not its mesh's: no certainty)
                             let centre_in = inside_hull[j]
+                                && piece_mesh[i].is_none()
                                 && (top + rr <= 0.0
                                     || shapes[i]
                                         .box_distance(pose.apply([x, y, z]))
@@ -527,7 +630,8 @@ impl Ctx<'_> {
                     }
                     let l = &scene.chain.links[li];
                     let world_from_link = world_from_link(scene, l, data);
-                    let contact = link_contact(l, &world_from_link, &shapes[i]);
+                    let contact =
+                        link_contact(scene, l, &world_from_link, &shapes[i], piece_mesh[i]);
                     if contact.is_none() && v.colliding == 0 {
                         near.push((world_from_link, li, i));
                     }
@@ -548,7 +652,9 @@ impl Ctx<'_> {
         }
         if v.colliding == 0 {
             // the exact hull distance where the spheres touched but the hulls did not
-            v.min_clearance = v.min_clearance.min(near_distance(scene, shapes, &near));
+            v.min_clearance = v
+                .min_clearance
+                .min(near_distance(scene, shapes, piece_mesh, &near));
         }
         v
     }
@@ -600,18 +706,28 @@ fn world_from_link(
 }
 
 /// The least exact hull distance (m) of the (link in the world, link, obstacle) pairs
-/// whose spheres touched but whose hulls did not.
+/// whose spheres touched but whose hulls did not (for a mesh's piece, the distance to
+/// the mesh).
 fn near_distance(
     scene: &Scene,
     shapes: &[ObstacleShape],
+    piece_mesh: &[Option<usize>],
     near: &[(crate::robot::Pose, usize, usize)],
 ) -> f64 {
     let mut least = f64::INFINITY;
     for (world_from_link, li, i) in near {
+        let exact = piece_mesh[*i].and_then(|m| scene.exact_meshes.get(m));
         let d = scene.chain.links[*li]
             .hulls
             .iter()
-            .map(|h| hull_distance(&h.hull, world_from_link, &shapes[*i]))
+            .map(|h| match exact {
+                Some(e) => e
+                    .parts
+                    .iter()
+                    .map(|p| p.mesh.hull_distance(&h.hull, world_from_link))
+                    .fold(f64::INFINITY, f64::min),
+                None => hull_distance(&h.hull, world_from_link, &shapes[*i]),
+            })
             .fold(f64::INFINITY, f64::min);
         least = least.min(d);
     }

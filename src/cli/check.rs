@@ -78,6 +78,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
             "grasps": s.grasps.len(),
             "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "group": o.group, "planes": o.planes.len()})).collect::<Vec<_>>(),
             "decompositions": s.decompositions,
+            "exact_meshes": s.exact_meshes.iter().map(|e| serde_json::json!({"file": e.file.display().to_string(), "triangles": e.triangles(), "parts": e.parts.len(), "closed": e.closed(), "pieces": e.pieces.len()})).collect::<Vec<_>>(),
             "smallest_obstacle_dimension": smallest.is_finite().then_some(smallest),
             "delta": s.delta,
             "ik_branches": s.branches,

@@ -379,6 +379,15 @@ impl ObjectMesh {
         })
     }
 
+    /// The distance (m) from `hull` at `object_from_hull` to the surface; 0 when they
+    /// touch.
+    pub fn hull_distance(&self, hull: &ConvexHull, object_from_hull: &Pose) -> f64 {
+        let pose = super::narrow::to_parry(object_from_hull);
+        parry3d_f64::query::distance(&pose, &hull.shape, &PPose::IDENTITY, &self.mesh)
+            .map(|d| d.distance.max(0.0))
+            .unwrap_or(0.0)
+    }
+
     /// Where `hull`, starting at `object_from_hull` and moving along the unit `dir`
     /// (object frame), first touches the surface within `max` m: the distance moved, the
     /// point on the object and its outward normal there. `None`: it moves freely.

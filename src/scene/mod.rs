@@ -12,6 +12,7 @@ mod build_ik;
 mod build_obstacles;
 mod build_robot;
 mod build_trajectory;
+mod exact_meshes;
 mod grasp_sweeps;
 mod pose_rows;
 mod sampling;
@@ -27,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Translation3, Vector3};
 
+pub use exact_meshes::ExactMesh;
 pub use grasp_arrays::{ArrayGrasp, array_grasps, read_array};
 pub use imported::{DecompositionReport, MAX_CLOUD_BOXES, MeshSource};
 pub use obstacles::{
@@ -83,6 +85,9 @@ pub struct Scene {
     pub decompositions: Vec<DecompositionReport>,
     /// The meshes obstacle pieces were decomposed from, posed in the world.
     pub mesh_sources: Vec<MeshSource>,
+    /// The same meshes read, for the narrow phase to decide contacts on (one per
+    /// source, in order).
+    pub exact_meshes: Vec<ExactMesh>,
     /// `1/delta` is the largest cost one sample adds.
     pub delta: f64,
     pub ik: IkParams,
@@ -390,6 +395,9 @@ impl Scene {
             ));
         }
 
+        let exact_meshes = exact_meshes::exact_meshes(&mesh_sources, &obstacles)
+            .map_err(|m| ctx.err("obstacles", m))?;
+
         let (point_skips, allowed_contacts) = build_contacts::allowed_contacts(
             &ctx,
             &spec.allowed_contacts,
@@ -438,6 +446,7 @@ impl Scene {
             obstacles,
             decompositions,
             mesh_sources,
+            exact_meshes,
             delta,
             ik: ik_params,
             branches,

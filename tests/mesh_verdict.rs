@@ -1,0 +1,161 @@
+//! Mesh obstacles decided on the mesh: a link inside a shelf's bay, clear of the boards
+//! but inside a convex piece of the decomposition, is no collision; the same link
+//! through a board is. Checked against parry3d's own triangle-mesh distance.
+
+use std::path::Path;
+
+use nalgebra::{Rotation3, Translation3, Vector3};
+use postgrasp::geometry::{ObstacleShape, hull_intersects};
+use postgrasp::robot::Pose;
+use postgrasp::scene::Scene;
+use postgrasp::verdict::link_touches;
+
+/// The shipped Panda and the example bookshelf (seven boards, open towards the robot)
+/// 0.75 m in front of it, decomposed coarsely (`max_pieces`): its pieces fill the bays.
+fn shelf_scene(max_pieces: usize) -> (postgrasp::bench::TempDir, Scene) {
+    let dir = postgrasp::bench::TempDir::new("mesh-verdict").unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = format!(
+        "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n\n[[obstacles]]\nname = \"shelf\"\nmesh = {{ file = \"{}\", max_pieces = {max_pieces}, pose = {{ xyz = [0.75, 0.0, 0.0] }} }}\n",
+        root.join("assets/robots/panda/panda.urdf").display(),
+        root.join("assets/scenes/env/shelf.obj").display(),
+    );
+    let path = dir.path().join("shelf.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = Scene::load(&path).expect("scene");
+    (dir, scene)
+}
+
+fn at(p: Vector3<f64>) -> Pose {
+    Pose::from_parts(Translation3::from(p), Rotation3::identity())
+}
+
+/// The shelf's triangles in the world, read from its file (independently of the scene).
+fn shelf_triangles() -> parry3d_f64::shape::TriMesh {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/env/shelf.obj"),
+    )
+    .unwrap();
+    let mut v = Vec::new();
+    let mut t = Vec::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        match f.first() {
+            Some(&"v") => {
+                let c: Vec<f64> = f[1..4].iter().map(|x| x.parse().unwrap()).collect();
+                v.push(parry3d_f64::math::Vector::new(c[0] + 0.75, c[1], c[2]));
+            }
+            Some(&"f") => {
+                let i: Vec<u32> = f[1..]
+                    .iter()
+                    .map(|x| x.split('/').next().unwrap().parse::<u32>().unwrap() - 1)
+                    .collect();
+                for k in 1..i.len() - 1 {
+                    t.push([i[0], i[k], i[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    parry3d_f64::shape::TriMesh::new(v, t).unwrap()
+}
+
+/// The hand's hulls at `pose` against the shelf's triangles, by parry3d alone (m).
+fn parry_distance(scene: &Scene, pose: &Pose, mesh: &parry3d_f64::shape::TriMesh) -> f64 {
+    let l = &scene.chain.links[scene.chain.link_index("panda_hand").unwrap()];
+    l.hulls
+        .iter()
+        .map(|h| {
+            let pts: Vec<parry3d_f64::math::Vector> = h
+                .hull
+                .vertices
+                .iter()
+                .map(|v| {
+                    let w = pose * nalgebra::Point3::from(*v);
+                    parry3d_f64::math::Vector::new(w.x, w.y, w.z)
+                })
+                .collect();
+            let poly = parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&pts).unwrap();
+            parry3d_f64::query::distance(
+                &parry3d_f64::math::Pose::IDENTITY,
+                &poly,
+                &parry3d_f64::math::Pose::IDENTITY,
+                mesh,
+            )
+            .unwrap()
+            .distance
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn a_hand_in_a_bay_inside_a_piece_is_free_and_through_a_board_is_not() {
+    let (_d, scene) = shelf_scene(3);
+    assert_eq!(scene.exact_meshes.len(), 1);
+    // seven boards, each a closed box
+    assert_eq!(scene.exact_meshes[0].parts.len(), 7);
+    assert!(scene.exact_meshes[0].closed());
+    let pieces = &scene.exact_meshes[0].pieces;
+    assert_eq!(pieces.len(), scene.obstacles.len());
+    let centre = scene.world_from_base.translation.vector;
+    let shapes: Vec<ObstacleShape> = scene
+        .obstacles
+        .iter()
+        .map(|o| ObstacleShape::from_planes(&o.planes, centre, 3.0).unwrap())
+        .collect();
+    let hand = &scene.chain.links[scene.chain.link_index("panda_hand").unwrap()];
+    let in_a_piece = |p: &Pose| {
+        shapes
+            .iter()
+            .any(|s| hand.hulls.iter().any(|h| hull_intersects(&h.hull, p, s)))
+    };
+    let mesh = shelf_triangles();
+    // a grid over the shelf's box: hand poses inside a piece, some free of the boards
+    // and some through them
+    let (mut free_in_piece, mut through_board) = (None, None);
+    for i in 0..13 {
+        for j in 0..17 {
+            for k in 0..19 {
+                let p = at(Vector3::new(
+                    0.62 + 0.02 * i as f64,
+                    -0.4 + 0.05 * j as f64,
+                    0.05 * k as f64,
+                ));
+                if !in_a_piece(&p) {
+                    continue;
+                }
+                let d = parry_distance(&scene, &p, &mesh);
+                let touches = link_touches(&scene, "panda_hand", &p).unwrap();
+                // the verdict agrees with parry3d's own distance to the triangles
+                // (the hand is never wholly inside a board: the boards are thinner)
+                assert_eq!(
+                    touches.is_some(),
+                    d <= 0.0,
+                    "at {:?}: {d} m, {touches:?}",
+                    p.translation
+                );
+                if d > 0.005 && free_in_piece.is_none() {
+                    free_in_piece = Some(p);
+                }
+                if touches.is_some() && through_board.is_none() {
+                    through_board = Some(p);
+                }
+            }
+        }
+    }
+    let free = free_in_piece.expect("a pose inside a piece, 5 mm clear of the boards");
+    assert_eq!(link_touches(&scene, "panda_hand", &free).unwrap(), None);
+    let board = through_board.expect("a pose through a board");
+    assert!(
+        link_touches(&scene, "panda_hand", &board)
+            .unwrap()
+            .is_some()
+    );
+    // a wrong verdict is told apart: the pieces alone call the free pose a collision
+    assert!(in_a_piece(&free));
+    // a link that does not exist is named
+    let e = link_touches(&scene, "panda_elbow", &free)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("panda_elbow"), "{e}");
+}
