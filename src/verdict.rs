@@ -13,16 +13,18 @@
 //! when it still holds, the step is in contact and is not scanned. `cost` (the paper's
 //! `J`) is left as the backend computed it over the spheres.
 
+mod contact;
 mod self_contact;
+
+pub use contact::link_touches;
+use contact::{hull_touches, link_contact, piece_meshes};
 
 pub use self_contact::{SelfStats, joint_path_self_contact};
 
 use crate::batch::{PackedObstacles, PackedPose, SphereTable};
 use crate::cost::{CollisionIndex, RowCost};
 use crate::error::{Error, Result};
-use crate::geometry::{
-    ContactWitness, ObstacleShape, contact_witness, hull_distance, hull_intersects,
-};
+use crate::geometry::{ContactWitness, ObstacleShape, hull_distance};
 use crate::scene::Scene;
 
 /// Rows whose smallest sphere clearance is below this (m) are examined even without a
@@ -125,40 +127,6 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
     None
 }
 
-/// The first obstacle (its name) that link `link` of the robot touches, placed at
-/// `world_from_link`, decided as the narrow phase decides a step: on the link's hulls
-/// against each obstacle's polytope, and for a mesh's piece against the mesh itself.
-/// Allowed contacts are not consulted. `None`: it touches none. An error for a link
-/// not on the chain or without hulls.
-pub fn link_touches(
-    scene: &Scene,
-    link: &str,
-    world_from_link: &crate::robot::Pose,
-) -> Result<Option<String>> {
-    let l = scene
-        .chain
-        .link_index(link)
-        .map(|i| &scene.chain.links[i])
-        .ok_or_else(|| Error::Invalid(format!("no link '{link}' on or attached to the chain")))?;
-    if l.hulls.is_empty() {
-        return Err(Error::Invalid(format!(
-            "link '{link}' has no collision hulls"
-        )));
-    }
-    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let shapes = obstacle_shapes(scene, &planes)?;
-    let meshes = piece_meshes(scene, &planes);
-    Ok(scene
-        .obstacles
-        .iter()
-        .zip(&shapes)
-        .enumerate()
-        .find(|(i, (_, shape))| {
-            link_contact(scene, l, world_from_link, shape, meshes[*i]).is_some()
-        })
-        .map(|(_, (o, _))| o.name.clone()))
-}
-
 /// Does the narrow phase examine this row? A flag, or a sphere within [`NEAR`].
 pub(crate) fn flagged(c: &RowCost) -> bool {
     c.colliding_samples > 0 || c.min_clearance < NEAR
@@ -178,56 +146,6 @@ pub(crate) struct Narrow<'a> {
     /// Per obstacle: the mesh it is a convex piece of, where the obstacle is where the
     /// scene put it (a contact with the piece is then decided on the mesh).
     piece_mesh: Vec<Option<usize>>,
-}
-
-/// Per obstacle at `planes` (world frame): the exact mesh of `scene` it is a piece of,
-/// where its planes are the scene's own (a piece moved by a live frame is decided on
-/// the piece).
-pub(crate) fn piece_meshes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Vec<Option<usize>> {
-    let mut out = vec![None; planes.len()];
-    for (m, e) in scene.exact_meshes.iter().enumerate() {
-        for &i in &e.pieces {
-            if i < out.len()
-                && scene
-                    .obstacles
-                    .get(i)
-                    .is_some_and(|o| o.planes == planes[i])
-            {
-                out[i] = Some(m);
-            }
-        }
-    }
-    out
-}
-
-/// Does `hull` at `world_from_hull` touch obstacle `i` (`shape`)? The piece first; for a
-/// piece of a mesh (`mesh`), then the mesh itself: a hull that crosses its surface, or
-/// lies inside a closed one (one vertex tells, once the surface is not crossed).
-fn hull_touches(
-    scene: &Scene,
-    hull: &crate::geometry::ConvexHull,
-    world_from_hull: &crate::robot::Pose,
-    shape: &ObstacleShape,
-    mesh: Option<usize>,
-) -> bool {
-    if !hull_intersects(hull, world_from_hull, shape) {
-        return false;
-    }
-    let Some(e) = mesh.and_then(|m| scene.exact_meshes.get(m)) else {
-        return true;
-    };
-    if e.parts
-        .iter()
-        .any(|p| p.mesh.hull_collides_surface(hull, world_from_hull))
-    {
-        return true;
-    }
-    // crossing no surface, the hull is wholly inside or wholly outside each part
-    let Some(v) = hull.vertices.first() else {
-        return false;
-    };
-    let v = (world_from_hull * nalgebra::Point3::from(*v)).coords;
-    e.parts.iter().any(|p| p.closed && p.mesh.contains(&v))
 }
 
 impl<'a> Narrow<'a> {
@@ -316,31 +234,6 @@ impl Witness {
             Witness::Hull { li, .. } => scene.chain.links[li].moving.map_or(0, |m| m + 1),
         }
     }
-}
-
-/// Whether link `l`'s hulls (the link at `world_from_link`) touch `shape` (obstacle
-/// `i`, a piece of exact mesh `mesh` or not): `Some` with a point of them inside it
-/// when one is found ([`contact_witness`]; never for a mesh's piece, whose inside is
-/// not the mesh's), `None` when apart.
-fn link_contact(
-    scene: &Scene,
-    l: &crate::robot::LinkFrame,
-    world_from_link: &crate::robot::Pose,
-    shape: &ObstacleShape,
-    mesh: Option<usize>,
-) -> Option<Option<ContactWitness>> {
-    l.hulls
-        .iter()
-        .any(|h| hull_touches(scene, &h.hull, world_from_link, shape, mesh))
-        .then(|| {
-            mesh.is_none()
-                .then(|| {
-                    l.hulls
-                        .iter()
-                        .find_map(|h| contact_witness(&h.hull, world_from_link, shape))
-                })
-                .flatten()
-        })
 }
 
 /// A step's flagged (first body point, obstacle, link, certain sphere and its frame).
@@ -452,6 +345,32 @@ impl Ctx<'_> {
                 }
             }
         }
+    }
+
+    /// Link `li` against obstacle `i` at the step of joints `q_k` (posed into `data`
+    /// once a step: `posed`): the link in the world, and its contact
+    /// ([`link_contact`]).
+    fn hull_contact(
+        &self,
+        (li, i): (usize, usize),
+        q_k: &[f64],
+        posed: &mut bool,
+        data: &mut crate::robot::ChainData,
+    ) -> (crate::robot::Pose, Option<Option<ContactWitness>>) {
+        if !*posed {
+            self.scene.chain.forward_moving(q_k, data);
+            *posed = true;
+        }
+        let l = &self.scene.chain.links[li];
+        let world_from_link = world_from_link(self.scene, l, data);
+        let contact = link_contact(
+            self.scene,
+            l,
+            &world_from_link,
+            &self.shapes[i],
+            self.piece_mesh[i],
+        );
+        (world_from_link, contact)
     }
 
     fn examine(
@@ -622,16 +541,9 @@ impl Ctx<'_> {
                     true
                 } else {
                     v.hull_tests += 1;
-                    if !posed {
-                        scene
-                            .chain
-                            .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
-                        posed = true;
-                    }
-                    let l = &scene.chain.links[li];
-                    let world_from_link = world_from_link(scene, l, data);
-                    let contact =
-                        link_contact(scene, l, &world_from_link, &shapes[i], piece_mesh[i]);
+                    let q_k = &q[k * n_dof..(k + 1) * n_dof];
+                    let (world_from_link, contact) =
+                        self.hull_contact((li, i), q_k, &mut posed, data);
                     if contact.is_none() && v.colliding == 0 {
                         near.push((world_from_link, li, i));
                     }

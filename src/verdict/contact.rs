@@ -1,0 +1,116 @@
+//! One link against one obstacle, as the narrow phase decides it: the link's hulls
+//! against the obstacle's polytope, and for a piece of a mesh, then the mesh itself.
+
+use super::obstacle_shapes;
+use crate::error::{Error, Result};
+use crate::geometry::{ContactWitness, ObstacleShape, contact_witness, hull_intersects};
+use crate::scene::Scene;
+
+/// Per obstacle at `planes` (world frame): the exact mesh of `scene` it is a piece of,
+/// where its planes are the scene's own (a piece moved by a live frame is decided on
+/// the piece).
+pub(super) fn piece_meshes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Vec<Option<usize>> {
+    let mut out = vec![None; planes.len()];
+    for (m, e) in scene.exact_meshes.iter().enumerate() {
+        for &i in &e.pieces {
+            if i < out.len()
+                && scene
+                    .obstacles
+                    .get(i)
+                    .is_some_and(|o| o.planes == planes[i])
+            {
+                out[i] = Some(m);
+            }
+        }
+    }
+    out
+}
+
+/// Does `hull` at `world_from_hull` touch obstacle `i` (`shape`)? The piece first; for a
+/// piece of a mesh (`mesh`), then the mesh itself: a hull that crosses its surface, or
+/// lies inside a closed one (one vertex tells, once the surface is not crossed).
+pub(super) fn hull_touches(
+    scene: &Scene,
+    hull: &crate::geometry::ConvexHull,
+    world_from_hull: &crate::robot::Pose,
+    shape: &ObstacleShape,
+    mesh: Option<usize>,
+) -> bool {
+    if !hull_intersects(hull, world_from_hull, shape) {
+        return false;
+    }
+    let Some(e) = mesh.and_then(|m| scene.exact_meshes.get(m)) else {
+        return true;
+    };
+    if e.parts
+        .iter()
+        .any(|p| p.mesh.hull_collides_surface(hull, world_from_hull))
+    {
+        return true;
+    }
+    // crossing no surface, the hull is wholly inside or wholly outside each part
+    let Some(v) = hull.vertices.first() else {
+        return false;
+    };
+    let v = (world_from_hull * nalgebra::Point3::from(*v)).coords;
+    e.parts.iter().any(|p| p.closed && p.mesh.contains(&v))
+}
+
+/// Whether link `l`'s hulls (the link at `world_from_link`) touch `shape` (obstacle
+/// `i`, a piece of exact mesh `mesh` or not): `Some` with a point of them inside it
+/// when one is found ([`contact_witness`]; never for a mesh's piece, whose inside is
+/// not the mesh's), `None` when apart.
+pub(super) fn link_contact(
+    scene: &Scene,
+    l: &crate::robot::LinkFrame,
+    world_from_link: &crate::robot::Pose,
+    shape: &ObstacleShape,
+    mesh: Option<usize>,
+) -> Option<Option<ContactWitness>> {
+    l.hulls
+        .iter()
+        .any(|h| hull_touches(scene, &h.hull, world_from_link, shape, mesh))
+        .then(|| {
+            mesh.is_none()
+                .then(|| {
+                    l.hulls
+                        .iter()
+                        .find_map(|h| contact_witness(&h.hull, world_from_link, shape))
+                })
+                .flatten()
+        })
+}
+
+/// The first obstacle (its name) that link `link` of the robot touches, placed at
+/// `world_from_link`, decided as the narrow phase decides a step: on the link's hulls
+/// against each obstacle's polytope, and for a mesh's piece against the mesh itself.
+/// Allowed contacts are not consulted. `None`: it touches none. An error for a link
+/// not on the chain or without hulls.
+pub fn link_touches(
+    scene: &Scene,
+    link: &str,
+    world_from_link: &crate::robot::Pose,
+) -> Result<Option<String>> {
+    let l = scene
+        .chain
+        .link_index(link)
+        .map(|i| &scene.chain.links[i])
+        .ok_or_else(|| Error::Invalid(format!("no link '{link}' on or attached to the chain")))?;
+    if l.hulls.is_empty() {
+        return Err(Error::Invalid(format!(
+            "link '{link}' has no collision hulls"
+        )));
+    }
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let shapes = obstacle_shapes(scene, &planes)?;
+    let meshes = piece_meshes(scene, &planes);
+    Ok(scene
+        .obstacles
+        .iter()
+        .zip(&shapes)
+        .enumerate()
+        .find(|(i, (_, shape))| {
+            link_contact(scene, l, world_from_link, shape, meshes[*i]).is_some()
+        })
+        .map(|(_, (o, _))| o.name.clone()))
+}
