@@ -42,17 +42,7 @@ pub(in crate::scene) fn allowed_contacts(
         if a.links.is_empty() {
             return Err(ctx.err(format!("{key}.links"), "name at least one link"));
         }
-        for (k, l) in a.links.iter().enumerate() {
-            if chain.link_index(l).is_none() {
-                return Err(ctx.err(
-                    format!("{key}.links[{k}]"),
-                    format!(
-                        "no link '{l}' on or attached to the chain {} -> {}",
-                        chain.base, chain.tip
-                    ),
-                ));
-            }
-        }
+        known_links(ctx, &key, &a.links, chain)?;
         for oi in pieces {
             let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
             for (j, p) in body_points.points.iter().enumerate() {
@@ -86,17 +76,7 @@ pub(in crate::scene) fn self_pairs(
                 ),
             ));
         }
-        for (k, l) in a.links.iter().enumerate() {
-            if chain.link_index(l).is_none() {
-                return Err(ctx.err(
-                    format!("{key}.links[{k}]"),
-                    format!(
-                        "no link '{l}' on or attached to the chain {} -> {}",
-                        chain.base, chain.tip
-                    ),
-                ));
-            }
-        }
+        known_links(ctx, &key, &a.links, chain)?;
         for (x, p) in a.links.iter().enumerate() {
             for q in &a.links[x + 1..] {
                 allowed.push((p.clone(), q.clone()));
@@ -112,4 +92,20 @@ pub(in crate::scene) fn self_pairs(
         })
         .unwrap_or_default();
     Ok(crate::robot::SelfPairs::new(chain, &disabled, &allowed))
+}
+
+/// Every one of `links` (under `key`) is a link on or attached to the chain.
+fn known_links(ctx: &Ctx, key: &str, links: &[String], chain: &Chain) -> Result<()> {
+    for (k, l) in links.iter().enumerate() {
+        if chain.link_index(l).is_none() {
+            return Err(ctx.err(
+                format!("{key}.links[{k}]"),
+                format!(
+                    "no link '{l}' on or attached to the chain {} -> {}",
+                    chain.base, chain.tip
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
