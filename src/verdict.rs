@@ -17,9 +17,10 @@ mod contact;
 mod self_contact;
 
 pub use contact::link_touches;
-use contact::{hull_touches, link_contact, piece_meshes};
+use contact::{hull_touches, link_contact, piece_meshes, scene_piece_meshes};
 
-pub use self_contact::{SelfStats, joint_path_self_contact};
+pub use self_contact::SelfStats;
+pub(crate) use self_contact::examine as self_contact_of_row;
 
 use crate::batch::{PackedObstacles, PackedPose, SphereTable};
 use crate::cost::{CollisionIndex, RowCost};
@@ -108,8 +109,7 @@ pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Optio
     let world_from_object = scene.trajectory.first()?;
     let world_from_hand =
         world_from_object * scene.grasps[g].object_from_grasp * gripper.hand_from_tcp.inverse();
-    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let meshes = piece_meshes(scene, &planes);
+    let meshes = scene_piece_meshes(scene);
     for (link, hull, hand_from_hull) in gripper.hand_hulls(open) {
         let world_from_hull = world_from_hand * hand_from_hull;
         for (i, (o, shape)) in scene.obstacles.iter().zip(shapes).enumerate() {

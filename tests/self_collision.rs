@@ -7,23 +7,32 @@ use std::path::{Path, PathBuf};
 use postgrasp::geometry::hulls_distance;
 use postgrasp::robot::{ChainData, Exclusion};
 use postgrasp::scene::Scene;
-use postgrasp::verdict::joint_path_self_contact;
+use postgrasp::sweep::joint_path_self_contact;
 
 /// A Panda configuration (within its limits) at which link 6 runs into link 2.
 const FOLDED: [f64; 7] = [-2.3497, -0.6574, 1.7144, -3.0458, 2.1891, 3.3007, 2.8008];
 /// The same arm with the elbow open: nothing near.
 const OPEN: [f64; 7] = [-2.3497, -0.6574, 1.7144, -1.2, 2.1891, 3.3007, 2.8008];
 
+/// A scene of the shipped Panda: `robot` more `[robot]` keys, `extra` more sections.
+fn panda_text(robot: &str, extra: &str) -> String {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+    format!(
+        "[robot]\nurdf = \"{}\"\n{robot}base = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n{extra}",
+        urdf.display()
+    )
+}
+
+/// `text` written as `name` in `dir`, and loaded.
+fn load_in(dir: &postgrasp::bench::TempDir, name: &str, text: &str) -> postgrasp::Result<Scene> {
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    Scene::load(&path)
+}
+
 fn shipped_panda(extra: &str) -> (postgrasp::bench::TempDir, Scene) {
     let dir = postgrasp::bench::TempDir::new("self-collision").unwrap();
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
-    let text = format!(
-        "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n{extra}",
-        urdf.display()
-    );
-    let path = dir.path().join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    let scene = Scene::load(&path).expect("scene");
+    let scene = load_in(&dir, "scene.toml", &panda_text("", extra)).expect("scene");
     (dir, scene)
 }
 
@@ -257,15 +266,8 @@ fn an_allowed_pair_or_an_srdf_disabled_one_is_not_flagged() {
         "<?xml version=\"1.0\"?>\n<robot name=\"panda\">\n  <disable_collisions link1=\"panda_link2\" link2=\"panda_link6\" reason=\"Never\"/>\n</robot>\n",
     )
     .unwrap();
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
-    let text = format!(
-        "[robot]\nurdf = \"{}\"\nsrdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n",
-        urdf.display(),
-        srdf.display()
-    );
-    let path_toml = dir.path().join("srdf.toml");
-    std::fs::write(&path_toml, text).unwrap();
-    let scene = Scene::load(&path_toml).unwrap();
+    let robot = format!("srdf = \"{}\"\n", srdf.display());
+    let scene = load_in(&dir, "srdf.toml", &panda_text(&robot, "")).unwrap();
     assert!(
         scene
             .self_pairs
@@ -280,17 +282,10 @@ fn an_allowed_pair_or_an_srdf_disabled_one_is_not_flagged() {
         "{hit:?}"
     );
     // a link that does not exist is named
-    let dir = postgrasp::bench::TempDir::new("self-collision").unwrap();
-    let bad = dir.path().join("bad.toml");
-    std::fs::write(
-        &bad,
-        format!(
-            "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n\n[[allowed_self_contacts]]\nlinks = [\"panda_link2\", \"panda_elbow\"]\n",
-            urdf.display()
-        ),
-    )
-    .unwrap();
-    let e = Scene::load(&bad).unwrap_err().to_string();
+    let extra = "\n[[allowed_self_contacts]]\nlinks = [\"panda_link2\", \"panda_elbow\"]\n";
+    let e = load_in(&dir, "bad.toml", &panda_text("", extra))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("allowed_self_contacts[0].links[1]") && e.contains("panda_elbow"),
         "{e}"

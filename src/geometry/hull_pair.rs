@@ -63,12 +63,7 @@ pub fn ball_of(pts: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
     if pts.is_empty() {
         return (Vector3::zeros(), 0.0);
     }
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in pts {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
+    let (lo, hi) = super::bounds(pts);
     let c = 0.5 * (lo + hi);
     let r = pts.iter().map(|p| (p - c).norm()).fold(0.0, f64::max);
     (c, r)

@@ -214,15 +214,8 @@ pub fn reference_joints(chain: &Chain) -> Vec<f64> {
 /// `base_from_link` of every link at the reference configuration.
 fn reference_poses(chain: &Chain) -> Vec<Pose> {
     let mut data = chain.data();
-    chain.forward_moving(&reference_joints(chain), &mut data);
-    chain
-        .links
-        .iter()
-        .map(|l| match l.moving {
-            Some(m) => data.moving[m] * l.moving_from_link,
-            None => l.moving_from_link,
-        })
-        .collect()
+    chain.forward(&reference_joints(chain), &mut data);
+    data.links
 }
 
 /// Do links `a` and `b` (indices into `chain.links`) touch at the poses `base_from_link`?

@@ -67,3 +67,21 @@ pub fn refine_verdicts(
     stats.seconds = t.elapsed().as_secs_f64();
     Ok(stats)
 }
+
+/// The self-contact of a joint path of `scene`'s robot: `q` is `steps x dof` (chain
+/// order), packed and decided as a sweep decides its rows. `None`: no checked pair of
+/// links touches at any step. An error when `q` is not whole steps of finite joints.
+pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> Result<Option<crate::cost::SelfHit>> {
+    let n_dof = scene.chain.dof();
+    if n_dof == 0 || !q.len().is_multiple_of(n_dof) || q.iter().any(|v| !v.is_finite()) {
+        return Err(crate::error::Error::Invalid(format!(
+            "a joint path of {} values is not whole steps of {n_dof} finite joints",
+            q.len()
+        )));
+    }
+    let (steps, frames) = (q.len() / n_dof, n_dof + 1);
+    let mut data = scene.chain.data();
+    let mut row = vec![crate::batch::PackedPose::translation([0.0; 3]); steps * frames];
+    super::pose_row(scene, q, steps, &mut data, &mut row);
+    Ok(crate::verdict::self_contact_of_row(scene, frames, &row, q, &mut data).0)
+}

@@ -6,21 +6,28 @@ use crate::error::{Error, Result};
 use crate::geometry::{ContactWitness, ObstacleShape, contact_witness, hull_intersects};
 use crate::scene::Scene;
 
+/// Per obstacle of `scene`, where the scene put it: the exact mesh it is a piece of.
+pub(super) fn scene_piece_meshes(scene: &Scene) -> Vec<Option<usize>> {
+    let mut out = vec![None; scene.obstacles.len()];
+    for (m, e) in scene.exact_meshes.iter().enumerate() {
+        for &i in &e.pieces {
+            if let Some(x) = out.get_mut(i) {
+                *x = Some(m);
+            }
+        }
+    }
+    out
+}
+
 /// Per obstacle at `planes` (world frame): the exact mesh of `scene` it is a piece of,
 /// where its planes are the scene's own (a piece moved by a live frame is decided on
 /// the piece).
 pub(super) fn piece_meshes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Vec<Option<usize>> {
-    let mut out = vec![None; planes.len()];
-    for (m, e) in scene.exact_meshes.iter().enumerate() {
-        for &i in &e.pieces {
-            if i < out.len()
-                && scene
-                    .obstacles
-                    .get(i)
-                    .is_some_and(|o| o.planes == planes[i])
-            {
-                out[i] = Some(m);
-            }
+    let mut out = scene_piece_meshes(scene);
+    out.resize(planes.len(), None);
+    for (i, m) in out.iter_mut().enumerate() {
+        if scene.obstacles.get(i).is_none_or(|o| o.planes != planes[i]) {
+            *m = None;
         }
     }
     out

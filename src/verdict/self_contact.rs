@@ -19,7 +19,7 @@ use super::PACKED_POSE_SLACK;
 use crate::batch::PackedPose;
 use crate::cost::SelfHit;
 use crate::geometry::hulls_distance;
-use crate::robot::{ChainData, Pose, SelfLink};
+use crate::robot::{ChainData, SelfLink};
 use crate::scene::Scene;
 
 /// What one row's self-collision check did.
@@ -73,15 +73,6 @@ impl Anchor {
     }
 }
 
-/// `base_from_link` of chain link `li` from the moving frames in `data`.
-fn base_from_link(scene: &Scene, li: usize, data: &ChainData) -> Pose {
-    let l = &scene.chain.links[li];
-    match l.moving {
-        Some(m) => data.moving[m] * l.moving_from_link,
-        None => l.moving_from_link,
-    }
-}
-
 /// A lower bound (m) on the distance between links `a` and `b`, exact where their hull
 /// balls meet (GJK); 0 in contact. `data` holds the step's moving frames.
 fn pair_distance(
@@ -90,9 +81,9 @@ fn pair_distance(
     data: &ChainData,
     stats: &mut SelfStats,
 ) -> f64 {
-    let pa = base_from_link(scene, a.link, data);
-    let pb = base_from_link(scene, b.link, data);
     let (la, lb) = (&scene.chain.links[a.link], &scene.chain.links[b.link]);
+    let pa = super::world_from_link(scene, la, data);
+    let pb = super::world_from_link(scene, lb, data);
     let mut least = f64::INFINITY;
     for (ha, (ca, ra)) in la.hulls.iter().zip(&a.hull_balls) {
         let ca = (pa * nalgebra::Point3::from(*ca)).coords;
@@ -263,28 +254,4 @@ pub(crate) fn examine(
         }
     });
     (hit, stats)
-}
-
-/// The self-contact of a joint path of `scene`'s robot: `q` is `steps x dof` (chain
-/// order), each step decided as a sweep decides its rows. `None`: no checked pair of
-/// links touches at any step. An error when `q` is not whole steps of finite joints.
-pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> crate::error::Result<Option<SelfHit>> {
-    let n_dof = scene.chain.dof();
-    if n_dof == 0 || !q.len().is_multiple_of(n_dof) || q.iter().any(|v| !v.is_finite()) {
-        return Err(crate::error::Error::Invalid(format!(
-            "a joint path of {} values is not whole steps of {n_dof} finite joints",
-            q.len()
-        )));
-    }
-    let frames = n_dof + 1;
-    let mut data = scene.chain.data();
-    let mut row = Vec::with_capacity(q.len() / n_dof * frames);
-    for qk in q.chunks(n_dof) {
-        scene
-            .chain
-            .forward_moving_from(&scene.world_from_base, qk, &mut data);
-        row.push(PackedPose::from_pose(&scene.world_from_base));
-        row.extend(data.moving.iter().map(PackedPose::from_pose));
-    }
-    Ok(examine(scene, frames, &row, q, &mut data).0)
 }
