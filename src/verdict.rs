@@ -14,7 +14,10 @@
 //! `J`) is left as the backend computed it over the spheres.
 
 mod contact;
+mod object_contact;
 mod self_contact;
+
+pub use object_contact::{ObjectPath, object_in_collision};
 
 pub use contact::link_touches;
 use contact::{hull_touches, link_contact, piece_meshes, scene_piece_meshes};
@@ -58,6 +61,11 @@ pub struct NarrowStats {
     pub self_ball_tests: u64,
     pub self_pairs: u64,
     pub self_hull_tests: u64,
+    /// The carried object: (step, link)s whose balls were asked, those the balls and
+    /// the last distance could not clear, and hull pairs decided by GJK.
+    pub object_ball_tests: u64,
+    pub object_pairs: u64,
+    pub object_hull_tests: u64,
     /// Seconds.
     pub seconds: f64,
 }
@@ -68,6 +76,13 @@ impl NarrowStats {
         self.self_ball_tests += s.ball_tests;
         self.self_pairs += s.pairs;
         self.self_hull_tests += s.hull_tests;
+    }
+
+    /// Count one row's carried-object check.
+    pub(crate) fn add_object(&mut self, s: SelfStats) {
+        self.object_ball_tests += s.ball_tests;
+        self.object_pairs += s.pairs;
+        self.object_hull_tests += s.hull_tests;
     }
 }
 
@@ -205,6 +220,61 @@ impl<'a> Narrow<'a> {
         data: &mut crate::robot::ChainData,
     ) -> (Option<crate::cost::SelfHit>, SelfStats) {
         self_contact::examine(self.scene, table.frames(), row, q, data)
+    }
+
+    /// The arm against the object it carries over one row (as [`Narrow::examine`]
+    /// takes it), the object at `path`'s poses.
+    pub(crate) fn object_contact(
+        &self,
+        table: &SphereTable,
+        row: &[PackedPose],
+        q: &[f64],
+        data: &mut crate::robot::ChainData,
+        path: &ObjectPath,
+    ) -> (Option<crate::cost::ObjectHit>, SelfStats) {
+        object_contact::examine(self.scene, table.frames(), row, q, data, path)
+    }
+
+    /// The arm against itself and against the carried object (`path`: its poses; none
+    /// when the scene carries none), with what each check did.
+    pub(crate) fn arm_contacts(
+        &self,
+        table: &SphereTable,
+        row: &[PackedPose],
+        q: &[f64],
+        data: &mut crate::robot::ChainData,
+        path: Option<&ObjectPath>,
+    ) -> (ArmContacts, [SelfStats; 2]) {
+        let (myself, s) = self.self_contact(table, row, q, data);
+        let (object, o) = match path {
+            Some(p) => self.object_contact(table, row, q, data, p),
+            None => (None, SelfStats::default()),
+        };
+        (ArmContacts { myself, object }, [s, o])
+    }
+}
+
+/// A row's contacts that do not depend on the obstacles: the arm with itself, and
+/// with the object it carries.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct ArmContacts {
+    pub myself: Option<crate::cost::SelfHit>,
+    pub object: Option<crate::cost::ObjectHit>,
+}
+
+impl ArmContacts {
+    /// Put them on the row's cost.
+    pub(crate) fn apply(&self, c: &mut RowCost) {
+        c.self_contact = self.myself;
+        c.object_contact = self.object;
+    }
+}
+
+impl NarrowStats {
+    /// Count one row's arm checks ([`Narrow::arm_contacts`]).
+    pub(crate) fn add_arm(&mut self, [s, o]: [SelfStats; 2]) {
+        self.add_self(s);
+        self.add_object(o);
     }
 }
 

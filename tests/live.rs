@@ -268,6 +268,7 @@ fn the_best_grasp_by_a_scan_is_the_first_of_the_ranking() {
         first_collision: None,
         profile: None,
         self_contact: None,
+        object_contact: None,
     };
     let costs: Vec<RowCost> = [5.0, 2.0, 2.0, 9.0, 1.5, 1.5]
         .iter()

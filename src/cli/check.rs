@@ -40,6 +40,16 @@ pub fn run(a: CheckArgs) -> Result<()> {
     let estimate = s.memory_estimate(&SweepOptions::default(), s.trajectory.len());
     let budget = memory::budget(a.memory.max_memory);
     let fits = estimate.check(budget);
+    // the carried object against the obstacles, along the trajectory as given
+    let planes: Vec<Vec<[f64; 4]>> = s.obstacles.iter().map(|o| o.planes.clone()).collect();
+    let object_warning = postgrasp::verdict::object_in_collision(&s, &s.trajectory, &planes)?;
+    let warnings: Vec<String> = s
+        .warnings
+        .iter()
+        .cloned()
+        .chain(s.self_pairs.reference_warning())
+        .chain(object_warning)
+        .collect();
     if a.json {
         let out = serde_json::json!({
             "ok": fits.is_ok(),
@@ -73,7 +83,14 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 "checked": s.self_pairs.checked_names(&s.chain).collect::<Vec<_>>(),
                 "left_out": s.self_pairs.excluded.iter().map(|(a, b, why)| serde_json::json!({"links": [a, b], "why": why})).collect::<Vec<_>>(),
             },
-            "warnings": s.warnings.iter().cloned().chain(s.self_pairs.reference_warning()).collect::<Vec<_>>(),
+            "object": s.object.as_ref().map(|o| serde_json::json!({
+                "describe": o.describe,
+                "allowed": o.allowed,
+                "allowed_from": o.allowed_from,
+                "checked": o.checked.iter().map(|&i| s.chain.links[s.self_pairs.links[i].link].name.as_str()).collect::<Vec<_>>(),
+                "mesh_parts": o.parts.len(),
+            })),
+            "warnings": warnings,
             "samples": s.trajectory.len(),
             "grasps": s.grasps.len(),
             "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "group": o.group, "planes": o.planes.len()})).collect::<Vec<_>>(),
@@ -114,6 +131,19 @@ pub fn run(a: CheckArgs) -> Result<()> {
             );
         }
         println!("  self-collision: {}", s.self_pairs.summary());
+        if let Some(o) = &s.object {
+            println!(
+                "  carried object: {}; {} link(s) checked against it; may touch it: {} ({})",
+                o.describe,
+                o.checked.len(),
+                if o.allowed.is_empty() {
+                    "none".to_string()
+                } else {
+                    o.allowed.join(", ")
+                },
+                o.allowed_from
+            );
+        }
         println!(
             "  memory: a sweep needs about {} (budget {})",
             human(estimate.total_bytes),
@@ -141,12 +171,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 if d.cached { " (cached)" } else { "" }
             );
         }
-        for w in s
-            .warnings
-            .iter()
-            .cloned()
-            .chain(s.self_pairs.reference_warning())
-        {
+        for w in &warnings {
             eprintln!("warning: {w}");
         }
     }

@@ -53,6 +53,17 @@ pub struct SelfHit {
     pub other: u32,
 }
 
+/// A row's contact of an arm link with the object it carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ObjectHit {
+    /// Steps at which some checked link touches the object.
+    pub samples: u64,
+    /// The first such step.
+    pub step: u32,
+    /// The first link in contact there (index into the chain's links).
+    pub link: u32,
+}
+
 /// The cost of one row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RowCost {
@@ -70,13 +81,16 @@ pub struct RowCost {
     /// The arm against itself: set by the narrow phase for the rows it reports
     /// (backends leave it `None`).
     pub self_contact: Option<SelfHit>,
+    /// The arm against the object it carries: set as `self_contact` is.
+    pub object_contact: Option<ObjectHit>,
 }
 
 impl RowCost {
-    /// No link touches an obstacle, and the arm does not touch itself (as far as the
-    /// narrow phase has decided the row).
+    /// No link touches an obstacle, the arm does not touch itself, and no link but
+    /// those allowed touches the carried object (as far as the narrow phase has
+    /// decided the row).
     pub fn collision_free(&self) -> bool {
-        self.colliding_samples == 0 && self.self_contact.is_none()
+        self.colliding_samples == 0 && self.self_contact.is_none() && self.object_contact.is_none()
     }
 }
 

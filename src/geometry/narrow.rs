@@ -355,6 +355,13 @@ impl ObstacleShape {
     }
 }
 
+impl ObstacleShape {
+    /// The polytope's vertices (world frame, clipped to the cube), m.
+    pub fn vertices(&self) -> &[Vector3<f64>] {
+        &self.vertices
+    }
+}
+
 /// Does `hull` (in the link frame, the link at `world_from_link`) touch or overlap
 /// the obstacle?
 pub fn hull_intersects(

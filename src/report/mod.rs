@@ -80,6 +80,7 @@ pub fn table(r: &SweepReport, top: Option<usize>) -> String {
             .map(|f| {
                 let what = match f.kind.as_str() {
                     "self" => format!("self: {}", f.obstacle),
+                    "object" => "the carried object".into(),
                     _ => f.obstacle.clone(),
                 };
                 match f.phase.as_str() {
@@ -173,7 +174,7 @@ pub(crate) fn csv_field(t: &str) -> String {
 /// One CSV row per grasp, in index order.
 pub fn csv(r: &SweepReport) -> String {
     let mut s = String::from(
-        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch,self_colliding_samples,first_kind\n",
+        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch,self_colliding_samples,first_kind,object_colliding_samples\n",
     );
     let mut rank = vec![None; r.grasps.len()];
     for (k, &i) in r.ranking.iter().enumerate() {
@@ -183,7 +184,7 @@ pub fn csv(r: &SweepReport) -> String {
     for g in &r.grasps {
         let f = g.first_collision.as_ref();
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             numbering::number(g.index),
             q(&g.name),
             rank[g.index].map(|v| v.to_string()).unwrap_or_default(),
@@ -206,6 +207,9 @@ pub fn csv(r: &SweepReport) -> String {
                 .map(|v| v.to_string())
                 .unwrap_or_default(),
             f.map(|f| f.kind.clone()).unwrap_or_default(),
+            g.object_colliding_samples
+                .map(|v| v.to_string())
+                .unwrap_or_default(),
         ));
     }
     s

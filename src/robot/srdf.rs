@@ -387,6 +387,38 @@ impl Srdf {
             .collect()
     }
 
+    /// The links of end effector `e`'s group: those it names and its joints' children.
+    fn end_effector_group<'a>(
+        &'a self,
+        e: &EndEffector,
+        child_of: &HashMap<&str, &'a str>,
+    ) -> Option<HashSet<&'a str>> {
+        let g = self.group(&e.group).ok()?;
+        let mut links: HashSet<&str> = g.links.iter().map(String::as_str).collect();
+        links.extend(
+            g.joints
+                .iter()
+                .filter_map(|j| child_of.get(j.as_str()).copied()),
+        );
+        Some(links)
+    }
+
+    /// Every link of every end effector's group (URDF names, sorted): the links that
+    /// hold what the robot carries.
+    pub fn end_effector_links(&self, robot: &urdf_rs::Robot) -> Vec<String> {
+        let child_of = child_links(robot);
+        let mut out: Vec<String> = self
+            .end_effectors
+            .iter()
+            .filter_map(|e| self.end_effector_group(e, &child_of))
+            .flatten()
+            .map(str::to_string)
+            .collect();
+        out.sort();
+        out.dedup();
+        out
+    }
+
     /// The hand link of the first end effector that has one: the root of its group's
     /// links (those named and the joints' children), at or below its parent link.
     pub fn end_effector_hand(&self, robot: &urdf_rs::Robot) -> Option<String> {
@@ -395,19 +427,9 @@ impl Srdf {
             .iter()
             .map(|j| (j.child.link.as_str(), j.parent.link.as_str()))
             .collect();
-        let child_of: HashMap<&str, &str> = robot
-            .joints
-            .iter()
-            .map(|j| (j.name.as_str(), j.child.link.as_str()))
-            .collect();
+        let child_of = child_links(robot);
         self.end_effectors.iter().find_map(|e| {
-            let g = self.group(&e.group).ok()?;
-            let mut links: HashSet<&str> = g.links.iter().map(String::as_str).collect();
-            links.extend(
-                g.joints
-                    .iter()
-                    .filter_map(|j| child_of.get(j.as_str()).copied()),
-            );
+            let links = self.end_effector_group(e, &child_of)?;
             let roots: Vec<&str> = links
                 .iter()
                 .copied()
@@ -419,6 +441,15 @@ impl Srdf {
             }
         })
     }
+}
+
+/// Each joint's child link, by joint name.
+fn child_links(robot: &urdf_rs::Robot) -> HashMap<&str, &str> {
+    robot
+        .joints
+        .iter()
+        .map(|j| (j.name.as_str(), j.child.link.as_str()))
+        .collect()
 }
 
 /// True when `link` is `ancestor` or below it in the URDF tree.

@@ -8,18 +8,33 @@ use crate::error::Result;
 /// given (an obstacle's name, or a group of pieces, and its links).
 pub(in crate::scene) type Contacts = (Vec<Option<Vec<bool>>>, Vec<(String, Vec<String>)>);
 
-/// The allowed contacts, each link and obstacle checked to exist.
+/// The allowed contacts, each link and obstacle checked to exist. With `carried` (the
+/// scene carries an object), obstacle `"object"` names the object: those pairs are the
+/// carried object's ([`super::carried`]) and only kept as given here.
 pub(in crate::scene) fn allowed_contacts(
     ctx: &Ctx,
     list: &[spec::AllowedContactSpec],
     obstacles: &[Obstacle],
-    chain: &Chain,
-    body_points: &BodyPointSet,
+    (chain, body_points): (&Chain, &BodyPointSet),
+    carried: bool,
 ) -> Result<Contacts> {
     let mut point_skips: Vec<Option<Vec<bool>>> = vec![None; obstacles.len()];
     let mut allowed_contacts = Vec::new();
     for (i, a) in list.iter().enumerate() {
         let key = format!("allowed_contacts[{i}]");
+        if carried && a.obstacle == super::carried::OBJECT_NAME {
+            if obstacles
+                .iter()
+                .any(|o| o.name == a.obstacle || o.group == a.obstacle)
+            {
+                return Err(ctx.err(
+                    format!("{key}.obstacle"),
+                    "'object' names the carried object, and an obstacle has that name too: rename the obstacle",
+                ));
+            }
+            allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
+            continue;
+        }
         // an obstacle, or every piece of a mesh, cloud or environment by its name
         let pieces: Vec<usize> = (0..obstacles.len())
             .filter(|&k| obstacles[k].name == a.obstacle || obstacles[k].group == a.obstacle)
@@ -95,7 +110,12 @@ pub(in crate::scene) fn self_pairs(
 }
 
 /// Every one of `links` (under `key`) is a link on or attached to the chain.
-fn known_links(ctx: &Ctx, key: &str, links: &[String], chain: &Chain) -> Result<()> {
+pub(in crate::scene) fn known_links(
+    ctx: &Ctx,
+    key: &str,
+    links: &[String],
+    chain: &Chain,
+) -> Result<()> {
     for (k, l) in links.iter().enumerate() {
         if chain.link_index(l).is_none() {
             return Err(ctx.err(

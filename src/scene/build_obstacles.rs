@@ -164,38 +164,7 @@ fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstac
     // centre and rpy; identity for plane lists and hulls)
     let mut world_from_obstacle = Pose::identity();
     let (local_planes, min_dimension) = if let Some(b) = &o.box_ {
-        ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
-        ctx.finite(&format!("{key}.box.size"), &b.size)?;
-        ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
-        let thin = crate::geometry::MIN_HULL_THICKNESS;
-        if b.size.iter().any(|s| *s < thin) {
-            return Err(ctx.err(
-                format!("{key}.box.size"),
-                format!(
-                    "{:?}: every edge must be at least {thin} m (a thinner box is degenerate)",
-                    b.size
-                ),
-            ));
-        }
-        if b.size
-            .iter()
-            .any(|s| *s > 2.0 * crate::robot::MAX_COORDINATE)
-        {
-            return Err(ctx.err(
-                format!("{key}.box.size"),
-                format!(
-                    "{:?}: an edge beyond {} m is an input error (use a plane list for a half-space)",
-                    b.size,
-                    2.0 * crate::robot::MAX_COORDINATE
-                ),
-            ));
-        }
-        crate::robot::check_coordinates(&b.centre)
-            .map_err(|m| ctx.err(format!("{key}.box.centre"), m))?;
-        world_from_obstacle = Pose::from_parts(
-            Translation3::from(Vector3::from(b.centre)),
-            Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
-        );
+        world_from_obstacle = checked_box(ctx, key, b)?;
         (
             box_planes([0.0; 3], b.size, &Rotation3::identity()),
             b.size.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -247,4 +216,42 @@ fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstac
         world_from_obstacle,
         min_dimension,
     })
+}
+
+/// A box's pose (its centre and rpy), its numbers checked: finite, every edge at least
+/// [`crate::geometry::MIN_HULL_THICKNESS`] and within the coordinate range. `key` names
+/// the table holding `box` in errors.
+pub(in crate::scene) fn checked_box(ctx: &Ctx, key: &str, b: &spec::BoxSpec) -> Result<Pose> {
+    ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
+    ctx.finite(&format!("{key}.box.size"), &b.size)?;
+    ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
+    let thin = crate::geometry::MIN_HULL_THICKNESS;
+    if b.size.iter().any(|s| *s < thin) {
+        return Err(ctx.err(
+            format!("{key}.box.size"),
+            format!(
+                "{:?}: every edge must be at least {thin} m (a thinner box is degenerate)",
+                b.size
+            ),
+        ));
+    }
+    if b.size
+        .iter()
+        .any(|s| *s > 2.0 * crate::robot::MAX_COORDINATE)
+    {
+        return Err(ctx.err(
+            format!("{key}.box.size"),
+            format!(
+                "{:?}: an edge beyond {} m is an input error (use a plane list for a half-space)",
+                b.size,
+                2.0 * crate::robot::MAX_COORDINATE
+            ),
+        ));
+    }
+    crate::robot::check_coordinates(&b.centre)
+        .map_err(|m| ctx.err(format!("{key}.box.centre"), m))?;
+    Ok(Pose::from_parts(
+        Translation3::from(Vector3::from(b.centre)),
+        Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
+    ))
 }

@@ -103,6 +103,20 @@ fn parts_of(m: &TriMesh) -> Vec<TriMesh> {
     parts
 }
 
+/// The connected parts of `m` with their BVHs, each closed or not; a part without
+/// area (a stray degenerate triangle) touches nothing and is left out.
+pub(in crate::scene) fn mesh_parts(m: &TriMesh) -> Vec<MeshPart> {
+    parts_of(m)
+        .iter()
+        .filter_map(|p| {
+            ObjectMesh::new(p).ok().map(|mesh| MeshPart {
+                closed: closed_volume(&p.vertices, &p.triangles).is_some(),
+                mesh: Arc::new(mesh),
+            })
+        })
+        .collect()
+}
+
 /// Each of `sources` read, scaled and posed in the world, split into its connected
 /// parts, with the indices of its pieces among `obstacles`.
 pub(super) fn exact_meshes(
@@ -121,16 +135,7 @@ pub(super) fn exact_meshes(
                     w[r][0] * p[0] + w[r][1] * p[1] + w[r][2] * p[2] + w[r][3]
                 });
             }
-            // a part without area (a stray degenerate triangle) touches nothing
-            let parts: Vec<MeshPart> = parts_of(&m)
-                .iter()
-                .filter_map(|p| {
-                    ObjectMesh::new(p).ok().map(|mesh| MeshPart {
-                        closed: closed_volume(&p.vertices, &p.triangles).is_some(),
-                        mesh: Arc::new(mesh),
-                    })
-                })
-                .collect();
+            let parts = mesh_parts(&m);
             if parts.is_empty() {
                 return Err(format!("'{}': the mesh has no area", s.file.display()));
             }

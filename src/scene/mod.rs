@@ -12,6 +12,8 @@ mod build_ik;
 mod build_obstacles;
 mod build_robot;
 mod build_trajectory;
+mod carried;
+pub use carried::{CarriedObject, OBJECT_NAME};
 mod exact_meshes;
 mod grasp_sweeps;
 mod pose_rows;
@@ -108,9 +110,13 @@ pub struct Scene {
     pub self_pairs: crate::robot::SelfPairs,
     /// What loading noticed (skipped meshes, the paper's radius-0 rule near obstacles).
     pub warnings: Vec<String>,
-    /// The `[grasp_synthesis]` object's surface (object frame, m): a mesh's vertices and
-    /// triangles, or a cloud's points (no triangles). For drawing.
+    /// The carried object's surface (object frame, m), `[object]` or the
+    /// `[grasp_synthesis]` object: a mesh's vertices and triangles, or a cloud's points
+    /// (no triangles). For drawing.
     pub object_surface: Option<ObjectSurface>,
+    /// The carried object, checked against the arm's links (those allowed to touch it
+    /// excepted); `None` when the scene has none or does not check it.
+    pub object: Option<CarriedObject>,
     /// The robot's SRDF, when the scene names one or one was found for its URDF.
     pub srdf: Option<crate::robot::Srdf>,
     /// How the SRDF was had: "named by the scene" or "found beside the URDF".
@@ -402,8 +408,8 @@ impl Scene {
             &ctx,
             &spec.allowed_contacts,
             &obstacles,
-            &chain,
-            &body_points,
+            (&chain, &body_points),
+            carried::carries_object(spec),
         )?;
         if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_))
             && params.radius == RadiusRule::Zero
@@ -421,6 +427,32 @@ impl Scene {
             srdf.as_ref().map(|s| &s.0),
         )?;
 
+        let hand = gripper.as_ref().map(|g| g.hand.clone()).or_else(|| {
+            srdf.as_ref()
+                .and_then(|s| s.0.end_effector_hand(&robot))
+                .filter(|h| chain.link_index(h).is_some())
+        });
+        let end_effector_links = srdf
+            .as_ref()
+            .map(|s| s.0.end_effector_links(&robot))
+            .unwrap_or_default();
+        let (object, object_surface) = carried::carried_object(
+            &ctx,
+            spec,
+            &resolve,
+            &carried::CarriedInputs {
+                synthesized: spec
+                    .grasp_synthesis
+                    .as_ref()
+                    .map(|g| g.object.as_str())
+                    .zip(object_surface.as_ref()),
+                chain: &chain,
+                hand: hand.as_deref(),
+                end_effector_links: &end_effector_links,
+                self_pairs: &self_pairs,
+            },
+        )?;
+
         let (delta, ik_params, branches, ik_seed) =
             build_ik::cost_and_ik(&ctx, spec, &chain, srdf.as_ref().map(|s| &s.0))?;
         let approach = build_ik::linear_move(&ctx, "approach", &spec.approach)?;
@@ -435,6 +467,7 @@ impl Scene {
             approach,
             retreat,
             object_surface,
+            object,
             gripper,
             path: path.to_path_buf(),
             urdf,

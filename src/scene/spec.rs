@@ -45,6 +45,29 @@ pub struct SceneSpec {
     /// check leaves them out (as an SRDF's `<disable_collisions>` does).
     #[serde(default)]
     pub allowed_self_contacts: Vec<AllowedSelfContactSpec>,
+    /// The object the robot carries, in the object frame (the frame the trajectory
+    /// moves). Default: the `[grasp_synthesis]` object.
+    pub object: Option<ObjectSpec>,
+}
+
+/// `[object]`: one of `box`, `hull`, `mesh` or `cloud`, in the object frame.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    #[serde(rename = "box")]
+    pub box_: Option<BoxSpec>,
+    /// Points (object frame, m) whose convex hull is the object.
+    pub hull: Option<Vec<[f64; 3]>>,
+    /// A mesh file (OBJ, STL, PLY), relative to the scene file: decided on its
+    /// triangles.
+    pub mesh: Option<String>,
+    /// A point cloud file (PLY, PCD, XYZ), relative to the scene file: taken as the
+    /// convex hull of its points.
+    pub cloud: Option<String>,
+    /// Multiply every coordinate of `mesh` or `cloud` (default 1).
+    pub scale: Option<f64>,
+    /// Check the arm against it (default true); `false` only draws it.
+    pub check: Option<bool>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -449,6 +472,7 @@ impl SceneSpec {
             retreat: None,
             allowed_contacts: Vec::new(),
             allowed_self_contacts: Vec::new(),
+            object: None,
         }
     }
 }

@@ -39,6 +39,8 @@ pub(crate) struct GroupPass<'a> {
     scorer: RowScorer<'static>,
     /// A batch of no rows: the shape (sphere table, steps) each row has.
     shape: Batch,
+    /// The carried object's pose per step.
+    object_path: Option<crate::verdict::ObjectPath>,
 }
 
 impl<'a> InGroups<'a> {
@@ -58,8 +60,13 @@ impl<'a> InGroups<'a> {
         })
     }
 
-    /// The pass for rows of `steps` steps.
-    pub(crate) fn pass(&'a self, scene: &Scene, steps: usize) -> Result<GroupPass<'a>> {
+    /// The pass for rows along `traj` (world from object per sample).
+    pub(crate) fn pass(
+        &'a self,
+        scene: &Scene,
+        traj: &[crate::robot::Pose],
+    ) -> Result<GroupPass<'a>> {
+        let steps = scene.steps(traj.len());
         let shape = Batch {
             rows: 0,
             steps,
@@ -70,6 +77,7 @@ impl<'a> InGroups<'a> {
             groups: self,
             scorer: RowScorer::new(self.isa, self.packed, &shape, &self.params)?,
             shape,
+            object_path: crate::verdict::ObjectPath::new(scene, traj),
         })
     }
 
@@ -151,9 +159,10 @@ impl GroupPass<'_> {
                         .examine(table, row, q, chain)
                         .apply(&mut scored[b], &mut stats);
                 }
-                let (hit, s) = narrow.self_contact(table, row, q, chain);
-                scored[b].self_contact = hit;
-                stats.add_self(s);
+                let path = self.object_path.as_ref();
+                let (hits, s) = narrow.arm_contacts(table, row, q, chain, path);
+                hits.apply(&mut scored[b]);
+                stats.add_arm(s);
             }
             first_row += n_branches;
         }

@@ -36,7 +36,7 @@ pub fn refine_verdicts(
     type Decided = (
         usize,
         Option<crate::verdict::RowVerdict>,
-        crate::verdict::SelfStats,
+        [crate::verdict::SelfStats; 2],
     );
     let results: Vec<Decided> = best
         .par_iter()
@@ -46,12 +46,14 @@ pub fn refine_verdicts(
                 let (row, q) = (batch.row(r), prepared.row_joints(r));
                 let v = crate::verdict::flagged(&costs[r])
                     .then(|| narrow.examine(&batch.table, row, q, data));
-                // the arm against itself: once per row, whatever the obstacles
-                let mut s = crate::verdict::SelfStats::default();
-                prepared.self_contacts[r].get_or_init(|| {
-                    let (hit, stats) = narrow.self_contact(&batch.table, row, q, data);
+                // the arm against itself and the carried object: once per row,
+                // whatever the obstacles
+                let mut s = Default::default();
+                prepared.arm_contacts[r].get_or_init(|| {
+                    let path = prepared.object_path.as_ref();
+                    let (hits, stats) = narrow.arm_contacts(&batch.table, row, q, data, path);
                     s = stats;
-                    hit
+                    hits
                 });
                 (r, v, s)
             },
@@ -61,8 +63,10 @@ pub fn refine_verdicts(
         if let Some(v) = v {
             v.apply(&mut costs[r], &mut stats);
         }
-        costs[r].self_contact = prepared.self_contacts[r].get().copied().flatten();
-        stats.add_self(s);
+        if let Some(a) = prepared.arm_contacts[r].get() {
+            a.apply(&mut costs[r]);
+        }
+        stats.add_arm(s);
     }
     stats.seconds = t.elapsed().as_secs_f64();
     Ok(stats)

@@ -29,9 +29,12 @@ pub struct Prepared {
     pub timing: IndexMap<String, f64>,
     pub warnings: Vec<String>,
     pub(super) started: Instant,
-    /// Per batch row, its self-contact once the narrow phase has asked (it does not
-    /// depend on the obstacles, so live frames ask once).
-    pub(super) self_contacts: Vec<std::sync::OnceLock<Option<crate::cost::SelfHit>>>,
+    /// Per batch row, its contacts with itself and with the carried object once the
+    /// narrow phase has asked (they do not depend on the obstacles, so live frames ask
+    /// once).
+    pub(super) arm_contacts: Vec<std::sync::OnceLock<crate::verdict::ArmContacts>>,
+    /// The carried object's pose per step of the rows (none carried: `None`).
+    pub object_path: Option<crate::verdict::ObjectPath>,
 }
 
 impl Prepared {
@@ -93,7 +96,7 @@ pub(super) fn prepare_with(
         let t = Instant::now();
         let steps = scene.steps(traj.len());
         let pass = match groups {
-            Some(g) => Some(g.pass(scene, steps)?),
+            Some(g) => Some(g.pass(scene, &traj)?),
             None => None,
         };
         // one branch: a slot per grasp, filled by the IK itself (see `pack`)
@@ -217,8 +220,12 @@ pub(super) fn prepare_with(
         }
         break (outcomes, batch, rows_index);
     };
+    // the object against the obstacles: the same for every grasp
+    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+    warnings.extend(crate::verdict::object_in_collision(scene, &traj, &planes)?);
     Ok(Prepared {
-        self_contacts: (0..batch.rows).map(|_| Default::default()).collect(),
+        arm_contacts: (0..batch.rows).map(|_| Default::default()).collect(),
+        object_path: crate::verdict::ObjectPath::new(scene, &traj),
         trajectory: traj,
         outcomes,
         batch: Arc::new(batch),

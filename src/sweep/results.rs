@@ -28,14 +28,17 @@ pub struct FirstCollision {
     /// The step's index within its phase.
     #[serde(default)]
     pub phase_step: usize,
-    /// What the link hit: "obstacle", or "self" (another link of the robot).
+    /// What the link hit: "obstacle", "self" (another link of the robot) or "object"
+    /// (the object the robot carries).
     #[serde(default = "obstacle_kind")]
     pub kind: String,
-    /// Body point index (the body sphere that flagged it); null for "self".
+    /// Body point index (the body sphere that flagged it); null for "self" and
+    /// "object".
     pub body_point: Option<usize>,
     /// The link in contact.
     pub link: String,
-    /// What it touches: the obstacle's name, or for "self" the other link's.
+    /// What it touches: the obstacle's name, for "self" the other link's, for "object"
+    /// `object`.
     pub obstacle: String,
     /// For "self": the other link.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -59,6 +62,7 @@ impl FirstCollision {
                 "{} touches {} (the arm against itself) at {at}",
                 self.link, self.obstacle
             ),
+            "object" => format!("{} touches the carried object at {at}", self.link),
             _ => format!("{} touches obstacle '{}' at {at}", self.link, self.obstacle),
         }
     }
@@ -85,6 +89,10 @@ pub struct GraspResult {
     /// scene allows, adjacent links and links on one rigid body left out).
     #[serde(default)]
     pub self_colliding_samples: Option<u64>,
+    /// Samples (steps) at which a link not allowed to touch the carried object
+    /// touches it; null without a carried object.
+    #[serde(default)]
+    pub object_colliding_samples: Option<u64>,
     /// A lower bound (m) on the smallest distance between the robot's collision hulls
     /// and any obstacle over the motion; 0 in contact; null when infeasible or without
     /// obstacles.
@@ -130,6 +138,57 @@ pub struct AllowedContact {
     pub links: Vec<String>,
 }
 
+/// The carried object as the sweep checked it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectInfo {
+    /// What it is ("box 0.050 x 0.050 x 0.200 m", "mesh 'can.obj' (384 triangles)").
+    pub describe: String,
+    /// The links that may touch it, and where that list came from.
+    pub allowed: Vec<String>,
+    pub allowed_from: String,
+    /// The links checked against it.
+    pub checked: Vec<String>,
+    /// Its shape (object frame, m): a mesh's vertices and triangles (`convex` false),
+    /// or the vertices and triangles of its convex hull (`convex` true).
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    pub convex: bool,
+    /// `world_from_object` (4x4, row-major) at every step of the motion: approach,
+    /// trajectory, retreat.
+    pub world_from_object: Vec<[[f64; 4]; 4]>,
+}
+
+impl ObjectInfo {
+    fn of(scene: &Scene, path: &[crate::robot::Pose]) -> Option<Self> {
+        let o = scene.object.as_ref()?;
+        let (vertices, triangles) = match (o.parts.is_empty(), &scene.object_surface) {
+            (false, Some((v, t))) => (v.clone(), t.clone()),
+            _ => (
+                o.hull.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(),
+                o.hull.triangles.clone(),
+            ),
+        };
+        Some(ObjectInfo {
+            describe: o.describe.clone(),
+            allowed: o.allowed.clone(),
+            allowed_from: o.allowed_from.clone(),
+            checked: o
+                .checked
+                .iter()
+                .map(|&i| {
+                    scene.chain.links[scene.self_pairs.links[i].link]
+                        .name
+                        .clone()
+                })
+                .collect(),
+            convex: o.parts.is_empty(),
+            vertices,
+            triangles,
+            world_from_object: path.iter().map(pose_to_matrix).collect(),
+        })
+    }
+}
+
 /// The whole result of a sweep (the `--json` document).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepReport {
@@ -151,6 +210,9 @@ pub struct SweepReport {
     /// The link pairs the self-collision check decided (for replays).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub self_pairs: Vec<[String; 2]>,
+    /// The carried object, when the scene checks one (for replays and viewers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<ObjectInfo>,
     /// Who computed the cost.
     pub backend: String,
     /// Trajectory samples used (after any resampling).
@@ -230,6 +292,7 @@ pub(super) fn report(
                     collision_free: None,
                     colliding_samples: None,
                     self_colliding_samples: None,
+                    object_colliding_samples: None,
                     min_clearance: None,
                     first_collision: None,
                     branch: None,
@@ -251,6 +314,10 @@ pub(super) fn report(
                         collision_free: Some(c.collision_free()),
                         colliding_samples: Some(c.colliding_samples),
                         self_colliding_samples: Some(c.self_contact.map_or(0, |h| h.samples)),
+                        object_colliding_samples: scene
+                            .object
+                            .as_ref()
+                            .map(|_| c.object_contact.map_or(0, |h| h.samples)),
                         min_clearance: c.min_clearance.is_finite().then_some(c.min_clearance),
                         first_collision: first_collision(scene, prepared.trajectory.len(), c),
                         branch: Some(branch),
@@ -309,6 +376,13 @@ pub(super) fn report(
             .checked_names(&scene.chain)
             .map(|[a, b]| [a.to_string(), b.to_string()])
             .collect(),
+        object: ObjectInfo::of(
+            scene,
+            prepared
+                .object_path
+                .as_ref()
+                .map_or(&[][..], |p| p.poses.as_slice()),
+        ),
         backend: backend_name,
         samples: steps,
         body_points: scene.body_points.len(),
@@ -356,8 +430,22 @@ fn first_collision(scene: &Scene, samples: usize, c: &RowCost) -> Option<FirstCo
             other: Some(other),
         }
     });
-    match (obstacle, myself) {
-        (Some(o), Some(m)) => Some(if m.step < o.step { m } else { o }),
-        (o, m) => o.or(m),
-    }
+    let object = c.object_contact.map(|h| {
+        let (step, phase, phase_step) = at(h.step);
+        FirstCollision {
+            step,
+            phase,
+            phase_step,
+            kind: "object".into(),
+            body_point: None,
+            link: scene.chain.links[h.link as usize].name.clone(),
+            obstacle: crate::scene::OBJECT_NAME.into(),
+            other: None,
+        }
+    });
+    // the earliest step; at one step an obstacle first, then the arm itself
+    [obstacle, myself, object]
+        .into_iter()
+        .flatten()
+        .min_by_key(|f| f.step)
 }

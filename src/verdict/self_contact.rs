@@ -36,39 +36,47 @@ pub struct SelfStats {
 /// A pair's exact distance at some step, and the relative pose (frame of the first
 /// link in the frame of the second, from the packed poses) it was had at.
 #[derive(Debug, Clone, Copy)]
-struct Anchor {
-    rotation: Matrix3<f64>,
-    translation: Vector3<f64>,
-    distance: f64,
+pub(super) struct Anchor {
+    pub(super) rotation: Matrix3<f64>,
+    pub(super) translation: Vector3<f64>,
+    pub(super) distance: f64,
 }
 
-/// `b_from_a` from the packed poses `world_from_a` and `world_from_b`.
-fn relative(world_from_a: &PackedPose, world_from_b: &PackedPose) -> (Matrix3<f64>, Vector3<f64>) {
-    let m = |p: &PackedPose| {
-        let r = p.rows.map(|row| row.map(|v| v as f64));
-        (
-            Matrix3::new(
-                r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-            ),
-            Vector3::new(r[0][3], r[1][3], r[2][3]),
-        )
-    };
-    let (ra, ta) = m(world_from_a);
-    let (rb, tb) = m(world_from_b);
+/// A packed pose as a rotation and a translation, f64.
+pub(super) fn widened(p: &PackedPose) -> (Matrix3<f64>, Vector3<f64>) {
+    let r = p.rows.map(|row| row.map(|v| v as f64));
+    (
+        Matrix3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        ),
+        Vector3::new(r[0][3], r[1][3], r[2][3]),
+    )
+}
+
+/// `b_from_a` from the poses `world_from_a` and `world_from_b`.
+pub(super) fn relative(
+    (ra, ta): (Matrix3<f64>, Vector3<f64>),
+    (rb, tb): (Matrix3<f64>, Vector3<f64>),
+) -> (Matrix3<f64>, Vector3<f64>) {
     let rbt = rb.transpose();
     (rbt * ra, rbt * (ta - tb))
 }
 
 impl Anchor {
-    /// Is the pair still clear at relative pose `(r, t)`? The first link's points lie
-    /// within `a.radius` of `a.centre`; each moved by at most
-    /// `|dR| a.radius + |d(centre)|` since the anchor, plus the packed poses' slack at
-    /// both steps. `Some(margin)`: clear, with `margin` (m) to spare.
-    fn clears(&self, (r, t): &(Matrix3<f64>, Vector3<f64>), a: &SelfLink) -> Option<f64> {
-        let moved_centre = (r * a.centre + t) - (self.rotation * a.centre + self.translation);
+    /// Is the pair still clear at relative pose `(r, t)` of the first body in the
+    /// second's frame? The first body's points lie within `radius` of `centre` (its
+    /// own frame); each moved by at most `|dR| radius + |d(centre)|` since the anchor,
+    /// plus the packed poses' slack at both steps. `Some(margin)`: clear, with `margin`
+    /// (m) to spare.
+    pub(super) fn clears(
+        &self,
+        (r, t): &(Matrix3<f64>, Vector3<f64>),
+        (centre, radius): (&Vector3<f64>, f64),
+    ) -> Option<f64> {
+        let moved_centre = (r * centre + t) - (self.rotation * centre + self.translation);
         let turn = (r - self.rotation).norm();
         let margin =
-            self.distance - (moved_centre.norm() + turn * a.radius + 4.0 * PACKED_POSE_SLACK);
+            self.distance - (moved_centre.norm() + turn * radius + 4.0 * PACKED_POSE_SLACK);
         (margin > 0.0).then_some(margin)
     }
 }
@@ -109,15 +117,35 @@ fn pair_distance(
 /// its rotation turned (the Frobenius norm of the change), step by step since step 0:
 /// a point of a link within `reach` (m) of its frame's origin has moved at most
 /// `origin + reach * turn` between two steps.
-struct Travel {
-    steps: usize,
+pub(super) struct Travel {
+    pub(super) steps: usize,
     frames: usize,
     /// `[k * frames + f]`: (origin travel, m; turn).
     sums: Vec<(f64, f64)>,
 }
 
+/// The first step in `from..steps` at which the non-decreasing `f` reaches `until`
+/// (`steps` when none), by bisection.
+pub(super) fn first_reaching(
+    from: usize,
+    steps: usize,
+    until: f64,
+    f: impl Fn(usize) -> f64,
+) -> usize {
+    let (mut lo, mut hi) = (from, steps);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if f(mid) < until {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 impl Travel {
-    fn new(row: &[PackedPose], frames: usize, steps: usize) -> Self {
+    pub(super) fn new(row: &[PackedPose], frames: usize, steps: usize) -> Self {
         let mut sums = vec![(0.0, 0.0); steps * frames];
         for k in 1..steps {
             for f in 0..frames {
@@ -143,29 +171,23 @@ impl Travel {
         }
     }
 
+    /// How far (m) any point of link `l` can have moved from step 0 to step `k`:
+    /// non-decreasing in `k`.
+    pub(super) fn at(&self, l: &SelfLink, k: usize) -> f64 {
+        let (t, r) = self.sums[k * self.frames + l.frame];
+        t + r * l.reach
+    }
+
     /// How far (m) any point of `a` and any point of `b` together can have moved from
     /// step 0 to step `k`: non-decreasing in `k`.
     fn of(&self, a: &SelfLink, b: &SelfLink, k: usize) -> f64 {
-        let at = |l: &SelfLink| {
-            let (t, r) = self.sums[k * self.frames + l.frame];
-            t + r * l.reach
-        };
-        at(a) + at(b)
+        self.at(a, k) + self.at(b, k)
     }
 
     /// The first step from `from` at which [`Travel::of`] reaches `until` (`steps`
-    /// when none), by bisection.
+    /// when none).
     fn first_reaching(&self, a: &SelfLink, b: &SelfLink, from: usize, until: f64) -> usize {
-        let (mut lo, mut hi) = (from, self.steps);
-        while lo < hi {
-            let mid = (lo + hi) / 2;
-            if self.of(a, b, mid) < until {
-                lo = mid + 1;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
+        first_reaching(from, self.steps, until, |k| self.of(a, b, k))
     }
 }
 
@@ -214,8 +236,8 @@ pub(crate) fn examine(
                 k += 1;
                 continue;
             }
-            let rel = relative(&poses[a.frame], &poses[b.frame]);
-            if let Some(margin) = anchor.and_then(|an| an.clears(&rel, a)) {
+            let rel = relative(widened(&poses[a.frame]), widened(&poses[b.frame]));
+            if let Some(margin) = anchor.and_then(|an| an.clears(&rel, (&a.centre, a.radius))) {
                 // clear here, and until the links can have travelled the margin
                 k = travel.first_reaching(a, b, k + 1, travel.of(a, b, k) + margin);
                 continue;

@@ -47,6 +47,7 @@ impl GpuBackend {
                 first_collision: None,
                 profile: params.profile.then(|| vec![0.0; res.steps]),
                 self_contact: None,
+                object_contact: None,
             };
             return Ok(Some(vec![empty; res.rows]));
         }
@@ -416,6 +417,7 @@ fn rows_from_segments(
                 .is_some()
                 .then(|| Vec::with_capacity(res.steps)),
             self_contact: None,
+            object_contact: None,
         })
         .collect();
     let mut step_done = vec![0usize; res.rows];

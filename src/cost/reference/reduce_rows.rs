@@ -32,6 +32,7 @@ impl RowReduce {
                 first_collision: None,
                 profile: profile.then(|| Vec::with_capacity(steps)),
                 self_contact: None,
+                object_contact: None,
             },
             n_obstacles: n_obstacles.max(1),
         }
