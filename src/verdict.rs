@@ -22,6 +22,7 @@ pub use object_contact::{ObjectPath, object_in_collision};
 pub use contact::link_touches;
 use contact::{hull_touches, link_contact, piece_meshes, scene_piece_meshes};
 
+pub(crate) use object_contact::examine as object_contact_of_row;
 pub use self_contact::SelfStats;
 pub(crate) use self_contact::examine as self_contact_of_row;
 

@@ -72,10 +72,17 @@ pub fn refine_verdicts(
     Ok(stats)
 }
 
-/// The self-contact of a joint path of `scene`'s robot: `q` is `steps x dof` (chain
-/// order), packed and decided as a sweep decides its rows. `None`: no checked pair of
-/// links touches at any step. An error when `q` is not whole steps of finite joints.
-pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> Result<Option<crate::cost::SelfHit>> {
+/// A joint path `q` (`steps x dof`, chain order) packed as a sweep packs its rows:
+/// the row, its frames per step, and the chain data. An error when `q` is not whole
+/// steps of finite joints.
+fn packed_path(
+    scene: &Scene,
+    q: &[f64],
+) -> Result<(
+    Vec<crate::batch::PackedPose>,
+    usize,
+    crate::robot::ChainData,
+)> {
     let n_dof = scene.chain.dof();
     if n_dof == 0 || !q.len().is_multiple_of(n_dof) || q.iter().any(|v| !v.is_finite()) {
         return Err(crate::error::Error::Invalid(format!(
@@ -87,5 +94,38 @@ pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> Result<Option<crate:
     let mut data = scene.chain.data();
     let mut row = vec![crate::batch::PackedPose::translation([0.0; 3]); steps * frames];
     super::pose_row(scene, q, steps, &mut data, &mut row);
+    Ok((row, frames, data))
+}
+
+/// The self-contact of a joint path of `scene`'s robot: `q` is `steps x dof` (chain
+/// order), packed and decided as a sweep decides its rows. `None`: no checked pair of
+/// links touches at any step. An error when `q` is not whole steps of finite joints.
+pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> Result<Option<crate::cost::SelfHit>> {
+    let (row, frames, mut data) = packed_path(scene, q)?;
     Ok(crate::verdict::self_contact_of_row(scene, frames, &row, q, &mut data).0)
+}
+
+/// The carried object's contact with a joint path of `scene`'s robot, decided as a
+/// sweep decides its rows: `q` is `steps x dof` (chain order), `world_from_object`
+/// the object's pose at each step. `None`: no link but those allowed touches it at
+/// any step, or the scene carries no object. An error when `q` is not whole steps of
+/// finite joints, or the poses are not one per step.
+pub fn joint_path_object_contact(
+    scene: &Scene,
+    q: &[f64],
+    world_from_object: &[crate::robot::Pose],
+) -> Result<Option<crate::cost::ObjectHit>> {
+    let (row, frames, mut data) = packed_path(scene, q)?;
+    let steps = row.len() / frames;
+    if world_from_object.len() != steps {
+        return Err(crate::error::Error::Invalid(format!(
+            "{} object poses for a joint path of {steps} steps: give one per step",
+            world_from_object.len()
+        )));
+    }
+    // a path through the given poses: step k at sample k
+    let Some(path) = crate::verdict::ObjectPath::along(scene, world_from_object) else {
+        return Ok(None);
+    };
+    Ok(crate::verdict::object_contact_of_row(scene, frames, &row, q, &mut data, &path).0)
 }

@@ -32,8 +32,13 @@ impl ObjectPath {
     /// The path of `scene`'s object along `traj` (world from object per sample);
     /// `None` when the scene carries no object.
     pub fn new(scene: &Scene, traj: &[Pose]) -> Option<Self> {
+        Self::along(scene, &scene.object_path(traj))
+    }
+
+    /// The object at `poses`, one per step; `None` when the scene carries no object.
+    pub fn along(scene: &Scene, poses: &[Pose]) -> Option<Self> {
         let object = scene.object.as_ref()?;
-        let poses = scene.object_path(traj);
+        let poses = poses.to_vec();
         let reach = object.centre.norm() + object.radius;
         let mut travel = Vec::with_capacity(poses.len());
         let mut sum = 0.0;
