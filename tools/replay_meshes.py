@@ -8,7 +8,9 @@ panda.urdf, meshes resolved from its package folder), and each link's collision 
 coal against every obstacle exactly as postgrasp used it (the report's world planes,
 clipped to a 10 m cube). Allowed contacts from the scene are skipped. The arm against
 itself: every link pair the report names as checked (`self_pairs`) is measured the same
-way, hull against hull.
+way, hull against hull. The carried object (the report's `object`): every link it names
+as checked is measured against it at each step's `world_from_object`, a convex object as
+its hull, a mesh as its triangles.
 
 Prints, per report: grasps, how many postgrasp calls free and how many of those collide
 on the meshes (misses), how many are free on the meshes and how many of those postgrasp
@@ -114,6 +116,40 @@ def mesh_bvh(m):
     return bvh
 
 
+def object_geometry(o):
+    """The report's carried object as coal geometry (object frame)."""
+    import coal
+    v = np.array(o["vertices"], dtype=float)
+    if o["convex"] or not o["triangles"]:
+        return convex_of(v)
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(o["triangles"]), len(v))
+    for p in v:
+        bvh.addVertex(np.array(p))
+    for t in o["triangles"]:
+        bvh.addTriangle(v[t[0]], v[t[1]], v[t[2]])
+    bvh.endModel()
+    return bvh
+
+
+def signed_distance(ga, ta, gb, tb):
+    """coal's distance, or minus the contact depth when they touch."""
+    import coal
+    req = coal.DistanceRequest()
+    res = coal.DistanceResult()
+    d = coal.distance(ga, ta, gb, tb, req, res)
+    if d <= 0.0:
+        creq = coal.CollisionRequest()
+        creq.enable_contact = True
+        cres = coal.CollisionResult()
+        if coal.collide(ga, ta, gb, tb, creq, cres):
+            depth = max((c.penetration_depth for c in cres.getContacts()), default=0.0)
+            d = -abs(depth) if depth else -1e-9
+        else:
+            d = 1e-9
+    return d
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("reports", nargs="+")
@@ -167,12 +203,27 @@ def main():
         for m in exact.values():
             group = m["pieces"][0].split("#")[0] if m["pieces"] else m["file"]
             obstacles.append(((group, group.split("/")[0]), mesh_bvh(m), True))
+        carried = rep.get("object")
+        object_geom = object_geometry(carried) if carried else None
+        if carried:
+            # the object against the obstacles: postgrasp warns when it touches one
+            deepest = np.inf
+            for w in carried["world_from_object"]:
+                w = np.array(w, dtype=float)
+                to = coal.Transform3s(w[:3, :3], w[:3, 3])
+                for _, conv, _ in obstacles:
+                    if conv is not None:
+                        deepest = min(deepest, signed_distance(object_geom, to, conv, coal.Transform3s()))
+            warned = any(x.startswith("carried object") for x in rep.get("warnings", []))
+            total["object_scenes"] = total.get("object_scenes", 0) + 1
+            if (deepest < -a.slack and not warned) or (deepest > a.slack and warned):
+                total["object_warning_disagreements"] = total.get("object_warning_disagreements", 0) + 1
         for g in rep["grasps"]:
             if not g["feasible"]:
                 continue
             total["grasps"] += 1
             dmin = np.inf
-            for q7 in g["joints"]:
+            for step, q7 in enumerate(g["joints"]):
                 q = pin.neutral(model)
                 for k, i in enumerate(arm):
                     q[model.joints[i + 1].idx_q] = q7[k]
@@ -206,17 +257,14 @@ def main():
                 for la, lb in rep.get("self_pairs", []):
                     for ga, ta in placed.get(la, []):
                         for gb, tb in placed.get(lb, []):
-                            req = coal.DistanceRequest()
-                            res = coal.DistanceResult()
-                            d = coal.distance(ga, ta, gb, tb, req, res)
-                            if d <= 0.0:
-                                creq = coal.CollisionRequest()
-                                creq.enable_contact = True
-                                cres = coal.CollisionResult()
-                                if coal.collide(ga, ta, gb, tb, creq, cres):
-                                    depth = max((c.penetration_depth for c in cres.getContacts()), default=0.0)
-                                    d = -abs(depth) if depth else -1e-9
-                            dmin = min(dmin, d)
+                            dmin = min(dmin, signed_distance(ga, ta, gb, tb))
+                # the carried object against every link it names as checked
+                if carried:
+                    w = np.array(carried["world_from_object"][step], dtype=float)
+                    to = coal.Transform3s(w[:3, :3], w[:3, 3])
+                    for link in carried["checked"]:
+                        for ga, ta in placed.get(link, []):
+                            dmin = min(dmin, signed_distance(ga, ta, object_geom, to))
             pg_free = bool(g["collision_free"])
             if pg_free:
                 total["pg_free"] += 1
@@ -237,6 +285,9 @@ def main():
               f"of which collide on the meshes: {total['misses']} "
               f"(deepest {1e3 * total['deepest_miss']:.1f} mm); free on the meshes "
               f"{total['mesh_free']}, of which postgrasp rejects: {total['false_alarms']}")
+        if "object_scenes" in total:
+            print(f"carried object against the obstacles: {total['object_scenes']} scenes, postgrasp's "
+                  f"warning disagrees with the meshes in {total.get('object_warning_disagreements', 0)}")
     return 0
 
 
