@@ -43,6 +43,11 @@ pub struct FrameResult {
     pub collision_free: Vec<Option<bool>>,
     /// Seconds from the update to the ranked scores.
     pub latency_s: f64,
+    /// The carried object against the obstacles where this frame puts them: a
+    /// sentence naming the first it touches (the trajectory itself is then in
+    /// collision, whatever the grasp); absent when free or no object is carried.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object_contact: Option<String>,
     /// The batch row (grasp and branch) of `best`: its joints are
     /// [`Prepared::row_joints`]. Not in the JSON.
     #[serde(skip)]
@@ -407,6 +412,8 @@ impl<'a> Live<'a> {
         t0: Instant,
     ) -> Result<FrameResult> {
         crate::sweep::refine_verdicts(self.scene, &self.prepared, planes, packed, &mut costs)?;
+        let object_contact =
+            crate::verdict::object_in_collision(self.scene, &self.prepared.trajectory, planes)?;
         let n = self.scene.grasps.len();
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let best = sweep::best_grasp(&best_rows, &costs);
@@ -420,6 +427,7 @@ impl<'a> Live<'a> {
                 .map(|r| r.map(|r| costs[r].collision_free()))
                 .collect(),
             latency_s: t0.elapsed().as_secs_f64(),
+            object_contact,
             best_row: best.and_then(|b| best_rows[b]),
         })
     }

@@ -405,3 +405,32 @@ fn bad_objects_are_refused_by_name() {
     );
     assert!(e.contains("no obstacle named 'object'"), "{e}");
 }
+
+#[test]
+fn a_live_frame_that_moves_an_obstacle_onto_the_object_path_says_so() {
+    use postgrasp::live::{Frame, Live, ObstacleUpdate};
+    let dir = postgrasp::bench::TempDir::new("carried").unwrap();
+    let post = "[[obstacles]]\nname = \"post\"\nbox = { centre = [0.0, 0.0, 0.0], size = [0.02, 0.02, 0.02] }\n";
+    // the post starts far from the path
+    let text = scene_text(CUBE, &post.replace("0.0, 0.0, 0.0]", "1.5, 1.5, 1.5]"));
+    let scene = load(&dir, &text).unwrap();
+    let mut backend = ReferenceBackend::new();
+    let mut live = Live::new(&scene, &mut backend, &SweepOptions::default()).unwrap();
+    let at = |x: f64, y: f64, z: f64| Frame {
+        t: 0.0,
+        updates: vec![(
+            0,
+            ObstacleUpdate::Pose(Pose::from_parts(
+                Translation3::new(x, y, z),
+                Rotation3::identity(),
+            )),
+        )],
+    };
+    let r = live.frame(&mut backend, &at(1.5, 1.5, 1.5)).unwrap();
+    assert_eq!(r.object_contact, None);
+    let r = live.frame(&mut backend, &at(0.45, 0.0, 0.35)).unwrap();
+    let w = r.object_contact.expect("the post on the object's path");
+    assert!(w.contains("'post'"), "{w}");
+    let r = live.frame(&mut backend, &at(0.45, 0.0, 0.10)).unwrap();
+    assert_eq!(r.object_contact, None, "moved away again");
+}

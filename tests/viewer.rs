@@ -526,3 +526,56 @@ fn the_grasped_object_is_drawn_when_the_scene_made_its_grasps_from_it() {
     assert_eq!(r["summary_before"]["object"], true);
     assert_not_blank(&d.join("before.png"));
 }
+
+#[test]
+fn a_carried_object_is_drawn_and_lit_when_the_arm_runs_into_it() {
+    let d = temp("carried");
+    // pick_place carrying a rod that runs up from the object through the hand and wrist
+    let text = std::fs::read_to_string(root().join("assets/scenes/pick_place.toml"))
+        .unwrap()
+        .replace(
+            "../robots/",
+            &format!("{}/assets/robots/", root().display()),
+        )
+        + "\n[object]\nbox = { centre = [0.0, 0.0, 0.3], size = [0.02, 0.02, 0.5] }\n";
+    let scene = d.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let (page, json) = (d.join("view.html"), d.join("report.json"));
+    run_ok(
+        exe()
+            .args([
+                "sweep",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--emit-joints",
+                "--html",
+            ])
+            .arg(&page)
+            .arg("--json")
+            .arg(&json)
+            .arg(&scene),
+    );
+    let report: Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let data = page_data(&page);
+    assert_eq!(
+        data["object"]["v"].as_array().unwrap().len(),
+        24,
+        "the rod's 8 corners"
+    );
+    let hit = report["grasps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|g| g["first_collision"]["kind"] == "object")
+        .expect("some grasp runs the arm into the rod");
+    let Some(r) = browser(
+        &page,
+        &d,
+        &["--select", &hit["index"].as_u64().unwrap().to_string()],
+    ) else {
+        return;
+    };
+    assert_eq!(r["highlighted"]["object"], true, "{}", r["highlighted"]);
+    assert_eq!(r["highlighted"]["obstacles"], serde_json::json!([]));
+}

@@ -190,7 +190,7 @@
     ax.matrix.copy(traj[k]);
     frameGroup.add(ax);
   }
-  // the grasped object (when the scene made its grasps from it), carried along the path
+  // the carried object ([object], or the one the grasps were made from), along the path
   const objectGroup = new THREE.Group();
   objectGroup.matrixAutoUpdate = false;
   if (D.object && D.object.v.length > 0) {
@@ -203,6 +203,7 @@
       objectGroup.add(new THREE.Points(g, new THREE.PointsMaterial({ color: 0x7a3db8, size: 0.003 })));
     }
   }
+  for (const m of objectGroup.children) m.userData.colour = m.material.color.getHex();
   scene.add(objectGroup);
   const objectAxes = new THREE.AxesHelper(0.08);
   objectAxes.matrixAutoUpdate = false;
@@ -270,6 +271,7 @@
   function setHighlight(on, g) {
     for (const grp of linkGroups) for (const m of grp.children) m.material = linkMaterial;
     for (const o of obstacles) { o.material.color.setHex(o.colour); o.material.emissive && o.material.emissive.setHex(0); }
+    for (const m of objectGroup.children) if (m.material && m.material.color) m.material.color.setHex(m.userData.colour);
     if (!on || !g.first) return;
     const li = R.links.findIndex((l) => l.name === g.first.link);
     if (li >= 0) for (const m of linkGroups[li].children) m.material = hitMaterial;
@@ -277,6 +279,11 @@
       // the arm against itself: both links are drawn hit
       const lo = R.links.findIndex((l) => l.name === g.first.obstacle);
       if (lo >= 0) for (const m of linkGroups[lo].children) m.material = hitMaterial;
+      return;
+    }
+    if (g.first.kind === 'object') {
+      // the arm against the object it carries: the object is drawn hit
+      for (const m of objectGroup.children) if (m.material && m.material.color) m.material.color.setHex(0xe0332b);
       return;
     }
     const oi = obstacleIndex.get(g.first.obstacle);
@@ -324,7 +331,7 @@
   function fmt(x, p) { return x === null || x === undefined ? '-' : Number(x).toFixed(p); }
   function reasonText(g) {
     if (!g.feasible) return g.reason || 'infeasible';
-    if (g.first) return (g.first.phase === 'trajectory' ? 'sample ' : g.first.phase + ' ') + g.first.phase_step + ': ' + g.first.link + ' / ' + (g.first.kind === 'self' ? 'itself: ' : '') + g.first.obstacle;
+    if (g.first) return (g.first.phase === 'trajectory' ? 'sample ' : g.first.phase + ' ') + g.first.phase_step + ': ' + g.first.link + ' / ' + (g.first.kind === 'self' ? 'itself: ' : g.first.kind === 'object' ? 'the carried ' : '') + g.first.obstacle;
     return '';
   }
 
@@ -587,7 +594,8 @@
     highlighted() {
       const links = linkGroups.filter((g) => g.children.some((m) => m.material === hitMaterial)).map((g) => g.name);
       const obs = obstacles.filter((o) => o.material.color.getHex() === 0xe0332b).map((o) => o.name);
-      return { links, obstacles: obs };
+      const object = objectGroup.children.some((m) => m.material && m.material.color && m.material.color.getHex() === 0xe0332b);
+      return { links, obstacles: obs, object };
     },
     obstacleNames() { return obstacles.map((o) => o.name); },
     /** world_from_obstacle (row-major 3x4) as drawn now. */

@@ -287,7 +287,7 @@ fn scene_title(scene: &Scene) -> String {
         .unwrap_or_else(|| scene.path.display().to_string())
 }
 
-/// The grasped object's surface (object frame), when the scene made its grasps from it.
+/// The carried object's surface (object frame): `[object]`, or the object the grasps were made from.
 fn object_json(scene: &Scene) -> Value {
     match &scene.object_surface {
         Some((v, t)) => surface_json(v, t),
