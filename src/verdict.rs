@@ -211,31 +211,6 @@ impl<'a> Narrow<'a> {
         .examine(row, q, data)
     }
 
-    /// The arm against itself over one row (as [`Narrow::examine`] takes it): every
-    /// step, every checked link pair ([`crate::robot::SelfPairs`]).
-    pub(crate) fn self_contact(
-        &self,
-        table: &SphereTable,
-        row: &[PackedPose],
-        q: &[f64],
-        data: &mut crate::robot::ChainData,
-    ) -> (Option<crate::cost::SelfHit>, SelfStats) {
-        self_contact::examine(self.scene, table.frames(), row, q, data)
-    }
-
-    /// The arm against the object it carries over one row (as [`Narrow::examine`]
-    /// takes it), the object at `path`'s poses.
-    pub(crate) fn object_contact(
-        &self,
-        table: &SphereTable,
-        row: &[PackedPose],
-        q: &[f64],
-        data: &mut crate::robot::ChainData,
-        path: &ObjectPath,
-    ) -> (Option<crate::cost::ObjectHit>, SelfStats) {
-        object_contact::examine(self.scene, table.frames(), row, q, data, path)
-    }
-
     /// The arm against itself and against the carried object (`path`: its poses; none
     /// when the scene carries none), with what each check did.
     pub(crate) fn arm_contacts(
@@ -246,9 +221,14 @@ impl<'a> Narrow<'a> {
         data: &mut crate::robot::ChainData,
         path: Option<&ObjectPath>,
     ) -> (ArmContacts, [SelfStats; 2]) {
-        let (myself, s) = self.self_contact(table, row, q, data);
+        let frames = table.frames();
+        // the frames' travel, once for both checks
+        let travel =
+            (frames > 0).then(|| self_contact::Travel::new(row, frames, row.len() / frames));
+        let t = travel.as_ref();
+        let (myself, s) = self_contact::examine(self.scene, frames, row, q, data, t);
         let (object, o) = match path {
-            Some(p) => self.object_contact(table, row, q, data, p),
+            Some(p) => object_contact::examine(self.scene, frames, row, q, data, p, t),
             None => (None, SelfStats::default()),
         };
         (ArmContacts { myself, object }, [s, o])

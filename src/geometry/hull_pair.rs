@@ -46,6 +46,30 @@ pub fn hulls_distance(
     .max(0.0)
 }
 
+/// How deep (m) hull `a` at `world_from_a` and hull `b` at `world_from_b` overlap: a
+/// lower bound on the shortest translation that parts them (EPA's, whose polytope lies
+/// inside their Minkowski difference), shrunk by a tenth for its tolerance. A rigid
+/// motion of one that moves none of its points by as much keeps them overlapping (a
+/// support function drops by no more than the motion). `None` when they do not overlap
+/// (or only touch).
+pub fn penetration(
+    a: &ConvexHull,
+    world_from_a: &Pose,
+    b: &ConvexHull,
+    world_from_b: &Pose,
+) -> Option<f64> {
+    let c = parry3d_f64::query::contact(
+        &to_parry(world_from_a),
+        &a.shape,
+        &to_parry(world_from_b),
+        &b.shape,
+        0.0,
+    )
+    .ok()
+    .flatten()?;
+    (c.dist < 0.0).then_some(-0.9 * c.dist)
+}
+
 /// A ball holding every vertex of `hull` in the frame `frame_from_hull` puts it in:
 /// `(centre, radius)`, m (the middle of the vertices' box, and the farthest vertex).
 pub fn hull_ball(hull: &ConvexHull, frame_from_hull: &Pose) -> (Vector3<f64>, f64) {

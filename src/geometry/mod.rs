@@ -18,7 +18,7 @@ mod resolve;
 pub use collada::{Asset, UpAxis, asset as collada_asset, read_collada, to_z_up, up_axis};
 pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose};
 pub use hull::{ConvexHull, MIN_HULL_THICKNESS, bounds};
-pub use hull_pair::{ball_of, hull_ball, hulls_distance, hulls_intersect};
+pub use hull_pair::{ball_of, hull_ball, hulls_distance, hulls_intersect, penetration};
 pub use mesh::{
     Cloud, MAX_CLOUD_POINTS, MAX_MESH_TRIANGLES, TriMesh, extension, open_buffered, read_cloud,
     read_cloud_normals, read_mesh_vertices, read_regular_file, read_trimesh, regular_file,

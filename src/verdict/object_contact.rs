@@ -15,7 +15,7 @@ use super::PACKED_POSE_SLACK;
 use super::self_contact::{Anchor, SelfStats, Travel, first_reaching, relative, widened};
 use crate::batch::PackedPose;
 use crate::cost::ObjectHit;
-use crate::geometry::{ConvexHull, ObstacleShape, hulls_distance};
+use crate::geometry::{ConvexHull, ObstacleShape, hulls_distance, penetration};
 use crate::robot::{ChainData, Pose, SelfLink};
 use crate::scene::{CarriedObject, Scene};
 
@@ -61,7 +61,8 @@ impl ObjectPath {
 }
 
 /// A lower bound (m) on the distance from link `l` (its checked entry `sl`) to the
-/// object at `world_from_object`, exact where their balls meet: 0 in contact.
+/// object at `world_from_object`, exact where their balls meet: 0 in contact, with
+/// the hull in contact.
 fn link_distance(
     scene: &Scene,
     object: &CarriedObject,
@@ -69,12 +70,12 @@ fn link_distance(
     data: &ChainData,
     world_from_object: &Pose,
     stats: &mut SelfStats,
-) -> f64 {
+) -> (f64, Option<usize>) {
     let l = &scene.chain.links[sl.link];
     let world_from_link = super::world_from_link(scene, l, data);
     let oc = (world_from_object * Point3::from(object.centre)).coords;
     let mut least = f64::INFINITY;
-    for (h, (c, r)) in l.hulls.iter().zip(&sl.hull_balls) {
+    for (i, (h, (c, r))) in l.hulls.iter().zip(&sl.hull_balls).enumerate() {
         let c = (world_from_link * Point3::from(*c)).coords;
         let gap = (c - oc).norm() - r - object.radius;
         let d = if gap > 0.0 {
@@ -85,10 +86,10 @@ fn link_distance(
         };
         least = least.min(d);
         if least <= 0.0 {
-            return 0.0;
+            return (0.0, Some(i));
         }
     }
-    least
+    (least, None)
 }
 
 /// The distance (m) from `hull` at `world_from_hull` to the object at
@@ -128,9 +129,51 @@ fn hull_distance(
     if d > 0.0 { d } else { 0.0 }
 }
 
+/// How deep (m) hull `hull` of link `sl` and a convex object at `world_from_object`
+/// overlap ([`penetration`]), where deeper than the packed poses' slack allows for:
+/// while the object then moves less than that relative to the link, they still
+/// overlap. `None` for a mesh object (its hull's inside is not its own).
+fn overlap(
+    scene: &Scene,
+    object: &CarriedObject,
+    (sl, hull): (&SelfLink, usize),
+    data: &ChainData,
+    world_from_object: &Pose,
+) -> Option<f64> {
+    if !object.parts.is_empty() {
+        return None;
+    }
+    let l = &scene.chain.links[sl.link];
+    let world_from_link = super::world_from_link(scene, l, data);
+    let h = &l.hulls.get(hull)?.hull;
+    let depth = penetration(h, &world_from_link, &object.hull, world_from_object)?;
+    (depth > 4.0 * PACKED_POSE_SLACK).then_some(depth)
+}
+
+/// Hull vertices up to which [`moved_since`] follows every vertex.
+const EXACT_MOTION_VERTICES: usize = 64;
+
+/// How far (m) any point of the object can have moved in the link's frame since
+/// `anchor`, now at relative pose `rel` (object in link frame): the largest move of its
+/// hull's vertices (a point's move is convex in the point, so a vertex moves most),
+/// or for a hull of many vertices the bound from its ball; the packed poses' slack
+/// added.
+fn moved_since(anchor: &Anchor, rel: &(Matrix3<f64>, Vector3<f64>), object: &CarriedObject) -> f64 {
+    let vertices = &object.hull.vertices;
+    if vertices.len() > EXACT_MOTION_VERTICES {
+        return anchor.moved(rel, (&object.centre, object.radius));
+    }
+    let (dr, dt) = (rel.0 - anchor.rotation, rel.1 - anchor.translation);
+    let most = vertices
+        .iter()
+        .map(|v| (dr * v + dt).norm())
+        .fold(0.0, f64::max);
+    most + 4.0 * PACKED_POSE_SLACK
+}
+
 /// The carried object's contact with the arm over one row: `row` its packed poses
 /// (`steps x frames`), `q` its joints (`steps x dof`), `path` the object's pose per
-/// step. `None`: no checked link touches it at any step.
+/// step, `travel` the row's frames' travel when already had. `None`: no checked link touches it at any step.
 pub(crate) fn examine(
     scene: &Scene,
     frames: usize,
@@ -138,6 +181,7 @@ pub(crate) fn examine(
     q: &[f64],
     data: &mut ChainData,
     path: &ObjectPath,
+    travel: Option<&Travel>,
 ) -> (Option<ObjectHit>, SelfStats) {
     let mut stats = SelfStats::default();
     let Some(object) = scene.object.as_ref() else {
@@ -148,7 +192,14 @@ pub(crate) fn examine(
     }
     let n_dof = scene.chain.dof();
     let steps = (row.len() / frames).min(path.poses.len());
-    let travel = Travel::new(row, frames, steps);
+    let own;
+    let travel = match travel {
+        Some(t) => t,
+        None => {
+            own = Travel::new(row, frames, row.len() / frames);
+            &own
+        }
+    };
     let mut contact = vec![false; steps];
     let mut first: Option<(usize, usize)> = None;
     let slack = 2.0 * PACKED_POSE_SLACK;
@@ -157,9 +208,30 @@ pub(crate) fn examine(
         let moved = |k: usize| travel.at(sl, k) + path.travel[k];
         let reach = sl.radius + object.radius + slack;
         let mut anchor: Option<Anchor> = None;
+        // the object's pose in the link's frame at the last step in contact, and how
+        // deep they overlapped there
+        let mut deep: Option<Anchor> = None;
         let mut k = 0;
         while k < steps {
             let frame = &row[k * frames + sl.frame];
+            if let Some(d) = &deep {
+                let rel = relative(path.parts(k), widened(frame));
+                if contact[k] || moved_since(d, &rel, object) < d.distance {
+                    if !contact[k] {
+                        contact[k] = true;
+                        if first.is_none_or(|f| k < f.0) {
+                            first = Some((k, sl.link));
+                        }
+                    }
+                    k += 1;
+                    continue;
+                }
+                deep = None;
+            }
+            if contact[k] {
+                k += 1;
+                continue;
+            }
             let cl = Vector3::from(frame.apply(sl.centre.into()));
             let co = (path.poses[k] * Point3::from(object.centre)).coords;
             let gap = (cl - co).norm() - reach;
@@ -168,15 +240,10 @@ pub(crate) fn examine(
                 k = first_reaching(k + 1, steps, moved(k) + gap, moved);
                 continue;
             }
-            if contact[k] {
-                k += 1;
-                continue;
-            }
             // the object in the link's frame
             let rel = relative(path.parts(k), widened(frame));
-            if let Some(margin) =
-                anchor.and_then(|an| an.clears(&rel, (&object.centre, object.radius)))
-            {
+            let margin = anchor.map(|an| an.distance - moved_since(&an, &rel, object));
+            if let Some(margin) = margin.filter(|m| *m > 0.0) {
                 k = first_reaching(k + 1, steps, moved(k) + margin, moved);
                 continue;
             }
@@ -184,13 +251,20 @@ pub(crate) fn examine(
             scene
                 .chain
                 .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
-            let d = link_distance(scene, object, sl, data, &path.poses[k], &mut stats);
+            let (d, hull) = link_distance(scene, object, sl, data, &path.poses[k], &mut stats);
             if d <= 0.0 {
                 contact[k] = true;
                 if first.is_none_or(|f| k < f.0) {
                     first = Some((k, sl.link));
                 }
                 anchor = None;
+                deep = hull
+                    .and_then(|h| overlap(scene, object, (sl, h), data, &path.poses[k]))
+                    .map(|distance| Anchor {
+                        rotation: rel.0,
+                        translation: rel.1,
+                        distance,
+                    });
                 k += 1;
                 continue;
             }

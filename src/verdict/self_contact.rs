@@ -63,21 +63,30 @@ pub(super) fn relative(
 }
 
 impl Anchor {
-    /// Is the pair still clear at relative pose `(r, t)` of the first body in the
-    /// second's frame? The first body's points lie within `radius` of `centre` (its
-    /// own frame); each moved by at most `|dR| radius + |d(centre)|` since the anchor,
-    /// plus the packed poses' slack at both steps. `Some(margin)`: clear, with `margin`
-    /// (m) to spare.
+    /// Is the pair still clear at relative pose `rel` of the first body in the
+    /// second's frame ([`Anchor::moved`])? `Some(margin)`: clear, with `margin` (m) to
+    /// spare.
     pub(super) fn clears(
+        &self,
+        rel: &(Matrix3<f64>, Vector3<f64>),
+        ball: (&Vector3<f64>, f64),
+    ) -> Option<f64> {
+        let margin = self.distance - self.moved(rel, ball);
+        (margin > 0.0).then_some(margin)
+    }
+
+    /// How far (m) any point of the first body can have moved relative to the second
+    /// since the anchor, at relative pose `(r, t)`: the first body's points lie within
+    /// `radius` of `centre` (its own frame), each moved by at most
+    /// `|dR| radius + |d(centre)|`, plus the packed poses' slack at both steps.
+    pub(super) fn moved(
         &self,
         (r, t): &(Matrix3<f64>, Vector3<f64>),
         (centre, radius): (&Vector3<f64>, f64),
-    ) -> Option<f64> {
+    ) -> f64 {
         let moved_centre = (r * centre + t) - (self.rotation * centre + self.translation);
         let turn = (r - self.rotation).norm();
-        let margin =
-            self.distance - (moved_centre.norm() + turn * radius + 4.0 * PACKED_POSE_SLACK);
-        (margin > 0.0).then_some(margin)
+        moved_centre.norm() + turn * radius + 4.0 * PACKED_POSE_SLACK
     }
 }
 
@@ -117,7 +126,7 @@ fn pair_distance(
 /// its rotation turned (the Frobenius norm of the change), step by step since step 0:
 /// a point of a link within `reach` (m) of its frame's origin has moved at most
 /// `origin + reach * turn` between two steps.
-pub(super) struct Travel {
+pub(crate) struct Travel {
     pub(super) steps: usize,
     frames: usize,
     /// `[k * frames + f]`: (origin travel, m; turn).
@@ -145,7 +154,7 @@ pub(super) fn first_reaching(
 }
 
 impl Travel {
-    pub(super) fn new(row: &[PackedPose], frames: usize, steps: usize) -> Self {
+    pub(crate) fn new(row: &[PackedPose], frames: usize, steps: usize) -> Self {
         let mut sums = vec![(0.0, 0.0); steps * frames];
         for k in 1..steps {
             for f in 0..frames {
@@ -192,7 +201,8 @@ impl Travel {
 }
 
 /// The self-contact of one row: `row` its packed poses (`steps x frames`), `q` its
-/// joints (`steps x dof`). `None`: no checked pair touches at any step.
+/// joints (`steps x dof`), `travel` its frames' travel when already had. `None`: no
+/// checked pair touches at any step.
 ///
 /// Pair by pair, over the steps: where the two balls are apart by a gap, or the pair
 /// was last at a distance, the next step to ask is the first at which the links can
@@ -204,6 +214,7 @@ pub(crate) fn examine(
     row: &[PackedPose],
     q: &[f64],
     data: &mut ChainData,
+    travel: Option<&Travel>,
 ) -> (Option<SelfHit>, SelfStats) {
     let sp = &scene.self_pairs;
     let mut stats = SelfStats::default();
@@ -212,7 +223,14 @@ pub(crate) fn examine(
     }
     let n_dof = scene.chain.dof();
     let steps = row.len() / frames;
-    let travel = Travel::new(row, frames, steps);
+    let own;
+    let travel = match travel {
+        Some(t) => t,
+        None => {
+            own = Travel::new(row, frames, steps);
+            &own
+        }
+    };
     let mut contact = vec![false; steps];
     // the first contact: (step, pair)
     let mut first: Option<(usize, usize)> = None;
