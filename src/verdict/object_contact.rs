@@ -336,17 +336,30 @@ fn first_touch(
         }
     }
     let (i, samples) = hits.iter().min_by_key(|(_, s)| s[0])?;
-    let others = hits.len() - 1;
+    let o = &scene.obstacles[*i];
+    // obstacles of one mesh, cloud or environment are one to the reader
+    let mut others: Vec<&str> = hits
+        .iter()
+        .map(|(j, _)| scene.obstacles[*j].group.as_str())
+        .filter(|g| *g != o.group)
+        .collect();
+    others.sort();
+    others.dedup();
     Some(format!(
-        "carried object: the {} touches obstacle '{}' at trajectory sample {} ({} of {} samples{}): the trajectory itself is in collision, whatever the grasp",
+        "carried object: the {} touches obstacle '{}'{} at trajectory sample {} ({} of {} samples{}): the trajectory itself is in collision, whatever the grasp",
         object.describe,
-        scene.obstacles[*i].name,
+        o.group,
+        if o.group != o.name {
+            format!(" (its piece '{}')", o.name)
+        } else {
+            String::new()
+        },
         samples[0],
         samples.len(),
         traj.len(),
-        match others {
+        match others.len() {
             0 => String::new(),
-            n => format!("; {n} other obstacle(s) too"),
+            n => format!("; {n} other obstacle(s) too: {}", others.join(", ")),
         }
     ))
 }
