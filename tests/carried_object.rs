@@ -5,6 +5,8 @@
 
 use std::path::Path;
 
+mod common;
+
 use nalgebra::{Rotation3, Translation3, Vector3};
 use postgrasp::cost::cpu::CpuBackend;
 use postgrasp::cost::reference::ReferenceBackend;
@@ -433,4 +435,82 @@ fn a_live_frame_that_moves_an_obstacle_onto_the_object_path_says_so() {
     assert!(w.contains("'post'"), "{w}");
     let r = live.frame(&mut backend, &at(0.45, 0.0, 0.10)).unwrap();
     assert_eq!(r.object_contact, None, "moved away again");
+}
+
+#[test]
+fn pybullets_panda_carrying_pybullets_duck() {
+    let Some(pb) = common::pybullet_data() else {
+        return;
+    };
+    let dir = postgrasp::bench::TempDir::new("carried").unwrap();
+    let text = scene_text(
+        &format!("mesh = \"{}\"\nscale = 0.1", pb.join("duck.obj").display()),
+        "",
+    )
+    .replace(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/robots/panda/panda.urdf")
+            .display()
+            .to_string(),
+        &pb.join("franka_panda/panda.urdf").display().to_string(),
+    )
+    .replace("panda_hand_tcp", "panda_grasptarget");
+    let scene = load(&dir, &text).expect("pybullet's Panda and duck");
+    let o = scene.object.as_ref().unwrap();
+    assert!(
+        o.describe.contains("duck.obj") && !o.parts.is_empty(),
+        "{o:?}"
+    );
+    assert!(o.allowed.contains(&"panda_leftfinger".to_string()));
+    // the duck where link 5 is half way along a joint path: staged against brute force
+    // on the duck's own triangles
+    let (n, dof) = (160, 7);
+    let a = [-1.0, 0.2, 0.0, -1.8, 0.0, 1.9, 0.8];
+    let b = [1.0, 0.6, 0.3, -1.3, 0.3, 2.2, 0.8];
+    let q: Vec<f64> = (0..n)
+        .flat_map(|k| {
+            let t = k as f64 / (n - 1) as f64;
+            (0..dof).map(move |j| a[j] + t * (b[j] - a[j]))
+        })
+        .collect();
+    let chain = &scene.chain;
+    let mut data = chain.data();
+    chain.forward(&q[n / 2 * dof..(n / 2 + 1) * dof], &mut data);
+    let l5 = chain.link_index("panda_link5").unwrap();
+    let centre = (o.hull.vertices.iter().sum::<Vector3<f64>>()) / o.hull.vertices.len() as f64;
+    let at = Pose::from_parts(
+        Translation3::from((scene.world_from_base * data.links[l5]).translation.vector - centre),
+        Rotation3::identity(),
+    );
+    let path = vec![at; n];
+    let staged = joint_path_object_contact(&scene, &q, &path).unwrap();
+    let brute: Vec<bool> = q
+        .chunks(dof)
+        .map(|qk| {
+            chain.forward(qk, &mut data);
+            o.checked.iter().any(|&i| {
+                let li = scene.self_pairs.links[i].link;
+                let object_from_link = at.inverse() * scene.world_from_base * data.links[li];
+                chain.links[li].hulls.iter().any(|h| {
+                    o.parts.iter().any(|p| {
+                        p.mesh.hull_collides_surface(&h.hull, &object_from_link)
+                            || (p.closed
+                                && p.mesh.contains(
+                                    &(object_from_link
+                                        * nalgebra::Point3::from(h.hull.vertices[0]))
+                                    .coords,
+                                ))
+                    })
+                })
+            })
+        })
+        .collect();
+    let count = brute.iter().filter(|c| **c).count() as u64;
+    assert!(
+        count > 0 && count < n as u64,
+        "the arm passes the duck: {count}"
+    );
+    let staged = staged.expect("a contact");
+    assert_eq!(staged.samples, count);
+    assert_eq!(Some(staged.step as usize), brute.iter().position(|c| *c));
 }

@@ -11,6 +11,8 @@ if command -v npm >/dev/null 2>&1; then
 fi
 # robots postgrasp does not ship, read from their own files in the tests (BSD)
 python3 -m pip install -q "example-robot-data==6.0.0"
+# pybullet's data: its Panda, its meshes (the duck, the Kiva pod) (zlib licence)
+python3 -m pip install -q "pybullet==3.2.7"
 cargo test --release
 python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61" "pin==4.1.0"
 python3 -m pip install -q --no-build-isolation ./python

@@ -160,6 +160,32 @@ pub fn example_robot_data() -> Option<PathBuf> {
     found
 }
 
+/// pybullet's data folder (`pybullet_data`: meshes, URDFs, pybullet's own Panda), or
+/// `None` (the test says so and passes, unless `POSTGRASP_REQUIRE_THIRD_PARTY=1`).
+pub fn pybullet_data() -> Option<PathBuf> {
+    let found = std::env::var_os("PYBULLET_DATA")
+        .map(PathBuf::from)
+        .or_else(|| {
+            let out = std::process::Command::new("python3")
+                .args([
+                    "-c",
+                    "import pybullet_data; print(pybullet_data.getDataPath())",
+                ])
+                .output()
+                .ok()?;
+            Some(PathBuf::from(String::from_utf8(out.stdout).ok()?.trim()))
+        })
+        .filter(|d| d.join("franka_panda/panda.urdf").is_file());
+    if found.is_none() {
+        assert!(
+            std::env::var("POSTGRASP_REQUIRE_THIRD_PARTY").as_deref() != Ok("1"),
+            "pybullet_data is not installed (python3 -m pip install pybullet==3.2.7)"
+        );
+        eprintln!("skipped: pybullet_data is not installed");
+    }
+    found
+}
+
 /// Every file under `dir` (recursively) whose extension is `ext`, appended to `out`.
 pub fn files_under(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
