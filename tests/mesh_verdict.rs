@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+mod common;
+
 use nalgebra::{Rotation3, Translation3, Vector3};
 use postgrasp::geometry::{ObstacleShape, hull_intersects};
 use postgrasp::robot::Pose;
@@ -158,4 +160,108 @@ fn a_hand_in_a_bay_inside_a_piece_is_free_and_through_a_board_is_not() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("panda_elbow"), "{e}");
+}
+
+/// pybullet's Kiva pod (a binary STL, Y up), its triangles read here independently:
+/// stood up (x, y, z) -> (x, -z, y), scaled by `scale` and moved by `offset`.
+fn pod_triangles(file: &Path, scale: f64, offset: Vector3<f64>) -> parry3d_f64::shape::TriMesh {
+    let d = std::fs::read(file).unwrap();
+    let n = u32::from_le_bytes(d[80..84].try_into().unwrap()) as usize;
+    let mut v = Vec::with_capacity(3 * n);
+    for t in 0..n {
+        let rec = &d[84 + 50 * t..84 + 50 * (t + 1)];
+        for c in 0..3 {
+            let f = |k: usize| {
+                f32::from_le_bytes(
+                    rec[12 + 12 * c + 4 * k..16 + 12 * c + 4 * k]
+                        .try_into()
+                        .unwrap(),
+                ) as f64
+            };
+            let (x, y, z) = (f(0), f(1), f(2));
+            v.push(parry3d_f64::math::Vector::new(
+                scale * x + offset.x,
+                -scale * z + offset.y,
+                scale * y + offset.z,
+            ));
+        }
+    }
+    let t: Vec<[u32; 3]> = (0..n as u32)
+        .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+        .collect();
+    parry3d_f64::shape::TriMesh::new(v, t).unwrap()
+}
+
+#[test]
+fn a_hand_in_a_bay_of_pybullets_kiva_pod_is_free_and_on_a_shelf_is_not() {
+    let Some(pb) = common::pybullet_data() else {
+        return;
+    };
+    let pod = pb.join("kiva_shelf/meshes/pod_lowres.stl");
+    let dir = postgrasp::bench::TempDir::new("mesh-verdict").unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = format!(
+        "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n\n[[obstacles]]\nname = \"pod\"\nmesh = {{ file = \"{}\", scale = 0.5, max_pieces = 8, pose = {{ xyz = [0.8, 0.0, 0.0], rpy = [1.5707963267948966, 0.0, 0.0] }} }}\n",
+        root.join("assets/robots/panda/panda.urdf").display(),
+        pod.display(),
+    );
+    let path = dir.path().join("pod.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = Scene::load(&path).expect("scene");
+    let centre = scene.world_from_base.translation.vector;
+    let shapes: Vec<ObstacleShape> = scene
+        .obstacles
+        .iter()
+        .map(|o| ObstacleShape::from_planes(&o.planes, centre, 3.0).unwrap())
+        .collect();
+    let hand = &scene.chain.links[scene.chain.link_index("panda_hand").unwrap()];
+    let in_a_piece = |p: &Pose| {
+        shapes
+            .iter()
+            .any(|s| hand.hulls.iter().any(|h| hull_intersects(&h.hull, p, s)))
+    };
+    let mesh = pod_triangles(&pod, 0.5, Vector3::new(0.8, 0.0, 0.0));
+    let probe = postgrasp::verdict::LinkProbe::new(&scene).unwrap();
+    let (mut free_in_piece, mut on_a_shelf, mut asked) = (None, None, 0);
+    // a grid over the pod's box (0.44 x 0.44 x 1.18 m about x = 0.8)
+    for i in 0..9 {
+        for j in 0..9 {
+            for k in 0..20 {
+                let p = at(Vector3::new(
+                    0.6 + 0.05 * i as f64,
+                    -0.2 + 0.05 * j as f64,
+                    0.06 * k as f64,
+                ));
+                if !in_a_piece(&p) {
+                    continue;
+                }
+                asked += 1;
+                let d = parry_distance(&scene, &p, &mesh);
+                let touches = probe.touches("panda_hand", &p).unwrap();
+                assert_eq!(
+                    touches.is_some(),
+                    d <= 0.0,
+                    "at {:?}: {d} m, {touches:?}",
+                    p.translation
+                );
+                if d > 0.005 && free_in_piece.is_none() {
+                    free_in_piece = Some(p);
+                }
+                if touches.is_some() && on_a_shelf.is_none() {
+                    on_a_shelf = Some(p);
+                }
+            }
+        }
+    }
+    assert!(asked > 100, "{asked} poses inside the pod's pieces");
+    let free = free_in_piece.expect("a pose in a bay, inside a piece, 5 mm clear of the pod");
+    assert_eq!(link_touches(&scene, "panda_hand", &free).unwrap(), None);
+    assert!(
+        in_a_piece(&free),
+        "the pieces alone would call it a collision"
+    );
+    assert!(
+        on_a_shelf.is_some(),
+        "a pose through the pod's walls or shelves"
+    );
 }

@@ -88,36 +88,66 @@ pub(super) fn link_contact(
         })
 }
 
+/// The scene's obstacles made ready for asking, many times over, which of them a link
+/// at some pose touches (the polytopes built once; see [`link_touches`]).
+pub struct LinkProbe<'a> {
+    scene: &'a Scene,
+    shapes: Vec<ObstacleShape>,
+    meshes: Vec<Option<usize>>,
+}
+
+impl<'a> LinkProbe<'a> {
+    /// The obstacles of `scene` where the scene puts them.
+    pub fn new(scene: &'a Scene) -> Result<Self> {
+        let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+        Ok(Self {
+            scene,
+            shapes: obstacle_shapes(scene, &planes)?,
+            meshes: piece_meshes(scene, &planes),
+        })
+    }
+
+    /// The first obstacle (its name) that link `link` touches at `world_from_link`, as
+    /// [`link_touches`] decides it.
+    pub fn touches(
+        &self,
+        link: &str,
+        world_from_link: &crate::robot::Pose,
+    ) -> Result<Option<String>> {
+        let scene = self.scene;
+        let l = scene
+            .chain
+            .link_index(link)
+            .map(|i| &scene.chain.links[i])
+            .ok_or_else(|| {
+                Error::Invalid(format!("no link '{link}' on or attached to the chain"))
+            })?;
+        if l.hulls.is_empty() {
+            return Err(Error::Invalid(format!(
+                "link '{link}' has no collision hulls"
+            )));
+        }
+        Ok(scene
+            .obstacles
+            .iter()
+            .zip(&self.shapes)
+            .enumerate()
+            .find(|(i, (_, shape))| {
+                link_contact(scene, l, world_from_link, shape, self.meshes[*i]).is_some()
+            })
+            .map(|(_, (o, _))| o.name.clone()))
+    }
+}
+
 /// The first obstacle (its name) that link `link` of the robot touches, placed at
 /// `world_from_link`, decided as the narrow phase decides a step: on the link's hulls
 /// against each obstacle's polytope, and for a mesh's piece against the mesh itself.
 /// Allowed contacts are not consulted. `None`: it touches none. An error for a link
-/// not on the chain or without hulls.
+/// not on the chain or without hulls. To ask many poses, build a [`LinkProbe`] once.
 pub fn link_touches(
     scene: &Scene,
     link: &str,
     world_from_link: &crate::robot::Pose,
 ) -> Result<Option<String>> {
-    let l = scene
-        .chain
-        .link_index(link)
-        .map(|i| &scene.chain.links[i])
-        .ok_or_else(|| Error::Invalid(format!("no link '{link}' on or attached to the chain")))?;
-    if l.hulls.is_empty() {
-        return Err(Error::Invalid(format!(
-            "link '{link}' has no collision hulls"
-        )));
-    }
-    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let shapes = obstacle_shapes(scene, &planes)?;
-    let meshes = piece_meshes(scene, &planes);
-    Ok(scene
-        .obstacles
-        .iter()
-        .zip(&shapes)
-        .enumerate()
-        .find(|(i, (_, shape))| {
-            link_contact(scene, l, world_from_link, shape, meshes[*i]).is_some()
-        })
-        .map(|(_, (o, _))| o.name.clone()))
+    LinkProbe::new(scene)?.touches(link, world_from_link)
 }
