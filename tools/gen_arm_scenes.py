@@ -2,7 +2,8 @@
 """Write seeded random scenes for any arm, postgrasp has never seen: a trajectory of
 four waypoints in front of the robot (0.25-0.6 m out, 0.05-0.5 m up, often close
 enough to fold the arm), 16 grasps of random orientation at the object's origin, and
-one post. For checking the verdict (obstacles and the arm against itself) with
+one post; with --objects, a carried box of random size at the grasp. For checking the
+verdict (obstacles, the arm against itself and against the object) with
 tools/replay_meshes.py.
 
     python3 tools/gen_arm_scenes.py OUT_DIR --urdf package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf \
@@ -23,6 +24,7 @@ def main():
     ap.add_argument("--tip", required=True)
     ap.add_argument("--count", type=int, default=10)
     ap.add_argument("--seed", type=int, default=5)
+    ap.add_argument("--objects", action="store_true", help="give every scene a carried box")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     os.makedirs(a.out, exist_ok=True)
@@ -38,9 +40,14 @@ def main():
             grasps.append(f'[[grasps]]\nname = "g{g}"\npose = {{ xyz = [0, 0, 0], rpy = [{rpy[0]:.3f}, {rpy[1]:.3f}, {rpy[2]:.3f}] }}\n')
         post = (f'[[obstacles]]\nname = "post"\nbox = {{ centre = [{rng.uniform(0.3, 0.6):.3f}, '
                 f'{rng.uniform(-0.4, 0.4):.3f}, 0.2], size = [0.05, 0.05, 0.4] }}\n')
+        carried = ""
+        if a.objects:
+            size = (rng.uniform(0.03, 0.08), rng.uniform(0.03, 0.08), rng.uniform(0.05, 0.25))
+            carried = (f'\n[object]\nbox = {{ centre = [0.0, 0.0, {rng.uniform(0.0, 0.12):.3f}], '
+                       f'size = [{size[0]:.3f}, {size[1]:.3f}, {size[2]:.3f}] }}\n')
         text = (f'[robot]\nurdf = "{a.urdf}"\nbase = "{a.base}"\ntip = "{a.tip}"\n\n'
                 f'[trajectory]\nwaypoints = [\n' + ",\n".join(waypoints) + "\n]\nsamples = 100\n\n"
-                + "\n".join(grasps) + "\n" + post)
+                + "\n".join(grasps) + "\n" + post + carried)
         with open(os.path.join(a.out, f"arm{n:02d}.toml"), "w") as f:
             f.write(text)
 

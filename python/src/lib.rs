@@ -342,7 +342,7 @@ impl Live {
     /// Score one frame, a JSON object as `live --stdin` reads it: `{"t": 0.1,
     /// "obstacles": {"box": {"xyz": [...], "quat": [...]}}}`. Returns the frame's
     /// result as JSON (`t`, `best` from 1, `best_name`, `costs`, `collision_free`,
-    /// `latency_s`).
+    /// `latency_s`, and `object_contact` when the carried object touches an obstacle).
     fn score_json(&mut self, frame: &str) -> PyResult<String> {
         let f = postgrasp::live::parse_json_frame(&self.scene, frame, self.last_t)
             .map_err(value_error)?;

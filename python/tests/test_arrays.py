@@ -166,3 +166,18 @@ def test_the_array_api_writes_no_files_and_its_quaternions_are_the_scalar_ones(t
     bad[2, :3, :3] *= 0.0
     with pytest.raises(ValueError, match="grasps"):
         pg.score(robot, np.array(TRAJ), bad, [pg.box(**WALL)], backend="cpu")
+
+
+def test_a_scene_that_carries_an_object_reports_the_arm_running_into_it(tmp_path):
+    # grasp 1 holds the object from the top (TCP z down); a rod running up from it
+    # passes through the hand and the wrist
+    scene = toml_scene(tmp_path)
+    scene.write_text(scene.read_text()
+                     + "\n[object]\nbox = { centre = [0.0, 0.0, 0.35], size = [0.02, 0.02, 0.5] }\n")
+    r = pg.sweep(scene, backend="cpu")
+    assert r["object"]["describe"].startswith("box")
+    assert "panda_leftfinger" in r["object"]["allowed"]
+    g1 = r["grasps"][0]
+    assert g1["feasible"] and g1["collision_free"] is False
+    assert g1["object_colliding_samples"] > 0
+    assert g1["first_collision"]["kind"] == "object"
