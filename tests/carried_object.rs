@@ -188,6 +188,16 @@ fn the_object_against_an_obstacle_is_a_scene_warning() {
     );
 }
 
+/// `n` joint vectors from `a` to `b`, both ends included (`n x dof`).
+fn line(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
+    (0..n)
+        .flat_map(|k| {
+            let t = k as f64 / (n - 1) as f64;
+            a.iter().zip(b).map(move |(x, y)| x + t * (y - x))
+        })
+        .collect()
+}
+
 /// Per step, does some checked link touch the object (its hull, at `shift` from where
 /// it is)? Every link, every hull, GJK, no bounds or anchors: the brute-force twin.
 fn brute_force(scene: &Scene, q: &[f64], path: &[Pose], shift: Vector3<f64>) -> Vec<bool> {
@@ -223,14 +233,11 @@ fn the_staged_check_equals_brute_force_and_a_shifted_object_differs() {
     )
     .unwrap();
     let (n, dof) = (240, 7);
-    let a = [-1.2, 0.3, 0.0, -1.6, 0.0, 1.9, 0.8];
-    let b = [1.2, 0.5, 0.2, -1.4, 0.3, 2.1, 0.8];
-    let q: Vec<f64> = (0..n)
-        .flat_map(|k| {
-            let t = k as f64 / (n - 1) as f64;
-            (0..dof).map(move |j| a[j] + t * (b[j] - a[j]))
-        })
-        .collect();
+    let q = line(
+        &[-1.2, 0.3, 0.0, -1.6, 0.0, 1.9, 0.8],
+        &[1.2, 0.5, 0.2, -1.4, 0.3, 2.1, 0.8],
+        n,
+    );
     // the cube where link 5 is half way
     let mut data = scene.chain.data();
     scene
@@ -465,14 +472,11 @@ fn pybullets_panda_carrying_pybullets_duck() {
     // the duck where link 5 is half way along a joint path: staged against brute force
     // on the duck's own triangles
     let (n, dof) = (160, 7);
-    let a = [-1.0, 0.2, 0.0, -1.8, 0.0, 1.9, 0.8];
-    let b = [1.0, 0.6, 0.3, -1.3, 0.3, 2.2, 0.8];
-    let q: Vec<f64> = (0..n)
-        .flat_map(|k| {
-            let t = k as f64 / (n - 1) as f64;
-            (0..dof).map(move |j| a[j] + t * (b[j] - a[j]))
-        })
-        .collect();
+    let q = line(
+        &[-1.0, 0.2, 0.0, -1.8, 0.0, 1.9, 0.8],
+        &[1.0, 0.6, 0.3, -1.3, 0.3, 2.2, 0.8],
+        n,
+    );
     let chain = &scene.chain;
     let mut data = chain.data();
     chain.forward(&q[n / 2 * dof..(n / 2 + 1) * dof], &mut data);
