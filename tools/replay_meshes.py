@@ -226,7 +226,12 @@ def main():
             for step, q7 in enumerate(g["joints"]):
                 q = pin.neutral(model)
                 for k, i in enumerate(arm):
-                    q[model.joints[i + 1].idx_q] = q7[k]
+                    j = model.joints[i + 1]
+                    if j.nq == 2:
+                        # a continuous joint: (cos, sin) in Pinocchio's configuration
+                        q[j.idx_q], q[j.idx_q + 1] = np.cos(q7[k]), np.sin(q7[k])
+                    else:
+                        q[j.idx_q] = q7[k]
                 pin.forwardKinematics(model, data, q)
                 pin.updateGeometryPlacements(model, data, cmodel, cdata)
                 for (link, geom), placement in zip(hulls, cdata.oMg):
