@@ -107,3 +107,37 @@ fn check_validates_without_running() {
     assert_ne!(rc, 0);
     assert!(err.contains("abacus"));
 }
+
+#[test]
+fn a_first_run_says_it_fitted_spheres_and_a_second_does_not() {
+    let dir = std::env::temp_dir().join(format!("postgrasp-first-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    // a tolerance no other test uses: these fits are in no cache yet
+    let text = format!(
+        "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[body_points]\ntolerance = 0.0437\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n",
+        root.join("assets/robots/panda/panda.urdf").display()
+    );
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let check = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_postgrasp"))
+            .arg("check")
+            .arg(&scene)
+            .env("POSTGRASP_CACHE_DIR", dir.join("cache"))
+            .output()
+            .unwrap()
+    };
+    let first = check();
+    assert!(first.status.success());
+    let err = String::from_utf8_lossy(&first.stderr);
+    assert!(
+        err.contains("note: fitted spheres to") && err.contains("a first run on these meshes"),
+        "{err}"
+    );
+    let second = check();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!err.contains("fitted spheres"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -91,6 +91,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
                 "mesh_parts": o.parts.len(),
             })),
             "warnings": warnings,
+            "first_run_notes": s.first_run_notes(),
             "samples": s.trajectory.len(),
             "grasps": s.grasps.len(),
             "obstacles": s.obstacles.iter().map(|o| serde_json::json!({"name": o.name, "group": o.group, "planes": o.planes.len()})).collect::<Vec<_>>(),
@@ -174,6 +175,7 @@ pub fn run(a: CheckArgs) -> Result<()> {
         for w in &warnings {
             eprintln!("warning: {w}");
         }
+        super::first_run_notes(&s, false);
     }
     Ok(fits?)
 }

@@ -87,6 +87,7 @@ pub fn run(a: LiveArgs) -> Result<()> {
         );
     }
     let scene = Scene::load(&a.scene)?;
+    super::first_run_notes(&scene, a.quiet);
     if a.html.is_some() {
         report::viewer::check_size(scene.grasps.len())?;
     }

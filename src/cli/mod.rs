@@ -111,6 +111,16 @@ fn parse_list(flag: &str, s: &str) -> Result<Vec<f64>> {
 /// never a software one (lavapipe, llvmpipe: slower than the CPU backend); it falls
 /// back to the CPU with a note. `gpu` takes whatever `--adapter` selects, software
 /// included.
+/// Say on stderr what loading `scene` did that took a while and will not be redone
+/// (the sphere fit, mesh decompositions), unless `quiet`.
+fn first_run_notes(scene: &postgrasp::scene::Scene, quiet: bool) {
+    if !quiet {
+        for n in scene.first_run_notes() {
+            eprintln!("note: {n}");
+        }
+    }
+}
+
 fn make_backend(name: &str, adapter: Option<&str>) -> Result<Box<dyn CostBackend>> {
     let (b, note) = postgrasp::cost::backend_named(name, adapter)
         .map_err(|e| anyhow::anyhow!("--backend: {e}"))?;

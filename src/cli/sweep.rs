@@ -92,6 +92,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let t = std::time::Instant::now();
     let scene = Scene::load(&scene_path)?;
     let parse_s = t.elapsed().as_secs_f64();
+    super::first_run_notes(&scene, a.quiet);
     if a.html.is_some() {
         // before the sweep: a page too large for a browser is refused now
         report::viewer::check_size(scene.grasps.len())?;

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::kinematics::ChainData;
 use super::model::Chain;
-use super::spheres::{SphereFitParams, fit_hull_cached};
+use super::spheres::{SphereFitParams, fit_hull_cached, fit_hull_cached_or_fitted};
 use crate::error::{Error, Result};
 
 /// Where the points go.
@@ -124,9 +124,41 @@ pub struct BodyPointSet {
     pub fits: Vec<LinkFit>,
 }
 
+/// What building a body-point set fitted: hulls fitted now (none of the caches held
+/// them), of how many, and the seconds it took.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FitReport {
+    pub fitted: usize,
+    pub hulls: usize,
+    pub seconds: f64,
+}
+
+/// A progress bar for fitting spheres to `hulls` hulls, when stderr is a terminal.
+fn fit_bar(hulls: usize) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(hulls as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "fitting spheres {bar:40} {pos}/{len} hulls {elapsed} (a first run on these meshes; kept for the next)",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    })
+}
+
 impl BodyPointSet {
     /// Build the body points of `chain`.
     pub fn new(chain: &Chain, params: &BodyPointParams) -> Result<Self> {
+        Self::new_with_report(chain, params).map(|(s, _)| s)
+    }
+
+    /// [`BodyPointSet::new`], and what the sphere fit did. Where hulls must be fitted
+    /// (a first run on these meshes) and stderr is a terminal, a progress bar shows it.
+    pub fn new_with_report(chain: &Chain, params: &BodyPointParams) -> Result<(Self, FitReport)> {
+        let started = std::time::Instant::now();
+        let mut report = FitReport::default();
         let mut raw: Vec<(usize, Point3<f64>, Option<f64>)> = Vec::new(); // (link, offset in link, radius)
         let q0: Vec<f64> = chain
             .dofs
@@ -159,17 +191,33 @@ impl BodyPointSet {
                     .enumerate()
                     .flat_map(|(li, l)| l.hulls.iter().map(move |h| (li, h)))
                     .collect();
-                let fitted: Vec<super::spheres::HullFit> = pieces
+                // a bar only once some hull is fitted now (cached fits take milliseconds)
+                let bar = std::sync::OnceLock::new();
+                let show = || {
+                    bar.get_or_init(|| fit_bar(pieces.len()));
+                };
+                let fitted: Vec<(super::spheres::HullFit, bool)> = pieces
                     .par_iter()
                     .map(|(li, h)| {
-                        fit_hull_cached(&h.hull, fp).map_err(|m| {
+                        let f = fit_hull_cached_or_fitted(&h.hull, fp, &show).map_err(|m| {
                             Error::BodyPoints(format!(
                                 "link '{}' ({}): {m}",
                                 chain.links[*li].name, h.source
                             ))
-                        })
+                        });
+                        if let Some(Some(b)) = bar.get() {
+                            b.inc(1);
+                        }
+                        f
                     })
                     .collect::<Result<_>>()?;
+                if let Some(Some(b)) = bar.get() {
+                    b.finish_and_clear();
+                }
+                report.hulls = fitted.len();
+                report.fitted = fitted.iter().filter(|(_, now)| *now).count();
+                let fitted: Vec<super::spheres::HullFit> =
+                    fitted.into_iter().map(|(f, _)| f).collect();
                 for ((li, _), f) in pieces.iter().zip(&fitted) {
                     for s in &f.spheres {
                         raw.push((*li, Point3::from(s.centre), Some(s.radius)));
@@ -281,6 +329,7 @@ impl BodyPointSet {
             uncovered_links: Vec::new(),
             fits,
         };
+        report.seconds = started.elapsed().as_secs_f64();
         let explicit_r: Vec<bool> = match &params.rule {
             PointRule::Fitted(_) => vec![true; set.points.len()],
             PointRule::Explicit(list) => {
@@ -319,7 +368,7 @@ impl BodyPointSet {
                 set.derive_radii(chain, s, &explicit_r);
             }
         }
-        Ok(set)
+        Ok((set, report))
     }
 
     fn segments(

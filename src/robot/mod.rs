@@ -20,7 +20,8 @@ pub use crate::math::pose::{
     quat_rotation,
 };
 pub use body_points::{
-    BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, LinkFit, PointRule, RadiusRule,
+    BodyPoint, BodyPointParams, BodyPointSet, ExplicitPoint, FitReport, LinkFit, PointRule,
+    RadiusRule,
 };
 pub use geometry::{Shape, ShapeKind};
 pub use kinematics::{ChainData, Frame, Jacobian};
@@ -29,5 +30,8 @@ pub use model::{
     is_xacro, read_urdf, read_urdf_text,
 };
 pub use self_pairs::{Exclusion, SelfLink, SelfPairs, reference_joints};
-pub use spheres::{FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached};
+pub use spheres::{
+    FittedSphere, HullFit, SphereFitParams, cache_dir, fit_hull, fit_hull_cached,
+    fit_hull_cached_or_fitted,
+};
 pub use srdf::{DisabledPair, EndEffector, Group, GroupState, Srdf, srdf_candidates};

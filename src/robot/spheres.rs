@@ -431,11 +431,21 @@ fn memory() -> &'static Mutex<HashMap<u64, HullFit>> {
 /// [`fit_hull`], cached by hull content and parameters (in memory, then on disk). A
 /// cache that cannot be read or written is ignored: the fit is redone.
 pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> Result<HullFit, String> {
+    fit_hull_cached_or_fitted(hull, params, &|| {}).map(|(f, _)| f)
+}
+
+/// [`fit_hull_cached`], and whether the fit was made now (no cache held it);
+/// `fitting` is called just before a fit is made.
+pub fn fit_hull_cached_or_fitted(
+    hull: &ConvexHull,
+    params: &SphereFitParams,
+    fitting: &dyn Fn(),
+) -> Result<(HullFit, bool), String> {
     let k = key(hull, params);
     if let Ok(m) = memory().lock()
         && let Some(f) = m.get(&k)
     {
-        return Ok(f.clone());
+        return Ok((f.clone(), false));
     }
     let file = cache_dir().map(|d| d.join(format!("spheres-{k:016x}.json")));
     let from_disk = file.as_ref().and_then(|f| {
@@ -456,9 +466,11 @@ pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> Result<Hu
             overshoot: c.overshoot,
         })
     });
+    let fitted_now = from_disk.is_none();
     let fit = match from_disk {
         Some(f) => f,
         None => {
+            fitting();
             let f = fit_hull(hull, params)?;
             if let Some(path) = &file {
                 let c = CacheFile {
@@ -489,5 +501,5 @@ pub fn fit_hull_cached(hull: &ConvexHull, params: &SphereFitParams) -> Result<Hu
     if let Ok(mut m) = memory().lock() {
         m.insert(k, fit.clone());
     }
-    Ok(fit)
+    Ok((fit, fitted_now))
 }

@@ -39,6 +39,8 @@ pub struct DecompositionReport {
     pub excess: Option<f64>,
     /// Loaded from the cache rather than decomposed.
     pub cached: bool,
+    /// Seconds the decomposition took (0 from the cache).
+    pub seconds: f64,
 }
 
 /// Each piece's vertices.
@@ -151,7 +153,24 @@ pub fn decompose_file(
             true,
         ));
     }
-    let d = crate::geometry::decompose(&mesh, p)?;
+    // a first run on this mesh: a spinner while V-HACD works, where stderr is a terminal
+    let spinner = {
+        use std::io::IsTerminal;
+        std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new_spinner();
+            b.set_message(format!(
+                "decomposing '{}' ({triangles} triangles; a first run on this mesh, kept for the next)",
+                file.display()
+            ));
+            b.enable_steady_tick(std::time::Duration::from_millis(120));
+            b
+        })
+    };
+    let d = crate::geometry::decompose(&mesh, p);
+    if let Some(b) = spinner {
+        b.finish_and_clear();
+    }
+    let d = d?;
     if let Some(c) = &cache {
         // best effort: a cache that cannot be written costs time, not results
         let _ = std::fs::create_dir_all(c.parent().unwrap_or(Path::new(".")));
@@ -175,7 +194,13 @@ pub fn mesh_pieces(
     scale: [f64; 3],
     p: &DecompositionParams,
 ) -> Result<(Vec<Piece>, DecompositionReport), String> {
+    let started = std::time::Instant::now();
     let (d, triangles, cached) = decompose_file(file, scale, p)?;
+    let seconds = if cached {
+        0.0
+    } else {
+        started.elapsed().as_secs_f64()
+    };
     let hulls: Vec<ConvexHull> = d
         .pieces
         .iter()
@@ -202,6 +227,7 @@ pub fn mesh_pieces(
         pieces_volume: d.pieces_volume,
         excess: d.excess(),
         cached,
+        seconds,
     };
     let mut pieces = name_pieces(group, hulls);
     unsliver(&mut pieces, &d.pieces, p);
@@ -446,8 +472,14 @@ pub fn urdf_pieces(
                         )
                     })?;
                     let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                    let started = std::time::Instant::now();
                     let (d, triangles, cached) = decompose_file(&path, s, p)
                         .map_err(|m| format!("link '{}': '{}': {m}", l.name, path.display()))?;
+                    let seconds = if cached {
+                        0.0
+                    } else {
+                        started.elapsed().as_secs_f64()
+                    };
                     let first_mesh_hull = hulls.len();
                     for (k, v) in d.pieces.iter().enumerate() {
                         let posed: Vec<[f64; 3]> = v
@@ -478,6 +510,7 @@ pub fn urdf_pieces(
                         pieces_volume: d.pieces_volume,
                         excess: d.excess(),
                         cached,
+                        seconds,
                     });
                 }
             }

@@ -110,6 +110,9 @@ pub struct Scene {
     pub self_pairs: crate::robot::SelfPairs,
     /// What loading noticed (skipped meshes, the paper's radius-0 rule near obstacles).
     pub warnings: Vec<String>,
+    /// What the sphere fit did while loading (hulls fitted now, not cached, and the
+    /// seconds): a first run on a robot's meshes takes a while.
+    pub sphere_fit: crate::robot::FitReport,
     /// The carried object's surface (object frame, m), `[object]` or the
     /// `[grasp_synthesis]` object: a mesh's vertices and triangles, or a cloud's points
     /// (no triangles). For drawing.
@@ -149,6 +152,31 @@ impl std::fmt::Display for Phase {
 }
 
 impl Scene {
+    /// What loading did that took a while and will not be redone (spheres fitted and
+    /// meshes decomposed now, kept in the cache): one sentence each, for a command line
+    /// to say.
+    pub fn first_run_notes(&self) -> Vec<String> {
+        let kept = match crate::robot::cache_dir() {
+            Some(d) => format!("kept in {} for the next runs", d.display()),
+            None => "POSTGRASP_CACHE_DIR=off: done again next time".into(),
+        };
+        let f = &self.sphere_fit;
+        let mut out = Vec::new();
+        if f.fitted > 0 {
+            out.push(format!(
+                "fitted spheres to {} of {} collision hulls in {:.1} s (a first run on these meshes; {kept})",
+                f.fitted, f.hulls, f.seconds
+            ));
+        }
+        for d in self.decompositions.iter().filter(|d| !d.cached) {
+            out.push(format!(
+                "mesh '{}': {} triangles decomposed into {} convex pieces in {:.1} s (a first run on this mesh; {kept})",
+                d.name, d.triangles, d.pieces, d.seconds
+            ));
+        }
+        out
+    }
+
     /// Keep only grasps `start..end` (0-based, in scene order): a chunk of a large
     /// scene, swept on its own. Every grasp's result is its own (IK, cost and verdict
     /// of one grasp do not depend on the others); [`crate::sweep::SweepReport::renumber_from`]
@@ -357,7 +385,7 @@ impl Scene {
 
         // body points
         let params = build_body_points::body_point_params(&ctx, &spec.body_points)?;
-        let body_points = BodyPointSet::new(&chain, &params)
+        let (body_points, fit) = BodyPointSet::new_with_report(&chain, &params)
             .map_err(|e| ctx.err("body_points", e.to_string()))?;
         if body_points.is_empty() {
             return Err(ctx.err(
@@ -490,6 +518,7 @@ impl Scene {
             allowed_contacts,
             self_pairs,
             warnings,
+            sphere_fit: fit,
         })
     }
 }
