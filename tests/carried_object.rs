@@ -463,6 +463,20 @@ fn pybullets_panda_carrying_pybullets_duck() {
     )
     .replace("panda_hand_tcp", "panda_grasptarget");
     let scene = load(&dir, &text).expect("pybullet's Panda and duck");
+    assert!(
+        !scene.warnings.iter().any(|w| w.contains("carried")),
+        "{:?}",
+        scene.warnings
+    );
+    // the duck unscaled is 1.6 m; in millimetres' numbers it would be 1,600 m
+    let huge = load(&dir, &text.replace("scale = 0.1", "scale = 1000.0")).unwrap();
+    assert!(
+        huge.warnings
+            .iter()
+            .any(|w| w.contains("duck.obj") && w.contains("is it in millimetres?")),
+        "{:?}",
+        huge.warnings
+    );
     let o = scene.object.as_ref().unwrap();
     assert!(
         o.describe.contains("duck.obj") && !o.parts.is_empty(),

@@ -265,3 +265,32 @@ fn a_hand_in_a_bay_of_pybullets_kiva_pod_is_free_and_on_a_shelf_is_not() {
         "a pose through the pod's walls or shelves"
     );
 }
+
+#[test]
+fn a_mesh_obstacle_of_kilometres_gets_a_unit_hint() {
+    let dir = postgrasp::bench::TempDir::new("mesh-verdict").unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = |scale: f64| {
+        format!(
+            "[robot]\nurdf = \"{}\"\nbase = \"panda_link0\"\ntip = \"panda_hand_tcp\"\n\n[trajectory]\nposes = [{{ xyz = [0.4, 0.0, 0.4] }}, {{ xyz = [0.4, 0.0, 0.41] }}]\n\n[[grasps]]\npose = {{ xyz = [0, 0, 0] }}\n\n[[obstacles]]\nname = \"shelf\"\nmesh = {{ file = \"{}\", scale = {scale}, pose = {{ xyz = [0.75, 0.0, 0.0] }} }}\n",
+            root.join("assets/robots/panda/panda.urdf").display(),
+            root.join("assets/scenes/env/shelf.obj").display(),
+        )
+    };
+    let path = dir.path().join("shelf.toml");
+    let hints = |scale: f64| {
+        std::fs::write(&path, text(scale)).unwrap();
+        Scene::load(&path)
+            .unwrap()
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("mesh obstacle 'shelf'"))
+            .collect::<Vec<_>>()
+    };
+    let w = hints(100.0);
+    assert!(
+        w.len() == 1 && w[0].contains("m across: is it in millimetres? (scale = 0.001)"),
+        "{w:?}"
+    );
+    assert_eq!(hints(1.0), Vec::<String>::new());
+}

@@ -206,12 +206,13 @@ pub(in crate::scene) struct CarriedInputs<'a> {
 }
 
 /// The carried object (`None` when the scene has none, or `check = false`) and its
-/// surface for drawing.
+/// surface for drawing; a size far from any a hand holds is a warning.
 pub(in crate::scene) fn carried_object(
     ctx: &Ctx,
     spec: &SceneSpec,
     resolve: &dyn Fn(&str) -> PathBuf,
     inputs: &CarriedInputs,
+    warnings: &mut Vec<String>,
 ) -> Result<(Option<CarriedObject>, Option<ObjectSurface>)> {
     let empty = ObjectSpec::default();
     let o = spec.object.as_ref().unwrap_or(&empty);
@@ -239,6 +240,10 @@ pub(in crate::scene) fn carried_object(
         .map(|(i, _)| i)
         .collect();
     let (centre, radius) = ball_of(&hull.vertices);
+    let (lo, hi) = crate::geometry::bounds(&hull.vertices);
+    // nothing a hand carries is more than a few metres long
+    let what = format!("the carried {describe}");
+    warnings.extend(super::exact_meshes::size_hint(&what, (hi - lo).max(), 3.0));
     let parts = mesh.map(|m| mesh_parts(&m)).unwrap_or_default();
     Ok((
         Some(CarriedObject {

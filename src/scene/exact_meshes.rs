@@ -39,6 +39,20 @@ impl ExactMesh {
         self.parts.iter().map(|p| p.mesh.triangles()).sum()
     }
 
+    /// The largest extent (m) of its bounding box in the world.
+    pub fn extent(&self) -> f64 {
+        let (mut lo, mut hi) = (
+            nalgebra::Vector3::repeat(f64::INFINITY),
+            nalgebra::Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for p in &self.parts {
+            let (a, b) = p.mesh.aabb();
+            lo = lo.inf(&a);
+            hi = hi.sup(&b);
+        }
+        (hi - lo).max()
+    }
+
     /// Every part closed.
     pub fn closed(&self) -> bool {
         self.parts.iter().all(|p| p.closed)
@@ -101,6 +115,24 @@ fn parts_of(m: &TriMesh) -> Vec<TriMesh> {
         parts[k].triangles.push(tri);
     }
     parts
+}
+
+/// A hint when something of largest extent `extent` (m) is far from any size it can
+/// have: beyond `most` m (likely millimetres: `scale = 0.001`) or below 5 mm. `what`
+/// names it ("mesh obstacle 'shelf' ('shelf.obj')").
+pub fn size_hint(what: &str, extent: f64, most: f64) -> Option<String> {
+    if extent > most {
+        Some(format!(
+            "{what} is {extent:.1} m across: is it in millimetres? (scale = 0.001)"
+        ))
+    } else if extent < 0.005 {
+        Some(format!(
+            "{what} is {:.2} mm across: is its scale right?",
+            extent * 1e3
+        ))
+    } else {
+        None
+    }
 }
 
 /// The connected parts of `m` with their BVHs, each closed or not; a part without

@@ -431,6 +431,17 @@ impl Scene {
 
         let exact_meshes = exact_meshes::exact_meshes(&mesh_sources, &obstacles)
             .map_err(|m| ctx.err("obstacles", m))?;
+        for (e, s) in exact_meshes.iter().zip(&mesh_sources) {
+            let what = format!(
+                "mesh obstacle '{}' ('{}')",
+                s.pieces
+                    .first()
+                    .map_or("", |p| p.split('#').next().unwrap_or(p)),
+                e.file.display()
+            );
+            // a robot's world is not kilometres across
+            warnings.extend(exact_meshes::size_hint(&what, e.extent(), 50.0));
+        }
 
         let (point_skips, allowed_contacts) = build_contacts::allowed_contacts(
             &ctx,
@@ -479,6 +490,7 @@ impl Scene {
                 end_effector_links: &end_effector_links,
                 self_pairs: &self_pairs,
             },
+            &mut warnings,
         )?;
 
         let (delta, ik_params, branches, ik_seed) =
