@@ -24,7 +24,7 @@ use contact::{hull_touches, link_contact, piece_meshes, scene_piece_meshes};
 
 pub(crate) use object_contact::examine as object_contact_of_row;
 pub use self_contact::SelfStats;
-pub(crate) use self_contact::examine as self_contact_of_row;
+pub(crate) use self_contact::{Travel, examine as self_contact_of_row};
 
 use crate::batch::{PackedObstacles, PackedPose, SphereTable};
 use crate::cost::{CollisionIndex, RowCost};
@@ -222,13 +222,14 @@ impl<'a> Narrow<'a> {
         path: Option<&ObjectPath>,
     ) -> (ArmContacts, [SelfStats; 2]) {
         let frames = table.frames();
+        if frames == 0 {
+            return Default::default();
+        }
         // the frames' travel, once for both checks
-        let travel =
-            (frames > 0).then(|| self_contact::Travel::new(row, frames, row.len() / frames));
-        let t = travel.as_ref();
-        let (myself, s) = self_contact::examine(self.scene, frames, row, q, data, t);
+        let travel = Travel::new(row, frames, row.len() / frames);
+        let (myself, s) = self_contact::examine(self.scene, frames, row, q, data, &travel);
         let (object, o) = match path {
-            Some(p) => object_contact::examine(self.scene, frames, row, q, data, p, t),
+            Some(p) => object_contact::examine(self.scene, frames, row, q, data, p, &travel),
             None => (None, SelfStats::default()),
         };
         (ArmContacts { myself, object }, [s, o])

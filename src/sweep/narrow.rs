@@ -102,7 +102,8 @@ fn packed_path(
 /// links touches at any step. An error when `q` is not whole steps of finite joints.
 pub fn joint_path_self_contact(scene: &Scene, q: &[f64]) -> Result<Option<crate::cost::SelfHit>> {
     let (row, frames, mut data) = packed_path(scene, q)?;
-    Ok(crate::verdict::self_contact_of_row(scene, frames, &row, q, &mut data, None).0)
+    let travel = crate::verdict::Travel::new(&row, frames, row.len() / frames);
+    Ok(crate::verdict::self_contact_of_row(scene, frames, &row, q, &mut data, &travel).0)
 }
 
 /// The carried object's contact with a joint path of `scene`'s robot, decided as a
@@ -127,5 +128,6 @@ pub fn joint_path_object_contact(
     let Some(path) = crate::verdict::ObjectPath::along(scene, world_from_object) else {
         return Ok(None);
     };
-    Ok(crate::verdict::object_contact_of_row(scene, frames, &row, q, &mut data, &path, None).0)
+    let travel = crate::verdict::Travel::new(&row, frames, steps);
+    Ok(crate::verdict::object_contact_of_row(scene, frames, &row, q, &mut data, &path, &travel).0)
 }

@@ -12,7 +12,7 @@
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::PACKED_POSE_SLACK;
-use super::self_contact::{Anchor, SelfStats, Travel, first_reaching, relative, widened};
+use super::self_contact::{Anchor, Contacts, SelfStats, Travel, first_reaching, relative, widened};
 use crate::batch::PackedPose;
 use crate::cost::ObjectHit;
 use crate::geometry::{ConvexHull, ObstacleShape, hulls_distance, penetration};
@@ -173,7 +173,8 @@ fn moved_since(anchor: &Anchor, rel: &(Matrix3<f64>, Vector3<f64>), object: &Car
 
 /// The carried object's contact with the arm over one row: `row` its packed poses
 /// (`steps x frames`), `q` its joints (`steps x dof`), `path` the object's pose per
-/// step, `travel` the row's frames' travel when already had. `None`: no checked link touches it at any step.
+/// step, `travel` the row's frames' travel ([`Travel::new`]). `None`: no checked
+/// link touches it at any step.
 pub(crate) fn examine(
     scene: &Scene,
     frames: usize,
@@ -181,7 +182,7 @@ pub(crate) fn examine(
     q: &[f64],
     data: &mut ChainData,
     path: &ObjectPath,
-    travel: Option<&Travel>,
+    travel: &Travel,
 ) -> (Option<ObjectHit>, SelfStats) {
     let mut stats = SelfStats::default();
     let Some(object) = scene.object.as_ref() else {
@@ -192,16 +193,8 @@ pub(crate) fn examine(
     }
     let n_dof = scene.chain.dof();
     let steps = (row.len() / frames).min(path.poses.len());
-    let own;
-    let travel = match travel {
-        Some(t) => t,
-        None => {
-            own = Travel::new(row, frames, row.len() / frames);
-            &own
-        }
-    };
-    let mut contact = vec![false; steps];
-    let mut first: Option<(usize, usize)> = None;
+    // the first contact: (step, link)
+    let mut contact = Contacts::new(steps);
     let slack = 2.0 * PACKED_POSE_SLACK;
     for &li in &object.checked {
         let sl = &scene.self_pairs.links[li];
@@ -213,24 +206,19 @@ pub(crate) fn examine(
         let mut deep: Option<Anchor> = None;
         let mut k = 0;
         while k < steps {
+            if contact.at[k] {
+                k += 1;
+                continue;
+            }
             let frame = &row[k * frames + sl.frame];
             if let Some(d) = &deep {
                 let rel = relative(path.parts(k), widened(frame));
-                if contact[k] || moved_since(d, &rel, object) < d.distance {
-                    if !contact[k] {
-                        contact[k] = true;
-                        if first.is_none_or(|f| k < f.0) {
-                            first = Some((k, sl.link));
-                        }
-                    }
+                if moved_since(d, &rel, object) < d.distance {
+                    contact.mark(k, sl.link);
                     k += 1;
                     continue;
                 }
                 deep = None;
-            }
-            if contact[k] {
-                k += 1;
-                continue;
             }
             let cl = Vector3::from(frame.apply(sl.centre.into()));
             let co = (path.poses[k] * Point3::from(object.centre)).coords;
@@ -253,10 +241,7 @@ pub(crate) fn examine(
                 .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
             let (d, hull) = link_distance(scene, object, sl, data, &path.poses[k], &mut stats);
             if d <= 0.0 {
-                contact[k] = true;
-                if first.is_none_or(|f| k < f.0) {
-                    first = Some((k, sl.link));
-                }
+                contact.mark(k, sl.link);
                 anchor = None;
                 deep = hull
                     .and_then(|h| overlap(scene, object, (sl, h), data, &path.poses[k]))
@@ -276,8 +261,8 @@ pub(crate) fn examine(
             k = first_reaching(k + 1, steps, moved(k) + d - 2.0 * slack, moved);
         }
     }
-    let hit = first.map(|(k, link)| ObjectHit {
-        samples: contact.iter().filter(|&&c| c).count() as u64,
+    let hit = contact.first.map(|(k, link)| ObjectHit {
+        samples: contact.samples(),
         step: k as u32,
         link: link as u32,
     });

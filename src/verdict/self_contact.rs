@@ -200,8 +200,37 @@ impl Travel {
     }
 }
 
+/// The steps of a row found in contact, and the first contact: (step, who), `who`
+/// whatever the check names it by.
+pub(super) struct Contacts {
+    pub(super) at: Vec<bool>,
+    pub(super) first: Option<(usize, usize)>,
+}
+
+impl Contacts {
+    pub(super) fn new(steps: usize) -> Self {
+        Self {
+            at: vec![false; steps],
+            first: None,
+        }
+    }
+
+    /// Step `k` is in contact, by `who`; the first contact is the smallest step's.
+    pub(super) fn mark(&mut self, k: usize, who: usize) {
+        self.at[k] = true;
+        if self.first.is_none_or(|f| k < f.0) {
+            self.first = Some((k, who));
+        }
+    }
+
+    /// Steps in contact.
+    pub(super) fn samples(&self) -> u64 {
+        self.at.iter().filter(|&&c| c).count() as u64
+    }
+}
+
 /// The self-contact of one row: `row` its packed poses (`steps x frames`), `q` its
-/// joints (`steps x dof`), `travel` its frames' travel when already had. `None`: no
+/// joints (`steps x dof`), `travel` its frames' travel ([`Travel::new`]). `None`: no
 /// checked pair touches at any step.
 ///
 /// Pair by pair, over the steps: where the two balls are apart by a gap, or the pair
@@ -214,7 +243,7 @@ pub(crate) fn examine(
     row: &[PackedPose],
     q: &[f64],
     data: &mut ChainData,
-    travel: Option<&Travel>,
+    travel: &Travel,
 ) -> (Option<SelfHit>, SelfStats) {
     let sp = &scene.self_pairs;
     let mut stats = SelfStats::default();
@@ -223,17 +252,8 @@ pub(crate) fn examine(
     }
     let n_dof = scene.chain.dof();
     let steps = row.len() / frames;
-    let own;
-    let travel = match travel {
-        Some(t) => t,
-        None => {
-            own = Travel::new(row, frames, steps);
-            &own
-        }
-    };
-    let mut contact = vec![false; steps];
     // the first contact: (step, pair)
-    let mut first: Option<(usize, usize)> = None;
+    let mut contact = Contacts::new(steps);
     let slack = 2.0 * PACKED_POSE_SLACK;
     for (pi, &(x, y)) in sp.pairs.iter().enumerate() {
         let (a, b) = (&sp.links[x as usize], &sp.links[y as usize]);
@@ -250,7 +270,7 @@ pub(crate) fn examine(
                 k = travel.first_reaching(a, b, k + 1, travel.of(a, b, k) + gap);
                 continue;
             }
-            if contact[k] {
+            if contact.at[k] {
                 k += 1;
                 continue;
             }
@@ -266,10 +286,7 @@ pub(crate) fn examine(
                 .forward_moving(&q[k * n_dof..(k + 1) * n_dof], data);
             let d = pair_distance(scene, (a, b), data, &mut stats);
             if d <= 0.0 {
-                contact[k] = true;
-                if first.is_none_or(|f| k < f.0) {
-                    first = Some((k, pi));
-                }
+                contact.mark(k, pi);
                 anchor = None;
                 k += 1;
                 continue;
@@ -284,10 +301,10 @@ pub(crate) fn examine(
             k = travel.first_reaching(a, b, k + 1, travel.of(a, b, k) + d - 2.0 * slack);
         }
     }
-    let hit = first.map(|(k, pi)| {
+    let hit = contact.first.map(|(k, pi)| {
         let (x, y) = sp.pairs[pi];
         SelfHit {
-            samples: contact.iter().filter(|&&c| c).count() as u64,
+            samples: contact.samples(),
             step: k as u32,
             link: sp.links[y as usize].link as u32,
             other: sp.links[x as usize].link as u32,
