@@ -90,15 +90,8 @@ fn parry_distance(scene: &Scene, pose: &Pose, mesh: &parry3d_f64::shape::TriMesh
         .fold(f64::INFINITY, f64::min)
 }
 
-#[test]
-fn a_hand_in_a_bay_inside_a_piece_is_free_and_through_a_board_is_not() {
-    let (_d, scene) = shelf_scene(3);
-    assert_eq!(scene.exact_meshes.len(), 1);
-    // seven boards, each a closed box
-    assert_eq!(scene.exact_meshes[0].parts.len(), 7);
-    assert!(scene.exact_meshes[0].closed());
-    let pieces = &scene.exact_meshes[0].pieces;
-    assert_eq!(pieces.len(), scene.obstacles.len());
+/// Does the hand at a pose touch some convex piece of `scene`'s obstacles?
+fn hand_in_a_piece(scene: &Scene) -> impl Fn(&Pose) -> bool + '_ {
     let centre = scene.world_from_base.translation.vector;
     let shapes: Vec<ObstacleShape> = scene
         .obstacles
@@ -106,30 +99,41 @@ fn a_hand_in_a_bay_inside_a_piece_is_free_and_through_a_board_is_not() {
         .map(|o| ObstacleShape::from_planes(&o.planes, centre, 3.0).unwrap())
         .collect();
     let hand = &scene.chain.links[scene.chain.link_index("panda_hand").unwrap()];
-    let in_a_piece = |p: &Pose| {
+    move |p: &Pose| {
         shapes
             .iter()
             .any(|s| hand.hulls.iter().any(|h| hull_intersects(&h.hull, p, s)))
-    };
-    let mesh = shelf_triangles();
-    // a grid over the shelf's box: hand poses inside a piece, some free of the boards
-    // and some through them
-    let (mut free_in_piece, mut through_board) = (None, None);
-    for i in 0..13 {
-        for j in 0..17 {
-            for k in 0..19 {
+    }
+}
+
+/// Over the grid `origin + step . (i, j, k)`, `(i, j, k) < counts`, every hand pose
+/// inside a piece: the verdict asserted to agree with parry3d's own distance to the
+/// triangles `mesh`. The first pose 5 mm clear of the mesh, the first in contact, and
+/// how many poses were asked.
+fn grid_against_parry(
+    scene: &Scene,
+    mesh: &parry3d_f64::shape::TriMesh,
+    origin: [f64; 3],
+    step: [f64; 3],
+    counts: [usize; 3],
+) -> (Option<Pose>, Option<Pose>, usize) {
+    let in_a_piece = hand_in_a_piece(scene);
+    let probe = postgrasp::verdict::LinkProbe::new(scene).unwrap();
+    let (mut free_in_piece, mut touching, mut asked) = (None, None, 0);
+    for i in 0..counts[0] {
+        for j in 0..counts[1] {
+            for k in 0..counts[2] {
                 let p = at(Vector3::new(
-                    0.62 + 0.02 * i as f64,
-                    -0.4 + 0.05 * j as f64,
-                    0.05 * k as f64,
+                    origin[0] + step[0] * i as f64,
+                    origin[1] + step[1] * j as f64,
+                    origin[2] + step[2] * k as f64,
                 ));
                 if !in_a_piece(&p) {
                     continue;
                 }
-                let d = parry_distance(&scene, &p, &mesh);
-                let touches = link_touches(&scene, "panda_hand", &p).unwrap();
-                // the verdict agrees with parry3d's own distance to the triangles
-                // (the hand is never wholly inside a board: the boards are thinner)
+                asked += 1;
+                let d = parry_distance(scene, &p, mesh);
+                let touches = probe.touches("panda_hand", &p).unwrap();
                 assert_eq!(
                     touches.is_some(),
                     d <= 0.0,
@@ -139,12 +143,35 @@ fn a_hand_in_a_bay_inside_a_piece_is_free_and_through_a_board_is_not() {
                 if d > 0.005 && free_in_piece.is_none() {
                     free_in_piece = Some(p);
                 }
-                if touches.is_some() && through_board.is_none() {
-                    through_board = Some(p);
+                if touches.is_some() && touching.is_none() {
+                    touching = Some(p);
                 }
             }
         }
     }
+    (free_in_piece, touching, asked)
+}
+
+#[test]
+fn a_hand_in_a_bay_inside_a_piece_is_free_and_through_a_board_is_not() {
+    let (_d, scene) = shelf_scene(3);
+    assert_eq!(scene.exact_meshes.len(), 1);
+    // seven boards, each a closed box
+    assert_eq!(scene.exact_meshes[0].parts.len(), 7);
+    assert!(scene.exact_meshes[0].closed());
+    let pieces = &scene.exact_meshes[0].pieces;
+    assert_eq!(pieces.len(), scene.obstacles.len());
+    let in_a_piece = hand_in_a_piece(&scene);
+    // a grid over the shelf's box: hand poses inside a piece, some free of the boards
+    // and some through them (the hand is never wholly inside a board: the boards are
+    // thinner)
+    let (free_in_piece, through_board, _) = grid_against_parry(
+        &scene,
+        &shelf_triangles(),
+        [0.62, -0.4, 0.0],
+        [0.02, 0.05, 0.05],
+        [13, 17, 19],
+    );
     let free = free_in_piece.expect("a pose inside a piece, 5 mm clear of the boards");
     assert_eq!(link_touches(&scene, "panda_hand", &free).unwrap(), None);
     let board = through_board.expect("a pose through a board");
@@ -208,51 +235,16 @@ fn a_hand_in_a_bay_of_pybullets_kiva_pod_is_free_and_on_a_shelf_is_not() {
     let path = dir.path().join("pod.toml");
     std::fs::write(&path, text).unwrap();
     let scene = Scene::load(&path).expect("scene");
-    let centre = scene.world_from_base.translation.vector;
-    let shapes: Vec<ObstacleShape> = scene
-        .obstacles
-        .iter()
-        .map(|o| ObstacleShape::from_planes(&o.planes, centre, 3.0).unwrap())
-        .collect();
-    let hand = &scene.chain.links[scene.chain.link_index("panda_hand").unwrap()];
-    let in_a_piece = |p: &Pose| {
-        shapes
-            .iter()
-            .any(|s| hand.hulls.iter().any(|h| hull_intersects(&h.hull, p, s)))
-    };
+    let in_a_piece = hand_in_a_piece(&scene);
     let mesh = pod_triangles(&pod, 0.5, Vector3::new(0.8, 0.0, 0.0));
-    let probe = postgrasp::verdict::LinkProbe::new(&scene).unwrap();
-    let (mut free_in_piece, mut on_a_shelf, mut asked) = (None, None, 0);
     // a grid over the pod's box (0.44 x 0.44 x 1.18 m about x = 0.8)
-    for i in 0..9 {
-        for j in 0..9 {
-            for k in 0..20 {
-                let p = at(Vector3::new(
-                    0.6 + 0.05 * i as f64,
-                    -0.2 + 0.05 * j as f64,
-                    0.06 * k as f64,
-                ));
-                if !in_a_piece(&p) {
-                    continue;
-                }
-                asked += 1;
-                let d = parry_distance(&scene, &p, &mesh);
-                let touches = probe.touches("panda_hand", &p).unwrap();
-                assert_eq!(
-                    touches.is_some(),
-                    d <= 0.0,
-                    "at {:?}: {d} m, {touches:?}",
-                    p.translation
-                );
-                if d > 0.005 && free_in_piece.is_none() {
-                    free_in_piece = Some(p);
-                }
-                if touches.is_some() && on_a_shelf.is_none() {
-                    on_a_shelf = Some(p);
-                }
-            }
-        }
-    }
+    let (free_in_piece, on_a_shelf, asked) = grid_against_parry(
+        &scene,
+        &mesh,
+        [0.6, -0.2, 0.0],
+        [0.05, 0.05, 0.06],
+        [9, 9, 20],
+    );
     assert!(asked > 100, "{asked} poses inside the pod's pieces");
     let free = free_in_piece.expect("a pose in a bay, inside a piece, 5 mm clear of the pod");
     assert_eq!(link_touches(&scene, "panda_hand", &free).unwrap(), None);
