@@ -103,8 +103,9 @@ pub fn obstacle_shapes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Result<Vec<Ob
 }
 
 /// Extra opening (m) the hand is checked with at a grasp beyond the grasp's width,
-/// both sides together: the fingers arrive open a little wider than the object.
-pub const HAND_CLEARANCE: f64 = 0.004;
+/// both sides together: the fingers arrive open a little wider than the object. The
+/// generators test the open hand at the same opening.
+pub const HAND_CLEARANCE: f64 = crate::grasp::OPEN_MARGIN;
 
 /// The hand at grasp `g` (first sample), open to its width plus [`HAND_CLEARANCE`]:
 /// the first of its palm and finger hulls that touches an obstacle (allowed contacts

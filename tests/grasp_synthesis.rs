@@ -246,7 +246,13 @@ fn every_sphere_grasp_passes_through_the_centre() {
             x.name,
             x.width
         );
-        assert!(x.quality < 0.1, "{}: quality {}", x.name, x.quality);
+        // the normal is the mean over the cap the pad presses (1 mm deep, about 7.7 mm
+        // across on this sphere), cut by the pad's edge where the touch is off its
+        // centre: a few degrees off the closing axis
+        assert!(x.quality < 0.15, "{}: quality {}", x.name, x.quality);
+        for n in &x.normals {
+            assert!(n.dot(&axis).abs() > 0.98, "{}: normal {n:?}", x.name);
+        }
     }
 }
 

@@ -10,6 +10,76 @@ use postgrasp::report;
 
 use super::{Sink, count_at_least};
 
+/// How each placement is checked (both methods).
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// Coupled fingers, once the hand is re-centred on their touches, may still touch
+    /// this far apart (m, each pad's travel).
+    #[arg(
+        long,
+        default_value_t = 0.002,
+        allow_negative_numbers = true,
+        value_name = "M"
+    )]
+    max_off_centre: f64,
+    /// The open hand must back out this far along its approach free of the object (m;
+    /// 0: not checked).
+    #[arg(
+        long,
+        default_value_t = 0.05,
+        allow_negative_numbers = true,
+        value_name = "M"
+    )]
+    approach_distance: f64,
+    /// The surface each pad presses must be centred at least this far inside the pad's
+    /// edge (m).
+    #[arg(
+        long,
+        default_value_t = 0.001,
+        allow_negative_numbers = true,
+        value_name = "M"
+    )]
+    pad_margin: f64,
+    /// The normal at a touch is the mean over the surface the pad presses to this depth
+    /// (m).
+    #[arg(
+        long,
+        default_value_t = 0.001,
+        allow_negative_numbers = true,
+        value_name = "M"
+    )]
+    footprint_depth: f64,
+    /// Two-contact force closure: grasps in it first (prefer), only those (require), or
+    /// the order found (ignore); reported either way.
+    #[arg(long, default_value = "prefer", value_name = "MODE")]
+    force_closure: postgrasp::grasp::ForceClosure,
+    /// Measure how much pose error each grasp tolerates with this many random errors
+    /// per step (0: not measured; slower).
+    #[arg(
+        long,
+        default_value_t = 0,
+        allow_negative_numbers = true,
+        value_name = "N"
+    )]
+    tolerance_samples: usize,
+}
+
+impl CheckArgs {
+    /// The check's parameters with the pads' `friction`.
+    fn params(&self, friction: f64) -> AntipodalParams {
+        AntipodalParams {
+            friction,
+            max_off_centre: self.max_off_centre,
+            approach_distance: self.approach_distance,
+            pad_margin: self.pad_margin,
+            footprint_depth: self.footprint_depth,
+            force_closure: self.force_closure,
+            tolerance_samples: self.tolerance_samples,
+            ..Default::default()
+        }
+    }
+}
+
 #[derive(clap::Args)]
 pub struct GraspsArgs {
     /// The object: a mesh (OBJ, STL, PLY) or a point cloud (PLY, PCD, XYZ), object frame.
@@ -83,6 +153,8 @@ pub struct GraspsArgs {
     /// learned: write the model learned from --demo (or --demo-pose) to FILE (JSON).
     #[arg(long, value_name = "FILE")]
     save_model: Option<PathBuf>,
+    #[command(flatten)]
+    check: CheckArgs,
     /// learned: candidates sampled and climbed before the best are checked.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = count_at_least("--candidates", 1))]
     candidates: usize,
@@ -139,11 +211,10 @@ pub fn run(a: GraspsArgs) -> Result<()> {
     }
     let params = AntipodalParams {
         count: a.count,
-        friction: a.friction,
         seed: a.seed,
         roll_steps: a.roll_steps,
         max_pairs: a.max_pairs,
-        ..Default::default()
+        ..a.check.params(a.friction)
     };
     let t = Instant::now();
     let s = synthesize(&object, &gripper, &params)
@@ -168,10 +239,7 @@ fn run_learned(
         count: a.count,
         candidates: a.candidates,
         seed: a.seed,
-        check: AntipodalParams {
-            friction: a.friction,
-            ..Default::default()
-        },
+        check: a.check.params(a.friction),
         ..Default::default()
     };
     let t = Instant::now();

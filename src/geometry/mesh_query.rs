@@ -24,6 +24,7 @@ pub struct SurfaceHit {
 /// A box hull moving along one of its own axes, in the object frame: the swept
 /// volume is a box too, and the first contact is where its front face first meets a
 /// triangle clipped to the face's rectangle, exactly.
+#[derive(Clone, Copy)]
 struct AlignedBox {
     centre: Vector3<f64>,
     /// Unit axes; `axes[0]` is the motion direction.
@@ -194,6 +195,58 @@ impl ObjectMesh {
         let (r1, r2) = (rng.uniform(0.0, 1.0).sqrt(), rng.uniform(0.0, 1.0));
         let p = a * (1.0 - r1) + b * (r1 * (1.0 - r2)) + c * (r1 * r2);
         (p, self.normals[k])
+    }
+
+    /// The surface inside a box (`object_from_box`, half-extents `half` along its own
+    /// axes, m): every triangle clipped to it, as `(area m^2, area-weighted centre,
+    /// area-weighted sum of outward normals)`, object frame. Area 0: none inside.
+    pub fn surface_in_box(
+        &self,
+        object_from_box: &Pose,
+        half: &Vector3<f64>,
+    ) -> (f64, Vector3<f64>, Vector3<f64>) {
+        let r = object_from_box.rotation.matrix().abs();
+        let reach = r * half;
+        let c = object_from_box.translation.vector;
+        let aabb = parry3d_f64::bounding_volume::Aabb::new(pv(&(c - reach)), pv(&(c + reach)));
+        let box_from_object = object_from_box.inverse();
+        let (mut area, mut centre, mut normal) = (0.0, Vector3::zeros(), Vector3::zeros());
+        for i in self.mesh.bvh().intersect_aabb(&aabb) {
+            let corners = self.triangles[i as usize].map(|v| {
+                (box_from_object * nalgebra::Point3::from(self.vertices[v as usize])).coords
+            });
+            let mut partly = false;
+            let mut outside = false;
+            for axis in 0..3 {
+                for sign in [1.0, -1.0] {
+                    let out = corners
+                        .iter()
+                        .filter(|p| sign * p[axis] > half[axis])
+                        .count();
+                    outside |= out == 3;
+                    partly |= out > 0;
+                }
+            }
+            if outside {
+                continue;
+            }
+            // wholly inside: the triangle itself; else clipped to the box
+            let (a, m) = if partly {
+                polygon_area(&clip_to_box(corners.to_vec(), half))
+            } else {
+                polygon_area(&corners)
+            };
+            if a <= 0.0 {
+                continue;
+            }
+            area += a;
+            centre += (object_from_box * nalgebra::Point3::from(m)).coords * a;
+            normal += self.normals[i as usize] * a;
+        }
+        if area > 0.0 {
+            centre /= area;
+        }
+        (area, centre, normal)
     }
 
     /// The first surface crossing of the ray `origin + t dir` (`dir` unit), `0 < t <=
@@ -379,6 +432,62 @@ impl ObjectMesh {
         })
     }
 
+    /// Whether `hull`, moved from `object_from_hull` along the unit `dir` (object frame)
+    /// by up to `len` m, touches the surface: its sweep (the hull plus the segment, a
+    /// support map) by GJK against the bounds, the object's hull and the triangles in
+    /// the swept box.
+    pub fn sweep_collides(
+        &self,
+        hull: &ConvexHull,
+        object_from_hull: &Pose,
+        dir: &Vector3<f64>,
+        len: f64,
+    ) -> bool {
+        use parry3d_f64::query::details::intersection_test_support_map_support_map as gjk;
+        let pose = super::narrow::to_parry(object_from_hull);
+        let v = object_from_hull.rotation.inverse() * (dir * len);
+        let swept = Swept {
+            hull: &hull.climb,
+            v: pv(&v),
+        };
+        let bounds = self.bounds.1.inverse() * pose;
+        if !gjk(&bounds, &self.bounds.0, &swept) {
+            return false;
+        }
+        if self.hull.as_ref().is_some_and(|h| !gjk(&pose, h, &swept)) {
+            return false;
+        }
+        // the triangles in the swept box: outside one of the hull's planes moved forward
+        // by the sweep, or decided by GJK (inside them all is not inside the sweep)
+        let (mut lo, mut hi) = (PVec::splat(f64::INFINITY), PVec::splat(f64::NEG_INFINITY));
+        for p in &hull.vertices {
+            for w in [pose * pv(p), pose * pv(&(p + v))] {
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+        }
+        let planes: Vec<[f64; 4]> = hull
+            .planes
+            .iter()
+            .map(|p| {
+                let reach = (p[0] * v.x + p[1] * v.y + p[2] * v.z).max(0.0);
+                [p[0], p[1], p[2], p[3] + reach]
+            })
+            .collect();
+        let hull_from_object = object_from_hull.inverse();
+        let aabb = parry3d_f64::bounding_volume::Aabb::new(lo, hi);
+        self.mesh.bvh().intersect_aabb(&aabb).any(|i| {
+            let corners = self.triangles[i as usize]
+                .map(|v| hull_from_object * nalgebra::Point3::from(self.vertices[v as usize]));
+            let outside = planes.iter().any(|p| {
+                corners
+                    .iter()
+                    .all(|c| p[0] * c.x + p[1] * c.y + p[2] * c.z > p[3])
+            });
+            !outside && gjk(&pose, &self.mesh.triangle(i), &swept)
+        })
+    }
+
     /// The distance (m) from `hull` at `object_from_hull` to the surface; 0 when they
     /// touch.
     pub fn hull_distance(&self, hull: &ConvexHull, object_from_hull: &Pose) -> f64 {
@@ -416,31 +525,116 @@ impl ObjectMesh {
             .flatten()
         };
         cast(&self.bounds.1, &self.bounds.0)?;
+        // the piece cannot reach the surface before it reaches the object's hull: the
+        // cast starts there (fewer triangles in its way)
+        let start = match &self.hull {
+            Some(h) => {
+                let hit = parry3d_f64::query::details::cast_shapes_support_map_support_map(
+                    &pose,
+                    pv(dir),
+                    h,
+                    &hull.shape,
+                    ShapeCastOptions {
+                        max_time_of_impact: max,
+                        ..Default::default()
+                    },
+                )?;
+                (hit.time_of_impact - 1e-9).max(0.0)
+            }
+            None => 0.0,
+        };
+        let later = |h: SurfaceHit| SurfaceHit {
+            t: h.t + start,
+            ..h
+        };
         if let Some(b) = AlignedBox::of(hull, object_from_hull, dir) {
-            return self.cast_box(&b, max);
+            let moved = AlignedBox {
+                centre: b.centre + b.axes[0] * start,
+                ..b
+            };
+            return self.cast_box(&moved, max - start).map(later);
         }
-        if let Some(h) = &self.hull {
-            parry3d_f64::query::details::cast_shapes_support_map_support_map(
+        let mut from = *object_from_hull;
+        from.translation.vector += dir * start;
+        let pose = super::narrow::to_parry(&from);
+        let cast = |at: &PPose, g: &dyn parry3d_f64::shape::Shape| {
+            parry3d_f64::query::cast_shapes(
+                at,
+                PVec::ZERO,
+                g,
                 &pose,
                 pv(dir),
-                h,
                 &hull.shape,
                 ShapeCastOptions {
-                    max_time_of_impact: max,
+                    max_time_of_impact: max - start,
                     ..Default::default()
                 },
-            )?;
-        }
+            )
+            .ok()
+            .flatten()
+        };
         let hit = cast(&PPose::IDENTITY, &self.mesh)?;
         let n = self
             .normals
             .get(hit.subshape1 as usize)
             .copied()
             .unwrap_or_else(|| nv(hit.normal1));
-        Some(SurfaceHit {
+        Some(later(SurfaceHit {
             t: hit.time_of_impact,
             point: nv(hit.witness1),
             normal: n,
-        })
+        }))
+    }
+}
+
+/// A convex polygon's area (m^2) and centroid, by a fan.
+fn polygon_area(poly: &[Vector3<f64>]) -> (f64, Vector3<f64>) {
+    let (mut a, mut m) = (0.0, Vector3::zeros());
+    for k in 1..poly.len().saturating_sub(1) {
+        let t = (poly[k] - poly[0]).cross(&(poly[k + 1] - poly[0])).norm() / 2.0;
+        a += t;
+        m += (poly[0] + poly[k] + poly[k + 1]) * (t / 3.0);
+    }
+    if a > 0.0 { (a, m / a) } else { (0.0, m) }
+}
+
+/// A convex polygon (box frame) clipped to the box `|x_k| <= half_k` (Sutherland and
+/// Hodgman, one plane at a time).
+fn clip_to_box(mut poly: Vec<Vector3<f64>>, half: &Vector3<f64>) -> Vec<Vector3<f64>> {
+    for axis in 0..3 {
+        for sign in [1.0, -1.0] {
+            if poly.is_empty() {
+                return poly;
+            }
+            // inside: sign * x[axis] <= half[axis]
+            let out_by = |p: &Vector3<f64>| sign * p[axis] - half[axis];
+            let mut next = Vec::with_capacity(poly.len() + 1);
+            for k in 0..poly.len() {
+                let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+                let (da, db) = (out_by(&a), out_by(&b));
+                if da <= 0.0 {
+                    next.push(a);
+                }
+                if (da <= 0.0) != (db <= 0.0) {
+                    next.push(a + (b - a) * (da / (da - db)));
+                }
+            }
+            poly = next;
+        }
+    }
+    poly
+}
+
+/// A hull swept along the segment `[0, v]` (hull frame): the Minkowski sum, whose
+/// support point is the hull's, moved by `v` where the direction leans along it.
+struct Swept<'a> {
+    hull: &'a super::hull::ClimbHull,
+    v: PVec,
+}
+
+impl parry3d_f64::shape::SupportMap for Swept<'_> {
+    fn local_support_point(&self, dir: PVec) -> PVec {
+        let p = self.hull.local_support_point(dir);
+        if dir.dot(self.v) > 0.0 { p + self.v } else { p }
     }
 }

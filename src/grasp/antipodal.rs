@@ -15,13 +15,12 @@
 //! lower is better. Near-duplicates are dropped. Deterministic for a seed, whatever
 //! the thread count.
 
-use std::collections::HashMap;
-
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rayon::prelude::*;
 
-use super::closing::{Placement, place};
+use super::closing::{Mode, OPEN_MARGIN, Placement, place};
 use super::gripper::Gripper;
+use super::kept::{ForceClosure, Kept};
 use super::object::{GraspObject, ObjectCloud};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
@@ -54,10 +53,25 @@ pub struct AntipodalParams {
     pub duplicate_distance: f64,
     /// ...and their orientations within this angle (rad). Default 0.25.
     pub duplicate_angle: f64,
-    /// The fingers close together (coupled, as a mimic joint or a linkage couples
-    /// them): the first touch may come at most this far (m, each pad's travel) before
-    /// the second, or the first finger shoves the object. Default 0.003.
+    /// Coupled fingers (a mimic joint or a linkage) close together: once the hand is
+    /// re-centred on the first touches, they may still come at most this far apart
+    /// (m, each pad's travel), or the first finger shoves the object. Default 0.002.
     pub max_off_centre: f64,
+    /// How far the open hand backs out along its approach axis free of the object (m):
+    /// the approach to the grasp. 0: not checked. Default 0.05.
+    pub approach_distance: f64,
+    /// Each touch must lie at least this far inside the pad's edge (m): a pose error
+    /// that small keeps it on the pad. Default 0.001.
+    pub pad_margin: f64,
+    /// The normal at a touch is the mean of the object's normals over the surface the
+    /// pad presses, to this depth beyond the pad's face (m). Default 0.001.
+    pub footprint_depth: f64,
+    /// Two-contact force closure (Nguyen): grasps in it first (`Prefer`, the default),
+    /// only those (`Require`), or the order found (`Ignore`). Reported either way.
+    pub force_closure: ForceClosure,
+    /// Pose errors tried per level when measuring how much a returned grasp tolerates
+    /// (`SynthesizedGrasp::tolerance`); 0: not measured. Default 0.
+    pub tolerance_samples: usize,
 }
 
 impl Default for AntipodalParams {
@@ -71,7 +85,12 @@ impl Default for AntipodalParams {
             clearance: 0.002,
             duplicate_distance: 0.005,
             duplicate_angle: 0.25,
-            max_off_centre: 0.003,
+            max_off_centre: 0.002,
+            approach_distance: 0.05,
+            pad_margin: 0.001,
+            footprint_depth: 0.001,
+            force_closure: ForceClosure::Prefer,
+            tolerance_samples: 0,
         }
     }
 }
@@ -108,10 +127,25 @@ impl AntipodalParams {
             ("duplicate_distance", self.duplicate_distance),
             ("duplicate_angle", self.duplicate_angle),
             ("max_off_centre", self.max_off_centre),
+            ("approach_distance", self.approach_distance),
+            ("pad_margin", self.pad_margin),
+            ("footprint_depth", self.footprint_depth),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} {v} must be a finite number >= 0"));
             }
+        }
+        if self.approach_distance > 1.0 {
+            return Err(format!(
+                "approach_distance {} m: at most 1 m",
+                self.approach_distance
+            ));
+        }
+        if self.tolerance_samples > 64 {
+            return Err(format!(
+                "tolerance_samples {} must lie in 0..=64",
+                self.tolerance_samples
+            ));
         }
         if self.max_pairs == Some(0) {
             return Err("max_pairs must be at least 1".into());
@@ -134,10 +168,23 @@ pub struct SynthesizedGrasp {
     /// The opening the hand holds the object at (m): the pads' distance along the
     /// closing axis at the two touches (their mean when the touches are not centred).
     pub width: f64,
-    /// The friction coefficient the grasp needs (lower is better).
+    /// The friction coefficient the grasp needs (lower is better), with the normals
+    /// of the pressed surfaces.
     pub quality: f64,
     /// Where each finger first touches the object (finger 0, finger 1), object frame.
     pub contacts: [Vector3<f64>; 2],
+    /// The centre of the surface each pad presses (a footprint `footprint_depth`
+    /// deep), object frame.
+    pub pressed: [Vector3<f64>; 2],
+    /// The mean outward normal of the surface each pad presses (unit, object frame).
+    pub normals: [Vector3<f64>; 2],
+    /// In two-contact force closure (Nguyen): the line between the contacts lies in
+    /// both friction cones.
+    pub force_closure: bool,
+    /// The pose error the grasp tolerates (m, rad): the largest tried translation and
+    /// rotation of the hand at which every sampled error still passes the check.
+    /// `None`: not measured.
+    pub tolerance: Option<[f64; 2]>,
 }
 
 /// Why candidates were rejected, counted.
@@ -154,15 +201,25 @@ pub struct SynthesisStats {
     pub too_narrow: usize,
     /// Pairs whose opposite contact is outside its friction cone.
     pub outside_cone: usize,
-    /// Hand placements where the open hand penetrates the object.
+    /// Hand placements where the open hand (at the grasp's width plus the open margin)
+    /// penetrates the object.
     pub hand_collides: usize,
+    /// Placements whose open hand hits the object backing out along its approach.
+    pub approach_collides: usize,
     /// Placements where a closing finger never touches the object.
     pub finger_misses: usize,
     /// Placements whose fingers, closing together, touch the object more than
     /// `max_off_centre` apart: the first would shove it before the second touches.
     pub off_centre: usize,
+    /// Placements where a finger touches with another part than its pad's face.
+    pub off_pad: usize,
+    /// Placements touching within `pad_margin` of a pad's edge.
+    pub near_pad_edge: usize,
     /// Placements whose closed fingers touch outside the friction cone.
     pub contact_outside_cone: usize,
+    /// Placements not in force closure, where it is required.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub no_force_closure: usize,
     /// Accepted placements dropped as near-duplicates.
     pub duplicates: usize,
     /// Narrowest pair seen (m), to say why an object is too wide.
@@ -257,21 +314,18 @@ pub fn synthesize(
         narrowest: f64::INFINITY,
         ..Default::default()
     };
-    let mut grasps: Vec<SynthesizedGrasp> = Vec::new();
-    let mut rotations: Vec<Rotation3<f64>> = Vec::new();
-    let cell = p.duplicate_distance.max(1e-6);
-    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-    let key = |v: &Vector3<f64>| [0, 1, 2].map(|a| (v[a] / cell).floor() as i64);
+    let mut kept = Kept::new(p, p.count, gripper.hand_from_tcp);
     let mut start = 0;
-    'outer: while start < max_pairs && grasps.len() < p.count {
+    'outer: while start < max_pairs && !kept.full() {
         // enough pairs for what is missing at the yield seen so far (half the rolls
         // before any is seen), a few per thread at least
+        let have = kept.first_len();
         let per_pair = if stats.pairs == 0 {
             p.roll_steps as f64 / 2.0
         } else {
-            (grasps.len() as f64 / stats.pairs as f64).max(0.02)
+            (have as f64 / stats.pairs as f64).max(0.02)
         };
-        let want = ((p.count - grasps.len()) as f64 / per_pair * 1.2).ceil() as usize;
+        let want = ((p.count - have) as f64 / per_pair * 1.2).ceil() as usize;
         let chunk = want.clamp(2 * threads, 4096);
         let end = (start + chunk).min(max_pairs);
         let outcomes: Vec<PairOutcome> = (start..end)
@@ -280,7 +334,7 @@ pub fn synthesize(
                 // one stream per pair, hashed from (seed, pair)
                 let h = Rng::new(Rng::new(p.seed).next_u64() ^ i as u64).next_u64();
                 let mut rng = Rng::new(h);
-                pair(object, gripper, p, &mut rng)
+                pair(object, gripper, p, &mut rng, &|h| kept.has(h))
             })
             .collect();
         start = end;
@@ -296,39 +350,14 @@ pub fn synthesize(
                 PairOutcome::OutsideCone => stats.outside_cone += 1,
                 PairOutcome::Placements(list) => {
                     for pl in list {
-                        let Some((mut g, rot)) = pl.passed(&mut stats) else {
+                        let Some((g, rot)) = pl.passed(&mut stats) else {
                             continue;
                         };
                         stats.narrowest = stats.narrowest.min(g.width);
-                        let t = g.object_from_tcp.translation.vector;
-                        let k = key(&t);
-                        let mut dup = false;
-                        'find: for dx in -1..=1 {
-                            for dy in -1..=1 {
-                                for dz in -1..=1 {
-                                    let kk = [k[0] + dx, k[1] + dy, k[2] + dz];
-                                    for &j in grid.get(&kk).map_or(&[][..], |v| v) {
-                                        let tj = grasps[j].object_from_tcp.translation.vector;
-                                        if (tj - t).norm() <= p.duplicate_distance
-                                            && angle_between(&rot, &rotations[j])
-                                                <= p.duplicate_angle
-                                        {
-                                            dup = true;
-                                            break 'find;
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                        if dup {
+                        if !kept.offer(g, rot) {
                             stats.duplicates += 1;
-                            continue;
                         }
-                        g.name = format!("a{}", grasps.len() + 1);
-                        grid.entry(k).or_default().push(grasps.len());
-                        grasps.push(g);
-                        rotations.push(rot);
-                        if grasps.len() >= p.count {
+                        if kept.full() {
                             break 'outer;
                         }
                     }
@@ -336,12 +365,18 @@ pub fn synthesize(
             }
         }
     }
+    let (mut grasps, dropped) = kept.finish("a");
+    stats.duplicates += dropped;
     if grasps.is_empty() {
         let s = &stats;
         let placed = s.hand_collides
+            + s.approach_collides
             + s.finger_misses
             + s.off_centre
+            + s.off_pad
+            + s.near_pad_edge
             + s.contact_outside_cone
+            + s.no_force_closure
             + s.duplicates;
         let why = if placed == 0 && s.no_opposite == s.pairs {
             format!(
@@ -372,26 +407,117 @@ pub fn synthesize(
             )
         } else {
             format!(
-                "no grasp passed the checks: of {} contact pairs, {} had no opposite contact, {} were too wide, {} outside the friction cone (mu {}); of their placements {} hit the object with the open hand, {} had a finger miss, {} touched off centre (more than {} m apart), {} touched outside the cone",
+                "no grasp passed the checks: of {} contact pairs, {} had no opposite contact, {} were too wide, {} outside the friction cone (mu {}); of their placements {} hit the object with the open hand, {} on its approach, {} had a finger miss, {} touched off centre (more than {} m apart), {} off the pads, {} within {} m of a pad's edge, {} outside the cone, {} not in force closure",
                 s.pairs,
                 s.no_opposite,
                 s.too_wide,
                 s.outside_cone,
                 p.friction,
                 s.hand_collides,
+                s.approach_collides,
                 s.finger_misses,
                 s.off_centre,
                 p.max_off_centre,
-                s.contact_outside_cone
+                s.off_pad,
+                s.near_pad_edge,
+                p.pad_margin,
+                s.contact_outside_cone,
+                s.no_force_closure
             )
         };
         return Err(Error::Invalid(format!("grasp synthesis: {why}")));
     }
+    measure_tolerances(object, gripper, p, &mut grasps);
     Ok(Synthesis { grasps, stats })
 }
 
+/// Every grasp's [`tolerance`], in parallel, when `p.tolerance_samples` asks for it.
+pub(super) fn measure_tolerances(
+    object: &GraspObject,
+    g: &Gripper,
+    p: &AntipodalParams,
+    grasps: &mut [SynthesizedGrasp],
+) {
+    if p.tolerance_samples == 0 {
+        return;
+    }
+    grasps.par_iter_mut().enumerate().for_each(|(i, x)| {
+        x.tolerance = Some(tolerance(object, g, p, x, i));
+    });
+}
+
+/// Translations (m) and rotations (rad) of the hand tried, smallest first, when a
+/// grasp's tolerance is measured.
+const TOLERANCE_STEPS: [[f64; 2]; 5] = [
+    [0.00025, 0.5 * std::f64::consts::PI / 180.0],
+    [0.0005, 1.0 * std::f64::consts::PI / 180.0],
+    [0.001, 2.0 * std::f64::consts::PI / 180.0],
+    [0.002, 4.0 * std::f64::consts::PI / 180.0],
+    [0.004, 8.0 * std::f64::consts::PI / 180.0],
+];
+
+/// How much pose error grasp `i` (`grasp`) tolerates, `[m, rad]`: the largest step of
+/// [`TOLERANCE_STEPS`] at which `p.tolerance_samples` errors in random directions
+/// (translations of the hand; rotations about the TCP) all still pass the check, the
+/// hand opened to the grasp's width plus the open margin as a robot would open it.
+/// 0: the smallest step already fails.
+pub(super) fn tolerance(
+    object: &GraspObject,
+    g: &Gripper,
+    p: &AntipodalParams,
+    grasp: &SynthesizedGrasp,
+    i: usize,
+) -> [f64; 2] {
+    let open = (grasp.width + OPEN_MARGIN).min(g.max_width);
+    let tcp_from_hand = g.hand_from_tcp.inverse();
+    let mut rng = Rng::new(Rng::new(p.seed ^ 0x7013_2A7C).next_u64() ^ i as u64);
+    let passes = |object_from_tcp: Pose| {
+        matches!(
+            place(
+                object,
+                g,
+                p,
+                &(object_from_tcp * tcp_from_hand),
+                g.min_width - 1.0,
+                Mode::Fixed(open)
+            ),
+            Placement::Ok(_)
+        )
+    };
+    let mut out = [0.0; 2];
+    for (kind, slot) in out.iter_mut().enumerate() {
+        for step in TOLERANCE_STEPS {
+            let all = (0..p.tolerance_samples).all(|_| {
+                let u = in_cone(&Vector3::z(), std::f64::consts::PI, &mut rng);
+                let error = if kind == 0 {
+                    Pose::from_parts((u * step[0]).into(), Rotation3::identity())
+                } else {
+                    Pose::from_parts(Default::default(), Rotation3::new(u * step[1]))
+                };
+                // a translation in the object frame; a rotation about the TCP
+                passes(if kind == 0 {
+                    error * grasp.object_from_tcp
+                } else {
+                    grasp.object_from_tcp * error
+                })
+            });
+            if !all {
+                break;
+            }
+            *slot = step[kind];
+        }
+    }
+    out
+}
+
 /// Sample one contact pair and try its placements.
-fn pair(object: &GraspObject, g: &Gripper, p: &AntipodalParams, rng: &mut Rng) -> PairOutcome {
+fn pair(
+    object: &GraspObject,
+    g: &Gripper,
+    p: &AntipodalParams,
+    rng: &mut Rng,
+    known: &dyn Fn(&Pose) -> bool,
+) -> PairOutcome {
     let half = p.friction.atan();
     let limit = g.max_width - 2.0 * p.clearance;
     let (p1, n1) = match object {
@@ -439,7 +565,14 @@ fn pair(object: &GraspObject, g: &Gripper, p: &AntipodalParams, rng: &mut Rng) -
         let a = u * phi.cos() + v * phi.sin();
         let rot = object_from_hand_rotation(g, &closing, &a);
         let object_from_hand = Pose::from_parts((centre - rot * mid).into(), rot);
-        out.push(place(object, g, p, &object_from_hand, until));
+        out.push(place(
+            object,
+            g,
+            p,
+            &object_from_hand,
+            until,
+            Mode::Candidate(known),
+        ));
     }
     PairOutcome::Placements(out)
 }

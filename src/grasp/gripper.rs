@@ -112,6 +112,9 @@ pub struct Gripper {
     pub fingers: [Finger; 2],
     /// Straight or arc motion.
     pub motion: FingerMotion,
+    /// The fingers are coupled (one drive: mimic joints, a linkage, a described hand)
+    /// and close together; `false`: each closes on its own (two free finger joints).
+    pub coupled: bool,
     /// Unit axis the fingers close along (finger 0 opens along it), hand frame.
     pub closing_axis: Vector3<f64>,
     /// Unit approach axis (palm towards the fingertips), perpendicular to the closing

@@ -43,6 +43,10 @@ pub struct GripperSpec {
     /// Described hand on its own (`postgrasp grasps`): `hand_from_tcp` as `[x, y, z]` or
     /// `[x, y, z, roll, pitch, yaw]` (m, rad). Default: the pads' centre, fully open.
     pub tcp_offset: Option<Vec<f64>>,
+    /// Whether the fingers close together (one drive) or each on its own. Default: a
+    /// described hand and a URDF hand whose finger joints follow one (mimic) are
+    /// coupled; a URDF hand with two free finger joints is not.
+    pub coupled: Option<bool>,
 }
 
 /// The hand frame of a described hand: x the closing axis (finger 0 on +x), z the
@@ -283,6 +287,7 @@ impl GripperSpec {
             driver: "opening".into(),
             fingers: [f0, f1],
             motion: FingerMotion::Straight,
+            coupled: true,
             closing_axis,
             approach_axis,
             pad_size,
@@ -306,6 +311,16 @@ impl GripperSpec {
     /// robot's own hand. `robot`: the scene's chain and its parsed URDF (`None` for
     /// `postgrasp grasps` without one).
     pub fn gripper(
+        &self,
+        robot: Option<(&Chain, &urdf_rs::Robot)>,
+        origin: &str,
+    ) -> Result<Gripper> {
+        let mut g = self.gripper_as_given(robot, origin)?;
+        g.coupled = self.coupled.unwrap_or(g.coupled);
+        Ok(g)
+    }
+
+    fn gripper_as_given(
         &self,
         robot: Option<(&Chain, &urdf_rs::Robot)>,
         origin: &str,

@@ -71,7 +71,7 @@ impl Gripper {
         };
         let hand_name = t.find_hand(robot, hand)?;
         let (mut joints, source, fixed_links) = t.hand_tree(robot, &hand_name)?;
-        let (driver, (dlo, dhi)) = t.couple_to_driver(&hand_name, &mut joints, &source)?;
+        let (driver, (dlo, dhi), coupled) = t.couple_to_driver(&hand_name, &mut joints, &source)?;
         let at_lo = joint_poses(&joints, dlo);
         let at_hi = joint_poses(&joints, dhi);
         // which way each part moves, from the first twentieth of the range
@@ -120,6 +120,7 @@ impl Gripper {
             driver: source[driver].name.clone(),
             fingers: [f0, f1],
             motion,
+            coupled,
             closing_axis,
             approach_axis,
             pad_size,
@@ -306,13 +307,14 @@ impl Hand<'_> {
 
     /// The driving finger joint and its range, and every hand joint's value as
     /// `a * drive + b` (mimic joints by their multiplier and offset, a second free
-    /// finger joint across its own range).
+    /// finger joint across its own range), and whether the fingers are coupled (no
+    /// second free finger joint).
     fn couple_to_driver(
         &self,
         hand_name: &str,
         joints: &mut [HandJoint],
         source: &[&urdf_rs::Joint],
-    ) -> Result<(usize, (f64, f64))> {
+    ) -> Result<(usize, (f64, f64), bool)> {
         let origin = &self.origin;
         let bad = |m: String| self.bad(m);
         // sort parents before children (the queue is depth-first; indices already are)
@@ -401,7 +403,7 @@ impl Hand<'_> {
             j.a = a;
             j.b = b;
         }
-        Ok((driver, (dlo, dhi)))
+        Ok((driver, (dlo, dhi), free.len() == 1))
     }
 
     /// The moving parts of the hand with collision geometry, each with the way it moves

@@ -9,10 +9,13 @@
 
 mod antipodal;
 mod closing;
+pub use closing::OPEN_MARGIN;
+pub use kept::ForceClosure;
 mod features;
 mod gripper;
 mod gripper_spec;
 mod gripper_urdf;
+mod kept;
 mod learned;
 mod object;
 

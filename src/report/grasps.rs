@@ -26,14 +26,21 @@ pub fn json(
         .iter()
         .map(|x| {
             let t = x.object_from_tcp.translation.vector;
-            json!({
+            let mut row = json!({
                 "name": x.name,
                 "xyz": [t.x, t.y, t.z],
                 "quat": quat_xyzw(&x.object_from_tcp),
                 "width": x.width,
                 "quality": x.quality,
                 "contacts": x.contacts.iter().map(|c| [c.x, c.y, c.z]).collect::<Vec<_>>(),
-            })
+                "pressed": x.pressed.iter().map(|c| [c.x, c.y, c.z]).collect::<Vec<_>>(),
+                "normals": x.normals.iter().map(|n| [n.x, n.y, n.z]).collect::<Vec<_>>(),
+                "force_closure": x.force_closure,
+            });
+            if let Some([m, rad]) = x.tolerance {
+                row["tolerance"] = json!({"mm": m * 1e3, "deg": rad.to_degrees()});
+            }
+            row
         })
         .collect();
     json!({
@@ -63,6 +70,12 @@ pub fn json(
             "roll_steps": p.roll_steps,
             "clearance": p.clearance,
             "max_off_centre": p.max_off_centre,
+            "open_margin": crate::grasp::OPEN_MARGIN,
+            "approach_distance": p.approach_distance,
+            "pad_margin": p.pad_margin,
+            "footprint_depth": p.footprint_depth,
+            "force_closure": p.force_closure,
+            "tolerance_samples": p.tolerance_samples,
         },
         "stats": s.stats,
         "grasps": grasps,
@@ -107,11 +120,35 @@ pub fn summary(
         st.pairs, st.no_opposite, st.too_wide, st.outside_cone
     ));
     out.push_str(&format!(
-        "  placements dropped: {} open hand hits the object, {} a finger misses, {} touch off centre, {} touch outside the cone, {} near-duplicates\n",
-        st.hand_collides, st.finger_misses, st.off_centre, st.contact_outside_cone, st.duplicates
+        "  placements dropped: {} open hand hits the object, {} hits it on the approach, {} a finger misses, {} touch off centre, {} touch off the pads, {} near a pad's edge, {} touch outside the cone, {} not in force closure, {} near-duplicates\n",
+        st.hand_collides,
+        st.approach_collides,
+        st.finger_misses,
+        st.off_centre,
+        st.off_pad,
+        st.near_pad_edge,
+        st.contact_outside_cone,
+        st.no_force_closure,
+        st.duplicates
     ));
     if !q.is_empty() {
-        out.push_str(&format!("  best quality (friction needed) {best:.3}\n"));
+        let closed = s.grasps.iter().filter(|x| x.force_closure).count();
+        out.push_str(&format!(
+            "  best quality (friction needed) {best:.3}; {closed} of {} in force closure\n",
+            s.grasps.len()
+        ));
+    }
+    let tol: Vec<[f64; 2]> = s.grasps.iter().filter_map(|x| x.tolerance).collect();
+    if !tol.is_empty() {
+        let mut mm: Vec<f64> = tol.iter().map(|t| t[0] * 1e3).collect();
+        let mut deg: Vec<f64> = tol.iter().map(|t| t[1].to_degrees()).collect();
+        mm.sort_by(f64::total_cmp);
+        deg.sort_by(f64::total_cmp);
+        out.push_str(&format!(
+            "  pose error tolerated (median): {:.2} mm, {:.1} deg\n",
+            mm[mm.len() / 2],
+            deg[deg.len() / 2]
+        ));
     }
     if s.grasps.len() < p.count {
         out.push_str(&format!(

@@ -141,14 +141,7 @@ pub(in crate::scene) fn synthesized_grasps(
     let file = resolve(&gs.object);
     let object = crate::grasp::GraspObject::load(&file, gs.scale.unwrap_or(1.0))
         .map_err(|e| ctx.err(format!("{key}.object"), e.to_string()))?;
-    let d = crate::grasp::AntipodalParams::default();
-    let params = crate::grasp::AntipodalParams {
-        count: gs.count.unwrap_or(d.count),
-        friction: gs.friction.unwrap_or(d.friction),
-        seed: gs.seed.unwrap_or(d.seed),
-        roll_steps: gs.roll_steps.unwrap_or(d.roll_steps),
-        ..d
-    };
+    let params = gs.params();
     let hint = object.size_hint(gripper.max_width);
     let s = match gs.method.as_deref().unwrap_or("antipodal") {
         "antipodal" => {

@@ -7,7 +7,8 @@ use super::sampling::{frame_from_z_x, linspace};
 use super::*;
 
 /// Grasps of a JSON file: `[{name, xyz, rpy | quat}]` or `{"grasps": [...]}` (what
-/// `postgrasp grasps` writes: `width`, `quality` and `contacts` are read too).
+/// `postgrasp grasps` writes: `width`, `quality`, `contacts`, `pressed`, `normals`,
+/// `force_closure` and `tolerance` are read too).
 pub(super) fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
     #[derive(serde::Deserialize)]
     #[serde(deny_unknown_fields)]
@@ -22,6 +23,14 @@ pub(super) fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
         quality: Option<f64>,
         #[allow(dead_code)]
         contacts: Option<Vec<[f64; 3]>>,
+        #[allow(dead_code)]
+        pressed: Option<Vec<[f64; 3]>>,
+        #[allow(dead_code)]
+        normals: Option<Vec<[f64; 3]>>,
+        #[allow(dead_code)]
+        force_closure: Option<bool>,
+        #[allow(dead_code)]
+        tolerance: Option<serde_json::Value>,
     }
     #[derive(serde::Deserialize)]
     #[serde(untagged)]

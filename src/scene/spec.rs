@@ -327,6 +327,43 @@ pub struct GraspSynthesisSpec {
     pub demo: Option<String>,
     /// learned: a model saved by `postgrasp grasps --save-model` (relative to the scene).
     pub model: Option<String>,
+    /// Coupled fingers re-centred on their touches may still touch this far apart (m;
+    /// default 0.002).
+    pub max_off_centre: Option<f64>,
+    /// The open hand backs out this far along its approach free of the object (m;
+    /// default 0.05).
+    pub approach_distance: Option<f64>,
+    /// Each pressed surface is centred this far inside its pad's edge (m; default 0.001).
+    pub pad_margin: Option<f64>,
+    /// The depth of the pressed surface whose mean normal is each touch's (m; default
+    /// 0.001).
+    pub footprint_depth: Option<f64>,
+    /// Two-contact force closure: `"prefer"` (default; those in it first),
+    /// `"require"` or `"ignore"`.
+    pub force_closure: Option<crate::grasp::ForceClosure>,
+    /// Random pose errors per step when measuring each grasp's tolerance (default 0:
+    /// not measured).
+    pub tolerance_samples: Option<usize>,
+}
+
+impl GraspSynthesisSpec {
+    /// The check's parameters: the defaults, with what this table sets.
+    pub fn params(&self) -> crate::grasp::AntipodalParams {
+        let d = crate::grasp::AntipodalParams::default();
+        crate::grasp::AntipodalParams {
+            count: self.count.unwrap_or(d.count),
+            friction: self.friction.unwrap_or(d.friction),
+            seed: self.seed.unwrap_or(d.seed),
+            roll_steps: self.roll_steps.unwrap_or(d.roll_steps),
+            max_off_centre: self.max_off_centre.unwrap_or(d.max_off_centre),
+            approach_distance: self.approach_distance.unwrap_or(d.approach_distance),
+            pad_margin: self.pad_margin.unwrap_or(d.pad_margin),
+            footprint_depth: self.footprint_depth.unwrap_or(d.footprint_depth),
+            force_closure: self.force_closure.unwrap_or(d.force_closure),
+            tolerance_samples: self.tolerance_samples.unwrap_or(d.tolerance_samples),
+            ..d
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]

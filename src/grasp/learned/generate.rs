@@ -2,18 +2,19 @@
 //! completed by the gripper, improved by stochastic hill climbing, each checked by the
 //! antipodal generator's physical test.
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::density::{Query, jitter, kappa_of};
 use super::{LearnedModel, LearnedParams};
 use crate::error::{Error, Result};
-use crate::grasp::antipodal::angle_between;
-use crate::grasp::closing::place;
+use crate::grasp::antipodal::measure_tolerances;
+use crate::grasp::closing::{Mode, place};
 use crate::grasp::features::{SurfaceFeatures, object_cloud};
 use crate::grasp::gripper::Gripper;
+use crate::grasp::kept::Kept;
 use crate::grasp::object::GraspObject;
-use crate::grasp::{Synthesis, SynthesisStats, SynthesizedGrasp};
+use crate::grasp::{Synthesis, SynthesisStats};
 use crate::rng::Rng;
 use crate::robot::Pose;
 
@@ -95,11 +96,10 @@ pub fn generate(
         narrowest: f64::INFINITY,
         ..Default::default()
     };
-    let mut grasps: Vec<SynthesizedGrasp> = Vec::new();
-    let mut rotations: Vec<Rotation3<f64>> = Vec::new();
+    let mut kept = Kept::new(&p.check, p.count, gripper.hand_from_tcp);
     let mid = gripper.pad_midpoint_at(model.width);
     for (_, hand) in &climbed {
-        if grasps.len() >= p.count {
+        if kept.full() {
             break;
         }
         if let Some(eye) = view {
@@ -112,23 +112,24 @@ pub fn generate(
             }
         }
         stats.pairs += 1;
-        let placed = place(object, gripper, &p.check, hand, gripper.min_width - 1.0);
-        let Some((mut g, rot)) = placed.passed(&mut stats) else {
+        let placed = place(
+            object,
+            gripper,
+            &p.check,
+            hand,
+            gripper.min_width - 1.0,
+            Mode::Candidate(&|h| kept.has(h)),
+        );
+        let Some((g, rot)) = placed.passed(&mut stats) else {
             continue;
         };
-        let t = g.object_from_tcp.translation.vector;
-        if grasps.iter().zip(&rotations).any(|(o, r)| {
-            (o.object_from_tcp.translation.vector - t).norm() <= p.check.duplicate_distance
-                && angle_between(&rot, r) <= p.check.duplicate_angle
-        }) {
-            stats.duplicates += 1;
-            continue;
-        }
         stats.narrowest = stats.narrowest.min(g.width);
-        g.name = format!("l{}", grasps.len() + 1);
-        grasps.push(g);
-        rotations.push(rot);
+        if !kept.offer(g, rot) {
+            stats.duplicates += 1;
+        }
     }
+    let (mut grasps, dropped) = kept.finish("l");
+    stats.duplicates += dropped;
     if grasps.is_empty() {
         return Err(Error::Invalid(format!(
             "learned grasps: none of the {} best candidates passed the check: {} hit the object with the open hand, {} had a finger miss, {} touched outside the friction cone (mu {})",
@@ -139,5 +140,6 @@ pub fn generate(
             p.check.friction
         )));
     }
+    measure_tolerances(object, gripper, &p.check, &mut grasps);
     Ok(Synthesis { grasps, stats })
 }
