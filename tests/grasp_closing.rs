@@ -109,9 +109,9 @@ fn touches_are_on_the_pads_and_pressed_surfaces_clear_of_their_edges() {
     for x in &s.grasps {
         let hand_from_object = (x.object_from_tcp * g.hand_from_tcp.inverse()).inverse();
         let pads = g.pads_at(x.width);
-        for k in 0..2 {
+        for (k, pad) in pads.iter().enumerate() {
             let on = |c: &Vector3<f64>| {
-                let d = (hand_from_object * Point3::from(*c)).coords - pads[k];
+                let d = (hand_from_object * Point3::from(*c)).coords - pad;
                 [d.dot(&g.approach_axis).abs(), d.dot(&across).abs()]
             };
             let t = on(&x.contacts[k]);
