@@ -133,6 +133,11 @@ impl<'p> Kept<'p> {
             .has(&t.translation.vector, &object_from_hand.rotation, self.p)
     }
 
+    /// Enough grasps kept, spares included.
+    pub(super) fn enough(&self) -> bool {
+        self.first.grasps.len() + self.spare.grasps.len() >= self.count
+    }
+
     /// How many are in the first list.
     pub(super) fn first_len(&self) -> usize {
         self.first.grasps.len()

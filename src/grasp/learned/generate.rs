@@ -18,8 +18,12 @@ use crate::grasp::{Synthesis, SynthesisStats};
 use crate::rng::Rng;
 use crate::robot::Pose;
 
-/// Grasps of `object` generated from `model` (eq. 3-5), best first, each passed by the
-/// physical check. `view`: a depth camera there (object frame) sees the object: only
+/// Most batches of `candidates` candidates climbed while fewer than `count` grasps
+/// pass (the first batch alone when enough do).
+const CANDIDATE_BATCHES: usize = 8;
+
+/// Grasps of `object` generated from `model` (eq. 3-5), best first within each batch of
+/// candidates, each passed by the physical check. `view`: a depth camera there (object frame) sees the object: only
 /// the points it sees make the densities, and hands must come from its side (within
 /// [`LearnedParams::view_cone`] of the line of sight).
 pub fn generate(
@@ -66,66 +70,76 @@ pub fn generate(
             .sum()
     };
     // sample and climb, one stream per candidate (deterministic whatever the threads)
-    let mut climbed: Vec<(f64, Pose)> = (0..p.candidates)
-        .into_par_iter()
-        .map(|c| {
-            let mut rng = Rng::new(Rng::new(p.seed ^ 0x1EA2_4ED5).next_u64() ^ c as u64);
-            let l = sampled[(rng.next_u64() % sampled.len() as u64) as usize];
-            let q = &queries[l];
-            let mut hand = q.sample(&mut rng, p) * q.hand_from_link.inverse();
-            let mut best = score(&hand);
-            for k in 0..p.climb_steps {
-                let shrink = 1.0 - 0.8 * k as f64 / p.climb_steps.max(1) as f64;
-                let tried = jitter(
-                    &hand,
-                    &mut rng,
-                    p.position_bandwidth * 0.5 * shrink,
-                    p.rotation_bandwidth * 0.3 * shrink,
-                );
-                let s = score(&tried);
-                if s > best {
-                    best = s;
-                    hand = tried;
+    let climb = |from: usize, to: usize| -> Vec<(f64, Pose)> {
+        let mut climbed: Vec<(f64, Pose)> = (from..to)
+            .into_par_iter()
+            .map(|c| {
+                let mut rng = Rng::new(Rng::new(p.seed ^ 0x1EA2_4ED5).next_u64() ^ c as u64);
+                let l = sampled[(rng.next_u64() % sampled.len() as u64) as usize];
+                let q = &queries[l];
+                let mut hand = q.sample(&mut rng, p) * q.hand_from_link.inverse();
+                let mut best = score(&hand);
+                for k in 0..p.climb_steps {
+                    let shrink = 1.0 - 0.8 * k as f64 / p.climb_steps.max(1) as f64;
+                    let tried = jitter(
+                        &hand,
+                        &mut rng,
+                        p.position_bandwidth * 0.5 * shrink,
+                        p.rotation_bandwidth * 0.3 * shrink,
+                    );
+                    let s = score(&tried);
+                    if s > best {
+                        best = s;
+                        hand = tried;
+                    }
                 }
-            }
-            (best, hand)
-        })
-        .collect();
-    climbed.sort_by(|a, b| b.0.total_cmp(&a.0));
+                (best, hand)
+            })
+            .collect();
+        climbed.sort_by(|a, b| b.0.total_cmp(&a.0));
+        climbed
+    };
     let mut stats = SynthesisStats {
         narrowest: f64::INFINITY,
         ..Default::default()
     };
     let mut kept = Kept::new(&p.check, p.count, gripper.hand_from_tcp);
     let mid = gripper.pad_midpoint_at(model.width);
-    for (_, hand) in &climbed {
-        if kept.full() {
+    // batches of candidates, best first within each, while too few grasps pass
+    for batch in 0..CANDIDATE_BATCHES {
+        if batch > 0 && kept.enough() {
             break;
         }
-        if let Some(eye) = view {
-            let approach = hand.rotation * gripper.approach_axis;
-            let centre = hand * nalgebra::Point3::from(mid);
-            let sight = (centre.coords - eye).normalize();
-            if approach.dot(&sight) < p.view_cone.cos() {
-                stats.unseen_side += 1;
-                continue;
+        let from = batch * p.candidates;
+        for (_, hand) in climb(from, from + p.candidates) {
+            if kept.full() {
+                break;
             }
-        }
-        stats.pairs += 1;
-        let placed = place(
-            object,
-            gripper,
-            &p.check,
-            hand,
-            gripper.min_width - 1.0,
-            Mode::Candidate(&|h| kept.has(h)),
-        );
-        let Some((g, rot)) = placed.passed(&mut stats) else {
-            continue;
-        };
-        stats.narrowest = stats.narrowest.min(g.width);
-        if !kept.offer(g, rot) {
-            stats.duplicates += 1;
+            if let Some(eye) = view {
+                let approach = hand.rotation * gripper.approach_axis;
+                let centre = hand * nalgebra::Point3::from(mid);
+                let sight = (centre.coords - eye).normalize();
+                if approach.dot(&sight) < p.view_cone.cos() {
+                    stats.unseen_side += 1;
+                    continue;
+                }
+            }
+            stats.pairs += 1;
+            let placed = place(
+                object,
+                gripper,
+                &p.check,
+                &hand,
+                gripper.min_width - 1.0,
+                Mode::Candidate(&|h| kept.has(h)),
+            );
+            let Some((g, rot)) = placed.passed(&mut stats) else {
+                continue;
+            };
+            stats.narrowest = stats.narrowest.min(g.width);
+            if !kept.offer(g, rot) {
+                stats.duplicates += 1;
+            }
         }
     }
     let (mut grasps, dropped) = kept.finish("l");
