@@ -13,6 +13,8 @@ fi
 python3 -m pip install -q "example-robot-data==6.0.0"
 # pybullet's data: its Panda, its meshes (the duck, the Kiva pod) (zlib licence)
 python3 -m pip install -q "pybullet==3.2.7"
+# PCD files as another tool writes them, binary_compressed by liblzf (BSD)
+python3 -m pip install -q "pypcd4==1.5.1"
 cargo test --release
 python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61" "pin==4.1.0"
 python3 -m pip install -q --no-build-isolation ./python

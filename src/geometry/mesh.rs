@@ -426,7 +426,8 @@ fn ply_normals(ply: &PlyFile) -> Result<Option<Vec<[f64; 3]>>, String> {
     ply_triplets(vs, ["nx", "ny", "nz"]).map(Some)
 }
 
-/// PCD v0.7: header lines, then `DATA ascii` or `DATA binary` (packed records).
+/// PCD v0.7: header lines, then `DATA ascii`, `DATA binary` (packed records) or `DATA
+/// binary_compressed` (LZF, one field after another, read by the pcd-rs crate).
 type PcdCloud = (Vec<[f64; 3]>, Option<Vec<[f64; 3]>>);
 
 fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
@@ -590,10 +591,97 @@ fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
                 }
             }
         }
-        other => return Err(format!("DATA {other} is not read (ascii and binary are)")),
+        "binary_compressed" => {
+            let (pts, ns) = read_pcd_compressed(&bytes, at, n, &sizes, &counts, normal_cols)?;
+            out = pts;
+            normals = ns;
+        }
+        other => {
+            return Err(format!(
+                "DATA {other} is not read (ascii, binary and binary_compressed are)"
+            ));
+        }
     }
     if out.len() != n {
         return Err(format!("POINTS says {n}, the data holds {}", out.len()));
     }
     Ok((out, normal_cols.map(|_| normals)))
+}
+
+/// The records of a `DATA binary_compressed` PCD: the two sizes after the header checked
+/// against the header's points and fields (so nothing larger than the file says is
+/// allocated), then decompressed and read by pcd-rs. Returns the points and, where
+/// `normal_cols` names the normal fields, the normals (else empty).
+fn read_pcd_compressed(
+    bytes: &[u8],
+    at: usize,
+    n: usize,
+    sizes: &[usize],
+    counts: &[usize],
+    normal_cols: Option<[usize; 3]>,
+) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>), String> {
+    let body = &bytes[at.min(bytes.len())..];
+    if body.len() < 8 {
+        return Err("binary_compressed data has no sizes (the file is truncated)".into());
+    }
+    let compressed = u32::from_le_bytes([body[0], body[1], body[2], body[3]]) as usize;
+    let uncompressed = u32::from_le_bytes([body[4], body[5], body[6], body[7]]) as usize;
+    let rec: usize = sizes.iter().zip(counts).map(|(s, c)| s * c).sum();
+    let need = n
+        .checked_mul(rec)
+        .ok_or(format!("POINTS {n} of {rec} bytes: beyond any file"))?;
+    if uncompressed != need {
+        return Err(format!(
+            "binary_compressed data unpacks to {uncompressed} bytes, but {n} points of {rec} bytes are {need}"
+        ));
+    }
+    if body.len() - 8 < compressed {
+        return Err(format!(
+            "binary_compressed data holds {} bytes, its header says {compressed}: truncated",
+            body.len() - 8
+        ));
+    }
+    let reader = pcd_rs::DynReader::from_bytes(bytes).map_err(|e| format!("PCD: {e}"))?;
+    let names: Vec<String> = reader
+        .meta()
+        .field_defs
+        .iter()
+        .map(|f| f.name.clone())
+        .collect();
+    let col = |name: &str| {
+        names
+            .iter()
+            .position(|f| f == name)
+            .ok_or(format!("no '{name}' field"))
+    };
+    let xyz = [col("x")?, col("y")?, col("z")?];
+    let normal = match normal_cols {
+        Some(_) => Some([col("normal_x")?, col("normal_y")?, col("normal_z")?]),
+        None => None,
+    };
+    let value = |r: &pcd_rs::DynRecord, k: usize, i: usize| -> Result<f64, String> {
+        use pcd_rs::Field as F;
+        match r.0.get(k) {
+            Some(F::F32(v)) if !v.is_empty() => Ok(v[0] as f64),
+            Some(F::F64(v)) if !v.is_empty() => Ok(v[0]),
+            _ => Err(format!(
+                "point {i}: field '{}' is not a float (TYPE F, SIZE 4 or 8)",
+                names[k]
+            )),
+        }
+    };
+    let mut pts = Vec::with_capacity(n);
+    let mut normals = Vec::new();
+    for (i, r) in reader.enumerate() {
+        let r = r.map_err(|e| format!("point {i}: {e}"))?;
+        pts.push([
+            value(&r, xyz[0], i)?,
+            value(&r, xyz[1], i)?,
+            value(&r, xyz[2], i)?,
+        ]);
+        if let Some([a, b, c]) = normal {
+            normals.push([value(&r, a, i)?, value(&r, b, i)?, value(&r, c, i)?]);
+        }
+    }
+    Ok((pts, normals))
 }
