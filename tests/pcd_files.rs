@@ -125,9 +125,7 @@ fn truncated_or_corrupted_compressed_files_are_refused() {
             {
                 // a back reference pointing before the start of the output
                 let mut b = good.clone();
-                for k in body + 8..body + 40 {
-                    b[k] = 0xff;
-                }
+                b[body + 8..body + 40].fill(0xff);
                 b
             },
             "LZF",

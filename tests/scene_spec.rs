@@ -49,12 +49,9 @@ fn a_spec_built_in_memory_sweeps_as_its_file_does() {
             centre: [0.45, 0.0, 0.9],
             size: [0.1, 0.1, 0.1],
             rpy: [0.0; 3],
+            quat: None,
         }),
-        planes: None,
-        hull: None,
-        mesh: None,
-        cloud: None,
-        urdf: None,
+        ..ObstacleSpec::default()
     });
     let s = Scene::build(&more, &path).unwrap();
     assert_eq!(s.obstacles.len(), from_file.obstacles.len() + 1);

@@ -83,6 +83,7 @@ pub fn synthetic_spec(o: &PipelineOptions, urdf: &std::path::Path) -> SceneSpec 
                 centre: [cx, cy, cz],
                 size: [0.12, 0.12, 0.3],
                 rpy: [0.0, 0.0, yaw],
+                quat: None,
             };
             ObstacleSpec::boxed(format!("box{b}"), b_)
         })

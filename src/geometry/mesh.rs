@@ -608,6 +608,9 @@ fn read_pcd(path: &Path) -> Result<PcdCloud, String> {
     Ok((out, normal_cols.map(|_| normals)))
 }
 
+/// Points and their normals (empty where the cloud has none).
+type PointsAndNormals = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
 /// The records of a `DATA binary_compressed` PCD: the two sizes after the header checked
 /// against the header's points and fields (so nothing larger than the file says is
 /// allocated), then decompressed and read by pcd-rs. Returns the points and, where
@@ -619,7 +622,7 @@ fn read_pcd_compressed(
     sizes: &[usize],
     counts: &[usize],
     normal_cols: Option<[usize; 3]>,
-) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>), String> {
+) -> Result<PointsAndNormals, String> {
     let body = &bytes[at.min(bytes.len())..];
     if body.len() < 8 {
         return Err("binary_compressed data has no sizes (the file is truncated)".into());

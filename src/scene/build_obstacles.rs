@@ -22,30 +22,47 @@ pub(in crate::scene) fn obstacles(
     let mut obstacles = Vec::new();
     let mut decompositions = Vec::new();
     let mut mesh_sources: Vec<MeshSource> = Vec::new();
-    for (i, o) in list.iter().enumerate() {
-        let key = format!("obstacles[{i}] ('{}')", o.name);
+    let entries = super::world_files::expand(ctx, list, resolve)?;
+    // the groups made so far, and the object of a world file each came from
+    let mut groups: std::collections::HashMap<String, Option<String>> = Default::default();
+    for e in &entries {
+        let (key, o) = (&e.key, &e.spec);
+        let from_before = obstacles.len();
         let kinds = [
             o.box_.is_some(),
             o.planes.is_some(),
             o.hull.is_some(),
+            o.sphere.is_some(),
+            o.cylinder.is_some(),
+            o.capsule.is_some(),
             o.mesh.is_some(),
             o.cloud.is_some(),
             o.urdf.is_some(),
         ];
         if kinds.iter().filter(|k| **k).count() != 1 {
             return Err(ctx.err(
-                &key,
-                "give exactly one of box, planes, hull, mesh, cloud, urdf",
+                key,
+                "give exactly one of box, planes, hull, sphere, cylinder, capsule, mesh, cloud, urdf, world, scene",
             ));
         }
-        if o.name.contains('#') {
+        if o.name.is_empty() {
+            return Err(ctx.err(key, "an obstacle needs a name"));
+        }
+        if e.object.is_none() && o.name.contains('#') {
             return Err(ctx.err(
-                &key,
+                key,
                 "an obstacle name may not hold '#' (it names the pieces of meshes and clouds)",
             ));
         }
-        if obstacles.iter().any(|x: &Obstacle| x.group == o.name) {
-            return Err(ctx.err(&key, format!("two obstacles are named '{}'", o.name)));
+        let group = e.object.as_ref().map_or(&o.name, |g| &g.0);
+        let object = e.object.as_ref().map(|g| g.0.clone());
+        match groups.get(group) {
+            Some(seen) if seen.is_none() || *seen != object => {
+                return Err(ctx.err(key, format!("two obstacles are named '{group}'")));
+            }
+            _ => {
+                groups.insert(group.clone(), object);
+            }
         }
         // obstacles from files: pieces in the file's frame, posed by the scene
         if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() {
@@ -102,7 +119,7 @@ pub(in crate::scene) fn obstacles(
                     .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
                 (pieces, c.pose.clone(), "cloud")
             } else {
-                let u = o.urdf.as_ref().ok_or_else(|| ctx.err(&key, "no urdf"))?;
+                let u = o.urdf.as_ref().ok_or_else(|| ctx.err(key, "no urdf"))?;
                 let k = format!("{key}.urdf");
                 let file = resolve(&u.file);
                 let (pieces, reports, sources) = imported::urdf_pieces(
@@ -143,22 +160,32 @@ pub(in crate::scene) fn obstacles(
                 });
                 if obstacles.len() > MAX_OBSTACLES {
                     return Err(ctx.err(
-                        &key,
+                        key,
                         format!(
                             "more than {MAX_OBSTACLES} obstacles (pieces included): a scene takes at most {MAX_OBSTACLES}"
                         ),
                     ));
                 }
             }
-            continue;
+        } else {
+            obstacles.push(shape_obstacle(ctx, key, o)?);
         }
-        obstacles.push(shape_obstacle(ctx, &key, o)?);
+        // the shapes of one object of a world file: kept in the object's frame
+        if let Some((g, world_from_object)) = &e.object {
+            let object_from_world = world_from_object.inverse();
+            for x in &mut obstacles[from_before..] {
+                x.local_planes = transform_planes(&x.planes, &object_from_world);
+                x.world_from_obstacle = *world_from_object;
+                x.group = g.clone();
+            }
+        }
     }
     Ok((obstacles, decompositions, mesh_sources))
 }
 
-/// A box, plane list or hull obstacle (`key` names it in errors): its planes in its own
-/// frame and in the world, its pose (a box's centre and rpy; identity otherwise).
+/// A box, plane list, hull, sphere, cylinder or capsule obstacle (`key` names it in
+/// errors): its planes in its own frame and in the world, its pose (a box's centre and
+/// rotation, a sphere's centre, a cylinder's or capsule's pose; identity otherwise).
 fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstacle> {
     // planes in the obstacle's own frame, and its pose in the world (a box's
     // centre and rpy; identity for plane lists and hulls)
@@ -201,6 +228,15 @@ fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstac
             ));
         }
         (planes, w)
+    } else if let Some((kind, pose)) = round_shape(ctx, key, o)? {
+        world_from_obstacle = pose;
+        let hull = crate::robot::Shape {
+            link_from_shape: Pose::identity(),
+            kind,
+        }
+        .enclosing_hull()
+        .map_err(|m| ctx.err(key, m))?;
+        (hull.planes, hull.thickness)
     } else {
         let pts = o.hull.as_deref().unwrap_or_default();
         for (k, p) in pts.iter().enumerate() {
@@ -225,6 +261,17 @@ pub(in crate::scene) fn checked_box(ctx: &Ctx, key: &str, b: &spec::BoxSpec) -> 
     ctx.finite(&format!("{key}.box.centre"), &b.centre)?;
     ctx.finite(&format!("{key}.box.size"), &b.size)?;
     ctx.finite(&format!("{key}.box.rpy"), &b.rpy)?;
+    let rotation = match b.quat {
+        None => Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
+        Some(_) if b.rpy != [0.0; 3] => {
+            return Err(ctx.err(format!("{key}.box"), "give rpy or quat, not both"));
+        }
+        Some(q) => {
+            ctx.finite(&format!("{key}.box.quat"), &q)?;
+            crate::math::pose::quat_rotation(q)
+                .ok_or_else(|| ctx.err(format!("{key}.box.quat"), "zero-length quaternion"))?
+        }
+    };
     let thin = crate::geometry::MIN_HULL_THICKNESS;
     if b.size.iter().any(|s| *s < thin) {
         return Err(ctx.err(
@@ -252,6 +299,67 @@ pub(in crate::scene) fn checked_box(ctx: &Ctx, key: &str, b: &spec::BoxSpec) -> 
         .map_err(|m| ctx.err(format!("{key}.box.centre"), m))?;
     Ok(Pose::from_parts(
         Translation3::from(Vector3::from(b.centre)),
-        Rotation3::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]),
+        rotation,
     ))
+}
+
+/// A sphere, cylinder or capsule entry as the robot's primitive and its pose, its
+/// numbers checked (positive, finite, within the coordinate range); `None` for other
+/// kinds.
+fn round_shape(
+    ctx: &Ctx,
+    key: &str,
+    o: &spec::ObstacleSpec,
+) -> Result<Option<(crate::robot::ShapeKind, Pose)>> {
+    use crate::robot::ShapeKind;
+    let far = crate::robot::MAX_COORDINATE;
+    let thin = 0.5 * crate::geometry::MIN_HULL_THICKNESS;
+    let size = |what: &str, v: f64, least: f64| -> Result<()> {
+        if v.is_finite() && v >= least && v <= far {
+            Ok(())
+        } else {
+            Err(ctx.err(
+                format!("{key}.{what}"),
+                format!("{v}: must be a finite number in [{least}, {far}] m"),
+            ))
+        }
+    };
+    if let Some(sp) = &o.sphere {
+        size("sphere.radius", sp.radius, thin)?;
+        ctx.finite(&format!("{key}.sphere.centre"), &sp.centre)?;
+        crate::robot::check_coordinates(&sp.centre)
+            .map_err(|m| ctx.err(format!("{key}.sphere.centre"), m))?;
+        let pose = Pose::from_parts(
+            Translation3::from(Vector3::from(sp.centre)),
+            Rotation3::identity(),
+        );
+        return Ok(Some((ShapeKind::Sphere { radius: sp.radius }, pose)));
+    }
+    let (what, r, capsule) = match (&o.cylinder, &o.capsule) {
+        (Some(c), _) => ("cylinder", c, false),
+        (None, Some(c)) => ("capsule", c, true),
+        (None, None) => return Ok(None),
+    };
+    size(&format!("{what}.radius"), r.radius, thin)?;
+    size(
+        &format!("{what}.length"),
+        r.length,
+        if capsule { 0.0 } else { 2.0 * thin },
+    )?;
+    let pose = match &r.pose {
+        Some(p) => ctx.pose(&format!("{key}.{what}.pose"), p)?,
+        None => Pose::identity(),
+    };
+    let kind = if capsule {
+        ShapeKind::Capsule {
+            radius: r.radius,
+            length: r.length,
+        }
+    } else {
+        ShapeKind::Cylinder {
+            radius: r.radius,
+            length: r.length,
+        }
+    };
+    Ok(Some((kind, pose)))
 }

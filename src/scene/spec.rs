@@ -249,9 +249,12 @@ pub struct GridSweep {
     pub standoff: f64,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleSpec {
+    /// Required, except for `world` and `scene` (whose entries are named as in the
+    /// file; a name given there prefixes them: `name/entry`).
+    #[serde(default)]
     pub name: String,
     #[serde(rename = "box")]
     pub box_: Option<BoxSpec>,
@@ -259,12 +262,69 @@ pub struct ObstacleSpec {
     pub planes: Option<Vec<[f64; 4]>>,
     /// Points (world frame) whose convex hull is the obstacle.
     pub hull: Option<Vec<[f64; 3]>>,
+    /// A sphere, as an enclosing polytope.
+    pub sphere: Option<SphereSpec>,
+    /// A cylinder along its pose's z, centred on it, as an enclosing prism.
+    pub cylinder: Option<RoundSpec>,
+    /// A capsule along its pose's z, centred on it (`length` is the straight part), as
+    /// an enclosing polytope.
+    pub capsule: Option<RoundSpec>,
     /// A mesh file (OBJ, STL, PLY), decomposed into convex pieces that enclose it.
     pub mesh: Option<MeshObstacleSpec>,
     /// A point cloud file (PLY, PCD, XYZ), as occupied voxels merged into boxes.
     pub cloud: Option<CloudObstacleSpec>,
     /// A URDF environment: every link's collision geometry at the zero configuration.
     pub urdf: Option<UrdfObstacleSpec>,
+    /// A cuRobo world YAML (`cuboid`, `sphere`, `capsule`, `cylinder`, `mesh`): one
+    /// obstacle per entry, named as in the file.
+    pub world: Option<WorldFileSpec>,
+    /// A MoveIt `.scene` text file: one obstacle per object, named as in the file.
+    pub scene: Option<WorldFileSpec>,
+}
+
+/// `sphere = { centre, radius }` (world frame, m).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    pub centre: [f64; 3],
+    pub radius: f64,
+}
+
+/// `cylinder` / `capsule = { radius, length, pose }` (m; along the pose's z).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoundSpec {
+    pub radius: f64,
+    pub length: f64,
+    /// The shape's centre and axes in the world. Default identity.
+    pub pose: Option<PoseSpec>,
+}
+
+/// A world file: its path, or `{ file, pose }` with the file's frame in the world.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum WorldFileSpec {
+    Path(String),
+    Table(WorldFileTable),
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldFileTable {
+    /// Relative to the scene file's folder.
+    pub file: String,
+    /// The file's frame in the world (MoveIt's scene offset). Default identity.
+    pub pose: Option<PoseSpec>,
+}
+
+impl WorldFileSpec {
+    /// The file and its pose.
+    pub fn parts(&self) -> (&str, Option<&PoseSpec>) {
+        match self {
+            WorldFileSpec::Path(p) => (p, None),
+            WorldFileSpec::Table(t) => (&t.file, t.pose.as_ref()),
+        }
+    }
 }
 
 /// A grasp file: a path, or a table naming what to read and the generator's frame.
@@ -432,8 +492,11 @@ pub struct UrdfObstacleSpec {
 pub struct BoxSpec {
     pub centre: [f64; 3],
     pub size: [f64; 3],
+    /// Roll, pitch, yaw (rad). Default 0.
     #[serde(default)]
     pub rpy: [f64; 3],
+    /// Or a quaternion in ROS order (x, y, z, w), normalised on load; not with `rpy`.
+    pub quat: Option<[f64; 4]>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
@@ -550,11 +613,7 @@ impl ObstacleSpec {
         Self {
             name: name.into(),
             box_: Some(b),
-            planes: None,
-            hull: None,
-            mesh: None,
-            cloud: None,
-            urdf: None,
+            ..Self::default()
         }
     }
 }
