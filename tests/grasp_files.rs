@@ -80,9 +80,11 @@ fn graspnet_arrays_and_the_grasp_filter() {
     );
     let all = scene_with(&files(&gn)).unwrap();
     assert_eq!(all.grasps.len(), 4);
-    // GraspNet's rotation row-major and translation: the second grasp turned 0.5 rad about z
+    // GraspNet's rotation row-major and translation: the second grasp turned 0.5 rad
+    // about z, taken at its fingertips (its depth, 0.03 m, along its approach x)
     let g = &all.grasps[1].object_from_grasp;
-    assert!((g.translation.vector - nalgebra::Vector3::new(0.01, 0.0, 0.05)).norm() < 1e-6);
+    let tips = nalgebra::Vector3::new(0.01 + 0.03 * 0.5f64.cos(), 0.03 * 0.5f64.sin(), 0.05);
+    assert!((g.translation.vector - tips).norm() < 1e-6);
     assert!((g.rotation.angle() - 0.5).abs() < 1e-6);
     // widths 0.02, 0.05, 0.09, 0.12: at most 0.08 m keeps two
     let w = scene_with(&(files(&gn) + "\n[grasp_filter]\nmax_width = 0.08")).unwrap();

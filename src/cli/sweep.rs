@@ -78,6 +78,19 @@ pub struct SweepArgs {
     #[arg(long, value_name = "N", requires = "html", allow_negative_numbers = true,
           value_parser = count_at_least("--html-full", 1))]
     html_full: Option<usize>,
+    /// Order the feasible grasps: cost (J), cost-then-score (ties, such as the zero
+    /// cost of motions far from every obstacle, by the generator's score) or
+    /// weighted:W (J - W * score).
+    #[arg(long, default_value = "cost", value_name = "RULE")]
+    rank: sweep::RankRule,
+    /// Write the collision-free grasps, best first, as moveit_msgs/Grasp messages in
+    /// JSON to FILE (grasp_pose of the end effector's parent link, in the base frame).
+    #[arg(long, value_name = "FILE")]
+    grasps_out: Option<PathBuf>,
+    /// With --grasps-out: the link whose pose grasp_pose gives (default: the SRDF's
+    /// end effector parent_link on the chain, else the chain's tip).
+    #[arg(long, value_name = "LINK", requires = "grasps_out")]
+    grasp_link: Option<String>,
     #[command(flatten)]
     memory: MemoryArgs,
 }
@@ -108,7 +121,22 @@ pub fn run(a: SweepArgs) -> Result<()> {
         max_memory: a.memory.max_memory,
         ..Default::default()
     };
+    let grasp_link = match &a.grasps_out {
+        Some(_) => Some(
+            report::moveit::grasp_link(&scene, a.grasp_link.as_deref())
+                .map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
+    };
     let (mut report, trajectory) = sweep::run_with_trajectory(&scene, backend.as_mut(), &opts)?;
+    report.rank_by(a.rank).map_err(anyhow::Error::msg)?;
+    let grasps_out = match &grasp_link {
+        Some(link) => Some(serde_json::to_string_pretty(
+            &report::moveit::grasps_document(&report, &scene, &trajectory, link)
+                .map_err(anyhow::Error::msg)?,
+        )?),
+        None => None,
+    };
     let html = match &a.html {
         Some(_) => {
             let mut params = report::viewer::ViewerParams::default();
@@ -172,6 +200,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     if let Some(Sink::File(path)) = json_sink {
         report::write_atomic(path, json.as_bytes())?;
+    }
+    if let (Some(path), Some(doc)) = (&a.grasps_out, &grasps_out) {
+        report::write_atomic(path, doc.as_bytes())?;
+        eprintln!("wrote {}", path.display());
     }
 
     if matches!(json_sink, Some(Sink::Stdout)) {

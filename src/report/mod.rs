@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod grasps;
 pub mod live;
+pub mod moveit;
 pub use crate::numbering;
 pub mod plot;
 pub mod viewer;
@@ -174,7 +175,7 @@ pub(crate) fn csv_field(t: &str) -> String {
 /// One CSV row per grasp, in index order.
 pub fn csv(r: &SweepReport) -> String {
     let mut s = String::from(
-        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch,self_colliding_samples,first_kind,object_colliding_samples\n",
+        "grasp,name,rank,cost,mean_cost,feasible,infeasible_reason,collision_free,colliding_samples,min_clearance,first_step,first_link,first_obstacle,branch,self_colliding_samples,first_kind,object_colliding_samples,generator_score\n",
     );
     let mut rank = vec![None; r.grasps.len()];
     for (k, &i) in r.ranking.iter().enumerate() {
@@ -184,7 +185,7 @@ pub fn csv(r: &SweepReport) -> String {
     for g in &r.grasps {
         let f = g.first_collision.as_ref();
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             numbering::number(g.index),
             q(&g.name),
             rank[g.index].map(|v| v.to_string()).unwrap_or_default(),
@@ -209,6 +210,9 @@ pub fn csv(r: &SweepReport) -> String {
             f.map(|f| f.kind.clone()).unwrap_or_default(),
             g.object_colliding_samples
                 .map(|v| v.to_string())
+                .unwrap_or_default(),
+            g.generator_score
+                .map(|v| format!("{v:.9e}"))
                 .unwrap_or_default(),
         ));
     }

@@ -14,6 +14,7 @@ pub(in crate::scene) fn listed_grasps(
     ctx: &Ctx,
     spec: &SceneSpec,
     resolve: &dyn Fn(&str) -> PathBuf,
+    trajectory: &[Pose],
 ) -> Result<Vec<Grasp>> {
     let mut grasps = Vec::new();
     for (i, g) in spec.grasps.iter().enumerate() {
@@ -24,6 +25,7 @@ pub(in crate::scene) fn listed_grasps(
                 .unwrap_or_else(|| format!("g{}", grasps.len() + 1)),
             object_from_grasp: ctx.pose(&format!("grasps[{i}].pose"), &g.pose)?,
             width: None,
+            score: None,
         });
     }
     for (i, s) in spec.grasp_sweeps.iter().enumerate() {
@@ -47,6 +49,10 @@ pub(in crate::scene) fn listed_grasps(
             Some(p) => ctx.pose(&format!("{key}.frame"), p)?,
             None => Pose::identity(),
         };
+        let object_from_source = match f {
+            spec::GraspFileSpec::Path(_) => Pose::identity(),
+            spec::GraspFileSpec::Table(t) => source_frame(ctx, &key, t, trajectory)?,
+        };
         let ext = crate::geometry::extension(&file);
         let stem = file
             .file_stem()
@@ -66,8 +72,9 @@ pub(in crate::scene) fn listed_grasps(
             for (k, g) in got.into_iter().enumerate() {
                 grasps.push(Grasp {
                     name: format!("{stem}-{}", k + 1),
-                    object_from_grasp: g.pose * generator_from_tcp,
+                    object_from_grasp: object_from_source * g.pose * generator_from_tcp,
                     width: g.width,
+                    score: g.score,
                 });
             }
             continue;
@@ -86,6 +93,9 @@ pub(in crate::scene) fn listed_grasps(
         }
         let text = ctx.read_text(&key, &file)?;
         let fctx = Ctx { file: &file };
+        let scored = |rows: Vec<PoseRow>| -> Vec<grasp_sweeps::ScoredRow> {
+            rows.into_iter().map(|(n, p, w)| (n, p, w, None)).collect()
+        };
         let rows = match (&columns, ext == "json") {
             (_, true) => json_grasps(&fctx, &text)?,
             (Some(c), false) => {
@@ -97,6 +107,7 @@ pub(in crate::scene) fn listed_grasps(
                     (c, &columns_key),
                     true,
                 )
+                .map(scored)
                 .map_err(|e| match e {
                     // an error in `columns` is the scene's, not the CSV file's
                     crate::Error::Scene {
@@ -105,20 +116,76 @@ pub(in crate::scene) fn listed_grasps(
                     e => e,
                 })?
             }
-            (None, false) => pose_rows(&fctx, &text, "grasps", true)?,
+            (None, false) => scored(pose_rows(&fctx, &text, "grasps", true)?),
         };
         if rows.is_empty() {
             return Err(fctx.err("grasps", "the file holds no grasps"));
         }
-        for (k, (name, pose, width)) in rows.into_iter().enumerate() {
+        for (k, (name, pose, width, score)) in rows.into_iter().enumerate() {
             grasps.push(Grasp {
                 name: name.unwrap_or_else(|| format!("{stem}-{}", k + 1)),
-                object_from_grasp: pose * generator_from_tcp,
+                object_from_grasp: object_from_source * pose * generator_from_tcp,
                 width,
+                score,
             });
         }
     }
     Ok(grasps)
+}
+
+/// `object_from_source`: the frame a grasp file's poses are in (`coordinates`), seen
+/// from the object at trajectory sample `at_sample`.
+fn source_frame(
+    ctx: &Ctx,
+    key: &str,
+    t: &spec::GraspFileTable,
+    trajectory: &[Pose],
+) -> Result<Pose> {
+    let coords = t.coordinates.as_deref().unwrap_or("object");
+    if coords != "camera" && t.world_from_camera.is_some() {
+        return Err(ctx.err(
+            format!("{key}.world_from_camera"),
+            "is for coordinates = \"camera\"",
+        ));
+    }
+    if coords == "object" {
+        if t.at_sample.is_some() {
+            return Err(ctx.err(
+                format!("{key}.at_sample"),
+                "is for coordinates = \"world\" or \"camera\" (object-frame grasps need no object pose)",
+            ));
+        }
+        return Ok(Pose::identity());
+    }
+    let k = t.at_sample.unwrap_or(0);
+    let world_from_object = trajectory.get(k).ok_or_else(|| {
+        ctx.err(
+            format!("{key}.at_sample"),
+            format!(
+                "sample {k}: the trajectory has {} samples (0-based)",
+                trajectory.len()
+            ),
+        )
+    })?;
+    let world_from_source = match coords {
+        "world" => Pose::identity(),
+        "camera" => {
+            let p = t.world_from_camera.as_ref().ok_or_else(|| {
+                ctx.err(
+                    format!("{key}.world_from_camera"),
+                    "coordinates = \"camera\" needs the camera's pose in the world",
+                )
+            })?;
+            ctx.pose(&format!("{key}.world_from_camera"), p)?
+        }
+        other => {
+            return Err(ctx.err(
+                format!("{key}.coordinates"),
+                format!("'{other}': give \"object\", \"world\" or \"camera\""),
+            ));
+        }
+    };
+    Ok(world_from_object.inverse() * world_from_source)
 }
 
 /// The object's surface (vertices, triangles; a cloud has none) as the synthesis read
@@ -212,6 +279,7 @@ pub(in crate::scene) fn synthesized_grasps(
             name: format!("{stem}-{}", g.name),
             object_from_grasp: g.object_from_tcp,
             width: Some(g.width),
+            score: None,
         })
         .collect();
     Ok((grasps, surface, note))

@@ -29,7 +29,7 @@ pub(in crate::scene) fn hand_and_grasps(
     trajectory: &[crate::robot::Pose],
     warnings: &mut Vec<String>,
 ) -> Result<HandAndGrasps> {
-    let mut grasps = build_grasps::listed_grasps(ctx, spec, resolve)?;
+    let mut grasps = build_grasps::listed_grasps(ctx, spec, resolve, trajectory)?;
     // grasps generated from the object (antipodal sampling or learned); the hand is
     // the SRDF's end effector where the scene names none
     let srdf_hand = srdf

@@ -3,7 +3,8 @@
 //! others) or GraspNet's `(N, 17)` grasp arrays (`[score, width, height, depth,
 //! rotation (3 x 3, row-major), translation (3), object_id]`). Read with npyz,
 //! converted at the edge into poses; each generator's gripper frame is moved to the
-//! robot's TCP by the file's `frame` offset (`generator_from_tcp`).
+//! robot's TCP by the file's `frame` offset (`generator_from_tcp`). A GraspNet pose is
+//! taken at its fingertips: the grasp point moved `depth` along the approach (x).
 
 use std::path::Path;
 
@@ -11,8 +12,8 @@ use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
 use crate::robot::Pose;
 
-/// One grasp read from an array: its pose (`object_from_generator`), and where the
-/// generator gives them, its width (m) and score.
+/// One grasp read from an array: its pose (`source_from_generator`; GraspNet's at its
+/// fingertips), and where the generator gives them, its width (m) and score.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArrayGrasp {
     pub pose: Pose,
@@ -188,8 +189,17 @@ pub fn array_grasps(
                         a[1]
                     ));
                 }
+                if a[3] < 0.0 || a[3] > 1.0 {
+                    return Err(format!(
+                        "grasp {g}: depth {} m (column 3) must lie in [0, 1]",
+                        a[3]
+                    ));
+                }
+                // GraspNet's hand is placed with its fingertips `depth` ahead of the
+                // grasp point along the approach (x), as its collision detector does
+                let at = Pose::from_parts(Translation3::from(Vector3::from(t)), rotation(r, g)?);
                 Ok(ArrayGrasp {
-                    pose: Pose::from_parts(Translation3::from(Vector3::from(t)), rotation(r, g)?),
+                    pose: at * Translation3::new(a[3], 0.0, 0.0),
                     width: Some(a[1]),
                     score: Some(a[0]),
                 })

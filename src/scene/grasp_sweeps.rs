@@ -6,10 +6,13 @@ use nalgebra::{Translation3, Vector3};
 use super::sampling::{frame_from_z_x, linspace};
 use super::*;
 
+/// A grasp file's row: name, pose, width and the generator's score where given.
+pub(super) type ScoredRow = (Option<String>, Pose, Option<f64>, Option<f64>);
+
 /// Grasps of a JSON file: `[{name, xyz, rpy | quat}]` or `{"grasps": [...]}` (what
-/// `postgrasp grasps` writes: `width`, `quality`, `contacts`, `pressed`, `normals`,
+/// `postgrasp grasps` writes: `width`, `score`, `quality`, `contacts`, `pressed`, `normals`,
 /// `force_closure` and `tolerance` are read too).
-pub(super) fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
+pub(super) fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<ScoredRow>> {
     #[derive(serde::Deserialize)]
     #[serde(deny_unknown_fields)]
     struct Row {
@@ -19,6 +22,7 @@ pub(super) fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
         rpy: Option<[f64; 3]>,
         quat: Option<[f64; 4]>,
         width: Option<f64>,
+        score: Option<f64>,
         #[allow(dead_code)]
         quality: Option<f64>,
         #[allow(dead_code)]
@@ -62,7 +66,12 @@ pub(super) fn json_grasps(ctx: &Ctx, text: &str) -> Result<Vec<PoseRow>> {
                     format!("{w} is not a width (a finite number >= 0, m)"),
                 ));
             }
-            Ok((r.name, p, r.width))
+            if let Some(v) = r.score
+                && !v.is_finite()
+            {
+                return Err(ctx.err(format!("grasps[{i}].score"), format!("{v} is not finite")));
+            }
+            Ok((r.name, p, r.width, r.score))
         })
         .collect()
 }
@@ -106,6 +115,7 @@ pub(super) fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Re
             let t = if l.count == 1 { 0.0 } else { t };
             out.push(Grasp {
                 width: None,
+                score: None,
                 name: format!("{prefix}-{}", k + 1),
                 object_from_grasp: Pose::from_parts(Translation3::from(a.lerp(&b, t)), rot),
             });
@@ -155,6 +165,7 @@ pub(super) fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Re
             let pos = Vector3::from(r.centre) + radial * r.radius;
             out.push(Grasp {
                 width: None,
+                score: None,
                 name: format!("{prefix}-{}", k + 1),
                 object_from_grasp: Pose::from_parts(
                     Translation3::from(pos),
@@ -206,6 +217,7 @@ pub(super) fn sweep_grasps(ctx: &Ctx, key: &str, s: &spec::GraspSweepSpec) -> Re
                 let pos = n * (0.5 * g.size[ax] + g.standoff) + eu * a + ev * b;
                 out.push(Grasp {
                     width: None,
+                    score: None,
                     name: format!("{prefix}-{k}"),
                     object_from_grasp: Pose::from_parts(
                         Translation3::from(pos),

@@ -67,6 +67,9 @@ pub struct Grasp {
     /// The opening the grasp needs (m, between the pads), where its source gives one
     /// (GraspNet files, synthesis); `None` otherwise.
     pub width: Option<f64>,
+    /// The generator's own score, where its file gives one (GraspNet's and
+    /// Contact-GraspNet's `scores`, a JSON row's `score`); higher is better.
+    pub score: Option<f64>,
 }
 
 /// A surface for drawing (m): vertices and triangles (none for a cloud's points).

@@ -332,7 +332,7 @@ impl WorldFileSpec {
 #[serde(untagged)]
 pub enum GraspFileSpec {
     Path(String),
-    Table(GraspFileTable),
+    Table(Box<GraspFileTable>),
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -350,6 +350,15 @@ pub struct GraspFileTable {
     /// A CSV file with no header: its columns in order, by the names a header would
     /// use (`["name", "qw", "qx", "qy", "qz", "x", "y", "z"]`). Every line is then a row.
     pub columns: Option<Vec<String>>,
+    /// The frame the file's poses are in: `"object"` (default), `"world"` or
+    /// `"camera"` (then `world_from_camera` places the camera). World and camera
+    /// grasps are taken at the object's pose at trajectory sample `at_sample`.
+    pub coordinates: Option<String>,
+    /// The camera in the world, for `coordinates = "camera"`.
+    pub world_from_camera: Option<PoseSpec>,
+    /// The trajectory sample (0-based, as `[trajectory]` gives them) whose object
+    /// pose turns world and camera grasps into the object frame. Default 0.
+    pub at_sample: Option<usize>,
 }
 
 /// `[approach]` / `[retreat]`: a straight TCP motion along its z axis.

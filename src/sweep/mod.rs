@@ -23,7 +23,7 @@ pub use pack::max_step_displacement;
 pub(crate) use pack::pose_row;
 pub use prepare::{Prepared, prepare};
 pub(crate) use rank::best_branch;
-pub use rank::{best_grasp, best_rows, ranking};
+pub use rank::{RankRule, best_grasp, best_rows, ranking};
 pub use results::{
     AllowedContact, FirstCollision, GraspResult, ObstacleInfo, RobotInfo, SweepReport,
 };

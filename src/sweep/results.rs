@@ -110,6 +110,31 @@ pub struct GraspResult {
     /// `--emit-targets`, feasible or not): what IK was asked, for independent checks.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub targets: Option<Vec<[f64; 7]>>,
+    /// The generator's score, where the grasp file gave one.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub generator_score: Option<f64>,
+    /// The grasp: the TCP in the object frame, `[x, y, z, qx, qy, qz, qw]`.
+    #[serde(default)]
+    pub object_from_tcp: [f64; 7],
+    /// The TCP in the world at trajectory sample 0, `[x, y, z, qx, qy, qz, qw]`: FK of
+    /// `grasp_joints` (within IK's tolerance of the grasp on the object there); for an
+    /// infeasible grasp, the grasp on the object there.
+    #[serde(default)]
+    pub world_from_tcp: [f64; 7],
+    /// The joints (rad, m) of the best branch at trajectory sample 0: the arm at the
+    /// grasp. Null when infeasible.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub grasp_joints: Option<Vec<f64>>,
+    /// Where the approach starts (`world_from_tcp`, the same layout), with `[approach]`.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub approach_from: Option<[f64; 7]>,
+}
+
+/// A pose as `[x, y, z, qx, qy, qz, qw]`.
+pub fn pose7(p: &crate::robot::Pose) -> [f64; 7] {
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&p.rotation);
+    let v = p.translation.vector;
+    [v.x, v.y, v.z, q.i, q.j, q.k, q.w]
 }
 
 /// The robot as used.
@@ -266,14 +291,29 @@ pub(super) fn report(
             scene
                 .tcp_targets(&prepared.trajectory, g)
                 .iter()
-                .map(|w| {
-                    let t = base_from_world * w;
-                    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&t.rotation);
-                    let v = t.translation.vector;
-                    [v.x, v.y, v.z, q.i, q.j, q.k, q.w]
-                })
+                .map(|w| pose7(&(base_from_world * w)))
                 .collect()
         })
+    };
+    let approach_steps = scene.approach.map_or(0, |a| a.samples);
+    // the grasp's poses for the planner: in the object, in the world at sample 0, and
+    // where the approach starts
+    let placed = |g: usize, q: Option<&[f64]>| -> ([f64; 7], [f64; 7], Option<[f64; 7]>) {
+        let grasp = &scene.grasps[g];
+        let first = prepared
+            .trajectory
+            .first()
+            .copied()
+            .unwrap_or_else(crate::robot::Pose::identity);
+        let world = match q {
+            Some(q) => scene.world_from_base * scene.chain.tip_pose(q),
+            None => first * grasp.object_from_grasp,
+        };
+        let approach = scene.approach.map(|_| {
+            let t = scene.tcp_targets(&prepared.trajectory[..1.min(prepared.trajectory.len())], g);
+            pose7(&t[0])
+        });
+        (pose7(&grasp.object_from_grasp), pose7(&world), approach)
     };
     let grasps: Vec<GraspResult> = scene
         .grasps
@@ -282,28 +322,47 @@ pub(super) fn report(
         .map(|(g, grasp)| {
             let o = &outcomes[g];
             match best_row[g] {
-                None => GraspResult {
-                    index: g,
-                    name: grasp.name.clone(),
-                    cost: None,
-                    mean_cost: None,
-                    feasible: false,
-                    infeasible_reason: o.failure.clone(),
-                    collision_free: None,
-                    colliding_samples: None,
-                    self_colliding_samples: None,
-                    object_colliding_samples: None,
-                    min_clearance: None,
-                    first_collision: None,
-                    branch: None,
-                    feasible_branches: 0,
-                    profile: None,
-                    joints: None,
-                    targets: targets_of(g),
-                },
+                None => {
+                    let (object_from_tcp, world_from_tcp, approach_from) = placed(g, None);
+                    GraspResult {
+                        index: g,
+                        name: grasp.name.clone(),
+                        cost: None,
+                        mean_cost: None,
+                        feasible: false,
+                        infeasible_reason: o.failure.clone(),
+                        collision_free: None,
+                        colliding_samples: None,
+                        self_colliding_samples: None,
+                        object_colliding_samples: None,
+                        min_clearance: None,
+                        first_collision: None,
+                        branch: None,
+                        feasible_branches: 0,
+                        profile: None,
+                        joints: None,
+                        targets: targets_of(g),
+                        generator_score: grasp.score,
+                        object_from_tcp,
+                        world_from_tcp,
+                        grasp_joints: None,
+                        approach_from,
+                    }
+                }
                 Some(r) => {
                     let c = &costs[r];
                     let branch = rows_index[r].1;
+                    let q_all = o
+                        .branches
+                        .iter()
+                        .find(|(b, _)| *b == branch)
+                        .map(|(_, q)| q.as_slice())
+                        .unwrap_or(&[]);
+                    let grasp_joints = q_all
+                        .get(approach_steps * n_dof..(approach_steps + 1) * n_dof)
+                        .map(<[f64]>::to_vec);
+                    let (object_from_tcp, world_from_tcp, approach_from) =
+                        placed(g, grasp_joints.as_deref());
                     GraspResult {
                         index: g,
                         name: grasp.name.clone(),
@@ -323,16 +382,15 @@ pub(super) fn report(
                         branch: Some(branch),
                         feasible_branches: o.branches.len(),
                         profile: c.profile.clone(),
-                        joints: opts.emit_joints.then(|| {
-                            let q = &o
-                                .branches
-                                .iter()
-                                .find(|(b, _)| *b == branch)
-                                .map(|(_, q)| q.as_slice())
-                                .unwrap_or(&[]);
-                            q.chunks(n_dof).map(|s| s.to_vec()).collect()
-                        }),
+                        joints: opts
+                            .emit_joints
+                            .then(|| q_all.chunks(n_dof).map(|s| s.to_vec()).collect()),
                         targets: targets_of(g),
+                        generator_score: grasp.score,
+                        object_from_tcp,
+                        world_from_tcp,
+                        grasp_joints,
+                        approach_from,
                     }
                 }
             }
