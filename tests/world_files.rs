@@ -254,6 +254,9 @@ mesh = { file = "shelf.obj", pose = { xyz = [1.2, 0.0, 0.0], quat = [0.0, 0.0, 0
         pick(&w, "shelf").len() > 1,
         "the mesh was decomposed into pieces"
     );
+    // a capsule's polytope fits what an obstacle takes, and the scene sweeps
+    assert!(pick(&w, "rod")[0].planes.len() <= postgrasp::geometry::MAX_NARROW_PLANES);
+    report(&w);
     // a capsule along x: its ends are inside, a point beyond them is not
     let lying = pick(&w, "lying");
     let inside = |p: [f64; 3]| {
@@ -438,6 +441,29 @@ fn bad_world_files_are_refused_by_line_and_entry() {
             .to_string()
             .contains("gone.scene")
     );
+    // arrays in the scene (what the Python objects hand over) are checked too
+    for (entry, want) in [
+        (
+            "name = \"m\"\ninline_mesh = { vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]], triangles = [[0, 1, 3]] }",
+            "triangles[0]",
+        ),
+        (
+            "name = \"m\"\ninline_mesh = { vertices = [[0, 0, 0]], triangles = [] }",
+            "0 triangles",
+        ),
+        (
+            "name = \"c\"\ncloud_points = { points = [[0, 0, 0], [1e9, 0, 0]], voxel = 0.02 }",
+            "points[1]",
+        ),
+        (
+            "name = \"c\"\ncloud_points = { points = [[0, 0, 0]], voxel = -1.0 }",
+            "voxel",
+        ),
+    ] {
+        let s = scene(&d, "arrays.toml", &format!("[[obstacles]]\n{entry}\n"));
+        let e = Scene::load(&s).map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains(want), "{entry}: {e}");
+    }
     // two entries of one name
     std::fs::write(d.join("twice.yml"), "cuboid:\n  a:\n    dims: [0.1, 0.1, 0.1]\n    pose: [2, 0, 0, 1, 0, 0, 0]\nsphere:\n  a:\n    radius: 0.1\n    position: [2, 1, 0]\n").unwrap();
     let s = scene(&d, "twice.toml", "[[obstacles]]\nworld = \"twice.yml\"\n");

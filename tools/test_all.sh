@@ -16,7 +16,8 @@ python3 -m pip install -q "pybullet==3.2.7"
 # PCD files as another tool writes them, binary_compressed by liblzf (BSD)
 python3 -m pip install -q "pypcd4==1.5.1"
 cargo test --release
-python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61" "pin==4.1.0"
+python3 -m pip install -q "maturin>=1.16,<1.17" pytest numpy "ray>=2.60,<2.61" "pin==4.1.0" \
+  "trimesh==5.2.5" "array-api-strict==2.6.1"
 python3 -m pip install -q --no-build-isolation ./python
 # the Ray tests run (not skip) here: a missing Ray fails them
 POSTGRASP_REQUIRE_RAY=1 python3 -m pytest -q python/tests

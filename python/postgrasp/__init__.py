@@ -16,8 +16,9 @@ import numpy as np
 
 from . import _postgrasp
 
-__all__ = ["sweep", "grasp_count", "grasps", "fk", "ik", "Grasps", "Live", "Robot", "box", "planes", "mesh", "score", "Result",
-           "wxyz_to_xyzw"]
+__all__ = ["sweep", "grasp_count", "grasps", "fk", "ik", "Grasps", "Live", "Robot", "box", "planes", "mesh", "cloud",
+           "hull", "sphere", "cylinder", "capsule", "world", "environment", "score", "Result", "wxyz_to_xyzw",
+           "contact_graspnet"]
 
 
 def sweep(scene, backend="cpu", emit_joints=False, profile=False, no_timing=False, grasps=None):
@@ -97,10 +98,15 @@ class Live:
                 out[name] = {"xyz": new["centre"], "rpy": new["rpy"]}
             elif new["kind"] == "planes":
                 out[name] = {"planes": new["planes"]}
-            else:
+            elif new["kind"] == "sphere":
+                out[name] = {"xyz": new["centre"]}
+            elif "pose" in new and new["kind"] not in ("world", "scene"):
                 T = np.eye(4) if new["pose"] is None else np.asarray(new["pose"])
                 x, y, z, qx, qy, qz, qw = _row(T)
                 out[name] = {"xyz": [x, y, z], "quat": [qx, qy, qz, qw]}
+            else:
+                raise ValueError(f"obstacles[{i}] '{name}': a {new['kind']} is not moved by a frame "
+                                 "(give pg.planes, or a dict of poses by name)")
         return out
 
 
@@ -176,7 +182,7 @@ import os
 
 
 def _poses(name, a, n=None):
-    a = np.asarray(a, dtype=float)
+    a = _host(a, name)
     if a.ndim == 2 and a.shape == (4, 4):
         a = a[None]
     if a.ndim != 3 or a.shape[1:] != (4, 4):
@@ -272,11 +278,143 @@ def planes(P, name=None):
     return {"kind": "planes", "planes": P.tolist(), "name": name}
 
 
-def mesh(path, pose=None, name=None, scale=1.0):
-    """A mesh obstacle (OBJ, STL, PLY), decomposed into convex pieces; `pose` (4, 4)
-    world_from_mesh."""
-    return {"kind": "mesh", "file": os.path.abspath(str(path)),
-            "pose": None if pose is None else _poses("mesh pose", pose)[0], "scale": float(scale), "name": name}
+def _host(a, what):
+    """An array-like as a NumPy float array on the host: NumPy arrays, lists, anything
+    with `__array__`, and tensors (DLPack; a GPU tensor is copied to the host first)."""
+    if isinstance(a, np.ndarray):
+        return np.asarray(a, dtype=float)
+    if hasattr(a, "__dlpack_device__"):
+        if a.__dlpack_device__()[0] != 1:  # not the CPU: copy it over (torch .cpu(), cupy .get())
+            for m in ("cpu", "get"):
+                if callable(getattr(a, m, None)):
+                    a = getattr(a, m)()
+                    break
+            else:
+                raise ValueError(f"{what}: an array on a device this package cannot copy to the host")
+        if callable(getattr(a, "detach", None)):
+            a = a.detach()
+        try:
+            return np.asarray(np.from_dlpack(a), dtype=float)
+        except (TypeError, RuntimeError, BufferError):
+            pass
+    try:
+        return np.asarray(a, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{what}: not an array of numbers ({e})") from None
+
+
+def _points(a, what):
+    P = _host(a, what)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise ValueError(f"{what}: expected (M, 3) points, got shape {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise ValueError(f"{what}[{int(np.argwhere(~np.isfinite(P))[0][0])}] is not finite")
+    return P
+
+
+def mesh(source, faces=None, pose=None, name=None, scale=1.0):
+    """A mesh obstacle, decomposed into convex pieces: a file (OBJ, STL, PLY, DAE, glTF),
+    `(vertices (V, 3), faces (F, 3))` arrays, or anything with `.vertices` and `.faces`
+    (a trimesh.Trimesh). `pose` (4, 4) world_from_mesh."""
+    pose = None if pose is None else _poses("mesh pose", pose)[0]
+    if faces is None and hasattr(source, "vertices") and hasattr(source, "faces"):
+        source, faces = source.vertices, source.faces
+    if faces is None:
+        return {"kind": "mesh", "file": os.path.abspath(str(source)), "pose": pose, "scale": float(scale),
+                "name": name}
+    V = _points(source, "mesh vertices")
+    F = np.asarray(_host(faces, "mesh faces"))
+    if F.ndim != 2 or F.shape[1] != 3 or len(F) == 0 or np.any(F != np.round(F)) or F.min() < 0:
+        raise ValueError(f"mesh faces: expected (F, 3) vertex indices from 0, got shape {F.shape}")
+    if F.max() >= len(V):
+        raise ValueError(f"mesh faces: index {int(F.max())} names a vertex beyond the {len(V)} given")
+    return {"kind": "inline_mesh", "vertices": V.tolist(), "triangles": F.astype(np.int64).tolist(), "pose": pose,
+            "scale": float(scale), "name": name}
+
+
+def cloud(source, voxel, pose=None, name=None):
+    """A point-cloud obstacle: the voxels (edge `voxel`, m) that hold a point, merged into
+    boxes. `source`: a file (PLY, PCD, XYZ), (M, 3) points (NumPy, a tensor), or anything
+    with `.points` (an Open3D cloud)."""
+    pose = None if pose is None else _poses("cloud pose", pose)[0]
+    if isinstance(source, (str, os.PathLike)):
+        return {"kind": "cloud", "file": os.path.abspath(str(source)), "voxel": float(voxel), "pose": pose,
+                "name": name}
+    if hasattr(source, "points") and not isinstance(source, np.ndarray):
+        source = source.points
+    return {"kind": "cloud_points", "points": _points(source, "cloud points").tolist(), "voxel": float(voxel),
+            "pose": pose, "name": name}
+
+
+def hull(points, name=None):
+    """The convex hull of (M, 3) points (world frame, m) as an obstacle."""
+    return {"kind": "hull", "points": _points(points, "hull points").tolist(), "name": name}
+
+
+def sphere(centre, radius, name=None):
+    """A sphere (world frame, m), as an enclosing polytope."""
+    return {"kind": "sphere", "centre": [float(v) for v in centre], "radius": float(radius), "name": name}
+
+
+def cylinder(radius, length, pose=None, name=None):
+    """A cylinder along its pose's z, centred on it (m), as an enclosing prism."""
+    return {"kind": "cylinder", "radius": float(radius), "length": float(length),
+            "pose": None if pose is None else _poses("cylinder pose", pose)[0], "name": name}
+
+
+def capsule(radius, length, pose=None, name=None):
+    """A capsule along its pose's z, centred on it; `length` the straight part (m)."""
+    return {"kind": "capsule", "radius": float(radius), "length": float(length),
+            "pose": None if pose is None else _poses("capsule pose", pose)[0], "name": name}
+
+
+def world(path, pose=None, name=None):
+    """A planner's world file: a cuRobo world YAML (.yml, .yaml) or a MoveIt .scene; one
+    obstacle per entry, named as in the file (`name` prefixes them)."""
+    kind = "scene" if str(path).endswith(".scene") else "world"
+    return {"kind": kind, "file": os.path.abspath(str(path)),
+            "pose": None if pose is None else _poses("world pose", pose)[0], "name": name}
+
+
+def environment(path, pose=None, name=None):
+    """A URDF environment: every link's collision geometry at the zero configuration."""
+    return {"kind": "urdf", "file": os.path.abspath(str(path)),
+            "pose": None if pose is None else _poses("environment pose", pose)[0], "name": name}
+
+
+def contact_graspnet(path, allow_pickle=False):
+    """Contact-GraspNet's `predictions_*.npz` (dicts of arrays per segment, pickled) as
+    plain arrays: `{"pred_grasps_cam": (N, 4, 4), "scores": (N,), "segment": (N,),
+    "gripper_openings": (N,) where present}`. A pickle can run code: this reads one only
+    when you pass `allow_pickle=True` for a file you trust."""
+    if not allow_pickle:
+        raise ValueError(f"{path}: Contact-GraspNet's predictions are pickled dicts, and a pickle can run code; "
+                         "pass allow_pickle=True for a file you trust (or run "
+                         "`python3 -m postgrasp.convert contact-graspnet IN.npz OUT.npz`)")
+    with np.load(str(path), allow_pickle=True) as z:
+        if "pred_grasps_cam" not in z.files:
+            raise ValueError(f"{path}: no 'pred_grasps_cam' (it holds: {', '.join(z.files)})")
+        parts = {k: z[k].item() if z[k].dtype == object else z[k] for k in z.files}
+    grasps = parts["pred_grasps_cam"]
+    if not isinstance(grasps, dict):
+        grasps = {0: grasps}
+    out = {"pred_grasps_cam": [], "scores": [], "segment": [], "gripper_openings": []}
+    for seg in sorted(grasps, key=lambda k: float(k)):
+        g = np.asarray(grasps[seg], dtype=float).reshape(-1, 4, 4)
+        out["pred_grasps_cam"].append(g)
+        out["segment"].append(np.full(len(g), float(seg)))
+        for key in ("scores", "gripper_openings"):
+            v = parts.get(key)
+            if isinstance(v, dict) and seg in v:
+                a = np.asarray(v[seg], dtype=float).reshape(-1)
+                if len(a) != len(g):
+                    raise ValueError(f"{path}: segment {seg}: {len(a)} {key} for {len(g)} grasps")
+                out[key].append(a)
+    res = {"pred_grasps_cam": np.concatenate(out["pred_grasps_cam"]), "segment": np.concatenate(out["segment"])}
+    for key in ("scores", "gripper_openings"):
+        if len(out[key]) == len(out["pred_grasps_cam"]) and out[key]:
+            res[key] = np.concatenate(out[key])
+    return res
 
 
 @dataclass
@@ -301,8 +439,47 @@ def _obstacle_list(obstacles):
     obstacles = list(obstacles)
     for i, o in enumerate(obstacles):
         if not isinstance(o, dict) or "kind" not in o:
-            raise ValueError(f"obstacles[{i}]: make it with pg.box, pg.planes or pg.mesh")
+            raise ValueError(f"obstacles[{i}]: make it with pg.box, pg.planes, pg.mesh, pg.cloud, pg.hull, "
+                             "pg.sphere, pg.cylinder, pg.capsule, pg.world or pg.environment")
     return obstacles
+
+
+def _obstacle_spec(o, i):
+    """One obstacle as the spec's `[[obstacles]]` entry."""
+    k = o["kind"]
+    pose = (lambda: None if o.get("pose") is None else _pose_spec(o["pose"]))
+    x = {}
+    if o.get("name") or k not in ("world", "scene"):
+        x["name"] = _obstacle_name(o, i)
+    if k == "box":
+        x["box"] = {"centre": o["centre"], "size": o["size"], "rpy": o["rpy"]}
+    elif k == "planes":
+        x["planes"] = o["planes"]
+    elif k == "hull":
+        x["hull"] = o["points"]
+    elif k == "sphere":
+        x["sphere"] = {"centre": o["centre"], "radius": o["radius"]}
+    elif k in ("cylinder", "capsule"):
+        x[k] = {"radius": o["radius"], "length": o["length"], "pose": pose()}
+    elif k == "mesh":
+        x["mesh"] = {"file": o["file"], "scale": o["scale"], "pose": pose()}
+    elif k == "inline_mesh":
+        x["inline_mesh"] = {"vertices": o["vertices"], "triangles": o["triangles"], "scale": o["scale"],
+                            "pose": pose()}
+    elif k == "cloud":
+        x["cloud"] = {"file": o["file"], "voxel": o["voxel"], "pose": pose()}
+    elif k == "cloud_points":
+        x["cloud_points"] = {"points": o["points"], "voxel": o["voxel"], "pose": pose()}
+    elif k == "urdf":
+        x["urdf"] = {"file": o["file"], "pose": pose()}
+    elif k in ("world", "scene"):
+        x[k] = {"file": o["file"], "pose": pose()}
+    else:
+        raise ValueError(f"obstacles[{i}]: unknown kind {k!r}")
+    for v in x.values():
+        if isinstance(v, dict) and v.get("pose", 0) is None:
+            del v["pose"]
+    return x
 
 
 def _obstacle_name(o, i):
@@ -349,7 +526,7 @@ def _pose_spec(T):
     return _pose_specs(np.asarray(T, dtype=float)[None])[0]
 
 
-def _scene_spec(robot, trajectory, grasps, obstacles, delta, branches):
+def _scene_spec(robot, trajectory, grasps, obstacles, delta, branches, extra=None):
     """The scene as the library's typed spec (`SceneSpec`, the TOML's shape), handed to
     it in memory: every check and message is then the library's."""
     T = _poses("trajectory", trajectory, 2)
@@ -372,18 +549,60 @@ def _scene_spec(robot, trajectory, grasps, obstacles, delta, branches):
     if branches is not None:
         spec["ik"] = {"branches": int(branches)}
     for i, o in enumerate(_obstacle_list(obstacles)):
-        x = {"name": _obstacle_name(o, i)}
-        if o["kind"] == "box":
-            x["box"] = {"centre": o["centre"], "size": o["size"], "rpy": o["rpy"]}
-        elif o["kind"] == "planes":
-            x["planes"] = o["planes"]
-        else:
-            m = {"file": o["file"], "scale": o["scale"]}
-            if o["pose"] is not None:
-                m["pose"] = _pose_spec(o["pose"])
-            x["mesh"] = m
-        spec["obstacles"].append(x)
+        spec["obstacles"].append(_obstacle_spec(o, i))
+    extra = extra or {}
+    for key, links, what in (("allowed_contacts", "obstacle", "(links, obstacle name)"),
+                             ("allowed_self_contacts", None, "(link, link, ...)")):
+        rows = []
+        for j, c in enumerate(extra.get(key) or ()):
+            if links:
+                if len(c) != 2:
+                    raise ValueError(f"{key}[{j}]: give {what}")
+                ls, ob = c
+                rows.append({"links": [str(x) for x in ([ls] if isinstance(ls, str) else ls)], "obstacle": str(ob)})
+            else:
+                rows.append({"links": [str(x) for x in c]})
+        if rows:
+            spec[key] = rows
+    for key in ("approach", "retreat"):
+        v = extra.get(key)
+        if v is None:
+            continue
+        if isinstance(v, (int, float)):
+            v = {"distance": float(v)}
+        spec[key] = {k2: (float(x) if k2 == "distance" else int(x)) for k2, x in dict(v).items()}
+    obj = extra.get("object")
+    if obj is not None:
+        spec["object"] = _object_spec(obj)
     return json.dumps(spec)
+
+
+def _object_spec(o):
+    """The carried object (`pg.box`, `pg.hull`, `pg.mesh` of a file or of arrays), in the
+    object frame, as the spec's `[object]`."""
+    if not isinstance(o, dict) or o.get("kind") not in ("box", "hull", "mesh", "inline_mesh"):
+        raise ValueError("object: give pg.box, pg.hull or pg.mesh (the object frame)")
+    if o["kind"] == "box":
+        return {"box": {"centre": o["centre"], "size": o["size"], "rpy": o["rpy"]}}
+    if o["kind"] == "hull":
+        return {"hull": o["points"]}
+    if o.get("pose") is not None:
+        raise ValueError("object: a carried mesh is in the object frame; give no pose")
+    if o["kind"] == "mesh":
+        return {"mesh": o["file"], "scale": o["scale"]}
+    # arrays: an OBJ in a temporary folder kept for this process
+    import tempfile
+    d = _object_dir.setdefault("dir", tempfile.mkdtemp(prefix="postgrasp-object-"))
+    path = os.path.join(d, f"object-{len(os.listdir(d))}.obj")
+    with open(path, "w") as f:
+        for v in o["vertices"]:
+            f.write(f"v {float(v[0])!r} {float(v[1])!r} {float(v[2])!r}\n")
+        for t in o["triangles"]:
+            f.write(f"f {t[0] + 1} {t[1] + 1} {t[2] + 1}\n")
+    return {"mesh": path, "scale": o["scale"]}
+
+
+_object_dir = {}
 
 
 # what names a scene built from arrays in errors
@@ -391,12 +610,19 @@ _ARRAYS = "pg.score"
 
 
 def score(robot, trajectory, grasps, obstacles=(), delta=0.01, backend="auto", emit_joints=False,
-          branches=None):
+          branches=None, allowed_contacts=(), allowed_self_contacts=(), approach=None, retreat=None,
+          object=None):
     """Score grasps (N, 4, 4) object_from_tcp along a trajectory (K, 4, 4)
-    world_from_object among obstacles (`box`, `planes`, `mesh`), as `postgrasp sweep`
-    does. float32 is accepted and widened."""
+    world_from_object among obstacles (`box`, `planes`, `mesh`, `cloud`, `hull`,
+    `sphere`, `cylinder`, `capsule`, `world`, `environment`), as `postgrasp sweep` does.
+    Arrays may be NumPy, lists or tensors (copied to the host); float32 is widened.
+    `allowed_contacts`: [(links, obstacle name)]; `allowed_self_contacts`: [(link,
+    link, ...)]; `approach` / `retreat`: a distance (m) or {"distance", "samples"};
+    `object`: the carried object (`box`, `hull` or `mesh`, object frame)."""
     G = _poses("grasps", grasps, 1)
-    spec = _scene_spec(robot, trajectory, G, obstacles, delta, branches)
+    extra = {"allowed_contacts": allowed_contacts, "allowed_self_contacts": allowed_self_contacts,
+             "approach": approach, "retreat": retreat, "object": object}
+    spec = _scene_spec(robot, trajectory, G, obstacles, delta, branches, extra)
     r = json.loads(_postgrasp.sweep_json(_ARRAYS, backend, emit_joints, False, False, None, spec))
     n = len(G)
     gs = sorted(r["grasps"], key=lambda g: g["index"])

@@ -111,11 +111,38 @@ def box(
 ) -> _Obstacle: ...
 def planes(P: _Array, name: Optional[str] = ...) -> _Obstacle: ...
 def mesh(
-    path: _Path,
+    source: Any,
+    faces: Optional[_Array] = ...,
     pose: Optional[_Array] = ...,
     name: Optional[str] = ...,
     scale: float = ...,
+) -> _Obstacle:
+    """A file, (vertices, faces) arrays, or anything with .vertices and .faces."""
+
+def cloud(
+    source: Any,
+    voxel: float,
+    pose: Optional[_Array] = ...,
+    name: Optional[str] = ...,
+) -> _Obstacle:
+    """A file, (M, 3) points (NumPy, a tensor) or anything with .points."""
+
+def hull(points: _Array, name: Optional[str] = ...) -> _Obstacle: ...
+def sphere(centre: Sequence[float], radius: float, name: Optional[str] = ...) -> _Obstacle: ...
+def cylinder(
+    radius: float, length: float, pose: Optional[_Array] = ..., name: Optional[str] = ...
 ) -> _Obstacle: ...
+def capsule(
+    radius: float, length: float, pose: Optional[_Array] = ..., name: Optional[str] = ...
+) -> _Obstacle: ...
+def world(path: _Path, pose: Optional[_Array] = ..., name: Optional[str] = ...) -> _Obstacle:
+    """A cuRobo world YAML or a MoveIt .scene."""
+
+def environment(path: _Path, pose: Optional[_Array] = ..., name: Optional[str] = ...) -> _Obstacle:
+    """A URDF environment."""
+
+def contact_graspnet(path: _Path, allow_pickle: bool = ...) -> Dict[str, np.ndarray]:
+    """Contact-GraspNet's pickled predictions as plain arrays (only with allow_pickle=True)."""
 
 class Result:
     """Per grasp (N,), as `pg.score` returns it."""
@@ -139,4 +166,9 @@ def score(
     backend: str = ...,
     emit_joints: bool = ...,
     branches: Optional[int] = ...,
+    allowed_contacts: Sequence[Tuple[Union[str, Sequence[str]], str]] = ...,
+    allowed_self_contacts: Sequence[Sequence[str]] = ...,
+    approach: Union[None, float, Mapping[str, float]] = ...,
+    retreat: Union[None, float, Mapping[str, float]] = ...,
+    object: Optional[_Obstacle] = ...,
 ) -> Result: ...

@@ -109,14 +109,19 @@ impl ShapeKind {
 /// Segments around round primitives in their enclosing polytopes.
 const ROUND_SEGMENTS: usize = 32;
 
-/// Unit-sphere directions on a latitude-longitude grid (poles included).
-fn sphere_dirs() -> Vec<Vector3<f64>> {
-    let n_lat = ROUND_SEGMENTS / 2;
+/// Segments of a capsule obstacle's polytope: with 32, its two caps and side have 544
+/// faces, past what an obstacle takes ([`crate::geometry::MAX_NARROW_PLANES`]).
+const OBSTACLE_CAPSULE_SEGMENTS: usize = 24;
+
+/// Unit-sphere directions on a latitude-longitude grid (poles included), `segments`
+/// around.
+fn sphere_dirs(segments: usize) -> Vec<Vector3<f64>> {
+    let n_lat = segments / 2;
     let mut out = vec![Vector3::z(), -Vector3::z()];
     for i in 1..n_lat {
         let phi = std::f64::consts::PI * i as f64 / n_lat as f64;
-        for k in 0..ROUND_SEGMENTS {
-            let a = std::f64::consts::TAU * k as f64 / ROUND_SEGMENTS as f64;
+        for k in 0..segments {
+            let a = std::f64::consts::TAU * k as f64 / segments as f64;
             out.push(Vector3::new(
                 phi.sin() * a.cos(),
                 phi.sin() * a.sin(),
@@ -131,6 +136,19 @@ impl Shape {
     /// A convex polytope (link frame) that encloses the primitive: a box exactly;
     /// round primitives by a polytope whose faces all lie outside the surface.
     pub fn enclosing_hull(&self) -> Result<crate::geometry::ConvexHull, String> {
+        self.enclosing_hull_with(ROUND_SEGMENTS)
+    }
+
+    /// [`Shape::enclosing_hull`] for an obstacle: within the faces an obstacle takes
+    /// (a capsule's polytope is coarser, still enclosing).
+    pub fn enclosing_obstacle_hull(&self) -> Result<crate::geometry::ConvexHull, String> {
+        match self.kind {
+            ShapeKind::Capsule { .. } => self.enclosing_hull_with(OBSTACLE_CAPSULE_SEGMENTS),
+            _ => self.enclosing_hull(),
+        }
+    }
+
+    fn enclosing_hull_with(&self, segments: usize) -> Result<crate::geometry::ConvexHull, String> {
         let mut local: Vec<Vector3<f64>> = Vec::new();
         match self.kind {
             ShapeKind::Box { size } => {
@@ -144,9 +162,9 @@ impl Shape {
             }
             ShapeKind::Cylinder { radius, length } => {
                 // a circumscribed prism: its side faces touch the cylinder
-                let rr = radius / (std::f64::consts::PI / ROUND_SEGMENTS as f64).cos();
-                for k in 0..ROUND_SEGMENTS {
-                    let a = std::f64::consts::TAU * k as f64 / ROUND_SEGMENTS as f64;
+                let rr = radius / (std::f64::consts::PI / segments as f64).cos();
+                for k in 0..segments {
+                    let a = std::f64::consts::TAU * k as f64 / segments as f64;
                     for z in [-0.5 * length, 0.5 * length] {
                         local.push(Vector3::new(rr * a.cos(), rr * a.sin(), z));
                     }
@@ -158,7 +176,7 @@ impl Shape {
                     _ => 0.0,
                 };
                 // grow the unit grid until its hull's faces clear the unit sphere
-                let dirs = sphere_dirs();
+                let dirs = sphere_dirs(segments);
                 let pts: Vec<[f64; 3]> = dirs.iter().map(|d| [d.x, d.y, d.z]).collect();
                 let unit = crate::geometry::ConvexHull::from_points(&pts)?;
                 let grow = 1.0 / unit.depth(&Vector3::zeros());

@@ -67,8 +67,37 @@ pub(in crate::scene) fn listed_grasps(
             }
             let (shape, values) = grasp_arrays::read_array(&file, array_key.as_deref())
                 .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
-            let got = grasp_arrays::array_grasps(&shape, &values, format.as_deref())
+            let mut got = grasp_arrays::array_grasps(&shape, &values, format.as_deref())
                 .map_err(|m| ctx.err(&key, format!("'{}': {m}", file.display())))?;
+            if let spec::GraspFileSpec::Table(t) = f {
+                for (what, name) in [("scores", &t.scores), ("widths", &t.widths)] {
+                    let Some(name) = name else { continue };
+                    let k = format!("{key}.{what}");
+                    let (s, v) = grasp_arrays::read_array(&file, Some(name))
+                        .map_err(|m| ctx.err(&k, format!("'{}': {m}", file.display())))?;
+                    let n = got.len() as u64;
+                    if !(s == [n] || s == [n, 1]) {
+                        return Err(ctx.err(
+                            &k,
+                            format!(
+                                "array '{name}' has shape {s:?}: one value per grasp is ({n},)"
+                            ),
+                        ));
+                    }
+                    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                        return Err(ctx.err(&k, format!("grasp {i}: {} is not finite", v[i])));
+                    }
+                    for (g, x) in got.iter_mut().zip(&v) {
+                        if what == "scores" {
+                            g.score = Some(*x);
+                        } else if *x < 0.0 {
+                            return Err(ctx.err(&k, format!("{x} m is not a width (>= 0)")));
+                        } else {
+                            g.width = Some(*x);
+                        }
+                    }
+                }
+            }
             for (k, g) in got.into_iter().enumerate() {
                 grasps.push(Grasp {
                     name: format!("{stem}-{}", k + 1),
@@ -79,10 +108,12 @@ pub(in crate::scene) fn listed_grasps(
             }
             continue;
         }
-        if array_key.is_some() || format.is_some() {
+        let named_arrays =
+            matches!(f, spec::GraspFileSpec::Table(t) if t.scores.is_some() || t.widths.is_some());
+        if array_key.is_some() || format.is_some() || named_arrays {
             return Err(ctx.err(
                 &key,
-                "key and format are for NumPy files (.npy, .npz); CSV and JSON hold poses",
+                "key, format, scores and widths are for NumPy files (.npy, .npz); CSV and JSON hold poses",
             ));
         }
         if columns.is_some() && ext == "json" {

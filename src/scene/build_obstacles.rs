@@ -38,11 +38,12 @@ pub(in crate::scene) fn obstacles(
             o.mesh.is_some(),
             o.cloud.is_some(),
             o.urdf.is_some(),
+            o.cloud_points.is_some(),
         ];
         if kinds.iter().filter(|k| **k).count() != 1 {
             return Err(ctx.err(
                 key,
-                "give exactly one of box, planes, hull, sphere, cylinder, capsule, mesh, cloud, urdf, world, scene",
+                "give exactly one of box, planes, hull, sphere, cylinder, capsule, mesh, cloud, urdf, world, scene, inline_mesh, cloud_points",
             ));
         }
         if o.name.is_empty() {
@@ -65,7 +66,7 @@ pub(in crate::scene) fn obstacles(
             }
         }
         // obstacles from files: pieces in the file's frame, posed by the scene
-        if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() {
+        if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() || o.cloud_points.is_some() {
             let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
                 let k = format!("{key}.mesh");
                 let file = resolve(&m.file);
@@ -109,6 +110,26 @@ pub(in crate::scene) fn obstacles(
                     pieces: pieces.iter().map(|x| x.name.clone()).collect(),
                 });
                 (pieces, m.pose.clone(), "mesh")
+            } else if let Some(c) = &o.cloud_points {
+                let k = format!("{key}.cloud_points");
+                if c.points.is_empty() || c.points.len() > crate::geometry::MAX_CLOUD_POINTS {
+                    return Err(ctx.err(
+                        format!("{k}.points"),
+                        format!(
+                            "{} points: give 1 to {}",
+                            c.points.len(),
+                            crate::geometry::MAX_CLOUD_POINTS
+                        ),
+                    ));
+                }
+                for (i, p) in c.points.iter().enumerate() {
+                    ctx.finite(&format!("{k}.points[{i}]"), p)?;
+                    crate::robot::check_coordinates(p)
+                        .map_err(|m| ctx.err(format!("{k}.points[{i}]"), m))?;
+                }
+                let pieces = imported::cloud_pieces(&o.name, &c.points, c.voxel)
+                    .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
+                (pieces, c.pose.clone(), "cloud_points")
             } else if let Some(c) = &o.cloud {
                 let k = format!("{key}.cloud");
                 let file = resolve(&c.file);
@@ -234,8 +255,18 @@ fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstac
             link_from_shape: Pose::identity(),
             kind,
         }
-        .enclosing_hull()
+        .enclosing_obstacle_hull()
         .map_err(|m| ctx.err(key, m))?;
+        if hull.planes.len() > crate::geometry::MAX_NARROW_PLANES {
+            return Err(ctx.err(
+                key,
+                format!(
+                    "its polytope has {} faces: an obstacle takes at most {}",
+                    hull.planes.len(),
+                    crate::geometry::MAX_NARROW_PLANES
+                ),
+            ));
+        }
         (hull.planes, hull.thickness)
     } else {
         let pts = o.hull.as_deref().unwrap_or_default();

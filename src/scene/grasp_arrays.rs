@@ -27,7 +27,7 @@ pub const MAX_ARRAY_GRASPS: usize = 10_000_000;
 fn read_f64(npy: npyz::NpyFile<impl std::io::Read>) -> Result<(Vec<u64>, Vec<f64>), String> {
     if npy.uses_pickled_array() {
         return Err(
-            "the array holds Python objects (pickled); save it as a plain float array, e.g. np.concatenate(list(pred_grasps_cam.values()))"
+            "the array holds Python objects (pickled, which can run code, so it is not opened); for Contact-GraspNet's predictions run `python3 -m postgrasp.convert contact-graspnet IN.npz OUT.npz`, or save a plain float array, e.g. np.concatenate(list(pred_grasps_cam.values()))"
                 .into(),
         );
     }

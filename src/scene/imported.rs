@@ -442,7 +442,7 @@ pub fn urdf_pieces(
                     link_from_shape: root_from_shape,
                     kind: k,
                 }
-                .enclosing_hull()
+                .enclosing_obstacle_hull()
                 .map_err(|m| format!("link '{}' collision {ci}: {m}", l.name))
             };
             use urdf_rs::Geometry as G;

@@ -280,6 +280,35 @@ pub struct ObstacleSpec {
     pub world: Option<WorldFileSpec>,
     /// A MoveIt `.scene` text file: one obstacle per object, named as in the file.
     pub scene: Option<WorldFileSpec>,
+    /// A mesh given as arrays (what `pg.mesh(vertices, faces)` makes), decomposed as a
+    /// mesh file is.
+    pub inline_mesh: Option<InlineMeshSpec>,
+    /// A point cloud given as points (what `pg.cloud(points, voxel)` makes), as
+    /// occupied voxels merged into boxes.
+    pub cloud_points: Option<CloudPointsSpec>,
+}
+
+/// `inline_mesh = { vertices, triangles, pose, scale }` (m; indices from 0).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InlineMeshSpec {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    /// The mesh frame in the world. Default identity.
+    pub pose: Option<PoseSpec>,
+    /// Uniform scale, or one per axis. Default 1.
+    pub scale: Option<ScaleSpec>,
+}
+
+/// `cloud_points = { points, voxel, pose }` (m).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CloudPointsSpec {
+    pub points: Vec<[f64; 3]>,
+    /// Voxel edge (m).
+    pub voxel: f64,
+    /// The cloud's frame in the world. Default identity.
+    pub pose: Option<PoseSpec>,
 }
 
 /// `sphere = { centre, radius }` (world frame, m).
@@ -359,6 +388,12 @@ pub struct GraspFileTable {
     /// The trajectory sample (0-based, as `[trajectory]` gives them) whose object
     /// pose turns world and camera grasps into the object frame. Default 0.
     pub at_sample: Option<usize>,
+    /// The `.npz` array of the generator's per-grasp scores, `(N,)` (Contact-GraspNet's
+    /// `scores`).
+    pub scores: Option<String>,
+    /// The `.npz` array of per-grasp openings (m), `(N,)` (Contact-GraspNet's
+    /// `gripper_openings`).
+    pub widths: Option<String>,
 }
 
 /// `[approach]` / `[retreat]`: a straight TCP motion along its z axis.

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use super::spec::{
-    BoxSpec, MeshObstacleSpec, ObstacleSpec, PoseSpec, RoundSpec, ScaleSpec, SphereSpec,
+    self, BoxSpec, MeshObstacleSpec, ObstacleSpec, PoseSpec, RoundSpec, ScaleSpec, SphereSpec,
 };
 use super::{Ctx, Pose};
 use crate::error::Result;
@@ -161,6 +161,14 @@ pub(in crate::scene) fn expand(
         } else {
             format!("obstacles[{i}] ('{}')", o.name)
         };
+        if let Some(m) = &o.inline_mesh {
+            out.push(Entry {
+                spec: inline_entry(ctx, &key, o, m)?,
+                key,
+                object: None,
+            });
+            continue;
+        }
         let (file, what) = match (&o.world, &o.scene) {
             (None, None) => {
                 out.push(Entry {
@@ -250,6 +258,82 @@ pub(in crate::scene) fn expand(
         }
     }
     Ok(out)
+}
+
+/// An `inline_mesh` entry as the mesh entry of its content-named OBJ, its arrays
+/// checked (finite, within range, indices naming vertices).
+fn inline_entry(
+    ctx: &Ctx,
+    key: &str,
+    o: &ObstacleSpec,
+    m: &spec::InlineMeshSpec,
+) -> Result<ObstacleSpec> {
+    let k = format!("{key}.inline_mesh");
+    let alone = [
+        o.box_.is_some(),
+        o.planes.is_some(),
+        o.hull.is_some(),
+        o.sphere.is_some(),
+        o.cylinder.is_some(),
+        o.capsule.is_some(),
+        o.mesh.is_some(),
+        o.cloud.is_some(),
+        o.urdf.is_some(),
+        o.world.is_some(),
+        o.scene.is_some(),
+        o.cloud_points.is_some(),
+    ];
+    if alone.iter().any(|x| *x) {
+        return Err(ctx.err(
+            key,
+            "an inline mesh is an obstacle of its own: give it alone",
+        ));
+    }
+    if m.triangles.is_empty() || m.triangles.len() > crate::geometry::MAX_MESH_TRIANGLES {
+        return Err(ctx.err(
+            format!("{k}.triangles"),
+            format!(
+                "{} triangles: give 1 to {}",
+                m.triangles.len(),
+                crate::geometry::MAX_MESH_TRIANGLES
+            ),
+        ));
+    }
+    for (i, v) in m.vertices.iter().enumerate() {
+        ctx.finite(&format!("{k}.vertices[{i}]"), v)?;
+        crate::robot::check_coordinates(v).map_err(|e| ctx.err(format!("{k}.vertices[{i}]"), e))?;
+    }
+    if let Some((i, t)) = m
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, t)| t.iter().any(|v| *v as usize >= m.vertices.len()))
+    {
+        return Err(ctx.err(
+            format!("{k}.triangles[{i}]"),
+            format!(
+                "{t:?} names a vertex beyond the {} given (indices from 0)",
+                m.vertices.len()
+            ),
+        ));
+    }
+    let mesh = TriMesh {
+        vertices: m.vertices.clone(),
+        triangles: m.triangles.clone(),
+    };
+    let file = inline_file(&mesh).map_err(|e| ctx.err(&k, e))?;
+    Ok(ObstacleSpec {
+        name: o.name.clone(),
+        mesh: Some(MeshObstacleSpec {
+            file: file.to_string_lossy().into_owned(),
+            pose: m.pose.clone(),
+            scale: m.scale.clone(),
+            concavity: None,
+            resolution: None,
+            max_pieces: None,
+        }),
+        ..ObstacleSpec::default()
+    })
 }
 
 /// The obstacle entry of one shape placed at `at` in the world.
