@@ -18,7 +18,7 @@ from . import _postgrasp
 
 __all__ = ["sweep", "grasp_count", "grasps", "fk", "ik", "Grasps", "Live", "Robot", "box", "planes", "mesh", "cloud",
            "hull", "sphere", "cylinder", "capsule", "world", "environment", "score", "Result", "wxyz_to_xyzw",
-           "contact_graspnet"]
+           "contact_graspnet", "pose_matrix"]
 
 
 def sweep(scene, backend="cpu", emit_joints=False, profile=False, no_timing=False, grasps=None):
@@ -54,13 +54,16 @@ class Live:
     planes, `pg.mesh` at a new pose)."""
 
     def __init__(self, scene, trajectory=None, grasps=None, obstacles=(), delta=0.01, backend="cpu",
-                 branches=None):
+                 branches=None, allowed_contacts=(), allowed_self_contacts=(), approach=None, retreat=None,
+                 object=None):
         self._obstacles = None
         if isinstance(scene, Robot):
             if trajectory is None or grasps is None:
                 raise ValueError("Live(robot, trajectory, grasps, obstacles): give the trajectory and the grasps")
             self._obstacles = [dict(o, name=_obstacle_name(o, i)) for i, o in enumerate(_obstacle_list(obstacles))]
-            spec = _scene_spec(scene, trajectory, grasps, self._obstacles, delta, branches)
+            extra = {"allowed_contacts": allowed_contacts, "allowed_self_contacts": allowed_self_contacts,
+                     "approach": approach, "retreat": retreat, "object": object}
+            spec = _scene_spec(scene, trajectory, grasps, self._obstacles, delta, branches, extra)
             self._live = _postgrasp.Live("pg.Live", backend, spec)
         else:
             if trajectory is not None or grasps is not None:
@@ -422,7 +425,10 @@ class Result:
     """Per grasp (N,): `cost` (inf where infeasible), `feasible`, `collision_free`
     (False where infeasible), `min_clearance` (m, nan where none), `reasons` (None or
     why infeasible); `best` (0-based, None if none), `ranking` (0-based, best first),
-    `joints` (N, K, dof), nan where infeasible, when asked; `report` the whole document."""
+    `joints` (N, K, dof), nan where infeasible, when asked; `poses` (N, 4, 4) each
+    grasp's world_from_tcp at trajectory sample 0 (FK of its joints there where
+    feasible) and `best_pose` the best's (None if none), for a planner; `report` the
+    whole document."""
 
     cost: np.ndarray
     feasible: np.ndarray
@@ -433,6 +439,8 @@ class Result:
     ranking: list
     joints: object
     report: dict
+    poses: np.ndarray = None
+    best_pose: object = None
 
 
 def _obstacle_list(obstacles):
@@ -644,4 +652,19 @@ def score(robot, trajectory, grasps, obstacles=(), delta=0.01, backend="auto", e
         ranking=[i - 1 for i in r["ranking"]],
         joints=joints,
         report=r,
+        poses=np.stack([pose_matrix(g["world_from_tcp"]) for g in gs]),
+        best_pose=None if r["best"] is None else pose_matrix(gs[r["best"] - 1]["world_from_tcp"]),
     )
+
+
+def pose_matrix(v):
+    """`[x, y, z, qx, qy, qz, qw]` (the report's pose layout) as a (4, 4) matrix."""
+    x, y, z, qx, qy, qz, qw = (float(a) for a in v)
+    n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
+    T = np.eye(4)
+    T[:3, :3] = [[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+                 [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
+                 [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]]
+    T[:3, 3] = [x, y, z]
+    return T

@@ -34,6 +34,11 @@ class Live:
         delta: float = ...,
         backend: str = ...,
         branches: Optional[int] = ...,
+        allowed_contacts: Sequence[Tuple[Union[str, Sequence[str]], str]] = ...,
+        allowed_self_contacts: Sequence[Sequence[str]] = ...,
+        approach: Union[None, float, Mapping[str, float]] = ...,
+        retreat: Union[None, float, Mapping[str, float]] = ...,
+        object: Optional[_Obstacle] = ...,
     ) -> None: ...
     def score(
         self,
@@ -156,6 +161,11 @@ class Result:
     ranking: List[int]
     joints: Optional[np.ndarray]
     report: Dict[str, Any]
+    poses: np.ndarray
+    best_pose: Optional[np.ndarray]
+
+def pose_matrix(v: Sequence[float]) -> np.ndarray:
+    """The report's [x, y, z, qx, qy, qz, qw] as a (4, 4) matrix."""
 
 def score(
     robot: Robot,

@@ -75,6 +75,20 @@ def test_a_trimesh_and_a_numpy_cloud_score_as_their_files(tmp_path):
         same(a, score([pg.mesh(moved, name="wall")]))
 
 
+def test_the_result_hands_on_each_grasps_pose():
+    walls = [pg.box([0.35, 0.0, 0.35], [0.04, 0.3, 0.3], name="wall")]
+    a = pg.score(ROBOT, TRAJ, GRASPS, walls, backend="reference", emit_joints=True)
+    assert a.poses.shape == (len(GRASPS), 4, 4)
+    for i in range(len(GRASPS)):
+        target = TRAJ[0] @ GRASPS[i]
+        tol = 1e-5 if a.feasible[i] else 1e-12
+        assert np.abs(a.poses[i] - target).max() < tol
+        if a.feasible[i]:
+            fk = pg.fk(PANDA, "panda_link0", "panda_hand_tcp", a.joints[i, 0])
+            assert np.abs(a.poses[i] - fk).max() < 1e-9
+    assert np.array_equal(a.best_pose, a.poses[a.best])
+
+
 def test_dlpack_arrays_are_copied_to_the_host():
     T, G = xp.asarray(TRAJ), xp.asarray(GRASPS)
     assert not isinstance(T, np.ndarray) and hasattr(T, "__dlpack__")
