@@ -28,19 +28,7 @@ pub(in crate::scene) fn obstacles(
     for e in &entries {
         let (key, o) = (&e.key, &e.spec);
         let from_before = obstacles.len();
-        let kinds = [
-            o.box_.is_some(),
-            o.planes.is_some(),
-            o.hull.is_some(),
-            o.sphere.is_some(),
-            o.cylinder.is_some(),
-            o.capsule.is_some(),
-            o.mesh.is_some(),
-            o.cloud.is_some(),
-            o.urdf.is_some(),
-            o.cloud_points.is_some(),
-        ];
-        if kinds.iter().filter(|k| **k).count() != 1 {
+        if o.kinds().len() != 1 {
             return Err(ctx.err(
                 key,
                 "give exactly one of box, planes, hull, sphere, cylinder, capsule, mesh, cloud, urdf, world, scene, inline_mesh, cloud_points",

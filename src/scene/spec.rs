@@ -652,6 +652,28 @@ impl TrajectorySpec {
 }
 
 impl ObstacleSpec {
+    /// The kinds this entry gives, by their keys (a valid entry gives one).
+    pub fn kinds(&self) -> Vec<&'static str> {
+        [
+            ("box", self.box_.is_some()),
+            ("planes", self.planes.is_some()),
+            ("hull", self.hull.is_some()),
+            ("sphere", self.sphere.is_some()),
+            ("cylinder", self.cylinder.is_some()),
+            ("capsule", self.capsule.is_some()),
+            ("mesh", self.mesh.is_some()),
+            ("cloud", self.cloud.is_some()),
+            ("urdf", self.urdf.is_some()),
+            ("world", self.world.is_some()),
+            ("scene", self.scene.is_some()),
+            ("inline_mesh", self.inline_mesh.is_some()),
+            ("cloud_points", self.cloud_points.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(k, given)| given.then_some(k))
+        .collect()
+    }
+
     /// A box obstacle named `name`.
     pub fn boxed(name: impl Into<String>, b: BoxSpec) -> Self {
         Self {

@@ -182,18 +182,7 @@ pub(in crate::scene) fn expand(
             (None, Some(s)) => (s, "scene"),
             (Some(_), Some(_)) => return Err(ctx.err(&key, "give world or scene, not both")),
         };
-        let others = [
-            o.box_.is_some(),
-            o.planes.is_some(),
-            o.hull.is_some(),
-            o.sphere.is_some(),
-            o.cylinder.is_some(),
-            o.capsule.is_some(),
-            o.mesh.is_some(),
-            o.cloud.is_some(),
-            o.urdf.is_some(),
-        ];
-        if others.iter().any(|k| *k) {
+        if o.kinds().len() > 1 {
             return Err(ctx.err(
                 &key,
                 format!("a {what} file is an obstacle of its own: give it alone"),
@@ -269,21 +258,7 @@ fn inline_entry(
     m: &spec::InlineMeshSpec,
 ) -> Result<ObstacleSpec> {
     let k = format!("{key}.inline_mesh");
-    let alone = [
-        o.box_.is_some(),
-        o.planes.is_some(),
-        o.hull.is_some(),
-        o.sphere.is_some(),
-        o.cylinder.is_some(),
-        o.capsule.is_some(),
-        o.mesh.is_some(),
-        o.cloud.is_some(),
-        o.urdf.is_some(),
-        o.world.is_some(),
-        o.scene.is_some(),
-        o.cloud_points.is_some(),
-    ];
-    if alone.iter().any(|x| *x) {
+    if o.kinds().len() > 1 {
         return Err(ctx.err(
             key,
             "an inline mesh is an obstacle of its own: give it alone",
