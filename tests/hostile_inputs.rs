@@ -1120,3 +1120,95 @@ fn sigterm_and_sigint_leave_earlier_outputs_and_no_temporary_files() {
     interrupted_sweep("TERM", 143);
     interrupted_sweep("INT", 130);
 }
+
+#[test]
+fn world_files_and_compressed_clouds_from_the_wild_are_refused() {
+    let d = dir("worlds");
+    let write = |n: &str, bytes: &[u8]| {
+        let p = d.join(n);
+        std::fs::write(&p, bytes).unwrap();
+        p.display().to_string()
+    };
+    // an alias bomb hidden in fields that are read and dropped: 10^10 nodes if expanded
+    let mut bomb = String::from("cuboid:\n");
+    for k in 0..10 {
+        let list = if k == 0 {
+            "[\"x\",\"x\",\"x\",\"x\",\"x\",\"x\",\"x\",\"x\",\"x\",\"x\"]".to_string()
+        } else {
+            format!("[{}]", vec![format!("*a{}", k - 1); 10].join(","))
+        };
+        bomb.push_str(&format!(
+            "  c{k}:\n    dims: [1, 1, 1]\n    pose: [0, 0, {k}, 1, 0, 0, 0]\n    color: &a{k} {list}\n"
+        ));
+    }
+    let bomb = write("bomb.yml", bomb.as_bytes());
+    let binary = write("binary.yml", &[0xff, 0xfe, 0x00, 0x12, 0x80]);
+    let huge = write("huge.scene", b"s\n* m\n1\nmesh\n99999999999 1\n");
+    let cut = write("cut.scene", b"s\n* b\n0.1 0 0\n0 0 0 1\n1\nbox\n0.1 0.1\n");
+    let nan = write(
+        "nan.scene",
+        b"s\n* b\n1\nsphere\nnan\n0 0 0\n0 0 0 1\n0 0 0 0\n.\n",
+    );
+    // a compressed PCD whose header claims 4 GB unpacked
+    let mut pcd = b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary_compressed\n".to_vec();
+    pcd.extend(8u32.to_le_bytes());
+    pcd.extend(u32::MAX.to_le_bytes());
+    pcd.extend([0u8; 8]);
+    let pcd = write("big.pcd", &pcd);
+    let box_line = "box = { centre = [0.2, 0.45, 0.2], size = [0.1, 0.1, 0.1] }";
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "a YAML alias bomb",
+            format!("world = \"{bomb}\""),
+            vec!["bomb.yml", "budget"],
+        ),
+        (
+            "a world file of binary junk",
+            format!("world = \"{binary}\""),
+            vec!["binary.yml", "UTF-8"],
+        ),
+        (
+            "a scene mesh of 1e11 vertices",
+            format!("scene = \"{huge}\""),
+            vec!["huge.scene", "line 5", "more than"],
+        ),
+        (
+            "a scene cut short",
+            format!("scene = \"{cut}\""),
+            vec!["cut.scene", "line 7", "ends"],
+        ),
+        (
+            "a NaN sphere",
+            format!("scene = \"{nan}\""),
+            vec!["nan.scene", "line 5", "not finite"],
+        ),
+        (
+            "a PCD claiming 4 GB",
+            format!("cloud = {{ file = \"{pcd}\", voxel = 0.02 }}"),
+            vec!["big.pcd", "unpacks to"],
+        ),
+    ];
+    for (case, entry, needles) in &cases {
+        let p = scene(&d, &case.replace(' ', "_"), &[(box_line, entry.as_str())]);
+        refused(case, &["check", &p], needles);
+    }
+    // a world file that is a pipe is refused by its type, without blocking
+    #[cfg(unix)]
+    {
+        let fifo = d.join("fifo.yml");
+        let _ = std::fs::remove_file(&fifo);
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let p = scene(
+                &d,
+                "fifo",
+                &[(box_line, &format!("world = \"{}\"", fifo.display()))],
+            );
+            refused(
+                "a FIFO world file",
+                &["check", &p],
+                &["fifo.yml", "not a regular file"],
+            );
+        }
+    }
+}
