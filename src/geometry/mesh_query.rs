@@ -508,23 +508,7 @@ impl ObjectMesh {
         max: f64,
     ) -> Option<SurfaceHit> {
         let pose = super::narrow::to_parry(object_from_hull);
-        let cast = |at: &PPose, g: &dyn parry3d_f64::shape::Shape| {
-            parry3d_f64::query::cast_shapes(
-                at,
-                PVec::ZERO,
-                g,
-                &pose,
-                pv(dir),
-                &hull.shape,
-                ShapeCastOptions {
-                    max_time_of_impact: max,
-                    ..Default::default()
-                },
-            )
-            .ok()
-            .flatten()
-        };
-        cast(&self.bounds.1, &self.bounds.0)?;
+        cast_moving((&self.bounds.1, &self.bounds.0), &pose, hull, dir, max)?;
         // the piece cannot reach the surface before it reaches the object's hull: the
         // cast starts there (fewer triangles in its way)
         let start = match &self.hull {
@@ -557,23 +541,13 @@ impl ObjectMesh {
         let mut from = *object_from_hull;
         from.translation.vector += dir * start;
         let pose = super::narrow::to_parry(&from);
-        let cast = |at: &PPose, g: &dyn parry3d_f64::shape::Shape| {
-            parry3d_f64::query::cast_shapes(
-                at,
-                PVec::ZERO,
-                g,
-                &pose,
-                pv(dir),
-                &hull.shape,
-                ShapeCastOptions {
-                    max_time_of_impact: max - start,
-                    ..Default::default()
-                },
-            )
-            .ok()
-            .flatten()
-        };
-        let hit = cast(&PPose::IDENTITY, &self.mesh)?;
+        let hit = cast_moving(
+            (&PPose::IDENTITY, &self.mesh),
+            &pose,
+            hull,
+            dir,
+            max - start,
+        )?;
         let n = self
             .normals
             .get(hit.subshape1 as usize)
@@ -637,4 +611,30 @@ impl parry3d_f64::shape::SupportMap for Swept<'_> {
         let p = self.hull.local_support_point(dir);
         if dir.dot(self.v) > 0.0 { p + self.v } else { p }
     }
+}
+
+/// The first time (m along `dir`, at most `max`) at which `hull`, starting at
+/// `hull_pose` and moving along `dir`, touches the still shape `still` (its pose, its
+/// shape); `None` when it does not within `max`.
+fn cast_moving(
+    still: (&PPose, &dyn parry3d_f64::shape::Shape),
+    hull_pose: &PPose,
+    hull: &ConvexHull,
+    dir: &Vector3<f64>,
+    max: f64,
+) -> Option<parry3d_f64::query::ShapeCastHit> {
+    parry3d_f64::query::cast_shapes(
+        still.0,
+        PVec::ZERO,
+        still.1,
+        hull_pose,
+        pv(dir),
+        &hull.shape,
+        ShapeCastOptions {
+            max_time_of_impact: max,
+            ..Default::default()
+        },
+    )
+    .ok()
+    .flatten()
 }
