@@ -52,6 +52,10 @@ pub struct FrameResult {
     /// [`Prepared::row_joints`]. Not in the JSON.
     #[serde(skip)]
     pub best_row: Option<usize>,
+    /// The best grasp's TCP in the world at trajectory sample 0, `[x, y, z, qx, qy,
+    /// qz, qw]`: FK of its joints there, for a planner.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub best_world_from_tcp: Option<[f64; 7]>,
 }
 
 /// The obstacles a track's name moves: the one of that name, or every piece of the
@@ -417,6 +421,17 @@ impl<'a> Live<'a> {
         let n = self.scene.grasps.len();
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let best = sweep::best_grasp(&best_rows, &costs);
+        let best_row = best.and_then(|b| best_rows[b]);
+        let best_world_from_tcp = best_row.and_then(|r| {
+            let (a, dof) = (
+                self.scene.approach.map_or(0, |a| a.samples),
+                self.scene.chain.dof(),
+            );
+            let q = self.prepared.row_joints(r).get(a * dof..(a + 1) * dof)?;
+            Some(sweep::pose7(
+                &(self.scene.world_from_base * self.scene.chain.tip_pose(q)),
+            ))
+        });
         Ok(FrameResult {
             t,
             best,
@@ -428,7 +443,8 @@ impl<'a> Live<'a> {
                 .collect(),
             latency_s: t0.elapsed().as_secs_f64(),
             object_contact,
-            best_row: best.and_then(|b| best_rows[b]),
+            best_row,
+            best_world_from_tcp,
         })
     }
 

@@ -517,3 +517,26 @@ fn a_gpu_lost_with_frames_in_flight_hands_them_to_the_cpu() {
         }
     }
 }
+
+#[test]
+fn a_frame_hands_on_its_best_grasps_pose() {
+    let scene = scene();
+    let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
+    let mut cpu = ReferenceBackend::new();
+    let mut live = Live::new(&scene, &mut cpu, &SweepOptions::default()).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for f in frames.iter().step_by(15) {
+        let r = live.frame(&mut cpu, f).unwrap();
+        let Some(best) = r.best else { continue };
+        // the fresh sweep of the moved scene puts the same grasp at the same pose
+        let mut s = scene.clone();
+        for (o, p) in s.obstacles.iter_mut().zip(live.planes()) {
+            o.planes = p.clone();
+        }
+        let rep = sweep::run(&s, &mut ReferenceBackend::new(), &SweepOptions::default()).unwrap();
+        assert_eq!(rep.best, Some(best));
+        assert_eq!(r.best_world_from_tcp, Some(rep.grasps[best].world_from_tcp));
+        seen.insert(best);
+    }
+    assert!(!seen.is_empty());
+}

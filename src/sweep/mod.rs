@@ -25,7 +25,7 @@ pub use prepare::{Prepared, prepare};
 pub(crate) use rank::best_branch;
 pub use rank::{RankRule, best_grasp, best_rows, ranking};
 pub use results::{
-    AllowedContact, FirstCollision, GraspResult, ObstacleInfo, RobotInfo, SweepReport,
+    AllowedContact, FirstCollision, GraspResult, ObstacleInfo, RobotInfo, SweepReport, pose7,
 };
 pub use score::score;
 
