@@ -422,16 +422,9 @@ impl<'a> Live<'a> {
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let best = sweep::best_grasp(&best_rows, &costs);
         let best_row = best.and_then(|b| best_rows[b]);
-        let best_world_from_tcp = best_row.and_then(|r| {
-            let (a, dof) = (
-                self.scene.approach.map_or(0, |a| a.samples),
-                self.scene.chain.dof(),
-            );
-            let q = self.prepared.row_joints(r).get(a * dof..(a + 1) * dof)?;
-            Some(sweep::pose7(
-                &(self.scene.world_from_base * self.scene.chain.tip_pose(q)),
-            ))
-        });
+        let best_world_from_tcp = best_row
+            .and_then(|r| self.prepared.at_grasp(self.scene, r))
+            .map(|(_, w)| sweep::pose7(&w));
         Ok(FrameResult {
             t,
             best,

@@ -3,10 +3,8 @@
 
 mod common;
 
-use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::scene::spec::{BoxSpec, ObstacleSpec, SceneSpec};
-use postgrasp::sweep::{self, SweepOptions};
 
 fn pick_place() -> (std::path::PathBuf, SceneSpec) {
     let path = common::root().join("assets/scenes/pick_place.toml");
@@ -15,14 +13,7 @@ fn pick_place() -> (std::path::PathBuf, SceneSpec) {
 }
 
 fn report(scene: &Scene) -> serde_json::Value {
-    let mut r = sweep::run(
-        scene,
-        &mut ReferenceBackend::new(),
-        &SweepOptions::default(),
-    )
-    .unwrap();
-    r.timing.clear();
-    serde_json::to_value(&r).unwrap()
+    common::report_json(scene)
 }
 
 #[test]

@@ -6,9 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
-use postgrasp::sweep::{self, SweepOptions};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("postgrasp-world-{name}-{}", std::process::id()));
@@ -42,14 +40,7 @@ fn scene(d: &Path, name: &str, obstacles: &str) -> PathBuf {
 }
 
 fn report(scene: &Scene) -> serde_json::Value {
-    let mut r = sweep::run(
-        scene,
-        &mut ReferenceBackend::new(),
-        &SweepOptions::default(),
-    )
-    .unwrap();
-    r.timing.clear();
-    serde_json::to_value(&r).unwrap()
+    common::report_json(scene)
 }
 
 /// The world of the tests, as TOML: the two walls (the far one turned 0.3 rad about z),

@@ -90,19 +90,21 @@ fn name_pieces(group: &str, hulls: Vec<ConvexHull>) -> Vec<Piece> {
         .collect()
 }
 
+/// FNV-1a's start.
+pub(in crate::scene) const FNV_START: u64 = 0xcbf29ce484222325;
+
+/// FNV-1a of `bytes`, continuing from `h` ([`FNV_START`] to begin).
+pub(in crate::scene) fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
 /// FNV-1a of the bytes and the parameters: the decomposition's cache key.
 fn key(bytes: &[u8], scale: [f64; 3], p: &DecompositionParams) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    let mut eat = |b: u8| {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    };
-    for b in b"decompose-v1" {
-        eat(*b);
-    }
-    for b in bytes {
-        eat(*b);
-    }
+    let mut h = fnv1a(fnv1a(FNV_START, b"decompose-v1"), bytes);
     for v in scale
         .iter()
         .chain([p.concavity].iter())
@@ -113,9 +115,7 @@ fn key(bytes: &[u8], scale: [f64; 3], p: &DecompositionParams) -> u64 {
             p.split_depth as u64,
         ])
     {
-        for b in v.to_le_bytes() {
-            eat(b);
-        }
+        h = fnv1a(h, &v.to_le_bytes());
     }
     h
 }

@@ -405,11 +405,7 @@ fn inline_file(mesh: &TriMesh) -> Result<PathBuf, String> {
     for t in &mesh.triangles {
         text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
     }
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in text.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
+    let h = super::imported::fnv1a(super::imported::FNV_START, text.as_bytes());
     let dir = crate::robot::cache_dir()
         .unwrap_or_else(|| std::env::temp_dir().join("postgrasp"))
         .join("scene-meshes");

@@ -48,6 +48,14 @@ impl Prepared {
             .map(|(_, q)| q.as_slice())
             .unwrap_or(&[])
     }
+
+    /// The arm at the grasp for batch row `r`: its joints at trajectory sample 0 (after
+    /// the approach) and `world_from_tcp` there by FK; `None` for a row without joints.
+    pub fn at_grasp(&self, scene: &Scene, r: usize) -> Option<(&[f64], crate::robot::Pose)> {
+        let (a, dof) = (scene.approach.map_or(0, |a| a.samples), scene.chain.dof());
+        let q = self.row_joints(r).get(a * dof..(a + 1) * dof)?;
+        Some((q, scene.world_from_base * scene.chain.tip_pose(q)))
+    }
 }
 
 /// Run IK and pack the batch (resampling when the scene asks and the rule fails).

@@ -295,18 +295,19 @@ pub(super) fn report(
                 .collect()
         })
     };
-    let approach_steps = scene.approach.map_or(0, |a| a.samples);
-    // the grasp's poses for the planner: in the object, in the world at sample 0, and
-    // where the approach starts
-    let placed = |g: usize, q: Option<&[f64]>| -> ([f64; 7], [f64; 7], Option<[f64; 7]>) {
+    // the grasp's poses for the planner: in the object, in the world at sample 0 (FK
+    // at the grasp's joints `at`, where it has them), and where the approach starts
+    let placed = |g: usize,
+                  at: Option<&crate::robot::Pose>|
+     -> ([f64; 7], [f64; 7], Option<[f64; 7]>) {
         let grasp = &scene.grasps[g];
         let first = prepared
             .trajectory
             .first()
             .copied()
             .unwrap_or_else(crate::robot::Pose::identity);
-        let world = match q {
-            Some(q) => scene.world_from_base * scene.chain.tip_pose(q),
+        let world = match at {
+            Some(w) => *w,
             None => first * grasp.object_from_grasp,
         };
         let approach = scene.approach.map(|_| {
@@ -352,17 +353,11 @@ pub(super) fn report(
                 Some(r) => {
                     let c = &costs[r];
                     let branch = rows_index[r].1;
-                    let q_all = o
-                        .branches
-                        .iter()
-                        .find(|(b, _)| *b == branch)
-                        .map(|(_, q)| q.as_slice())
-                        .unwrap_or(&[]);
-                    let grasp_joints = q_all
-                        .get(approach_steps * n_dof..(approach_steps + 1) * n_dof)
-                        .map(<[f64]>::to_vec);
+                    let q_all = prepared.row_joints(r);
+                    let at = prepared.at_grasp(scene, r);
                     let (object_from_tcp, world_from_tcp, approach_from) =
-                        placed(g, grasp_joints.as_deref());
+                        placed(g, at.as_ref().map(|(_, w)| w));
+                    let grasp_joints = at.map(|(q, _)| q.to_vec());
                     GraspResult {
                         index: g,
                         name: grasp.name.clone(),

@@ -197,3 +197,16 @@ pub fn files_under(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
         }
     }
 }
+
+/// The reference sweep of `scene` as its JSON document, timing left out: what two
+/// routes to the same scene must agree on.
+pub fn report_json(scene: &postgrasp::scene::Scene) -> serde_json::Value {
+    let mut r = postgrasp::sweep::run(
+        scene,
+        &mut postgrasp::cost::reference::ReferenceBackend::new(),
+        &postgrasp::sweep::SweepOptions::default(),
+    )
+    .unwrap();
+    r.timing.clear();
+    serde_json::to_value(&r).unwrap()
+}
