@@ -305,3 +305,38 @@ fn every_picture_uses_one_verdict_colour_code() {
         assert!(!n.starts_with('.'), "left behind: {n}");
     }
 }
+
+#[test]
+fn isa_picks_the_kernel_path_and_names_it_or_says_what_the_cpu_lacks() {
+    use postgrasp::cost::cpu::Isa;
+    for isa in Isa::all() {
+        let name = if isa == Isa::Portable {
+            "scalar"
+        } else {
+            isa.label()
+        };
+        let args = [
+            "--isa", name, "bench", "cost", "--sizes", "3", "--steps", "4", "--no-gpu", "--json",
+        ];
+        let (code, out, err) = run(&args);
+        if !isa.available() {
+            assert_eq!(code, 2, "{out}");
+            assert!(err.contains("does not have it"), "{err}");
+            continue;
+        }
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["isa"]["used"], isa.label(), "{out}");
+        let backend = v["rows"][0]["backend"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        assert!(backend.contains(isa.label()), "{backend}");
+    }
+    let (code, _, err) = run(&["--isa", "sse9", "bench", "cost", "--no-gpu"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--isa") && err.contains("'sse9'") && err.contains("avx2"),
+        "{err}"
+    );
+}

@@ -197,6 +197,8 @@ impl MachineLimits {
 pub struct PipelineReport {
     /// The CPU model and the threads rayon uses.
     pub machine: String,
+    /// The instruction set the CPU paths ran on, and those this CPU has.
+    pub isa: IsaReport,
     pub adapter: Option<crate::cost::gpu::AdapterSummary>,
     /// True when the adapter is software (it then runs on the same CPU cores).
     pub software_adapter: bool,
@@ -215,6 +217,30 @@ pub struct PipelineReport {
     pub limits: MachineLimits,
     /// Bytes of frame poses each score reads.
     pub pose_bytes: u64,
+}
+
+/// The instruction set in use and the ones this CPU has.
+#[derive(Debug, Clone, Serialize)]
+pub struct IsaReport {
+    /// What IK and the CPU cost kernel ran on (`avx512`, `avx2`, `portable`).
+    pub used: &'static str,
+    /// Every one this CPU has, widest first.
+    pub available: Vec<&'static str>,
+}
+
+impl IsaReport {
+    /// As [`crate::cost::cpu::Isa::detect`] stands now.
+    pub fn now() -> Self {
+        use crate::cost::cpu::Isa;
+        IsaReport {
+            used: Isa::detect().label(),
+            available: Isa::all()
+                .into_iter()
+                .filter(|i| i.available())
+                .map(Isa::label)
+                .collect(),
+        }
+    }
 }
 
 /// The CPU model (from /proc/cpuinfo) and rayon's threads.
@@ -381,6 +407,7 @@ pub fn pipeline_bench(
     }
     Ok(PipelineReport {
         machine: machine(),
+        isa: IsaReport::now(),
         adapter: None,
         software_adapter: false,
         grasps: o.grasps,

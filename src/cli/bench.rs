@@ -49,6 +49,9 @@ pub struct BenchArgs {
     /// GPU adapter: index or name (see `postgrasp adapters`); software ones included.
     #[arg(long)]
     adapter: Option<String>,
+    /// CPU backends only: no GPU adapter is opened (pipeline, cost).
+    #[arg(long, conflicts_with = "adapter")]
+    no_gpu: bool,
     /// Also time the f64 reference backend (pipeline, cost): the one the others are
     /// tested against, several times slower.
     #[arg(long)]
@@ -96,7 +99,11 @@ pub struct BenchArgs {
 
 /// The GPU for a bench: the one asked for, or the preferred one (software included:
 /// a bench shows it beside the CPU), or none with a note.
-fn bench_gpu(adapter: Option<String>) -> Option<GpuBackend> {
+fn bench_gpu(a: &BenchArgs) -> Option<GpuBackend> {
+    if a.no_gpu {
+        return None;
+    }
+    let adapter = a.adapter.clone();
     match GpuBackend::new(&GpuOptions {
         adapter,
         ..Default::default()
@@ -153,7 +160,7 @@ fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
     };
     let mut cpu = CpuBackend::new();
     let mut reference = ReferenceBackend::new();
-    let mut gpu = bench_gpu(a.adapter.clone());
+    let mut gpu = bench_gpu(a);
     let adapter = gpu.as_ref().map(|g| g.adapter().clone());
     let mut list: Vec<&mut dyn CostBackend> = vec![&mut cpu];
     if a.reference {
@@ -214,7 +221,7 @@ fn cost(a: &BenchArgs, budget: u64) -> Result<()> {
         "--sizes or --steps",
     )
     .check(budget)?;
-    let mut gpu = bench_gpu(a.adapter.clone());
+    let mut gpu = bench_gpu(a);
     let mut cpu = CpuBackend::new();
     let mut reference = ReferenceBackend::new();
     let mut rows = Vec::new();
@@ -233,6 +240,8 @@ fn cost(a: &BenchArgs, budget: u64) -> Result<()> {
     if a.json {
         let out = serde_json::json!({
             "cpu": format!("{} threads", rayon::current_num_threads()),
+            "machine": postgrasp::bench::machine(),
+            "isa": postgrasp::bench::IsaReport::now(),
             "software_adapter": adapter.as_ref().is_some_and(|a| a.device_type == "Cpu"),
             "adapter": adapter,
             "rows": rows,

@@ -26,6 +26,11 @@ use postgrasp::robot::Chain;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Vector instruction set for IK and the CPU cost kernel: avx512, avx2 or scalar
+    /// (default: the best this CPU has), so that each path can be measured on one
+    /// machine.
+    #[arg(long, global = true, value_name = "ISA")]
+    isa: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -161,6 +166,11 @@ fn count_at_least(flag: &'static str, min: i64) -> impl Fn(&str) -> Result<usize
 }
 
 pub fn run(cli: Cli) -> Result<()> {
+    if let Some(name) = &cli.isa {
+        let isa: postgrasp::cost::cpu::Isa =
+            name.parse().map_err(|e| anyhow::anyhow!("--isa: {e}"))?;
+        postgrasp::cost::cpu::Isa::choose(Some(isa)).map_err(|e| anyhow::anyhow!("--isa: {e}"))?;
+    }
     match cli.command {
         Command::Fk(a) => fk::run(a),
         Command::Ik(a) => ik::run(a),

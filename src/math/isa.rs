@@ -1,5 +1,7 @@
 //! The CPU's vector instruction sets, detected at run time.
 
+use std::sync::atomic::{AtomicU8, Ordering};
+
 /// Which instruction set the kernel runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {
@@ -12,9 +14,54 @@ pub enum Isa {
     Portable,
 }
 
+/// The instruction set chosen for this process ([`Isa::choose`]); 0: none chosen.
+static CHOSEN: AtomicU8 = AtomicU8::new(0);
+
 impl Isa {
-    /// The best this CPU has.
+    /// The instruction set every SIMD path runs on (IK lanes, the cost kernel, the move
+    /// bounds): the one [`Isa::choose`] set, else [`Isa::best`].
     pub fn detect() -> Self {
+        match CHOSEN.load(Ordering::Relaxed) {
+            1 => Isa::Avx512,
+            2 => Isa::Avx2,
+            3 => Isa::Portable,
+            _ => Self::best(),
+        }
+    }
+
+    /// Run every SIMD path of this process on `isa` (`None`: the best this CPU has),
+    /// so that each path can be measured and checked on one machine. Errors when this
+    /// CPU lacks `isa`.
+    pub fn choose(isa: Option<Isa>) -> crate::Result<()> {
+        let code = match isa {
+            None => 0,
+            Some(i) if !i.available() => {
+                return Err(crate::Error::Invalid(format!(
+                    "instruction set '{}': this CPU does not have it (it has: {})",
+                    i.label(),
+                    Self::all()
+                        .into_iter()
+                        .filter(|i| i.available())
+                        .map(Isa::label)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+            Some(Isa::Avx512) => 1,
+            Some(Isa::Avx2) => 2,
+            Some(Isa::Portable) => 3,
+        };
+        CHOSEN.store(code, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Every instruction set the code has a path for, widest first.
+    pub fn all() -> [Isa; 3] {
+        [Isa::Avx512, Isa::Avx2, Isa::Portable]
+    }
+
+    /// The best this CPU has.
+    pub fn best() -> Self {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f")
@@ -56,6 +103,23 @@ impl Isa {
             Isa::Avx512 => "avx512",
             Isa::Avx2 => "avx2",
             Isa::Portable => "portable",
+        }
+    }
+}
+
+impl std::str::FromStr for Isa {
+    type Err = crate::Error;
+
+    /// `avx512`, `avx2`, or `portable` (also `scalar`: code built for no vector
+    /// extension beyond the target's baseline).
+    fn from_str(s: &str) -> crate::Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "avx512" | "avx-512" => Ok(Isa::Avx512),
+            "avx2" => Ok(Isa::Avx2),
+            "portable" | "scalar" => Ok(Isa::Portable),
+            other => Err(crate::Error::Invalid(format!(
+                "instruction set '{other}' is not one of avx512, avx2, scalar"
+            ))),
         }
     }
 }

@@ -9,7 +9,12 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
         "bench: {} grasps x {} samples x {} body points x {} boxes ({} feasible rows)\n",
         r.grasps, r.samples, r.body_points, r.boxes, r.feasible
     );
-    s += &format!("  machine: {}\n", r.machine);
+    s += &format!(
+        "  machine: {}; instruction set {} (this CPU has {})\n",
+        r.machine,
+        r.isa.used,
+        r.isa.available.join(", ")
+    );
     if let Some(a) = &r.adapter {
         s += &format!(
             "  adapter: {} ({}, {}){}\n",

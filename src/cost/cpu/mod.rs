@@ -215,7 +215,7 @@ fn kernel_avx512(a: &sample_cost::KernelArgs<'_>, outs: &mut [RowReduce]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn kernel_avx2(a: &sample_cost::KernelArgs<'_>, outs: &mut [RowReduce]) {
-    sample_cost::kernel::<vector::Portable>(a, outs)
+    sample_cost::kernel::<vector::Avx2>(a, outs)
 }
 
 /// The cost of every step of `outs.len()` consecutive rows, each step pushed into its
@@ -266,7 +266,7 @@ fn kept_avx2(
     frames: &[LaneFrame],
     out: &mut [f32],
 ) {
-    sample_cost::kept_values::<vector::Portable>(rows, n_rows, steps, frames, out)
+    sample_cost::kept_values::<vector::Avx2>(rows, n_rows, steps, frames, out)
 }
 
 /// The lanes `isa` runs (16 for AVX-512, else 8).
@@ -467,7 +467,8 @@ impl Default for CpuBackend {
 }
 
 impl CpuBackend {
-    /// On the best instruction set this CPU has.
+    /// On the instruction set [`Isa::detect`] gives: the best this CPU has, unless
+    /// [`Isa::choose`] chose another.
     pub fn new() -> Self {
         Self::with_isa(Isa::detect())
     }

@@ -128,7 +128,7 @@ fn row_moves_avx512(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn row_moves_avx2(row: &[f32], steps: usize, frames: &[([f32; 3], f32, usize)], n: usize) -> f32 {
-    row_moves::<lanes::Portable>(row, steps, frames, n)
+    row_moves::<lanes::Avx2>(row, steps, frames, n)
 }
 
 /// What the displacement bound needs of a sphere table: per frame with spheres, its

@@ -43,7 +43,7 @@ fn fma_avx512(iterations: u64) -> f32 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn fma_avx2(iterations: u64) -> f32 {
-    fma_loop::<lanes::Portable>(iterations)
+    fma_loop::<lanes::Avx2>(iterations)
 }
 
 fn fma_on(isa: Isa, iterations: u64) -> f32 {
@@ -121,7 +121,7 @@ fn sum_avx512(a: &[f32]) -> f32 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn sum_avx2(a: &[f32]) -> f32 {
-    sum_blocks::<lanes::Portable>(a)
+    sum_blocks::<lanes::Avx2>(a)
 }
 
 fn sum_on(isa: Isa, a: &[f32]) -> f32 {
