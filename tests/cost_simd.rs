@@ -274,3 +274,53 @@ fn opposite_planes_pair_into_slabs_only_when_they_bound_something() {
     let d = DirectPlanes::new(&empty, &[0.01], Some(vec![true]));
     assert_eq!((d.slabs.len(), d.singles.len(), d.live), (0, 2, 0));
 }
+
+/// A frame posed alike at every step of every row (a fixed base) is scored once per
+/// score, on every instruction set: the costs meet the reference, the scorer names
+/// that frame, and the backend's bits equal the scorer's. Where one row moves that
+/// frame at one step, its task scores every frame and still meets the reference;
+/// the unmoved batch's costs are told apart from the moved batch's reference (what
+/// stale fixed terms would give).
+#[test]
+fn fixed_frames_scored_once_match_the_reference() {
+    use postgrasp::batch::PackedObstacles;
+    use postgrasp::cost::CostParams;
+    use postgrasp::cost::cpu::RowScorer;
+    // 100 spheres over 2 to 6 frames: clustered frames, the kind scored once
+    let mut rng = postgrasp::rng::Rng::new(5);
+    let (mut batch, obs) = loop {
+        let c = equivalence::random_case(&mut rng, 9, 7, 100, 3);
+        if c.0.table.frames.len() >= 2 {
+            break c;
+        }
+    };
+    let packed = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
+    let nf = batch.table.frames.len();
+    let base = batch.poses[0];
+    for rk in 0..batch.rows * batch.steps {
+        batch.poses[rk * nf] = base;
+    }
+    let params = CostParams::default();
+    let mut moved = batch.clone();
+    let (r, k) = (5, 3);
+    moved.poses[(r * moved.steps + k) * nf] = moved.poses[(r * moved.steps + k) * nf + 1];
+    for isa in Isa::all().into_iter().filter(|i| i.available()) {
+        let mut b = CpuBackend::with_isa(isa);
+        let (reference, got, near) = equivalence::both(&mut b, batch.clone(), &obs, params);
+        equivalence::compare(&reference, &got, &near).unwrap_or_else(|e| panic!("{isa:?}: {e}"));
+        let scorer = RowScorer::new(isa, &packed, &batch, &params).unwrap();
+        let rows = scorer.rows(&batch.poses, batch.rows);
+        assert_eq!(scorer.fixed_frames(), vec![0], "{isa:?}");
+        for (a, g) in rows.iter().zip(&got) {
+            assert_eq!(a.cost.to_bits(), g.cost.to_bits(), "{isa:?}");
+        }
+        let (moved_ref, moved_got, moved_near) =
+            equivalence::both(&mut b, moved.clone(), &obs, params);
+        equivalence::compare(&moved_ref, &moved_got, &moved_near)
+            .unwrap_or_else(|e| panic!("{isa:?}, moved: {e}"));
+        assert!(
+            equivalence::compare(&moved_ref, &got, &moved_near).is_err(),
+            "{isa:?}: the unmoved costs pass for the moved batch's"
+        );
+    }
+}

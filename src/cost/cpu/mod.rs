@@ -6,6 +6,7 @@
 //! within about 1e-6 m of an obstacle (the f32 tie rule: such rows have a clearance
 //! below [`crate::verdict::NEAR`], so the narrow phase decides them in f64 anyway).
 
+mod fixed_frames;
 mod moves;
 pub mod peak;
 mod sample_cost;
@@ -345,6 +346,8 @@ pub struct RowScorer<'a> {
     /// The lane groups of a task of [`rows_per_task`] rows.
     full: Vec<sample_cost::LaneGroup>,
     per_task: usize,
+    /// The frames fixed in the first task of at least two steps, and their terms.
+    fixed: std::sync::OnceLock<Option<fixed_frames::FixedFrames>>,
 }
 
 impl<'a> RowScorer<'a> {
@@ -388,6 +391,7 @@ impl<'a> RowScorer<'a> {
             steps: batch.steps,
             full: task_lane_groups(isa, per_task, batch.steps),
             per_task,
+            fixed: std::sync::OnceLock::new(),
         }
     }
 
@@ -409,6 +413,7 @@ impl<'a> RowScorer<'a> {
             own = task_lane_groups(self.isa, n, self.steps);
             &own[..]
         };
+        let fixed = self.fixed_in(poses, n).map(|x| &x.terms);
         let args = sample_cost::KernelArgs {
             rows: poses,
             centres,
@@ -417,9 +422,44 @@ impl<'a> RowScorer<'a> {
             frames: &self.frames,
             obstacles: &self.obstacles,
             delta: self.delta,
+            fixed,
         };
         sample_cost_rows(self.isa, &args, &mut outs);
         outs.into_iter().map(RowReduce::finish).collect()
+    }
+
+    /// The fixed frames, where these `n` rows (`poses`) hold them: found in the first
+    /// task of at least two steps, then checked for each task.
+    fn fixed_in(&self, poses: &[PackedPose], n: usize) -> Option<&fixed_frames::FixedFrames> {
+        let nf = self.frames.len();
+        let found = match self.fixed.get() {
+            Some(f) => f.as_ref(),
+            None if n * self.steps >= 2 => self
+                .fixed
+                .get_or_init(|| {
+                    fixed_frames::FixedFrames::find(
+                        self.isa,
+                        &self.frames,
+                        &self.obstacles,
+                        self.delta,
+                        poses,
+                        (n, self.steps),
+                    )
+                })
+                .as_ref(),
+            None => None,
+        }?;
+        found.hold(poses, n, self.steps, nf).then_some(found)
+    }
+
+    /// The frames scored once per score rather than per lane (fixed in every row
+    /// seen so far), as lane-frame indices.
+    pub fn fixed_frames(&self) -> Vec<usize> {
+        self.fixed
+            .get()
+            .and_then(|f| f.as_ref())
+            .map(|f| f.frames().collect())
+            .unwrap_or_default()
     }
 
     /// The costs of `n` consecutive rows (`poses`: theirs), task after task, on this

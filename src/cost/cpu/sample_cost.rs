@@ -67,6 +67,19 @@ pub struct KernelArgs<'a> {
     pub frames: &'a [LaneFrame],
     pub obstacles: &'a LaneObstacles,
     pub delta: f32,
+    /// Frames whose terms are known already (the same for every lane), and those
+    /// terms: each lane starts from them and skips those frames. `None`: none.
+    pub fixed: Option<&'a FixedTerms>,
+}
+
+/// Terms known before a score reaches them: `skip[f]` marks the clustered frames they
+/// cover (`skip_direct`: the direct block too), `step` is what those frames add to
+/// every step (their cost, colliding spheres, first collision key, clearance).
+#[derive(Debug, Clone)]
+pub struct FixedTerms {
+    pub skip: Vec<bool>,
+    pub skip_direct: bool,
+    pub step: StepCost,
 }
 
 /// The cost of every step of `outs.len()` consecutive rows ([`KernelArgs`]), each
@@ -92,7 +105,9 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
         frames,
         obstacles,
         delta,
+        fixed,
     } = *a;
+    let skip = fixed.map(|x| &x.skip[..]);
     let w = V::W;
     let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
     let mut s = PlaneLists::<V>::new(widest);
@@ -136,9 +151,14 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
             Some(&(lanes, n)) if !KEPT => PosesAhead::new(floats, &lanes[..n], steps, n_frames),
             _ => PosesAhead::NONE,
         };
-        let mut totals = LaneTotals::EMPTY;
-        let mut clear = inf;
-        if nd > 0 {
+        let (mut totals, mut clear) = match fixed {
+            Some(x) => (
+                LaneTotals::starting_at(&x.step),
+                V::splat(x.step.min_clearance as f32),
+            ),
+            None => (LaneTotals::EMPTY, inf),
+        };
+        if nd > 0 && !fixed.is_some_and(|x| x.skip_direct) {
             // every direct sphere's world centre (kept, or from its frame's pose) against
             // every obstacle, all frames' spheres in one pass
             let cen: &[f32] = if KEPT {
@@ -178,20 +198,24 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
             if !reads_pose(fr) {
                 continue;
             }
+            let kept_at = kept;
+            kept += 1;
+            if skip.is_some_and(|s| s[f]) {
+                continue;
+            }
             // this frame's pose at each lane's (row, step) (lanes past the real ones
             // repeat the last; their results are dropped): kept, or gathered
             // plain loops, not `from_fn`/`map` closures: a closure does not inherit the
             // kernel's target features and is not always inlined (measured slower)
             let mut r = [zero; 12];
             if KEPT {
-                let at = g * stride + direct_floats + kept * 12 * w;
+                let at = g * stride + direct_floats + kept_at * 12 * w;
                 let kept_pose = &centres[at..at + 12 * w];
                 for (i, ri) in r.iter_mut().enumerate() {
                     let v = &kept_pose[i * w..];
                     fetch_line_ahead(v.as_ptr(), group);
                     *ri = V::load(v);
                 }
-                kept += 1;
             } else {
                 // SAFETY: lane l reads floats (r * steps + k) * n_frames * 12 + f * 12
                 // + i, i < 12, with r < n_rows, k < steps and f < n_frames: inside the
@@ -278,6 +302,21 @@ impl LaneTotals {
         sum.accumulate(&mut self.cost);
         hits.accumulate(&mut self.colliding);
         first_j.min_key(n_obs as f64, i as f64, &mut self.first);
+    }
+
+    /// Every lane at `s`'s cost, colliding spheres and first collision key.
+    #[inline(always)]
+    pub(crate) fn starting_at(s: &StepCost) -> Self {
+        let first = if s.first == u32::MAX {
+            f64::INFINITY
+        } else {
+            s.first as f64
+        };
+        Self {
+            cost: [s.cost; 16],
+            colliding: [s.colliding as f64; 16],
+            first: [first; 16],
+        }
     }
 
     /// Lane `l`'s step result, its clearance `clear`.
