@@ -540,3 +540,131 @@ fn a_frame_hands_on_its_best_grasps_pose() {
     }
     assert!(!seen.is_empty());
 }
+
+/// fig7_live with three obstacles that never move beside the tracked box (one with an
+/// allowed contact), in a folder of its own.
+fn scene_with_static_obstacles() -> Scene {
+    let d = std::env::temp_dir().join(format!("pg_live_static_{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let urdf = root().join("assets/robots/panda/panda.urdf");
+    let text = std::fs::read_to_string(root().join("assets/scenes/fig7_live.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"../robots/panda/panda.urdf\"",
+            &format!("urdf = {:?}", urdf.display().to_string()),
+        );
+    let extra = r#"
+[[obstacles]]
+name = "table"
+box = { centre = [0.5, 0.0, 0.02], size = [1.2, 1.2, 0.04] }
+
+[[obstacles]]
+name = "post"
+box = { centre = [0.45, 0.05, 0.78], size = [0.06, 0.06, 0.12] }
+
+[[obstacles]]
+name = "wall"
+box = { centre = [0.3, -0.62, 0.5], size = [1.0, 0.04, 1.0] }
+
+[[allowed_contacts]]
+links = ["panda_link0"]
+obstacle = "table"
+"#;
+    let path = d.join("live_static.toml");
+    std::fs::write(&path, text + extra).unwrap();
+    Scene::load(&path).unwrap()
+}
+
+/// Costs and verdicts of a fresh sweep with the obstacles at `planes`.
+fn fresh_rows(
+    scene: &Scene,
+    planes: &[Vec<[f64; 4]>],
+    backend: &mut dyn CostBackend,
+) -> (Vec<Option<f64>>, Vec<Option<bool>>) {
+    let mut s = scene.clone();
+    for (o, p) in s.obstacles.iter_mut().zip(planes) {
+        o.planes = p.clone();
+    }
+    let r = sweep::run(&s, backend, &SweepOptions::default()).unwrap();
+    (
+        r.grasps.iter().map(|g| g.cost).collect(),
+        r.grasps.iter().map(|g| g.collision_free).collect(),
+    )
+}
+
+/// A session whose other obstacles never move scores only the tracked box each frame
+/// and keeps the others' terms: every frame's verdicts equal a fresh sweep's and its
+/// costs agree to the order of an f64 sum, on the reference and the CPU backend; on
+/// the GPU, a track with frames in flight equals frame by frame, bit for bit. A fresh
+/// sweep with a kept obstacle 2 cm off is told apart (what stale kept terms would give).
+#[test]
+fn obstacles_that_never_move_are_scored_once_and_frames_equal_fresh_sweeps() {
+    let scene = scene_with_static_obstacles();
+    assert_eq!(scene.obstacles.len(), 4);
+    let frames = read_track(&scene, &root().join("assets/scenes/fig7_track.csv")).unwrap();
+    let close = |a: &[Option<f64>], b: &[Option<f64>], tol: f64| {
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x.unwrap() - y.unwrap()).abs() <= tol * y.unwrap().abs())
+    };
+    let backends: Vec<Box<dyn CostBackend>> = vec![
+        Box::new(ReferenceBackend::new()),
+        Box::new(postgrasp::cost::cpu::CpuBackend::new()),
+    ];
+    for mut b in backends {
+        let mut live = Live::new(&scene, b.as_mut(), &SweepOptions::default()).unwrap();
+        let mut colliding = 0;
+        for (k, f) in frames.iter().enumerate() {
+            let r = live.frame(b.as_mut(), f).unwrap();
+            assert_eq!(live.kept_obstacles(), vec![1, 2, 3], "frame {k}");
+            colliding += r.collision_free.contains(&Some(false)) as usize;
+            if k % 15 != 0 {
+                continue;
+            }
+            let (costs, free) = fresh_rows(&scene, live.planes(), b.as_mut());
+            assert_eq!(r.collision_free, free, "{} frame {k}", b.name());
+            assert!(
+                close(&r.costs, &costs, 1e-12),
+                "{} frame {k}: {:?} vs {costs:?}",
+                b.name(),
+                r.costs
+            );
+            if k == 45 {
+                let mut off = live.planes().to_vec();
+                let post = scene
+                    .obstacles
+                    .iter()
+                    .position(|o| o.name == "post")
+                    .unwrap();
+                for p in off[post].iter_mut() {
+                    p[3] += 0.02 * p[2];
+                }
+                let (moved, _) = fresh_rows(&scene, &off, b.as_mut());
+                assert!(!close(&r.costs, &moved, 1e-9), "{}", b.name());
+            }
+        }
+        assert!(colliding > 0, "{}", b.name());
+    }
+    let (Some(mut a), Some(mut g)) = (gpu(), gpu()) else {
+        return;
+    };
+    let mut one = Live::new(&scene, &mut g, &SweepOptions::default()).unwrap();
+    let want: Vec<_> = frames
+        .iter()
+        .map(|f| one.frame(&mut g, f).unwrap())
+        .collect();
+    let mut live = Live::new(&scene, &mut a, &SweepOptions::default()).unwrap();
+    let mut got = Vec::new();
+    live.track(&mut a, &frames, |_, r| {
+        got.push(r);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(got.len(), want.len());
+    for (k, (x, w)) in got.iter().zip(&want).enumerate() {
+        assert_eq!(x.costs, w.costs, "frame {k}");
+        assert_eq!(x.collision_free, w.collision_free, "frame {k}");
+    }
+    let (costs, _) = fresh_rows(&scene, live.planes(), &mut a);
+    assert!(close(&want.last().unwrap().costs, &costs, 1e-5));
+}

@@ -149,6 +149,9 @@ pub struct BackendRun {
     /// Live re-scoring against one box (frames/s) and the mean latency per frame (ms).
     pub live_hz: f64,
     pub live_latency_ms: f64,
+    /// A live session on the bench scene with one of its boxes moving and the others
+    /// kept (frames/s, after the first frame has scored what is kept).
+    pub live_one_moving_hz: f64,
     /// Resident bytes the score of `kernel_s` reads ([`read_bytes`]; from the batch,
     /// before anything is kept for re-scoring).
     pub read_bytes: u64,
@@ -256,6 +259,31 @@ pub fn machine() -> String {
     format!("{model}, {} threads", rayon::current_num_threads())
 }
 
+/// Frames per second of a live session on `scene` (IK again) with its first obstacle
+/// moving 1 cm a frame and the others kept: `frames` frames after a first one.
+fn live_one_moving(
+    scene: &crate::scene::Scene,
+    b: &mut dyn crate::cost::CostBackend,
+    frames: usize,
+) -> crate::Result<f64> {
+    let mut live = crate::live::Live::new(scene, b, &crate::sweep::SweepOptions::default())?;
+    let start = scene.obstacles[0].world_from_obstacle;
+    let frame = |f: usize| {
+        let mut p = start;
+        p.translation.vector.x += 0.01 * f as f64;
+        crate::live::Frame {
+            t: f as f64,
+            updates: vec![(0, crate::live::ObstacleUpdate::Pose(p))],
+        }
+    };
+    live.frame(b, &frame(0))?;
+    let t = Instant::now();
+    for f in 1..=frames {
+        std::hint::black_box(live.frame(b, &frame(f))?);
+    }
+    Ok(frames as f64 / t.elapsed().as_secs_f64())
+}
+
 /// The whole pipeline on the synthetic scene, shared stages once, then each backend
 /// side by side; live re-scoring against one box; and a cost scaling table.
 pub fn pipeline_bench(
@@ -355,6 +383,7 @@ pub fn pipeline_bench(
             rescore = rescore.min(b.timing().kernel_s);
         }
         let rescore_read_bytes = read_bytes(&**b, &batch);
+        let live_one_moving_hz = live_one_moving(&scene, &mut **b, frames)?;
         let sweep_in_groups_s = match b.scores_in_groups() {
             Some(_) => {
                 let r =
@@ -386,6 +415,7 @@ pub fn pipeline_bench(
             rescore_read_bytes,
             live_hz: 1.0 / live,
             live_latency_ms: live * 1e3,
+            live_one_moving_hz,
             read_bytes: once_read_bytes,
         });
     }

@@ -67,6 +67,12 @@ pub fn pipeline_text(r: &PipelineReport) -> String {
         );
     }
     for b in &r.backends {
+        s += &format!(
+            "  {}: live, 1 of the {} boxes moving and the others kept: {:.1} Hz\n",
+            b.backend, r.boxes, b.live_one_moving_hz
+        );
+    }
+    for b in &r.backends {
         if let Some(t) = b.sweep_in_groups_s {
             s += &format!(
                 "  {}: the sweep end to end as `postgrasp sweep` runs it, each group of grasps scored right after its IK: {:.3} s\n",

@@ -1,5 +1,9 @@
 //! Live re-scoring (the paper's Fig. 7): IK once, body points resident in the backend,
-//! then every frame only the obstacles change and every grasp is scored again.
+//! then every frame only the obstacles change and every grasp is scored again: against
+//! the obstacles that move, the others' terms kept from when they were scored
+//! ([`static_part`]).
+
+mod static_part;
 
 use std::path::Path;
 use std::time::Instant;
@@ -12,6 +16,21 @@ use crate::error::{Error, Result};
 use crate::robot::Pose;
 use crate::scene::{Scene, normalise_planes, quat_rotation};
 use crate::sweep::{self, Prepared, SweepOptions};
+
+use static_part::{StaticPart, pack_subset};
+
+/// A frame in flight: its time, world planes, packed obstacles and arrival.
+type Pending = (f64, Vec<Vec<[f64; 4]>>, PackedObstacles, Instant);
+
+/// `r`'s lost device as (adapter, reason), `None` where it went well; other errors
+/// as they are.
+fn device_lost(r: Result<()>) -> Result<Option<(String, String)>> {
+    match r {
+        Ok(()) => Ok(None),
+        Err(Error::DeviceLost { adapter, reason }) => Ok(Some((adapter, reason))),
+        Err(e) => Err(e),
+    }
+}
 
 /// A new state for one obstacle.
 #[derive(Debug, Clone, PartialEq)]
@@ -305,6 +324,10 @@ pub struct Live<'a> {
     planes: Vec<Vec<[f64; 4]>>,
     params: CostParams,
     fallback: Option<(Box<dyn CostBackend>, Fallback)>,
+    /// Per obstacle: has a frame moved it yet?
+    moved: Vec<bool>,
+    /// The rows against the obstacles no frame has moved, on the backend scoring now.
+    kept: Option<StaticPart>,
 }
 
 impl<'a> Live<'a> {
@@ -326,6 +349,8 @@ impl<'a> Live<'a> {
                 profile: false,
             },
             fallback: None,
+            moved: vec![false; scene.obstacles.len()],
+            kept: None,
         })
     }
 
@@ -344,19 +369,66 @@ impl<'a> Live<'a> {
     fn score_on(
         &mut self,
         backend: &mut dyn CostBackend,
+        planes: &[Vec<[f64; 4]>],
         packed: &PackedObstacles,
         t: f64,
     ) -> Result<Vec<crate::cost::RowCost>> {
         if self.fallback.is_some() {
-            return self.fallback_score(packed);
+            return self.fallback_score(planes, packed);
         }
-        match backend.score(packed, &self.params) {
+        match self.score_with(backend, planes, packed) {
             Err(Error::DeviceLost { adapter, reason }) => {
                 self.fall_back(adapter, reason, t)?;
-                self.fallback_score(packed)
+                self.fallback_score(planes, packed)
             }
             other => other,
         }
+    }
+
+    /// Keep the rows' results against the obstacles no frame has moved, scored on
+    /// `backend`, unless they are kept already for the obstacles moved so far.
+    fn ensure_kept(&mut self, backend: &mut dyn CostBackend) -> Result<()> {
+        if !self.kept.as_ref().is_some_and(|k| k.holds_for(&self.moved)) {
+            self.kept = None;
+            self.kept = StaticPart::new(
+                backend,
+                &self.planes,
+                &self.scene.point_skips,
+                &self.moved,
+                &self.params,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// What `backend` is asked to score for a frame whose world planes are `planes`
+    /// (`packed`: all of them): only the moving obstacles, where the others are kept.
+    fn to_score(&self, planes: &[Vec<[f64; 4]>], packed: &PackedObstacles) -> PackedObstacles {
+        match &self.kept {
+            Some(k) => pack_subset(planes, &self.scene.point_skips, k.moving()),
+            None => packed.clone(),
+        }
+    }
+
+    /// Every row's result from what `backend` gave for [`Live::to_score`]'s obstacles.
+    fn completed(&self, costs: Vec<crate::cost::RowCost>) -> Vec<crate::cost::RowCost> {
+        match &self.kept {
+            Some(k) => k.complete(costs),
+            None => costs,
+        }
+    }
+
+    /// Score every grasp on `backend` against the frame's `planes` (`packed`: all of
+    /// them): the moving obstacles scored, the others' results kept.
+    fn score_with(
+        &mut self,
+        backend: &mut dyn CostBackend,
+        planes: &[Vec<[f64; 4]>],
+        packed: &PackedObstacles,
+    ) -> Result<Vec<crate::cost::RowCost>> {
+        self.ensure_kept(backend)?;
+        let costs = backend.score(&self.to_score(planes, packed), &self.params)?;
+        Ok(self.completed(costs))
     }
 
     /// Hand the session to the CPU backend after `adapter` was lost (`reason`), from
@@ -372,14 +444,33 @@ impl<'a> Live<'a> {
             at_t,
         };
         self.fallback = Some((Box::new(cpu), fb));
+        // what the lost device kept is scored again on the CPU
+        self.kept = None;
         Ok(())
     }
 
     /// Score on the CPU backend that took over ([`Live::fall_back`]).
-    fn fallback_score(&mut self, packed: &PackedObstacles) -> Result<Vec<crate::cost::RowCost>> {
-        match &mut self.fallback {
-            Some((cpu, _)) => cpu.score(packed, &self.params),
-            None => Err(Error::Backend("live: no CPU fallback".into())),
+    fn fallback_score(
+        &mut self,
+        planes: &[Vec<[f64; 4]>],
+        packed: &PackedObstacles,
+    ) -> Result<Vec<crate::cost::RowCost>> {
+        let Some((mut cpu, fb)) = self.fallback.take() else {
+            return Err(Error::Backend("live: no CPU fallback".into()));
+        };
+        let r = self.score_with(cpu.as_mut(), planes, packed);
+        self.fallback = Some((cpu, fb));
+        r
+    }
+
+    /// The obstacles (scene indices) whose results are kept and not scored again: those
+    /// no frame has moved, once some other obstacle has moved.
+    pub fn kept_obstacles(&self) -> Vec<usize> {
+        match &self.kept {
+            Some(k) => (0..self.moved.len())
+                .filter(|i| !k.moving().contains(i))
+                .collect(),
+            None => Vec::new(),
         }
     }
 
@@ -396,6 +487,7 @@ impl<'a> Live<'a> {
     /// Apply a frame's updates to the session's planes; the obstacles packed.
     fn apply(&mut self, frame: &Frame) -> PackedObstacles {
         for (i, u) in &frame.updates {
+            self.moved[*i] = true;
             self.planes[*i] = match u {
                 ObstacleUpdate::Pose(p) => self.scene.obstacles[*i].planes_at(p),
                 ObstacleUpdate::Planes(p) => p.clone(),
@@ -448,9 +540,32 @@ impl<'a> Live<'a> {
         let costs = if self.prepared.batch.rows == 0 {
             Vec::new()
         } else {
-            self.score_on(backend, &packed, frame.t)?
+            let planes = self.planes.clone();
+            self.score_on(backend, &planes, &packed, frame.t)?
         };
         self.result(frame.t, &self.planes, &packed, costs, t0)
+    }
+
+    /// Read back the oldest scores in flight until `keep` are left, each frame's result
+    /// handed to `each`; the adapter and the reason where the device was lost.
+    fn read_back(
+        &mut self,
+        backend: &mut dyn CostBackend,
+        pending: &mut std::collections::VecDeque<Pending>,
+        keep: usize,
+        each: &mut impl FnMut(&Self, FrameResult) -> Result<()>,
+    ) -> Result<Option<(String, String)>> {
+        while pending.len() > keep {
+            let costs = match backend.finish() {
+                Ok(c) => c,
+                Err(Error::DeviceLost { adapter, reason }) => return Ok(Some((adapter, reason))),
+                Err(e) => return Err(e),
+            };
+            let (t, planes, packed, t0) = pending.pop_front().expect("one is pending");
+            let r = self.result(t, &planes, &packed, self.completed(costs), t0)?;
+            each(self, r)?;
+        }
+        Ok(None)
     }
 
     /// Every frame of a known track, in order, each result handed to `each` as it is
@@ -465,7 +580,6 @@ impl<'a> Live<'a> {
         frames: &[Frame],
         mut each: impl FnMut(&Self, FrameResult) -> Result<()>,
     ) -> Result<()> {
-        type Pending = (f64, Vec<Vec<[f64; 4]>>, PackedObstacles, Instant);
         let depth = backend.max_in_flight();
         let mut pending: std::collections::VecDeque<Pending> = Default::default();
         for (i, f) in frames.iter().enumerate() {
@@ -475,34 +589,35 @@ impl<'a> Live<'a> {
                 continue;
             }
             let t0 = Instant::now();
-            let packed = self.apply(f);
-            let mut lost = match backend.submit(&packed, &self.params) {
-                Ok(()) => None,
-                Err(Error::DeviceLost { adapter, reason }) => Some((adapter, reason)),
-                Err(e) => return Err(e),
+            // a frame moving an obstacle no frame moved before changes what is kept:
+            // the frames in flight are read back first
+            let new_mover = f.updates.iter().any(|(o, _)| !self.moved[*o]);
+            let mut lost = if new_mover {
+                self.read_back(backend, &mut pending, 0, &mut each)?
+            } else {
+                None
             };
+            let packed = self.apply(f);
+            if lost.is_none() && new_mover {
+                lost = device_lost(self.ensure_kept(backend))?;
+            }
+            if lost.is_none() {
+                let asked = self.to_score(&self.planes, &packed);
+                lost = device_lost(backend.submit(&asked, &self.params))?;
+            }
             pending.push_back((f.t, self.planes.clone(), packed, t0));
             let last = i + 1 == frames.len();
             // read back what is due: all but the newest, or everything at the end
-            while lost.is_none() && (pending.len() >= depth || last && !pending.is_empty()) {
-                let costs = match backend.finish() {
-                    Ok(c) => c,
-                    Err(Error::DeviceLost { adapter, reason }) => {
-                        lost = Some((adapter, reason));
-                        break;
-                    }
-                    Err(e) => return Err(e),
-                };
-                let (t, planes, packed, t0) = pending.pop_front().expect("one is pending");
-                let r = self.result(t, &planes, &packed, costs, t0)?;
-                each(self, r)?;
+            if lost.is_none() {
+                let keep = if last { 0 } else { depth - 1 };
+                lost = self.read_back(backend, &mut pending, keep, &mut each)?;
             }
             if let Some((adapter, reason)) = lost {
                 // the frames in flight again, on the CPU, in order
                 let at_t = pending.front().map(|p| p.0).unwrap_or(f.t);
                 self.fall_back(adapter, reason, at_t)?;
                 for (t, planes, packed, t0) in std::mem::take(&mut pending) {
-                    let costs = self.fallback_score(&packed)?;
+                    let costs = self.fallback_score(&planes, &packed)?;
                     let r = self.result(t, &planes, &packed, costs, t0)?;
                     each(self, r)?;
                 }
