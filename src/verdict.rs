@@ -19,7 +19,7 @@ mod self_contact;
 
 pub use object_contact::{ObjectPath, object_in_collision};
 
-pub use contact::{LinkProbe, link_touches};
+pub use contact::{LinkProbe, fixed_links_in_contact, link_touches};
 use contact::{hull_touches, link_contact, piece_meshes, scene_piece_meshes};
 
 pub(crate) use object_contact::examine as object_contact_of_row;

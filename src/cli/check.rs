@@ -43,12 +43,14 @@ pub fn run(a: CheckArgs) -> Result<()> {
     // the carried object against the obstacles, along the trajectory as given
     let planes: Vec<Vec<[f64; 4]>> = s.obstacles.iter().map(|o| o.planes.clone()).collect();
     let object_warning = postgrasp::verdict::object_in_collision(&s, &s.trajectory, &planes)?;
+    let fixed_warnings = postgrasp::verdict::fixed_links_in_contact(&s, &planes)?;
     let warnings: Vec<String> = s
         .warnings
         .iter()
         .cloned()
         .chain(s.self_pairs.reference_warning())
         .chain(object_warning)
+        .chain(fixed_warnings)
         .collect();
     if a.json {
         let out = serde_json::json!({

@@ -231,6 +231,8 @@ pub(super) fn prepare_with(
     // the object against the obstacles: the same for every grasp
     let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
     warnings.extend(crate::verdict::object_in_collision(scene, &traj, &planes)?);
+    // links no joint moves: the same contact for every grasp, said once
+    warnings.extend(crate::verdict::fixed_links_in_contact(scene, &planes)?);
     Ok(Prepared {
         arm_contacts: (0..batch.rows).map(|_| Default::default()).collect(),
         object_path: crate::verdict::ObjectPath::new(scene, &traj),

@@ -151,3 +151,37 @@ pub fn link_touches(
 ) -> Result<Option<String>> {
     LinkProbe::new(scene)?.touches(link, world_from_link)
 }
+
+/// The links that no joint moves (fixed to the base: the same pose for every grasp)
+/// touching an obstacle at `planes` (world frame, one list per obstacle), allowed
+/// contacts excepted: one sentence per (link, obstacle), decided as the narrow phase
+/// decides a step. Every grasp's motion collides there, so a sweep says it once.
+pub fn fixed_links_in_contact(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Result<Vec<String>> {
+    let fixed: Vec<&crate::robot::LinkFrame> = scene
+        .chain
+        .links
+        .iter()
+        .filter(|l| l.moving.is_none() && !l.hulls.is_empty())
+        .collect();
+    if fixed.is_empty() || scene.obstacles.is_empty() {
+        return Ok(Vec::new());
+    }
+    let shapes = super::obstacle_shapes(scene, planes)?;
+    let meshes = piece_meshes(scene, planes);
+    let mut out = Vec::new();
+    for l in fixed {
+        let world_from_link = scene.world_from_base * l.moving_from_link;
+        for (i, (o, shape)) in scene.obstacles.iter().zip(&shapes).enumerate() {
+            let allowed = scene.allowed_contacts.iter().any(|(name, links)| {
+                (name == &o.name || name == &o.group) && links.iter().any(|x| x == &l.name)
+            });
+            if !allowed && link_contact(scene, l, &world_from_link, shape, meshes[i]).is_some() {
+                out.push(format!(
+                    "link '{}' is fixed to the base (no joint moves it: the same pose for every grasp) and touches obstacle '{}': every grasp's motion collides there; if the contact is meant, list it as [[allowed_contacts]] links = [\"{}\"] obstacle = \"{}\"",
+                    l.name, o.name, l.name, o.group
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
