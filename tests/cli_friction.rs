@@ -340,3 +340,34 @@ fn isa_picks_the_kernel_path_and_names_it_or_says_what_the_cpu_lacks() {
         "{err}"
     );
 }
+
+#[test]
+fn a_tip_nobody_named_is_said_to_be_the_default_tcp() {
+    let (code, _, err) = run(&[
+        "grasps",
+        "assets/objects/can.obj",
+        "--robot",
+        "assets/robots/linkage_2f/linkage_2f.urdf",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("'panda_hand_tcp'")
+            && err.contains("default --tcp")
+            && err.contains("gripper_tcp"),
+        "{err}"
+    );
+    // named, it is the user's own: no word of a default
+    let (code, _, err) = run(&[
+        "grasps",
+        "assets/objects/can.obj",
+        "--robot",
+        "assets/robots/linkage_2f/linkage_2f.urdf",
+        "--tcp",
+        "nope",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("'nope'") && !err.contains("default --tcp"),
+        "{err}"
+    );
+}

@@ -87,9 +87,10 @@ pub struct GraspsArgs {
     /// Robot URDF carrying the gripper (default: the bundled Panda).
     #[arg(long, value_name = "URDF")]
     robot: Option<PathBuf>,
-    /// The TCP link: grasps are `object_from_tcp` for it.
-    #[arg(long, default_value = "panda_hand_tcp")]
-    tcp: String,
+    /// The TCP link: grasps are `object_from_tcp` for it (default: panda_hand_tcp,
+    /// the bundled Panda's).
+    #[arg(long)]
+    tcp: Option<String>,
     /// The hand link carrying the finger joints (default: found from the URDF).
     #[arg(long, value_name = "LINK")]
     hand: Option<String>,
@@ -170,12 +171,19 @@ pub fn run(a: GraspsArgs) -> Result<()> {
         Some(r) => r.clone(),
         None => postgrasp::robot::bundled::panda_urdf()?,
     };
-    let gripper = match &a.gripper {
-        Some(file) => {
-            GripperSpec::from_file(file)?.standalone(&urdf, &a.tcp, &file.display().to_string())?
-        }
-        None => Gripper::load(&urdf, &a.tcp, a.hand.as_deref())?.1,
+    let tcp = a.tcp.as_deref().unwrap_or("panda_hand_tcp");
+    let loaded = match &a.gripper {
+        Some(file) => GripperSpec::from_file(file)
+            .and_then(|g| g.standalone(&urdf, tcp, &file.display().to_string())),
+        None => Gripper::load(&urdf, tcp, a.hand.as_deref()).map(|g| g.1),
     };
+    let gripper = loaded.map_err(|e| match &a.tcp {
+        // say where a tip no one named came from
+        None if e.to_string().contains("'panda_hand_tcp'") => anyhow::anyhow!(
+            "{e}; the tip is the default --tcp (panda_hand_tcp, the bundled Panda's): name this robot's TCP link with --tcp"
+        ),
+        _ => e.into(),
+    })?;
     let object = GraspObject::load(&a.object, a.scale)?;
     if let Some(h) = object.size_hint(gripper.max_width) {
         eprintln!("warning: {}: {h}", a.object.display());
