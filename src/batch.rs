@@ -116,6 +116,24 @@ const _: () = assert!(std::mem::size_of::<PackedPose>() == 48);
 const _: () = assert!(std::mem::size_of::<FrameSpheres>() == 32);
 const _: () = assert!(std::mem::size_of::<PackedPlane>() == 16);
 const _: () = assert!(std::mem::size_of::<ObstacleRange>() == 16);
+const _: () = assert!(std::mem::size_of::<ObjectPieces>() == 16);
+
+/// One obstacle made of pieces (a mesh's convex decomposition, a cloud's boxes, the
+/// shapes of one URDF link or world-file object): the consecutive obstacle ranges
+/// `first .. first + count`. It adds one term per (step, sphere),
+/// `1 / (2 min_pieces h + delta)`, over its nearest piece; a one-piece object is an
+/// obstacle as the paper has it. `clear_scale` is `1 / m`, `m` the most plane
+/// excesses of any of its pieces that can be positive at once (a slab's two planes
+/// count once): `h / m` never exceeds a sphere's distance to that piece, so it is the
+/// clearance bound of an object of several pieces. WGSL `vec4<u32>` (the scale's bits).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct ObjectPieces {
+    pub first: u32,
+    pub count: u32,
+    pub clear_scale: f32,
+    pub _pad: u32,
+}
 
 /// The body spheres in their frames, grouped by frame (sphere `j` is body point `j`).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -347,6 +365,9 @@ pub struct PackedObstacles {
     pub ranges: Vec<ObstacleRange>,
     /// Skip bits of the obstacles with allowed contacts (see [`ObstacleRange`]).
     pub masks: Vec<u32>,
+    /// The obstacles as objects of consecutive pieces, in order, covering every range
+    /// once ([`ObjectPieces`]); [`PackedObstacles::new`] makes each range its own.
+    pub objects: Vec<ObjectPieces>,
 }
 
 impl PackedObstacles {
@@ -367,7 +388,54 @@ impl PackedObstacles {
                 o: p[3] as f32,
             }));
         }
+        out.objects = (0..out.ranges.len())
+            .map(|i| out.object_of_pieces(i, 1))
+            .collect();
         out
+    }
+
+    /// The object of pieces `first .. first + count`.
+    fn object_of_pieces(&self, first: usize, count: usize) -> ObjectPieces {
+        let most = (first..first + count)
+            .map(|i| {
+                let planes: Vec<[f32; 4]> = self
+                    .plane_list(i)
+                    .iter()
+                    .map(|p| [p.nx, p.ny, p.nz, p.o])
+                    .collect();
+                let (pairs, singles) = opposite_pairs(&planes);
+                pairs.len() + singles.len()
+            })
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        ObjectPieces {
+            first: first as u32,
+            count: count as u32,
+            clear_scale: 1.0 / most as f32,
+            _pad: 0,
+        }
+    }
+
+    /// Group the obstacles into objects: consecutive obstacles with equal `keys` (one
+    /// per obstacle) are the pieces of one object, scored by its nearest piece.
+    pub fn with_objects<K: PartialEq>(mut self, keys: &[K]) -> Self {
+        debug_assert_eq!(keys.len(), self.len());
+        let mut objects = Vec::new();
+        let mut first = 0;
+        for i in 1..=keys.len().min(self.len()) {
+            if i == keys.len() || keys[i] != keys[first] {
+                objects.push(self.object_of_pieces(first, i - first));
+                first = i;
+            }
+        }
+        self.objects = objects;
+        self
+    }
+
+    /// Does some object have more than one piece?
+    pub fn has_pieces(&self) -> bool {
+        self.objects.iter().any(|o| o.count > 1)
     }
 
     /// Skip body points for obstacles: `skip[i]`, when given, holds one flag per body

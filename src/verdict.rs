@@ -728,8 +728,7 @@ mod tests {
         };
         let prepared = crate::sweep::prepare(&scene, &opts).expect("prepared");
         let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-        let packed = PackedObstacles::new(planes.iter().map(|p| p.as_slice()))
-            .with_skips(&scene.point_skips);
+        let packed = scene.pack_obstacles(&planes);
         let params = CostParams {
             delta: scene.delta,
             profile: false,

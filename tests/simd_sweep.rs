@@ -104,6 +104,7 @@ fn rows_of_the_bench_scene_match_the_reference() {
         boxes: 10,
         seed: 3,
         tolerance: None,
+        pieces: 1,
     };
     let path = postgrasp::bench::write_synthetic_scene(&dir, &o).unwrap();
     let scene = Scene::load(&path).unwrap();
@@ -227,6 +228,7 @@ fn a_rows_cost_does_not_depend_on_the_rows_scored_beside_it() {
         boxes: 10,
         seed: 11,
         tolerance: None,
+        pieces: 1,
     };
     let path = postgrasp::bench::write_synthetic_scene(&dir, &o).unwrap();
     let scene = Scene::load(&path).unwrap();

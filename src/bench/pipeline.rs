@@ -20,6 +20,10 @@ pub struct PipelineOptions {
     pub seed: u64,
     /// The body spheres' fit tolerance (m); `None`: the scene default.
     pub tolerance: Option<f64>,
+    /// Each box given as one object of this many pieces tiling it (1: plain boxes), as
+    /// a decomposed mesh or a cloud's merged voxels come; the box's `J` and verdict stay
+    /// the same (its nearest piece is the box's face).
+    pub pieces: usize,
 }
 
 impl Default for PipelineOptions {
@@ -30,6 +34,7 @@ impl Default for PipelineOptions {
             boxes: 10,
             seed: 7,
             tolerance: None,
+            pieces: 1,
         }
     }
 }
@@ -89,6 +94,93 @@ pub fn synthetic_spec(o: &PipelineOptions, urdf: &std::path::Path) -> SceneSpec 
         })
         .collect();
     spec
+}
+
+/// `n = a b c` as three factors, `a <= b <= c`, as near a cube as divisors allow.
+fn grid(n: usize) -> [usize; 3] {
+    let a = (1..=n)
+        .filter(|a| n.is_multiple_of(*a) && a * a * a <= n)
+        .max()
+        .unwrap_or(1);
+    let m = n / a;
+    let b = (1..=m)
+        .filter(|b| m.is_multiple_of(*b) && b * b <= m)
+        .max()
+        .unwrap_or(1);
+    [a, b, m / b]
+}
+
+/// Every box obstacle of `scene` replaced by `pieces` boxes that tile it: its frame cut
+/// on a grid (the most cuts along its longest side) at seeded jittered places, the
+/// pieces named `box#k` and keeping the box's width for the sampling rule.
+fn tile_boxes(scene: &mut crate::scene::Scene, pieces: usize, seed: u64) -> crate::Result<()> {
+    if pieces > crate::scene::MAX_OBSTACLES / scene.obstacles.len().max(1) {
+        return Err(crate::Error::Invalid(format!(
+            "bench: --pieces {pieces}: {} boxes would make more than {} obstacles",
+            scene.obstacles.len(),
+            crate::scene::MAX_OBSTACLES
+        )));
+    }
+    let mut rng = Rng::new(seed ^ 0x9e37);
+    let mut tiled = Vec::new();
+    for o in &scene.obstacles {
+        // the box's half sizes in its frame, from its opposite faces
+        let half: Vec<f64> = (0..3)
+            .map(|a| {
+                o.local_planes
+                    .iter()
+                    .filter(|p| p[a] > 0.5)
+                    .map(|p| p[3])
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let mut axes = [0usize, 1, 2];
+        axes.sort_by(|x, y| half[*x].total_cmp(&half[*y]));
+        let counts = grid(pieces);
+        let mut cuts = [Vec::new(), Vec::new(), Vec::new()];
+        for (rank, &a) in axes.iter().enumerate() {
+            let n = counts[rank];
+            let w = 2.0 * half[a] / n as f64;
+            cuts[a] = (0..=n)
+                .map(|i| {
+                    let jitter = if i == 0 || i == n {
+                        0.0
+                    } else {
+                        rng.uniform(-0.2, 0.2) * w
+                    };
+                    -half[a] + i as f64 * w + jitter
+                })
+                .collect();
+        }
+        let mut k = 0;
+        for ix in 0..cuts[0].len() - 1 {
+            for iy in 0..cuts[1].len() - 1 {
+                for iz in 0..cuts[2].len() - 1 {
+                    let lo = [cuts[0][ix], cuts[1][iy], cuts[2][iz]];
+                    let hi = [cuts[0][ix + 1], cuts[1][iy + 1], cuts[2][iz + 1]];
+                    let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2.0);
+                    let size = [0, 1, 2].map(|a| hi[a] - lo[a]);
+                    let local_planes =
+                        crate::scene::box_planes(centre, size, &nalgebra::Rotation3::identity());
+                    tiled.push(crate::scene::Obstacle {
+                        name: format!("{}#{k}", o.name),
+                        group: o.group.clone(),
+                        planes: crate::scene::transform_planes(
+                            &local_planes,
+                            &o.world_from_obstacle,
+                        ),
+                        local_planes,
+                        world_from_obstacle: o.world_from_obstacle,
+                        min_dimension: o.min_dimension,
+                    });
+                    k += 1;
+                }
+            }
+        }
+    }
+    scene.point_skips = vec![None; tiled.len()];
+    scene.obstacles = tiled;
+    Ok(())
 }
 
 /// The synthetic scene of [`synthetic_spec`] written into `dir` as `scene.toml`, for
@@ -209,6 +301,9 @@ pub struct PipelineReport {
     pub samples: usize,
     pub body_points: usize,
     pub boxes: usize,
+    /// Pieces each box was given as (1: plain boxes), and the obstacles (pieces) in all.
+    pub pieces_per_box: usize,
+    pub obstacles: usize,
     pub feasible: usize,
     /// Shared stages (seconds): parse, ik, pack, sampling.
     pub shared: indexmap::IndexMap<String, f64>,
@@ -301,7 +396,11 @@ pub fn pipeline_bench(
     let urdf = crate::robot::bundled::panda_urdf()?;
     let spec = synthetic_spec(o, &urdf);
     let t = Instant::now();
-    let scene = crate::scene::Scene::build(&spec, std::path::Path::new("synthetic bench scene"))?;
+    let mut scene =
+        crate::scene::Scene::build(&spec, std::path::Path::new("synthetic bench scene"))?;
+    if o.pieces > 1 {
+        tile_boxes(&mut scene, o.pieces, o.seed)?;
+    }
     let parse = t.elapsed().as_secs_f64();
     let prepared = crate::sweep::prepare(&scene, &crate::sweep::SweepOptions::default())?;
     let mut shared = indexmap::IndexMap::new();
@@ -315,7 +414,7 @@ pub fn pipeline_bench(
     let shared_s: f64 = shared.values().sum();
     let scene_planes: Vec<Vec<[f64; 4]>> =
         scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let packed = crate::batch::PackedObstacles::new(scene_planes.iter().map(|p| p.as_slice()));
+    let packed = scene.pack_obstacles(&scene_planes);
     let planes: usize = packed.planes.len();
     let params = crate::cost::CostParams {
         delta: scene.delta,
@@ -444,6 +543,8 @@ pub fn pipeline_bench(
         samples: batch.steps,
         body_points: batch.points(),
         boxes: o.boxes,
+        pieces_per_box: o.pieces,
+        obstacles: scene.obstacles.len(),
         feasible: prepared.rows_index.len(),
         ik_samples_per_s: (o.grasps * batch.steps) as f64 / shared["ik"].max(1e-12),
         shared,

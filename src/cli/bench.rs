@@ -39,6 +39,11 @@ pub struct BenchArgs {
     /// Box obstacles (pipeline: default 10; cost: default 1).
     #[arg(long, allow_negative_numbers = true, value_parser = count_at_least("--boxes", 1))]
     boxes: Option<usize>,
+    /// Pieces per box (pipeline): each box given as one object of this many boxes that
+    /// tile it, scored by its nearest piece, as a decomposed mesh is.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true,
+          value_parser = count_at_least("--pieces", 1))]
+    pieces: usize,
     /// Batch sizes in grasps (cost), comma separated.
     #[arg(long, default_value = "1,100,10000,100000", allow_hyphen_values = true)]
     sizes: String,
@@ -157,6 +162,7 @@ fn pipeline(a: &BenchArgs, budget: u64) -> Result<()> {
         boxes,
         seed: a.seed,
         tolerance: a.tolerance,
+        pieces: a.pieces,
     };
     let mut cpu = CpuBackend::new();
     let mut reference = ReferenceBackend::new();

@@ -393,7 +393,7 @@ impl<'a> Live<'a> {
             self.kept = StaticPart::new(
                 backend,
                 &self.planes,
-                &self.scene.point_skips,
+                (&self.scene.point_skips, &self.scene.obstacle_objects()),
                 &self.moved,
                 &self.params,
             )?;
@@ -405,7 +405,12 @@ impl<'a> Live<'a> {
     /// (`packed`: all of them): only the moving obstacles, where the others are kept.
     fn to_score(&self, planes: &[Vec<[f64; 4]>], packed: &PackedObstacles) -> PackedObstacles {
         match &self.kept {
-            Some(k) => pack_subset(planes, &self.scene.point_skips, k.moving()),
+            Some(k) => pack_subset(
+                planes,
+                &self.scene.point_skips,
+                &self.scene.obstacle_objects(),
+                k.moving(),
+            ),
             None => packed.clone(),
         }
     }
@@ -493,8 +498,7 @@ impl<'a> Live<'a> {
                 ObstacleUpdate::Planes(p) => p.clone(),
             };
         }
-        PackedObstacles::new(self.planes.iter().map(|p| p.as_slice()))
-            .with_skips(&self.scene.point_skips)
+        self.scene.pack_obstacles(&self.planes)
     }
 
     /// A frame's result from its scores: the narrow phase on the flagged rows (against

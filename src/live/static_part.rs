@@ -22,17 +22,22 @@ pub(crate) struct StaticPart {
     costs: Vec<RowCost>,
 }
 
-/// `idx`'s obstacles packed, with their allowed-contact masks.
+/// `idx`'s obstacles packed, with their allowed-contact masks and grouped into their
+/// objects (`objects`: each scene obstacle's object, [`crate::scene::Scene::obstacle_objects`]).
 pub(crate) fn pack_subset(
     planes: &[Vec<[f64; 4]>],
     skips: &[Option<Vec<bool>>],
+    objects: &[&str],
     idx: &[usize],
 ) -> PackedObstacles {
     let sub_skips: Vec<Option<Vec<bool>>> = idx
         .iter()
         .map(|&i| skips.get(i).cloned().flatten())
         .collect();
-    PackedObstacles::new(idx.iter().map(|&i| planes[i].as_slice())).with_skips(&sub_skips)
+    let sub_objects: Vec<&str> = idx.iter().map(|&i| objects[i]).collect();
+    PackedObstacles::new(idx.iter().map(|&i| planes[i].as_slice()))
+        .with_skips(&sub_skips)
+        .with_objects(&sub_objects)
 }
 
 /// Number the obstacles of `costs` (scored against `idx`'s) as in the scene.
@@ -74,19 +79,26 @@ fn merge(a: &RowCost, b: &RowCost) -> RowCost {
 
 impl StaticPart {
     /// Kept for the obstacles `moved` leaves unmoved, scored now on `backend`; `None`
-    /// where that would not save work (every obstacle moves, or none does).
+    /// where that would not save work (every obstacle moves, or none does). An object
+    /// one of whose pieces moved (`objects`: each obstacle's object) is scored whole
+    /// with the moving ones: its term is over its nearest piece.
     pub(crate) fn new(
         backend: &mut dyn CostBackend,
         planes: &[Vec<[f64; 4]>],
-        skips: &[Option<Vec<bool>>],
+        (skips, objects): (&[Option<Vec<bool>>], &[&str]),
         moved: &[bool],
         params: &CostParams,
     ) -> Result<Option<Self>> {
-        let (moving, still): (Vec<usize>, Vec<usize>) = (0..planes.len()).partition(|&i| moved[i]);
+        let moved_objects: std::collections::HashSet<&str> = (0..planes.len())
+            .filter(|&j| moved[j])
+            .map(|j| objects[j])
+            .collect();
+        let (moving, still): (Vec<usize>, Vec<usize>) =
+            (0..planes.len()).partition(|&i| moved_objects.contains(objects[i]));
         if moving.is_empty() || still.is_empty() {
             return Ok(None);
         }
-        let mut costs = backend.score(&pack_subset(planes, skips, &still), params)?;
+        let mut costs = backend.score(&pack_subset(planes, skips, objects, &still), params)?;
         renumber(&mut costs, &still);
         Ok(Some(Self {
             moved: moved.to_vec(),

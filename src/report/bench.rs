@@ -6,8 +6,20 @@ use crate::cost::gpu::AdapterSummary;
 /// The pipeline bench as text.
 pub fn pipeline_text(r: &PipelineReport) -> String {
     let mut s = format!(
-        "bench: {} grasps x {} samples x {} body points x {} boxes ({} feasible rows)\n",
-        r.grasps, r.samples, r.body_points, r.boxes, r.feasible
+        "bench: {} grasps x {} samples x {} body points x {} boxes{} ({} feasible rows)\n",
+        r.grasps,
+        r.samples,
+        r.body_points,
+        r.boxes,
+        if r.pieces_per_box > 1 {
+            format!(
+                " of {} pieces each ({} obstacles)",
+                r.pieces_per_box, r.obstacles
+            )
+        } else {
+            String::new()
+        },
+        r.feasible
     );
     s += &format!(
         "  machine: {}; instruction set {} (this CPU has {})\n",

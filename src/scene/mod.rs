@@ -158,6 +158,25 @@ impl std::fmt::Display for Phase {
 }
 
 impl Scene {
+    /// The object each obstacle is a piece of: its name up to the first `#` (a mesh's,
+    /// cloud's, environment link's or world-file object's pieces are numbered `name#k`);
+    /// the pieces of one object are consecutive in [`Scene::obstacles`].
+    pub fn obstacle_objects(&self) -> Vec<&str> {
+        self.obstacles
+            .iter()
+            .map(|o| o.name.split('#').next().unwrap_or(&o.name))
+            .collect()
+    }
+
+    /// Obstacle planes (world frame, one list per scene obstacle, in scene order) as
+    /// every backend takes them: packed in f32, with the allowed contacts' skips and
+    /// the pieces grouped into their objects.
+    pub fn pack_obstacles(&self, planes: &[Vec<[f64; 4]>]) -> crate::batch::PackedObstacles {
+        crate::batch::PackedObstacles::new(planes.iter().map(|p| p.as_slice()))
+            .with_skips(&self.point_skips)
+            .with_objects(&self.obstacle_objects())
+    }
+
     /// What loading did that took a while and will not be redone (spheres fitted and
     /// meshes decomposed now, kept in the cache): one sentence each, for a command line
     /// to say.

@@ -21,7 +21,7 @@ pub(super) fn packed_obstacles(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Resul
             scene.obstacles.len()
         )));
     }
-    Ok(PackedObstacles::new(planes.iter().map(|p| p.as_slice())).with_skips(&scene.point_skips))
+    Ok(scene.pack_obstacles(planes))
 }
 
 /// Score a prepared sweep against obstacle planes (world frame, one list per scene

@@ -126,7 +126,21 @@ pub fn lane_frames(t: &SphereTable) -> Vec<LaneFrame> {
                     }
                 })
                 .collect();
+            // the direct spheres within this of the first one's centre (m)
+            let direct_reach = direct.first().map_or(0.0, |(p0, _)| {
+                let r = direct
+                    .iter()
+                    .map(|(p, _)| {
+                        let d = (p[0] as f64 - p0[0] as f64)
+                            .hypot(p[1] as f64 - p0[1] as f64)
+                            .hypot(p[2] as f64 - p0[2] as f64);
+                        d + p[3] as f64
+                    })
+                    .fold(0.0f64, f64::max);
+                (round_up_radius(r) as f64 + MARGIN) as f32
+            });
             let frame = LaneFrame {
+                direct_reach,
                 centre: fc,
                 reach: (f.bound[3] as f64 + MARGIN) as f32,
                 first_cluster: next_cluster,
@@ -200,6 +214,25 @@ pub fn lane_obstacles(o: &PackedObstacles, frames: &[LaneFrame], points: usize) 
             })
             .collect(),
         direct_index: direct.iter().map(|(_, j)| *j as f32).collect(),
+        objects: o
+            .objects
+            .iter()
+            .map(|b| (b.first as usize, b.count as usize, b.clear_scale))
+            .collect(),
+        same_normals: o
+            .objects
+            .iter()
+            .flat_map(|b| {
+                let normals = |i: u32| -> Vec<[u32; 3]> {
+                    o.plane_list(i as usize)
+                        .iter()
+                        .map(|p| [p.nx.to_bits(), p.ny.to_bits(), p.nz.to_bits()])
+                        .collect()
+                };
+                let lead = normals(b.first);
+                (b.first..b.first + b.count).map(move |i| normals(i) == lead)
+            })
+            .collect(),
         planes,
         skip,
         live,

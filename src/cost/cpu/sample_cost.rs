@@ -36,11 +36,13 @@
 mod ahead;
 mod clusters;
 mod direct;
+mod pieces;
 mod tables;
 
 use self::ahead::{AHEAD_LINES, PosesAhead, fetch_line_ahead};
 use self::clusters::{PlaneLists, frame_against};
 use self::direct::{PREFETCH_GROUPS, direct, direct_fixed};
+use self::pieces::{PieceScratch, direct_object, frame_object};
 use super::vector::Lanes;
 use crate::batch::PackedPose;
 use crate::cost::reference::{RowReduce, StepCost};
@@ -111,6 +113,20 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
     let w = V::W;
     let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
     let mut s = PlaneLists::<V>::new(widest);
+    let most_pieces = obstacles.objects.iter().map(|o| o.1).max().unwrap_or(0);
+    let mut ps = if most_pieces > 1 {
+        let spheres = frames
+            .iter()
+            .map(|f| {
+                let clustered: usize = f.clusters.iter().map(|c| c.spheres.len()).sum();
+                clustered.max(f.direct.len())
+            })
+            .max()
+            .unwrap_or(0);
+        PieceScratch::<V>::new(most_pieces, widest, spheres)
+    } else {
+        PieceScratch::<V>::new(0, 0, 0)
+    };
     let n_frames = frames.len();
     let n_rows = outs.len();
     if obstacles.planes.is_empty() || steps == 0 || n_frames == 0 {
@@ -176,7 +192,17 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
             };
             // the smallest of the spheres' largest excesses
             let mut top = inf;
-            for (i, d) in obstacles.direct.iter().enumerate() {
+            for &(first, pieces, scale) in &obstacles.objects {
+                if pieces > 1 {
+                    for fr in frames.iter().filter(|f| !f.direct.is_empty()) {
+                        let object = (first, pieces, scale);
+                        let t = direct_object(&mut ps, cen, fr, obstacles, object, dv, &mut top);
+                        totals.record_pieces(t, n_obs);
+                    }
+                    continue;
+                }
+                let i = first;
+                let d = &obstacles.direct[i];
                 if d.live == 0 {
                     continue;
                 }
@@ -235,7 +261,18 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
                     r[a * 4 + 1].mul_add(c[1], r[a * 4 + 2].mul_add(c[2], r[a * 4 + 3])),
                 );
             }
-            for (i, planes) in obstacles.planes.iter().enumerate() {
+            for &(first, pieces, scale) in &obstacles.objects {
+                if pieces > 1 {
+                    if (first..first + pieces).all(|i| obstacles.frame_live[i][f] == 0) {
+                        continue;
+                    }
+                    let object = (first, pieces, scale);
+                    let t = frame_object(&mut ps, (&r, &cw), fr, obstacles, object, dv, &mut clear);
+                    totals.record_pieces(t, n_obs);
+                    continue;
+                }
+                let i = first;
+                let planes = &obstacles.planes[i];
                 if obstacles.frame_live[i][f] == 0 {
                     continue;
                 }
@@ -302,6 +339,28 @@ impl LaneTotals {
         sum.accumulate(&mut self.cost);
         hits.accumulate(&mut self.colliding);
         first_j.min_key(n_obs as f64, i as f64, &mut self.first);
+    }
+
+    /// One block of an object of pieces: `(sum, hits, first_j, piece)` as
+    /// [`LaneTotals::record`] takes them, the first collision's obstacle per lane
+    /// (`piece`, where `first_j` is finite).
+    #[inline(always)]
+    pub(crate) fn record_pieces<V: Lanes>(
+        &mut self,
+        (sum, hits, first_j, piece): (V, V, V, V),
+        n_obs: u32,
+    ) {
+        sum.accumulate(&mut self.cost);
+        hits.accumulate(&mut self.colliding);
+        let (mut j, mut p) = ([0.0f32; 16], [0.0f32; 16]);
+        first_j.store(&mut j);
+        piece.store(&mut p);
+        for l in 0..V::W {
+            if j[l].is_finite() {
+                let key = j[l] as f64 * n_obs as f64 + p[l] as f64;
+                self.first[l] = self.first[l].min(key);
+            }
+        }
     }
 
     /// Every lane at `s`'s cost, colliding spheres and first collision key.

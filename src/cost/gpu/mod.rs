@@ -72,6 +72,11 @@ pub struct GpuBackend {
     timing: StageTiming,
     /// Timestamp queries, where the adapter has them.
     stamps: Option<Stamps>,
+    /// The loaded batch, and the CPU kernel that scores it against objects of several
+    /// pieces (by their nearest piece, which the shader does not take), made when first
+    /// needed.
+    batch: Option<Arc<Batch>>,
+    pieces: Option<crate::cost::cpu::CpuBackend>,
 }
 
 /// Scores the GPU backend holds in flight at most ([`GpuBackend::submit`]): while the
@@ -279,6 +284,8 @@ impl CostBackend for GpuBackend {
     }
 
     fn load(&mut self, batch: Arc<Batch>) -> Result<()> {
+        self.pieces = None;
+        self.batch = Some(batch.clone());
         self.load_resident(batch)
     }
 

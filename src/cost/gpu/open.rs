@@ -200,6 +200,8 @@ impl GpuBackend {
             lost,
             timing: StageTiming::default(),
             stamps,
+            batch: None,
+            pieces: None,
         })
     }
 }

@@ -38,6 +38,10 @@ impl GpuBackend {
             .ok_or_else(|| Error::Backend("score called before load".into()))?;
         self.check_lost()?;
         crate::cost::reference::check_obstacles(obstacles, res.points)?;
+        if obstacles.has_pieces() {
+            // an object of several pieces: its nearest piece, on the CPU kernel
+            return self.score_pieces(obstacles, params).map(Some);
+        }
         let n_obs = obstacles.len() as u32;
         if res.chunks.is_empty() {
             let empty = RowCost {
@@ -456,4 +460,34 @@ fn rows_from_segments(
         step_done[seg.row] += seg.steps;
     }
     out
+}
+
+impl GpuBackend {
+    /// Score against obstacles with objects of several pieces on the CPU kernel (the
+    /// same batch, loaded there once): the shader sums every obstacle's terms and has no
+    /// nearest-piece minimum.
+    fn score_pieces(
+        &mut self,
+        obstacles: &PackedObstacles,
+        params: &CostParams,
+    ) -> Result<Vec<RowCost>> {
+        use crate::cost::CostBackend;
+        let batch = self
+            .batch
+            .clone()
+            .ok_or_else(|| Error::Backend("score called before load".into()))?;
+        let cpu = match &mut self.pieces {
+            Some(c) => c,
+            None => {
+                let mut c = crate::cost::cpu::CpuBackend::new();
+                c.load(batch)?;
+                self.pieces.insert(c)
+            }
+        };
+        let costs = cpu.score(obstacles, params)?;
+        let t = cpu.timing();
+        self.timing.kernel_s = t.kernel_s;
+        self.timing.readback_s = 0.0;
+        Ok(costs)
+    }
 }

@@ -143,5 +143,24 @@ pub(crate) fn check_obstacles(o: &PackedObstacles, points: usize) -> Result<()> 
             )));
         }
     }
+    // the objects cover every obstacle once, in order, each with a piece
+    let mut next = 0u32;
+    for (k, ob) in o.objects.iter().enumerate() {
+        if ob.first != next || ob.count == 0 || !(ob.clear_scale > 0.0 && ob.clear_scale <= 1.0) {
+            return Err(Error::Backend(format!(
+                "object {k}: pieces {}..{} (clearance scale {}) do not follow on from obstacle {next}",
+                ob.first,
+                ob.first as u64 + ob.count as u64,
+                ob.clear_scale
+            )));
+        }
+        next = next.saturating_add(ob.count);
+    }
+    if next as usize != o.ranges.len() {
+        return Err(Error::Backend(format!(
+            "the objects cover {next} of the {} obstacles",
+            o.ranges.len()
+        )));
+    }
     Ok(())
 }

@@ -34,6 +34,9 @@ pub const MARGIN: f64 = 1e-6;
 #[derive(Debug, Clone, Default)]
 pub struct WidePlanes {
     pub planes: Vec<Vec<[f64; 4]>>,
+    /// The objects, `(first piece, pieces, clearance scale)` (see
+    /// [`crate::batch::ObjectPieces`]).
+    pub objects: Vec<(usize, usize, f64)>,
     /// Per obstacle, one flag per body point (`true`: skipped); `None`: none skipped.
     pub skip: Vec<Option<Vec<bool>>>,
 }
@@ -50,6 +53,11 @@ pub fn widen(o: &PackedObstacles, points: usize) -> WidePlanes {
             })
             .collect(),
         skip: o.skip_flags(points),
+        objects: o
+            .objects
+            .iter()
+            .map(|b| (b.first as usize, b.count as usize, b.clear_scale as f64))
+            .collect(),
     }
 }
 
@@ -157,7 +165,15 @@ fn kernel(
                 rm[2][0] * c[0] + rm[2][1] * c[1] + rm[2][2] * c[2] + t[2],
             ];
             let (xs, ys, zs, rs) = (&fr.x[..n], &fr.y[..n], &fr.z[..n], &fr.r[..n]);
-            for (i, planes) in obstacles.planes.iter().enumerate() {
+            for &(first_piece, pieces, clear_scale) in &obstacles.objects {
+                if pieces > 1 {
+                    let posed = (&rm, &t, fr);
+                    let object = (first_piece, pieces, clear_scale);
+                    nearest_piece(posed, obstacles, object, delta, s, o, &mut first);
+                    continue;
+                }
+                let i = first_piece;
+                let planes = &obstacles.planes[i];
                 // each plane: decided by the frame's bound (active: every sphere outside
                 // it; inactive: every sphere inside it) or left to each sphere
                 let (mut a, mut b, mut active) = ([0.0f64; 3], 0.0f64, 0u32);
@@ -298,6 +314,67 @@ fn kernel(
         }
         if first.0 != u32::MAX {
             o.first = first.0 * n_obs + first.1;
+        }
+    }
+}
+
+/// One frame (pose rows `rm`, translation `t`) against an object of several pieces
+/// (`first .. first + pieces`, clearance scale `scale`), by brute force: each sphere's
+/// `h` against every piece it does not skip, the smallest taken (`+inf`: it skips all,
+/// no term); one term `1 / (2 h + delta)` per sphere, a collision where `h = 0` (the
+/// first at the sphere's lowest-numbered piece with `h = 0`), clearance `h * scale`.
+#[inline(always)]
+fn nearest_piece(
+    (rm, t, fr): (&[[f64; 3]; 3], &[f64; 3], &WideFrame),
+    obstacles: &WidePlanes,
+    (first_piece, pieces, scale): (usize, usize, f64),
+    delta: f64,
+    s: &mut Scratch,
+    o: &mut StepCost,
+    first: &mut (u32, u32),
+) {
+    let n = fr.x.len();
+    let (xs, ys, zs, rs) = (&fr.x[..n], &fr.y[..n], &fr.z[..n], &fr.r[..n]);
+    // per sphere: the smallest h so far and the first piece with h = 0
+    let (hmin, hit) = (&mut s.h[..n], &mut s.top[..n]);
+    hmin.fill(f64::INFINITY);
+    hit.fill(f64::INFINITY);
+    for i in first_piece..first_piece + pieces {
+        s.undecided.clear();
+        for p in &obstacles.planes[i] {
+            let nl = rt(rm, [p[0], p[1], p[2]]);
+            let ol = p[3] - (p[0] * t[0] + p[1] * t[1] + p[2] * t[2]);
+            s.undecided.push([nl[0], nl[1], nl[2], ol]);
+        }
+        let skip = obstacles.skip.get(i).and_then(|v| v.as_deref());
+        for j in 0..n {
+            if skip.is_some_and(|sk| sk[fr.first + j]) {
+                continue;
+            }
+            let mut h = 0.0f64;
+            for p in &s.undecided {
+                let dh = p[0] * xs[j] + p[1] * ys[j] + p[2] * zs[j] - p[3] - rs[j];
+                h += if dh > 0.0 { dh } else { 0.0 };
+            }
+            if h <= 0.0 && hit[j] == f64::INFINITY {
+                hit[j] = i as f64;
+            }
+            hmin[j] = hmin[j].min(h);
+        }
+    }
+    for j in 0..n {
+        let h = hmin[j];
+        if h == f64::INFINITY {
+            continue; // every piece skips this sphere
+        }
+        o.cost += 1.0 / (2.0 * h + delta);
+        o.min_clearance = o.min_clearance.min(h * scale);
+        if h <= 0.0 {
+            o.colliding += 1;
+            let key = ((fr.first + j) as u32, hit[j] as u32);
+            if key < *first {
+                *first = key;
+            }
         }
     }
 }

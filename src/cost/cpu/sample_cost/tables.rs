@@ -37,6 +37,9 @@ pub struct LaneFrame {
     pub direct: Vec<([f32; 4], u32)>,
     /// Index of this frame's first direct sphere among all frames' direct spheres.
     pub direct_first: usize,
+    /// Every direct sphere lies within this of the first one's centre (m, with
+    /// [`crate::cost::reference::MARGIN`]): the bound of the nearest-piece cull.
+    pub direct_reach: f32,
 }
 
 /// All frames' direct spheres (see [`LaneFrame::direct`]).
@@ -80,6 +83,12 @@ pub struct LaneObstacles {
     /// Per direct sphere (all frames', in order), its body index (f32; exact below
     /// 2^24).
     pub direct_index: Vec<f32>,
+    /// The objects, `(first piece, pieces, clearance scale)` (see
+    /// [`crate::batch::ObjectPieces`]).
+    pub objects: Vec<(usize, usize, f32)>,
+    /// Per obstacle: its planes' normals are those of its object's first piece, in the
+    /// same order (a tiling, a cloud's boxes): pieces then compare plane by plane.
+    pub same_normals: Vec<bool>,
 }
 
 /// One obstacle's planes as the direct frames' spheres take them: opposite planes
