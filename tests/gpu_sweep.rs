@@ -42,10 +42,15 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
         .collect();
     names.sort();
     assert!(names.len() >= 11, "{names:?}");
-    let mut split = Vec::new();
+    let (mut split, mut pieces) = (Vec::new(), Vec::new());
     for name in &names {
         let name = name.as_str();
         let scene = Scene::load(&dir.join(name)).unwrap();
+        let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
+        if scene.pack_obstacles(&planes).has_pieces() {
+            // scored on the CPU kernel by the GPU backend (the nearest piece)
+            pieces.push(name);
+        }
         let c = sweep::run(&scene, &mut ReferenceBackend::new(), &opts).unwrap();
         let g = sweep::run(&scene, &mut gpu, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         if gpu.score_passes() > 1 {
@@ -74,14 +79,15 @@ fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
             assert_eq!(a.first_collision, b.first_collision, "{name} {}", a.name);
         }
     }
-    // llvmpipe's loop limit splits the scenes of mesh-made spheres or obstacles
-    // (shelf_mesh, table_cloud, workcell_urdf: hundreds of each), no other adapter's
-    match llvmpipe {
-        true => assert!(split.len() >= 3, "split: {split:?}"),
-        false => assert!(split.is_empty(), "split: {split:?}"),
+    // the scenes of obstacles made of pieces (shelf_mesh, table_cloud, workcell_urdf)
+    // score their nearest pieces on the CPU kernel; llvmpipe's loop limit may split the
+    // others into passes, no other adapter's
+    assert!(pieces.len() >= 3, "obstacles of pieces: {pieces:?}");
+    if !llvmpipe {
+        assert!(split.is_empty(), "split: {split:?}");
     }
     eprintln!(
-        "GPU sweeps equal the CPU's on {} scenes; obstacles split into passes (llvmpipe's loop limit): {split:?}",
+        "GPU sweeps equal the CPU's on {} scenes; obstacles of pieces (on the CPU kernel): {pieces:?}; split into passes (llvmpipe's loop limit): {split:?}",
         names.len()
     );
 }
