@@ -17,6 +17,9 @@ pub(crate) struct PieceScratch<V> {
     linear: Vec<[V; 6]>,
     /// Per piece: positive in the lanes where it is culled.
     cand: Vec<V>,
+    /// Per piece: still to be bounded (not culled in every lane by a larger bound
+    /// around the same spheres).
+    live: Vec<bool>,
     /// Per plane: the offset of each lane's best piece, and the bound centre's
     /// projection on the plane's normal (objects whose pieces share their normals).
     best_o: Vec<V>,
@@ -38,6 +41,7 @@ impl<V: Lanes> PieceScratch<V> {
         Self {
             linear: vec![[zero; 6]; pieces],
             cand: vec![zero; pieces],
+            live: vec![true; pieces],
             best_o: vec![zero; widest],
             along: vec![zero; widest],
             hmin: vec![zero; spheres],
@@ -84,6 +88,9 @@ fn bound_pieces<V: Lanes>(
     let mut best_m = V::splat(f32::INFINITY);
     let mut best = [zero; 6];
     for p in 0..pieces {
+        if !s.live[p] {
+            continue;
+        }
         let (mut ax, mut ay, mut az) = (zero, zero, zero);
         let (mut e, mut k, mut slack) = (zero, zero, zero);
         for pl in &obstacles.planes[first + p] {
@@ -117,6 +124,10 @@ fn bound_pieces<V: Lanes>(
         return;
     }
     for p in 0..pieces {
+        if !s.live[p] {
+            s.cand[p] = V::splat(1.0);
+            continue;
+        }
         let [ax, ay, az, e, k, _] = s.linear[p];
         let (dx, dy, dz) = (ax.sub(bx), ay.sub(by), az.sub(bz));
         let dn = dx.mul_add(dx, dy.mul_add(dy, dz.mul(dz))).sqrt();
@@ -151,6 +162,9 @@ fn bound_aligned<V: Lanes>(
     }
     let mut best_m = V::splat(f32::INFINITY);
     for p in 0..pieces {
+        if !s.live[p] {
+            continue;
+        }
         let planes = &obstacles.planes[first + p];
         let mut m = zero;
         for (pl, t) in planes.iter().zip(&s.along[..n]) {
@@ -163,6 +177,10 @@ fn bound_aligned<V: Lanes>(
         }
     }
     for p in 0..pieces {
+        if !s.live[p] {
+            s.cand[p] = V::splat(1.0);
+            continue;
+        }
         let mut gap = zero;
         for ((pl, t), oq) in obstacles.planes[first + p]
             .iter()
@@ -238,6 +256,15 @@ pub(crate) fn frame_object<V: Lanes>(
     let inf = V::splat(f32::INFINITY);
     let far = V::splat(FAR_BELOW);
     let mut out = (zero, zero, inf, inf);
+    // the frame's bound first: a piece it culls in every lane is culled for every
+    // cluster (their bounds lie inside it)
+    s.live[..pieces].fill(true);
+    if fr.clusters.len() > 1 {
+        bound_pieces(s, obstacles, (first, pieces), cw, V::splat(fr.reach));
+        for p in 0..pieces {
+            s.live[p] = V::any(s.cand[p].le(zero));
+        }
+    }
     for (ci, cl) in fr.clusters.iter().enumerate() {
         if (first..first + pieces).all(|i| obstacles.live[i][fr.first_cluster + ci].0 == 0) {
             continue;
@@ -359,6 +386,7 @@ pub(crate) fn direct_object<V: Lanes>(
     s.hit[..n].fill(inf);
     let (cx, cy, cz) = centre::<V>(cen, 0, d0);
     let reach = V::splat(fr.direct_reach);
+    s.live[..pieces].fill(true);
     bound_pieces(s, obstacles, (first, pieces), &[cx, cy, cz], reach);
     for p in 0..pieces {
         let cand = s.cand[p].le(zero);
