@@ -16,6 +16,7 @@ pub mod live;
 pub mod math;
 pub mod memory;
 pub mod numbering;
+pub mod progress;
 pub mod report;
 pub mod rng;
 pub mod scene;

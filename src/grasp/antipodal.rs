@@ -299,6 +299,19 @@ fn object_from_hand_rotation(g: &Gripper, d: &Vector3<f64>, a: &Vector3<f64>) ->
     Rotation3::from_matrix(&(to * from.transpose()))
 }
 
+/// A bar of the grasps found of `count`, for a large synthesis (200 grasps or more)
+/// where stderr is a terminal.
+pub(super) fn synthesis_bar(count: usize, method: &str) -> Option<indicatif::ProgressBar> {
+    (count >= 200)
+        .then(|| {
+            crate::progress::bar(
+                count,
+                &format!("{method} grasps {{bar:40}} {{pos}}/{{len}} found {{elapsed}} {{msg}}"),
+            )
+        })
+        .flatten()
+}
+
 /// Generate antipodal grasps of `object` for `gripper`. Errors name what stopped it:
 /// an object too wide for the opening, or no grasp passing the checks (with counts).
 pub fn synthesize(
@@ -315,6 +328,7 @@ pub fn synthesize(
         ..Default::default()
     };
     let mut kept = Kept::new(p, p.count, gripper.hand_from_tcp);
+    let bar = synthesis_bar(p.count, "antipodal");
     let mut start = 0;
     'outer: while start < max_pairs && !kept.full() {
         // enough pairs for what is missing at the yield seen so far (half the rolls
@@ -338,6 +352,10 @@ pub fn synthesize(
             })
             .collect();
         start = end;
+        if let Some(b) = &bar {
+            b.set_position(kept.first_len() as u64);
+            b.set_message(format!("({start} contact pairs)"));
+        }
         for o in outcomes {
             stats.pairs += 1;
             match o {
@@ -367,6 +385,9 @@ pub fn synthesize(
     }
     let (mut grasps, dropped) = kept.finish("a");
     stats.duplicates += dropped;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     if grasps.is_empty() {
         let s = &stats;
         let placed = s.hand_collides

@@ -135,17 +135,10 @@ pub struct FitReport {
 
 /// A progress bar for fitting spheres to `hulls` hulls, when stderr is a terminal.
 fn fit_bar(hulls: usize) -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    std::io::stderr().is_terminal().then(|| {
-        let b = indicatif::ProgressBar::new(hulls as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "fitting spheres {bar:40} {pos}/{len} hulls {elapsed} (a first run on these meshes; kept for the next)",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    })
+    crate::progress::bar(
+        hulls,
+        "fitting spheres {bar:40} {pos}/{len} hulls {elapsed} (a first run on these meshes; kept for the next)",
+    )
 }
 
 impl BodyPointSet {

@@ -154,18 +154,10 @@ pub fn decompose_file(
         ));
     }
     // a first run on this mesh: a spinner while V-HACD works, where stderr is a terminal
-    let spinner = {
-        use std::io::IsTerminal;
-        std::io::stderr().is_terminal().then(|| {
-            let b = indicatif::ProgressBar::new_spinner();
-            b.set_message(format!(
-                "decomposing '{}' ({triangles} triangles; a first run on this mesh, kept for the next)",
-                file.display()
-            ));
-            b.enable_steady_tick(std::time::Duration::from_millis(120));
-            b
-        })
-    };
+    let spinner = crate::progress::spinner(format!(
+        "decomposing '{}' ({triangles} triangles; a first run on this mesh, kept for the next)",
+        file.display()
+    ));
     let d = crate::geometry::decompose(&mesh, p);
     if let Some(b) = spinner {
         b.finish_and_clear();

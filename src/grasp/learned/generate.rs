@@ -105,12 +105,17 @@ pub fn generate(
     };
     let mut kept = Kept::new(&p.check, p.count, gripper.hand_from_tcp);
     let mid = gripper.pad_midpoint_at(model.width);
+    let bar = crate::grasp::antipodal::synthesis_bar(p.count, "learned");
     // batches of candidates, best first within each, while too few grasps pass
     for batch in 0..CANDIDATE_BATCHES {
         if batch > 0 && kept.enough() {
             break;
         }
         let from = batch * p.candidates;
+        if let Some(b) = &bar {
+            b.set_position(kept.first_len() as u64);
+            b.set_message(format!("({from} candidates checked)"));
+        }
         for (_, hand) in climb(from, from + p.candidates) {
             if kept.full() {
                 break;
@@ -139,19 +144,40 @@ pub fn generate(
             stats.narrowest = stats.narrowest.min(g.width);
             if !kept.offer(g, rot) {
                 stats.duplicates += 1;
+            } else if let Some(b) = &bar {
+                b.set_position(kept.first_len() as u64);
             }
         }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
     let (mut grasps, dropped) = kept.finish("l");
     stats.duplicates += dropped;
     if grasps.is_empty() {
+        let s = &stats;
+        let hint = if view.is_some() {
+            format!(
+                "; from one viewpoint only the side the camera sees is checked ({} candidates came from the unseen side): both pads must touch a seen surface, and a flat-sided object seen from one side or corner shows no two opposite faces: give a view that sees both faces the demonstration grasps, or no view (the whole object)",
+                s.unseen_side
+            )
+        } else {
+            String::new()
+        };
         return Err(Error::Invalid(format!(
-            "learned grasps: none of the {} best candidates passed the check: {} hit the object with the open hand, {} had a finger miss, {} touched outside the friction cone (mu {})",
-            stats.pairs,
-            stats.hand_collides,
-            stats.finger_misses,
-            stats.contact_outside_cone,
-            p.check.friction
+            "learned grasps: none of the {} best candidates passed the check: {} hit the object with the open hand, {} on its approach, {} had a finger miss, {} touched off centre (more than {} m apart), {} off the pads, {} within {} m of a pad's edge, {} outside the friction cone (mu {}), {} not in force closure{hint}",
+            s.pairs,
+            s.hand_collides,
+            s.approach_collides,
+            s.finger_misses,
+            s.off_centre,
+            p.check.max_off_centre,
+            s.off_pad,
+            s.near_pad_edge,
+            p.check.pad_margin,
+            s.contact_outside_cone,
+            p.check.friction,
+            s.no_force_closure
         )));
     }
     measure_tolerances(object, gripper, &p.check, &mut grasps);
