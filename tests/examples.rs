@@ -154,6 +154,26 @@ fn the_sampling_rule_warns_and_resamples() {
         "{:?}",
         r.warnings
     );
+    // the same, with every grasp in collision at its samples (a block over the whole
+    // workspace): a collision between samples would change no verdict, so no warning
+    let blocked = format!(
+        "{text}\n[[obstacles]]\nname = \"block\"\nbox = {{ centre = [0.0, 0.0, 0.0], size = [8.0, 8.0, 8.0] }}\n"
+    );
+    let scene = Scene::from_toml(&blocked, &p).unwrap();
+    let r = sweep::run(
+        &scene,
+        &mut ReferenceBackend::new(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
+    assert!(r.grasps.iter().all(|g| g.collision_free != Some(true)));
+    assert!(
+        !r.warnings
+            .iter()
+            .any(|w| w.contains("can fall between samples")),
+        "{:?}",
+        r.warnings
+    );
     let text = format!("{text}\n[sampling]\nresample = true\n");
     let scene = Scene::from_toml(&text, &p).unwrap();
     let r = sweep::run(
@@ -341,4 +361,54 @@ fn a_package_urdf_no_route_finds_is_an_error_naming_the_key_and_the_places_tried
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every shipped example is sampled finely enough for itself: no sweep warns that a
+/// collision can fall between samples of a collision-free grasp (a scene may
+/// resample, and says so). The two exceptions, `shelf_mesh.toml` and `can_slot.toml`,
+/// say in their headers why they warn at any sampling, and must go on warning.
+#[test]
+fn no_example_warns_that_a_collision_can_fall_between_samples() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    let mut swept = 0;
+    for name in &names {
+        // the third-party robots' scenes need example-robot-data
+        let Ok(scene) = Scene::load(&dir.join(name)) else {
+            assert!(
+                name == "ur5_shelf.toml" || name == "xarm7_slot.toml",
+                "{name} loads"
+            );
+            continue;
+        };
+        let r = sweep::run(
+            &scene,
+            &mut ReferenceBackend::new(),
+            &SweepOptions::default(),
+        )
+        .unwrap();
+        swept += 1;
+        let coarse: Vec<&String> = r
+            .warnings
+            .iter()
+            .filter(|w| {
+                w.contains("can fall between samples") || w.contains("every grasp failed IK")
+            })
+            .collect();
+        if name == "shelf_mesh.toml" || name == "can_slot.toml" {
+            assert!(!coarse.is_empty(), "{name} warns, as its header says");
+        } else {
+            assert!(coarse.is_empty(), "{name}: {coarse:?}");
+        }
+    }
+    assert_eq!(
+        swept + 2,
+        names.len(),
+        "every example but the two third-party ones swept"
+    );
 }

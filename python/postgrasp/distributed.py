@@ -26,7 +26,7 @@ def _count(scene):
     return postgrasp.grasp_count(scene)
 
 
-_MOVES = re.compile(r"a body point moves ([0-9.]+) m between samples")
+_MOVES = re.compile(r"a body point (?:of a collision-free grasp )?moves ([0-9.]+) m between samples")
 _ALL_FAILED = "sampling: every grasp failed IK"
 
 

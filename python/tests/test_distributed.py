@@ -67,7 +67,7 @@ def test_grasp_chunks_of_a_scene_merge_into_its_sweep(local_ray):
     # 6, 6 and 8 grasps in tasks of 4, 2 and 3: the merged reports equal one sweep each,
     # shelf_mesh's sampling warning included
     serial = [pg.sweep(s, no_timing=True) for s in CHUNKED]
-    assert any("body point moves" in w for w in serial[1]["warnings"])
+    assert any("can fall between samples" in w for w in serial[1]["warnings"])
     for chunk in (4, 2, 3):
         got = sweep_many(CHUNKED, no_timing=True, chunk=chunk)
         assert got == serial, f"chunk {chunk}"

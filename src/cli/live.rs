@@ -104,7 +104,12 @@ pub fn run(a: LiveArgs) -> Result<()> {
     };
     let mut live = Live::new(&scene, backend.as_mut(), &opts)?;
     let setup_s = t.elapsed().as_secs_f64();
-    for w in &live.prepared().warnings {
+    let prepared = live.prepared();
+    for w in prepared
+        .warnings
+        .iter()
+        .chain(&prepared.sampling_warning(&scene, None))
+    {
         eprintln!("warning: {w}");
     }
     let Some(frames) = frames else {

@@ -1,7 +1,6 @@
 //! The IK stage: every grasp's joint trajectories along the motion (rayon, in groups
 //! of lanes), or the reason it has none.
 
-use std::io::IsTerminal;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -27,6 +26,9 @@ pub(crate) struct IkOutcome {
     /// displacement between samples ([`crate::cost::cpu::MoveBound::row`], m, before
     /// rounding up), taken right after its group's IK while the poses are in cache.
     pub(super) moved: f32,
+    /// In a sweep scored group by group, when the sampling rule is checked: each
+    /// branch row's largest sphere displacement, as `moved` (empty otherwise).
+    pub(super) branch_moves: Vec<f32>,
     /// In a sweep scored group by group ([`in_groups`]): its rows' costs and exact
     /// verdicts (one per branch), taken right after its group's IK.
     pub(super) scored: Vec<RowCost>,
@@ -75,18 +77,14 @@ pub(super) fn solve_ik(
     moves: bool,
 ) -> Vec<IkOutcome> {
     let base_from_world = scene.world_from_base.inverse();
-    let bar = (opts.progress && std::io::stderr().is_terminal() && scene.grasps.len() >= 200).then(
-        || {
-            let b = indicatif::ProgressBar::new(scene.grasps.len() as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "IK {bar:40} {pos}/{len} grasps {elapsed}/{eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b
-        },
-    );
+    let bar = (opts.progress && scene.grasps.len() >= 200)
+        .then(|| {
+            crate::progress::bar(
+                scene.grasps.len(),
+                "IK {bar:40} {pos}/{len} grasps {elapsed}/{eta}",
+            )
+        })
+        .flatten();
     // with one branch a grasp has at most one row: its slot of the batch (or of its
     // thread's scratch) takes the world-frame poses from the IK's converged FK, as
     // each sample is solved
@@ -190,6 +188,7 @@ pub(super) fn blocked_outcome(why: &str) -> IkOutcome {
         failure: Some(why.to_string()),
         jump: None,
         moved: 0.0,
+        branch_moves: Vec::new(),
         scored: Vec::new(),
     }
 }
@@ -238,6 +237,7 @@ pub(super) fn one_branch(
                     failure: None,
                     jump: None,
                     moved: 0.0,
+                    branch_moves: Vec::new(),
                     scored: Vec::new(),
                 },
                 Err(e) => IkOutcome {
@@ -246,6 +246,7 @@ pub(super) fn one_branch(
                     failure: Some(failure_text(scene, traj.len(), &e)),
                     jump: jump_ratio(&e),
                     moved: 0.0,
+                    branch_moves: Vec::new(),
                     scored: Vec::new(),
                 },
             }
@@ -322,6 +323,7 @@ pub(super) fn branch_outcome(
         captured: false,
         failure,
         moved: 0.0,
+        branch_moves: Vec::new(),
         scored: Vec::new(),
     }
 }

@@ -128,11 +128,14 @@ impl GroupPass<'_> {
                     if l != n {
                         rows.copy_within(l * row_len..(l + 1) * row_len, n * row_len);
                     }
+                    o.branch_moves.push(o.moved);
                 } else {
                     let row = &mut rows[n * row_len..(n + 1) * row_len];
                     pose_row(scene, q, steps, chain, row);
                     if let Some(b) = bound {
-                        o.moved = o.moved.max(b.row(row, steps));
+                        let m = b.row(row, steps);
+                        o.moved = o.moved.max(m);
+                        o.branch_moves.push(m);
                     }
                 }
                 n += 1;
@@ -177,21 +180,31 @@ impl GroupPass<'_> {
     }
 
     /// After the pass: the batch (of `rows` rows, no poses: they were scored in their
-    /// groups) and the sampling rule's bound over every row, m, as `pack` gives it.
-    pub(crate) fn finish(&self, outcomes: &[IkOutcome], rows: usize, moves: bool) -> (Batch, f64) {
-        let moved = outcomes
-            .iter()
-            .filter(|o| !o.branches.is_empty())
-            .map(|o| o.moved)
-            .fold(0.0, f32::max);
+    /// groups) and each row's sampling-rule bound, m, as `pack` gives them.
+    pub(crate) fn finish(
+        &self,
+        outcomes: &[IkOutcome],
+        rows: usize,
+        moves: bool,
+    ) -> (Batch, Vec<f64>) {
         let steps = self.shape.steps;
         // as `pack`: no sphere on any frame, nothing moves
         let spheres = self.shape.table.points() > 0;
-        let moved = if moves && steps >= 2 && rows > 0 && spheres {
-            MoveBound::rounded_up(moved)
-        } else {
-            0.0
-        };
+        let counts = moves && steps >= 2 && rows > 0 && spheres;
+        let moved = outcomes
+            .iter()
+            .flat_map(|o| {
+                let each = |b: usize| o.branch_moves.get(b).copied().unwrap_or(o.moved);
+                (0..o.branches.len()).map(each)
+            })
+            .map(|m| {
+                if counts {
+                    MoveBound::rounded_up(m)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let batch = Batch {
             rows,
             ..self.shape.clone()

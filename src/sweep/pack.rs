@@ -47,10 +47,10 @@ pub(crate) fn pose_row(
 /// frame `m + 1` moving frame `m`. `slots`, when given, is a batch of one row per grasp
 /// in which the IK already wrote the rows it captured (`captured[g]`: `Some` with the
 /// row's sampling bound, which the IK took too): those rows are moved down into place
-/// (no FK again), the others computed. With `moves`, also the sampling rule's bound
-/// (the largest sphere displacement between consecutive samples, m;
-/// [`crate::cost::cpu::max_step_displacement`]), each row's taken while its poses are
-/// still in cache, not by reading the whole batch again.
+/// (no FK again), the others computed. With `moves`, also each row's sampling-rule
+/// bound (its largest sphere displacement between consecutive samples, m;
+/// [`crate::cost::cpu::max_step_displacement`]; 0 without `moves`), taken while its
+/// poses are still in cache, not by reading the whole batch again.
 pub(super) fn pack(
     scene: &Scene,
     rows: &[(usize, &[f64])],
@@ -58,7 +58,7 @@ pub(super) fn pack(
     slots: Option<Batch>,
     steps: usize,
     moves: bool,
-) -> (Batch, f64) {
+) -> (Batch, Vec<f64>) {
     let mut batch = match slots {
         Some(mut b) => {
             // rows are in grasp order, at most one per grasp: each moves down or stays
@@ -81,10 +81,10 @@ pub(super) fn pack(
     };
     let row_len = steps * batch.frames();
     if row_len == 0 || rows.is_empty() {
-        return (batch, 0.0);
+        return (batch, vec![0.0; rows.len()]);
     }
     let bound = crate::cost::cpu::MoveBound::new(&batch.table, crate::cost::cpu::Isa::detect());
-    let moved = batch
+    let moved: Vec<f32> = batch
         .poses
         .par_chunks_mut(row_len)
         .zip(rows.par_iter())
@@ -98,12 +98,18 @@ pub(super) fn pack(
                 }
             },
         )
-        .reduce(|| 0.0, f32::max);
-    let moved = if moves && steps >= 2 && !bound.is_empty() {
-        crate::cost::cpu::MoveBound::rounded_up(moved)
-    } else {
-        0.0
-    };
+        .collect();
+    let counts = moves && steps >= 2 && !bound.is_empty();
+    let moved = moved
+        .into_iter()
+        .map(|m| {
+            if counts {
+                crate::cost::cpu::MoveBound::rounded_up(m)
+            } else {
+                0.0
+            }
+        })
+        .collect();
     (batch, moved)
 }
 

@@ -12,6 +12,7 @@ use super::ik_stage::{IkOutcome, solve_ik};
 use super::pack::pack;
 use super::{SweepOptions, in_groups};
 use crate::batch::Batch;
+use crate::cost::RowCost;
 use crate::error::Result;
 use crate::scene::{Scene, refine};
 
@@ -35,9 +36,99 @@ pub struct Prepared {
     pub(super) arm_contacts: Vec<std::sync::OnceLock<crate::verdict::ArmContacts>>,
     /// The carried object's pose per step of the rows (none carried: `None`).
     pub object_path: Option<crate::verdict::ObjectPath>,
+    /// Per batch row, the sampling rule's bound on its largest body-point move between
+    /// samples (m; 0 where the rule is off).
+    pub(super) row_moves: Vec<f64>,
+    /// Some row moves more than the smallest obstacle dimension between samples, even
+    /// after any resampling: said for the rows the verdict calls collision-free.
+    pub(super) sampling_risk: Option<SamplingRisk>,
+}
+
+/// Rows move farther between samples than the smallest obstacle is thick.
+#[derive(Debug, Clone)]
+pub(super) struct SamplingRisk {
+    /// The smallest obstacle dimension (m).
+    smallest: f64,
+    /// The trajectory's samples as used.
+    samples: usize,
+    case: RiskCase,
+}
+
+/// Why the trajectory was not resampled (further).
+#[derive(Debug, Clone)]
+enum RiskCase {
+    /// `[sampling] resample` is off.
+    NotResampled,
+    /// Resampled once already, from `from` samples.
+    Resampled { from: usize },
+    /// It needs more than [`crate::scene::MAX_RESAMPLE`] times the samples.
+    PastFactorCap,
+    /// It needs more than [`crate::scene::MAX_SAMPLES`] samples.
+    PastSampleCap,
+    /// The finer run would not fit in memory: the estimate's message.
+    NoMemory(String),
+}
+
+impl SamplingRisk {
+    /// What to do about a body point moving `m` (m) between samples, in words.
+    fn advice(&self, m: f64) -> String {
+        let factor = (m / self.smallest).floor() as usize + 1;
+        let wanted = (self.samples - 1) * factor + 1;
+        let cap = crate::scene::MAX_RESAMPLE;
+        match &self.case {
+            RiskCase::NotResampled => {
+                format!("use about {wanted} samples, or [sampling] resample = true")
+            }
+            RiskCase::Resampled { from } => format!(
+                "this is after resampling {from} -> {} samples once; resampling runs once, so give trajectory.samples = {wanted} or more",
+                self.samples
+            ),
+            RiskCase::PastFactorCap => format!(
+                "not resampled: it needs {factor}x, past the cap of {cap}x; give trajectory.samples = {wanted} or more, or a slower motion"
+            ),
+            RiskCase::PastSampleCap => format!(
+                "not resampled: {wanted} samples is past the cap of {}",
+                crate::scene::MAX_SAMPLES
+            ),
+            RiskCase::NoMemory(why) => format!("not resampled: {why}"),
+        }
+    }
 }
 
 impl Prepared {
+    /// The sampling rule's warning: some row that `costs` calls collision-free (every
+    /// row, without `costs`) moves a body point farther between two samples than the
+    /// smallest obstacle dimension, so a collision could fall between them; it names
+    /// the grasp that moves most. A row already in collision at a sample is in
+    /// collision whatever lies between.
+    pub fn sampling_warning(&self, scene: &Scene, costs: Option<&[RowCost]>) -> Option<String> {
+        let risk = self.sampling_risk.as_ref()?;
+        let (r, m) = self
+            .row_moves
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| costs.is_none_or(|c| c.get(*r).is_none_or(|c| c.collision_free())))
+            .map(|(r, m)| (r, *m))
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        let whose = if costs.is_some() {
+            "of a collision-free grasp "
+        } else {
+            ""
+        };
+        let grasp = self
+            .rows_index
+            .get(r)
+            .and_then(|(g, _)| scene.grasps.get(*g))
+            .map_or(String::new(), |g| format!(" (most: grasp '{}')", g.name));
+        (m > risk.smallest).then(|| {
+            format!(
+                "sampling: a body point {whose}moves {m:.4} m between samples{grasp}, more than the smallest obstacle dimension {:.4} m: a collision can fall between samples ({})",
+                risk.smallest,
+                risk.advice(m)
+            )
+        })
+    }
+
     /// The joint trajectory of batch row `r` (steps x dof, chain order).
     pub fn row_joints(&self, r: usize) -> &[f64] {
         let (g, b) = self.rows_index[r];
@@ -100,7 +191,8 @@ pub(super) fn prepare_with(
         }
         None => vec![None; scene.grasps.len()],
     };
-    let (outcomes, batch, rows_index) = loop {
+    let mut sampling_risk = None;
+    let (outcomes, batch, rows_index, row_moves) = loop {
         let t = Instant::now();
         let steps = scene.steps(traj.len());
         let pass = match groups {
@@ -138,10 +230,11 @@ pub(super) fn prepare_with(
             .iter()
             .map(|o| o.captured.then_some(o.moved))
             .collect();
-        let (batch, moved) = match &pass {
+        let (batch, row_moves) = match &pass {
             Some(p) => p.finish(&outcomes, rows.len(), check),
             None => pack(scene, &rows, &captured, slots, steps, check),
         };
+        let moved = row_moves.iter().copied().fold(0.0, f64::max);
         *timing.entry("pack".to_string()).or_insert(0.0) += t.elapsed().as_secs_f64();
         let rows_index: Vec<(usize, usize)> = outcomes
             .iter()
@@ -201,32 +294,29 @@ pub(super) fn prepare_with(
                     traj = refine(&traj, factor);
                     continue;
                 }
-                let why = if !scene.resample {
-                    format!("use about {wanted} samples, or [sampling] resample = true")
+                let case = if !scene.resample {
+                    RiskCase::NotResampled
                 } else if !first_pass {
-                    format!(
-                        "this is after resampling {} -> {} samples once; resampling runs once, so give trajectory.samples = {wanted} or more",
-                        scene.trajectory.len(),
-                        traj.len()
-                    )
+                    RiskCase::Resampled {
+                        from: scene.trajectory.len(),
+                    }
                 } else if factor > cap {
-                    format!(
-                        "not resampled: it needs {factor}x, past the cap of {cap}x; give trajectory.samples = {wanted} or more, or a slower motion"
-                    )
+                    RiskCase::PastFactorCap
                 } else if wanted > crate::scene::MAX_SAMPLES {
-                    format!(
-                        "not resampled: {wanted} samples is past the cap of {}",
-                        crate::scene::MAX_SAMPLES
-                    )
+                    RiskCase::PastSampleCap
                 } else {
-                    format!("not resampled: {}", fits.unwrap_or_default())
+                    RiskCase::NoMemory(fits.unwrap_or_default())
                 };
-                warnings.push(format!(
-                    "sampling: a body point moves {m:.4} m between samples, more than the smallest obstacle dimension {smallest:.4} m: a collision can fall between samples ({why})"
-                ));
+                // said once the verdict is known: a row already in collision at a
+                // sample cannot become free between samples
+                sampling_risk = Some(SamplingRisk {
+                    smallest,
+                    samples: traj.len(),
+                    case,
+                });
             }
         }
-        break (outcomes, batch, rows_index);
+        break (outcomes, batch, rows_index, row_moves);
     };
     // the object against the obstacles: the same for every grasp
     let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
@@ -243,5 +333,7 @@ pub(super) fn prepare_with(
         timing,
         warnings,
         started,
+        row_moves,
+        sampling_risk,
     })
 }

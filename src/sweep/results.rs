@@ -276,9 +276,10 @@ pub(super) fn report(
     costs: Vec<RowCost>,
     backend_name: String,
     mut timing: IndexMap<String, f64>,
-    warnings: Vec<String>,
+    mut warnings: Vec<String>,
     opts: &SweepOptions,
 ) -> Result<SweepReport> {
+    warnings.extend(prepared.sampling_warning(scene, Some(&costs)));
     let outcomes = &prepared.outcomes;
     let rows_index = &prepared.rows_index;
     let steps = prepared.batch.steps;
