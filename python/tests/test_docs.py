@@ -1,6 +1,6 @@
-"""The Python examples of the README and the gripper guide, run as written from the
-repository root: each must run to its end, and the README's must find a
-collision-free best grasp."""
+"""The Python examples of the README, the gripper guide and the Python guide, run as
+written from the repository root: each must run to its end, and the README's must find
+a collision-free best grasp."""
 
 import contextlib
 import io
@@ -11,7 +11,7 @@ import re
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-RUNNABLE = ["README.md", "docs/guide/grippers.md"]
+RUNNABLE = ["README.md", "docs/guide/grippers.md", "docs/guide/python.md"]
 
 
 def blocks(doc):
