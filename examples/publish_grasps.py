@@ -23,11 +23,27 @@ def check(doc):
         missing = [f for f in FIELDS if f not in g]
         if missing:
             raise SystemExit(f"grasp {k}: missing {', '.join(missing)}")
+        for key in ("pre_grasp_posture", "grasp_posture"):
+            p = g[key]
+            if any(len(pt["positions"]) != len(p["joint_names"]) for pt in p["points"]):
+                raise SystemExit(f"grasp {k}: {key} has positions that do not match its joints")
         q = g["grasp_pose"]["pose"]["orientation"]
         n = math.sqrt(sum(q[a] ** 2 for a in "xyzw"))
         if abs(n - 1.0) > 1e-9:
             raise SystemExit(f"grasp {k}: orientation is not a unit quaternion ({n})")
     return doc["grasps"]
+
+
+def posture(traj, d):
+    """Fill a trajectory_msgs/JointTrajectory from its dict (ROS only)."""
+    from trajectory_msgs.msg import JointTrajectoryPoint
+    traj.joint_names = list(d["joint_names"])
+    for p in d["points"]:
+        pt = JointTrajectoryPoint()
+        pt.positions = [float(v) for v in p["positions"]]
+        pt.time_from_start.sec = int(p["time_from_start"]["sec"])
+        pt.time_from_start.nanosec = int(p["time_from_start"]["nanosec"])
+        traj.points.append(pt)
 
 
 def fill(msg, d):
@@ -51,8 +67,11 @@ def main():
     if a.dry_run:
         for g in grasps:
             p = g["grasp_pose"]["pose"]["position"]
+            hand = g["grasp_posture"]
+            closed = ", ".join(f"{n} {v:.4f}" for n, v in zip(hand["joint_names"], hand["points"][0]["positions"])) \
+                if hand["points"] else "hand left to the planner"
             print(f"{g['id']}: {g['grasp_pose']['header']['frame_id']} "
-                  f"({p['x']:.4f}, {p['y']:.4f}, {p['z']:.4f}) quality {g['grasp_quality']:.4f}")
+                  f"({p['x']:.4f}, {p['y']:.4f}, {p['z']:.4f}) quality {g['grasp_quality']:.4f}; {closed}")
         print(f"{len(grasps)} grasps checked (dry run: nothing published)")
         return 0
     import rclpy  # noqa: E402  (ROS only when publishing)
@@ -65,7 +84,7 @@ def main():
     for g in grasps:
         msg = Grasp()
         for key in ("pre_grasp_posture", "grasp_posture"):  # empty: left to the planner
-            g.pop(key)
+            posture(getattr(msg, key), g.pop(key))
         pub.publish(fill(msg, g))
     print(f"published {len(grasps)} grasps on {a.topic}")
     rclpy.spin_once(node, timeout_sec=1.0)

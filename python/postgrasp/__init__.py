@@ -318,10 +318,17 @@ def _points(a, what):
 def mesh(source, faces=None, pose=None, name=None, scale=1.0):
     """A mesh obstacle, decomposed into convex pieces: a file (OBJ, STL, PLY, DAE, glTF),
     `(vertices (V, 3), faces (F, 3))` arrays, or anything with `.vertices` and `.faces`
-    (a trimesh.Trimesh). `pose` (4, 4) world_from_mesh."""
+    (a trimesh.Trimesh), `.vertices` and `.triangles` (an Open3D TriangleMesh), or
+    `.vertex.positions` and `.triangle.indices` (an Open3D tensor TriangleMesh).
+    `pose` (4, 4) world_from_mesh."""
     pose = None if pose is None else _poses("mesh pose", pose)[0]
-    if faces is None and hasattr(source, "vertices") and hasattr(source, "faces"):
-        source, faces = source.vertices, source.faces
+    if faces is None:
+        if hasattr(source, "vertices") and hasattr(source, "faces"):
+            source, faces = source.vertices, source.faces
+        elif hasattr(source, "vertices") and hasattr(source, "triangles"):
+            source, faces = source.vertices, source.triangles
+        elif hasattr(source, "vertex") and hasattr(source, "triangle"):
+            source, faces = source.vertex.positions, source.triangle.indices
     if faces is None:
         return {"kind": "mesh", "file": os.path.abspath(str(source)), "pose": pose, "scale": float(scale),
                 "name": name}
@@ -338,13 +345,16 @@ def mesh(source, faces=None, pose=None, name=None, scale=1.0):
 def cloud(source, voxel, pose=None, name=None):
     """A point-cloud obstacle: the voxels (edge `voxel`, m) that hold a point, merged into
     boxes. `source`: a file (PLY, PCD, XYZ), (M, 3) points (NumPy, a tensor), or anything
-    with `.points` (an Open3D cloud)."""
+    with `.points` (an Open3D PointCloud) or `.point.positions` (an Open3D tensor
+    PointCloud)."""
     pose = None if pose is None else _poses("cloud pose", pose)[0]
     if isinstance(source, (str, os.PathLike)):
         return {"kind": "cloud", "file": os.path.abspath(str(source)), "voxel": float(voxel), "pose": pose,
                 "name": name}
     if hasattr(source, "points") and not isinstance(source, np.ndarray):
         source = source.points
+    elif hasattr(source, "point") and not isinstance(source, np.ndarray):
+        source = source.point.positions
     return {"kind": "cloud_points", "points": _points(source, "cloud points").tolist(), "voxel": float(voxel),
             "pose": pose, "name": name}
 

@@ -122,7 +122,9 @@ def mesh(
     name: Optional[str] = ...,
     scale: float = ...,
 ) -> _Obstacle:
-    """A file, (vertices, faces) arrays, or anything with .vertices and .faces."""
+    """A file, (vertices, faces) arrays, or a mesh object: trimesh's (.vertices,
+    .faces), Open3D's (.vertices, .triangles; or tensor .vertex.positions,
+    .triangle.indices)."""
 
 def cloud(
     source: Any,
@@ -130,7 +132,8 @@ def cloud(
     pose: Optional[_Array] = ...,
     name: Optional[str] = ...,
 ) -> _Obstacle:
-    """A file, (M, 3) points (NumPy, a tensor) or anything with .points."""
+    """A file, (M, 3) points (NumPy, a tensor) or a cloud object: anything with
+    .points (Open3D's PointCloud), or Open3D's tensor cloud (.point.positions)."""
 
 def hull(points: _Array, name: Optional[str] = ...) -> _Obstacle: ...
 def sphere(centre: Sequence[float], radius: float, name: Optional[str] = ...) -> _Obstacle: ...

@@ -221,6 +221,26 @@ impl Gripper {
         (p0 - p1).dot(&self.closing_axis)
     }
 
+    /// The hand's joint values with the pads `width` apart (m), as a planner commands
+    /// them: the driving joint of coupled fingers (mimic joints follow it), each
+    /// finger's joint otherwise; rad or m. `None` for a hand described by its dimensions
+    /// (it has no URDF joints).
+    pub fn posture(&self, width: f64) -> Option<Vec<(String, f64)>> {
+        let drive = self.drive_at(width);
+        let names: Vec<&str> = if self.coupled {
+            vec![self.driver.as_str()]
+        } else {
+            self.fingers.iter().map(|f| f.joint.as_str()).collect()
+        };
+        names
+            .into_iter()
+            .map(|n| {
+                let j = self.joints.iter().find(|j| j.name == n)?;
+                Some((n.to_string(), j.a * drive + j.b))
+            })
+            .collect()
+    }
+
     /// The drive giving opening `width` (m), clamped into the range.
     pub fn drive_at(&self, width: f64) -> f64 {
         let t = &self.table;

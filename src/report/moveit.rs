@@ -3,7 +3,8 @@
 //! take: `grasp_pose` is the pose of the end effector's parent link (the SRDF's
 //! `end_effector parent_link`, else a link given, else the chain's tip) in the robot's
 //! base frame; `pre_grasp_approach` and `post_grasp_retreat` are direction + desired
-//! and minimum distance.
+//! and minimum distance; the postures are the hand's joints open to the width the
+//! verdict checked (width + [`crate::grasp::OPEN_MARGIN`]) and closed to the touches.
 
 use serde_json::{Value, json};
 
@@ -45,6 +46,60 @@ fn pose_msg(p: &Pose) -> Value {
     })
 }
 
+/// A `trajectory_msgs/JointTrajectory` of one point reached at 1 s: `joints` (name,
+/// value), or none (left to the planner).
+fn posture_msg(joints: Option<Vec<(String, f64)>>) -> Value {
+    let Some(j) = joints else {
+        return json!({ "joint_names": [], "points": [] });
+    };
+    let (names, values): (Vec<String>, Vec<f64>) = j.into_iter().unzip();
+    json!({
+        "joint_names": names,
+        "points": [{
+            "positions": values,
+            "velocities": [],
+            "accelerations": [],
+            "effort": [],
+            "time_from_start": { "sec": 1, "nanosec": 0 },
+        }],
+    })
+}
+
+/// Most turn (rad) and most change of heading (rad) within a straight stretch.
+const STRAIGHT_TOLERANCE: f64 = 1e-3;
+
+/// The object's first straight stretch: from sample 0, the samples whose pose is
+/// sample 0's moved along one line without turning (within [`STRAIGHT_TOLERANCE`]):
+/// the unit direction (base frame) and the length (m). A planner can take it as a
+/// Cartesian move; a motion that turns or curves from its start gives the first
+/// step's direction and length, one that does not move `(+z, 0)`.
+fn straight_start(trajectory: &[Pose], base_from_world: &Pose) -> (nalgebra::Vector3<f64>, f64) {
+    let Some(first) = trajectory.first() else {
+        return (nalgebra::Vector3::z(), 0.0);
+    };
+    let moved =
+        |p: &Pose| base_from_world.rotation * (p.translation.vector - first.translation.vector);
+    let Some(d) = trajectory
+        .get(1)
+        .map(moved)
+        .filter(|d| d.norm() > 0.0)
+        .map(|d| d.normalize())
+    else {
+        return (nalgebra::Vector3::z(), 0.0);
+    };
+    let mut length = moved(&trajectory[1]).norm();
+    for p in &trajectory[2..] {
+        let m = moved(p);
+        let turned = (first.rotation.inverse() * p.rotation).angle();
+        let off = m.normalize().cross(&d).norm();
+        if turned > STRAIGHT_TOLERANCE || off > STRAIGHT_TOLERANCE || m.dot(&d) < length {
+            break;
+        }
+        length = m.norm();
+    }
+    (d, length)
+}
+
 fn vector3_stamped(frame: &str, v: nalgebra::Vector3<f64>) -> Value {
     json!({ "header": { "frame_id": frame }, "vector": { "x": v.x, "y": v.y, "z": v.z } })
 }
@@ -52,7 +107,8 @@ fn vector3_stamped(frame: &str, v: nalgebra::Vector3<f64>) -> Value {
 /// The document: `{"format": "moveit_msgs/Grasp", "frame_id", "grasp_link", "grasps":
 /// [moveit_msgs/Grasp, ...]}`, best first. `trajectory` is the sweep's
 /// (`world_from_object` per sample). `grasp_quality` is `1 / (1 + J / samples)`
-/// (1 for a motion that never comes within `delta` of an obstacle).
+/// (1 for a motion that never comes within `delta` of an obstacle). The postures are
+/// written where the grasp has a width and the hand has URDF joints, else left empty.
 pub fn grasps_document(
     report: &SweepReport,
     scene: &Scene,
@@ -70,6 +126,8 @@ pub fn grasps_document(
     let mut data = scene.chain.data();
     let at: rustc_hash::FxHashMap<usize, &crate::sweep::GraspResult> =
         report.grasps.iter().map(|g| (g.index, g)).collect();
+    // the motion after the grasp: the object's first straight stretch, base frame
+    let retreat = straight_start(trajectory, &base_from_world);
     let mut out = Vec::new();
     for i in &report.ranking {
         let Some(g) = at.get(i) else {
@@ -88,25 +146,20 @@ pub fn grasps_document(
         // the TCP moves along its own z onto the grasp: that axis in the link's frame
         let approach_dir = link_from_tcp.rotation * nalgebra::Vector3::z();
         let approach = scene.approach.map_or(0.0, |a| a.distance);
-        // the motion after the grasp: the object's first step, in the base frame
-        let (retreat_dir, retreat) = match (trajectory.first(), trajectory.get(1)) {
-            (Some(a), Some(b)) => {
-                let d = base_from_world.rotation * (b.translation.vector - a.translation.vector);
-                let n = d.norm();
-                if n > 0.0 {
-                    (d / n, n)
-                } else {
-                    (nalgebra::Vector3::z(), 0.0)
-                }
-            }
-            _ => (nalgebra::Vector3::z(), 0.0),
-        };
+        let (retreat_dir, retreat) = retreat;
         let mean = g.mean_cost.unwrap_or(f64::INFINITY);
-        let no_posture = json!({ "joint_names": [], "points": [] });
+        let width = scene.grasps.get(*i).and_then(|x| x.width);
+        let posture = |w: Option<f64>| match (&scene.gripper, w) {
+            (Some(hand), Some(w)) => posture_msg(hand.posture(w)),
+            _ => posture_msg(None),
+        };
+        let open = width
+            .zip(scene.gripper.as_ref())
+            .map(|(w, hand)| (w + crate::grasp::OPEN_MARGIN).min(hand.max_width));
         out.push(json!({
             "id": g.name,
-            "pre_grasp_posture": no_posture,
-            "grasp_posture": no_posture,
+            "pre_grasp_posture": posture(open),
+            "grasp_posture": posture(width),
             "grasp_pose": { "header": { "frame_id": base }, "pose": pose_msg(&base_from_link) },
             "grasp_quality": 1.0 / (1.0 + mean),
             "pre_grasp_approach": {
