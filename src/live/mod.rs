@@ -328,6 +328,8 @@ pub struct Live<'a> {
     moved: Vec<bool>,
     /// The rows against the obstacles no frame has moved, on the backend scoring now.
     kept: Option<StaticPart>,
+    /// Each scene obstacle's object ([`Scene::obstacle_objects`]), for packing subsets.
+    objects: Vec<&'a str>,
 }
 
 impl<'a> Live<'a> {
@@ -351,6 +353,7 @@ impl<'a> Live<'a> {
             fallback: None,
             moved: vec![false; scene.obstacles.len()],
             kept: None,
+            objects: scene.obstacle_objects(),
         })
     }
 
@@ -393,7 +396,7 @@ impl<'a> Live<'a> {
             self.kept = StaticPart::new(
                 backend,
                 &self.planes,
-                (&self.scene.point_skips, &self.scene.obstacle_objects()),
+                (&self.scene.point_skips, &self.objects),
                 &self.moved,
                 &self.params,
             )?;
@@ -405,12 +408,7 @@ impl<'a> Live<'a> {
     /// (`packed`: all of them): only the moving obstacles, where the others are kept.
     fn to_score(&self, planes: &[Vec<[f64; 4]>], packed: &PackedObstacles) -> PackedObstacles {
         match &self.kept {
-            Some(k) => pack_subset(
-                planes,
-                &self.scene.point_skips,
-                &self.scene.obstacle_objects(),
-                k.moving(),
-            ),
+            Some(k) => pack_subset(planes, &self.scene.point_skips, &self.objects, k.moving()),
             None => packed.clone(),
         }
     }
