@@ -9,25 +9,12 @@ use std::sync::Arc;
 
 use common::equivalence::{self, both, compare, random_case, world_points};
 use postgrasp::batch::{Batch, PackedPoint};
-use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::gpu::GpuOptions;
 use postgrasp::cost::{CostBackend, CostParams};
 use postgrasp::rng::Rng;
 use postgrasp::scene::box_planes;
 
-fn gpu(opts: &GpuOptions) -> Option<GpuBackend> {
-    match GpuBackend::new(opts) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
-            }
-            eprintln!(
-                "\n!!! SKIPPING GPU TEST: {e}\n!!! (set POSTGRASP_REQUIRE_GPU=1 to make this a failure)\n"
-            );
-            None
-        }
-    }
-}
+use common::gpu;
 
 #[test]
 fn seeded_random_batches_match_the_cpu() {

@@ -3,24 +3,19 @@
 //! on llvmpipe the scenes beyond its loop limit (mesh-made spheres against hundreds of
 //! obstacles) too, their obstacles split into passes.
 
+mod common;
+
 use std::path::PathBuf;
 
-use postgrasp::cost::gpu::{GpuBackend, GpuOptions};
+use postgrasp::cost::gpu::GpuOptions;
 use postgrasp::cost::reference::ReferenceBackend;
 use postgrasp::scene::Scene;
 use postgrasp::sweep::{self, SweepOptions};
 
 #[test]
 fn gpu_sweeps_equal_cpu_sweeps_on_the_example_scenes() {
-    let mut gpu = match GpuBackend::new(&GpuOptions::default()) {
-        Ok(g) => g,
-        Err(e) => {
-            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
-            }
-            eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
-            return;
-        }
+    let Some(mut gpu) = common::gpu(&GpuOptions::default()) else {
+        return;
     };
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
     let opts = SweepOptions {

@@ -1,6 +1,8 @@
 //! Live re-scoring: frame by frame equal to a fresh sweep with the obstacle moved;
 //! bad track rows refused with their row; the JSON-lines loop answers every line.
 
+mod common;
+
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -78,19 +80,8 @@ fn live_cpu_equals_fresh_sweeps_frame_by_frame() {
     );
 }
 
-/// A GPU backend, or `None` after a loud skip message (a failure under
-/// POSTGRASP_REQUIRE_GPU=1, as CI sets it).
 fn gpu() -> Option<GpuBackend> {
-    match GpuBackend::new(&GpuOptions::default()) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
-            }
-            eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
-            None
-        }
-    }
+    common::gpu(&GpuOptions::default())
 }
 
 #[test]

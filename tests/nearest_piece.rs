@@ -258,15 +258,8 @@ fn objects_that_do_not_follow_on_are_refused() {
 
 #[test]
 fn the_gpu_backend_scores_objects_of_pieces_by_their_nearest_piece() {
-    let mut g = match postgrasp::cost::gpu::GpuBackend::new(&Default::default()) {
-        Ok(g) => g,
-        Err(e) => {
-            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
-            }
-            eprintln!("\n!!! SKIPPING GPU TEST: {e}\n");
-            return;
-        }
+    let Some(mut g) = common::gpu(&Default::default()) else {
+        return;
     };
     let mut rng = Rng::new(9);
     let (batch, boxes) = random_case(&mut rng, 6, 40, 50, 4);

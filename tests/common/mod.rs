@@ -81,6 +81,23 @@ pub fn run_cli_env(args: &[&str], env: &[(&str, &Path)]) -> (i32, String, String
 }
 pub mod equivalence;
 
+/// A GPU backend, or `None` after a loud skip message (a failure under
+/// POSTGRASP_REQUIRE_GPU=1, as CI sets it).
+pub fn gpu(opts: &postgrasp::cost::gpu::GpuOptions) -> Option<postgrasp::cost::gpu::GpuBackend> {
+    match postgrasp::cost::gpu::GpuBackend::new(opts) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("POSTGRASP_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("POSTGRASP_REQUIRE_GPU=1 but no GPU backend: {e}");
+            }
+            eprintln!(
+                "\n!!! SKIPPING GPU TEST: {e}\n!!! (set POSTGRASP_REQUIRE_GPU=1 to make this a failure)\n"
+            );
+            None
+        }
+    }
+}
+
 /// Write an OBJ of vertices and 0-based triangles.
 pub fn write_obj(path: &Path, v: &[[f64; 3]], f: &[[usize; 3]]) {
     let mut s = String::new();
