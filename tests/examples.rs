@@ -13,8 +13,13 @@ fn run(name: &str) -> SweepReport {
         .join("assets/scenes")
         .join(name);
     let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    reference_sweep(&scene)
+}
+
+/// `scene` swept on the f64 reference backend with the default options.
+fn reference_sweep(scene: &Scene) -> SweepReport {
     sweep::run(
-        &scene,
+        scene,
         &mut ReferenceBackend::new(),
         &SweepOptions::default(),
     )
@@ -139,13 +144,7 @@ fn the_sampling_rule_warns_and_resamples() {
         .unwrap()
         .replace("samples = 100", "samples = 40")
         + "\n[[obstacles]]\nname = \"sheet\"\nbox = { centre = [-1.5, -1.5, 0.0], size = [0.01, 0.5, 0.5] }\n";
-    let scene = Scene::from_toml(&text, &p).unwrap();
-    let r = sweep::run(
-        &scene,
-        &mut ReferenceBackend::new(),
-        &SweepOptions::default(),
-    )
-    .unwrap();
+    let r = reference_sweep(&Scene::from_toml(&text, &p).unwrap());
     assert_eq!(r.samples, 40);
     assert!(
         r.warnings
@@ -159,13 +158,7 @@ fn the_sampling_rule_warns_and_resamples() {
     let blocked = format!(
         "{text}\n[[obstacles]]\nname = \"block\"\nbox = {{ centre = [0.0, 0.0, 0.0], size = [8.0, 8.0, 8.0] }}\n"
     );
-    let scene = Scene::from_toml(&blocked, &p).unwrap();
-    let r = sweep::run(
-        &scene,
-        &mut ReferenceBackend::new(),
-        &SweepOptions::default(),
-    )
-    .unwrap();
+    let r = reference_sweep(&Scene::from_toml(&blocked, &p).unwrap());
     assert!(r.grasps.iter().all(|g| g.collision_free != Some(true)));
     assert!(
         !r.warnings
@@ -175,13 +168,7 @@ fn the_sampling_rule_warns_and_resamples() {
         r.warnings
     );
     let text = format!("{text}\n[sampling]\nresample = true\n");
-    let scene = Scene::from_toml(&text, &p).unwrap();
-    let r = sweep::run(
-        &scene,
-        &mut ReferenceBackend::new(),
-        &SweepOptions::default(),
-    )
-    .unwrap();
+    let r = reference_sweep(&Scene::from_toml(&text, &p).unwrap());
     assert!(r.samples > 40, "{}", r.samples);
     assert!(
         r.warnings[0].contains("resampled 40 ->"),
@@ -386,12 +373,7 @@ fn no_example_warns_that_a_collision_can_fall_between_samples() {
             );
             continue;
         };
-        let r = sweep::run(
-            &scene,
-            &mut ReferenceBackend::new(),
-            &SweepOptions::default(),
-        )
-        .unwrap();
+        let r = reference_sweep(&scene);
         swept += 1;
         let coarse: Vec<&String> = r
             .warnings
