@@ -15,12 +15,13 @@
 
 mod contact;
 mod object_contact;
+mod placed;
 mod self_contact;
 
-pub use object_contact::{ObjectPath, object_in_collision};
+pub use object_contact::ObjectPath;
+pub use placed::{HAND_CLEARANCE, ObstaclesAt, link_touches};
 
-pub use contact::{LinkProbe, fixed_links_in_contact, link_touches};
-use contact::{hull_touches, link_contact, piece_meshes, scene_piece_meshes};
+use contact::link_contact;
 
 pub(crate) use object_contact::examine as object_contact_of_row;
 pub use self_contact::SelfStats;
@@ -102,48 +103,6 @@ pub fn obstacle_shapes(scene: &Scene, planes: &[Vec<[f64; 4]>]) -> Result<Vec<Ob
         .collect()
 }
 
-/// Extra opening (m) the hand is checked with at a grasp beyond the grasp's width,
-/// both sides together: the fingers arrive open a little wider than the object. The
-/// generators test the open hand at the same opening.
-pub const HAND_CLEARANCE: f64 = crate::grasp::OPEN_MARGIN;
-
-/// The hand at grasp `g` (first sample), open to its width plus [`HAND_CLEARANCE`]:
-/// the first of its palm and finger hulls that touches an obstacle (allowed contacts
-/// excepted), as "hand at the grasp: LINK (open to W m) collides with 'NAME'", or a
-/// width beyond the gripper's opening. `None`: free, or the grasp has no width, or the
-/// scene no gripper.
-pub fn hand_at_grasp(scene: &Scene, shapes: &[ObstacleShape], g: usize) -> Option<String> {
-    let gripper = scene.gripper.as_ref()?;
-    let width = scene.grasps.get(g).and_then(|g| g.width)?;
-    if width > gripper.max_width + 1e-9 {
-        // no hand closes on what it cannot open around
-        return Some(format!(
-            "hand at the grasp: the grasp is {width:.4} m wide, the gripper opens to at most {:.4} m",
-            gripper.max_width
-        ));
-    }
-    let open = (width + HAND_CLEARANCE).min(gripper.max_width);
-    let world_from_object = scene.trajectory.first()?;
-    let world_from_hand =
-        world_from_object * scene.grasps[g].object_from_grasp * gripper.hand_from_tcp.inverse();
-    let meshes = scene_piece_meshes(scene);
-    for (link, hull, hand_from_hull) in gripper.hand_hulls(open) {
-        let world_from_hull = world_from_hand * hand_from_hull;
-        for (i, (o, shape)) in scene.obstacles.iter().zip(shapes).enumerate() {
-            let allowed = scene.allowed_contacts.iter().any(|(name, links)| {
-                (name == &o.name || name == &o.group) && links.iter().any(|l| l == link)
-            });
-            if !allowed && hull_touches(scene, hull, &world_from_hull, shape, meshes[i]) {
-                return Some(format!(
-                    "hand at the grasp: {link} (open to {open:.4} m) collides with '{}'",
-                    o.name
-                ));
-            }
-        }
-    }
-    None
-}
-
 /// Does the narrow phase examine this row? A flag, or a sphere within [`NEAR`].
 pub(crate) fn flagged(c: &RowCost) -> bool {
     c.colliding_samples > 0 || c.min_clearance < NEAR
@@ -155,14 +114,14 @@ pub(crate) struct Narrow<'a> {
     packed: &'a PackedObstacles,
     /// The planes exactly as the backends saw them: the packed f32 values, widened.
     wide: Vec<Vec<[f64; 4]>>,
-    shapes: Vec<ObstacleShape>,
+    /// The obstacles' polytopes, and per obstacle the mesh it is a convex piece of,
+    /// where the obstacle is where the scene put it (a contact with the piece is then
+    /// decided on the mesh).
+    obstacles: ObstaclesAt<'a>,
     point_link: Vec<usize>,
     /// Per body point: inside its hull, and its inner ball's radius (m).
     inside_hull: Vec<bool>,
     inner: Vec<f64>,
-    /// Per obstacle: the mesh it is a convex piece of, where the obstacle is where the
-    /// scene put it (a contact with the piece is then decided on the mesh).
-    piece_mesh: Vec<Option<usize>>,
 }
 
 impl<'a> Narrow<'a> {
@@ -178,15 +137,20 @@ impl<'a> Narrow<'a> {
             scene,
             packed,
             wide: crate::cost::reference::widen(packed, 0).planes,
-            shapes: obstacle_shapes(scene, planes)?,
+            obstacles: ObstaclesAt::new(scene, planes)?,
             point_link: points
                 .iter()
                 .map(|p| scene.chain.link_index(&p.link).unwrap_or(usize::MAX))
                 .collect(),
             inside_hull: points.iter().map(|p| p.inside_hull).collect(),
             inner: points.iter().map(|p| p.inner_radius).collect(),
-            piece_mesh: piece_meshes(scene, planes),
         })
+    }
+
+    /// The obstacles as this narrow phase decides them, for the checks that do not
+    /// depend on a row (the carried object along the trajectory).
+    pub(crate) fn obstacles(&self) -> &ObstaclesAt<'a> {
+        &self.obstacles
     }
 
     /// The exact verdict of one row: `row` its packed poses (`steps x frames` of
@@ -203,11 +167,11 @@ impl<'a> Narrow<'a> {
             table,
             wide: &self.wide,
             packed: self.packed,
-            shapes: &self.shapes,
+            shapes: &self.obstacles.shapes,
             point_link: &self.point_link,
             inside_hull: &self.inside_hull,
             inner: &self.inner,
-            piece_mesh: &self.piece_mesh,
+            piece_mesh: &self.obstacles.meshes,
         }
         .examine(row, q, data)
     }

@@ -118,7 +118,7 @@ fn grid_against_parry(
     counts: [usize; 3],
 ) -> (Option<Pose>, Option<Pose>, usize) {
     let in_a_piece = hand_in_a_piece(scene);
-    let probe = postgrasp::verdict::LinkProbe::new(scene).unwrap();
+    let probe = postgrasp::verdict::ObstaclesAt::of_scene(scene).unwrap();
     let (mut free_in_piece, mut touching, mut asked) = (None, None, 0);
     for i in 0..counts[0] {
         for j in 0..counts[1] {

@@ -41,9 +41,9 @@ pub fn run(a: CheckArgs) -> Result<()> {
     let budget = memory::budget(a.memory.max_memory);
     let fits = estimate.check(budget);
     // the carried object against the obstacles, along the trajectory as given
-    let planes: Vec<Vec<[f64; 4]>> = s.obstacles.iter().map(|o| o.planes.clone()).collect();
-    let object_warning = postgrasp::verdict::object_in_collision(&s, &s.trajectory, &planes)?;
-    let fixed_warnings = postgrasp::verdict::fixed_links_in_contact(&s, &planes)?;
+    let placed = postgrasp::verdict::ObstaclesAt::of_scene(&s)?;
+    let object_warning = placed.object_in_collision(&s.trajectory);
+    let fixed_warnings = placed.fixed_links_in_contact();
     let warnings: Vec<String> = s
         .warnings
         .iter()

@@ -509,9 +509,17 @@ impl<'a> Live<'a> {
         mut costs: Vec<crate::cost::RowCost>,
         t0: Instant,
     ) -> Result<FrameResult> {
-        crate::sweep::refine_verdicts(self.scene, &self.prepared, planes, packed, &mut costs)?;
+        // one narrow phase for the flagged rows and the carried object, built only
+        // when one of them asks
+        let (scene, prepared) = (self.scene, &self.prepared);
         let object_contact =
-            crate::verdict::object_in_collision(self.scene, &self.prepared.trajectory, planes)?;
+            if scene.object.is_some() || sweep::any_examined(scene, prepared, &costs) {
+                let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
+                sweep::refine_on(&narrow, scene, prepared, &mut costs);
+                narrow.obstacles().object_in_collision(&prepared.trajectory)
+            } else {
+                None
+            };
         let n = self.scene.grasps.len();
         let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
         let best = sweep::best_grasp(&best_rows, &costs);

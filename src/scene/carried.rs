@@ -54,19 +54,6 @@ impl std::fmt::Debug for CarriedObject {
     }
 }
 
-/// Does the scene carry an object that is checked: `[object]` with a shape, or the
-/// `[grasp_synthesis]` object, and not `check = false`?
-pub(in crate::scene) fn carries_object(spec: &SceneSpec) -> bool {
-    match &spec.object {
-        Some(o) => o.check != Some(false) && (has_shape(o) || spec.grasp_synthesis.is_some()),
-        None => spec.grasp_synthesis.is_some(),
-    }
-}
-
-fn has_shape(o: &ObjectSpec) -> bool {
-    o.box_.is_some() || o.hull.is_some() || o.mesh.is_some() || o.cloud.is_some()
-}
-
 /// The object's shape: its hull, a mesh's triangles (object frame) and its surface for
 /// drawing, from `[object]` or else the synthesis object (`synthesized`: its file and
 /// surface).

@@ -468,22 +468,8 @@ impl Scene {
             warnings.extend(exact_meshes::size_hint(&what, e.extent(), 50.0));
         }
 
-        let (point_skips, allowed_contacts) = build_contacts::allowed_contacts(
-            &ctx,
-            &spec.allowed_contacts,
-            &obstacles,
-            (&chain, &body_points),
-            carried::carries_object(spec),
-        )?;
-        if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_))
-            && params.radius == RadiusRule::Zero
-            && !obstacles.is_empty()
-        {
-            warnings.push(
-                "body points: the paper's radius-0 points see only the links' axes, so a verdict of collision-free does not hold for the links' real geometry (the default rule \"fitted\" does)".into(),
-            );
-        }
-
+        // the object first: an allowed contact may name it
+        let mut object_warnings = Vec::new();
         let self_pairs = build_contacts::self_pairs(
             &ctx,
             &spec.allowed_self_contacts,
@@ -515,8 +501,26 @@ impl Scene {
                 end_effector_links: &end_effector_links,
                 self_pairs: &self_pairs,
             },
-            &mut warnings,
+            &mut object_warnings,
         )?;
+
+        let (point_skips, allowed_contacts) = build_contacts::allowed_contacts(
+            &ctx,
+            &spec.allowed_contacts,
+            &obstacles,
+            (&chain, &body_points),
+            object.is_some(),
+        )?;
+        if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_))
+            && params.radius == RadiusRule::Zero
+            && !obstacles.is_empty()
+        {
+            warnings.push(
+                "body points: the paper's radius-0 points see only the links' axes, so a verdict of collision-free does not hold for the links' real geometry (the default rule \"fitted\" does)".into(),
+            );
+        }
+
+        warnings.extend(object_warnings);
 
         let (delta, ik_params, branches, ik_seed) =
             build_ik::cost_and_ik(&ctx, spec, &chain, srdf.as_ref().map(|s| &s.0))?;

@@ -23,15 +23,37 @@ pub fn refine_verdicts(
     costs: &mut [RowCost],
 ) -> Result<crate::verdict::NarrowStats> {
     let t = Instant::now();
+    if !any_examined(scene, prepared, costs) {
+        return Ok(Default::default());
+    }
+    let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
+    let mut stats = refine_on(&narrow, scene, prepared, costs);
+    stats.seconds = t.elapsed().as_secs_f64();
+    Ok(stats)
+}
+
+/// Does [`refine_verdicts`] examine any row of `costs`: is some grasp's best branch
+/// there?
+pub(crate) fn any_examined(scene: &Scene, prepared: &Prepared, costs: &[RowCost]) -> bool {
+    best_rows(scene.grasps.len(), &prepared.rows_index, costs)
+        .iter()
+        .any(Option::is_some)
+}
+
+/// [`refine_verdicts`] with the narrow phase already built (for the obstacles at the
+/// planes it was built for).
+pub(crate) fn refine_on(
+    narrow: &crate::verdict::Narrow,
+    scene: &Scene,
+    prepared: &Prepared,
+    costs: &mut [RowCost],
+) -> crate::verdict::NarrowStats {
+    let t = Instant::now();
     let best: Vec<usize> = best_rows(scene.grasps.len(), &prepared.rows_index, costs)
         .into_iter()
         .flatten()
         .collect();
     let mut stats = crate::verdict::NarrowStats::default();
-    if best.is_empty() {
-        return Ok(stats);
-    }
-    let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
     let batch = &prepared.batch;
     type Decided = (
         usize,
@@ -69,7 +91,7 @@ pub fn refine_verdicts(
         stats.add_arm(s);
     }
     stats.seconds = t.elapsed().as_secs_f64();
-    Ok(stats)
+    stats
 }
 
 /// A joint path `q` (`steps x dof`, chain order) packed as a sweep packs its rows:

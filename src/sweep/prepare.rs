@@ -178,17 +178,15 @@ pub(super) fn prepare_with(
         .map(|o| o.min_dimension)
         .fold(f64::INFINITY, f64::min);
 
+    // the obstacles where the scene puts them, for the checks that do not depend on
+    // a row: the hand at each grasp, the carried object, the links fixed to the base
+    let placed = crate::verdict::ObstaclesAt::of_scene(scene)?;
     // the hand at each grasp, open to the grasp's width, against the obstacles
     let hand_blocked: Vec<Option<String>> = match &scene.gripper {
-        Some(_) => {
-            let planes: Vec<Vec<[f64; 4]>> =
-                scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-            let shapes = crate::verdict::obstacle_shapes(scene, &planes)?;
-            (0..scene.grasps.len())
-                .into_par_iter()
-                .map(|g| crate::verdict::hand_at_grasp(scene, &shapes, g))
-                .collect()
-        }
+        Some(_) => (0..scene.grasps.len())
+            .into_par_iter()
+            .map(|g| placed.hand_at_grasp(g))
+            .collect(),
         None => vec![None; scene.grasps.len()],
     };
     let mut sampling_risk = None;
@@ -319,10 +317,9 @@ pub(super) fn prepare_with(
         break (outcomes, batch, rows_index, row_moves);
     };
     // the object against the obstacles: the same for every grasp
-    let planes: Vec<Vec<[f64; 4]>> = scene.obstacles.iter().map(|o| o.planes.clone()).collect();
-    warnings.extend(crate::verdict::object_in_collision(scene, &traj, &planes)?);
+    warnings.extend(placed.object_in_collision(&traj));
     // links no joint moves: the same contact for every grasp, said once
-    warnings.extend(crate::verdict::fixed_links_in_contact(scene, &planes)?);
+    warnings.extend(placed.fixed_links_in_contact());
     Ok(Prepared {
         arm_contacts: (0..batch.rows).map(|_| Default::default()).collect(),
         object_path: crate::verdict::ObjectPath::new(scene, &traj),

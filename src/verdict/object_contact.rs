@@ -269,25 +269,10 @@ pub(crate) fn examine(
     (hit, stats)
 }
 
-/// The carried object against the obstacles at `shapes` (world frame), at every
-/// sample of `traj`: a sentence naming the first obstacle it touches and the samples,
-/// when it does (the trajectory itself is then in collision, whatever the grasp).
-/// `None`: free, or no object. The obstacles are at `planes` (world frame, one list
-/// per obstacle); an error only for planes the narrow phase cannot take.
-pub fn object_in_collision(
-    scene: &Scene,
-    traj: &[Pose],
-    planes: &[Vec<[f64; 4]>],
-) -> crate::error::Result<Option<String>> {
-    let Some(object) = scene.object.as_ref() else {
-        return Ok(None);
-    };
-    let shapes = super::obstacle_shapes(scene, planes)?;
-    let piece_mesh = super::contact::piece_meshes(scene, planes);
-    Ok(first_touch(scene, object, traj, &shapes, &piece_mesh))
-}
-
-fn first_touch(
+/// The carried object against the obstacles (`shapes`, world frame; `piece_mesh`: the
+/// exact mesh each is a piece of) at every sample of `traj`, as
+/// [`super::ObstaclesAt::object_in_collision`] says it.
+pub(super) fn first_touch(
     scene: &Scene,
     object: &CarriedObject,
     traj: &[Pose],
