@@ -21,7 +21,7 @@ mod self_contact;
 pub use object_contact::ObjectPath;
 pub use placed::{HAND_CLEARANCE, ObstaclesAt, link_touches};
 
-use contact::link_contact;
+use contact::{Exact, link_contact};
 
 pub(crate) use object_contact::examine as object_contact_of_row;
 pub use self_contact::SelfStats;
@@ -306,7 +306,7 @@ struct Ctx<'a> {
     /// Per body point: inside its hull, and its inner ball's radius (m).
     inside_hull: &'a [bool],
     inner: &'a [f64],
-    piece_mesh: &'a [Option<usize>],
+    piece_mesh: &'a [Option<Exact>],
 }
 
 impl Ctx<'_> {
@@ -635,27 +635,31 @@ fn world_from_link(
 }
 
 /// The least exact hull distance (m) of the (link in the world, link, obstacle) pairs
-/// whose spheres touched but whose hulls did not (for a mesh's piece, the distance to
-/// the mesh).
+/// whose spheres touched but whose hulls did not (for a piece of a mesh or a cloud,
+/// the distance to the mesh or the cloud's balls).
 fn near_distance(
     scene: &Scene,
     shapes: &[ObstacleShape],
-    piece_mesh: &[Option<usize>],
+    piece_mesh: &[Option<Exact>],
     near: &[(crate::robot::Pose, usize, usize)],
 ) -> f64 {
     let mut least = f64::INFINITY;
     for (world_from_link, li, i) in near {
-        let exact = piece_mesh[*i].and_then(|m| scene.exact_meshes.get(m));
+        let mesh = |m: usize| scene.exact_meshes.get(m);
+        let cloud = |c: usize| scene.exact_clouds.get(c);
         let d = scene.chain.links[*li]
             .hulls
             .iter()
-            .map(|h| match exact {
-                Some(e) => e
+            .map(|h| match piece_mesh[*i] {
+                Some(Exact::Mesh(m)) if let Some(e) = mesh(m) => e
                     .parts
                     .iter()
                     .map(|p| p.mesh.hull_distance(&h.hull, world_from_link))
                     .fold(f64::INFINITY, f64::min),
-                None => hull_distance(&h.hull, world_from_link, &shapes[*i]),
+                Some(Exact::Cloud(c)) if let Some(e) = cloud(c) => {
+                    e.balls.hull_distance(&h.hull, world_from_link)
+                }
+                _ => hull_distance(&h.hull, world_from_link, &shapes[*i]),
             })
             .fold(f64::INFINITY, f64::min);
         least = least.min(d);

@@ -1,5 +1,5 @@
 //! Obstacles from files: mesh decomposition (enclosure, excess, cache), point clouds
-//! (voxel boxes), URDF environments, and every reader's errors.
+//! (voxel boxes grown by the points' balls), URDF environments, and every reader's errors.
 
 mod common;
 

@@ -343,8 +343,8 @@ def mesh(source, faces=None, pose=None, name=None, scale=1.0):
 
 
 def cloud(source, voxel, pose=None, name=None):
-    """A point-cloud obstacle: the voxels (edge `voxel`, m) that hold a point, merged into
-    boxes. `source`: a file (PLY, PCD, XYZ), (M, 3) points (NumPy, a tensor), or anything
+    """A point-cloud obstacle: its points, each a ball of radius `voxel / 2` (m), boxed
+    for the broad phase by the voxels that hold a point. `source`: a file (PLY, PCD, XYZ), (M, 3) points (NumPy, a tensor), or anything
     with `.points` (an Open3D PointCloud) or `.point.positions` (an Open3D tensor
     PointCloud)."""
     pose = None if pose is None else _poses("cloud pose", pose)[0]

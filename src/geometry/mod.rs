@@ -5,6 +5,7 @@
 //! [`ObstacleShape`]. parry3d (GJK) answers the exact questions; nothing outside this
 //! module sees its types.
 
+mod ball_cloud;
 mod collada;
 mod decompose;
 mod gltf;
@@ -15,6 +16,7 @@ mod mesh_query;
 mod narrow;
 mod resolve;
 
+pub use ball_cloud::BallCloud;
 pub use collada::{Asset, UpAxis, asset as collada_asset, read_collada, to_z_up, up_axis};
 pub use decompose::{Decomposition, DecompositionParams, closed_volume, decompose};
 pub use hull::{ConvexHull, MIN_HULL_THICKNESS, bounds};

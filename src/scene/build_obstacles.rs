@@ -8,9 +8,14 @@ use nalgebra::{Rotation3, Translation3, Vector3};
 use super::*;
 use crate::error::Result;
 
-/// What the obstacles are: every piece, the mesh decompositions and the meshes the
-/// pieces came from.
-pub(in crate::scene) type Built = (Vec<Obstacle>, Vec<DecompositionReport>, Vec<MeshSource>);
+/// What the obstacles are: every piece, the mesh decompositions, the meshes the pieces
+/// came from, and the clouds as their balls.
+pub(in crate::scene) type Built = (
+    Vec<Obstacle>,
+    Vec<DecompositionReport>,
+    Vec<MeshSource>,
+    Vec<ExactCloud>,
+);
 
 /// The scene's obstacles, checked, in the world frame.
 pub(in crate::scene) fn obstacles(
@@ -22,6 +27,7 @@ pub(in crate::scene) fn obstacles(
     let mut obstacles = Vec::new();
     let mut decompositions = Vec::new();
     let mut mesh_sources: Vec<MeshSource> = Vec::new();
+    let mut clouds: Vec<ExactCloud> = Vec::new();
     let entries = super::world_files::expand(ctx, list, resolve)?;
     // the groups made so far, and the object of a world file each came from
     let mut groups: std::collections::HashMap<String, Option<String>> = Default::default();
@@ -55,6 +61,8 @@ pub(in crate::scene) fn obstacles(
         }
         // obstacles from files: pieces in the file's frame, posed by the scene
         if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() || o.cloud_points.is_some() {
+            // a cloud's points (its frame) and voxel
+            let mut cloud: Option<(Vec<[f64; 3]>, f64)> = None;
             let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
                 let k = format!("{key}.mesh");
                 let file = resolve(&m.file);
@@ -117,6 +125,7 @@ pub(in crate::scene) fn obstacles(
                 }
                 let pieces = imported::cloud_pieces(&o.name, &c.points, c.voxel)
                     .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
+                cloud = Some((c.points.clone(), c.voxel));
                 (pieces, c.pose.clone(), "cloud_points")
             } else if let Some(c) = &o.cloud {
                 let k = format!("{key}.cloud");
@@ -126,6 +135,7 @@ pub(in crate::scene) fn obstacles(
                 })?;
                 let pieces = imported::cloud_pieces(&o.name, &points, c.voxel)
                     .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
+                cloud = Some((points, c.voxel));
                 (pieces, c.pose.clone(), "cloud")
             } else {
                 let u = o.urdf.as_ref().ok_or_else(|| ctx.err(key, "no urdf"))?;
@@ -158,6 +168,23 @@ pub(in crate::scene) fn obstacles(
             {
                 src.world_from_mesh = imported::matrix(&world_from_obstacle);
             }
+            if let Some((points, voxel)) = cloud {
+                let world: Vec<[f64; 3]> = points
+                    .iter()
+                    .map(|p| {
+                        (world_from_obstacle * nalgebra::Point3::from(*p))
+                            .coords
+                            .into()
+                    })
+                    .collect();
+                let balls = crate::geometry::BallCloud::new(world, imported::CLOUD_BALL * voxel)
+                    .map_err(|m| ctx.err(format!("{key}.{what}"), m))?;
+                clouds.push(ExactCloud {
+                    name: o.name.clone(),
+                    balls: std::sync::Arc::new(balls),
+                    pieces: (obstacles.len()..obstacles.len() + pieces.len()).collect(),
+                });
+            }
             for piece in pieces {
                 obstacles.push(Obstacle {
                     name: piece.name,
@@ -189,7 +216,7 @@ pub(in crate::scene) fn obstacles(
             }
         }
     }
-    Ok((obstacles, decompositions, mesh_sources))
+    Ok((obstacles, decompositions, mesh_sources, clouds))
 }
 
 /// A box, plane list, hull, sphere, cylinder or capsule obstacle (`key` names it in

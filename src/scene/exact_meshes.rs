@@ -1,11 +1,12 @@
 //! The meshes that mesh obstacles (and the mesh links of URDF environments) were
-//! decomposed from, read again and posed in the world: the narrow phase decides a
-//! contact with one of their convex pieces on the mesh itself.
+//! decomposed from, read again and posed in the world, and the clouds that cloud
+//! obstacles were boxed from, as balls: the narrow phase decides a contact with one of
+//! their pieces on the mesh or the balls themselves.
 
 use std::sync::Arc;
 
 use super::{MeshSource, Obstacle};
-use crate::geometry::{ObjectMesh, TriMesh, closed_volume, read_trimesh};
+use crate::geometry::{BallCloud, ObjectMesh, TriMesh, closed_volume, read_trimesh};
 
 /// Most connected parts one mesh is split into for the inside test; a mesh of more is
 /// kept whole (its inside told by the parity of crossings over all of it).
@@ -29,6 +30,18 @@ pub struct ExactMesh {
     /// Its connected parts: a shelf of seven boards is seven solids, whose union the
     /// parity of crossings over the whole mesh would miscount where they touch.
     pub parts: Vec<MeshPart>,
+    /// Indices into the scene's obstacles of its pieces.
+    pub pieces: Vec<usize>,
+}
+
+/// A point-cloud obstacle as it is (world frame): each point a ball of radius
+/// `CLOUD_BALL` times the voxel, and the obstacle pieces (boxes) it became.
+#[derive(Clone, Debug)]
+pub struct ExactCloud {
+    /// The obstacle's name.
+    pub name: String,
+    /// Its points as balls.
+    pub balls: Arc<BallCloud>,
     /// Indices into the scene's obstacles of its pieces.
     pub pieces: Vec<usize>,
 }

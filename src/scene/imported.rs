@@ -252,9 +252,15 @@ fn unsliver(pieces: &mut [Piece], vertices: &[Vec<[f64; 3]>], p: &DecompositionP
     }
 }
 
+/// The radius of the ball each point of a cloud obstacle stands for, as a share of
+/// the voxel: points one voxel apart make a closed surface.
+pub const CLOUD_BALL: f64 = 0.5;
+
 /// A point cloud as boxes: the voxels (edge `voxel`, m) that hold a point, merged
-/// greedily (runs along x, then rows along y, then slabs along z) into boxes; each box
-/// is a union of occupied voxels, so it holds every point in them.
+/// greedily (runs along x, then rows along y, then slabs along z) into boxes, each
+/// grown by the points' ball radius (`CLOUD_BALL * voxel`), so that it holds the ball
+/// of every point in its voxels. A box's `min_dimension` is a ball's diameter: what
+/// the balls of one box make can be as thin as one ball.
 pub fn cloud_pieces(group: &str, points: &[[f64; 3]], voxel: f64) -> Result<Vec<Piece>, String> {
     if !(voxel.is_finite() && voxel >= crate::geometry::MIN_HULL_THICKNESS) {
         return Err(format!(
@@ -329,14 +335,12 @@ pub fn cloud_pieces(group: &str, points: &[[f64; 3]], voxel: f64) -> Result<Vec<
     let hulls: Vec<(Vec<[f64; 4]>, f64)> = boxes
         .iter()
         .map(|(a, b)| {
-            let min = [0, 1, 2].map(|i| (a[i] as f64 + lo[i]) * voxel);
-            let max = [0, 1, 2].map(|i| (b[i] as f64 + 1.0 + lo[i]) * voxel);
+            let grow = CLOUD_BALL * voxel;
+            let min = [0, 1, 2].map(|i| (a[i] as f64 + lo[i]) * voxel - grow);
+            let max = [0, 1, 2].map(|i| (b[i] as f64 + 1.0 + lo[i]) * voxel + grow);
             let centre = [0, 1, 2].map(|i| 0.5 * (min[i] + max[i]));
             let size = [0, 1, 2].map(|i| max[i] - min[i]);
-            (
-                box_planes(centre, size, &Rotation3::identity()),
-                size.iter().cloned().fold(f64::INFINITY, f64::min),
-            )
+            (box_planes(centre, size, &Rotation3::identity()), 2.0 * grow)
         })
         .collect();
     let n = hulls.len();

@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Translation3, Vector3};
 
-pub use exact_meshes::ExactMesh;
+pub use exact_meshes::{ExactCloud, ExactMesh};
 pub use grasp_arrays::{ArrayGrasp, array_grasps, read_array};
 pub use imported::{DecompositionReport, MAX_CLOUD_BOXES, MeshSource};
 pub use obstacles::{
@@ -96,6 +96,9 @@ pub struct Scene {
     /// The same meshes read, for the narrow phase to decide contacts on (one per
     /// source, in order).
     pub exact_meshes: Vec<ExactMesh>,
+    /// The cloud obstacles as balls, for the narrow phase to decide contacts with
+    /// their boxes on.
+    pub exact_clouds: Vec<ExactCloud>,
     /// `1/delta` is the largest cost one sample adds.
     pub delta: f64,
     pub ik: IkParams,
@@ -444,7 +447,7 @@ impl Scene {
                 ),
             ));
         }
-        let (obstacles, decompositions, mesh_sources) =
+        let (obstacles, decompositions, mesh_sources, exact_clouds) =
             build_obstacles::obstacles(&ctx, &spec.obstacles, &resolve, &package_paths)?;
         let total_planes: usize = obstacles.iter().map(|o: &Obstacle| o.planes.len()).sum();
         if total_planes > MAX_SCENE_PLANES {
@@ -549,6 +552,7 @@ impl Scene {
             decompositions,
             mesh_sources,
             exact_meshes,
+            exact_clouds,
             delta,
             ik: ik_params,
             branches,

@@ -12,6 +12,7 @@
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::PACKED_POSE_SLACK;
+use super::contact::Exact;
 use super::self_contact::{Anchor, Contacts, SelfStats, Travel, first_reaching, relative, widened};
 use crate::batch::PackedPose;
 use crate::cost::ObjectHit;
@@ -277,7 +278,7 @@ pub(super) fn first_touch(
     object: &CarriedObject,
     traj: &[Pose],
     shapes: &[ObstacleShape],
-    piece_mesh: &[Option<usize>],
+    piece_mesh: &[Option<Exact>],
 ) -> Option<String> {
     // per obstacle: the samples in contact
     let mut hits: Vec<(usize, Vec<usize>)> = Vec::new();

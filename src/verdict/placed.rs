@@ -3,7 +3,7 @@
 //! (a link at some pose, the hand at each grasp, the carried object along the
 //! trajectory, the links fixed to the base).
 
-use super::contact::{hull_touches, link_contact, piece_meshes};
+use super::contact::{Exact, hull_touches, link_contact, piece_meshes};
 use super::obstacle_shapes;
 use crate::error::{Error, Result};
 use crate::geometry::ObstacleShape;
@@ -20,7 +20,7 @@ pub const HAND_CLEARANCE: f64 = crate::grasp::OPEN_MARGIN;
 pub struct ObstaclesAt<'a> {
     pub(super) scene: &'a Scene,
     pub(super) shapes: Vec<ObstacleShape>,
-    pub(super) meshes: Vec<Option<usize>>,
+    pub(super) meshes: Vec<Option<Exact>>,
 }
 
 impl<'a> ObstaclesAt<'a> {
