@@ -176,62 +176,7 @@ impl BodyPointSet {
         };
         let mut fits = Vec::new();
         match &params.rule {
-            PointRule::Fitted(fp) => {
-                fp.validate().map_err(Error::BodyPoints)?;
-                let pieces: Vec<(usize, &super::model::LinkHull)> = chain
-                    .links
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(li, l)| l.hulls.iter().map(move |h| (li, h)))
-                    .collect();
-                // a bar only once some hull is fitted now (cached fits take milliseconds)
-                let bar = std::sync::OnceLock::new();
-                let show = || {
-                    bar.get_or_init(|| fit_bar(pieces.len()));
-                };
-                let fitted: Vec<(super::spheres::HullFit, bool)> = pieces
-                    .par_iter()
-                    .map(|(li, h)| {
-                        let f = fit_hull_cached_or_fitted(&h.hull, fp, &show).map_err(|m| {
-                            Error::BodyPoints(format!(
-                                "link '{}' ({}): {m}",
-                                chain.links[*li].name, h.source
-                            ))
-                        });
-                        if let Some(Some(b)) = bar.get() {
-                            b.inc(1);
-                        }
-                        f
-                    })
-                    .collect::<Result<_>>()?;
-                if let Some(Some(b)) = bar.get() {
-                    b.finish_and_clear();
-                }
-                report.hulls = fitted.len();
-                report.fitted = fitted.iter().filter(|(_, now)| *now).count();
-                let fitted: Vec<super::spheres::HullFit> =
-                    fitted.into_iter().map(|(f, _)| f).collect();
-                for ((li, _), f) in pieces.iter().zip(&fitted) {
-                    for s in &f.spheres {
-                        raw.push((*li, Point3::from(s.centre), Some(s.radius)));
-                    }
-                    let name = &chain.links[*li].name;
-                    match fits.iter_mut().find(|x: &&mut LinkFit| &x.link == name) {
-                        Some(x) => {
-                            x.hulls += 1;
-                            x.spheres += f.spheres.len();
-                            x.overshoot = x.overshoot.max(f.overshoot);
-                        }
-                        None => fits.push(LinkFit {
-                            link: name.clone(),
-                            hulls: 1,
-                            spheres: f.spheres.len(),
-                            overshoot: f.overshoot,
-                            tolerance: fp.tolerance,
-                        }),
-                    }
-                }
-            }
+            PointRule::Fitted(fp) => fits = Self::fitted(chain, fp, &mut raw, &mut report)?,
             PointRule::Paper => Self::segments(chain, &data, 2, &mut raw),
             PointRule::PerSegment(n) => {
                 if *n == 0 {
@@ -256,35 +201,7 @@ impl BodyPointSet {
                     }
                 }
             }
-            PointRule::Explicit(list) => {
-                for (k, e) in list.iter().enumerate() {
-                    let li = chain.link_index(&e.link).ok_or_else(|| {
-                        Error::BodyPoints(format!(
-                            "point {}: no link '{}' on or attached to the chain {} -> {}",
-                            k + 1,
-                            e.link,
-                            chain.base,
-                            chain.tip
-                        ))
-                    })?;
-                    if !e.offset.iter().all(|v| v.is_finite()) {
-                        return Err(Error::BodyPoints(format!(
-                            "point {}: offset {:?} is not finite",
-                            k + 1,
-                            e.offset
-                        )));
-                    }
-                    if let Some(r) = e.radius
-                        && !(r.is_finite() && r >= 0.0)
-                    {
-                        return Err(Error::BodyPoints(format!(
-                            "point {}: radius {r} must be finite and >= 0",
-                            k + 1
-                        )));
-                    }
-                    raw.push((li, Point3::from(e.offset), e.radius));
-                }
-            }
+            PointRule::Explicit(list) => Self::explicit(chain, list, &mut raw)?,
         }
         if matches!(params.rule, PointRule::Paper | PointRule::PerSegment(_)) {
             attached(&mut raw);
@@ -362,6 +279,107 @@ impl BodyPointSet {
             }
         }
         Ok((set, report))
+    }
+
+    /// The spheres fitted to every hull of `chain` (`raw`: link, centre in the link,
+    /// radius), with what the fit did per link; a bar where hulls are fitted now.
+    fn fitted(
+        chain: &Chain,
+        fp: &SphereFitParams,
+        raw: &mut Vec<(usize, Point3<f64>, Option<f64>)>,
+        report: &mut FitReport,
+    ) -> Result<Vec<LinkFit>> {
+        let mut fits = Vec::new();
+        fp.validate().map_err(Error::BodyPoints)?;
+        let pieces: Vec<(usize, &super::model::LinkHull)> = chain
+            .links
+            .iter()
+            .enumerate()
+            .flat_map(|(li, l)| l.hulls.iter().map(move |h| (li, h)))
+            .collect();
+        // a bar only once some hull is fitted now (cached fits take milliseconds)
+        let bar = std::sync::OnceLock::new();
+        let show = || {
+            bar.get_or_init(|| fit_bar(pieces.len()));
+        };
+        let fitted: Vec<(super::spheres::HullFit, bool)> = pieces
+            .par_iter()
+            .map(|(li, h)| {
+                let f = fit_hull_cached_or_fitted(&h.hull, fp, &show).map_err(|m| {
+                    Error::BodyPoints(format!(
+                        "link '{}' ({}): {m}",
+                        chain.links[*li].name, h.source
+                    ))
+                });
+                if let Some(Some(b)) = bar.get() {
+                    b.inc(1);
+                }
+                f
+            })
+            .collect::<Result<_>>()?;
+        if let Some(Some(b)) = bar.get() {
+            b.finish_and_clear();
+        }
+        report.hulls = fitted.len();
+        report.fitted = fitted.iter().filter(|(_, now)| *now).count();
+        let fitted: Vec<super::spheres::HullFit> = fitted.into_iter().map(|(f, _)| f).collect();
+        for ((li, _), f) in pieces.iter().zip(&fitted) {
+            for s in &f.spheres {
+                raw.push((*li, Point3::from(s.centre), Some(s.radius)));
+            }
+            let name = &chain.links[*li].name;
+            match fits.iter_mut().find(|x: &&mut LinkFit| &x.link == name) {
+                Some(x) => {
+                    x.hulls += 1;
+                    x.spheres += f.spheres.len();
+                    x.overshoot = x.overshoot.max(f.overshoot);
+                }
+                None => fits.push(LinkFit {
+                    link: name.clone(),
+                    hulls: 1,
+                    spheres: f.spheres.len(),
+                    overshoot: f.overshoot,
+                    tolerance: fp.tolerance,
+                }),
+            }
+        }
+        Ok(fits)
+    }
+
+    /// The points `list` gives, each on a link of `chain`, checked.
+    fn explicit(
+        chain: &Chain,
+        list: &[ExplicitPoint],
+        raw: &mut Vec<(usize, Point3<f64>, Option<f64>)>,
+    ) -> Result<()> {
+        for (k, e) in list.iter().enumerate() {
+            let li = chain.link_index(&e.link).ok_or_else(|| {
+                Error::BodyPoints(format!(
+                    "point {}: no link '{}' on or attached to the chain {} -> {}",
+                    k + 1,
+                    e.link,
+                    chain.base,
+                    chain.tip
+                ))
+            })?;
+            if !e.offset.iter().all(|v| v.is_finite()) {
+                return Err(Error::BodyPoints(format!(
+                    "point {}: offset {:?} is not finite",
+                    k + 1,
+                    e.offset
+                )));
+            }
+            if let Some(r) = e.radius
+                && !(r.is_finite() && r >= 0.0)
+            {
+                return Err(Error::BodyPoints(format!(
+                    "point {}: radius {r} must be finite and >= 0",
+                    k + 1
+                )));
+            }
+            raw.push((li, Point3::from(e.offset), e.radius));
+        }
+        Ok(())
     }
 
     fn segments(

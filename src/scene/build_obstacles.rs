@@ -64,47 +64,10 @@ pub(in crate::scene) fn obstacles(
             // a cloud's points (its frame) and voxel
             let mut cloud: Option<(Vec<[f64; 3]>, f64)> = None;
             let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
-                let k = format!("{key}.mesh");
-                let file = resolve(&m.file);
-                let scale = match &m.scale {
-                    None => [1.0; 3],
-                    Some(spec::ScaleSpec::Uniform(v)) => [*v; 3],
-                    Some(spec::ScaleSpec::PerAxis(v)) => *v,
-                };
-                if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 1e3) {
-                    return Err(ctx.err(
-                        format!("{k}.scale"),
-                        format!("{scale:?}: each scale must be a finite number in (0, 1000]"),
-                    ));
-                }
-                let d = DecompositionParams::default();
-                let params = DecompositionParams {
-                    concavity: m.concavity.unwrap_or(d.concavity),
-                    resolution: m.resolution.unwrap_or(d.resolution),
-                    max_pieces: m.max_pieces.unwrap_or(d.max_pieces),
-                    ..d
-                };
-                if !(params.concavity.is_finite() && (0.0..=1.0).contains(&params.concavity)) {
-                    return Err(ctx.err(format!("{k}.concavity"), "must lie in [0, 1]"));
-                }
-                if !(8..=512).contains(&params.resolution) {
-                    return Err(ctx.err(format!("{k}.resolution"), "must lie in 8..=512"));
-                }
-                if !(1..=256).contains(&params.max_pieces) {
-                    return Err(ctx.err(format!("{k}.max_pieces"), "must lie in 1..=256"));
-                }
-                let (pieces, report) = imported::mesh_pieces(&o.name, &file, scale, &params)
-                    .map_err(|m| {
-                        ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display()))
-                    })?;
+                let (pieces, report, source) =
+                    mesh_entry(ctx, &format!("{key}.mesh"), &o.name, m, resolve)?;
                 decompositions.push(report);
-                // posed below, once the pose is known
-                mesh_sources.push(MeshSource {
-                    file: std::fs::canonicalize(&file).unwrap_or(file.clone()),
-                    scale,
-                    world_from_mesh: imported::matrix(&Pose::identity()),
-                    pieces: pieces.iter().map(|x| x.name.clone()).collect(),
-                });
+                mesh_sources.push(source);
                 (pieces, m.pose.clone(), "mesh")
             } else if let Some(c) = &o.cloud_points {
                 let k = format!("{key}.cloud_points");
@@ -169,20 +132,12 @@ pub(in crate::scene) fn obstacles(
                 src.world_from_mesh = imported::matrix(&world_from_obstacle);
             }
             if let Some((points, voxel)) = cloud {
-                let world: Vec<[f64; 3]> = points
-                    .iter()
-                    .map(|p| {
-                        (world_from_obstacle * nalgebra::Point3::from(*p))
-                            .coords
-                            .into()
-                    })
-                    .collect();
-                let balls = crate::geometry::BallCloud::new(world, imported::CLOUD_BALL * voxel)
-                    .map_err(|m| ctx.err(format!("{key}.{what}"), m))?;
+                let first = obstacles.len();
+                let key = format!("{key}.{what}");
+                let c = exact_cloud(ctx, &key, &o.name, &points, voxel, &world_from_obstacle)?;
                 clouds.push(ExactCloud {
-                    name: o.name.clone(),
-                    balls: std::sync::Arc::new(balls),
-                    pieces: (obstacles.len()..obstacles.len() + pieces.len()).collect(),
+                    pieces: (first..first + pieces.len()).collect(),
+                    ..c
                 });
             }
             for piece in pieces {
@@ -408,4 +363,80 @@ fn round_shape(
         }
     };
     Ok(Some((kind, pose)))
+}
+
+/// A mesh entry (`key` its place, `name` the obstacle's): its pieces in the mesh's
+/// frame, what decomposing it did, and its source (posed at the identity).
+fn mesh_entry(
+    ctx: &Ctx,
+    k: &str,
+    name: &str,
+    m: &spec::MeshObstacleSpec,
+    resolve: &dyn Fn(&str) -> PathBuf,
+) -> Result<(Vec<imported::Piece>, DecompositionReport, MeshSource)> {
+    let file = resolve(&m.file);
+    let scale = match &m.scale {
+        None => [1.0; 3],
+        Some(spec::ScaleSpec::Uniform(v)) => [*v; 3],
+        Some(spec::ScaleSpec::PerAxis(v)) => *v,
+    };
+    if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 1e3) {
+        return Err(ctx.err(
+            format!("{k}.scale"),
+            format!("{scale:?}: each scale must be a finite number in (0, 1000]"),
+        ));
+    }
+    let d = DecompositionParams::default();
+    let params = DecompositionParams {
+        concavity: m.concavity.unwrap_or(d.concavity),
+        resolution: m.resolution.unwrap_or(d.resolution),
+        max_pieces: m.max_pieces.unwrap_or(d.max_pieces),
+        ..d
+    };
+    if !(params.concavity.is_finite() && (0.0..=1.0).contains(&params.concavity)) {
+        return Err(ctx.err(format!("{k}.concavity"), "must lie in [0, 1]"));
+    }
+    if !(8..=512).contains(&params.resolution) {
+        return Err(ctx.err(format!("{k}.resolution"), "must lie in 8..=512"));
+    }
+    if !(1..=256).contains(&params.max_pieces) {
+        return Err(ctx.err(format!("{k}.max_pieces"), "must lie in 1..=256"));
+    }
+    let (pieces, report) = imported::mesh_pieces(name, &file, scale, &params)
+        .map_err(|m| ctx.err(format!("{k}.file"), format!("'{}': {m}", file.display())))?;
+    // posed by the caller, once the pose is known
+    let source = MeshSource {
+        file: std::fs::canonicalize(&file).unwrap_or(file.clone()),
+        scale,
+        world_from_mesh: imported::matrix(&Pose::identity()),
+        pieces: pieces.iter().map(|x| x.name.clone()).collect(),
+    };
+    Ok((pieces, report, source))
+}
+
+/// A cloud's points (its frame; `voxel` m) as balls in the world at
+/// `world_from_cloud`, for the obstacle `name` (its pieces for the caller to fill).
+fn exact_cloud(
+    ctx: &Ctx,
+    key: &str,
+    name: &str,
+    points: &[[f64; 3]],
+    voxel: f64,
+    world_from_cloud: &Pose,
+) -> Result<ExactCloud> {
+    let world: Vec<[f64; 3]> = points
+        .iter()
+        .map(|p| {
+            (world_from_cloud * nalgebra::Point3::from(*p))
+                .coords
+                .into()
+        })
+        .collect();
+    let balls = crate::geometry::BallCloud::new(world, imported::CLOUD_BALL * voxel)
+        .map_err(|m| ctx.err(key, m))?;
+    Ok(ExactCloud {
+        name: name.to_string(),
+        balls: std::sync::Arc::new(balls),
+        pieces: Vec::new(),
+    })
 }

@@ -113,20 +113,7 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
     let w = V::W;
     let widest = obstacles.planes.iter().map(Vec::len).max().unwrap_or(0);
     let mut s = PlaneLists::<V>::new(widest);
-    let most_pieces = obstacles.objects.iter().map(|o| o.1).max().unwrap_or(0);
-    let mut ps = if most_pieces > 1 {
-        let spheres = frames
-            .iter()
-            .map(|f| {
-                let clustered: usize = f.clusters.iter().map(|c| c.spheres.len()).sum();
-                clustered.max(f.direct.len())
-            })
-            .max()
-            .unwrap_or(0);
-        PieceScratch::<V>::new(most_pieces, widest, spheres)
-    } else {
-        PieceScratch::<V>::new(0, 0, 0)
-    };
+    let mut ps = piece_scratch::<V>(obstacles, frames, widest);
     let n_frames = frames.len();
     let n_rows = outs.len();
     if obstacles.planes.is_empty() || steps == 0 || n_frames == 0 {
@@ -295,22 +282,56 @@ pub(crate) fn kernel_with<V: Lanes, const KEPT: bool>(a: &KernelArgs<'_>, outs: 
             ahead.issue(usize::MAX);
         }
         clear.store(&mut tmp);
-        let (r0, k0) = lanes[0];
-        if valid == w && lanes[w - 1] == (r0, k0 + w as u32 - 1) {
-            // a full group: one row's consecutive steps
-            let t = &totals;
-            outs[r0 as usize].push_run(
-                k0,
-                &t.cost[..w],
-                &t.colliding[..w],
-                &tmp[..w],
-                &t.first[..w],
-            );
-        } else {
-            for l in 0..valid {
-                let (r, k) = lanes[l];
-                outs[r as usize].push(k, &totals.step(l, tmp[l]));
-            }
+        push_group(outs, &lanes[..valid], w, &totals, &tmp);
+    }
+}
+
+/// Scratch for the obstacles of several pieces: sized for the most pieces one has, the
+/// widest plane list and the most spheres a frame scores (empty when every obstacle is
+/// one piece).
+fn piece_scratch<V: Lanes>(
+    obstacles: &LaneObstacles,
+    frames: &[LaneFrame],
+    widest: usize,
+) -> PieceScratch<V> {
+    let most_pieces = obstacles.objects.iter().map(|o| o.1).max().unwrap_or(0);
+    if most_pieces <= 1 {
+        return PieceScratch::<V>::new(0, 0, 0);
+    }
+    let spheres = frames
+        .iter()
+        .map(|f| {
+            let clustered: usize = f.clusters.iter().map(|c| c.spheres.len()).sum();
+            clustered.max(f.direct.len())
+        })
+        .max()
+        .unwrap_or(0);
+    PieceScratch::<V>::new(most_pieces, widest, spheres)
+}
+
+/// A lane group's results to its rows: `lanes` the (row, step) of each real lane, `w`
+/// the lane width, `clear` each lane's clearance.
+#[inline(always)]
+fn push_group(
+    outs: &mut [RowReduce],
+    lanes: &[(u32, u32)],
+    w: usize,
+    t: &LaneTotals,
+    clear: &[f32; 16],
+) {
+    let (r0, k0) = lanes[0];
+    if lanes.len() == w && lanes[w - 1] == (r0, k0 + w as u32 - 1) {
+        // a full group: one row's consecutive steps
+        outs[r0 as usize].push_run(
+            k0,
+            &t.cost[..w],
+            &t.colliding[..w],
+            &clear[..w],
+            &t.first[..w],
+        );
+    } else {
+        for (l, &(r, k)) in lanes.iter().enumerate() {
+            outs[r as usize].push(k, &t.step(l, clear[l]));
         }
     }
 }
