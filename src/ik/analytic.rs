@@ -17,6 +17,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::IkParams;
+use super::closed_form::{ClosedForm, Solutions};
 use crate::math::trig;
 use crate::rng::Rng;
 use crate::robot::{Chain, DofKind, Pose};
@@ -80,9 +82,8 @@ impl Angles {
     }
 }
 
-/// Up to eight solutions (joint vectors, chain order) for one pose and one `q7`: two
-/// elbow sides, two wrists, two shoulders.
-pub type Solutions = ([[f64; 7]; 8], usize);
+// Up to eight solutions (joint vectors, chain order) for one pose and one `q7`: two
+// elbow sides, two wrists, two shoulders.
 
 impl PandaIk {
     /// The solver for `chain` when the closed form reproduces the chain's FK: seven
@@ -130,8 +131,8 @@ impl PandaIk {
                 rng.uniform(lower[i] + 0.05, upper[i] - 0.05)
             });
             let pose = chain.tip_pose(&q);
-            let (sols, n) = ik.solve(&pose, q[6], q[0]);
-            let found = sols[..n]
+            let found = ik
+                .solve(&pose, q[6], q[0])
                 .iter()
                 .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9));
             if !found {
@@ -145,7 +146,7 @@ impl PandaIk {
     /// `q7` (rad). `q1_singular` is taken for q1 where the shoulder is singular (the
     /// wrist straight above it), where q1 is free.
     pub fn solve(&self, base_from_tip: &Pose, q7: f64, q1_singular: f64) -> Solutions {
-        let mut out = ([[0.0; 7]; 8], 0usize);
+        let mut out = Solutions::none(7);
         if !(q7 >= self.lower[6] && q7 <= self.upper[6]) {
             return out;
         }
@@ -334,9 +335,8 @@ impl PandaIk {
                     continue;
                 }
                 let q = [q1, q2, q3, q4, q5, q6, q7];
-                if q.iter().all(|v| v.is_finite()) && out.1 < 8 {
-                    out.0[out.1] = q;
-                    out.1 += 1;
+                if q.iter().all(|v| v.is_finite()) {
+                    out.push(&q);
                 }
             }
         }
@@ -356,6 +356,35 @@ fn cos_range(a: f64, b: f64) -> (f64, f64) {
         ca.min(cb)
     };
     (lo, hi)
+}
+
+impl ClosedForm for PandaIk {
+    fn arm(&self) -> &'static str {
+        "the Panda"
+    }
+
+    /// The full pose, every axis weighted.
+    fn applies(&self, p: &IkParams) -> bool {
+        p.mode.weights().iter().all(|w| *w > 0.0)
+    }
+
+    fn reach_gap(
+        &self,
+        base_from_tip: &Pose,
+        slack_position: f64,
+        slack_rotation: f64,
+    ) -> Option<f64> {
+        PandaIk::reach_gap(self, base_from_tip, slack_position, slack_rotation)
+    }
+
+    /// Joint 7.
+    fn free_joint(&self) -> Option<usize> {
+        Some(6)
+    }
+
+    fn solve_free(&self, base_from_tip: &Pose, value: f64, hint: f64) -> Solutions {
+        self.solve(base_from_tip, value, hint)
+    }
 }
 
 #[cfg(test)]
@@ -382,15 +411,15 @@ pub(crate) mod tests {
                 .map(|d| rng.uniform(d.lower, d.upper))
                 .collect();
             let pose = chain.tip_pose(&q);
-            let (sols, n) = ik.solve(&pose, q[6], q[0]);
+            let sols = ik.solve(&pose, q[6], q[0]);
+            let n = sols.len();
             total += n;
             assert!(
-                sols[..n]
-                    .iter()
+                sols.iter()
                     .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-8)),
                 "q = {q:?} is not among its pose's {n} solutions"
             );
-            for s in &sols[..n] {
+            for s in sols.iter() {
                 let p = chain.tip_pose(s);
                 assert!((p.translation.vector - pose.translation.vector).norm() < 1e-10);
                 assert!((p.rotation.matrix() - pose.rotation.matrix()).norm() < 1e-10);

@@ -3,7 +3,10 @@
 
 use nalgebra::Vector6;
 
+use std::sync::Arc;
+
 use super::IkParams;
+use super::closed_form::ClosedForm;
 use super::lm::Nullspace;
 use crate::rng::Rng;
 use crate::robot::{Chain, ChainData, Frame, Pose};
@@ -21,14 +24,20 @@ pub struct IkData {
     pub(crate) frozen: Option<usize>,
     /// LM iterations (FK evaluations) run with this scratch so far; a statistic.
     pub iterations: u64,
-    /// The chain's closed-form IK, when it has one ([`super::PandaIk::detect`]); found
-    /// the first time the search or the reach bound needs it.
-    pub(crate) closed_form: Option<Option<super::PandaIk>>,
-    /// The chain as a planar 3-joint arm, when it is one ([`super::PlanarIk::detect`]);
-    /// found the first time the branch search or the reach bound asks
-    /// ([`IkData::planar_arm`]).
-    pub(crate) planar: Option<Option<super::PlanarIk>>,
+    /// The chain's closed forms ([`CLOSED_FORMS`]), looked for the first time the
+    /// search, the branch search or the reach bound asks ([`IkData::closed_form`]).
+    closed_forms: Option<Vec<Arc<dyn ClosedForm>>>,
 }
+
+/// A closed form's detection: the arm's solver for a chain whose FK it reproduces.
+type Detect = fn(&Chain) -> Option<Arc<dyn ClosedForm>>;
+
+/// Every closed form the solver knows, each with its own detection: a new arm's
+/// closed form is its file and one line here.
+const CLOSED_FORMS: &[Detect] = &[
+    |c| super::PandaIk::detect(c).map(|x| Arc::new(x) as Arc<dyn ClosedForm>),
+    |c| super::PlanarIk::detect(c).map(|x| Arc::new(x) as Arc<dyn ClosedForm>),
+];
 
 impl IkData {
     /// Scratch sized for `chain`.
@@ -41,8 +50,7 @@ impl IkData {
             best: vec![0.0; n],
             frozen: None,
             iterations: 0,
-            closed_form: None,
-            planar: None,
+            closed_forms: None,
         }
     }
 
@@ -50,17 +58,38 @@ impl IkData {
     /// Panda): clones of it, one per thread, then never look again.
     pub fn with_closed_form(chain: &Chain) -> Self {
         let mut data = Self::new(chain);
-        data.closed_form = Some(super::PandaIk::detect(chain));
-        data.planar = Some(super::PlanarIk::detect(chain));
+        data.closed_forms = Some(detect_all(chain));
         data
     }
 
-    /// The chain's planar closed form, looked for the first time it is asked.
-    pub(crate) fn planar_arm(&mut self, chain: &Chain) -> Option<super::PlanarIk> {
-        *self
-            .planar
-            .get_or_insert_with(|| super::PlanarIk::detect(chain))
+    /// This scratch with no closed form at all: the numeric solver alone (to compare
+    /// against, or for a chain whose closed form is not wanted).
+    pub fn without_closed_forms(mut self) -> Self {
+        self.closed_forms = Some(Vec::new());
+        self
     }
+
+    /// The chain's closed form that answers task `p`, the forms looked for the first
+    /// time one is asked.
+    pub(crate) fn closed_form(
+        &mut self,
+        chain: &Chain,
+        p: &IkParams,
+    ) -> Option<Arc<dyn ClosedForm>> {
+        self.closed_forms
+            .get_or_insert_with(|| detect_all(chain))
+            .iter()
+            .find(|f| f.applies(p))
+            .cloned()
+    }
+}
+
+/// Every closed form of [`CLOSED_FORMS`] that accepts `chain`.
+fn detect_all(chain: &Chain) -> Vec<Arc<dyn ClosedForm>> {
+    CLOSED_FORMS
+        .iter()
+        .filter_map(|detect| detect(chain))
+        .collect()
 }
 
 /// Task error `target - current` in the base frame, weighted by `sw` (square roots of
@@ -113,17 +142,14 @@ pub(crate) fn random_within_limits(chain: &Chain, rng: &mut Rng, q: &mut [f64]) 
     }
 }
 
-/// [`super::PlanarIk::solution_bound`] for `target` where the task is planar (x, y and yaw
-/// constrained, the rest free) and the chain such an arm (found once per scratch);
-/// `None` otherwise.
+/// The chain's closed-form bound on distinct solutions for `target` in task `p`
+/// ([`ClosedForm::solution_bound`]: a planar 3-joint arm's in the planar task), found
+/// once per scratch; `None` otherwise.
 pub(crate) fn planar_solution_bound(
     chain: &Chain,
     p: &IkParams,
     target: &Pose,
     data: &mut IkData,
 ) -> Option<usize> {
-    if !super::planar::is_planar_task(p) {
-        return None;
-    }
-    data.planar_arm(chain)?.solution_bound(target, p)
+    data.closed_form(chain, p)?.solution_bound(target, p)
 }

@@ -9,6 +9,7 @@
 //! position (m) and the log of the rotation error (rad), each axis weighted.
 
 mod analytic;
+mod closed_form;
 mod data;
 mod follow;
 mod lanes;
@@ -20,6 +21,7 @@ mod solve;
 mod trajectory;
 
 pub use analytic::PandaIk;
+pub use closed_form::{ClosedForm, MOST_JOINTS, MOST_SOLUTIONS, Solutions};
 pub use data::IkData;
 pub use follow::{
     FrameSink, StepFailure, TrajectoryFailure, TrajectoryResult, follow, follow_with,

@@ -7,6 +7,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::IkParams;
+use super::closed_form::ClosedForm;
 use crate::rng::Rng;
 use crate::robot::{Chain, DofKind, Pose};
 
@@ -207,6 +208,30 @@ impl PlanarIk {
     }
 }
 
+impl ClosedForm for PlanarIk {
+    fn arm(&self) -> &'static str {
+        "a planar 3-joint arm"
+    }
+
+    /// The planar task: x, y and yaw.
+    fn applies(&self, p: &IkParams) -> bool {
+        is_planar_task(p)
+    }
+
+    fn reach_gap(
+        &self,
+        base_from_tip: &Pose,
+        slack_position: f64,
+        slack_rotation: f64,
+    ) -> Option<f64> {
+        PlanarIk::reach_gap(self, base_from_tip, slack_position, slack_rotation)
+    }
+
+    fn solution_bound(&self, base_from_tip: &Pose, p: &IkParams) -> Option<usize> {
+        PlanarIk::solution_bound(self, base_from_tip, p)
+    }
+}
+
 /// The most of `exact` (joint vectors, rad) pairwise more than `0.5 - 2 SPREAD` apart in
 /// some joint: converged solutions near two exact ones closer than that are within
 /// 0.5 rad of each other in every joint, and count as one. Beyond 12 exact solutions,
@@ -403,8 +428,7 @@ mod tests {
             .collect();
         let seed = [-0.8, 1.6, 0.8];
         let mut with = IkData::new(&chain);
-        let mut without = IkData::new(&chain);
-        without.planar = Some(None);
+        let mut without = IkData::new(&chain).without_closed_forms();
         let a = solve_branches(&chain, &p, &targets, &seed, 4, &mut with);
         let b = solve_branches(&chain, &p, &targets, &seed, 4, &mut without);
         assert_eq!(a.len(), 2);

@@ -4,7 +4,10 @@
 
 use rustc_hash::FxHashMap as HashMap;
 
+use std::sync::Arc;
+
 use super::IkParams;
+use super::closed_form::{ClosedForm, MOST_SOLUTIONS, Solutions};
 use super::data::{IkData, attempt, random_within_limits, sqrt_weights};
 use crate::rng::Rng;
 use crate::robot::{Chain, Pose};
@@ -147,13 +150,14 @@ struct Search<'a> {
     pw: IkParams,
     /// One LM step (the prediction of the free joint's value in closed form).
     one_step: IkParams,
-    /// The closed form, for full-pose tasks with the last joint free.
-    closed: Option<super::PandaIk>,
+    /// The closed form, for tasks it answers with the search's free joint the one it
+    /// leaves free.
+    closed: Option<Arc<dyn ClosedForm>>,
     nodes: Vec<Node>,
     /// (sample, grid index) -> nodes.
     cells: HashMap<(u32, u32), Vec<u32>>,
     /// In closed form: every (sample, grid index) solved once.
-    solved: HashMap<(u32, u32), super::analytic::Solutions>,
+    solved: HashMap<(u32, u32), Solutions>,
 }
 
 /// A node of the depth-first search's stack: its candidates are tried one at a time,
@@ -173,16 +177,11 @@ impl<'a> Search<'a> {
         hint: &'a [f64],
         data: &mut IkData,
     ) -> Self {
-        let n = chain.dof();
         let (free, grid) = free_grid(chain, p, sp);
         let closed = match free {
-            Some(f)
-                if sp.closed_form && f == n - 1 && p.mode.weights().iter().all(|w| *w > 0.0) =>
-            {
-                *data
-                    .closed_form
-                    .get_or_insert_with(|| super::PandaIk::detect(chain))
-            }
+            Some(f) if sp.closed_form => data
+                .closed_form(chain, p)
+                .filter(|c| c.free_joint() == Some(f)),
             _ => None,
         };
         Self {
@@ -254,18 +253,16 @@ impl<'a> Search<'a> {
     /// `free_value`, into `q`.
     fn nearest(
         &self,
-        ik: &super::PandaIk,
+        ik: &dyn ClosedForm,
         k: usize,
         free_value: f64,
         seed: &[f64],
         q: &mut [f64],
     ) -> bool {
-        let (sols, m) = ik.solve(&self.targets[k], free_value, seed[0]);
-        let best = sols[..m].iter().min_by(|a, b| {
-            max_step(&a[..], seed)
-                .1
-                .total_cmp(&max_step(&b[..], seed).1)
-        });
+        let sols = ik.solve_free(&self.targets[k], free_value, seed[0]);
+        let best = sols
+            .iter()
+            .min_by(|a, b| max_step(a, seed).1.total_cmp(&max_step(b, seed).1));
         if let Some(b) = best {
             q.copy_from_slice(b);
         }
@@ -299,10 +296,10 @@ impl<'a> Search<'a> {
         let mut starts: Vec<u32> = Vec::new();
         let mut seeds: Vec<Vec<f64>> = Vec::new();
         for i in 0..self.grid.len() {
-            if let Some(ik) = self.closed {
+            if let Some(ik) = &self.closed {
                 // every family of this grid value, exactly
-                let (sols, m) = ik.solve(&self.targets[0], self.grid[i], self.hint[0]);
-                for s in &sols[..m] {
+                let sols = ik.solve_free(&self.targets[0], self.grid[i], self.hint[0]);
+                for s in sols.iter() {
                     self.add_start(&mut starts, i, s);
                 }
                 continue;
@@ -337,12 +334,12 @@ impl<'a> Search<'a> {
 
     /// Whether no value of the free joint reaches sample `k` at all (closed form,
     /// checked finely): then no path passes it.
-    fn layer_unreachable(&self, ik: &super::PandaIk, k: usize) -> bool {
+    fn layer_unreachable(&self, ik: &dyn ClosedForm, k: usize) -> bool {
         let (lo, hi) = self.chain.dofs[self.chain.dof() - 1].range();
         let steps = ((hi - lo) / FINE_FREE_STEP).ceil() as usize;
         (0..=steps).all(|t| {
             let v = lo + (hi - lo) * t as f64 / steps as f64;
-            ik.solve(&self.targets[k], v, self.hint[0]).1 == 0
+            ik.solve_free(&self.targets[k], v, self.hint[0]).is_empty()
         })
     }
 
@@ -357,7 +354,7 @@ impl<'a> Search<'a> {
         data: &mut IkData,
     ) -> Option<(u32, u32)> {
         let (chain, p, free) = (self.chain, self.p, self.free);
-        let ok = match (&self.closed, free) {
+        let ok = match (self.closed.as_deref(), free) {
             (Some(ik), Some(f)) => {
                 // the free joint where one LM step (minimum norm, every joint free) from
                 // the parent puts it; then exactly
@@ -410,25 +407,26 @@ impl<'a> Search<'a> {
     ) -> Option<(u32, u32)> {
         let reach = self.p.max_joint_step;
         let key = ((k + 1) as u32, j);
-        if let Some(ik) = self.closed {
+        if let Some(ik) = self.closed.as_deref() {
             // the cell's solutions, solved once for every parent: the nearest within
             // reach whose node is new or unexplored
             let target = &self.targets[k + 1];
             let value = self.grid[j as usize];
             // by reference: a cell's solutions are 456 bytes
-            let &mut (ref sols, m) = self
+            let sols = &*self
                 .solved
                 .entry(key)
-                .or_insert_with(|| ik.solve(target, value, parent_q[0]));
-            let mut order: [(f64, usize); 8] = [(f64::INFINITY, 0); 8];
-            for (o, (x, s)) in order.iter_mut().zip(sols[..m].iter().enumerate()) {
+                .or_insert_with(|| ik.solve_free(target, value, parent_q[0]));
+            let m = sols.len();
+            let mut order: [(f64, usize); MOST_SOLUTIONS] = [(f64::INFINITY, 0); MOST_SOLUTIONS];
+            for (o, (x, s)) in order.iter_mut().zip(sols.iter().enumerate()) {
                 *o = (max_step(s, parent_q).1, x);
             }
             order[..m].sort_by(|a, b| a.0.total_cmp(&b.0));
             let nodes = &self.nodes;
             let same_node = self.sp.same_node;
             for &(_, x) in order[..m].iter().take_while(|o| o.0 <= reach) {
-                let s = &sols[x];
+                let s = sols.get(x);
                 match self.cells.get(&key).and_then(|cell| {
                     cell.iter().copied().find(|&c| {
                         max_step(&nodes[c as usize].q, s).1 <= same_node
@@ -481,7 +479,7 @@ impl<'a> Search<'a> {
         if deepest.0 >= k_last {
             return None;
         }
-        if let Some(ik) = self.closed {
+        if let Some(ik) = self.closed.clone() {
             // exactly, over every grid value of the next sample
             let k1 = (deepest.0 + 1) as u32;
             for j in 0..g as u32 {
@@ -492,13 +490,12 @@ impl<'a> Search<'a> {
                 );
                 self.solved
                     .entry((k1, j))
-                    .or_insert_with(|| ik.solve(target, value, hint));
+                    .or_insert_with(|| ik.solve_free(target, value, hint));
             }
             for &id in deepest.1.iter().take(16) {
                 let from = &self.nodes[id as usize].q;
                 for j in 0..g as u32 {
-                    let (sols, m) = &self.solved[&(k1, j)];
-                    for s in &sols[..*m] {
+                    for s in self.solved[&(k1, j)].iter() {
                         let (jj, step) = max_step(s, from);
                         if closest.as_ref().is_none_or(|c| step < c.1) {
                             closest = Some((chain.dofs[jj].name.clone(), step));
@@ -616,7 +613,7 @@ pub(super) fn search_once(
             stack.pop();
             // a dead end before an empty layer: if no value of the free joint reaches
             // the next sample at all, no path passes it (closed form, checked finely)
-            if let Some(ik) = &s.closed
+            if let Some(ik) = s.closed.as_deref()
                 && k < k_last
                 && layer_nodes[k + 1] == 0
                 && layer_empty[k + 1].is_none()

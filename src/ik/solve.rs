@@ -147,10 +147,10 @@ pub fn solve(
     }
 }
 
-/// How far the wrist misses the arm (m) where the chain's closed form proves `target`
-/// out of reach within the tolerances: the Panda's ([`super::PandaIk::reach_gap`]) in
-/// the full-pose task, a planar 3-joint arm's ([`super::PlanarIk::reach_gap`]) in the
-/// planar one, each found once per scratch, the first time it is asked. `None` where
+/// How far the wrist misses the arm (m) where the chain's closed form for the task
+/// proves `target` out of reach within the tolerances ([`super::ClosedForm::reach_gap`]:
+/// the Panda's in the full-pose task, a planar 3-joint arm's in the planar one), found
+/// once per scratch, the first time it is asked. `None` where
 /// it proves nothing or does not apply (no closed form for the chain and task,
 /// [`IkParams::reach_bound`] off).
 pub(crate) fn reach_gap(
@@ -162,18 +162,8 @@ pub(crate) fn reach_gap(
     if !p.reach_bound {
         return None;
     }
-    if p.mode.weights().iter().all(|w| *w > 0.0) {
-        let closed = (*data
-            .closed_form
-            .get_or_insert_with(|| super::PandaIk::detect(chain)))?;
-        return closed.reach_gap(target, p.tol_position, p.tol_rotation);
-    }
-    if super::planar::is_planar_task(p) {
-        return data
-            .planar_arm(chain)?
-            .reach_gap(target, p.tol_position, p.tol_rotation);
-    }
-    None
+    data.closed_form(chain, p)?
+        .reach_gap(target, p.tol_position, p.tol_rotation)
 }
 
 /// Convenience: [`solve`] with fresh scratch.
