@@ -440,7 +440,7 @@ impl PackedObstacles {
 
     /// Skip body points for obstacles: `skip[i]`, when given, holds one flag per body
     /// point (`true`: that point neither collides with obstacle `i` nor adds cost).
-    pub fn with_skips(mut self, skip: &[Option<Vec<bool>>]) -> Self {
+    pub fn with_skips(mut self, skip: &[Option<&[bool]>]) -> Self {
         for (r, s) in self.ranges.iter_mut().zip(skip) {
             let Some(s) = s else { continue };
             if !s.iter().any(|b| *b) {

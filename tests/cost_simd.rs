@@ -102,7 +102,7 @@ fn kept_centres_and_poses_score_as_the_poses() {
                 let mut skip = vec![false; points];
                 skip[0] = true;
                 skip[points - 1] = true;
-                packed = packed.with_skips(&[Some(skip)]);
+                packed = packed.with_skips(&[Some(&skip[..])]);
             }
             let batch = Arc::new(batch);
             let params = postgrasp::cost::CostParams::default();
@@ -214,7 +214,7 @@ fn small_frames_against_slabs_and_single_planes_match_the_reference() {
             if case % 2 == 1 {
                 let mut skip = vec![false; points];
                 skip[1] = true;
-                packed = packed.with_skips(&[Some(skip), None, None]);
+                packed = packed.with_skips(&[Some(&skip[..]), None, None]);
             }
             let batch = Arc::new(batch);
             let params = postgrasp::cost::CostParams::default();

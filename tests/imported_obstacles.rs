@@ -174,9 +174,9 @@ fn a_convex_mesh_is_one_piece_and_scenes_name_and_cache_pieces() {
         + "\n\n[[allowed_contacts]]\nlinks = [\"panda_hand\"]\nobstacle = \"shelf\"\n";
     let c = scene_with(&dir, &allowed).unwrap();
     assert!(
-        c.point_skips
+        c.obstacles
             .iter()
-            .all(|s| s.as_ref().is_some_and(|v| v.iter().any(|b| *b)))
+            .all(|o| o.skipped_points().is_some_and(|v| v.iter().any(|b| *b)))
     );
     // '#' is reserved for pieces
     let e = scene_with(

@@ -172,13 +172,13 @@ fn tile_boxes(scene: &mut crate::scene::Scene, pieces: usize, seed: u64) -> crat
                         local_planes,
                         world_from_obstacle: o.world_from_obstacle,
                         min_dimension: o.min_dimension,
+                        skips: o.skips.clone(),
                     });
                     k += 1;
                 }
             }
         }
     }
-    scene.point_skips = vec![None; tiled.len()];
     scene.obstacles = tiled;
     Ok(())
 }

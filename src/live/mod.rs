@@ -328,8 +328,10 @@ pub struct Live<'a> {
     moved: Vec<bool>,
     /// The rows against the obstacles no frame has moved, on the backend scoring now.
     kept: Option<StaticPart>,
-    /// Each scene obstacle's object ([`Scene::obstacle_objects`]), for packing subsets.
+    /// Each scene obstacle's object ([`Scene::obstacle_objects`]) and the body points
+    /// it skips ([`Scene::point_skips`]), for packing subsets.
     objects: Vec<&'a str>,
+    skips: Vec<Option<&'a [bool]>>,
 }
 
 impl<'a> Live<'a> {
@@ -354,6 +356,7 @@ impl<'a> Live<'a> {
             moved: vec![false; scene.obstacles.len()],
             kept: None,
             objects: scene.obstacle_objects(),
+            skips: scene.point_skips(),
         })
     }
 
@@ -396,7 +399,7 @@ impl<'a> Live<'a> {
             self.kept = StaticPart::new(
                 backend,
                 &self.planes,
-                (&self.scene.point_skips, &self.objects),
+                (&self.skips, &self.objects),
                 &self.moved,
                 &self.params,
             )?;
@@ -408,7 +411,7 @@ impl<'a> Live<'a> {
     /// (`packed`: all of them): only the moving obstacles, where the others are kept.
     fn to_score(&self, planes: &[Vec<[f64; 4]>], packed: &PackedObstacles) -> PackedObstacles {
         match &self.kept {
-            Some(k) => pack_subset(planes, &self.scene.point_skips, &self.objects, k.moving()),
+            Some(k) => pack_subset(planes, &self.skips, &self.objects, k.moving()),
             None => packed.clone(),
         }
     }

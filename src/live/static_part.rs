@@ -26,13 +26,13 @@ pub(crate) struct StaticPart {
 /// objects (`objects`: each scene obstacle's object, [`crate::scene::Scene::obstacle_objects`]).
 pub(crate) fn pack_subset(
     planes: &[Vec<[f64; 4]>],
-    skips: &[Option<Vec<bool>>],
+    skips: &[Option<&[bool]>],
     objects: &[&str],
     idx: &[usize],
 ) -> PackedObstacles {
-    let sub_skips: Vec<Option<Vec<bool>>> = idx
+    let sub_skips: Vec<Option<&[bool]>> = idx
         .iter()
-        .map(|&i| skips.get(i).cloned().flatten())
+        .map(|&i| skips.get(i).copied().flatten())
         .collect();
     let sub_objects: Vec<&str> = idx.iter().map(|&i| objects[i]).collect();
     PackedObstacles::new(idx.iter().map(|&i| planes[i].as_slice()))
@@ -85,7 +85,7 @@ impl StaticPart {
     pub(crate) fn new(
         backend: &mut dyn CostBackend,
         planes: &[Vec<[f64; 4]>],
-        (skips, objects): (&[Option<Vec<bool>>], &[&str]),
+        (skips, objects): (&[Option<&[bool]>], &[&str]),
         moved: &[bool],
         params: &CostParams,
     ) -> Result<Option<Self>> {

@@ -4,21 +4,18 @@
 use super::*;
 use crate::error::Result;
 
-/// Per obstacle, the body points that skip it (`None`: none do), and the pairs as
-/// given (an obstacle's name, or a group of pieces, and its links).
-pub(in crate::scene) type Contacts = (Vec<Option<Vec<bool>>>, Vec<(String, Vec<String>)>);
-
-/// The allowed contacts, each link and obstacle checked to exist. With `carried` (the
-/// scene carries an object), obstacle `"object"` names the object: those pairs are the
-/// carried object's ([`super::carried`]) and only kept as given here.
+/// The allowed contacts, each link and obstacle checked to exist: the pairs as given
+/// (an obstacle's name, or a group of pieces, and its links), and on each obstacle the
+/// body points that skip it. With `carried` (the scene carries an object), obstacle
+/// `"object"` names the object: those pairs are the carried object's
+/// ([`super::carried`]) and only kept as given here.
 pub(in crate::scene) fn allowed_contacts(
     ctx: &Ctx,
     list: &[spec::AllowedContactSpec],
-    obstacles: &[Obstacle],
+    obstacles: &mut [Obstacle],
     (chain, body_points): (&Chain, &BodyPointSet),
     carried: bool,
-) -> Result<Contacts> {
-    let mut point_skips: Vec<Option<Vec<bool>>> = vec![None; obstacles.len()];
+) -> Result<Vec<(String, Vec<String>)>> {
     let mut allowed_contacts = Vec::new();
     for (i, a) in list.iter().enumerate() {
         let key = format!("allowed_contacts[{i}]");
@@ -59,7 +56,9 @@ pub(in crate::scene) fn allowed_contacts(
         }
         known_links(ctx, &key, &a.links, chain)?;
         for oi in pieces {
-            let skip = point_skips[oi].get_or_insert_with(|| vec![false; body_points.len()]);
+            let skip = obstacles[oi]
+                .skips
+                .get_or_insert_with(|| vec![false; body_points.len()]);
             for (j, p) in body_points.points.iter().enumerate() {
                 if a.links.contains(&p.link) {
                     skip[j] = true;
@@ -68,7 +67,7 @@ pub(in crate::scene) fn allowed_contacts(
         }
         allowed_contacts.push((a.obstacle.clone(), a.links.clone()));
     }
-    Ok((point_skips, allowed_contacts))
+    Ok(allowed_contacts)
 }
 
 /// The link pairs the self-collision check decides: `list` the scene's allowed self

@@ -148,6 +148,7 @@ pub(in crate::scene) fn obstacles(
                     local_planes: piece.local_planes,
                     world_from_obstacle,
                     min_dimension: piece.min_dimension,
+                    skips: None,
                 });
                 if obstacles.len() > MAX_OBSTACLES {
                     return Err(ctx.err(
@@ -252,6 +253,7 @@ fn shape_obstacle(ctx: &Ctx, key: &str, o: &spec::ObstacleSpec) -> Result<Obstac
         local_planes,
         world_from_obstacle,
         min_dimension,
+        skips: None,
     })
 }
 

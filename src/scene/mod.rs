@@ -110,8 +110,6 @@ pub struct Scene {
     pub sampling_check: bool,
     /// Resample automatically when the rule fails.
     pub resample: bool,
-    /// Per obstacle, the body points it skips (allowed contacts); `None`: none.
-    pub point_skips: Vec<Option<Vec<bool>>>,
     /// (obstacle, links) pairs of allowed contacts, as given.
     pub allowed_contacts: Vec<(String, Vec<String>)>,
     /// The link pairs the self-collision verdict checks (SRDF-disabled, allowed,
@@ -171,12 +169,20 @@ impl Scene {
             .collect()
     }
 
+    /// Per obstacle, the body points an allowed contact skips ([`Obstacle::skipped_points`]).
+    pub fn point_skips(&self) -> Vec<Option<&[bool]>> {
+        self.obstacles
+            .iter()
+            .map(Obstacle::skipped_points)
+            .collect()
+    }
+
     /// Obstacle planes (world frame, one list per scene obstacle, in scene order) as
     /// every backend takes them: packed in f32, with the allowed contacts' skips and
     /// the pieces grouped into their objects.
     pub fn pack_obstacles(&self, planes: &[Vec<[f64; 4]>]) -> crate::batch::PackedObstacles {
         crate::batch::PackedObstacles::new(planes.iter().map(|p| p.as_slice()))
-            .with_skips(&self.point_skips)
+            .with_skips(&self.point_skips())
             .with_objects(&self.obstacle_objects())
     }
 
@@ -507,10 +513,11 @@ impl Scene {
             &mut object_warnings,
         )?;
 
-        let (point_skips, allowed_contacts) = build_contacts::allowed_contacts(
+        let mut obstacles = obstacles;
+        let allowed_contacts = build_contacts::allowed_contacts(
             &ctx,
             &spec.allowed_contacts,
-            &obstacles,
+            &mut obstacles,
             (&chain, &body_points),
             object.is_some(),
         )?;
@@ -559,7 +566,6 @@ impl Scene {
             ik_seed,
             sampling_check: spec.sampling.check.unwrap_or(true),
             resample: spec.sampling.resample.unwrap_or(false),
-            point_skips,
             allowed_contacts,
             self_pairs,
             warnings,

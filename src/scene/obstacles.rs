@@ -19,9 +19,17 @@ pub struct Obstacle {
     pub world_from_obstacle: crate::robot::Pose,
     /// The smallest width (m) across opposite faces; infinite when unbounded.
     pub min_dimension: f64,
+    /// Per body point, whether an allowed contact skips it for this obstacle (one
+    /// entry per body point of the scene); `None`: none skipped.
+    pub(crate) skips: Option<Vec<bool>>,
 }
 
 impl Obstacle {
+    /// Per body point, whether an allowed contact skips it here; `None`: none is.
+    pub fn skipped_points(&self) -> Option<&[bool]> {
+        self.skips.as_deref()
+    }
+
     /// World planes with the obstacle at `world_from_obstacle`.
     pub fn planes_at(&self, world_from_obstacle: &crate::robot::Pose) -> Vec<[f64; 4]> {
         transform_planes(&self.local_planes, world_from_obstacle)

@@ -350,13 +350,14 @@ pub fn allowed_contact_masks(g: &mut dyn CostBackend) {
     let points = batch.points();
     let params = CostParams::default();
     // obstacle 0 skips every third sphere, obstacle 2 the first 35 (more than a word)
-    let skips = vec![
+    let skips = [
         Some((0..points).map(|j| j % 3 == 0).collect::<Vec<bool>>()),
         None,
         Some((0..points).map(|j| j < 35).collect()),
     ];
     let plain = PackedObstacles::new(obs.iter().map(|o| o.as_slice()));
-    let masked = plain.clone().with_skips(&skips);
+    let as_slices: Vec<Option<&[bool]>> = skips.iter().map(|s| s.as_deref()).collect();
+    let masked = plain.clone().with_skips(&as_slices);
     let near = near_plane(&batch, &obs);
     let batch = Arc::new(batch);
     let mut cpu = ReferenceBackend::new();

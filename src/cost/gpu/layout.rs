@@ -330,7 +330,7 @@ mod tests {
         // opposite normals but an empty slab (o1 + o2 < 0): two single planes
         let empty = vec![[1.0, 0.0, 0.0, -0.5], [-1.0, 0.0, 0.0, 0.2]];
         let o = PackedObstacles::new([cube.as_slice(), mixed.as_slice(), empty.as_slice()])
-            .with_skips(&[None, Some(vec![true, false]), None]);
+            .with_skips(&[None, Some(&[true, false][..]), None]);
         let g = GpuObstacles::new(&o);
         assert_eq!(g.ranges[0], [0, 3, 0, crate::batch::NO_MASK]);
         assert_eq!(g.ranges[1], [6, 3, 1, 0]);
