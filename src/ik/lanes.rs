@@ -16,6 +16,7 @@ use super::follow::{TrajectoryFailure, TrajectoryResult, predict, track};
 use super::lm::Nullspace;
 use super::lm::{self, LmScratch};
 use crate::math::Isa;
+use crate::math::isa::on_isa;
 use crate::math::real::{F64x8, LANES, M8, Mask, Real};
 use crate::robot::{Chain, Frame, Pose};
 
@@ -83,34 +84,6 @@ impl Moving<'_> {
     pub fn to_poses(&self) -> Vec<Pose> {
         (0..self.len()).map(|m| self.pose(m)).collect()
     }
-}
-
-/// Run `$f(args)` (an `#[inline(always)]` function) compiled for the instruction set
-/// `$isa` names (portable code where the CPU lacks it): the same code, so the same
-/// bits, on each.
-macro_rules! on_isa {
-    ($isa:expr, $f:ident($($a:ident: $t:ty),* $(,)?) -> $r:ty) => {{
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx512f")]
-        fn avx512($($a: $t),*) -> $r {
-            $f($($a),*)
-        }
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2,fma")]
-        fn avx2($($a: $t),*) -> $r {
-            $f($($a),*)
-        }
-        let isa: Isa = $isa;
-        match if isa.available() { isa } else { Isa::Portable } {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: the CPU has AVX-512F (checked just above)
-            Isa::Avx512 => unsafe { avx512($($a),*) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: the CPU has AVX2 and FMA (checked just above)
-            Isa::Avx2 => unsafe { avx2($($a),*) },
-            _ => $f($($a),*),
-        }
-    }};
 }
 
 /// [`super::follow_with`] for each lane `l`: the trajectory `targets[l]` from the

@@ -123,3 +123,32 @@ impl std::str::FromStr for Isa {
         }
     }
 }
+
+/// Run `$f(args)` (an `#[inline(always)]` function) compiled for the instruction set
+/// `$isa` names (portable code where the CPU lacks it): the same code, so the same
+/// bits, on each.
+macro_rules! on_isa {
+    ($isa:expr, $f:ident($($a:ident: $t:ty),* $(,)?) -> $r:ty) => {{
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f")]
+        fn avx512($($a: $t),*) -> $r {
+            $f($($a),*)
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2($($a: $t),*) -> $r {
+            $f($($a),*)
+        }
+        let isa: $crate::math::Isa = $isa;
+        match if isa.available() { isa } else { $crate::math::Isa::Portable } {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX-512F (checked just above)
+            $crate::math::Isa::Avx512 => unsafe { avx512($($a),*) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2 and FMA (checked just above)
+            $crate::math::Isa::Avx2 => unsafe { avx2($($a),*) },
+            _ => $f($($a),*),
+        }
+    }};
+}
+pub(crate) use on_isa;

@@ -379,32 +379,6 @@ fn nearest_piece(
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn kernel_avx2(
-    row: &[PackedPose],
-    table: &[WideFrame],
-    obstacles: &WidePlanes,
-    delta: f64,
-    s: &mut Scratch,
-    out: &mut Vec<StepCost>,
-) {
-    kernel(row, table, obstacles, delta, s, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn kernel_avx512(
-    row: &[PackedPose],
-    table: &[WideFrame],
-    obstacles: &WidePlanes,
-    delta: f64,
-    s: &mut Scratch,
-    out: &mut Vec<StepCost>,
-) {
-    kernel(row, table, obstacles, delta, s, out)
-}
-
 /// The cost of every step of one row (`row` = its `steps x frames` poses), into `out`,
 /// one [`StepCost`] per step: what the shader writes per (row, step). Within a step
 /// the terms are summed frame by frame, obstacle by obstacle, sphere by sphere, in f64.
@@ -416,17 +390,14 @@ pub fn sample_cost_row(
     s: &mut Scratch,
     out: &mut Vec<StepCost>,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { kernel_avx512(row, table, obstacles, delta, s, out) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { kernel_avx2(row, table, obstacles, delta, s, out) };
-        }
-    }
-    kernel(row, table, obstacles, delta, s, out)
+    // compiled for the best instruction set this CPU has: the same f64 code, the
+    // same bits
+    crate::math::isa::on_isa!(crate::math::Isa::best(), kernel(
+        row: &[PackedPose],
+        table: &[WideFrame],
+        obstacles: &WidePlanes,
+        delta: f64,
+        s: &mut Scratch,
+        out: &mut Vec<StepCost>,
+    ) -> ())
 }
