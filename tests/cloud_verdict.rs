@@ -8,7 +8,7 @@ use std::path::Path;
 
 mod common;
 
-use nalgebra::{Point3, Rotation3, Translation3, Vector3};
+use nalgebra::Point3;
 use postgrasp::geometry::{ObstacleShape, hull_intersects};
 use postgrasp::robot::Pose;
 use postgrasp::scene::spec::{
@@ -41,10 +41,6 @@ fn cloud_scene(points: Vec<[f64; 3]>, voxel: f64) -> Scene {
         ..Default::default()
     });
     Scene::build(&spec, &root.join("cloud.toml")).expect("scene")
-}
-
-fn at(p: Vector3<f64>) -> Pose {
-    Pose::from_parts(Translation3::from(p), Rotation3::identity())
 }
 
 /// The least distance (m) from the hand's hulls at `pose` to any of `points`, by
@@ -104,37 +100,28 @@ fn grid_against_brute_force(
     };
     let probe = ObstaclesAt::of_scene(scene).unwrap();
     let (mut free, mut touching, mut asked) = (None, None, 0);
-    for i in 0..counts[0] {
-        for j in 0..counts[1] {
-            for k in 0..counts[2] {
-                let p = at(Vector3::new(
-                    origin[0] + step * i as f64,
-                    origin[1] + step * j as f64,
-                    origin[2] + step * k as f64,
-                ));
-                if !in_a_box(&p) {
-                    continue;
-                }
-                asked += 1;
-                let d = brute_distance(scene, &p, points) - radius;
-                // a hair either side of the radius is left to rounding
-                if d.abs() < 1e-9 {
-                    continue;
-                }
-                let touches = probe.touches("panda_hand", &p).unwrap();
-                assert_eq!(
-                    touches.is_some(),
-                    d < 0.0,
-                    "at {:?}: {d} m beyond the balls, {touches:?}",
-                    p.translation
-                );
-                if d > 0.005 && free.is_none() {
-                    free = Some(p);
-                }
-                if touches.is_some() && touching.is_none() {
-                    touching = Some(p);
-                }
-            }
+    for p in common::grid_poses(origin, [step; 3], counts) {
+        if !in_a_box(&p) {
+            continue;
+        }
+        asked += 1;
+        let d = brute_distance(scene, &p, points) - radius;
+        // a hair either side of the radius is left to rounding
+        if d.abs() < 1e-9 {
+            continue;
+        }
+        let touches = probe.touches("panda_hand", &p).unwrap();
+        assert_eq!(
+            touches.is_some(),
+            d < 0.0,
+            "at {:?}: {d} m beyond the balls, {touches:?}",
+            p.translation
+        );
+        if d > 0.005 && free.is_none() {
+            free = Some(p);
+        }
+        if touches.is_some() && touching.is_none() {
+            touching = Some(p);
         }
     }
     (free, touching, asked)

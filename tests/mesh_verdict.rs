@@ -6,7 +6,7 @@ use std::path::Path;
 
 mod common;
 
-use nalgebra::{Rotation3, Translation3, Vector3};
+use nalgebra::Vector3;
 use postgrasp::geometry::{ObstacleShape, hull_intersects};
 use postgrasp::robot::Pose;
 use postgrasp::scene::Scene;
@@ -26,10 +26,6 @@ fn shelf_scene(max_pieces: usize) -> (postgrasp::bench::TempDir, Scene) {
     std::fs::write(&path, text).unwrap();
     let scene = Scene::load(&path).expect("scene");
     (dir, scene)
-}
-
-fn at(p: Vector3<f64>) -> Pose {
-    Pose::from_parts(Translation3::from(p), Rotation3::identity())
 }
 
 /// The shelf's triangles in the world, read from its file (independently of the scene).
@@ -120,33 +116,24 @@ fn grid_against_parry(
     let in_a_piece = hand_in_a_piece(scene);
     let probe = postgrasp::verdict::ObstaclesAt::of_scene(scene).unwrap();
     let (mut free_in_piece, mut touching, mut asked) = (None, None, 0);
-    for i in 0..counts[0] {
-        for j in 0..counts[1] {
-            for k in 0..counts[2] {
-                let p = at(Vector3::new(
-                    origin[0] + step[0] * i as f64,
-                    origin[1] + step[1] * j as f64,
-                    origin[2] + step[2] * k as f64,
-                ));
-                if !in_a_piece(&p) {
-                    continue;
-                }
-                asked += 1;
-                let d = parry_distance(scene, &p, mesh);
-                let touches = probe.touches("panda_hand", &p).unwrap();
-                assert_eq!(
-                    touches.is_some(),
-                    d <= 0.0,
-                    "at {:?}: {d} m, {touches:?}",
-                    p.translation
-                );
-                if d > 0.005 && free_in_piece.is_none() {
-                    free_in_piece = Some(p);
-                }
-                if touches.is_some() && touching.is_none() {
-                    touching = Some(p);
-                }
-            }
+    for p in common::grid_poses(origin, step, counts) {
+        if !in_a_piece(&p) {
+            continue;
+        }
+        asked += 1;
+        let d = parry_distance(scene, &p, mesh);
+        let touches = probe.touches("panda_hand", &p).unwrap();
+        assert_eq!(
+            touches.is_some(),
+            d <= 0.0,
+            "at {:?}: {d} m, {touches:?}",
+            p.translation
+        );
+        if d > 0.005 && free_in_piece.is_none() {
+            free_in_piece = Some(p);
+        }
+        if touches.is_some() && touching.is_none() {
+            touching = Some(p);
         }
     }
     (free_in_piece, touching, asked)

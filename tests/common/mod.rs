@@ -227,3 +227,29 @@ pub fn report_json(scene: &postgrasp::scene::Scene) -> serde_json::Value {
     r.timing.clear();
     serde_json::to_value(&r).unwrap()
 }
+
+/// The hand poses (no rotation) at `origin + step . (i, j, k)` for every `(i, j, k) <
+/// counts` (m), `k` varying fastest.
+pub fn grid_poses(
+    origin: [f64; 3],
+    step: [f64; 3],
+    counts: [usize; 3],
+) -> Vec<postgrasp::robot::Pose> {
+    let mut out = Vec::with_capacity(counts.iter().product());
+    for i in 0..counts[0] {
+        for j in 0..counts[1] {
+            for k in 0..counts[2] {
+                let at = [i, j, k].map(|n| n as f64);
+                out.push(postgrasp::robot::Pose::from_parts(
+                    nalgebra::Translation3::new(
+                        origin[0] + step[0] * at[0],
+                        origin[1] + step[1] * at[1],
+                        origin[2] + step[2] * at[2],
+                    ),
+                    nalgebra::Rotation3::identity(),
+                ));
+            }
+        }
+    }
+    out
+}
