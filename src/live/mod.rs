@@ -512,19 +512,19 @@ impl<'a> Live<'a> {
         mut costs: Vec<crate::cost::RowCost>,
         t0: Instant,
     ) -> Result<FrameResult> {
-        // one narrow phase for the flagged rows and the carried object, built only
-        // when one of them asks
+        // each grasp's best branch (the narrow phase never changes which it is)
         let (scene, prepared) = (self.scene, &self.prepared);
-        let object_contact =
-            if scene.object.is_some() || sweep::any_examined(scene, prepared, &costs) {
-                let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
-                sweep::refine_on(&narrow, scene, prepared, &mut costs);
-                narrow.obstacles().object_in_collision(&prepared.trajectory)
-            } else {
-                None
-            };
-        let n = self.scene.grasps.len();
-        let best_rows = sweep::best_rows(n, &self.prepared.rows_index, &costs);
+        let best_rows = sweep::best_rows(scene.grasps.len(), &prepared.rows_index, &costs);
+        let examined: Vec<usize> = best_rows.iter().flatten().copied().collect();
+        // one narrow phase for those rows and the carried object, built only when one
+        // of them asks
+        let object_contact = if scene.object.is_some() || !examined.is_empty() {
+            let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
+            sweep::refine_on(&narrow, scene, prepared, &examined, &mut costs);
+            narrow.obstacles().object_in_collision(&prepared.trajectory)
+        } else {
+            None
+        };
         let best = sweep::best_grasp(&best_rows, &costs);
         let best_row = best.and_then(|b| best_rows[b]);
         let best_world_from_tcp = best_row

@@ -62,7 +62,7 @@ pub(in crate::scene) fn obstacles(
         // obstacles from files: pieces in the file's frame, posed by the scene
         if o.mesh.is_some() || o.cloud.is_some() || o.urdf.is_some() || o.cloud_points.is_some() {
             // a cloud's points (its frame) and voxel
-            let mut cloud: Option<(Vec<[f64; 3]>, f64)> = None;
+            let mut cloud: Option<(std::borrow::Cow<[[f64; 3]]>, f64)> = None;
             let (pieces, pose_spec, what) = if let Some(m) = &o.mesh {
                 let (pieces, report, source) =
                     mesh_entry(ctx, &format!("{key}.mesh"), &o.name, m, resolve)?;
@@ -88,7 +88,7 @@ pub(in crate::scene) fn obstacles(
                 }
                 let pieces = imported::cloud_pieces(&o.name, &c.points, c.voxel)
                     .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
-                cloud = Some((c.points.clone(), c.voxel));
+                cloud = Some((c.points.as_slice().into(), c.voxel));
                 (pieces, c.pose.clone(), "cloud_points")
             } else if let Some(c) = &o.cloud {
                 let k = format!("{key}.cloud");
@@ -98,7 +98,7 @@ pub(in crate::scene) fn obstacles(
                 })?;
                 let pieces = imported::cloud_pieces(&o.name, &points, c.voxel)
                     .map_err(|m| ctx.err(format!("{k}.voxel"), m))?;
-                cloud = Some((points, c.voxel));
+                cloud = Some((points.into(), c.voxel));
                 (pieces, c.pose.clone(), "cloud")
             } else {
                 let u = o.urdf.as_ref().ok_or_else(|| ctx.err(key, "no urdf"))?;
@@ -134,7 +134,7 @@ pub(in crate::scene) fn obstacles(
             if let Some((points, voxel)) = cloud {
                 let first = obstacles.len();
                 let key = format!("{key}.{what}");
-                let c = exact_cloud(ctx, &key, &o.name, &points, voxel, &world_from_obstacle)?;
+                let c = exact_cloud(ctx, &key, &points, voxel, &world_from_obstacle)?;
                 clouds.push(ExactCloud {
                     pieces: (first..first + pieces.len()).collect(),
                     ..c
@@ -417,11 +417,10 @@ fn mesh_entry(
 }
 
 /// A cloud's points (its frame; `voxel` m) as balls in the world at
-/// `world_from_cloud`, for the obstacle `name` (its pieces for the caller to fill).
+/// `world_from_cloud` (its pieces for the caller to fill).
 fn exact_cloud(
     ctx: &Ctx,
     key: &str,
-    name: &str,
     points: &[[f64; 3]],
     voxel: f64,
     world_from_cloud: &Pose,
@@ -437,7 +436,6 @@ fn exact_cloud(
     let balls = crate::geometry::BallCloud::new(world, imported::CLOUD_BALL * voxel)
         .map_err(|m| ctx.err(key, m))?;
     Ok(ExactCloud {
-        name: name.to_string(),
         balls: std::sync::Arc::new(balls),
         pieces: Vec::new(),
     })

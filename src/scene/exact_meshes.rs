@@ -38,8 +38,6 @@ pub struct ExactMesh {
 /// `CLOUD_BALL` times the voxel, and the obstacle pieces (boxes) it became.
 #[derive(Clone, Debug)]
 pub struct ExactCloud {
-    /// The obstacle's name.
-    pub name: String,
     /// Its points as balls.
     pub balls: Arc<BallCloud>,
     /// Indices into the scene's obstacles of its pieces.

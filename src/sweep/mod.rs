@@ -18,7 +18,7 @@ mod results;
 mod score;
 
 pub(crate) use ik_stage::IkOutcome;
-pub(crate) use narrow::{any_examined, refine_on};
+pub(crate) use narrow::refine_on;
 pub use narrow::{joint_path_object_contact, joint_path_self_contact, refine_verdicts};
 pub use pack::max_step_displacement;
 pub(crate) use pack::pose_row;

@@ -23,36 +23,34 @@ pub fn refine_verdicts(
     costs: &mut [RowCost],
 ) -> Result<crate::verdict::NarrowStats> {
     let t = Instant::now();
-    if !any_examined(scene, prepared, costs) {
+    let best = examined_rows(scene, prepared, costs);
+    if best.is_empty() {
         return Ok(Default::default());
     }
     let narrow = crate::verdict::Narrow::new(scene, planes, packed)?;
-    let mut stats = refine_on(&narrow, scene, prepared, costs);
+    let mut stats = refine_on(&narrow, scene, prepared, &best, costs);
     stats.seconds = t.elapsed().as_secs_f64();
     Ok(stats)
 }
 
-/// Does [`refine_verdicts`] examine any row of `costs`: is some grasp's best branch
-/// there?
-pub(crate) fn any_examined(scene: &Scene, prepared: &Prepared, costs: &[RowCost]) -> bool {
+/// The rows of `costs` that [`refine_verdicts`] examines: each grasp's best branch.
+fn examined_rows(scene: &Scene, prepared: &Prepared, costs: &[RowCost]) -> Vec<usize> {
     best_rows(scene.grasps.len(), &prepared.rows_index, costs)
-        .iter()
-        .any(Option::is_some)
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
-/// [`refine_verdicts`] with the narrow phase already built (for the obstacles at the
-/// planes it was built for).
+/// [`refine_verdicts`] on the rows `best` (each grasp's best branch) with the narrow
+/// phase already built (for the obstacles at the planes it was built for).
 pub(crate) fn refine_on(
     narrow: &crate::verdict::Narrow,
     scene: &Scene,
     prepared: &Prepared,
+    best: &[usize],
     costs: &mut [RowCost],
 ) -> crate::verdict::NarrowStats {
     let t = Instant::now();
-    let best: Vec<usize> = best_rows(scene.grasps.len(), &prepared.rows_index, costs)
-        .into_iter()
-        .flatten()
-        .collect();
     let mut stats = crate::verdict::NarrowStats::default();
     let batch = &prepared.batch;
     type Decided = (
